@@ -1,0 +1,19 @@
+//! cmsprl: pure-Rust robot learning on rapier.
+//!
+//! Data flows one way, from physics up to learning:
+//!
+//! ```text
+//! robot (URDF + companion TOML → RobotDescription)
+//!   → physics (rapier multibody World: actuation, sensing)
+//!     → env (the Env trait) ← task (basic environment, obstacle tasks)
+//!       → nn (faer layers) → rl (SAC, replay, checkpoints)
+//!         → skills (CMS-PRL pre-training) → hrl (high-level controller)
+//!           → report (metrics, plots, rendering)
+//! ```
+//!
+//! No module reaches upward: `physics` knows nothing of learning, `nn` nothing of robots.
+
+pub mod env;
+pub mod physics;
+pub mod robot;
+pub mod task;

@@ -1,0 +1,3 @@
+//! Physics: builds a rapier multibody world from a robot description and a terrain, applies joint
+//! torques, and reads back the state (joint positions and velocities, body poses, contact wrenches).
+//! No learning code lives here.

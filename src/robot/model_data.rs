@@ -1,0 +1,285 @@
+//! The companion file `models/<robot>.toml`: what a URDF cannot say (gears, armature, springs, servo
+//! data, the fall rule, physics step and control interval, contact rules).
+//!
+//! Every field is validated at load; an error names the file, the key and the value.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+use super::RobotError;
+
+/// The parsed companion file.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelData {
+    /// The URDF this file completes, relative to this file.
+    pub urdf: String,
+    /// The torso link: its pose is the robot's pose (fall rule, forward velocity, observations).
+    pub torso: String,
+    pub physics: PhysicsData,
+    pub root: RootData,
+    pub contact: ContactData,
+    pub fall: FallRule,
+    /// Per-joint data beyond URDF's `<dynamics damping>`: stiffness (spring to 0) and armature.
+    #[serde(default)]
+    pub joints: BTreeMap<String, JointData>,
+    /// Actuators in action order.
+    #[serde(rename = "actuator", default)]
+    pub actuators: Vec<ActuatorData>,
+    /// Stiff joint-space couplings Σ c_i q_i = 0 (the quadruped's pitch + knee + ankle = 0).
+    #[serde(rename = "coupling", default)]
+    pub couplings: Vec<CouplingData>,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PhysicsData {
+    /// Physics timestep, s.
+    pub dt: f64,
+    /// Control interval, s: each control step is `control_interval / dt` physics steps.
+    pub control_interval: f64,
+    /// rapier solver iterations per physics step (they act as substeps).
+    pub solver_iterations: usize,
+    /// Why these were chosen (documentation only).
+    #[serde(default)]
+    pub note: String,
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum RootKind {
+    /// The URDF's root chain `world -slide x-> -slide z-> -hinge y-> torso` (any order of the two
+    /// slides) becomes one rapier joint free in x, z and pitch, kept exactly planar.
+    Planar,
+    /// A `floating` joint from `world`: six degrees of freedom.
+    Free,
+    /// The torso welded to the world.
+    Fixed,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RootData {
+    pub kind: RootKind,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContactData {
+    /// Friction coefficient of robot–floor contacts (MuJoCo's max rule already applied).
+    pub friction: f64,
+    /// Per-link friction where it differs (the quadruped's toes).
+    #[serde(default)]
+    pub friction_overrides: BTreeMap<String, f64>,
+    /// Whether the robot's bodies collide with each other (never parent with child).
+    pub self_collision: bool,
+}
+
+/// The fall rule: the episode ends when the conditions hold (`all` of them, or `any`).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FallRule {
+    pub combine: FallCombine,
+    /// Torso height (m) below which the condition holds.
+    #[serde(default)]
+    pub torso_z_below: Option<f64>,
+    /// Torso up-axis z component (R_zz) below which the condition holds.
+    #[serde(default)]
+    pub upright_below: Option<f64>,
+    /// |torso pitch| (rad) above which the condition holds.
+    #[serde(default)]
+    pub pitch_abs_above: Option<f64>,
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum FallCombine {
+    All,
+    Any,
+}
+
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct JointData {
+    /// Spring stiffness toward q = 0, N·m/rad (applied explicitly, as MuJoCo's passive force).
+    #[serde(default)]
+    pub stiffness: f64,
+    /// Armature: rotor inertia added to the joint-space mass diagonal, kg·m².
+    #[serde(default)]
+    pub armature: f64,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields, tag = "kind", rename_all = "snake_case")]
+pub enum ActuatorData {
+    /// Torque motor τ = gear · clamp(a, −1, 1) on one joint.
+    Motor { name: String, joint: String, gear: f64 },
+    /// Filtered position servo (dm_control's quadruped): the action a ∈ [−1, 1] is mapped linearly
+    /// onto `ctrl_range`, filtered (time constant `filter_time_constant`) into an activation, and the
+    /// force `gain · (activation − length)` acts along `length = Σ coef_i q_i`, i.e. joint i gets
+    /// `coef_i · force`.
+    Servo {
+        name: String,
+        joints: BTreeMap<String, f64>,
+        gain: f64,
+        filter_time_constant: f64,
+        ctrl_range: [f64; 2],
+    },
+}
+
+impl ActuatorData {
+    pub fn name(&self) -> &str {
+        match self {
+            ActuatorData::Motor { name, .. } | ActuatorData::Servo { name, .. } => name,
+        }
+    }
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CouplingData {
+    /// Coefficients c_i of the constraint Σ c_i q_i = 0.
+    pub joints: BTreeMap<String, f64>,
+    /// Spring stiffness on the violation, N·m/rad.
+    pub stiffness: f64,
+    /// Damping on the violation rate, N·m·s/rad.
+    pub damping: f64,
+}
+
+impl ModelData {
+    /// Reads and validates a companion file. Joint and link names are checked against the URDF later
+    /// (see `RobotModel::load`), since this file alone does not know them.
+    pub fn from_file(path: &Path) -> Result<Self, RobotError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| RobotError::Io { path: path.to_path_buf(), message: e.to_string() })?;
+        Self::from_str(&text, path)
+    }
+
+    /// Parses and validates companion-file text; `path` is only used in error messages.
+    pub fn from_str(text: &str, path: &Path) -> Result<Self, RobotError> {
+        let data: ModelData = toml::from_str(text).map_err(|e| RobotError::Toml {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        data.validate(path)?;
+        Ok(data)
+    }
+
+    /// Path of the URDF this file names, resolved against the file's folder.
+    pub fn urdf_path(&self, toml_path: &Path) -> PathBuf {
+        toml_path.parent().unwrap_or(Path::new(".")).join(&self.urdf)
+    }
+
+    /// Physics steps per control step.
+    pub fn frame_skip(&self) -> usize {
+        (self.physics.control_interval / self.physics.dt).round() as usize
+    }
+
+    fn validate(&self, path: &Path) -> Result<(), RobotError> {
+        let bad = |key: &str, value: String, why: &str| RobotError::Field {
+            path: path.to_path_buf(),
+            element: key.to_string(),
+            value,
+            why: why.to_string(),
+        };
+        let p = &self.physics;
+        positive(p.dt, "physics.dt").map_err(|(k, v, w)| bad(k, v, w))?;
+        positive(p.control_interval, "physics.control_interval").map_err(|(k, v, w)| bad(k, v, w))?;
+        let ratio = p.control_interval / p.dt;
+        if (ratio - ratio.round()).abs() > 1e-9 * ratio.max(1.0) || ratio.round() < 1.0 {
+            return Err(bad(
+                "physics.control_interval",
+                p.control_interval.to_string(),
+                &format!("must be a whole multiple of physics.dt = {}", p.dt),
+            ));
+        }
+        if p.solver_iterations == 0 || p.solver_iterations > 64 {
+            return Err(bad(
+                "physics.solver_iterations",
+                p.solver_iterations.to_string(),
+                "must be in 1..=64",
+            ));
+        }
+        nonneg(self.contact.friction, "contact.friction").map_err(|(k, v, w)| bad(k, v, w))?;
+        for (link, mu) in &self.contact.friction_overrides {
+            nonneg(*mu, &format!("contact.friction_overrides.{link}"))
+                .map_err(|(k, v, w)| bad(&k, v, w))?;
+        }
+        let f = &self.fall;
+        if f.torso_z_below.is_none() && f.upright_below.is_none() && f.pitch_abs_above.is_none() {
+            return Err(bad("fall", "{}".into(), "needs at least one condition"));
+        }
+        for (key, v) in [
+            ("fall.torso_z_below", f.torso_z_below),
+            ("fall.upright_below", f.upright_below),
+            ("fall.pitch_abs_above", f.pitch_abs_above),
+        ] {
+            if let Some(v) = v {
+                if !v.is_finite() {
+                    return Err(bad(key, v.to_string(), "must be finite"));
+                }
+            }
+        }
+        for (joint, j) in &self.joints {
+            nonneg(j.stiffness, &format!("joints.{joint}.stiffness"))
+                .map_err(|(k, v, w)| bad(&k, v, w))?;
+            nonneg(j.armature, &format!("joints.{joint}.armature"))
+                .map_err(|(k, v, w)| bad(&k, v, w))?;
+        }
+        let mut names = std::collections::BTreeSet::new();
+        for (i, a) in self.actuators.iter().enumerate() {
+            if !names.insert(a.name().to_string()) {
+                return Err(bad(&format!("actuator[{i}].name"), a.name().into(), "duplicate name"));
+            }
+            match a {
+                ActuatorData::Motor { gear, .. } => {
+                    positive(*gear, &format!("actuator[{i}].gear")).map_err(|(k, v, w)| bad(&k, v, w))?
+                }
+                ActuatorData::Servo { joints, gain, filter_time_constant, ctrl_range, .. } => {
+                    positive(*gain, &format!("actuator[{i}].gain")).map_err(|(k, v, w)| bad(&k, v, w))?;
+                    positive(*filter_time_constant, &format!("actuator[{i}].filter_time_constant"))
+                        .map_err(|(k, v, w)| bad(&k, v, w))?;
+                    if !(ctrl_range[0].is_finite() && ctrl_range[1].is_finite() && ctrl_range[0] < ctrl_range[1]) {
+                        return Err(bad(
+                            &format!("actuator[{i}].ctrl_range"),
+                            format!("{ctrl_range:?}"),
+                            "must be finite with lower < upper",
+                        ));
+                    }
+                    check_coefficients(joints, &format!("actuator[{i}].joints"))
+                        .map_err(|(k, v, w)| bad(&k, v, w))?;
+                }
+            }
+        }
+        for (i, c) in self.couplings.iter().enumerate() {
+            check_coefficients(&c.joints, &format!("coupling[{i}].joints")).map_err(|(k, v, w)| bad(&k, v, w))?;
+            positive(c.stiffness, &format!("coupling[{i}].stiffness")).map_err(|(k, v, w)| bad(&k, v, w))?;
+            nonneg(c.damping, &format!("coupling[{i}].damping")).map_err(|(k, v, w)| bad(&k, v, w))?;
+        }
+        Ok(())
+    }
+}
+
+type FieldProblem<K> = (K, String, &'static str);
+
+fn positive<K>(v: f64, key: K) -> Result<(), FieldProblem<K>> {
+    if v.is_finite() && v > 0.0 { Ok(()) } else { Err((key, v.to_string(), "must be a finite number > 0")) }
+}
+
+fn nonneg<K>(v: f64, key: K) -> Result<(), FieldProblem<K>> {
+    if v.is_finite() && v >= 0.0 { Ok(()) } else { Err((key, v.to_string(), "must be a finite number >= 0")) }
+}
+
+fn check_coefficients(joints: &BTreeMap<String, f64>, key: &str) -> Result<(), FieldProblem<String>> {
+    if joints.is_empty() {
+        return Err((key.to_string(), "{}".into(), "needs at least one joint"));
+    }
+    for (j, c) in joints {
+        if !c.is_finite() || *c == 0.0 {
+            return Err((format!("{key}.{j}"), c.to_string(), "must be finite and non-zero"));
+        }
+    }
+    Ok(())
+}

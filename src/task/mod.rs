@@ -1,0 +1,1 @@
+//! Environments: the basic flat-ground environment for pre-training and the obstacle tasks.
