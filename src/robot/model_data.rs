@@ -283,3 +283,20 @@ fn check_coefficients(joints: &BTreeMap<String, f64>, key: &str) -> Result<(), F
     }
     Ok(())
 }
+
+impl FallRule {
+    /// Whether a torso at height `torso_z` (above the surface below it), with up-axis z component
+    /// `upright` (R_zz) and pitch `pitch`, has fallen.
+    pub fn has_fallen(&self, torso_z: f64, upright: f64, pitch: f64) -> bool {
+        let conditions = [
+            self.torso_z_below.map(|t| torso_z < t),
+            self.upright_below.map(|t| upright < t),
+            self.pitch_abs_above.map(|t| pitch.abs() > t),
+        ];
+        let mut set = conditions.iter().flatten();
+        match self.combine {
+            FallCombine::All => set.all(|&c| c),
+            FallCombine::Any => set.any(|&c| c),
+        }
+    }
+}

@@ -1,0 +1,160 @@
+//! The `cmsprl` command line: `inspect` a robot, `rollout` a simple policy.
+
+use std::process::ExitCode;
+use std::sync::Arc;
+use std::time::Instant;
+
+use clap::{Parser, Subcommand, ValueEnum};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use cmsprl::env::Env;
+use cmsprl::robot::{JointKind, RobotModel, load_urdf};
+use cmsprl::task::{BasicEnv, BasicEnvConfig};
+
+#[derive(Parser)]
+#[command(name = "cmsprl", version, about = "Pure-Rust robot learning: dm_control robots in rapier, SAC and CMS-PRL")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Describe a robot: links, joints, degrees of freedom, masses, action and observation dims.
+    Inspect {
+        /// A built-in robot (cheetah, walker, quadruped, humanoid), a companion .toml, or a bare .urdf.
+        robot: String,
+    },
+    /// Run a simple policy in the basic environment and report return, falls, distance and speed.
+    Rollout {
+        robot: String,
+        #[arg(long, value_enum, default_value_t = Policy::Random)]
+        policy: Policy,
+        /// Control steps in total (episodes restart after a fall).
+        #[arg(long, default_value_t = 1000)]
+        steps: usize,
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Episode horizon in control steps.
+        #[arg(long, default_value_t = 1000)]
+        horizon: usize,
+    },
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum Policy {
+    Zero,
+    Random,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Inspect { robot } => inspect(&robot),
+        Command::Rollout { robot, policy, steps, seed, horizon } => rollout(&robot, policy, steps, seed, horizon),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn inspect(robot: &str) -> Result<(), Box<dyn std::error::Error>> {
+    if robot.ends_with(".urdf") {
+        let d = load_urdf(std::path::Path::new(robot))?;
+        println!("robot {} ({robot})", d.name);
+        print_description(&d);
+        println!("degrees of freedom: {}", d.dofs());
+        return Ok(());
+    }
+    let m = RobotModel::load(robot)?;
+    println!("robot {} ({})", m.name, m.source.display());
+    print_description(&m.description);
+    println!("root: {:?}", m.data.root.kind);
+    println!("degrees of freedom: {} (root {}, joints {})", m.root_qvel_dim() + m.joints.len(), m.root_qvel_dim(), m.joints.len());
+    println!("actuators ({}):", m.action_dim());
+    for a in &m.actuators {
+        match a {
+            cmsprl::robot::Actuator::Motor { name, joint, gear } => {
+                println!("  {name:<22} motor  joint {:<18} gear {gear}", m.joint_name(*joint))
+            }
+            cmsprl::robot::Actuator::Servo { name, joints, gain, ctrl_range, .. } => {
+                let js: Vec<String> = joints.iter().map(|(j, c)| format!("{c}*{}", m.joint_name(*j))).collect();
+                println!("  {name:<22} servo  {} gain {gain} range {ctrl_range:?}", js.join(" + "))
+            }
+        }
+    }
+    println!("physics dt {} s, control interval {} s ({} physics steps), solver iterations {}",
+        m.data.physics.dt, m.data.physics.control_interval, m.frame_skip(), m.data.physics.solver_iterations);
+    println!("observation dim {} (qpos {}, qvel {}, contact wrenches 6 x {} bodies)",
+        m.obs_dim(), m.root_qpos_obs_dim() + m.joints.len(), m.root_qvel_dim() + m.joints.len(), m.bodies.len());
+    Ok(())
+}
+
+fn print_description(d: &cmsprl::robot::RobotDescription) {
+    println!("links ({}), total mass {:.4} kg:", d.links.len(), d.total_mass());
+    for l in &d.links {
+        let mass = l.inertial.as_ref().map_or("massless".to_string(), |i| format!("{:.5} kg", i.mass));
+        println!("  {:<34} {:>12}  {} collision shape(s)", l.name, mass, l.collisions.len());
+    }
+    println!("joints ({}):", d.joints.len());
+    for j in &d.joints {
+        let range = j.limits.map_or(String::from("unlimited"), |[lo, hi]| format!("[{lo:.4}, {hi:.4}]"));
+        let kind = match j.kind {
+            JointKind::Fixed => "fixed",
+            JointKind::Revolute => "revolute",
+            JointKind::Continuous => "continuous",
+            JointKind::Prismatic => "prismatic",
+            JointKind::Floating => "floating",
+        };
+        println!("  {:<22} {:<10} {} -> {}  axis {:?}  range {range}  damping {}",
+            j.name, kind, d.links[j.parent].name, d.links[j.child].name, j.axis.as_slice(), j.damping);
+    }
+}
+
+fn rollout(robot: &str, policy: Policy, steps: usize, seed: u64, horizon: usize) -> Result<(), Box<dyn std::error::Error>> {
+    let model = Arc::new(RobotModel::load(robot)?);
+    let mut env = BasicEnv::new(model.clone(), BasicEnvConfig { horizon, ..Default::default() })?;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed);
+    let mut action = vec![0.0f32; env.action_dim()];
+    let (mut episodes, mut falls, mut blowups) = (0usize, 0usize, 0usize);
+    let mut total_return = 0.0;
+    let mut distance = 0.0;
+    let mut start_x = 0.0;
+    let mut needs_reset = true;
+    let t0 = Instant::now();
+    for _ in 0..steps {
+        if needs_reset {
+            env.reset(seed + episodes as u64)?;
+            start_x = env.sim().world().torso_pose().translation.x;
+            episodes += 1;
+            needs_reset = false;
+        }
+        if let Policy::Random = policy {
+            action.iter_mut().for_each(|a| *a = rng.random_range(-1.0..=1.0));
+        }
+        let step = env.step(&action)?;
+        total_return += step.reward;
+        if step.terminated || step.truncated {
+            distance += step.info.torso_x - start_x;
+            falls += step.info.fell as usize;
+            blowups += step.info.physics_blowup as usize;
+            needs_reset = true;
+        }
+    }
+    if !needs_reset {
+        distance += env.sim().world().torso_pose().translation.x - start_x;
+    }
+    let secs = t0.elapsed().as_secs_f64();
+    let physics_steps = steps * model.frame_skip();
+    println!("robot {robot}, {steps} control steps in {episodes} episode(s)");
+    println!("return {total_return:.3} (mean per episode {:.3})", total_return / episodes.max(1) as f64);
+    println!("falls {falls}, physics blow-ups {blowups}, torso distance {distance:.3} m");
+    println!("{:.0} control steps/s, {:.0} physics steps/s ({:.1} us per physics step)",
+        steps as f64 / secs, physics_steps as f64 / secs, secs * 1e6 / physics_steps as f64);
+    Ok(())
+}

@@ -1,0 +1,141 @@
+//! The engine-independent robot description a URDF is validated into: a tree of links joined by
+//! joints, every number finite and checked. All quantities are SI, f64, in URDF frames.
+
+use nalgebra::{Isometry3, Matrix3, Unit, Vector3};
+
+/// Mass properties of a link, about its centre of mass.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Inertial {
+    /// kg, > 0.
+    pub mass: f64,
+    /// Centre of mass in the link frame.
+    pub com: Vector3<f64>,
+    /// Inertia tensor about the COM, in link axes (URDF's inertial `rpy` already applied); positive definite.
+    pub inertia: Matrix3<f64>,
+}
+
+/// A collision primitive. Cylinders and capsules are along the local z axis (URDF convention); a
+/// capsule's `half_length` is half its cylindrical part, excluding the caps.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Shape {
+    Box { half_extents: Vector3<f64> },
+    Cylinder { radius: f64, half_length: f64 },
+    Capsule { radius: f64, half_length: f64 },
+    Sphere { radius: f64 },
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Collision {
+    pub name: String,
+    /// Pose of the shape in the link frame.
+    pub origin: Isometry3<f64>,
+    pub shape: Shape,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Link {
+    pub name: String,
+    /// `None` for a link without `<inertial>` (massless, as dm_control's dummy links between two
+    /// joints of one body).
+    pub inertial: Option<Inertial>,
+    pub collisions: Vec<Collision>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum JointKind {
+    Fixed,
+    Revolute,
+    Continuous,
+    Prismatic,
+    Floating,
+}
+
+impl JointKind {
+    /// Degrees of freedom the joint adds.
+    pub fn dofs(self) -> usize {
+        match self {
+            JointKind::Fixed => 0,
+            JointKind::Revolute | JointKind::Continuous | JointKind::Prismatic => 1,
+            JointKind::Floating => 6,
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Joint {
+    pub name: String,
+    pub kind: JointKind,
+    /// Index into `RobotDescription::links`.
+    pub parent: usize,
+    pub child: usize,
+    /// Child frame in the parent frame at q = 0.
+    pub origin: Isometry3<f64>,
+    /// Joint axis in the child (= joint) frame, unit length.
+    pub axis: Unit<Vector3<f64>>,
+    /// Position limits `[lower, upper]` (revolute and prismatic joints).
+    pub limits: Option<[f64; 2]>,
+    /// Maximum effort (N·m or N) when the URDF gives one > 0.
+    pub effort: Option<f64>,
+    /// Viscous damping (N·m·s/rad or N·s/m), from `<dynamics damping>`.
+    pub damping: f64,
+    /// Dry friction from `<dynamics friction>`.
+    pub friction: f64,
+}
+
+/// A validated kinematic tree. Links are in file order; `root` has no parent joint; every other link
+/// has exactly one.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RobotDescription {
+    pub name: String,
+    pub links: Vec<Link>,
+    pub joints: Vec<Joint>,
+    pub root: usize,
+    /// For each link, the index of the joint whose child it is (`None` for the root).
+    pub parent_joint: Vec<Option<usize>>,
+}
+
+impl RobotDescription {
+    pub fn link_index(&self, name: &str) -> Option<usize> {
+        self.links.iter().position(|l| l.name == name)
+    }
+
+    pub fn joint_index(&self, name: &str) -> Option<usize> {
+        self.joints.iter().position(|j| j.name == name)
+    }
+
+    /// Sum of link masses, kg.
+    pub fn total_mass(&self) -> f64 {
+        self.links.iter().filter_map(|l| l.inertial.as_ref()).map(|i| i.mass).sum()
+    }
+
+    /// Degrees of freedom of all joints.
+    pub fn dofs(&self) -> usize {
+        self.joints.iter().map(|j| j.kind.dofs()).sum()
+    }
+
+    /// Joints ordered so that each comes after the joint of its parent link (a tree traversal from
+    /// the root, children in file order).
+    pub fn joints_topological(&self) -> Vec<usize> {
+        let depth_of_link = |mut link: usize| {
+            let mut depth = 0;
+            while let Some(j) = self.parent_joint[link] {
+                depth += 1;
+                link = self.joints[j].parent;
+            }
+            depth
+        };
+        let mut order: Vec<usize> = (0..self.joints.len()).collect();
+        order.sort_by_key(|&j| (depth_of_link(self.joints[j].parent), j));
+        order
+    }
+
+    /// World pose of every link at q = 0 with the root at the identity.
+    pub fn zero_pose(&self) -> Vec<Isometry3<f64>> {
+        let mut poses = vec![Isometry3::identity(); self.links.len()];
+        for j in self.joints_topological() {
+            let joint = &self.joints[j];
+            poses[joint.child] = poses[joint.parent] * joint.origin;
+        }
+        poses
+    }
+}

@@ -1,0 +1,356 @@
+//! `RobotModel`: a URDF description and its companion file, checked against each other and resolved
+//! into indices (torso link, root structure, actuators, couplings, per-joint springs and armature).
+//! The four built-in robots are embedded in the library, so an embedding program needs no files.
+
+use std::path::{Path, PathBuf};
+
+use nalgebra::{Isometry3, Vector3};
+
+use super::description::{JointKind, RobotDescription};
+use super::model_data::{ActuatorData, ModelData, RootKind};
+use super::{RobotError, urdf};
+
+/// The built-in robots: (name, companion TOML, URDF), embedded at compile time.
+const BUILTIN: [(&str, &str, &str); 4] = [
+    ("cheetah", include_str!("../../models/cheetah.toml"), include_str!("../../models/cheetah.urdf")),
+    ("walker", include_str!("../../models/walker.toml"), include_str!("../../models/walker.urdf")),
+    ("quadruped", include_str!("../../models/quadruped.toml"), include_str!("../../models/quadruped.urdf")),
+    ("humanoid", include_str!("../../models/humanoid.toml"), include_str!("../../models/humanoid.urdf")),
+];
+
+/// Names of the built-in robots.
+pub const BUILTIN_ROBOTS: [&str; 4] = ["cheetah", "walker", "quadruped", "humanoid"];
+
+/// How the torso is attached to the world.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Root {
+    /// Free in x, z and pitch (about y), nothing else. `chain` holds the URDF's three root joints in
+    /// file (= qpos) order; `x`, `z`, `pitch` index into it.
+    Planar { chain: [usize; 3], x: usize, z: usize, pitch: usize, origin: Isometry3<f64> },
+    /// Six degrees of freedom; `joint` is the URDF's floating joint, if the file has one.
+    Free { joint: Option<usize>, origin: Isometry3<f64> },
+    /// Welded to the world at `origin`; `chain` lists the URDF root joints that were welded (empty
+    /// when the torso is the URDF's root link).
+    Fixed { chain: Vec<usize>, origin: Isometry3<f64> },
+}
+
+impl Root {
+    /// Torso pose at q = 0 (the root coordinates' reference).
+    pub fn origin(&self) -> &Isometry3<f64> {
+        match self {
+            Root::Planar { origin, .. } | Root::Free { origin, .. } | Root::Fixed { origin, .. } => origin,
+        }
+    }
+
+    /// URDF joints that make up the root (they are not part of `RobotModel::joints`).
+    pub fn urdf_joints(&self) -> Vec<usize> {
+        match self {
+            Root::Planar { chain, .. } => chain.to_vec(),
+            Root::Free { joint, .. } => joint.iter().copied().collect(),
+            Root::Fixed { chain, .. } => chain.clone(),
+        }
+    }
+}
+
+/// An actuator, resolved to joint indices (into `RobotDescription::joints`).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Actuator {
+    /// τ = gear · clamp(a, −1, 1).
+    Motor { name: String, joint: usize, gear: f64 },
+    /// Filtered position servo along `length = Σ coef · q` (see `model_data::ActuatorData::Servo`).
+    Servo { name: String, joints: Vec<(usize, f64)>, gain: f64, filter_time_constant: f64, ctrl_range: [f64; 2] },
+}
+
+impl Actuator {
+    pub fn name(&self) -> &str {
+        match self {
+            Actuator::Motor { name, .. } | Actuator::Servo { name, .. } => name,
+        }
+    }
+}
+
+/// A resolved joint-space coupling spring Σ c_i q_i = 0.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Coupling {
+    pub joints: Vec<(usize, f64)>,
+    pub stiffness: f64,
+    pub damping: f64,
+}
+
+#[derive(Clone, Debug)]
+pub struct RobotModel {
+    pub name: String,
+    pub description: RobotDescription,
+    pub data: ModelData,
+    /// Where the model came from (a file, or `builtin:<name>`), for messages.
+    pub source: PathBuf,
+    /// Index of the torso link.
+    pub torso: usize,
+    pub root: Root,
+    /// The moving joints outside the root (revolute, continuous, prismatic), in file order: the
+    /// order of joint positions and velocities in the observation.
+    pub joints: Vec<usize>,
+    /// Per description joint: spring stiffness toward 0 and armature (0 where the file gives none).
+    pub stiffness: Vec<f64>,
+    pub armature: Vec<f64>,
+    pub actuators: Vec<Actuator>,
+    pub couplings: Vec<Coupling>,
+    /// Links with mass, in file order: the bodies whose contact wrenches the observation carries.
+    pub bodies: Vec<usize>,
+}
+
+impl RobotModel {
+    /// A built-in robot (`cheetah`, `walker`, `quadruped`, `humanoid`), or a path to a companion
+    /// `.toml` file.
+    pub fn load(name_or_path: &str) -> Result<Self, RobotError> {
+        if let Some((name, toml_text, urdf_text)) = BUILTIN.iter().find(|(n, ..)| *n == name_or_path) {
+            let toml_path = PathBuf::from(format!("models/{name}.toml"));
+            let data = ModelData::from_str(toml_text, &toml_path)?;
+            let description = urdf::parse_urdf(urdf_text, &PathBuf::from(format!("models/{name}.urdf")))?;
+            return Self::resolve(name.to_string(), description, data, toml_path);
+        }
+        let path = Path::new(name_or_path);
+        if path.extension().is_some_and(|e| e == "toml") && path.exists() {
+            return Self::from_toml_file(path);
+        }
+        Err(RobotError::UnknownRobot(name_or_path.to_string()))
+    }
+
+    /// Loads a companion file and the URDF it names.
+    pub fn from_toml_file(path: &Path) -> Result<Self, RobotError> {
+        let data = ModelData::from_file(path)?;
+        let urdf_path = data.urdf_path(path);
+        let description = urdf::load_urdf(&urdf_path)?;
+        let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+        Self::resolve(name, description, data, path.to_path_buf())
+    }
+
+    /// The same robot with its torso welded where it stands at q = 0 (for fixed-base replays).
+    pub fn with_fixed_root(mut self) -> Self {
+        let origin = *self.root.origin();
+        let chain = self.root.urdf_joints();
+        self.root = Root::Fixed { chain, origin };
+        self.data.root.kind = RootKind::Fixed;
+        self
+    }
+
+    /// Physics steps per control step.
+    pub fn frame_skip(&self) -> usize {
+        self.data.frame_skip()
+    }
+
+    pub fn action_dim(&self) -> usize {
+        self.actuators.len()
+    }
+
+    /// Length of the root's part of the observed positions (root x, and y for 3D, removed).
+    pub fn root_qpos_obs_dim(&self) -> usize {
+        match self.root {
+            Root::Planar { .. } => 2,
+            Root::Free { .. } => 5,
+            Root::Fixed { .. } => 0,
+        }
+    }
+
+    pub fn root_qvel_dim(&self) -> usize {
+        match self.root {
+            Root::Planar { .. } => 3,
+            Root::Free { .. } => 6,
+            Root::Fixed { .. } => 0,
+        }
+    }
+
+    /// Dimension of the proprioceptive observation: positions, velocities, a 6-D contact wrench per body.
+    pub fn obs_dim(&self) -> usize {
+        self.root_qpos_obs_dim() + self.root_qvel_dim() + 2 * self.joints.len() + 6 * self.bodies.len()
+    }
+
+    pub fn joint_name(&self, j: usize) -> &str {
+        &self.description.joints[j].name
+    }
+
+    fn resolve(name: String, description: RobotDescription, data: ModelData, source: PathBuf) -> Result<Self, RobotError> {
+        let err = |element: String, value: String, why: &str| RobotError::Field {
+            path: source.clone(),
+            element,
+            value,
+            why: why.to_string(),
+        };
+        let d = &description;
+        let torso = d
+            .link_index(&data.torso)
+            .ok_or_else(|| err("torso".into(), data.torso.clone(), "names a link that is not in the URDF"))?;
+        let joint_of = |key: String, joint: &str| -> Result<usize, RobotError> {
+            d.joint_index(joint).ok_or_else(|| err(key, joint.to_string(), "names a joint that is not in the URDF"))
+        };
+
+        let zero = d.zero_pose();
+        let root_chain = chain_to(d, torso);
+        let root = match data.root.kind {
+            RootKind::Planar => planar_root(d, &root_chain, zero[torso])
+                .map_err(|why| err("root.kind".into(), "planar".into(), &why))?,
+            RootKind::Free => {
+                if root_chain.is_empty() {
+                    Root::Free { joint: None, origin: Isometry3::identity() }
+                } else if root_chain.len() == 1 && d.joints[root_chain[0]].kind == JointKind::Floating {
+                    Root::Free { joint: Some(root_chain[0]), origin: zero[torso] }
+                } else {
+                    return Err(err(
+                        "root.kind".into(),
+                        "free".into(),
+                        "needs the torso to be the URDF's root link or the child of one floating joint from it",
+                    ));
+                }
+            }
+            RootKind::Fixed => Root::Fixed { chain: root_chain.clone(), origin: zero[torso] },
+        };
+        let root_joints = root.urdf_joints();
+        for (j, joint) in d.joints.iter().enumerate() {
+            if joint.kind == JointKind::Floating && !root_joints.contains(&j) {
+                return Err(err(
+                    format!("joint[name={}].type", joint.name),
+                    "floating".into(),
+                    "a floating joint is only allowed as the root joint of the torso",
+                ));
+            }
+        }
+        // Links above the torso (the world and root dummies) must carry nothing.
+        for &j in &root_joints {
+            let parent = &d.links[d.joints[j].parent];
+            if parent.inertial.is_some() || !parent.collisions.is_empty() {
+                return Err(err(
+                    format!("link[name={}]", parent.name),
+                    parent.name.clone(),
+                    "is above the torso in the root chain, so it must have no mass and no collision",
+                ));
+            }
+        }
+
+        let joints: Vec<usize> = d
+            .joints_topological()
+            .into_iter()
+            .filter(|j| !root_joints.contains(j) && d.joints[*j].kind.dofs() == 1)
+            .collect();
+        let mut joints_in_file_order = joints.clone();
+        joints_in_file_order.sort();
+
+        let mut stiffness = vec![0.0; d.joints.len()];
+        let mut armature = vec![0.0; d.joints.len()];
+        for (joint, jd) in &data.joints {
+            let j = joint_of(format!("joints.{joint}"), joint)?;
+            if !joints.contains(&j) {
+                return Err(err(format!("joints.{joint}"), joint.clone(), "is not a moving joint outside the root"));
+            }
+            stiffness[j] = jd.stiffness;
+            armature[j] = jd.armature;
+        }
+        let moving = |key: String, joint: &str| -> Result<usize, RobotError> {
+            let j = joint_of(key.clone(), joint)?;
+            if joints.contains(&j) { Ok(j) } else { Err(err(key, joint.to_string(), "is not a moving joint outside the root")) }
+        };
+        let mut actuators = Vec::with_capacity(data.actuators.len());
+        for (i, a) in data.actuators.iter().enumerate() {
+            actuators.push(match a {
+                ActuatorData::Motor { name, joint, gear } => {
+                    Actuator::Motor { name: name.clone(), joint: moving(format!("actuator[{i}].joint"), joint)?, gear: *gear }
+                }
+                ActuatorData::Servo { name, joints: coefs, gain, filter_time_constant, ctrl_range } => {
+                    let mut resolved = Vec::new();
+                    for (joint, c) in coefs {
+                        resolved.push((moving(format!("actuator[{i}].joints.{joint}"), joint)?, *c));
+                    }
+                    resolved.sort_by_key(|(j, _)| *j);
+                    Actuator::Servo {
+                        name: name.clone(),
+                        joints: resolved,
+                        gain: *gain,
+                        filter_time_constant: *filter_time_constant,
+                        ctrl_range: *ctrl_range,
+                    }
+                }
+            });
+        }
+        let mut couplings = Vec::new();
+        for (i, c) in data.couplings.iter().enumerate() {
+            let mut resolved = Vec::new();
+            for (joint, coef) in &c.joints {
+                resolved.push((moving(format!("coupling[{i}].joints.{joint}"), joint)?, *coef));
+            }
+            resolved.sort_by_key(|(j, _)| *j);
+            couplings.push(Coupling { joints: resolved, stiffness: c.stiffness, damping: c.damping });
+        }
+        for link in data.contact.friction_overrides.keys() {
+            if d.link_index(link).is_none() {
+                return Err(err(format!("contact.friction_overrides.{link}"), link.clone(), "names a link that is not in the URDF"));
+            }
+        }
+        let bodies: Vec<usize> = (0..d.links.len()).filter(|&l| d.links[l].inertial.is_some()).collect();
+        Ok(RobotModel {
+            name,
+            torso,
+            root,
+            joints: joints_in_file_order,
+            stiffness,
+            armature,
+            actuators,
+            couplings,
+            bodies,
+            source,
+            description,
+            data,
+        })
+    }
+}
+
+/// The joints from the URDF's root link down to `link`, root first.
+fn chain_to(d: &RobotDescription, link: usize) -> Vec<usize> {
+    let mut chain = Vec::new();
+    let mut l = link;
+    while let Some(j) = d.parent_joint[l] {
+        chain.push(j);
+        l = d.joints[j].parent;
+    }
+    chain.reverse();
+    chain
+}
+
+fn planar_root(d: &RobotDescription, chain: &[usize], torso_origin: Isometry3<f64>) -> Result<Root, String> {
+    let [a, b, c] = chain else {
+        return Err(format!(
+            "needs exactly three joints from the URDF's root link to the torso (two slides, one hinge), found {}",
+            chain.len()
+        ));
+    };
+    let chain = [*a, *b, *c];
+    let zero = d.zero_pose();
+    let (mut x, mut z, mut pitch) = (None, None, None);
+    for (k, &j) in chain.iter().enumerate() {
+        let joint = &d.joints[j];
+        // The axis in world coordinates at q = 0.
+        let world_axis = zero[joint.child].rotation * joint.axis.into_inner();
+        let is = |v: Vector3<f64>| (world_axis - v).norm() < 1e-9;
+        match joint.kind {
+            JointKind::Prismatic if is(Vector3::x()) => x = Some(k),
+            JointKind::Prismatic if is(Vector3::z()) => z = Some(k),
+            JointKind::Revolute | JointKind::Continuous if is(Vector3::y()) => pitch = Some(k),
+            _ => {
+                return Err(format!(
+                    "joint {} ({:?}, axis {:?}) is not a slide along +x or +z or a hinge about +y",
+                    joint.name, joint.kind, world_axis
+                ));
+            }
+        }
+    }
+    match (x, z, pitch) {
+        (Some(x), Some(z), Some(pitch)) => {
+            if pitch != 2 {
+                return Err("the hinge must be the last of the three root joints".into());
+            }
+            if d.joints[chain[pitch]].limits.is_some_and(|l| l[1] - l[0] < 2.0 * std::f64::consts::PI) {
+                return Err("the root hinge must be continuous (unlimited)".into());
+            }
+            Ok(Root::Planar { chain, x, z, pitch, origin: torso_origin })
+        }
+        _ => Err("needs one slide along +x, one along +z and one hinge about +y".into()),
+    }
+}

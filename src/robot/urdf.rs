@@ -1,0 +1,347 @@
+//! URDF → `RobotDescription`: parse with urdf-rs, then check everything urdf-rs does not (tree
+//! shape, finite numbers, positive masses and definite inertias, unit axes, shapes, limits).
+//!
+//! The loader never panics on input: urdf-rs runs behind `catch_unwind` as a last guard, and every
+//! check below returns a `RobotError` naming the file, the element and the value.
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
+
+use super::RobotError;
+use super::description::{Collision, Inertial, Joint, JointKind, Link, RobotDescription, Shape};
+
+/// Joint types the loader builds. URDF's `planar` and `spherical` are not supported.
+const KNOWN_JOINT_TYPES: [&str; 5] = ["fixed", "revolute", "continuous", "prismatic", "floating"];
+
+/// Reads and validates a URDF file.
+pub fn load_urdf(path: &Path) -> Result<RobotDescription, RobotError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| RobotError::Io { path: path.to_path_buf(), message: e.to_string() })?;
+    parse_urdf(&text, path)
+}
+
+/// Parses and validates URDF text; `path` names the source in errors.
+pub fn parse_urdf(text: &str, path: &Path) -> Result<RobotDescription, RobotError> {
+    let err = |element: String, value: String, why: &str| RobotError::Field {
+        path: path.to_path_buf(),
+        element,
+        value,
+        why: why.to_string(),
+    };
+
+    // urdf-rs reports an unknown joint type as a generic XML error; name it precisely first.
+    for (joint, ty) in scan_joint_types(text) {
+        if !KNOWN_JOINT_TYPES.contains(&ty.as_str()) {
+            return Err(err(
+                format!("joint[name={joint}].type"),
+                ty,
+                "unknown joint type (expected fixed, revolute, continuous, prismatic or floating)",
+            ));
+        }
+    }
+
+    let owned = text.to_string();
+    let parsed = std::panic::catch_unwind(move || urdf_rs::read_from_string(&owned))
+        .map_err(|_| RobotError::Xml { path: path.to_path_buf(), message: "the XML parser panicked".into() })?
+        .map_err(|e| RobotError::Xml { path: path.to_path_buf(), message: e.to_string() })?;
+
+    let mut links = Vec::with_capacity(parsed.links.len());
+    let mut link_index: HashMap<String, usize> = HashMap::new();
+    for l in &parsed.links {
+        if link_index.insert(l.name.clone(), links.len()).is_some() {
+            return Err(err(format!("link[name={}]", l.name), l.name.clone(), "duplicate link name"));
+        }
+        links.push(convert_link(l).map_err(|(e, v, w)| err(format!("link[name={}].{e}", l.name), v, w))?);
+    }
+    if links.is_empty() {
+        return Err(err("robot".into(), parsed.name.clone(), "has no links"));
+    }
+
+    let mut joints = Vec::with_capacity(parsed.joints.len());
+    let mut parent_joint: Vec<Option<usize>> = vec![None; links.len()];
+    let mut joint_names = HashMap::new();
+    for j in &parsed.joints {
+        let at = |e: &str| format!("joint[name={}].{e}", j.name);
+        if joint_names.insert(j.name.clone(), ()).is_some() {
+            return Err(err(format!("joint[name={}]", j.name), j.name.clone(), "duplicate joint name"));
+        }
+        let parent = *link_index
+            .get(&j.parent.link)
+            .ok_or_else(|| err(at("parent"), j.parent.link.clone(), "names a link that does not exist"))?;
+        let child = *link_index
+            .get(&j.child.link)
+            .ok_or_else(|| err(at("child"), j.child.link.clone(), "names a link that does not exist"))?;
+        if parent == child {
+            return Err(err(at("child"), j.child.link.clone(), "a joint cannot join a link to itself"));
+        }
+        if let Some(prev) = parent_joint[child] {
+            let prev_name: &Joint = &joints[prev];
+            return Err(err(
+                at("child"),
+                j.child.link.clone(),
+                &format!("link has two parents (also the child of joint {})", prev_name.name),
+            ));
+        }
+        let joint = convert_joint(j, parent, child).map_err(|(e, v, w)| err(at(&e), v, w))?;
+        parent_joint[child] = Some(joints.len());
+        joints.push(joint);
+    }
+
+    // Exactly one root, and every link reachable from it (which also rules out cycles: with one
+    // parent per link, a cycle is a set of links no root reaches).
+    let roots: Vec<usize> = (0..links.len()).filter(|&i| parent_joint[i].is_none()).collect();
+    let root = match roots.as_slice() {
+        [r] => *r,
+        [] => return Err(err("robot".into(), parsed.name.clone(), "has no root link (the joints form a cycle)")),
+        many => {
+            let names: Vec<&str> = many.iter().map(|&i| links[i].name.as_str()).collect();
+            return Err(err("robot".into(), names.join(", "), "has several root links (a link without a parent joint)"));
+        }
+    };
+    for start in 0..links.len() {
+        let mut link = start;
+        let mut steps = 0;
+        while let Some(j) = parent_joint[link] {
+            link = joints[j].parent;
+            steps += 1;
+            if steps > links.len() {
+                return Err(err(
+                    format!("link[name={}]", links[start].name),
+                    links[start].name.clone(),
+                    "is part of a joint cycle",
+                ));
+            }
+        }
+    }
+
+    Ok(RobotDescription { name: parsed.name, links, joints, root, parent_joint })
+}
+
+type Problem = (String, String, &'static str);
+
+fn finite3(v: &[f64; 3], element: &str) -> Result<Vector3<f64>, Problem> {
+    if v.iter().all(|x| x.is_finite()) {
+        Ok(Vector3::new(v[0], v[1], v[2]))
+    } else {
+        Err((element.to_string(), format!("{} {} {}", v[0], v[1], v[2]), "must be finite numbers"))
+    }
+}
+
+fn pose(p: &urdf_rs::Pose, element: &str) -> Result<Isometry3<f64>, Problem> {
+    let xyz = finite3(&p.xyz, &format!("{element}.xyz"))?;
+    let rpy = finite3(&p.rpy, &format!("{element}.rpy"))?;
+    // URDF rpy is fixed-axis roll, pitch, yaw: R = Rz(y) Ry(p) Rx(r), which is nalgebra's from_euler_angles.
+    let rotation = UnitQuaternion::from_euler_angles(rpy.x, rpy.y, rpy.z);
+    Ok(Isometry3::from_parts(Translation3::from(xyz), rotation))
+}
+
+fn positive(v: f64, element: &str) -> Result<f64, Problem> {
+    if v.is_finite() && v > 0.0 { Ok(v) } else { Err((element.to_string(), v.to_string(), "must be a finite number > 0")) }
+}
+
+fn convert_link(l: &urdf_rs::Link) -> Result<Link, Problem> {
+    let i = &l.inertial;
+    let t = &i.inertia;
+    let tensor = [t.ixx, t.ixy, t.ixz, t.iyy, t.iyz, t.izz];
+    // urdf-rs fills a missing <inertial> with zeros: that is a massless link. A zero mass with a
+    // non-zero inertia is a mistake, not a dummy link.
+    let inertial = if i.mass.value == 0.0 && tensor.iter().all(|&x| x == 0.0) {
+        None
+    } else {
+        let mass = i.mass.value;
+        if !mass.is_finite() || mass <= 0.0 {
+            return Err(("inertial.mass".into(), mass.to_string(), "must be a finite number > 0"));
+        }
+        if tensor.iter().any(|x| !x.is_finite()) {
+            return Err(("inertial.inertia".into(), format!("{tensor:?}"), "must be finite numbers"));
+        }
+        let origin = pose(&i.origin, "inertial.origin")?;
+        let local = Matrix3::new(t.ixx, t.ixy, t.ixz, t.ixy, t.iyy, t.iyz, t.ixz, t.iyz, t.izz);
+        if !is_positive_definite(&local) {
+            return Err((
+                "inertial.inertia".into(),
+                format!("ixx={} ixy={} ixz={} iyy={} iyz={} izz={}", t.ixx, t.ixy, t.ixz, t.iyy, t.iyz, t.izz),
+                "is not positive definite",
+            ));
+        }
+        let r = origin.rotation.to_rotation_matrix();
+        Some(Inertial {
+            mass,
+            com: origin.translation.vector,
+            inertia: r.matrix() * local * r.matrix().transpose(),
+        })
+    };
+    let mut collisions = Vec::with_capacity(l.collision.len());
+    for (k, c) in l.collision.iter().enumerate() {
+        let name = c.name.clone().unwrap_or_else(|| format!("{}_{k}", l.name));
+        let at = format!("collision[{k}]");
+        let origin = pose(&c.origin, &format!("{at}.origin"))?;
+        let shape = match &c.geometry {
+            urdf_rs::Geometry::Box { size } => {
+                let s = finite3(size, &format!("{at}.box.size"))?;
+                for v in s.iter() {
+                    positive(*v, &format!("{at}.box.size"))?;
+                }
+                Shape::Box { half_extents: s / 2.0 }
+            }
+            urdf_rs::Geometry::Cylinder { radius, length } => Shape::Cylinder {
+                radius: positive(*radius, &format!("{at}.cylinder.radius"))?,
+                half_length: positive(*length, &format!("{at}.cylinder.length"))? / 2.0,
+            },
+            urdf_rs::Geometry::Capsule { radius, length } => {
+                let radius = positive(*radius, &format!("{at}.capsule.radius"))?;
+                if !length.is_finite() || *length < 0.0 {
+                    return Err((format!("{at}.capsule.length"), length.to_string(), "must be a finite number >= 0"));
+                }
+                Shape::Capsule { radius, half_length: length / 2.0 }
+            }
+            urdf_rs::Geometry::Sphere { radius } => {
+                Shape::Sphere { radius: positive(*radius, &format!("{at}.sphere.radius"))? }
+            }
+            urdf_rs::Geometry::Mesh { filename, .. } => {
+                return Err((format!("{at}.mesh"), filename.clone(), "mesh collision shapes are not supported"));
+            }
+        };
+        collisions.push(Collision { name, origin, shape });
+    }
+    Ok(Link { name: l.name.clone(), inertial, collisions })
+}
+
+fn convert_joint(j: &urdf_rs::Joint, parent: usize, child: usize) -> Result<Joint, Problem> {
+    use urdf_rs::JointType as T;
+    let kind = match j.joint_type {
+        T::Fixed => JointKind::Fixed,
+        T::Revolute => JointKind::Revolute,
+        T::Continuous => JointKind::Continuous,
+        T::Prismatic => JointKind::Prismatic,
+        T::Floating => JointKind::Floating,
+        T::Planar => return Err(("type".into(), "planar".into(), "planar joints are not supported")),
+        T::Spherical => return Err(("type".into(), "spherical".into(), "spherical joints are not supported")),
+    };
+    let origin = pose(&j.origin, "origin")?;
+    let axis_v = finite3(&j.axis.xyz, "axis.xyz")?;
+    let needs_axis = matches!(kind, JointKind::Revolute | JointKind::Continuous | JointKind::Prismatic);
+    let axis = if needs_axis {
+        if axis_v.norm() < 1e-9 {
+            return Err(("axis.xyz".into(), format!("{} {} {}", axis_v.x, axis_v.y, axis_v.z), "must be non-zero"));
+        }
+        Unit::new_normalize(axis_v)
+    } else {
+        Vector3::x_axis()
+    };
+    let lim = &j.limit;
+    for (name, v) in [("limit.lower", lim.lower), ("limit.upper", lim.upper), ("limit.effort", lim.effort)] {
+        if !v.is_finite() {
+            return Err((name.into(), v.to_string(), "must be a finite number"));
+        }
+    }
+    let limits = match kind {
+        JointKind::Revolute | JointKind::Prismatic => {
+            if lim.lower > lim.upper {
+                return Err((
+                    "limit".into(),
+                    format!("lower={} upper={}", lim.lower, lim.upper),
+                    "lower must not exceed upper",
+                ));
+            }
+            Some([lim.lower, lim.upper])
+        }
+        _ => None,
+    };
+    if lim.effort < 0.0 {
+        return Err(("limit.effort".into(), lim.effort.to_string(), "must be >= 0"));
+    }
+    let (damping, friction) = match &j.dynamics {
+        Some(d) => (d.damping, d.friction),
+        None => (0.0, 0.0),
+    };
+    for (name, v) in [("dynamics.damping", damping), ("dynamics.friction", friction)] {
+        if !v.is_finite() || v < 0.0 {
+            return Err((name.into(), v.to_string(), "must be a finite number >= 0"));
+        }
+    }
+    Ok(Joint {
+        name: j.name.clone(),
+        kind,
+        parent,
+        child,
+        origin,
+        axis,
+        limits,
+        effort: (lim.effort > 0.0).then_some(lim.effort),
+        damping,
+        friction,
+    })
+}
+
+/// A symmetric 3×3 matrix is positive definite iff its leading principal minors are positive.
+fn is_positive_definite(m: &Matrix3<f64>) -> bool {
+    let scale = m.abs().max().max(f64::MIN_POSITIVE);
+    let a = m / scale;
+    let m1 = a[(0, 0)];
+    let m2 = a[(0, 0)] * a[(1, 1)] - a[(0, 1)] * a[(1, 0)];
+    let m3 = a.determinant();
+    m1 > 0.0 && m2 > 0.0 && m3 > 1e-12
+}
+
+/// The `(name, type)` attributes of every `<joint …>` start tag, read with a plain scan (no XML
+/// library) so an unknown type can be named before urdf-rs turns it into a generic error.
+fn scan_joint_types(text: &str) -> Vec<(String, String)> {
+    let mut out = Vec::new();
+    let mut rest = text;
+    while let Some(start) = rest.find("<joint") {
+        let after = &rest[start + "<joint".len()..];
+        // Only real joint tags: `<joint ` or `<joint\n`, not `<joint_state…>`.
+        if !after.starts_with(|c: char| c.is_whitespace()) {
+            rest = after;
+            continue;
+        }
+        let end = after.find('>').unwrap_or(after.len());
+        let tag = &after[..end];
+        if let Some(ty) = attribute(tag, "type") {
+            out.push((attribute(tag, "name").unwrap_or_default(), ty));
+        }
+        rest = &after[end..];
+    }
+    out
+}
+
+fn attribute(tag: &str, name: &str) -> Option<String> {
+    let mut search = tag;
+    while let Some(pos) = search.find(name) {
+        let before_ok = pos == 0 || search[..pos].ends_with(|c: char| c.is_whitespace());
+        let after = search[pos + name.len()..].trim_start();
+        if before_ok {
+            if let Some(value) = after.strip_prefix('=') {
+                let value = value.trim_start();
+                let quote = value.chars().next()?;
+                if quote == '"' || quote == '\'' {
+                    let body = &value[1..];
+                    return body.find(quote).map(|e| body[..e].to_string());
+                }
+            }
+        }
+        search = &search[pos + name.len()..];
+    }
+    None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scans_joint_attributes_in_any_order() {
+        let t = r#"<robot><joint type='hinge'  name="a"><x/></joint><joint_state type="x"/></robot>"#;
+        assert_eq!(scan_joint_types(t), vec![("a".to_string(), "hinge".to_string())]);
+    }
+
+    #[test]
+    fn positive_definite_check() {
+        assert!(is_positive_definite(&Matrix3::identity()));
+        assert!(!is_positive_definite(&Matrix3::from_diagonal(&Vector3::new(1.0, -1.0, 1.0))));
+        assert!(!is_positive_definite(&Matrix3::new(1.0, 2.0, 0.0, 2.0, 1.0, 0.0, 0.0, 0.0, 1.0)));
+    }
+}

@@ -1,0 +1,166 @@
+//! `RobotSim`: what every environment does with its robot, in one place: the seeded reset with
+//! `tasks.md`'s noise, a control step of `frame_skip` physics steps, the fall rule, blow-up
+//! detection, and the proprioceptive observation.
+
+use std::sync::Arc;
+
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+
+use crate::physics::{ObservationBuffers, State, Terrain, World, WorldOptions};
+use crate::robot::{RobotModel, Root};
+
+/// Reset noise and blow-up bound (the common rules of `tasks.md`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SimConfig {
+    /// Joint positions get U(−q, q) noise at reset (a free root: its position and quaternion).
+    pub position_noise: f64,
+    /// Joint velocities get `velocity_noise` · N(0, 1) at reset.
+    pub velocity_noise: f64,
+    /// A generalized speed above this (rad/s or m/s) is treated as a physics blow-up.
+    pub max_speed: f64,
+}
+
+impl Default for SimConfig {
+    fn default() -> Self {
+        SimConfig { position_noise: 0.1, velocity_noise: 0.1, max_speed: 500.0 }
+    }
+}
+
+/// What one control step did.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ControlOutcome {
+    /// Torso x displacement over the step, m.
+    pub dx: f64,
+    /// Torso forward velocity averaged over the step, m/s.
+    pub forward_velocity: f64,
+    /// Non-finite state or a speed above `max_speed`.
+    pub blowup: bool,
+}
+
+pub struct RobotSim {
+    world: World,
+    config: SimConfig,
+    buffers: ObservationBuffers,
+    rng: ChaCha8Rng,
+}
+
+impl RobotSim {
+    pub fn new(model: Arc<RobotModel>, terrain: Terrain, config: SimConfig) -> Self {
+        RobotSim {
+            world: World::new(model, terrain, WorldOptions::default()),
+            config,
+            buffers: ObservationBuffers::default(),
+            rng: ChaCha8Rng::seed_from_u64(0),
+        }
+    }
+
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    pub fn world_mut(&mut self) -> &mut World {
+        &mut self.world
+    }
+
+    pub fn model(&self) -> &RobotModel {
+        self.world.model()
+    }
+
+    /// The episode's random stream (reset noise; tasks draw their courses from their own seed).
+    pub fn rng(&mut self) -> &mut ChaCha8Rng {
+        &mut self.rng
+    }
+
+    /// Puts the robot at its noisy initial state for `seed`, lifted so no shape is below z = 0, then
+    /// takes one control step with zero action (as `tasks.md` says).
+    pub fn reset(&mut self, seed: u64) -> Result<(), String> {
+        self.rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut state = State { qpos: zero_qpos(&self.world), qvel: vec![0.0; self.world.nv()] };
+        let q = self.config.position_noise;
+        for v in state.qpos.iter_mut() {
+            *v += self.rng.random_range(-q..=q);
+        }
+        if let Root::Free { .. } = self.model().root {
+            let n = state.qpos[3..7].iter().map(|x| x * x).sum::<f64>().sqrt();
+            state.qpos[3..7].iter_mut().for_each(|x| *x /= n);
+        }
+        for v in state.qvel.iter_mut() {
+            let z: f64 = StandardNormal.sample(&mut self.rng);
+            *v = self.config.velocity_noise * z;
+        }
+        self.world.set_state(&state)?;
+        let lowest = self.world.lowest_point();
+        if lowest < 0.0 {
+            if let Some(z) = root_z_index(self.model()) {
+                state.qpos[z] -= lowest;
+                self.world.set_state(&state)?;
+            }
+        }
+        let zeros = vec![0.0; self.model().action_dim()];
+        self.control_step(&zeros);
+        Ok(())
+    }
+
+    /// Applies `action` (already checked) for one control interval.
+    pub fn control_step(&mut self, action: &[f32]) -> ControlOutcome {
+        let x0 = self.world.torso_pose().translation.x;
+        self.world.set_action(action);
+        let mut out = ControlOutcome::default();
+        for _ in 0..self.model().frame_skip() {
+            self.world.step_physics();
+            if !self.world.is_finite() || self.world.max_speed() > self.config.max_speed {
+                out.blowup = true;
+                return out;
+            }
+        }
+        let x1 = self.world.torso_pose().translation.x;
+        out.dx = x1 - x0;
+        out.forward_velocity = out.dx / self.model().data.physics.control_interval;
+        out
+    }
+
+    /// Whether the robot meets its fall rule, with the torso height measured as `torso_height`
+    /// (height above z = 0 on flat ground, above the surface below on stairs).
+    pub fn has_fallen(&self, torso_height: f64) -> bool {
+        let pose = self.world.torso_pose();
+        let r = pose.rotation.to_rotation_matrix();
+        self.model().data.fall.has_fallen(torso_height, r[(2, 2)], self.world.torso_pitch())
+    }
+
+    /// Writes `s` into `out`; returns whether a body touched lava in the last physics step.
+    pub fn observe(&mut self, out: &mut Vec<f32>) -> bool {
+        self.buffers.proprioception(&self.world, out)
+    }
+}
+
+/// Generalized positions of the zero pose (root at its model origin, identity rotation).
+fn zero_qpos(world: &World) -> Vec<f64> {
+    let model = world.model();
+    let mut q = Vec::with_capacity(world.nq());
+    match &model.root {
+        Root::Planar { x, z, .. } => {
+            let o = model.root.origin().translation.vector;
+            for k in 0..3 {
+                q.push(if k == *x { o.x } else if k == *z { o.z } else { 0.0 });
+            }
+        }
+        Root::Free { origin, .. } => {
+            let t = origin.translation.vector;
+            let r = origin.rotation;
+            q.extend_from_slice(&[t.x, t.y, t.z, r.w, r.i, r.j, r.k]);
+        }
+        Root::Fixed { .. } => {}
+    }
+    q.extend(std::iter::repeat_n(0.0, model.joints.len()));
+    q
+}
+
+fn root_z_index(model: &RobotModel) -> Option<usize> {
+    match model.root {
+        Root::Planar { z, .. } => Some(z),
+        Root::Free { .. } => Some(2),
+        Root::Fixed { .. } => None,
+    }
+}
