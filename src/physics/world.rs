@@ -178,6 +178,9 @@ impl World {
         pw.gravity = if self.options.gravity { Vec3::new(0.0, 0.0, -9.81) } else { Vec3::ZERO };
         pw.integration_parameters.dt = data.physics.dt as f32;
         pw.integration_parameters.num_solver_iterations = data.physics.solver_iterations;
+        // Contacts are created 5 cm before touching (rapier's default is 2 cm): a foot moving at a
+        // few m/s covers 2 cm in one 0.01 s step and otherwise sinks in before its contact exists.
+        pw.integration_parameters.normalized_prediction_distance = 0.05;
 
         let ground = pw.insert_body(RigidBodyBuilder::fixed().build());
         self.collider_owner.clear();
@@ -249,12 +252,15 @@ impl World {
         // Joints, parents before children.
         let torso_body = self.link_body[model.torso].expect("torso has a body");
         if let Root::Planar { .. } = model.root {
+            // Its own anchor: the terrain's body must not join the multibody, or turning self-contacts
+            // off would also turn off the floor.
+            let anchor = pw.insert_body(RigidBodyBuilder::fixed().build());
             let planar = GenericJointBuilder::new(JointAxesMask::ANG_X | JointAxesMask::ANG_Z)
                 .local_frame1(to_pose(model.root.origin()))
                 .local_frame2(Pose3::IDENTITY)
                 .contacts_enabled(false)
                 .build();
-            pw.insert_multibody_joint(ground, torso_body, planar);
+            pw.insert_multibody_joint(anchor, torso_body, planar);
         }
         for j in d.joints_topological() {
             if root_joints.contains(&j) {
@@ -378,15 +384,32 @@ impl World {
         self.link_velocity(self.model.torso).expect("torso has a body")
     }
 
-    /// Linear velocity of a link frame's origin and angular velocity, world frame.
+    /// Linear velocity of a link frame's origin and angular velocity, world frame, from the
+    /// multibody's generalized velocity (the rigid-body copies lag by one step).
     pub fn link_velocity(&self, link: usize) -> Option<(Vector3<f64>, Vector3<f64>)> {
-        let body = &self.pw.bodies[(*self.link_body.get(link)?)?];
+        let (v_com, w) = self.link_com_velocity(link)?;
         let pose = self.link_pose(link)?;
-        let v = body.vels();
-        let com = from_vec(body.center_of_mass());
-        let w = from_vec(v.angvel);
-        let origin_vel = from_vec(v.linvel) + w.cross(&(pose.translation.vector - com));
-        Some((origin_vel, w))
+        let com = pose * Point3::from(self.local_com(link));
+        Some((v_com + w.cross(&(pose.translation.vector - com.coords)), w))
+    }
+
+    /// Velocity of a link's centre of mass and its angular velocity, world frame.
+    fn link_com_velocity(&self, link: usize) -> Option<(Vector3<f64>, Vector3<f64>)> {
+        let mb_link = *self.link_mb.get(link)?;
+        if mb_link == usize::MAX {
+            return None;
+        }
+        let mb = self.multibody();
+        let v = mb.body_jacobian(mb_link) * mb.generalized_velocity();
+        Some((
+            Vector3::new(v[0] as f64, v[1] as f64, v[2] as f64),
+            Vector3::new(v[3] as f64, v[4] as f64, v[5] as f64),
+        ))
+    }
+
+    /// A link's centre of mass in its own frame (the origin for massless links).
+    fn local_com(&self, link: usize) -> Vector3<f64> {
+        self.model.description.links[link].inertial.as_ref().map_or(Vector3::zeros(), |i| i.com)
     }
 
     /// Pitch of the torso about world y (planar robots: exactly the root hinge angle).
@@ -399,11 +422,11 @@ impl World {
     /// Whole-robot centre of mass, world frame.
     pub fn center_of_mass(&self) -> Vector3<f64> {
         let (mut m, mut c) = (0.0, Vector3::zeros());
-        for h in self.link_body.iter().flatten() {
-            let b = &self.pw.bodies[*h];
-            let mass = b.mass() as f64;
-            m += mass;
-            c += mass * from_vec(b.center_of_mass());
+        for (l, link) in self.model.description.links.iter().enumerate() {
+            if let (Some(inertial), Some(pose)) = (&link.inertial, self.link_pose(l)) {
+                m += inertial.mass;
+                c += inertial.mass * (pose * Point3::from(inertial.com)).coords;
+            }
         }
         if m > 0.0 { c / m } else { c }
     }
@@ -411,11 +434,11 @@ impl World {
     /// Velocity of the whole-robot centre of mass (dm_control's torso subtreelinvel), world frame.
     pub fn center_of_mass_velocity(&self) -> Vector3<f64> {
         let (mut m, mut p) = (0.0, Vector3::zeros());
-        for h in self.link_body.iter().flatten() {
-            let b = &self.pw.bodies[*h];
-            let mass = b.mass() as f64;
-            m += mass;
-            p += mass * from_vec(b.vels().linvel);
+        for (l, link) in self.model.description.links.iter().enumerate() {
+            if let (Some(inertial), Some((v, _))) = (&link.inertial, self.link_com_velocity(l)) {
+                m += inertial.mass;
+                p += inertial.mass * v;
+            }
         }
         if m > 0.0 { p / m } else { p }
     }
@@ -423,12 +446,12 @@ impl World {
     /// Kinetic energy of the robot, J (armature excluded).
     pub fn kinetic_energy(&self) -> f64 {
         let mut e = 0.0;
-        for h in self.link_body.iter().flatten() {
-            let b = &self.pw.bodies[*h];
-            let v = from_vec(b.vels().linvel);
-            let w = b.vels().angvel;
-            let iw = b.mass_properties().effective_angular_inertia() * w;
-            e += 0.5 * b.mass() as f64 * v.norm_squared() + 0.5 * (w.dot(iw)) as f64;
+        for (l, link) in self.model.description.links.iter().enumerate() {
+            if let (Some(inertial), Some((v, w)), Some(pose)) = (&link.inertial, self.link_com_velocity(l), self.link_pose(l)) {
+                let r = pose.rotation.to_rotation_matrix();
+                let inertia_world = r.matrix() * inertial.inertia * r.matrix().transpose();
+                e += 0.5 * inertial.mass * v.norm_squared() + 0.5 * w.dot(&(inertia_world * w));
+            }
         }
         e
     }
@@ -749,17 +772,28 @@ impl World {
         }
     }
 
-    /// Lowest point of the robot's collision shapes, m (for floor-penetration checks).
+    /// Lowest point of the robot's collision shapes, m, from the multibody's current poses (collider
+    /// copies only move at the next step).
     pub fn lowest_point(&self) -> f64 {
-        let mut z = f64::INFINITY;
-        for (h, c) in self.pw.colliders.iter() {
-            if let Some(&(l, _)) = self.collider_owner.get(&h) {
-                if l != usize::MAX {
-                    z = z.min(c.compute_aabb().mins.z as f64);
+        self.robot_shapes().iter().map(|(_, shape, pose)| lowest_z(shape, pose)).fold(f64::INFINITY, f64::min)
+    }
+
+    /// Deepest penetration of a robot collider into the terrain in the last physics step, m (0 if none).
+    pub fn max_terrain_penetration(&self) -> f64 {
+        let mut depth = 0.0f64;
+        for pair in self.pw.narrow_phase.contact_pairs() {
+            let owners = (self.collider_owner.get(&pair.collider1), self.collider_owner.get(&pair.collider2));
+            let (Some(&(l1, _)), Some(&(l2, _))) = owners else { continue };
+            if (l1 == usize::MAX) == (l2 == usize::MAX) {
+                continue;
+            }
+            for m in pair.manifolds() {
+                for p in &m.points {
+                    depth = depth.max(-p.dist as f64);
                 }
             }
         }
-        z
+        depth
     }
 
     /// Every robot collider with its world pose (for rendering), read from the multibody.
@@ -849,6 +883,23 @@ fn self_collision_groups(model: &RobotModel) -> Vec<InteractionGroups> {
         groups[l] = InteractionGroups::new(bit(l).expect("collidable"), filter, InteractionTestMode::And);
     }
     groups
+}
+
+/// Lowest world z of a shape at `pose` (cylinders and capsules along local z).
+fn lowest_z(shape: &Shape, pose: &Isometry3<f64>) -> f64 {
+    let c = pose.translation.vector.z;
+    let axis_z = (pose.rotation * Vector3::z()).z;
+    match *shape {
+        Shape::Sphere { radius } => c - radius,
+        Shape::Capsule { radius, half_length } => c - axis_z.abs() * half_length - radius,
+        Shape::Cylinder { radius, half_length } => {
+            c - axis_z.abs() * half_length - radius * (1.0 - axis_z * axis_z).max(0.0).sqrt()
+        }
+        Shape::Box { half_extents: h } => {
+            let r = pose.rotation.to_rotation_matrix();
+            c - (0..3).map(|k| (r[(2, k)] * h[k]).abs()).sum::<f64>()
+        }
+    }
 }
 
 fn shared_shape(s: &Shape) -> SharedShape {

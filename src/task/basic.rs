@@ -70,6 +70,11 @@ impl BasicEnv {
     pub fn sim(&self) -> &RobotSim {
         &self.sim
     }
+
+    /// Direct access to the simulation (placing the robot by hand in tests and tools).
+    pub fn sim_mut(&mut self) -> &mut RobotSim {
+        &mut self.sim
+    }
 }
 
 impl Env for BasicEnv {
