@@ -15,5 +15,6 @@
 
 pub mod env;
 pub mod physics;
+pub mod report;
 pub mod robot;
 pub mod task;

@@ -1,0 +1,14 @@
+//! report owns what people look at: rendering of rollouts, plots, tables.
+//!
+//! It depends on no physics: a caller describes each frame as a [`render::Scene`] of plain primitives
+//! (converting its colliders), and gets back an RGBA buffer.
+//!
+//! - [`render`]: the scene description and the side-view rasteriser ([`render::render_frame`]).
+
+mod font;
+mod raster;
+pub mod render;
+
+pub use render::{
+    Camera, Layer, Overlay, Primitive, RenderError, RgbaImage, Scene, SceneShape, render_frame,
+};
