@@ -1,11 +1,13 @@
 //! report owns what people look at: rendering of rollouts, plots, tables.
 //!
 //! It depends on no physics: a caller describes each frame as a [`render::Scene`] of plain primitives
-//! (converting its colliders), and gets back an RGBA buffer.
+//! (converting its colliders), and gets back an RGBA buffer, a GIF or PNG files.
 //!
 //! - [`render`]: the scene description and the side-view rasteriser ([`render::render_frame`]).
+//! - [`gif`]: animated GIFs and PNG stills of rendered frames.
 
 mod font;
+pub mod gif;
 mod raster;
 pub mod render;
 
