@@ -18,16 +18,6 @@ const SPEED: f64 = 1.5; // m/s
 const START_X: f64 = -0.5;
 const HURDLES_X: [f64; 2] = [1.2, 5.0];
 
-/// A capsule from `a` to `b`, built the way the renderer expects: axis along local z.
-fn capsule_between(a: Point3<f64>, b: Point3<f64>, radius: f64, color: [u8; 4]) -> SceneShape {
-    let d = b - a;
-    // A rotation about y by atan2(dx, dz) turns the z axis to (dx, 0, dz)/|d|; our limbs lie in x–z.
-    let rotation = UnitQuaternion::from_axis_angle(&Vector3::y_axis(), d.x.atan2(d.z));
-    let centre = nalgebra::center(&a, &b);
-    let pose = Isometry3::from_parts(Translation3::from(centre.coords), rotation);
-    SceneShape::new(Primitive::Capsule { half_length: d.norm() / 2.0, radius }, pose, color, Layer::Robot)
-}
-
 /// Two-segment limb hanging from `root` at depth `y`: upper angle from straight down, then the
 /// lower segment bent back by `bend`. Returns the two capsules.
 fn limb(
@@ -43,7 +33,10 @@ fn limb(
     let joint = root + Vector3::new(angle.sin(), 0.0, -angle.cos()) * len;
     let lower = angle - bend;
     let end = joint + Vector3::new(lower.sin(), 0.0, -lower.cos()) * len;
-    [capsule_between(root, joint, radius, color), capsule_between(joint, end, radius * 0.85, color)]
+    [
+        SceneShape::capsule_between(root, joint, radius, color, Layer::Robot),
+        SceneShape::capsule_between(joint, end, radius * 0.85, color, Layer::Robot),
+    ]
 }
 
 /// The stick figure at time t: torso, head, two legs and two arms, swinging in opposite phase.
@@ -53,7 +46,7 @@ fn figure(t: f64) -> Vec<SceneShape> {
     let hip = Point3::new(x, 0.0, 0.95);
     let shoulder = Point3::new(x + 0.06, 0.0, 1.45);
     let mut shapes = vec![
-        capsule_between(hip, shoulder, 0.07, body),
+        SceneShape::capsule_between(hip, shoulder, 0.07, body, Layer::Robot),
         SceneShape::new(
             Primitive::Ball { radius: 0.1 },
             Isometry3::translation(shoulder.x + 0.03, 0.0, shoulder.z + 0.18),

@@ -15,14 +15,16 @@
 //!   spans the whole track width, so by depth alone it would hide a robot standing behind its centre;
 //!   drawing the robot over the course keeps the robot always visible, which is what a rollout video
 //!   is for.
-//! - **Primitive axes**: capsules and cylinders run along their *local z* axis. (rapier's run along
-//!   local y: a converter rotates by +90° about x, e.g. `pose * UnitQuaternion::from_axis_angle(
-//!   &Vector3::x_axis(), FRAC_PI_2)`, to map rapier's y onto our z.)
+//! - **Primitive axes**: capsules and cylinders run along their *local z* axis. rapier's run along
+//!   local y, so a converter appends a −90° turn about x, which carries our z onto rapier's y:
+//!   `pose * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), -FRAC_PI_2)`. A capsule given by
+//!   two world endpoints (rapier's general `Capsule { segment, radius }`) is simplest built with
+//!   [`SceneShape::capsule_between`].
 //!
 //! Each primitive projects to a convex 2D shape (see [`Primitive`]), which the rasteriser fills with
 //! anti-aliased edges and a thin darker outline.
 
-use nalgebra::{Isometry3, Point3, Vector2, Vector3};
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector2, Vector3};
 use thiserror::Error;
 
 use super::font;
@@ -93,6 +95,29 @@ pub struct SceneShape {
 impl SceneShape {
     pub fn new(shape: Primitive, pose: Isometry3<f64>, color: [u8; 4], layer: Layer) -> Self {
         SceneShape { shape, pose, color, layer }
+    }
+
+    /// A capsule of `radius` around the world segment `a`–`b` (rapier's `Capsule { segment, radius }`
+    /// with the collider pose applied to both endpoints).
+    pub fn capsule_between(
+        a: Point3<f64>,
+        b: Point3<f64>,
+        radius: f64,
+        color: [u8; 4],
+        layer: Layer,
+    ) -> Self {
+        let axis = b - a;
+        // Turn local z onto the segment. A capsule is symmetric end to end, so a segment along −z
+        // (where no unique shortest turn exists) and a zero-length one can both keep the identity.
+        let rotation =
+            UnitQuaternion::rotation_between(&Vector3::z(), &axis).unwrap_or_else(UnitQuaternion::identity);
+        let pose = Isometry3::from_parts(Translation3::from(nalgebra::center(&a, &b).coords), rotation);
+        SceneShape {
+            shape: Primitive::Capsule { half_length: axis.norm() / 2.0, radius },
+            pose,
+            color,
+            layer,
+        }
     }
 
     /// A flat floor whose surface is at world height `z`.
@@ -537,6 +562,22 @@ mod tests {
         let near = shade_by_depth(base, -0.1, &cam);
         let far = shade_by_depth(base, 0.1, &cam);
         assert!(near[0] > base[0] && far[0] < base[0], "near {near:?} far {far:?}");
+    }
+
+    #[test]
+    fn capsule_between_puts_its_ends_on_the_given_points() {
+        let (a, b) = (Point3::new(0.2, -0.1, 0.3), Point3::new(-0.4, 0.5, 1.1));
+        let s = SceneShape::capsule_between(a, b, 0.05, [0; 4], Layer::Robot);
+        let Primitive::Capsule { half_length, radius } = s.shape else { panic!("not a capsule") };
+        assert_eq!(radius, 0.05);
+        let ends =
+            [s.pose * Point3::new(0.0, 0.0, -half_length), s.pose * Point3::new(0.0, 0.0, half_length)];
+        assert!((ends[0] - a).norm() < 1e-12 && (ends[1] - b).norm() < 1e-12, "{ends:?}");
+        // Degenerate directions do not fail: straight down, and a single point.
+        let down = SceneShape::capsule_between(b, b - Vector3::z(), 0.05, [0; 4], Layer::Robot);
+        assert!(down.pose.rotation.coords.iter().all(|v| v.is_finite()));
+        let point = SceneShape::capsule_between(a, a, 0.05, [0; 4], Layer::Robot);
+        assert!(matches!(point.shape, Primitive::Capsule { half_length: 0.0, .. }));
     }
 
     #[test]
