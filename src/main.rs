@@ -40,6 +40,20 @@ enum Command {
         #[arg(long, default_value_t = 1000)]
         horizon: usize,
     },
+    /// Render a rollout in the basic environment to an animated GIF (side view, camera on the torso).
+    Render {
+        #[arg(long)]
+        robot: String,
+        #[arg(long, value_enum, default_value_t = Policy::Random)]
+        policy: Policy,
+        #[arg(long, default_value_t = 200)]
+        steps: usize,
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Output GIF; a PNG of the last frame is written beside it.
+        #[arg(long, default_value = "runs/render/rollout.gif")]
+        out: std::path::PathBuf,
+    },
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -53,6 +67,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Inspect { robot } => inspect(&robot),
         Command::Rollout { robot, policy, steps, seed, horizon } => rollout(&robot, policy, steps, seed, horizon),
+        Command::Render { robot, policy, steps, seed, out } => render(&robot, policy, steps, seed, &out),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -156,5 +171,42 @@ fn rollout(robot: &str, policy: Policy, steps: usize, seed: u64, horizon: usize)
     println!("falls {falls}, physics blow-ups {blowups}, torso distance {distance:.3} m");
     println!("{:.0} control steps/s, {:.0} physics steps/s ({:.1} us per physics step)",
         steps as f64 / secs, physics_steps as f64 / secs, secs * 1e6 / physics_steps as f64);
+    Ok(())
+}
+
+fn render(robot: &str, policy: Policy, steps: usize, seed: u64, out: &std::path::Path) -> Result<(), Box<dyn std::error::Error>> {
+    use cmsprl::report::gif::{GifOptions, GifWriter, write_png};
+    use cmsprl::report::{Camera, Overlay, render_frame, world_scene};
+    let model = Arc::new(RobotModel::load(robot)?);
+    let mut env = BasicEnv::new(model.clone(), BasicEnvConfig { horizon: steps.max(1), ..Default::default() })?;
+    env.reset(seed)?;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed);
+    let mut action = vec![0.0f32; env.action_dim()];
+    let camera_height = model.root.origin().translation.z * 0.7;
+    let frame = |env: &BasicEnv, step: usize, speed: f64| {
+        let world = env.sim().world();
+        let camera = Camera { center_z: camera_height, ..Camera::following(world.torso_pose().translation.x) };
+        let overlay = Overlay::text(format!("{robot}  step {step}  v {speed:.2} m/s"));
+        render_frame(&world_scene(world), &camera, &overlay)
+    };
+    let first = frame(&env, 0, 0.0)?;
+    let options = GifOptions { frame_delay_s: model.data.physics.control_interval.max(0.02), ..Default::default() };
+    let mut gif = GifWriter::create(out, first.width, first.height, &options)?;
+    gif.add_frame(&first)?;
+    let mut last = first;
+    for t in 1..=steps {
+        if let Policy::Random = policy {
+            action.iter_mut().for_each(|a| *a = rng.random_range(-1.0..=1.0));
+        }
+        let step = env.step(&action)?;
+        last = frame(&env, t, step.info.forward_velocity)?;
+        gif.add_frame(&last)?;
+        if step.terminated || step.truncated {
+            break;
+        }
+    }
+    let gif_path = gif.finish()?;
+    let png_path = write_png(out.with_extension("png"), &last)?;
+    println!("wrote {} and {}", gif_path.display(), png_path.display());
     Ok(())
 }

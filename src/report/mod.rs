@@ -5,12 +5,15 @@
 //!
 //! - [`render`]: the scene description and the side-view rasteriser ([`render::render_frame`]).
 //! - [`gif`]: animated GIFs and PNG stills of rendered frames.
+//! - [`world_view`]: a physics `World` as a `Scene` (the only part that knows the simulator).
 
 mod font;
 pub mod gif;
 mod raster;
 pub mod render;
+pub mod world_view;
 
 pub use render::{
     Camera, Layer, Overlay, Primitive, RenderError, RgbaImage, Scene, SceneShape, render_frame,
 };
+pub use world_view::world_scene;

@@ -1,0 +1,54 @@
+//! Physics throughput per robot: single thread, random actions resampled every control step, episodes
+//! of 1000 control steps on flat ground. Prints control steps/s, physics steps/s and µs per physics
+//! step beside MuJoCo 4.0.1's cost on a 2-core machine like ours (dm_control-robots.txt, section 7).
+//!
+//! `cargo run --release --example bench_physics [seconds per robot]`
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use cmsprl::physics::Terrain;
+use cmsprl::robot::RobotModel;
+use cmsprl::task::{RobotSim, SimConfig};
+
+fn main() {
+    let seconds: f64 = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(5.0);
+    // MuJoCo's µs per physics step (per CPU-second, method B).
+    let mujoco = [("cheetah", 7.6), ("walker", 8.7), ("quadruped", 22.0), ("humanoid", 30.0)];
+    println!("{:<10} {:>8} {:>10} {:>13} {:>13} {:>10} {:>8}", "robot", "iters", "dt", "ctrl steps/s", "phys steps/s", "us/phys", "vs MuJoCo");
+    for (robot, mujoco_us) in mujoco {
+        let model = Arc::new(RobotModel::load(robot).expect("built-in robot"));
+        let mut sim = RobotSim::new(model.clone(), Terrain::flat(), SimConfig::default());
+        let mut rng = ChaCha8Rng::seed_from_u64(0);
+        let mut action = vec![0.0f32; model.action_dim()];
+        let (mut control_steps, mut episode) = (0usize, 0u64);
+        let start = Instant::now();
+        while start.elapsed().as_secs_f64() < seconds {
+            sim.reset(episode).expect("reset");
+            episode += 1;
+            for _ in 0..1000 {
+                action.iter_mut().for_each(|a| *a = rng.random_range(-1.0..=1.0));
+                let outcome = sim.control_step(&action);
+                control_steps += 1;
+                if outcome.blowup {
+                    break;
+                }
+            }
+        }
+        let secs = start.elapsed().as_secs_f64();
+        let physics_steps = control_steps * model.frame_skip();
+        let us = secs * 1e6 / physics_steps as f64;
+        println!(
+            "{robot:<10} {:>8} {:>10} {:>13.0} {:>13.0} {:>10.1} {:>7.1}x",
+            model.data.physics.solver_iterations,
+            model.data.physics.dt,
+            control_steps as f64 / secs,
+            physics_steps as f64 / secs,
+            us,
+            us / mujoco_us
+        );
+    }
+}
