@@ -19,8 +19,8 @@ fn the_cheetahs_torso_is_drawn_where_the_multibody_has_it() {
         let [r, g, b, _] = image.pixel(px as u32, py as u32).unwrap();
         assert!(r > g && r > b, "no robot colour at torso x {x}: {:?}", [r, g, b]);
     }
-    // Above the torso there is sky.
-    let (px, py) = camera.world_to_pixel(torso.x, torso.z + 0.3);
+    // Above the torso there is sky (off the metre grid lines).
+    let (px, py) = camera.world_to_pixel(torso.x + 0.25, torso.z + 0.3);
     let [r, g, b, _] = image.pixel(px as u32, py as u32).unwrap();
     assert_eq!([r, g, b], camera.sky, "robot colour above the torso");
 }
