@@ -119,6 +119,8 @@ pub struct World {
     activation: Vec<f64>,
     /// Scratch: generalized force per URDF joint.
     joint_force: Vec<f64>,
+    /// Scratch: a generalized displacement (the planar hold), so a step allocates nothing of ours.
+    displacement: Vec<f32>,
     time: f64,
 }
 
@@ -146,6 +148,7 @@ impl World {
             ctrl: vec![0.0; n_act],
             activation: vec![0.0; n_act],
             joint_force: vec![0.0; n_joints],
+            displacement: Vec::new(),
             time: 0.0,
         };
         world.build();
@@ -631,9 +634,10 @@ impl World {
         let mb = pw.multibody_joints.get_multibody_mut(self.mb_index.expect("world is built")).expect("multibody");
         let y = mb.link(torso_mb).expect("torso").joint().coords()[PLANAR_Y];
         if y != 0.0 {
-            let mut disp = vec![0.0f32; mb.ndofs()];
-            disp[PLANAR_Y] = -y;
-            mb.apply_displacements(&disp);
+            self.displacement.clear();
+            self.displacement.resize(mb.ndofs(), 0.0);
+            self.displacement[PLANAR_Y] = -y;
+            mb.apply_displacements(&self.displacement);
             mb.forward_kinematics(&pw.bodies, false);
             mb.update_rigid_bodies(&mut pw.bodies, false);
         }
