@@ -14,6 +14,8 @@
 //! No module reaches upward: `physics` knows nothing of learning, `nn` nothing of robots.
 
 pub mod env;
+pub mod nn;
 pub mod physics;
 pub mod robot;
+pub mod rl;
 pub mod task;

@@ -1,0 +1,92 @@
+//! Benchmark: milliseconds per full SAC update (critic + targets + actor + α) at the paper's sizes,
+//! with 1 and 2 threads, and the GFLOP/s achieved beside a raw faer GEMM at 256 × 322 × 256.
+//!
+//! Run with `cargo run --release --example bench_sac [-- updates]`.
+
+use std::time::Instant;
+
+use cmsprl::nn::{Matrix, Mlp, gemm};
+use cmsprl::rl::{ReplayBuffer, Sac, SacConfig, Transition};
+use faer::Par;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// Multiply-adds per sample of one SAC update, counted layer by layer: forward and weight-gradient
+/// products are `in · out`; data gradients skip the repeated D2RL input except the action columns
+/// the actor needs from the critics.
+fn macs_per_sample(actor: &Mlp, critic: &Mlp, action_dim: usize) -> f64 {
+    let fwd = |n: &Mlp| n.macs_per_sample() as f64;
+    let d_hidden = |n: &Mlp| n.layers().windows(2).map(|w| (w[0].out_dim * w[1].out_dim) as f64).sum::<f64>();
+    let d_action = |n: &Mlp| n.layers()[..n.layers().len() - 1].iter().map(|l| (l.out_dim * action_dim) as f64).sum::<f64>();
+    // target: actor fwd(s′) + 2 target critics; critic step: 2 × (fwd + weight grad + data grad);
+    // actor step: actor fwd(s) + 2 critics fwd + 2 critics data grad (hidden + action) + actor backward.
+    let actor_side = 2.0 * fwd(actor) + fwd(actor) + d_hidden(actor);
+    let critic_side = 2.0 * fwd(critic) + 2.0 * (2.0 * fwd(critic) + d_hidden(critic)) + 2.0 * fwd(critic) + 2.0 * (d_hidden(critic) + d_action(critic));
+    actor_side + critic_side
+}
+
+fn bench_update(obs_dim: usize, action_dim: usize, threads: usize, updates: usize) -> (f64, f64) {
+    let config = SacConfig::default();
+    let mut sac = Sac::new(obs_dim, action_dim, config.clone(), 0).expect("config");
+    sac.set_threads(threads);
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let mut replay = ReplayBuffer::new(10_000, obs_dim, action_dim, 0).expect("replay");
+    let mut obs = vec![0.0f32; obs_dim];
+    let mut next = vec![0.0f32; obs_dim];
+    let mut act = vec![0.0f32; action_dim];
+    for _ in 0..10_000 {
+        obs.iter_mut().chain(next.iter_mut()).for_each(|v| *v = rng.random::<f32>() * 2.0 - 1.0);
+        act.iter_mut().for_each(|v| *v = rng.random::<f32>() * 2.0 - 1.0);
+        let t = Transition { obs: &obs, action: &act, reward: rng.random(), next_obs: &next, terminated: false, extra: &[] };
+        replay.push(&t).expect("push");
+    }
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
+    let ms = pool.install(|| {
+        for _ in 0..5 {
+            sac.update(&replay).expect("update");
+        }
+        let t = Instant::now();
+        for _ in 0..updates {
+            sac.update(&replay).expect("update");
+        }
+        t.elapsed().as_secs_f64() * 1e3 / updates as f64
+    });
+    let flops = 2.0 * config.batch_size as f64 * macs_per_sample(sac.actor_net(), sac.critic_net(), action_dim);
+    (ms, flops / (ms * 1e-3) / 1e9)
+}
+
+fn bench_gemm(threads: usize) -> f64 {
+    let (m, k, n) = (256, 322, 256);
+    let a = Matrix::from_col_major(m, k, (0..m * k).map(|i| (i % 7) as f32 * 0.1).collect());
+    let b = Matrix::from_col_major(k, n, (0..k * n).map(|i| (i % 5) as f32 * 0.1).collect());
+    let mut c = Matrix::zeros(m, n);
+    let par = if threads > 1 { Par::rayon(threads) } else { Par::Seq };
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
+    pool.install(|| {
+        let reps = 400;
+        for _ in 0..20 {
+            gemm(c.view_mut(), false, a.view(), b.view(), par);
+        }
+        let t = Instant::now();
+        for _ in 0..reps {
+            gemm(c.view_mut(), false, a.view(), b.view(), par);
+        }
+        2.0 * (m * k * n) as f64 * reps as f64 / t.elapsed().as_secs_f64() / 1e9
+    })
+}
+
+fn main() {
+    let updates: usize = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(100);
+    println!("SAC update, D2RL 4 x 256 actor and twin critics, batch 256, {updates} updates per cell");
+    println!("| case | threads | ms/update | GFLOP/s |");
+    println!("|---|---|---|---|");
+    for (name, obs, act) in [("Cheetah+skill (59+7, |A|=6)", 66, 6), ("Humanoid+skill (149+7, |A|=21)", 156, 21)] {
+        for threads in [1, 2] {
+            let (ms, gflops) = bench_update(obs, act, threads, updates);
+            println!("| {name} | {threads} | {ms:.2} | {gflops:.1} |");
+        }
+    }
+    for threads in [1, 2] {
+        println!("raw faer GEMM 256x322x256, {threads} thread(s): {:.1} GFLOP/s", bench_gemm(threads));
+    }
+}

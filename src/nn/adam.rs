@@ -1,0 +1,105 @@
+//! [`Adam`] (Kingma & Ba 2015) with bias correction, exactly PyTorch's `torch.optim.Adam` update:
+//!
+//! m ← β₁ m + (1 − β₁) g,  v ← β₂ v + (1 − β₂) g²,
+//! p ← p − (lr / (1 − β₁ᵗ)) · m / (√v / √(1 − β₂ᵗ) + ε).
+//!
+//! The moments and the step count `t` are state: a checkpoint saves them so a resumed run continues
+//! the same update sequence.
+
+use serde::{Deserialize, Serialize};
+
+use super::NnError;
+
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AdamConfig {
+    /// Learning rate (paper: 3·10⁻⁴).
+    pub lr: f64,
+    pub beta1: f64,
+    pub beta2: f64,
+    pub eps: f64,
+}
+
+impl Default for AdamConfig {
+    fn default() -> Self {
+        Self { lr: 3e-4, beta1: 0.9, beta2: 0.999, eps: 1e-8 }
+    }
+}
+
+impl AdamConfig {
+    pub fn with_lr(lr: f64) -> Self {
+        Self { lr, ..Self::default() }
+    }
+
+    pub fn validate(&self) -> Result<(), NnError> {
+        let bad = |name, value: f64, why| Err(NnError::BadAdam { name, value, why });
+        if !(self.lr.is_finite() && self.lr > 0.0) {
+            return bad("lr", self.lr, "must be finite and > 0");
+        }
+        for (name, b) in [("beta1", self.beta1), ("beta2", self.beta2)] {
+            if !(0.0..1.0).contains(&b) {
+                return bad(name, b, "must be in [0, 1)");
+            }
+        }
+        if !(self.eps.is_finite() && self.eps > 0.0) {
+            return bad("eps", self.eps, "must be finite and > 0");
+        }
+        Ok(())
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Adam {
+    pub config: AdamConfig,
+    /// First moment, one per parameter.
+    pub m: Vec<f32>,
+    /// Second moment, one per parameter.
+    pub v: Vec<f32>,
+    /// Steps taken.
+    pub t: u64,
+}
+
+impl Adam {
+    pub fn new(n_params: usize, config: AdamConfig) -> Result<Self, NnError> {
+        config.validate()?;
+        Ok(Self { config, m: vec![0.0; n_params], v: vec![0.0; n_params], t: 0 })
+    }
+
+    /// One update of `params` with gradient `grads` (same length as the moments).
+    pub fn step(&mut self, params: &mut [f32], grads: &[f32]) {
+        assert!(params.len() == self.m.len() && grads.len() == self.m.len(), "Adam: length mismatch");
+        self.t += 1;
+        let c = &self.config;
+        let t = self.t as i32;
+        let step_size = (c.lr / (1.0 - c.beta1.powi(t))) as f32;
+        let inv_sqrt_bc2 = (1.0 / (1.0 - c.beta2.powi(t)).sqrt()) as f32;
+        let (b1, b2, eps) = (c.beta1 as f32, c.beta2 as f32, c.eps as f32);
+        for (((p, &g), m), v) in params.iter_mut().zip(grads).zip(&mut self.m).zip(&mut self.v) {
+            *m = b1 * *m + (1.0 - b1) * g;
+            *v = b2 * *v + (1.0 - b2) * g * g;
+            *p -= step_size * *m / (v.sqrt() * inv_sqrt_bc2 + eps);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bad_settings_are_errors() {
+        assert!(Adam::new(1, AdamConfig::with_lr(-1.0)).is_err());
+        assert!(Adam::new(1, AdamConfig::with_lr(f64::NAN)).is_err());
+        assert!(Adam::new(1, AdamConfig { beta1: 1.0, ..AdamConfig::default() }).is_err());
+        assert!(Adam::new(1, AdamConfig { eps: 0.0, ..AdamConfig::default() }).is_err());
+    }
+
+    #[test]
+    fn first_step_moves_by_lr_times_sign() {
+        // With bias correction, step 1 is lr · g/(|g| + ε′) ≈ lr · sign(g).
+        let mut a = Adam::new(2, AdamConfig::with_lr(0.1)).unwrap();
+        let mut p = vec![1.0, 1.0];
+        a.step(&mut p, &[3.0, -0.5]);
+        assert!((p[0] - 0.9).abs() < 1e-6 && (p[1] - 1.1).abs() < 1e-6);
+        assert_eq!(a.t, 1);
+    }
+}

@@ -1,0 +1,82 @@
+//! [`Matrix`]: an owned, contiguous, column-major f32 matrix, and the one GEMM call everything uses.
+//!
+//! Owning the storage (instead of `faer::Mat`, whose columns may be padded) keeps every column a
+//! plain slice: element-wise work is a loop over `data`, and safetensors bytes are `data` itself.
+
+use faer::linalg::matmul::matmul;
+use faer::{Accum, MatMut, MatRef, Par};
+
+/// A `rows × cols` column-major matrix; element `(r, c)` is `data[c * rows + r]`.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Matrix {
+    rows: usize,
+    cols: usize,
+    data: Vec<f32>,
+}
+
+impl Matrix {
+    pub fn zeros(rows: usize, cols: usize) -> Self {
+        Self { rows, cols, data: vec![0.0; rows * cols] }
+    }
+
+    /// Wraps column-major data. Panics if `data.len() != rows * cols` (a programming error).
+    pub fn from_col_major(rows: usize, cols: usize, data: Vec<f32>) -> Self {
+        assert_eq!(data.len(), rows * cols, "Matrix::from_col_major: length is not rows * cols");
+        Self { rows, cols, data }
+    }
+
+    /// Reshapes to `rows × cols`, keeping the allocation when it is large enough (no allocation
+    /// once a workspace has seen its largest size). Contents are unspecified afterwards.
+    pub fn resize(&mut self, rows: usize, cols: usize) {
+        self.rows = rows;
+        self.cols = cols;
+        self.data.resize(rows * cols, 0.0);
+    }
+
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+    pub fn cols(&self) -> usize {
+        self.cols
+    }
+    pub fn data(&self) -> &[f32] {
+        &self.data
+    }
+    pub fn data_mut(&mut self) -> &mut [f32] {
+        &mut self.data
+    }
+    pub fn get(&self, r: usize, c: usize) -> f32 {
+        self.data[c * self.rows + r]
+    }
+    pub fn set(&mut self, r: usize, c: usize, v: f32) {
+        self.data[c * self.rows + r] = v;
+    }
+    pub fn col(&self, c: usize) -> &[f32] {
+        &self.data[c * self.rows..(c + 1) * self.rows]
+    }
+    pub fn col_mut(&mut self, c: usize) -> &mut [f32] {
+        &mut self.data[c * self.rows..(c + 1) * self.rows]
+    }
+    /// Columns `start..start + n` as a contiguous slice.
+    pub fn cols_slice(&self, start: usize, n: usize) -> &[f32] {
+        &self.data[start * self.rows..(start + n) * self.rows]
+    }
+    pub fn cols_slice_mut(&mut self, start: usize, n: usize) -> &mut [f32] {
+        &mut self.data[start * self.rows..(start + n) * self.rows]
+    }
+    pub fn view(&self) -> MatRef<'_, f32> {
+        MatRef::from_column_major_slice(&self.data, self.rows, self.cols)
+    }
+    pub fn view_mut(&mut self) -> MatMut<'_, f32> {
+        MatMut::from_column_major_slice_mut(&mut self.data, self.rows, self.cols)
+    }
+    pub fn fill(&mut self, v: f32) {
+        self.data.fill(v);
+    }
+}
+
+/// `dst = lhs · rhs`, or `dst += lhs · rhs` when `accumulate`.
+pub fn gemm(dst: MatMut<'_, f32>, accumulate: bool, lhs: MatRef<'_, f32>, rhs: MatRef<'_, f32>, par: Par) {
+    let beta = if accumulate { Accum::Add } else { Accum::Replace };
+    matmul(dst, beta, lhs, rhs, 1.0f32, par);
+}

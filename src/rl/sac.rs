@@ -1,0 +1,519 @@
+//! [`Sac`]: Soft Actor-Critic (Haarnoja et al. 2018) as the paper uses it (eq16–eq20).
+//!
+//! - Twin critics Q_ρ₁, Q_ρ₂ regress the soft Bellman target (eq19, with eq17–eq18)
+//!   G = r + γ (1 − d) [min_i Q_ρ̄ᵢ(s′, a′) − α log π_θ(a′|s′)],  a′ ~ π_θ(·|s′),
+//!   from Polyak-averaged target critics ρ̄ᵢ ← τ ρᵢ + (1 − τ) ρ̄ᵢ.
+//! - The actor minimises (eq20) J(θ) = E[α log π_θ(ã|s) − min_i Q_ρᵢ(s, ã)], ã = tanh(μ + σ ε).
+//! - α is learned (automatic temperature): J(α) = −E[log α · (log π_θ(ã|s) + H̄)], H̄ = −|A|.
+//!
+//! One update, in order: sample a batch; critic step (then the target critics' Polyak step); actor
+//! step with the updated critics; α step. Policy and critics read the observation as one vector, so a
+//! caller that conditions on a skill z^c appends it to `s` (the paper's π_θ(a|s, z^c)).
+//!
+//! Two threads: the twin critics are independent, so with `threads ≥ 2` each runs on its own core
+//! (`rayon::join`), forward, backward, Adam and Polyak alike; the actor's products use faer's own
+//! parallelism. Results are bit-identical for a given thread count.
+
+use faer::Par;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+use super::replay::{Batch, ReplayBuffer, ReplayError};
+use crate::nn::{Adam, AdamConfig, GaussianCache, Matrix, Mlp, MlpCache, NnError, TanhGaussian};
+
+#[derive(Debug, Error)]
+pub enum SacError {
+    #[error("SAC setting {name} = {value} is invalid: {why}")]
+    BadConfig { name: &'static str, value: String, why: &'static str },
+    #[error(transparent)]
+    Nn(#[from] NnError),
+    #[error(transparent)]
+    Replay(#[from] ReplayError),
+    #[error("{what} has {got} entries, the agent expects {expected}")]
+    Dim { what: &'static str, expected: usize, got: usize },
+    #[error("the update produced a non-finite {what} ({value}): training diverged")]
+    NonFinite { what: &'static str, value: f64 },
+}
+
+/// Every SAC hyperparameter, with the paper's symbol and default (Table "Params1").
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SacConfig {
+    /// γ: discount of the soft Bellman target (eq17, eq19). Paper: 0.99.
+    pub gamma: f64,
+    /// τ: Polyak rate of the target critics, ρ̄ ← τ ρ + (1 − τ) ρ̄. Standard SAC: 0.005.
+    pub tau: f64,
+    /// Learning rate of the critics ρ (eq19). Paper: 3·10⁻⁴.
+    pub critic_lr: f64,
+    /// Learning rate of the actor θ (eq20). Paper: 3·10⁻⁴.
+    pub actor_lr: f64,
+    /// Learning rate of log α. Paper: 3·10⁻⁴.
+    pub alpha_lr: f64,
+    /// B: transitions per update. Paper: 256.
+    pub batch_size: usize,
+    /// Units per D2RL hidden layer (actor and critics). Paper: 256.
+    pub hidden_width: usize,
+    /// D2RL hidden layers (actor and critics). Paper: 4.
+    pub hidden_depth: usize,
+    /// α at the start, the entropy weight of eq16. SAC reference code: 1.0.
+    pub init_alpha: f64,
+    /// Learn α so that the policy's entropy tracks H̄ (automatic temperature). Default: true.
+    pub learn_alpha: bool,
+    /// H̄: target entropy; `None` means −|A|.
+    pub target_entropy: Option<f64>,
+}
+
+impl Default for SacConfig {
+    fn default() -> Self {
+        Self {
+            gamma: 0.99,
+            tau: 0.005,
+            critic_lr: 3e-4,
+            actor_lr: 3e-4,
+            alpha_lr: 3e-4,
+            batch_size: 256,
+            hidden_width: 256,
+            hidden_depth: 4,
+            init_alpha: 1.0,
+            learn_alpha: true,
+            target_entropy: None,
+        }
+    }
+}
+
+impl SacConfig {
+    pub fn validate(&self) -> Result<(), SacError> {
+        let bad = |name, value: &dyn std::fmt::Display, why| {
+            Err(SacError::BadConfig { name, value: value.to_string(), why })
+        };
+        if !(0.0..=1.0).contains(&self.gamma) {
+            return bad("gamma", &self.gamma, "must be in [0, 1]");
+        }
+        if !(self.tau > 0.0 && self.tau <= 1.0) {
+            return bad("tau", &self.tau, "must be in (0, 1]");
+        }
+        for (name, lr) in [("critic_lr", self.critic_lr), ("actor_lr", self.actor_lr), ("alpha_lr", self.alpha_lr)] {
+            if !(lr.is_finite() && lr > 0.0) {
+                return bad(name, &lr, "must be finite and > 0");
+            }
+        }
+        if self.batch_size == 0 {
+            return bad("batch_size", &self.batch_size, "must be > 0");
+        }
+        if self.hidden_width == 0 || self.hidden_depth == 0 {
+            return bad("hidden_width/hidden_depth", &format!("{}x{}", self.hidden_depth, self.hidden_width), "must be > 0");
+        }
+        if !(self.init_alpha.is_finite() && self.init_alpha > 0.0) {
+            return bad("init_alpha", &self.init_alpha, "must be finite and > 0");
+        }
+        if let Some(h) = self.target_entropy.filter(|h| !h.is_finite()) {
+            return bad("target_entropy", &h, "must be finite");
+        }
+        Ok(())
+    }
+}
+
+/// Losses and statistics of one update (for `metrics.csv`).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct UpdateStats {
+    /// J(ρ₁) + J(ρ₂) (eq19).
+    pub critic_loss: f64,
+    /// J(θ) (eq20).
+    pub actor_loss: f64,
+    /// J(α).
+    pub alpha_loss: f64,
+    /// α after the update.
+    pub alpha: f64,
+    /// −E[log π(ã|s)], a sample estimate of the policy's entropy.
+    pub entropy: f64,
+    /// Mean of Q₁ on the batch (a divergence indicator).
+    pub q_mean: f64,
+}
+
+/// One critic: its parameters, Polyak target, gradient, optimiser and scratch.
+#[derive(Clone, Debug)]
+pub(crate) struct Critic {
+    pub(crate) params: Vec<f32>,
+    pub(crate) target: Vec<f32>,
+    grad: Vec<f32>,
+    pub(crate) adam: Adam,
+    cache: MlpCache,
+    /// ∂L/∂Q per sample.
+    d_q: Vec<f32>,
+    /// ∂J(θ)/∂ã through this critic.
+    d_action: Matrix,
+}
+
+/// The actor's parameters, gradient and optimiser.
+#[derive(Clone, Debug)]
+pub(crate) struct Actor {
+    pub(crate) params: Vec<f32>,
+    grad: Vec<f32>,
+    pub(crate) adam: Adam,
+}
+
+/// Scratch reused by every update (no allocation after the first).
+#[derive(Clone, Debug, Default)]
+struct Workspace {
+    batch: Batch,
+    eps: Vec<f32>,
+    actor_cache: MlpCache,
+    gauss: GaussianCache,
+    /// Critic targets G.
+    target: Vec<f32>,
+    d_head: Vec<f32>,
+    d_action: Vec<f32>,
+    d_log_prob: Vec<f32>,
+    /// Single-observation acting.
+    act_obs: Matrix,
+    act_cache: MlpCache,
+    act_gauss: GaussianCache,
+}
+
+#[derive(Clone, Debug)]
+pub struct Sac {
+    config: SacConfig,
+    obs_dim: usize,
+    action_dim: usize,
+    actor_net: Mlp,
+    head: TanhGaussian,
+    critic_net: Mlp,
+    pub(crate) actor: Actor,
+    pub(crate) critics: [Critic; 2],
+    pub(crate) log_alpha: f32,
+    pub(crate) alpha_adam: Adam,
+    /// All randomness of the agent: replay sampling and policy noise.
+    pub(crate) rng: ChaCha8Rng,
+    pub(crate) updates: u64,
+    threads: usize,
+    ws: Workspace,
+}
+
+/// Runs `f` on both critics, side by side on two threads when `parallel`.
+fn both<T: Send>(critics: &mut [Critic; 2], parallel: bool, f: impl Fn(&mut Critic) -> T + Sync) -> [T; 2] {
+    let [c0, c1] = critics;
+    if parallel {
+        let (a, b) = rayon::join(|| f(c0), || f(c1));
+        [a, b]
+    } else {
+        [f(c0), f(c1)]
+    }
+}
+
+fn fill_normal(rng: &mut ChaCha8Rng, out: &mut Vec<f32>, n: usize) {
+    use rand::RngExt;
+    out.clear();
+    out.extend((0..n).map(|_| rng.sample::<f32, _>(StandardNormal)));
+}
+
+fn check_finite(what: &'static str, value: f64) -> Result<f64, SacError> {
+    if value.is_finite() { Ok(value) } else { Err(SacError::NonFinite { what, value }) }
+}
+
+impl Sac {
+    /// A fresh agent: networks initialised PyTorch-style from `seed`, targets equal to the critics.
+    pub fn new(obs_dim: usize, action_dim: usize, config: SacConfig, seed: u64) -> Result<Self, SacError> {
+        config.validate()?;
+        if obs_dim == 0 || action_dim == 0 {
+            return Err(SacError::BadConfig {
+                name: "obs_dim/action_dim",
+                value: format!("{obs_dim}/{action_dim}"),
+                why: "must be > 0",
+            });
+        }
+        let head = TanhGaussian::new(action_dim);
+        let (w, d) = (config.hidden_width, config.hidden_depth);
+        let actor_net = Mlp::d2rl(obs_dim, w, d, head.input_dim())?;
+        let critic_net = Mlp::d2rl(obs_dim + action_dim, w, d, 1)?;
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut actor_params = vec![0.0; actor_net.param_count()];
+        actor_net.init(&mut actor_params, &mut rng);
+        let mut critic = || -> Result<Critic, SacError> {
+            let mut params = vec![0.0; critic_net.param_count()];
+            critic_net.init(&mut params, &mut rng);
+            Ok(Critic {
+                target: params.clone(),
+                grad: vec![0.0; params.len()],
+                adam: Adam::new(params.len(), AdamConfig::with_lr(config.critic_lr))?,
+                params,
+                cache: MlpCache::default(),
+                d_q: Vec::new(),
+                d_action: Matrix::default(),
+            })
+        };
+        let critics = [critic()?, critic()?];
+        Ok(Self {
+            obs_dim,
+            action_dim,
+            actor: Actor {
+                grad: vec![0.0; actor_params.len()],
+                adam: Adam::new(actor_params.len(), AdamConfig::with_lr(config.actor_lr))?,
+                params: actor_params,
+            },
+            critics,
+            log_alpha: (config.init_alpha as f32).ln(),
+            alpha_adam: Adam::new(1, AdamConfig::with_lr(config.alpha_lr))?,
+            rng,
+            updates: 0,
+            threads: 1,
+            ws: Workspace::default(),
+            actor_net,
+            head,
+            critic_net,
+            config,
+        })
+    }
+
+    pub fn config(&self) -> &SacConfig {
+        &self.config
+    }
+    pub fn obs_dim(&self) -> usize {
+        self.obs_dim
+    }
+    pub fn action_dim(&self) -> usize {
+        self.action_dim
+    }
+    pub fn actor_net(&self) -> &Mlp {
+        &self.actor_net
+    }
+    pub fn critic_net(&self) -> &Mlp {
+        &self.critic_net
+    }
+    /// Updates taken so far.
+    pub fn updates(&self) -> u64 {
+        self.updates
+    }
+    pub fn alpha(&self) -> f64 {
+        (self.log_alpha as f64).exp()
+    }
+    /// H̄ in use.
+    pub fn target_entropy(&self) -> f64 {
+        self.config.target_entropy.unwrap_or(-(self.action_dim as f64))
+    }
+    /// The agent's random stream (replay sampling, policy noise); also drives random warm-up actions.
+    pub fn rng_mut(&mut self) -> &mut ChaCha8Rng {
+        &mut self.rng
+    }
+
+    /// Threads one update may use: 1 runs everything on the calling thread; 2 or more puts the
+    /// critics side by side (`rayon::join` on the current rayon pool) and lets faer split the actor's
+    /// products. The caller sizes the pool (e.g. `ThreadPool::install`).
+    pub fn set_threads(&mut self, threads: usize) {
+        self.threads = threads.max(1);
+    }
+
+    fn par(&self) -> Par {
+        if self.threads > 1 { Par::rayon(self.threads) } else { Par::Seq }
+    }
+
+    /// The actor's parameters (flat, see [`Mlp::tensors`]); `_mut` for tests and tools.
+    pub fn actor_params(&self) -> &[f32] {
+        &self.actor.params
+    }
+    pub fn actor_params_mut(&mut self) -> &mut [f32] {
+        &mut self.actor.params
+    }
+    pub fn actor_grad(&self) -> &[f32] {
+        &self.actor.grad
+    }
+    pub fn critic_params(&self, i: usize) -> &[f32] {
+        &self.critics[i].params
+    }
+    pub fn critic_params_mut(&mut self, i: usize) -> &mut [f32] {
+        &mut self.critics[i].params
+    }
+    pub fn critic_target_params(&self, i: usize) -> &[f32] {
+        &self.critics[i].target
+    }
+    pub fn critic_grad(&self, i: usize) -> &[f32] {
+        &self.critics[i].grad
+    }
+    pub fn log_alpha(&self) -> f32 {
+        self.log_alpha
+    }
+    pub fn set_log_alpha(&mut self, v: f32) {
+        self.log_alpha = v;
+    }
+
+    /// Chooses an action for one observation: `tanh(μ)` when `deterministic`, else a sample drawn
+    /// with the agent's random stream. Writes `|A|` values in (−1, 1) into `action`.
+    pub fn act(&mut self, obs: &[f32], deterministic: bool, action: &mut [f32]) -> Result<(), SacError> {
+        self.check_dim("observation", self.obs_dim, obs.len())?;
+        self.check_dim("action buffer", self.action_dim, action.len())?;
+        let ws = &mut self.ws;
+        ws.act_obs.resize(1, self.obs_dim);
+        ws.act_obs.data_mut().copy_from_slice(obs);
+        let head = self.actor_net.forward(&self.actor.params, &[&ws.act_obs], &mut ws.act_cache, Par::Seq);
+        if deterministic {
+            self.head.mean_action(head.view(), action);
+        } else {
+            fill_normal(&mut self.rng, &mut ws.eps, self.action_dim);
+            self.head.sample(head.view(), &ws.eps, &mut ws.act_gauss);
+            action.copy_from_slice(ws.act_gauss.action().data());
+        }
+        Ok(())
+    }
+
+    fn check_dim(&self, what: &'static str, expected: usize, got: usize) -> Result<(), SacError> {
+        if expected == got { Ok(()) } else { Err(SacError::Dim { what, expected, got }) }
+    }
+
+    /// One full update (critic, targets, actor, α) on a batch of `batch_size` drawn from `replay`.
+    pub fn update(&mut self, replay: &ReplayBuffer) -> Result<UpdateStats, SacError> {
+        self.check_dim("replay observation", self.obs_dim, replay.obs_dim())?;
+        self.check_dim("replay action", self.action_dim, replay.action_dim())?;
+        replay.sample(self.config.batch_size, &mut self.rng, &mut self.ws.batch)?;
+        self.update_on_sampled_batch()
+    }
+
+    /// One full update on a given batch (tests, or callers that build batches themselves).
+    pub fn update_on_batch(&mut self, batch: &Batch) -> Result<UpdateStats, SacError> {
+        self.set_batch(batch)?;
+        self.update_on_sampled_batch()
+    }
+
+    /// Makes `batch` the current batch for the `*_loss_and_grad` functions.
+    pub fn set_batch(&mut self, batch: &Batch) -> Result<(), SacError> {
+        self.check_dim("batch observation", self.obs_dim, batch.obs.cols())?;
+        self.check_dim("batch action", self.action_dim, batch.action.cols())?;
+        if batch.is_empty() {
+            return Err(ReplayError::ZeroBatch.into());
+        }
+        self.ws.batch.clone_from(batch);
+        Ok(())
+    }
+
+    fn update_on_sampled_batch(&mut self) -> Result<UpdateStats, SacError> {
+        let n = self.ws.batch.len() * self.action_dim;
+        // Noise is drawn up front, in a fixed order, so results never depend on the thread count.
+        fill_normal(&mut self.rng, &mut self.ws.eps, n);
+        self.compute_critic_target();
+        let (critic_loss, q_mean) = self.critic_loss_and_grad();
+        check_finite("critic loss", critic_loss)?;
+        self.critic_step();
+        fill_normal(&mut self.rng, &mut self.ws.eps, n);
+        let (actor_loss, mean_log_prob) = self.actor_loss_and_grad();
+        check_finite("actor loss", actor_loss)?;
+        self.actor.adam.step(&mut self.actor.params, &self.actor.grad);
+        let (alpha_loss, alpha_grad) = self.alpha_loss_and_grad(mean_log_prob);
+        if self.config.learn_alpha {
+            let mut la = [self.log_alpha];
+            self.alpha_adam.step(&mut la, &[alpha_grad as f32]);
+            self.log_alpha = la[0];
+        }
+        self.updates += 1;
+        Ok(UpdateStats { critic_loss, actor_loss, alpha_loss, alpha: self.alpha(), entropy: -mean_log_prob, q_mean })
+    }
+
+    /// Fills the critic targets G (eq19) for the current batch with the current noise `eps`:
+    /// a′ ~ π_θ(·|s′), G = r + γ (1 − d) [min_i Q_ρ̄ᵢ(s′, a′) − α log π_θ(a′|s′)] (eq17–eq18).
+    pub fn compute_critic_target(&mut self) {
+        let (par, parallel, alpha) = (self.par(), self.threads > 1, self.alpha() as f32);
+        let ws = &mut self.ws;
+        let head = self.actor_net.forward(&self.actor.params, &[&ws.batch.next_obs], &mut ws.actor_cache, par);
+        self.head.sample(head.view(), &ws.eps, &mut ws.gauss);
+        let (net, batch, next_action) = (&self.critic_net, &ws.batch, ws.gauss.action());
+        both(&mut self.critics, parallel, |c| {
+            net.forward(&c.target, &[&batch.next_obs, next_action], &mut c.cache, Par::Seq);
+        });
+        let (q0, q1) = (self.critics[0].cache.output().data(), self.critics[1].cache.output().data());
+        let gamma = self.config.gamma as f32;
+        ws.target.clear();
+        ws.target.extend((0..batch.len()).map(|k| {
+            let v_next = q0[k].min(q1[k]) - alpha * ws.gauss.log_prob()[k];
+            batch.reward[k] + gamma * (1.0 - batch.terminated[k]) * v_next
+        }));
+    }
+
+    /// Critic loss J(ρ₁) + J(ρ₂) with J(ρᵢ) = E[½ (Q_ρᵢ(s, a) − G)²] (eq19) on the current batch and
+    /// targets; leaves ∂J/∂ρᵢ in each critic's gradient. Returns the loss and the mean of Q₁.
+    pub fn critic_loss_and_grad(&mut self) -> (f64, f64) {
+        let (net, ws) = (&self.critic_net, &self.ws);
+        let losses = both(&mut self.critics, self.threads > 1, |c| {
+            let q = net.forward(&c.params, &[&ws.batch.obs, &ws.batch.action], &mut c.cache, Par::Seq);
+            let b = q.rows() as f32;
+            c.d_q.clear();
+            c.d_q.extend(q.data().iter().zip(&ws.target).map(|(q, g)| (q - g) / b));
+            let loss: f64 = q.data().iter().zip(&ws.target).map(|(&q, &g)| 0.5 * ((q - g) as f64).powi(2)).sum();
+            let q_mean = q.data().iter().map(|&q| q as f64).sum::<f64>() / b as f64;
+            c.grad.fill(0.0);
+            net.backward(&c.params, &mut c.cache, &c.d_q, Some(&mut c.grad), None, Par::Seq);
+            (loss / b as f64, q_mean)
+        });
+        (losses[0].0 + losses[1].0, losses[0].1)
+    }
+
+    /// Adam on each critic, then its target's Polyak step ρ̄ ← τ ρ + (1 − τ) ρ̄.
+    fn critic_step(&mut self) {
+        let tau = self.config.tau as f32;
+        both(&mut self.critics, self.threads > 1, |c| {
+            c.adam.step(&mut c.params, &c.grad);
+            for (t, &p) in c.target.iter_mut().zip(&c.params) {
+                *t = (1.0 - tau) * *t + tau * p;
+            }
+        });
+    }
+
+    /// Actor loss J(θ) = E[α log π_θ(ã|s) − min_i Q_ρᵢ(s, ã)] (eq20) with the current noise; leaves
+    /// ∂J/∂θ in the actor's gradient. Returns the loss and E[log π_θ(ã|s)].
+    pub fn actor_loss_and_grad(&mut self) -> (f64, f64) {
+        let (par, parallel, alpha) = (self.par(), self.threads > 1, self.alpha() as f32);
+        let ws = &mut self.ws;
+        let head = self.actor_net.forward(&self.actor.params, &[&ws.batch.obs], &mut ws.actor_cache, par);
+        self.head.sample(head.view(), &ws.eps, &mut ws.gauss);
+        let (net, obs, action) = (&self.critic_net, &ws.batch.obs, ws.gauss.action());
+        both(&mut self.critics, parallel, |c| {
+            net.forward(&c.params, &[obs, action], &mut c.cache, Par::Seq);
+        });
+        // The min routes each sample's gradient to the critic that gave the smaller value.
+        let b = obs.rows();
+        let [c0, c1] = &mut self.critics;
+        let (q0, q1) = (c0.cache.output().data(), c1.cache.output().data());
+        let log_prob = ws.gauss.log_prob();
+        let mut loss = 0.0f64;
+        c0.d_q.clear();
+        c1.d_q.clear();
+        for k in 0..b {
+            let first = q0[k] <= q1[k];
+            loss += (alpha * log_prob[k] - q0[k].min(q1[k])) as f64;
+            c0.d_q.push(if first { -1.0 / b as f32 } else { 0.0 });
+            c1.d_q.push(if first { 0.0 } else { -1.0 / b as f32 });
+        }
+        let mean_log_prob = log_prob.iter().map(|&l| l as f64).sum::<f64>() / b as f64;
+        let obs_dim = self.obs_dim;
+        both(&mut self.critics, parallel, |c| {
+            c.d_action.resize(b, action.cols());
+            net.backward(&c.params, &mut c.cache, &c.d_q, None, Some((obs_dim, &mut c.d_action)), Par::Seq);
+        });
+        ws.d_action.clear();
+        ws.d_action.extend(self.critics[0].d_action.data().iter().zip(self.critics[1].d_action.data()).map(|(a, b)| a + b));
+        ws.d_log_prob.clear();
+        ws.d_log_prob.resize(b, alpha / b as f32);
+        ws.d_head.resize(b * self.head.input_dim(), 0.0);
+        self.head.backward(&ws.gauss, &ws.d_action, &ws.d_log_prob, &mut ws.d_head);
+        self.actor.grad.fill(0.0);
+        self.actor_net.backward(&self.actor.params, &mut ws.actor_cache, &ws.d_head, Some(&mut self.actor.grad), None, par);
+        (loss / b as f64, mean_log_prob)
+    }
+
+    /// J(α) = −log α · (E[log π] + H̄) and its gradient with respect to log α (the parameter
+    /// Adam moves, which keeps α positive).
+    pub fn alpha_loss_and_grad(&self, mean_log_prob: f64) -> (f64, f64) {
+        let gap = mean_log_prob + self.target_entropy();
+        (-(self.log_alpha as f64) * gap, -gap)
+    }
+
+    /// The per-sample critic targets of the last [`Self::compute_critic_target`].
+    pub fn critic_targets(&self) -> &[f32] {
+        &self.ws.target
+    }
+
+    /// Replaces the policy noise used by the next `*_loss_and_grad` call (tests: fixed noise).
+    pub fn set_noise(&mut self, eps: &[f32]) {
+        self.ws.eps.clear();
+        self.ws.eps.extend_from_slice(eps);
+    }
+}
