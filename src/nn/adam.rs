@@ -72,10 +72,12 @@ impl Adam {
         let t = self.t as i32;
         let step_size = (c.lr / (1.0 - c.beta1.powi(t))) as f32;
         let inv_sqrt_bc2 = (1.0 / (1.0 - c.beta2.powi(t)).sqrt()) as f32;
+        // 1 − β in f64 first: `1.0 - 0.999f32` is off by 5·10⁻⁵ relative.
         let (b1, b2, eps) = (c.beta1 as f32, c.beta2 as f32, c.eps as f32);
+        let (one_b1, one_b2) = ((1.0 - c.beta1) as f32, (1.0 - c.beta2) as f32);
         for (((p, &g), m), v) in params.iter_mut().zip(grads).zip(&mut self.m).zip(&mut self.v) {
-            *m = b1 * *m + (1.0 - b1) * g;
-            *v = b2 * *v + (1.0 - b2) * g * g;
+            *m = b1 * *m + one_b1 * g;
+            *v = b2 * *v + one_b2 * g * g;
             *p -= step_size * *m / (v.sqrt() * inv_sqrt_bc2 + eps);
         }
     }

@@ -1,0 +1,57 @@
+//! Helpers shared by the integration tests: seeded random data and central finite differences.
+#![allow(dead_code)]
+
+use cmsprl::nn::Matrix;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+pub fn rng(seed: u64) -> ChaCha8Rng {
+    ChaCha8Rng::seed_from_u64(seed)
+}
+
+/// A `rows × cols` matrix of U(−scale, scale) entries.
+pub fn random_matrix(rng: &mut ChaCha8Rng, rows: usize, cols: usize, scale: f32) -> Matrix {
+    Matrix::from_col_major(rows, cols, random_vec(rng, rows * cols, scale))
+}
+
+pub fn random_vec(rng: &mut ChaCha8Rng, n: usize, scale: f32) -> Vec<f32> {
+    (0..n).map(|_| (rng.random::<f32>() * 2.0 - 1.0) * scale).collect()
+}
+
+/// `Σ c ⊙ x` in f64: a loss whose gradient with respect to `x` is `c`.
+pub fn weighted_sum(x: &[f32], c: &[f32]) -> f64 {
+    x.iter().zip(c).map(|(&a, &b)| a as f64 * b as f64).sum()
+}
+
+/// Checks `analytic[i] ≈ ∂f/∂x_i` by central differences for every coordinate of `x`, with step
+/// `eps` and tolerance `|fd − g| ≤ rtol · max(|fd|, |g|) + atol`. `f` reads the perturbed `x`.
+/// Returns the number of coordinates checked.
+pub fn check_gradient(
+    what: &str,
+    x: &mut [f32],
+    analytic: &[f32],
+    eps: f32,
+    rtol: f64,
+    atol: f64,
+    mut f: impl FnMut(&[f32]) -> f64,
+) -> usize {
+    assert_eq!(x.len(), analytic.len(), "{what}: gradient length");
+    let mut worst = (0.0f64, 0usize, 0.0f64, 0.0f64);
+    for i in 0..x.len() {
+        let keep = x[i];
+        x[i] = keep + eps;
+        let up = f(x);
+        x[i] = keep - eps;
+        let down = f(x);
+        x[i] = keep;
+        let fd = (up - down) / (2.0 * eps as f64);
+        let g = analytic[i] as f64;
+        let excess = (fd - g).abs() - (rtol * fd.abs().max(g.abs()) + atol);
+        if excess > worst.0 {
+            worst = (excess, i, fd, g);
+        }
+    }
+    assert!(worst.0 <= 0.0, "{what}: coordinate {} finite difference {} vs analytic {}", worst.1, worst.2, worst.3);
+    assert!(analytic.iter().any(|g| g.abs() > 1e-4), "{what}: gradient is trivially zero");
+    x.len()
+}
