@@ -1,8 +1,15 @@
 //! `rl`: reinforcement learning on top of `nn`: the replay buffer, Soft Actor-Critic, evaluation,
 //! checkpoints (safetensors + JSON manifest) and a training loop generic over [`crate::env::Env`].
 
+pub mod checkpoint;
+pub mod eval;
 pub mod replay;
 pub mod sac;
+mod safetensors;
+pub mod train;
 
 pub use replay::{Batch, ReplayBuffer, ReplayError, Transition};
+pub use checkpoint::{CheckpointError, Manifest, Progress};
+pub use eval::{EvalReport, evaluate};
 pub use sac::{Sac, SacConfig, SacError, UpdateStats};
+pub use train::{EpisodeRow, MetricsCsv, TrainConfig, TrainError, TrainSummary, UpdateSchedule, train};

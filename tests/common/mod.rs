@@ -55,3 +55,68 @@ pub fn check_gradient(
     assert!(analytic.iter().any(|g| g.abs() > 1e-4), "{what}: gradient is trivially zero");
     x.len()
 }
+
+use cmsprl::env::{Env, EnvError, Reset, Step, StepInfo, check_action};
+
+/// A 1-D point mass to be brought to rest at the origin: observation `(x, v)`, action = force.
+/// `v ← v + 2a·dt`, `x ← x + v·dt` (dt = 0.1), reward `−|x|` after the step, 40 steps an episode,
+/// start `x₀ ~ U(−1, 1)` at rest. Momentum makes it a control problem: a greedy policy overshoots,
+/// so the critic's bootstrapped target matters. Doing nothing scores about −20; good control
+/// about −3.
+pub struct PointMass {
+    x: f64,
+    v: f64,
+    t: usize,
+    ret: f64,
+    live: bool,
+}
+
+impl PointMass {
+    pub const HORIZON: usize = 40;
+    pub fn new() -> Self {
+        Self { x: 0.0, v: 0.0, t: 0, ret: 0.0, live: false }
+    }
+    fn obs(&self) -> Vec<f32> {
+        vec![self.x as f32, self.v as f32]
+    }
+}
+
+impl Env for PointMass {
+    fn obs_dim(&self) -> usize {
+        2
+    }
+    fn task_features_dim(&self) -> usize {
+        0
+    }
+    fn action_dim(&self) -> usize {
+        1
+    }
+    fn horizon(&self) -> usize {
+        Self::HORIZON
+    }
+    fn reset(&mut self, seed: u64) -> Result<Reset, EnvError> {
+        let mut r = rng(seed);
+        self.x = r.random::<f64>() * 2.0 - 1.0;
+        self.v = 0.0;
+        self.t = 0;
+        self.ret = 0.0;
+        self.live = true;
+        Ok(Reset { obs: self.obs(), task_features: vec![] })
+    }
+    fn step(&mut self, action: &[f32]) -> Result<Step, EnvError> {
+        check_action(action, 1)?;
+        if !self.live {
+            return Err(EnvError::NeedsReset);
+        }
+        let a = (action[0] as f64).clamp(-1.0, 1.0);
+        self.v += 2.0 * a * 0.1;
+        self.x += self.v * 0.1;
+        self.t += 1;
+        let reward = -self.x.abs();
+        self.ret += reward;
+        let truncated = self.t >= Self::HORIZON;
+        self.live = !truncated;
+        let info = StepInfo { forward_velocity: self.v, torso_x: self.x, episode_step: self.t, episode_return: self.ret, ..StepInfo::default() };
+        Ok(Step { obs: self.obs(), task_features: vec![], reward, terminated: false, truncated, info })
+    }
+}

@@ -1,0 +1,307 @@
+//! Checkpoints of a SAC run: tensors in safetensors files, everything else in a JSON manifest.
+//!
+//! A checkpoint directory holds
+//! - `model-<id>.safetensors`: every weight, target weight, Adam moment and log α of the agent;
+//! - `replay-<id>.safetensors` (optional): the replay buffer's columns;
+//! - `manifest.json`: schema version, the run's resolved config, counters, Adam step counts, the
+//!   RNG state, and the names of the two files above.
+//!
+//! Saving writes each file to a temporary name, fsyncs it and renames it into place, the manifest
+//! last: the manifest's rename is the commit point, so a crash at any moment leaves the previous
+//! complete checkpoint readable. Files no manifest names any more are removed afterwards.
+//!
+//! Loading checks the schema version, the agent's dimensions, every tensor's name and shape, and
+//! that each file belongs to the manifest (its `checkpoint` metadata), with a typed error for each.
+
+use std::collections::BTreeMap;
+use std::fs::{self, File};
+use std::io::{self, BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+use super::replay::{ReplayBuffer, ReplayError};
+use super::safetensors::{self, Tensor, TensorRef};
+use super::sac::Sac;
+
+/// Version of the manifest and tensor naming; bumped on any incompatible change.
+pub const SCHEMA_VERSION: u32 = 1;
+pub const MANIFEST: &str = "manifest.json";
+const KIND: &str = "cmsprl-sac";
+
+#[derive(Debug, Error)]
+pub enum CheckpointError {
+    #[error("{path}: {source}")]
+    Io { path: PathBuf, source: io::Error },
+    #[error("checkpoint file is truncated: {0}")]
+    Truncated(String),
+    #[error("checkpoint tensor file is malformed: {0}")]
+    BadTensorFile(String),
+    #[error("checkpoint manifest is malformed: {0}")]
+    BadManifest(String),
+    #[error("checkpoint schema version {found}; this build reads version {expected}")]
+    Version { found: u32, expected: u32 },
+    #[error("checkpoint has no tensor {0}")]
+    MissingTensor(String),
+    #[error("checkpoint tensor {name} has shape {found:?}, the agent has {expected:?}")]
+    Shape { name: String, expected: Vec<usize>, found: Vec<usize> },
+    #[error("checkpoint holds tensor {0}, which the agent does not have")]
+    UnexpectedTensor(String),
+    #[error("checkpoint is for {what} {found}, this run has {expected}")]
+    Mismatch { what: &'static str, expected: String, found: String },
+    #[error("{file} belongs to checkpoint {found}, the manifest names {expected} (interrupted or mixed save)")]
+    Inconsistent { file: String, expected: String, found: String },
+    #[error("checkpoint replay buffer: {0}")]
+    Replay(#[from] ReplayError),
+}
+
+fn io_err(path: &Path) -> impl FnOnce(io::Error) -> CheckpointError + '_ {
+    move |source| CheckpointError::Io { path: path.to_path_buf(), source }
+}
+
+/// How far a run got: restored on resume.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Progress {
+    pub env_steps: u64,
+    pub episodes: u64,
+}
+
+/// ChaCha8's full state: seed, stream and position (in 32-bit words).
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct RngState {
+    pub seed_hex: String,
+    pub stream: u64,
+    /// u128 as a decimal string (JSON numbers stop at 2⁵³ in many readers).
+    pub word_pos: String,
+}
+
+impl RngState {
+    pub fn of(rng: &ChaCha8Rng) -> Self {
+        let seed_hex = rng.get_seed().iter().map(|b| format!("{b:02x}")).collect();
+        Self { seed_hex, stream: rng.get_stream(), word_pos: rng.get_word_pos().to_string() }
+    }
+
+    pub fn restore(&self) -> Result<ChaCha8Rng, CheckpointError> {
+        let bad = || CheckpointError::BadManifest(format!("rng state {self:?}"));
+        let hex = self.seed_hex.as_bytes();
+        if hex.len() != 64 {
+            return Err(bad());
+        }
+        let mut seed = [0u8; 32];
+        for (i, b) in seed.iter_mut().enumerate() {
+            let s = std::str::from_utf8(&hex[2 * i..2 * i + 2]).map_err(|_| bad())?;
+            *b = u8::from_str_radix(s, 16).map_err(|_| bad())?;
+        }
+        let mut rng = ChaCha8Rng::from_seed(seed);
+        rng.set_stream(self.stream);
+        rng.set_word_pos(self.word_pos.parse().map_err(|_| bad())?);
+        Ok(rng)
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ReplayManifest {
+    pub file: String,
+    pub capacity: usize,
+    pub cursor: usize,
+    pub len: usize,
+    pub obs_dim: usize,
+    pub action_dim: usize,
+    pub extra_dim: usize,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Manifest {
+    pub schema_version: u32,
+    pub kind: String,
+    /// Identifies this checkpoint's files (their `checkpoint` metadata).
+    pub id: String,
+    pub obs_dim: usize,
+    pub action_dim: usize,
+    /// The run's resolved configuration, as the caller serialised it.
+    pub config: serde_json::Value,
+    pub progress: Progress,
+    pub updates: u64,
+    /// Adam step counts: actor, critic 1, critic 2, α.
+    pub adam_steps: [u64; 4],
+    pub rng: RngState,
+    pub model_file: String,
+    pub replay: Option<ReplayManifest>,
+    /// True when the replay buffer was saved: a resumed run then continues bit for bit. When false,
+    /// a resume starts from an empty buffer and is not the uninterrupted run.
+    pub exact_resume: bool,
+}
+
+/// Writes a file atomically: temporary name, fsync, rename.
+fn write_atomic(path: &Path, write: impl FnOnce(&mut BufWriter<File>) -> io::Result<()>) -> Result<(), CheckpointError> {
+    let tmp = path.with_file_name(format!("{}.tmp", path.file_name().and_then(|n| n.to_str()).unwrap_or("checkpoint")));
+    let result = (|| {
+        let mut w = BufWriter::new(File::create(&tmp)?);
+        write(&mut w)?;
+        let file = w.into_inner().map_err(|e| e.into_error())?;
+        file.sync_all()?;
+        fs::rename(&tmp, path)
+    })();
+    result.map_err(io_err(path))
+}
+
+fn metadata(id: &str) -> BTreeMap<String, String> {
+    BTreeMap::from([("checkpoint".to_string(), id.to_string()), ("schema_version".to_string(), SCHEMA_VERSION.to_string())])
+}
+
+/// Saves the agent, optionally its replay buffer, the progress and the caller's config into `dir`
+/// (created if needed). Returns the manifest written.
+pub fn save(
+    dir: &Path,
+    sac: &Sac,
+    replay: Option<&ReplayBuffer>,
+    progress: Progress,
+    config: serde_json::Value,
+) -> Result<Manifest, CheckpointError> {
+    fs::create_dir_all(dir).map_err(io_err(dir))?;
+    let id = format!("e{:09}-u{:010}", progress.episodes, sac.updates());
+    let model_file = format!("model-{id}.safetensors");
+    let tensors: Vec<TensorRef<'_>> =
+        sac.state_tensors().into_iter().map(|(name, shape, data)| TensorRef { name, shape, data }).collect();
+    write_atomic(&dir.join(&model_file), |w| safetensors::write(w, &tensors, &metadata(&id)))?;
+    let replay_manifest = match replay {
+        Some(r) => {
+            let file = format!("replay-{id}.safetensors");
+            let cols: Vec<TensorRef<'_>> = r
+                .columns()
+                .into_iter()
+                .map(|(name, width, data)| TensorRef { name: format!("replay.{name}"), shape: vec![r.len(), width], data })
+                .collect();
+            write_atomic(&dir.join(&file), |w| safetensors::write(w, &cols, &metadata(&id)))?;
+            Some(ReplayManifest {
+                file,
+                capacity: r.capacity(),
+                cursor: r.cursor,
+                len: r.len(),
+                obs_dim: r.obs_dim(),
+                action_dim: r.action_dim(),
+                extra_dim: r.extra_dim(),
+            })
+        }
+        None => None,
+    };
+    let manifest = Manifest {
+        schema_version: SCHEMA_VERSION,
+        kind: KIND.into(),
+        id,
+        obs_dim: sac.obs_dim(),
+        action_dim: sac.action_dim(),
+        config,
+        progress,
+        updates: sac.updates(),
+        adam_steps: sac.adam_steps(),
+        rng: RngState::of(&sac.rng),
+        model_file,
+        exact_resume: replay_manifest.is_some(),
+        replay: replay_manifest,
+    };
+    let text = serde_json::to_vec_pretty(&manifest).expect("manifest serialises");
+    write_atomic(&dir.join(MANIFEST), |w| w.write_all(&text))?;
+    File::open(dir).and_then(|d| d.sync_all()).map_err(io_err(dir))?;
+    remove_stale(dir, &manifest);
+    Ok(manifest)
+}
+
+/// Removes tensor files of earlier checkpoints (best effort: a leftover file is harmless).
+fn remove_stale(dir: &Path, keep: &Manifest) {
+    let Ok(entries) = fs::read_dir(dir) else { return };
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        let ours = name == keep.model_file || keep.replay.as_ref().is_some_and(|r| r.file == name);
+        let tensor_file = (name.starts_with("model-") || name.starts_with("replay-")) && name.ends_with(".safetensors");
+        if tensor_file && !ours {
+            let _ = fs::remove_file(e.path());
+        }
+    }
+}
+
+/// Reads and checks `dir/manifest.json` (schema version and kind).
+pub fn read_manifest(dir: &Path) -> Result<Manifest, CheckpointError> {
+    let path = dir.join(MANIFEST);
+    let text = fs::read(&path).map_err(io_err(&path))?;
+    let value: serde_json::Value =
+        serde_json::from_slice(&text).map_err(|e| CheckpointError::BadManifest(format!("{}: {e}", path.display())))?;
+    // The version first, so a future manifest gives a version error rather than a field error.
+    let found = value.get("schema_version").and_then(|v| v.as_u64()).unwrap_or(0) as u32;
+    if found != SCHEMA_VERSION {
+        return Err(CheckpointError::Version { found, expected: SCHEMA_VERSION });
+    }
+    let m: Manifest = serde_json::from_value(value).map_err(|e| CheckpointError::BadManifest(e.to_string()))?;
+    if m.kind != KIND {
+        return Err(CheckpointError::Mismatch { what: "kind", expected: KIND.into(), found: m.kind });
+    }
+    Ok(m)
+}
+
+/// Reads a tensor file and checks it belongs to checkpoint `id`.
+fn read_tensors(dir: &Path, file: &str, id: &str) -> Result<BTreeMap<String, Tensor>, CheckpointError> {
+    let path = dir.join(file);
+    let bytes = fs::read(&path).map_err(io_err(&path))?;
+    let (tensors, meta) = safetensors::decode(&bytes)?;
+    let found = meta.get("checkpoint").cloned().unwrap_or_default();
+    if found != id {
+        return Err(CheckpointError::Inconsistent { file: file.into(), expected: id.into(), found });
+    }
+    Ok(tensors)
+}
+
+/// Loads the checkpoint described by `manifest` into `sac` (built with the manifest's config and
+/// dimensions), restoring weights, targets, Adam state, counters and the RNG. Returns the replay
+/// buffer when one was saved.
+pub fn restore(dir: &Path, manifest: &Manifest, sac: &mut Sac) -> Result<Option<ReplayBuffer>, CheckpointError> {
+    let dims = |what, expected: usize, found: usize| {
+        if expected == found { Ok(()) } else { Err(CheckpointError::Mismatch { what, expected: expected.to_string(), found: found.to_string() }) }
+    };
+    dims("observation dimension", sac.obs_dim(), manifest.obs_dim)?;
+    dims("action dimension", sac.action_dim(), manifest.action_dim)?;
+    let mut tensors = read_tensors(dir, &manifest.model_file, &manifest.id)?;
+    // Check everything before writing anything, so a failed load leaves the agent untouched.
+    for (name, shape, _) in sac.state_tensors() {
+        let t = tensors.get(&name).ok_or_else(|| CheckpointError::MissingTensor(name.clone()))?;
+        if t.shape != shape {
+            return Err(CheckpointError::Shape { name, expected: shape, found: t.shape.clone() });
+        }
+    }
+    let rng = manifest.rng.restore()?;
+    let replay = match &manifest.replay {
+        Some(r) => Some(restore_replay(dir, r, &manifest.id)?),
+        None => None,
+    };
+    for (name, _, dst) in sac.state_tensors_mut() {
+        dst.copy_from_slice(&tensors.remove(&name).expect("checked above").data);
+    }
+    if let Some(extra) = tensors.keys().next() {
+        return Err(CheckpointError::UnexpectedTensor(extra.clone()));
+    }
+    sac.rng = rng;
+    sac.set_adam_steps(manifest.adam_steps);
+    sac.set_updates(manifest.updates);
+    Ok(replay)
+}
+
+fn restore_replay(dir: &Path, r: &ReplayManifest, id: &str) -> Result<ReplayBuffer, CheckpointError> {
+    let mut tensors = read_tensors(dir, &r.file, id)?;
+    let widths = [r.obs_dim, r.action_dim, 1, r.obs_dim, 1, r.extra_dim];
+    let names = ["obs", "action", "reward", "next_obs", "terminated", "extra"];
+    let mut cols: [Vec<f32>; 6] = Default::default();
+    for ((col, name), width) in cols.iter_mut().zip(names).zip(widths) {
+        let key = format!("replay.{name}");
+        let t = tensors.remove(&key).ok_or_else(|| CheckpointError::MissingTensor(key.clone()))?;
+        if t.shape != [r.len, width] {
+            return Err(CheckpointError::Shape { name: key, expected: vec![r.len, width], found: t.shape });
+        }
+        *col = t.data;
+    }
+    if let Some(extra) = tensors.keys().next() {
+        return Err(CheckpointError::UnexpectedTensor(extra.clone()));
+    }
+    Ok(ReplayBuffer::from_columns(r.capacity, (r.obs_dim, r.action_dim, r.extra_dim), r.cursor, cols)?)
+}

@@ -1,0 +1,74 @@
+//! Evaluation: run a policy for N episodes and report the mean ± std of the return.
+
+use serde::{Deserialize, Serialize};
+
+use crate::env::{Env, EnvError};
+
+/// Returns of `episodes` evaluation episodes and their summary.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct EvalReport {
+    pub returns: Vec<f64>,
+    /// Mean forward velocity of each episode (m/s, from `StepInfo`).
+    pub forward_velocities: Vec<f64>,
+    pub lengths: Vec<usize>,
+    pub mean_return: f64,
+    /// Population standard deviation (numpy's default) of the returns.
+    pub std_return: f64,
+    pub mean_forward_velocity: f64,
+}
+
+fn mean_std(v: &[f64]) -> (f64, f64) {
+    if v.is_empty() {
+        return (0.0, 0.0);
+    }
+    let mean = v.iter().sum::<f64>() / v.len() as f64;
+    let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / v.len() as f64;
+    (mean, var.sqrt())
+}
+
+/// Runs `episodes` episodes, episode `i` reset with `seeds(i)`, choosing actions with `policy`
+/// (e.g. `|obs, a| sac.act(obs, true, a)`). Episodes end on termination, truncation or the
+/// environment's horizon.
+pub fn evaluate<E: Env + ?Sized, P, Err>(
+    env: &mut E,
+    episodes: usize,
+    seeds: impl Fn(usize) -> u64,
+    mut policy: P,
+) -> Result<EvalReport, Err>
+where
+    P: FnMut(&[f32], &mut [f32]) -> Result<(), Err>,
+    Err: From<EnvError>,
+{
+    let mut report = EvalReport::default();
+    let mut action = vec![0.0f32; env.action_dim()];
+    for i in 0..episodes {
+        let mut obs = env.reset(seeds(i))?.obs;
+        let (mut ret, mut vel, mut len) = (0.0, 0.0, 0usize);
+        loop {
+            policy(&obs, &mut action)?;
+            let step = env.step(&action)?;
+            ret += step.reward;
+            vel += step.info.forward_velocity;
+            len += 1;
+            obs = step.obs;
+            if step.terminated || step.truncated || len >= env.horizon() {
+                break;
+            }
+        }
+        report.returns.push(ret);
+        report.forward_velocities.push(vel / len as f64);
+        report.lengths.push(len);
+    }
+    (report.mean_return, report.std_return) = mean_std(&report.returns);
+    report.mean_forward_velocity = mean_std(&report.forward_velocities).0;
+    Ok(report)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn mean_std_is_the_population_formula() {
+        let (m, s) = super::mean_std(&[1.0, 3.0]);
+        assert_eq!((m, s), (2.0, 1.0));
+    }
+}

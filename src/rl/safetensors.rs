@@ -1,0 +1,173 @@
+//! The safetensors file format, written and read here (the `safetensors` crate's dependencies would
+//! bring a `-sys` crate): an 8-byte little-endian header length `N`, a JSON header of `N` bytes
+//! `{name: {"dtype", "shape", "data_offsets": [begin, end]}, "__metadata__": {str: str}}`, then
+//! the raw little-endian tensor bytes, offsets relative to the end of the header. Only F32 tensors.
+//!
+//! Reading checks everything a damaged file can get wrong: lengths, JSON, dtypes, shapes against
+//! byte ranges, ranges inside the data and tiling it without gaps or overlaps.
+
+use std::collections::BTreeMap;
+use std::io::{self, Write};
+
+use serde_json::{Map, Value, json};
+
+use super::checkpoint::CheckpointError;
+
+/// Headers beyond this are refused before allocating (a corrupt length field).
+const MAX_HEADER: u64 = 100 << 20;
+
+/// One tensor to write: name, shape, values (row-major, `shape` product long).
+pub struct TensorRef<'a> {
+    pub name: String,
+    pub shape: Vec<usize>,
+    pub data: &'a [f32],
+}
+
+/// A tensor read back.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Tensor {
+    pub shape: Vec<usize>,
+    pub data: Vec<f32>,
+}
+
+/// Writes tensors and string metadata in the safetensors format to `w`, streaming the values.
+pub fn write(w: &mut impl Write, tensors: &[TensorRef<'_>], metadata: &BTreeMap<String, String>) -> io::Result<()> {
+    let mut header = Map::new();
+    header.insert("__metadata__".into(), json!(metadata));
+    let mut at = 0usize;
+    for t in tensors {
+        debug_assert_eq!(t.shape.iter().product::<usize>(), t.data.len(), "{}", t.name);
+        let end = at + 4 * t.data.len();
+        header.insert(t.name.clone(), json!({"dtype": "F32", "shape": t.shape, "data_offsets": [at, end]}));
+        at = end;
+    }
+    let mut head = serde_json::to_vec(&Value::Object(header)).expect("JSON of strings and numbers");
+    // Pad with spaces so the data starts 8-byte aligned, as the reference writer does.
+    while (8 + head.len()) % 8 != 0 {
+        head.push(b' ');
+    }
+    w.write_all(&(head.len() as u64).to_le_bytes())?;
+    w.write_all(&head)?;
+    let mut chunk = Vec::with_capacity(1 << 16);
+    for t in tensors {
+        for block in t.data.chunks(1 << 14) {
+            chunk.clear();
+            chunk.extend(block.iter().flat_map(|v| v.to_le_bytes()));
+            w.write_all(&chunk)?;
+        }
+    }
+    Ok(())
+}
+
+/// The safetensors bytes of `tensors` in memory.
+#[cfg(test)]
+pub fn encode(tensors: &[TensorRef<'_>], metadata: &BTreeMap<String, String>) -> Vec<u8> {
+    let mut out = Vec::new();
+    write(&mut out, tensors, metadata).expect("writing to memory");
+    out
+}
+
+/// Decodes safetensors bytes into tensors by name and the metadata.
+pub fn decode(bytes: &[u8]) -> Result<(BTreeMap<String, Tensor>, BTreeMap<String, String>), CheckpointError> {
+    let bad = |why: String| CheckpointError::BadTensorFile(why);
+    if bytes.len() < 8 {
+        return Err(CheckpointError::Truncated(format!("{} bytes, shorter than the 8-byte header length", bytes.len())));
+    }
+    let n = u64::from_le_bytes(bytes[..8].try_into().expect("8 bytes"));
+    if n > MAX_HEADER {
+        return Err(bad(format!("header length {n} is implausible")));
+    }
+    let n = n as usize;
+    if bytes.len() < 8 + n {
+        return Err(CheckpointError::Truncated(format!("header needs {n} bytes, file has {}", bytes.len() - 8)));
+    }
+    let header: Map<String, Value> = serde_json::from_slice(&bytes[8..8 + n]).map_err(|e| bad(format!("header JSON: {e}")))?;
+    let data = &bytes[8 + n..];
+    let mut metadata = BTreeMap::new();
+    let mut ranges = Vec::new();
+    let mut tensors = BTreeMap::new();
+    for (name, entry) in &header {
+        if name == "__metadata__" {
+            let m = entry.as_object().ok_or_else(|| bad("__metadata__ is not an object".into()))?;
+            for (k, v) in m {
+                let v = v.as_str().ok_or_else(|| bad(format!("metadata {k} is not a string")))?;
+                metadata.insert(k.clone(), v.to_string());
+            }
+            continue;
+        }
+        let field = |key: &str| entry.get(key).ok_or_else(|| bad(format!("tensor {name}: no {key}")));
+        let dtype = field("dtype")?.as_str().unwrap_or("?");
+        if dtype != "F32" {
+            return Err(bad(format!("tensor {name}: dtype {dtype}, only F32 is supported")));
+        }
+        let as_usizes = |v: &Value, what: &str| -> Result<Vec<usize>, CheckpointError> {
+            v.as_array()
+                .and_then(|a| a.iter().map(|x| x.as_u64().map(|x| x as usize)).collect::<Option<Vec<_>>>())
+                .ok_or_else(|| bad(format!("tensor {name}: {what} is not a list of integers")))
+        };
+        let shape = as_usizes(field("shape")?, "shape")?;
+        let offsets = as_usizes(field("data_offsets")?, "data_offsets")?;
+        let [begin, end] = offsets[..] else {
+            return Err(bad(format!("tensor {name}: data_offsets needs two entries")));
+        };
+        let count = shape.iter().try_fold(1usize, |a, &d| a.checked_mul(d));
+        if begin > end || count.and_then(|c| c.checked_mul(4)) != Some(end - begin) {
+            return Err(bad(format!("tensor {name}: shape {shape:?} does not match bytes {begin}..{end}")));
+        }
+        if end > data.len() {
+            return Err(CheckpointError::Truncated(format!("tensor {name} ends at byte {end}, data has {}", data.len())));
+        }
+        let values = data[begin..end].chunks_exact(4).map(|b| f32::from_le_bytes(b.try_into().expect("4 bytes"))).collect();
+        ranges.push((begin, end, name.clone()));
+        tensors.insert(name.clone(), Tensor { shape, data: values });
+    }
+    ranges.sort();
+    let mut at = 0;
+    for (begin, end, name) in &ranges {
+        if *begin != at {
+            return Err(bad(format!("tensor {name} starts at {begin}, expected {at} (gap or overlap)")));
+        }
+        at = *end;
+    }
+    if at != data.len() {
+        return Err(bad(format!("{} trailing bytes after the last tensor", data.len() - at)));
+    }
+    Ok((tensors, metadata))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn round_trip_keeps_bits_and_metadata() {
+        let a = [1.5f32, -0.0, f32::MIN_POSITIVE, 3.0e38];
+        let b = [7.0f32];
+        let meta = BTreeMap::from([("step".to_string(), "42".to_string())]);
+        let bytes = encode(
+            &[TensorRef { name: "a".into(), shape: vec![2, 2], data: &a }, TensorRef { name: "b".into(), shape: vec![1], data: &b }],
+            &meta,
+        );
+        let n = u64::from_le_bytes(bytes[..8].try_into().unwrap()) as usize;
+        assert_eq!((8 + n) % 8, 0);
+        let (t, m) = decode(&bytes).unwrap();
+        assert_eq!(m, meta);
+        assert_eq!(t["a"].shape, vec![2, 2]);
+        assert!(t["a"].data.iter().zip(&a).all(|(x, y)| x.to_bits() == y.to_bits()));
+        assert_eq!(t["b"].data, vec![7.0]);
+    }
+
+    #[test]
+    fn damage_is_reported() {
+        let d = [1.0f32, 2.0];
+        let bytes = encode(&[TensorRef { name: "a".into(), shape: vec![2], data: &d }], &BTreeMap::new());
+        assert!(matches!(decode(&bytes[..bytes.len() - 1]), Err(CheckpointError::Truncated(_))));
+        assert!(matches!(decode(&bytes[..4]), Err(CheckpointError::Truncated(_))));
+        let mut junk = bytes.clone();
+        junk[9] = b'#';
+        assert!(matches!(decode(&junk), Err(CheckpointError::BadTensorFile(_))));
+        let mut long = bytes.clone();
+        long.push(0);
+        assert!(matches!(decode(&long), Err(CheckpointError::BadTensorFile(_))));
+    }
+}

@@ -1,0 +1,378 @@
+//! [`train`]: the SAC training loop, generic over [`Env`], with metrics rows and checkpoint/resume.
+//!
+//! Episode `e` is reset with a seed derived from the run's seed and `e`, and checkpoints are taken
+//! at episode ends, so a run resumed from a checkpoint (with its replay buffer) continues exactly as
+//! the uninterrupted run would have, bit for bit.
+
+use std::io::Write;
+use std::path::Path;
+use std::time::Instant;
+
+use rand::RngExt;
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+use super::checkpoint::{self, CheckpointError, Progress};
+use super::eval::{EvalReport, evaluate};
+use super::replay::{ReplayBuffer, ReplayError, Transition};
+use super::sac::{Sac, SacConfig, SacError, UpdateStats};
+use crate::env::{Env, EnvError};
+
+#[derive(Debug, Error)]
+pub enum TrainError {
+    #[error(transparent)]
+    Env(#[from] EnvError),
+    #[error(transparent)]
+    Sac(#[from] SacError),
+    #[error(transparent)]
+    Replay(#[from] ReplayError),
+    #[error(transparent)]
+    Checkpoint(#[from] CheckpointError),
+    #[error("training setting {name} = {value} is invalid: {why}")]
+    BadConfig { name: &'static str, value: String, why: &'static str },
+    #[error("writing metrics: {0}")]
+    Metrics(#[from] std::io::Error),
+    #[error("cannot build a thread pool: {0}")]
+    Threads(String),
+}
+
+/// When updates happen.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum UpdateSchedule {
+    /// `updates` updates after every `every` environment steps (standard SAC: 1 after every 1).
+    EverySteps { every: u64, updates: u64 },
+    /// n updates at the end of each episode (the paper's pre-training: n = 50 per episode).
+    PerEpisode { updates: u64 },
+}
+
+/// Everything a training run needs; defaults are the paper's where it gives them.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TrainConfig {
+    /// SAC's own hyperparameters (γ, τ, learning rates, B, network sizes, α).
+    pub sac: SacConfig,
+    /// Environment steps to train for.
+    pub total_steps: u64,
+    /// Steps with uniform random actions before the policy acts (exploration warm-up).
+    pub random_steps: u64,
+    /// Transitions collected before the first update.
+    pub learning_starts: u64,
+    pub schedule: UpdateSchedule,
+    /// Replay capacity in transitions.
+    pub replay_capacity: usize,
+    /// Evaluate the deterministic policy when an episode ends past a multiple of this many steps
+    /// (0: never).
+    pub eval_every: u64,
+    /// N, evaluation episodes.
+    pub eval_episodes: usize,
+    /// Checkpoint every this many episodes (0: only at the end; needs a checkpoint directory).
+    pub checkpoint_every: u64,
+    /// Save the replay buffer with each checkpoint, which an exact resume needs.
+    pub checkpoint_replay: bool,
+    /// Seed of everything: network init, noise, replay sampling, episode seeds.
+    pub seed: u64,
+    /// Threads per update (1 or 2 on this project's machines).
+    pub threads: usize,
+}
+
+impl Default for TrainConfig {
+    fn default() -> Self {
+        Self {
+            sac: SacConfig::default(),
+            total_steps: 300_000,
+            random_steps: 5_000,
+            learning_starts: 5_000,
+            schedule: UpdateSchedule::EverySteps { every: 1, updates: 1 },
+            replay_capacity: 1_000_000,
+            eval_every: 10_000,
+            eval_episodes: 10,
+            checkpoint_every: 10,
+            checkpoint_replay: true,
+            seed: 0,
+            threads: 1,
+        }
+    }
+}
+
+impl TrainConfig {
+    pub fn validate(&self) -> Result<(), TrainError> {
+        self.sac.validate()?;
+        let bad = |name, value: String, why| Err(TrainError::BadConfig { name, value, why });
+        if self.replay_capacity == 0 {
+            return bad("replay_capacity", "0".into(), "must be > 0");
+        }
+        if self.threads == 0 {
+            return bad("threads", "0".into(), "must be > 0");
+        }
+        if let UpdateSchedule::EverySteps { every: 0, .. } = self.schedule {
+            return bad("schedule.every", "0".into(), "must be > 0");
+        }
+        if self.eval_every > 0 && self.eval_episodes == 0 {
+            return bad("eval_episodes", "0".into(), "must be > 0 when evaluating");
+        }
+        Ok(())
+    }
+}
+
+/// One `metrics.csv` row, written at the end of every training episode.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct EpisodeRow {
+    /// Environment steps so far.
+    pub step: u64,
+    pub episode: u64,
+    pub episode_return: f64,
+    pub episode_length: usize,
+    /// Mean forward velocity over the episode, m/s.
+    pub forward_velocity: f64,
+    /// Means over this episode's updates (0 before learning starts).
+    pub critic_loss: f64,
+    pub actor_loss: f64,
+    pub alpha_loss: f64,
+    pub alpha: f64,
+    pub entropy: f64,
+    pub updates: u64,
+    /// Wall-clock rate of this episode's updates (not part of the deterministic state).
+    pub updates_per_s: f64,
+    /// Deterministic-policy evaluation, when one ran after this episode.
+    pub eval_mean_return: Option<f64>,
+    pub eval_std_return: Option<f64>,
+    pub eval_forward_velocity: Option<f64>,
+}
+
+impl EpisodeRow {
+    pub const CSV_HEADER: &'static str = "step,episode,episode_return,episode_length,forward_velocity,critic_loss,actor_loss,alpha_loss,alpha,entropy,updates,updates_per_s,eval_mean_return,eval_std_return,eval_forward_velocity";
+
+    /// The row in [`Self::CSV_HEADER`]'s column order (empty cells for absent evaluations).
+    pub fn to_csv(&self) -> String {
+        let opt = |v: Option<f64>| v.map(|x| x.to_string()).unwrap_or_default();
+        format!(
+            "{},{},{},{},{},{},{},{},{},{},{},{:.1},{},{},{}",
+            self.step,
+            self.episode,
+            self.episode_return,
+            self.episode_length,
+            self.forward_velocity,
+            self.critic_loss,
+            self.actor_loss,
+            self.alpha_loss,
+            self.alpha,
+            self.entropy,
+            self.updates,
+            self.updates_per_s,
+            opt(self.eval_mean_return),
+            opt(self.eval_std_return),
+            opt(self.eval_forward_velocity),
+        )
+    }
+}
+
+/// Writes rows as CSV (header first unless appending to an existing file).
+pub struct MetricsCsv<W: Write> {
+    out: W,
+}
+
+impl<W: Write> MetricsCsv<W> {
+    pub fn new(mut out: W, write_header: bool) -> std::io::Result<Self> {
+        if write_header {
+            writeln!(out, "{}", EpisodeRow::CSV_HEADER)?;
+        }
+        Ok(Self { out })
+    }
+    pub fn write(&mut self, row: &EpisodeRow) -> std::io::Result<()> {
+        writeln!(self.out, "{}", row.to_csv())?;
+        self.out.flush()
+    }
+}
+
+/// How a run ended.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrainSummary {
+    pub progress: Progress,
+    pub updates: u64,
+    /// False when resumed from a checkpoint saved without its replay buffer.
+    pub exact: bool,
+    pub last_eval: Option<EvalReport>,
+}
+
+/// SplitMix64: decorrelates the per-episode seeds derived from one run seed.
+fn mix(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// The reset seed of training episode `episode`.
+pub fn episode_seed(run_seed: u64, episode: u64) -> u64 {
+    mix(mix(run_seed) ^ episode)
+}
+
+/// The reset seed of evaluation episode `i` (the same episodes at every evaluation).
+pub fn eval_seed(run_seed: u64, i: usize) -> u64 {
+    mix(mix(run_seed ^ 0xE7A1_0000_0000_0000) ^ i as u64)
+}
+
+/// Running means of update statistics within an episode.
+#[derive(Default)]
+struct StatsMean {
+    sum: UpdateStats,
+    n: u64,
+}
+
+impl StatsMean {
+    fn add(&mut self, s: &UpdateStats) {
+        self.sum.critic_loss += s.critic_loss;
+        self.sum.actor_loss += s.actor_loss;
+        self.sum.alpha_loss += s.alpha_loss;
+        self.sum.alpha += s.alpha;
+        self.sum.entropy += s.entropy;
+        self.n += 1;
+    }
+    fn fill(&self, row: &mut EpisodeRow) {
+        let n = self.n.max(1) as f64;
+        row.critic_loss = self.sum.critic_loss / n;
+        row.actor_loss = self.sum.actor_loss / n;
+        row.alpha_loss = self.sum.alpha_loss / n;
+        row.alpha = self.sum.alpha / n;
+        row.entropy = self.sum.entropy / n;
+        row.updates = self.n;
+    }
+}
+
+/// Trains SAC on `env` for `config.total_steps` steps and returns the trained agent, calling
+/// `on_episode` with each episode's row (write it to `metrics.csv` with [`MetricsCsv`], drive a progress bar…).
+///
+/// With `checkpoint_dir`, checkpoints are written there; if it already holds a checkpoint and
+/// `resume` is true, the run continues from it (its saved config wins over `config` except for
+/// `total_steps` and `threads`, which may be changed to extend or re-thread a run).
+pub fn train<E: Env + ?Sized>(
+    env: &mut E,
+    config: &TrainConfig,
+    checkpoint_dir: Option<&Path>,
+    resume: bool,
+    on_episode: &mut dyn FnMut(&EpisodeRow) -> Result<(), TrainError>,
+) -> Result<(Sac, TrainSummary), TrainError> {
+    config.validate()?;
+    let (obs_dim, action_dim) = (env.obs_dim(), env.action_dim());
+    let mut config = config.clone();
+    let existing = checkpoint_dir.filter(|d| resume && d.join(checkpoint::MANIFEST).exists());
+    let (mut sac, mut replay, mut progress, exact) = match existing {
+        Some(dir) => {
+            let manifest = checkpoint::read_manifest(dir)?;
+            let saved: TrainConfig = serde_json::from_value(manifest.config.clone())
+                .map_err(|e| CheckpointError::BadManifest(format!("config: {e}")))?;
+            config = TrainConfig { total_steps: config.total_steps, threads: config.threads, ..saved };
+            config.validate()?;
+            let mut sac = Sac::new(obs_dim, action_dim, config.sac.clone(), config.seed)?;
+            let replay = match checkpoint::restore(dir, &manifest, &mut sac)? {
+                Some(r) => r,
+                None => ReplayBuffer::new(config.replay_capacity, obs_dim, action_dim, 0)?,
+            };
+            (sac, replay, manifest.progress, manifest.exact_resume)
+        }
+        None => (
+            Sac::new(obs_dim, action_dim, config.sac.clone(), config.seed)?,
+            ReplayBuffer::new(config.replay_capacity, obs_dim, action_dim, 0)?,
+            Progress::default(),
+            true,
+        ),
+    };
+    sac.set_threads(config.threads);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(config.threads)
+        .build()
+        .map_err(|e| TrainError::Threads(e.to_string()))?;
+    let config_json = serde_json::to_value(&config).expect("config serialises");
+    let mut last_eval = None;
+    let mut action = vec![0.0f32; action_dim];
+    let save = |sac: &Sac, replay: &ReplayBuffer, progress: Progress| -> Result<(), TrainError> {
+        if let Some(dir) = checkpoint_dir {
+            let kept = config.checkpoint_replay.then_some(replay);
+            checkpoint::save(dir, sac, kept, progress, config_json.clone())?;
+        }
+        Ok(())
+    };
+    {
+        while progress.env_steps < config.total_steps {
+            let mut obs = env.reset(episode_seed(config.seed, progress.episodes))?.obs;
+            let mut row = EpisodeRow { episode: progress.episodes, ..EpisodeRow::default() };
+            let mut stats = StatsMean::default();
+            let mut update_time = 0.0;
+            let mut run_updates = |sac: &mut Sac, replay: &ReplayBuffer, n: u64| -> Result<(), TrainError> {
+                let t = Instant::now();
+                // Updates run inside the pool so that the critics' `rayon::join` and faer's
+                // parallel products use exactly `threads` threads.
+                pool.install(|| -> Result<(), SacError> {
+                    for _ in 0..n {
+                        stats.add(&sac.update(replay)?);
+                    }
+                    Ok(())
+                })?;
+                update_time += t.elapsed().as_secs_f64();
+                Ok(())
+            };
+            loop {
+                if progress.env_steps < config.random_steps {
+                    let rng = sac.rng_mut();
+                    action.iter_mut().for_each(|a| *a = rng.random::<f32>() * 2.0 - 1.0);
+                } else {
+                    sac.act(&obs, false, &mut action)?;
+                }
+                let step = env.step(&action)?;
+                replay.push(&Transition {
+                    obs: &obs,
+                    action: &action,
+                    reward: step.reward as f32,
+                    next_obs: &step.obs,
+                    terminated: step.terminated,
+                    extra: &[],
+                })?;
+                progress.env_steps += 1;
+                row.episode_length += 1;
+                row.episode_return += step.reward;
+                row.forward_velocity += step.info.forward_velocity;
+                if let UpdateSchedule::EverySteps { every, updates } = config.schedule
+                    && progress.env_steps >= config.learning_starts
+                    && progress.env_steps % every == 0
+                {
+                    run_updates(&mut sac, &replay, updates)?;
+                }
+                obs = step.obs;
+                let out_of_steps = progress.env_steps >= config.total_steps;
+                if step.terminated || step.truncated || row.episode_length >= env.horizon() || out_of_steps {
+                    break;
+                }
+            }
+            if let UpdateSchedule::PerEpisode { updates } = config.schedule
+                && progress.env_steps >= config.learning_starts
+            {
+                run_updates(&mut sac, &replay, updates)?;
+            }
+            progress.episodes += 1;
+            row.step = progress.env_steps;
+            row.forward_velocity /= row.episode_length as f64;
+            stats.fill(&mut row);
+            row.updates_per_s = if update_time > 0.0 { stats.n as f64 / update_time } else { 0.0 };
+            let steps_before = progress.env_steps - row.episode_length as u64;
+            let eval_due = config.eval_every > 0
+                && (progress.env_steps / config.eval_every > steps_before / config.eval_every || progress.env_steps >= config.total_steps);
+            if eval_due {
+                let report = evaluate(env, config.eval_episodes, |i| eval_seed(config.seed, i), |o, a| {
+                    sac.act(o, true, a).map_err(TrainError::from)
+                })?;
+                row.eval_mean_return = Some(report.mean_return);
+                row.eval_std_return = Some(report.std_return);
+                row.eval_forward_velocity = Some(report.mean_forward_velocity);
+                last_eval = Some(report);
+            }
+            on_episode(&row)?;
+            let finished = progress.env_steps >= config.total_steps;
+            if finished || (config.checkpoint_every > 0 && progress.episodes % config.checkpoint_every == 0) {
+                save(&sac, &replay, progress)?;
+            }
+        }
+    }
+    let summary = TrainSummary { progress, updates: sac.updates(), exact, last_eval };
+    Ok((sac, summary))
+}
