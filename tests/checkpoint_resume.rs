@@ -1,0 +1,155 @@
+//! Checkpoints: a bit-exact round trip, a resumed run equal to the uninterrupted one bit for bit,
+//! and a typed error for each kind of damaged or mismatched checkpoint.
+
+mod common;
+
+use std::fs;
+use std::path::{Path, PathBuf};
+
+use cmsprl::rl::checkpoint::{self, CheckpointError};
+use cmsprl::rl::{EpisodeRow, Sac, SacConfig, TrainConfig, UpdateSchedule, train};
+use common::PointMass;
+
+fn tiny_config(total_steps: u64) -> TrainConfig {
+    TrainConfig {
+        sac: SacConfig { hidden_width: 16, hidden_depth: 2, batch_size: 32, ..SacConfig::default() },
+        total_steps,
+        random_steps: 100,
+        learning_starts: 100,
+        schedule: UpdateSchedule::EverySteps { every: 2, updates: 1 },
+        replay_capacity: 500, // smaller than the run: the ring wraps before the checkpoint
+        eval_every: 400,
+        eval_episodes: 2,
+        checkpoint_every: 5,
+        checkpoint_replay: true,
+        seed: 3,
+        threads: 1,
+    }
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("cmsprl-test-{name}-{}", std::process::id()));
+    let _ = fs::remove_dir_all(&dir);
+    dir
+}
+
+/// Trains and returns the agent and the rows (with the wall-clock column blanked).
+fn run(config: &TrainConfig, dir: &Path, resume: bool) -> (Sac, Vec<EpisodeRow>) {
+    let mut rows = Vec::new();
+    let (sac, _) = train(&mut PointMass::new(), config, Some(dir), resume, &mut |r| {
+        rows.push(EpisodeRow { updates_per_s: 0.0, ..r.clone() });
+        Ok(())
+    })
+    .unwrap();
+    (sac, rows)
+}
+
+fn bits(v: &[f32]) -> Vec<u32> {
+    v.iter().map(|x| x.to_bits()).collect()
+}
+
+fn assert_same_agent(a: &Sac, b: &Sac) {
+    assert_eq!(bits(a.actor_params()), bits(b.actor_params()), "actor");
+    for i in 0..2 {
+        assert_eq!(bits(a.critic_params(i)), bits(b.critic_params(i)), "critic {i}");
+        assert_eq!(bits(a.critic_target_params(i)), bits(b.critic_target_params(i)), "target {i}");
+    }
+    assert_eq!(a.log_alpha().to_bits(), b.log_alpha().to_bits());
+    assert_eq!(a.updates(), b.updates());
+}
+
+fn load(dir: &Path) -> Result<Sac, CheckpointError> {
+    let m = checkpoint::read_manifest(dir)?;
+    let cfg: TrainConfig = serde_json::from_value(m.config.clone()).unwrap();
+    let mut sac = Sac::new(m.obs_dim, m.action_dim, cfg.sac, cfg.seed).unwrap();
+    checkpoint::restore(dir, &m, &mut sac)?;
+    Ok(sac)
+}
+
+#[test]
+fn round_trip_is_bit_exact() {
+    let dir = scratch("roundtrip");
+    let (mut trained, _) = run(&tiny_config(600), &dir, false);
+    let mut loaded = load(&dir).unwrap();
+    assert_same_agent(&trained, &loaded);
+    // The RNG comes back too: the next stochastic actions agree.
+    let (mut a, mut b) = ([0.0f32], [0.0f32]);
+    for _ in 0..3 {
+        trained.act(&[0.3, -0.1], false, &mut a).unwrap();
+        loaded.act(&[0.3, -0.1], false, &mut b).unwrap();
+        assert_eq!(a[0].to_bits(), b[0].to_bits());
+    }
+    let m = checkpoint::read_manifest(&dir).unwrap();
+    assert!(m.exact_resume && m.replay.as_ref().unwrap().len == 500);
+    let files: Vec<_> = fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(files.len(), 3, "old checkpoint files are cleaned up: {files:?}");
+    fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn resumed_training_equals_uninterrupted_training() {
+    let (whole_dir, part_dir) = (scratch("whole"), scratch("part"));
+    let (whole, whole_rows) = run(&tiny_config(1200), &whole_dir, false);
+    let (_, first_rows) = run(&tiny_config(600), &part_dir, false);
+    let (resumed, rest_rows) = run(&tiny_config(1200), &part_dir, true);
+    assert_same_agent(&whole, &resumed);
+    // Rows agree too, except that a run also evaluates when it ends (the split run at step 600):
+    // evaluation is deterministic and leaves the training state alone.
+    let no_eval = |r: EpisodeRow| if r.step == 600 { EpisodeRow { eval_mean_return: None, eval_std_return: None, eval_forward_velocity: None, ..r } } else { r };
+    let joined: Vec<_> = first_rows.into_iter().chain(rest_rows).map(no_eval).collect();
+    let whole_rows: Vec<_> = whole_rows.into_iter().map(no_eval).collect();
+    assert_eq!(joined.len(), whole_rows.len());
+    for (a, b) in joined.iter().zip(&whole_rows) {
+        assert_eq!(a, b, "metrics row at step {}", b.step);
+    }
+    fs::remove_dir_all(&whole_dir).unwrap();
+    fs::remove_dir_all(&part_dir).unwrap();
+}
+
+#[test]
+fn damaged_or_mismatched_checkpoints_give_their_errors() {
+    let dir = scratch("damage");
+    run(&tiny_config(200), &dir, false);
+    let m = checkpoint::read_manifest(&dir).unwrap();
+    let model = dir.join(&m.model_file);
+    let good = fs::read(&model).unwrap();
+
+    fs::write(&model, &good[..good.len() - 10]).unwrap();
+    assert!(matches!(load(&dir), Err(CheckpointError::Truncated(_))), "truncated data");
+    fs::write(&model, &good[..5]).unwrap();
+    assert!(matches!(load(&dir), Err(CheckpointError::Truncated(_))), "truncated length");
+    let mut bad = good.clone();
+    bad[8] = b'[';
+    fs::write(&model, &bad).unwrap();
+    assert!(matches!(load(&dir), Err(CheckpointError::BadTensorFile(_))), "corrupt header");
+    fs::write(&model, &good).unwrap();
+    load(&dir).unwrap();
+
+    // Another agent shape: the critics' first layer differs.
+    let mut cfg: TrainConfig = serde_json::from_value(m.config.clone()).unwrap();
+    cfg.sac.hidden_width = 8;
+    let mut other = Sac::new(m.obs_dim, m.action_dim, cfg.sac.clone(), 0).unwrap();
+    assert!(matches!(checkpoint::restore(&dir, &m, &mut other), Err(CheckpointError::Shape { .. })));
+    let mut wrong_dims = Sac::new(m.obs_dim + 1, m.action_dim, SacConfig::default(), 0).unwrap();
+    assert!(matches!(checkpoint::restore(&dir, &m, &mut wrong_dims), Err(CheckpointError::Mismatch { .. })));
+
+    // A file from another checkpoint under this manifest's name.
+    let other_dir = scratch("damage-other");
+    run(&tiny_config(400), &other_dir, false);
+    let om = checkpoint::read_manifest(&other_dir).unwrap();
+    fs::copy(other_dir.join(&om.model_file), &model).unwrap();
+    assert!(matches!(load(&dir), Err(CheckpointError::Inconsistent { .. })));
+    fs::write(&model, &good).unwrap();
+
+    // Manifest: a future schema version, then garbage, then gone.
+    let manifest_path = dir.join(checkpoint::MANIFEST);
+    let text = fs::read_to_string(&manifest_path).unwrap();
+    fs::write(&manifest_path, text.replace("\"schema_version\": 1", "\"schema_version\": 99")).unwrap();
+    assert!(matches!(load(&dir), Err(CheckpointError::Version { found: 99, expected: 1 })));
+    fs::write(&manifest_path, "{ not json").unwrap();
+    assert!(matches!(load(&dir), Err(CheckpointError::BadManifest(_))));
+    fs::remove_file(&manifest_path).unwrap();
+    assert!(matches!(load(&dir), Err(CheckpointError::Io { .. })));
+    fs::remove_dir_all(&dir).unwrap();
+    fs::remove_dir_all(&other_dir).unwrap();
+}
