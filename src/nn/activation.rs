@@ -12,9 +12,8 @@ pub fn relu_forward(x: &mut [f32]) {
 pub fn relu_backward(dy: &mut [f32], y: &[f32]) {
     debug_assert_eq!(dy.len(), y.len());
     for (d, &out) in dy.iter_mut().zip(y) {
-        if out <= 0.0 {
-            *d = 0.0;
-        }
+        // A select, not a branch, so the loop vectorises.
+        *d = if out > 0.0 { *d } else { 0.0 };
     }
 }
 

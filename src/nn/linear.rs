@@ -9,6 +9,20 @@ use rand::RngExt;
 
 use super::matrix::gemm;
 
+/// A sum the compiler can vectorise: 16 independent partial sums (a plain `iter().sum()` of f32 is
+/// one serial dependency chain, since float addition may not be reordered).
+fn sum(v: &[f32]) -> f32 {
+    let mut acc = [0.0f32; 16];
+    let chunks = v.chunks_exact(16);
+    let tail: f32 = chunks.remainder().iter().sum();
+    for c in chunks {
+        for (a, x) in acc.iter_mut().zip(c) {
+            *a += x;
+        }
+    }
+    acc.iter().sum::<f32>() + tail
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Linear {
     pub in_dim: usize,
@@ -67,7 +81,7 @@ impl Linear {
         let gw = faer::MatMut::from_column_major_slice_mut(gw, self.in_dim, self.out_dim);
         gemm(gw, true, x.transpose(), dy_m, par);
         for (g, col) in gb.iter_mut().zip(dy.chunks_exact(batch)) {
-            *g += col.iter().sum::<f32>();
+            *g += sum(col);
         }
     }
 
