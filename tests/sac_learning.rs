@@ -1,8 +1,10 @@
 //! SAC learns: the point mass (tests/common) is brought to rest at the origin.
 //!
 //! Doing nothing scores about −20 and a random policy worse; the trained deterministic policy must
-//! beat `THRESHOLD`. A broken update does not get there (see the note in the issue: bootstrapping the
-//! critic from s instead of s′, or dropping the tanh correction with fixed α, both stay below).
+//! beat `THRESHOLD` (the correct update reaches about −2.8). Broken updates, tried by hand: a critic
+//! target without bootstrap (G = r) ends at −6.7, one bootstrapping from s instead of s′ at −7.3, a
+//! sign-flipped tanh correction at −218. Dropping the tanh correction altogether still learns this
+//! task under automatic α (−3.0); `nn_gradients` catches that one through the log-density check.
 
 mod common;
 
