@@ -14,7 +14,9 @@
 //! No module reaches upward: `physics` knows nothing of learning, `nn` nothing of robots.
 
 pub mod env;
+pub mod nn;
 pub mod physics;
 pub mod report;
 pub mod robot;
+pub mod rl;
 pub mod task;
