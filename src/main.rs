@@ -40,6 +40,8 @@ enum Command {
         #[arg(long, default_value_t = 1000)]
         horizon: usize,
     },
+    /// Train SAC from scratch in the basic environment on the dense motor reward r^m.
+    TrainSac(TrainSacArgs),
     /// Render a rollout in the basic environment to an animated GIF (side view, camera on the torso).
     Render {
         #[arg(long)]
@@ -56,6 +58,61 @@ enum Command {
     },
 }
 
+#[derive(clap::Args)]
+struct TrainSacArgs {
+    #[arg(long, default_value = "cheetah")]
+    robot: String,
+    /// The environment (only `basic` so far: flat ground, dense r^m reward).
+    #[arg(long, default_value = "basic")]
+    env: String,
+    /// Episode length in control steps.
+    #[arg(long, default_value_t = 1000)]
+    horizon: usize,
+    /// Environment steps in total.
+    #[arg(long, default_value_t = 300_000)]
+    steps: u64,
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Threads per SAC update (1 or 2 on a 2-core machine).
+    #[arg(long, default_value_t = 2)]
+    threads: usize,
+    /// Run folder name under runs/ (default: sac-<robot>-seed<seed>).
+    #[arg(long)]
+    name: Option<String>,
+    /// Continue the run in runs/<name> from its last checkpoint.
+    #[arg(long)]
+    resume: bool,
+    /// γ: discount factor.
+    #[arg(long, default_value_t = 0.99)]
+    gamma: f64,
+    /// τ: Polyak factor of the target critics.
+    #[arg(long, default_value_t = 0.005)]
+    tau: f64,
+    /// Learning rate of actor, critics and α.
+    #[arg(long, default_value_t = 3e-4)]
+    lr: f64,
+    /// B: minibatch size.
+    #[arg(long, default_value_t = 256)]
+    batch_size: usize,
+    /// Hidden width of the D2RL networks.
+    #[arg(long, default_value_t = 256)]
+    hidden_width: usize,
+    /// Hidden layers of the D2RL networks.
+    #[arg(long, default_value_t = 4)]
+    hidden_depth: usize,
+    /// Gradient updates after every environment step.
+    #[arg(long, default_value_t = 1)]
+    updates_per_step: u64,
+    /// Uniform-random steps before the policy acts and updates begin.
+    #[arg(long, default_value_t = 5_000)]
+    random_steps: u64,
+    /// Evaluate the deterministic policy every this many steps (0: never).
+    #[arg(long, default_value_t = 10_000)]
+    eval_every: u64,
+    #[arg(long, default_value_t = 10)]
+    eval_episodes: usize,
+}
+
 #[derive(Clone, Copy, ValueEnum)]
 enum Policy {
     Zero,
@@ -68,6 +125,7 @@ fn main() -> ExitCode {
         Command::Inspect { robot } => inspect(&robot),
         Command::Rollout { robot, policy, steps, seed, horizon } => rollout(&robot, policy, steps, seed, horizon),
         Command::Render { robot, policy, steps, seed, out } => render(&robot, policy, steps, seed, &out),
+        Command::TrainSac(args) => train_sac(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -208,5 +266,69 @@ fn render(robot: &str, policy: Policy, steps: usize, seed: u64, out: &std::path:
     let gif_path = gif.finish()?;
     let png_path = write_png(out.with_extension("png"), &last)?;
     println!("wrote {} and {}", gif_path.display(), png_path.display());
+    Ok(())
+}
+
+fn train_sac(args: TrainSacArgs) -> Result<(), Box<dyn std::error::Error>> {
+    use cmsprl::rl::{EpisodeRow, MetricsCsv, SacConfig, TrainConfig, UpdateSchedule, train};
+    use std::io::Write;
+    if args.env != "basic" {
+        return Err(format!("--env {}: only `basic` exists so far (the obstacle tasks come with the tasks issue)", args.env).into());
+    }
+    let model = Arc::new(RobotModel::load(&args.robot)?);
+    let mut env = BasicEnv::new(model, BasicEnvConfig { horizon: args.horizon, ..Default::default() })?;
+    let config = TrainConfig {
+        sac: SacConfig {
+            gamma: args.gamma,
+            tau: args.tau,
+            critic_lr: args.lr,
+            actor_lr: args.lr,
+            alpha_lr: args.lr,
+            batch_size: args.batch_size,
+            hidden_width: args.hidden_width,
+            hidden_depth: args.hidden_depth,
+            ..SacConfig::default()
+        },
+        total_steps: args.steps,
+        random_steps: args.random_steps,
+        learning_starts: args.random_steps,
+        schedule: UpdateSchedule::EverySteps { every: 1, updates: args.updates_per_step },
+        eval_every: args.eval_every,
+        eval_episodes: args.eval_episodes,
+        seed: args.seed,
+        threads: args.threads,
+        ..TrainConfig::default()
+    };
+    let name = args.name.clone().unwrap_or_else(|| format!("sac-{}-seed{}", args.robot, args.seed));
+    let run = std::path::Path::new("runs").join(&name);
+    std::fs::create_dir_all(&run)?;
+    let resolved = serde_json::json!({ "command": "train-sac", "robot": args.robot, "env": args.env, "horizon": args.horizon, "train": config });
+    std::fs::write(run.join("config.json"), serde_json::to_string_pretty(&resolved)?)?;
+    let metrics_path = run.join("metrics.csv");
+    let append = args.resume && metrics_path.exists();
+    let file = std::fs::OpenOptions::new().create(true).append(append).write(true).truncate(!append).open(&metrics_path)?;
+    let mut csv = MetricsCsv::new(std::io::BufWriter::new(file), !append)?;
+    let bar = indicatif::ProgressBar::new(args.steps);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} steps {per_sec} ETA {eta} {msg}")?
+            .progress_chars("=> "),
+    );
+    let mut on_episode = |row: &EpisodeRow| -> Result<(), cmsprl::rl::TrainError> {
+        csv.write(row)?;
+        bar.set_position(row.step);
+        let eval = row.eval_forward_velocity.map_or(String::new(), |v| format!(" eval speed {v:.2} m/s"));
+        bar.set_message(format!("return {:.1} speed {:.2} m/s{eval}", row.episode_return, row.forward_velocity));
+        Ok(())
+    };
+    let (_, summary) = train(&mut env, &config, Some(&run.join("checkpoint")), args.resume, &mut on_episode)?;
+    bar.finish();
+    if let Some(e) = &summary.last_eval {
+        println!(
+            "final evaluation ({} episodes): return {:.2} ± {:.2}, forward speed {:.2} m/s",
+            e.returns.len(), e.mean_return, e.std_return, e.mean_forward_velocity
+        );
+    }
+    println!("run folder: {}", run.display());
+    std::io::stdout().flush()?;
     Ok(())
 }
