@@ -8,9 +8,8 @@ use clap::{Parser, Subcommand, ValueEnum};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use cmsprl::env::Env;
 use cmsprl::robot::{JointKind, RobotModel, load_urdf};
-use cmsprl::task::{BasicEnv, BasicEnvConfig};
+use cmsprl::task::{BUILTIN_TASKS, BasicEnv, BasicEnvConfig, RobotEnv, TaskSpec, make_env};
 
 #[derive(Parser)]
 #[command(name = "cmsprl", version, about = "Pure-Rust robot learning: dm_control robots in rapier, SAC and CMS-PRL")]
@@ -25,10 +24,18 @@ enum Command {
     Inspect {
         /// A built-in robot (cheetah, walker, quadruped, humanoid), a companion .toml, or a bare .urdf.
         robot: String,
+        /// Also describe a task for this robot (its s^e dims and geometry).
+        #[arg(long)]
+        task: Option<String>,
     },
+    /// List the tasks, the robots each applies to, and their task-feature (s^e) dims.
+    Tasks,
     /// Run a simple policy in the basic environment and report return, falls, distance and speed.
     Rollout {
         robot: String,
+        /// `basic` (flat ground, dense r^m) or a task: hurdles, limbos, gaps, stairs, vtrack, goals, or a task file.
+        #[arg(long, default_value = "basic")]
+        task: String,
         #[arg(long, value_enum, default_value_t = Policy::Random)]
         policy: Policy,
         /// Control steps in total (episodes restart after a fall).
@@ -46,6 +53,9 @@ enum Command {
     Render {
         #[arg(long)]
         robot: String,
+        /// `basic` or a task (see `rollout`).
+        #[arg(long, default_value = "basic")]
+        task: String,
         #[arg(long, value_enum, default_value_t = Policy::Random)]
         policy: Policy,
         #[arg(long, default_value_t = 200)]
@@ -122,9 +132,10 @@ enum Policy {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Inspect { robot } => inspect(&robot),
-        Command::Rollout { robot, policy, steps, seed, horizon } => rollout(&robot, policy, steps, seed, horizon),
-        Command::Render { robot, policy, steps, seed, out } => render(&robot, policy, steps, seed, &out),
+        Command::Inspect { robot, task } => inspect(&robot, task.as_deref()),
+        Command::Tasks => list_tasks(),
+        Command::Rollout { robot, task, policy, steps, seed, horizon } => rollout(&robot, &task, policy, steps, seed, horizon),
+        Command::Render { robot, task, policy, steps, seed, out } => render(&robot, &task, policy, steps, seed, &out),
         Command::TrainSac(args) => train_sac(args),
     };
     match result {
@@ -136,7 +147,27 @@ fn main() -> ExitCode {
     }
 }
 
-fn inspect(robot: &str) -> Result<(), Box<dyn std::error::Error>> {
+fn list_tasks() -> Result<(), Box<dyn std::error::Error>> {
+    println!("{:<8} {:>6} {:>9}  robots", "task", "s^e", "episode");
+    for task in BUILTIN_TASKS {
+        let robots = TaskSpec::robots_of(task)?;
+        let model = Arc::new(RobotModel::load(&robots[0])?);
+        let env = make_env(model, task, 1000)?;
+        println!("{task:<8} {:>6} {:>9}  {}", env.task_features_dim(), env.horizon(), robots.join(", "));
+    }
+    Ok(())
+}
+
+fn inspect(robot: &str, task: Option<&str>) -> Result<(), Box<dyn std::error::Error>> {
+    if let Some(task) = task {
+        let model = Arc::new(RobotModel::load(robot)?);
+        let spec = TaskSpec::load(task, &model.name)?;
+        let env = make_env(model.clone(), task, 1000)?;
+        println!("task {} ({}) for {robot}: s dim {}, s^e dim {}, action dim {}, {} control steps per episode",
+            spec.name, spec.source.display(), env.obs_dim(), env.task_features_dim(), env.action_dim(), spec.episode_steps);
+        println!("{:#?}", spec.kind);
+        return Ok(());
+    }
     if robot.ends_with(".urdf") {
         let d = load_urdf(std::path::Path::new(robot))?;
         println!("robot {} ({robot})", d.name);
@@ -189,15 +220,13 @@ fn print_description(d: &cmsprl::robot::RobotDescription) {
     }
 }
 
-fn rollout(robot: &str, policy: Policy, steps: usize, seed: u64, horizon: usize) -> Result<(), Box<dyn std::error::Error>> {
+fn rollout(robot: &str, task: &str, policy: Policy, steps: usize, seed: u64, horizon: usize) -> Result<(), Box<dyn std::error::Error>> {
     let model = Arc::new(RobotModel::load(robot)?);
-    let mut env = BasicEnv::new(model.clone(), BasicEnvConfig { horizon, ..Default::default() })?;
+    let mut env = make_env(model.clone(), task, horizon)?;
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed);
     let mut action = vec![0.0f32; env.action_dim()];
     let (mut episodes, mut falls, mut blowups) = (0usize, 0usize, 0usize);
-    let mut total_return = 0.0;
-    let mut distance = 0.0;
-    let mut start_x = 0.0;
+    let (mut total_return, mut total_score, mut distance, mut start_x) = (0.0, 0u64, 0.0, 0.0);
     let mut needs_reset = true;
     let t0 = Instant::now();
     for _ in 0..steps {
@@ -216,6 +245,7 @@ fn rollout(robot: &str, policy: Policy, steps: usize, seed: u64, horizon: usize)
             distance += step.info.torso_x - start_x;
             falls += step.info.fell as usize;
             blowups += step.info.physics_blowup as usize;
+            total_score += step.info.score as u64;
             needs_reset = true;
         }
     }
@@ -224,30 +254,31 @@ fn rollout(robot: &str, policy: Policy, steps: usize, seed: u64, horizon: usize)
     }
     let secs = t0.elapsed().as_secs_f64();
     let physics_steps = steps * model.frame_skip();
-    println!("robot {robot}, {steps} control steps in {episodes} episode(s)");
-    println!("return {total_return:.3} (mean per episode {:.3})", total_return / episodes.max(1) as f64);
+    println!("robot {robot}, task {task}, {steps} control steps in {episodes} episode(s)");
+    println!("return {total_return:.3} (mean per episode {:.3}), score of finished episodes {total_score}", total_return / episodes.max(1) as f64);
     println!("falls {falls}, physics blow-ups {blowups}, torso distance {distance:.3} m");
     println!("{:.0} control steps/s, {:.0} physics steps/s ({:.1} us per physics step)",
         steps as f64 / secs, physics_steps as f64 / secs, secs * 1e6 / physics_steps as f64);
     Ok(())
 }
 
-fn render(robot: &str, policy: Policy, steps: usize, seed: u64, out: &std::path::Path) -> Result<(), Box<dyn std::error::Error>> {
+fn render(robot: &str, task: &str, policy: Policy, steps: usize, seed: u64, out: &std::path::Path) -> Result<(), Box<dyn std::error::Error>> {
     use cmsprl::report::gif::{GifOptions, GifWriter, write_png};
     use cmsprl::report::{Camera, Overlay, render_frame, world_scene};
     let model = Arc::new(RobotModel::load(robot)?);
-    let mut env = BasicEnv::new(model.clone(), BasicEnvConfig { horizon: steps.max(1), ..Default::default() })?;
+    let mut env = make_env(model.clone(), task, steps.max(1))?;
     env.reset(seed)?;
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed);
     let mut action = vec![0.0f32; env.action_dim()];
     let camera_height = model.root.origin().translation.z * 0.7;
-    let frame = |env: &BasicEnv, step: usize, speed: f64| {
+    let frame = |env: &dyn RobotEnv, step: usize, score: u32, speed: f64| {
         let world = env.sim().world();
-        let camera = Camera { center_z: camera_height, ..Camera::following(world.torso_pose().translation.x) };
-        let overlay = Overlay::text(format!("{robot}  step {step}  v {speed:.2} m/s"));
+        let torso = world.torso_pose().translation.vector;
+        let camera = Camera { center_z: camera_height.max(torso.z - 0.2), ..Camera::following(torso.x) };
+        let overlay = Overlay::text(format!("{robot} {task}  step {step}  score {score}  v {speed:.2} m/s"));
         render_frame(&world_scene(world), &camera, &overlay)
     };
-    let first = frame(&env, 0, 0.0)?;
+    let first = frame(env.as_ref(), 0, 0, 0.0)?;
     let options = GifOptions { frame_delay_s: model.data.physics.control_interval.max(0.02), ..Default::default() };
     let mut gif = GifWriter::create(out, first.width, first.height, &options)?;
     gif.add_frame(&first)?;
@@ -257,7 +288,7 @@ fn render(robot: &str, policy: Policy, steps: usize, seed: u64, out: &std::path:
             action.iter_mut().for_each(|a| *a = rng.random_range(-1.0..=1.0));
         }
         let step = env.step(&action)?;
-        last = frame(&env, t, step.info.forward_velocity)?;
+        last = frame(env.as_ref(), t, step.info.score, step.info.forward_velocity)?;
         gif.add_frame(&last)?;
         if step.terminated || step.truncated {
             break;

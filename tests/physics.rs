@@ -10,7 +10,7 @@ use rand_chacha::ChaCha8Rng;
 use cmsprl::env::{Env, EnvError};
 use cmsprl::physics::{State, Terrain, World, WorldOptions};
 use cmsprl::robot::RobotModel;
-use cmsprl::task::{BasicEnv, BasicEnvConfig, RobotSim, SimConfig};
+use cmsprl::task::{BasicEnv, BasicEnvConfig, RobotEnv, RobotSim, SimConfig};
 
 fn data(path: &str) -> String {
     format!("{}/tests/data/{path}", env!("CARGO_MANIFEST_DIR"))

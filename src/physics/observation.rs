@@ -14,8 +14,8 @@ pub struct ObservationBuffers {
 }
 
 impl ObservationBuffers {
-    /// Writes `s` into `out` (cleared first) and returns whether a robot body touches lava.
-    pub fn proprioception(&mut self, world: &World, out: &mut Vec<f32>) -> bool {
+    /// Writes `s` into `out` (cleared first).
+    pub fn proprioception(&mut self, world: &World, out: &mut Vec<f32>) {
         let model = world.model();
         out.clear();
         let qpos = world.qpos();
@@ -28,13 +28,12 @@ impl ObservationBuffers {
         out.extend(qpos.iter().enumerate().filter(|(i, _)| !skip.contains(i)).map(|(_, &q)| q as f32));
         out.extend(qvel.iter().map(|&v| v as f32));
         self.wrenches.resize(model.description.links.len(), Wrench::default());
-        let lava = world.contact_wrenches(&mut self.wrenches);
+        world.contact_wrenches(&mut self.wrenches);
         for &b in &model.bodies {
             let w = &self.wrenches[b];
             for v in w.torque.iter().chain(w.force.iter()) {
                 out.push(v.clamp(-1.0, 1.0) as f32);
             }
         }
-        lava
     }
 }

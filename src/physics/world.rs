@@ -39,7 +39,10 @@ pub enum TerrainShape {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum TerrainKind {
     Solid,
+    /// Solid, and touching it ends a task episode.
     Lava,
+    /// Solid, bounding the course (not drawn: a side wall would hide the side view).
+    Wall,
 }
 
 /// The ground the robot stands on.
@@ -171,6 +174,23 @@ impl World {
     /// Rebuilds the world from scratch (robot at its zero pose, controls and filters at 0).
     pub fn rebuild(&mut self) {
         self.build();
+    }
+
+    /// Replaces the terrain and rebuilds the world (robot at its zero pose).
+    pub fn set_terrain(&mut self, terrain: Terrain) {
+        self.terrain = terrain;
+        self.build();
+    }
+
+    /// Whether any robot collider touches a lava piece (contacts of the last physics step).
+    pub fn touches_lava(&self) -> bool {
+        self.pw.narrow_phase.contact_pairs().any(|pair| {
+            let kind = |h| self.collider_owner.get(&h).copied();
+            let (Some((l1, k1)), Some((l2, k2))) = (kind(pair.collider1), kind(pair.collider2)) else { return false };
+            let lava_robot = (l1 == usize::MAX && k1 == TerrainKind::Lava && l2 != usize::MAX)
+                || (l2 == usize::MAX && k2 == TerrainKind::Lava && l1 != usize::MAX);
+            lava_robot && pair.has_any_active_contact()
+        })
     }
 
     fn build(&mut self) {
@@ -711,22 +731,18 @@ impl World {
     }
 
     /// The contact wrench on each URDF link from the last physics step (world frame, about the
-    /// link's COM), and whether any robot collider touches lava.
-    pub fn contact_wrenches(&self, out: &mut [Wrench]) -> bool {
+    /// link's COM).
+    pub fn contact_wrenches(&self, out: &mut [Wrench]) {
         out.iter_mut().for_each(|w| *w = Wrench::default());
         let inv_dt = 1.0 / self.model.data.physics.dt;
-        let mut lava = false;
         for pair in self.pw.narrow_phase.contact_pairs() {
-            let (Some(&(l1, k1)), Some(&(l2, k2))) =
+            let (Some(&(l1, _)), Some(&(l2, _))) =
                 (self.collider_owner.get(&pair.collider1), self.collider_owner.get(&pair.collider2))
             else {
                 continue;
             };
             if !pair.has_any_active_contact() {
                 continue;
-            }
-            if (l1 == usize::MAX && k1 == TerrainKind::Lava) || (l2 == usize::MAX && k2 == TerrainKind::Lava) {
-                lava = true;
             }
             let c1 = &self.pw.colliders[pair.collider1];
             for m in pair.manifolds() {
@@ -752,7 +768,6 @@ impl World {
                 }
             }
         }
-        lava
     }
 
     /// Links touching the terrain in the last physics step.

@@ -25,6 +25,7 @@ pub fn world_scene(world: &World) -> Scene {
     let mut scene = Scene::new();
     for piece in &world.terrain().pieces {
         let (layer, shape) = match (piece.kind, piece.shape) {
+            (TerrainKind::Wall, _) => continue,
             (TerrainKind::Lava, TerrainShape::Primitive(s)) => (Layer::Lava, primitive(&s)),
             (TerrainKind::Lava, TerrainShape::HalfSpace) => (Layer::Lava, Primitive::HalfSpace { normal: [0.0, 0.0, 1.0] }),
             (TerrainKind::Solid, TerrainShape::HalfSpace) => (Layer::Floor, Primitive::HalfSpace { normal: [0.0, 0.0, 1.0] }),

@@ -67,14 +67,6 @@ impl BasicEnv {
         Ok(BasicEnv { sim, config, step: 0, episode_return: 0.0, needs_reset: true, obs: Vec::new() })
     }
 
-    pub fn sim(&self) -> &RobotSim {
-        &self.sim
-    }
-
-    /// Direct access to the simulation (placing the robot by hand in tests and tools).
-    pub fn sim_mut(&mut self) -> &mut RobotSim {
-        &mut self.sim
-    }
 }
 
 impl Env for BasicEnv {
@@ -146,5 +138,15 @@ impl Env for BasicEnv {
                 episode_return: self.episode_return,
             },
         })
+    }
+}
+
+impl super::RobotEnv for BasicEnv {
+    fn sim(&self) -> &RobotSim {
+        &self.sim
+    }
+
+    fn sim_mut(&mut self) -> &mut RobotSim {
+        &mut self.sim
     }
 }

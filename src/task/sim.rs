@@ -8,7 +8,7 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
-use crate::physics::{ObservationBuffers, State, Terrain, World, WorldOptions};
+use crate::physics::{ObservationBuffers, State, Terrain, TerrainKind, World, WorldOptions};
 use crate::robot::{RobotModel, Root};
 
 /// Reset noise and blow-up bound (the common rules of `tasks.md`).
@@ -37,6 +37,8 @@ pub struct ControlOutcome {
     pub forward_velocity: f64,
     /// Non-finite state or a speed above `max_speed`.
     pub blowup: bool,
+    /// A robot body touched lava in one of the step's physics steps.
+    pub lava: bool,
 }
 
 pub struct RobotSim {
@@ -66,6 +68,11 @@ impl RobotSim {
 
     pub fn model(&self) -> &RobotModel {
         self.world.model()
+    }
+
+    /// Replaces the terrain (the next `reset` places the robot on it).
+    pub fn set_terrain(&mut self, terrain: Terrain) {
+        self.world.set_terrain(terrain);
     }
 
     /// The episode's random stream (reset noise; tasks draw their courses from their own seed).
@@ -108,11 +115,15 @@ impl RobotSim {
         let x0 = self.world.torso_pose().translation.x;
         self.world.set_action(action);
         let mut out = ControlOutcome::default();
+        let has_lava = self.world.terrain().pieces.iter().any(|p| p.kind == TerrainKind::Lava);
         for _ in 0..self.model().frame_skip() {
             self.world.step_physics();
             if !self.world.is_finite() || self.world.max_speed() > self.config.max_speed {
                 out.blowup = true;
                 return out;
+            }
+            if has_lava && self.world.touches_lava() {
+                out.lava = true;
             }
         }
         let x1 = self.world.torso_pose().translation.x;
@@ -129,8 +140,8 @@ impl RobotSim {
         self.model().data.fall.has_fallen(torso_height, r[(2, 2)], self.world.torso_pitch())
     }
 
-    /// Writes `s` into `out`; returns whether a body touched lava in the last physics step.
-    pub fn observe(&mut self, out: &mut Vec<f32>) -> bool {
+    /// Writes `s` into `out`.
+    pub fn observe(&mut self, out: &mut Vec<f32>) {
         self.buffers.proprioception(&self.world, out)
     }
 }

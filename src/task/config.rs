@@ -1,0 +1,367 @@
+//! Task files (`tasks/*.toml`): a task's geometry ranges, counts and thresholds, with per-robot
+//! overrides. A new variant of a task is a new file, not new code.
+//!
+//! A file is read as a TOML table; `[overrides.<robot>]` tables are merged over the base for that
+//! robot, and the result is decoded into the task's typed parameters (unknown keys are errors) and
+//! validated. Every error names the file, the key and the value.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+use thiserror::Error;
+
+#[derive(Debug, Error)]
+pub enum TaskError {
+    #[error("{path}: cannot read: {message}")]
+    Io { path: PathBuf, message: String },
+    #[error("{path}: {message}")]
+    Toml { path: PathBuf, message: String },
+    #[error("{path}: {key} = {value}: {why}")]
+    Field { path: PathBuf, key: String, value: String, why: String },
+    #[error("task {task} does not apply to robot {robot} (it applies to {applies_to:?})")]
+    WrongRobot { task: String, robot: String, applies_to: Vec<String> },
+    #[error("unknown task {0:?} (built in: hurdles, limbos, gaps, stairs, vtrack, goals; or give a path to a .toml)")]
+    UnknownTask(String),
+}
+
+/// A closed interval [lo, hi] to draw uniformly from.
+pub type Range = [f64; 2];
+
+/// The built-in task files, embedded so an embedding program needs no files.
+const BUILTIN: [(&str, &str); 6] = [
+    ("hurdles", include_str!("../../tasks/hurdles.toml")),
+    ("limbos", include_str!("../../tasks/limbos.toml")),
+    ("gaps", include_str!("../../tasks/gaps.toml")),
+    ("stairs", include_str!("../../tasks/stairs.toml")),
+    ("vtrack", include_str!("../../tasks/vtrack.toml")),
+    ("goals", include_str!("../../tasks/goals.toml")),
+];
+
+pub const BUILTIN_TASKS: [&str; 6] = ["hurdles", "limbos", "gaps", "stairs", "vtrack", "goals"];
+
+/// Obstacles spaced along x: the first at `first_base + U(spacing)`, each next `U(spacing)` further,
+/// up to `course_end`.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Spacing {
+    pub first_base: f64,
+    pub spacing: Range,
+    pub course_end: f64,
+}
+
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct HurdlesParams {
+    /// Where the obstacles stand along x (the `[layout]` table).
+    pub layout: Spacing,
+    /// h: the box's half-height; its centre is at h/2 + 0.01, so its top is at 1.5 h + 0.01 (bisk).
+    pub height: Range,
+    pub half_size_x: f64,
+    pub half_size_y: f64,
+}
+
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct LimbosParams {
+    /// Where the obstacles stand along x (the `[layout]` table).
+    pub layout: Spacing,
+    /// Height of the bar's bottom above the floor, m.
+    pub bottom: Range,
+    pub radius: f64,
+    pub half_length_y: f64,
+}
+
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct GapsParams {
+    /// Start platform x extent [start, end] (top at z = 0).
+    pub start_platform: Range,
+    pub gap: Range,
+    pub platform: Range,
+    pub course_end: f64,
+    /// Height of the lava's top (below the platforms' z = 0).
+    pub lava_top: f64,
+    /// Thickness of platforms and lava slabs, m.
+    pub thickness: f64,
+}
+
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct StairsParams {
+    /// x where the first step begins.
+    pub start: f64,
+    /// Steps up (and as many down).
+    pub steps: usize,
+    /// Rise per step, m: step i (0-based) of the way up has its top at rise · (i + 1).
+    pub rise: f64,
+    pub step_length: Range,
+    pub landing_length: f64,
+}
+
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct VTrackParams {
+    /// Target forward speed range, m/s.
+    pub speed: Range,
+    /// Control steps between target changes.
+    pub change_every: usize,
+    /// |v_x − v*| at or below this pays +1, m/s.
+    pub tolerance: f64,
+}
+
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct GoalsParams {
+    /// Distance of a new target from the torso, m.
+    pub distance: Range,
+    /// Half-angle of the heading cone new targets appear in (3D robots), rad.
+    pub heading_half_angle: f64,
+    /// Speed of moving targets (every other one), m/s.
+    pub drift_speed: f64,
+    /// Horizontal distance from the COM at which a target is reached, m.
+    pub reach: f64,
+}
+
+/// A task's kind and parameters, after overrides for one robot.
+#[derive(Clone, Debug, PartialEq)]
+pub enum TaskKind {
+    Hurdles(HurdlesParams),
+    Limbos(LimbosParams),
+    Gaps(GapsParams),
+    Stairs(StairsParams),
+    VTrack(VTrackParams),
+    Goals(GoalsParams),
+}
+
+/// A task file resolved for one robot.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TaskSpec {
+    pub name: String,
+    pub source: PathBuf,
+    /// Control steps per episode.
+    pub episode_steps: usize,
+    /// Course corridor: walls at y = ±wall_y and x = wall_x_back (3D robots only).
+    pub wall_y: f64,
+    pub wall_x_back: f64,
+    pub kind: TaskKind,
+}
+
+/// The common keys of every task file.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Header {
+    name: String,
+    kind: String,
+    robots: Vec<String>,
+    episode_steps: usize,
+    wall_y: f64,
+    wall_x_back: f64,
+}
+
+const HEADER_KEYS: [&str; 6] = ["name", "kind", "robots", "episode_steps", "wall_y", "wall_x_back"];
+
+impl TaskSpec {
+    /// A built-in task by name, or a path to a task file, resolved for `robot`.
+    pub fn load(name_or_path: &str, robot: &str) -> Result<Self, TaskError> {
+        if let Some((name, text)) = BUILTIN.iter().find(|(n, _)| *n == name_or_path) {
+            return Self::from_str(text, &PathBuf::from(format!("tasks/{name}.toml")), robot);
+        }
+        let path = Path::new(name_or_path);
+        if path.extension().is_some_and(|e| e == "toml") {
+            let text = std::fs::read_to_string(path)
+                .map_err(|e| TaskError::Io { path: path.to_path_buf(), message: e.to_string() })?;
+            return Self::from_str(&text, path, robot);
+        }
+        Err(TaskError::UnknownTask(name_or_path.to_string()))
+    }
+
+    /// The robots a built-in or file task applies to.
+    pub fn robots_of(name_or_path: &str) -> Result<Vec<String>, TaskError> {
+        let (text, path) = match BUILTIN.iter().find(|(n, _)| *n == name_or_path) {
+            Some((name, text)) => (text.to_string(), PathBuf::from(format!("tasks/{name}.toml"))),
+            None => {
+                let path = PathBuf::from(name_or_path);
+                let text = std::fs::read_to_string(&path)
+                    .map_err(|e| TaskError::Io { path: path.clone(), message: e.to_string() })?;
+                (text, path)
+            }
+        };
+        let table: toml::Table = toml::from_str(&text).map_err(|e| TaskError::Toml { path: path.clone(), message: e.to_string() })?;
+        let header = header(&table, &path)?;
+        Ok(header.robots)
+    }
+
+    /// Parses task-file text for `robot`; `path` names the source in errors.
+    pub fn from_str(text: &str, path: &Path, robot: &str) -> Result<Self, TaskError> {
+        let toml_err = |message: String| TaskError::Toml { path: path.to_path_buf(), message };
+        let table: toml::Table = toml::from_str(text).map_err(|e| toml_err(e.to_string()))?;
+        let header = header(&table, path)?;
+        if !header.robots.iter().any(|r| r == robot) {
+            return Err(TaskError::WrongRobot { task: header.name, robot: robot.to_string(), applies_to: header.robots });
+        }
+        let mut params = table.clone();
+        for k in HEADER_KEYS {
+            params.remove(k);
+        }
+        let overrides = params.remove("overrides");
+        if let Some(overrides) = overrides {
+            let toml::Value::Table(per_robot) = overrides else {
+                return Err(field(path, "overrides", &overrides.to_string(), "must be a table of robot tables"));
+            };
+            for (r, o) in &per_robot {
+                if !header.robots.contains(r) {
+                    return Err(field(path, &format!("overrides.{r}"), r, "names a robot the task does not apply to"));
+                }
+                let toml::Value::Table(o) = o else {
+                    return Err(field(path, &format!("overrides.{r}"), &o.to_string(), "must be a table"));
+                };
+                if r == robot {
+                    for (k, v) in o {
+                        if !params.contains_key(k) {
+                            return Err(field(path, &format!("overrides.{r}.{k}"), &v.to_string(), "overrides a key the task does not have"));
+                        }
+                        params.insert(k.clone(), v.clone());
+                    }
+                }
+            }
+        }
+        // Decoding re-serialised text (not the table) keeps the key and value in the error message.
+        let text = toml::to_string(&params).map_err(|e| toml_err(e.to_string()))?;
+        let decode_err = |e: toml::de::Error| toml_err(format!("after applying overrides for {robot}: {e}"));
+        let kind = match header.kind.as_str() {
+            "hurdles" => TaskKind::Hurdles(toml::from_str(&text).map_err(decode_err)?),
+            "limbos" => TaskKind::Limbos(toml::from_str(&text).map_err(decode_err)?),
+            "gaps" => TaskKind::Gaps(toml::from_str(&text).map_err(decode_err)?),
+            "stairs" => TaskKind::Stairs(toml::from_str(&text).map_err(decode_err)?),
+            "vtrack" => TaskKind::VTrack(toml::from_str(&text).map_err(decode_err)?),
+            "goals" => TaskKind::Goals(toml::from_str(&text).map_err(decode_err)?),
+            other => {
+                return Err(field(path, "kind", other, "unknown task kind (hurdles, limbos, gaps, stairs, vtrack, goals)"));
+            }
+        };
+        let spec = TaskSpec {
+            name: header.name,
+            source: path.to_path_buf(),
+            episode_steps: header.episode_steps,
+            wall_y: header.wall_y,
+            wall_x_back: header.wall_x_back,
+            kind,
+        };
+        spec.validate()?;
+        Ok(spec)
+    }
+
+    fn validate(&self) -> Result<(), TaskError> {
+        let p = &self.source;
+        if self.episode_steps == 0 {
+            return Err(field(p, "episode_steps", "0", "must be at least 1"));
+        }
+        positive(p, "wall_y", self.wall_y)?;
+        finite(p, "wall_x_back", self.wall_x_back)?;
+        match &self.kind {
+            TaskKind::Hurdles(h) => {
+                spacing(p, &h.layout)?;
+                range(p, "height", h.height, true)?;
+                positive(p, "half_size_x", h.half_size_x)?;
+                positive(p, "half_size_y", h.half_size_y)?;
+            }
+            TaskKind::Limbos(l) => {
+                spacing(p, &l.layout)?;
+                range(p, "bottom", l.bottom, true)?;
+                positive(p, "radius", l.radius)?;
+                positive(p, "half_length_y", l.half_length_y)?;
+            }
+            TaskKind::Gaps(g) => {
+                range(p, "start_platform", g.start_platform, false)?;
+                range(p, "gap", g.gap, true)?;
+                range(p, "platform", g.platform, true)?;
+                finite(p, "course_end", g.course_end)?;
+                if g.lava_top >= 0.0 || !g.lava_top.is_finite() {
+                    return Err(field(p, "lava_top", &g.lava_top.to_string(), "must be below the platforms' top (z = 0)"));
+                }
+                positive(p, "thickness", g.thickness)?;
+            }
+            TaskKind::Stairs(s) => {
+                finite(p, "start", s.start)?;
+                if s.steps == 0 {
+                    return Err(field(p, "steps", "0", "must be at least 1"));
+                }
+                positive(p, "rise", s.rise)?;
+                range(p, "step_length", s.step_length, true)?;
+                positive(p, "landing_length", s.landing_length)?;
+            }
+            TaskKind::VTrack(v) => {
+                range(p, "speed", v.speed, false)?;
+                if v.change_every == 0 {
+                    return Err(field(p, "change_every", "0", "must be at least 1"));
+                }
+                positive(p, "tolerance", v.tolerance)?;
+            }
+            TaskKind::Goals(g) => {
+                range(p, "distance", g.distance, true)?;
+                positive(p, "heading_half_angle", g.heading_half_angle)?;
+                if !(g.drift_speed.is_finite() && g.drift_speed >= 0.0) {
+                    return Err(field(p, "drift_speed", &g.drift_speed.to_string(), "must be a finite number >= 0"));
+                }
+                positive(p, "reach", g.reach)?;
+            }
+        }
+        Ok(())
+    }
+}
+
+fn header(table: &toml::Table, path: &Path) -> Result<Header, TaskError> {
+    let mut h = toml::Table::new();
+    for k in HEADER_KEYS {
+        match table.get(k) {
+            Some(v) => {
+                h.insert(k.to_string(), v.clone());
+            }
+            None => return Err(field(path, k, "(missing)", "is required")),
+        }
+    }
+    let toml_err = |message: String| TaskError::Toml { path: path.to_path_buf(), message };
+    let text = toml::to_string(&h).map_err(|e| toml_err(e.to_string()))?;
+    toml::from_str(&text).map_err(|e: toml::de::Error| toml_err(e.to_string()))
+}
+
+fn field(path: &Path, key: &str, value: &str, why: &str) -> TaskError {
+    TaskError::Field { path: path.to_path_buf(), key: key.to_string(), value: value.to_string(), why: why.to_string() }
+}
+
+fn finite(path: &Path, key: &str, v: f64) -> Result<(), TaskError> {
+    if v.is_finite() { Ok(()) } else { Err(field(path, key, &v.to_string(), "must be finite")) }
+}
+
+fn positive(path: &Path, key: &str, v: f64) -> Result<(), TaskError> {
+    if v.is_finite() && v > 0.0 { Ok(()) } else { Err(field(path, key, &v.to_string(), "must be a finite number > 0")) }
+}
+
+fn range(path: &Path, key: &str, r: Range, positive_sizes: bool) -> Result<(), TaskError> {
+    let shown = format!("[{}, {}]", r[0], r[1]);
+    if !(r[0].is_finite() && r[1].is_finite()) {
+        return Err(field(path, key, &shown, "must be finite"));
+    }
+    if r[0] > r[1] {
+        return Err(field(path, key, &shown, "is an empty range (lower > upper)"));
+    }
+    if positive_sizes && r[0] <= 0.0 {
+        return Err(field(path, key, &shown, "sizes must be > 0"));
+    }
+    Ok(())
+}
+
+fn spacing(path: &Path, s: &Spacing) -> Result<(), TaskError> {
+    finite(path, "first_base", s.first_base)?;
+    range(path, "spacing", s.spacing, true)?;
+    if !(s.course_end.is_finite() && s.course_end > s.first_base) {
+        return Err(field(path, "course_end", &s.course_end.to_string(), "must be finite and beyond first_base"));
+    }
+    Ok(())
+}
+
+/// Robots per task, for listings.
+pub fn builtin_task_robots() -> BTreeMap<&'static str, Vec<String>> {
+    BUILTIN_TASKS.iter().map(|t| (*t, TaskSpec::robots_of(t).unwrap_or_default())).collect()
+}

@@ -1,0 +1,280 @@
+//! The six tasks: dims per robot, seeded courses, geometry within tasks.md's ranges, the sparse
+//! reward with the robot placed by hand, and malformed task files.
+
+use std::path::Path;
+use std::sync::Arc;
+
+use cmsprl::env::Env;
+use cmsprl::physics::{State, TerrainKind, TerrainShape};
+use cmsprl::robot::{RobotModel, Shape};
+use cmsprl::task::{BUILTIN_TASKS, Layout, RobotEnv, TaskEnv, TaskError, TaskSpec};
+
+fn env(robot: &str, task: &str) -> TaskEnv {
+    TaskEnv::new(Arc::new(RobotModel::load(robot).unwrap()), task).unwrap()
+}
+
+/// Moves the robot's root to (x, z) (pitch 0, joints as they are, at rest) and rebuilds the world.
+fn teleport(env: &mut TaskEnv, x: f64, z: f64, vx: f64) {
+    let world = env.sim().world();
+    let model = world.model();
+    let mut state: State = world.state();
+    state.qvel.iter_mut().for_each(|v| *v = 0.0);
+    match &model.root {
+        cmsprl::robot::Root::Planar { x: ix, z: iz, pitch, .. } => {
+            state.qpos[*ix] = x;
+            state.qpos[*iz] = z;
+            state.qpos[*pitch] = 0.0;
+            state.qvel[*ix] = vx;
+        }
+        cmsprl::robot::Root::Free { .. } => {
+            state.qpos[0] = x;
+            state.qpos[1] = 0.0;
+            state.qpos[2] = z;
+            state.qpos[3..7].copy_from_slice(&[1.0, 0.0, 0.0, 0.0]);
+            state.qvel[0] = vx;
+        }
+        cmsprl::robot::Root::Fixed { .. } => unreachable!(),
+    }
+    env.sim_mut().world_mut().set_state(&state).unwrap();
+}
+
+#[test]
+fn every_task_builds_for_its_robots_with_the_documented_dims() {
+    let obs = [("cheetah", 59), ("walker", 59), ("quadruped", 145), ("humanoid", 149)];
+    for task in BUILTIN_TASKS {
+        let robots = TaskSpec::robots_of(task).unwrap();
+        let expected_robots = if task == "limbos" { 2 } else { 4 };
+        assert_eq!(robots.len(), expected_robots, "{task}");
+        for robot in &robots {
+            let mut e = env(robot, task);
+            let reset = e.reset(0).unwrap();
+            let dim = obs.iter().find(|(r, _)| r == robot).unwrap().1;
+            let features = match task {
+                "vtrack" => 2,
+                "goals" => 4,
+                _ => 3,
+            };
+            assert_eq!((reset.obs.len(), e.obs_dim()), (dim, dim), "{robot} {task}");
+            assert_eq!((reset.task_features.len(), e.task_features_dim()), (features, features), "{robot} {task}");
+            assert_eq!(e.horizon(), 1000);
+            let step = e.step(&vec![0.0; e.action_dim()]).unwrap();
+            assert_eq!(step.task_features.len(), features);
+        }
+    }
+    let err = TaskEnv::new(Arc::new(RobotModel::load("cheetah").unwrap()), "limbos").err().unwrap();
+    assert!(err.to_string().contains("does not apply to robot cheetah"), "{err}");
+}
+
+#[test]
+fn the_same_seed_gives_the_same_course_and_another_seed_another() {
+    for task in ["hurdles", "limbos", "gaps", "stairs"] {
+        let robot = if task == "limbos" { "walker" } else { "cheetah" };
+        let mut e = env(robot, task);
+        e.reset(5).unwrap();
+        let a = e.course().clone();
+        e.reset(6).unwrap();
+        let b = e.course().clone();
+        e.reset(5).unwrap();
+        assert_eq!(&a, e.course(), "{task}: same seed, different course");
+        assert_ne!(a, b, "{task}: different seeds, same course");
+    }
+}
+
+#[test]
+fn course_geometry_stays_inside_the_task_ranges() {
+    for seed in 0..40 {
+        let mut h = env("cheetah", "hurdles");
+        h.reset(seed).unwrap();
+        let Layout::Hurdles { xs, heights } = &h.course().layout else { panic!() };
+        assert!(xs[0] >= 4.0 && xs[0] <= 7.0, "first hurdle at {}", xs[0]);
+        for w in xs.windows(2) {
+            assert!((3.0..=6.0).contains(&(w[1] - w[0])), "spacing {}", w[1] - w[0]);
+        }
+        assert!(*xs.last().unwrap() <= 192.0);
+        assert!(heights.iter().all(|h| (0.1..=0.3).contains(h)));
+        // Each box's top is at 1.5 h + 0.01 (bisk), half-size x 0.05, spanning y ±8.
+        let boxes: Vec<_> = h.course().terrain.pieces.iter().filter_map(|p| match p.shape {
+            TerrainShape::Primitive(Shape::Box { half_extents }) if p.kind == TerrainKind::Solid => Some((p.pose.translation.z, half_extents)),
+            _ => None,
+        }).collect();
+        assert_eq!(boxes.len(), xs.len());
+        for ((z, half), hh) in boxes.iter().zip(heights) {
+            assert!((z + half.z - (1.5 * hh + 0.01)).abs() < 1e-12 && half.x == 0.05 && half.y == 8.0);
+        }
+
+        let mut l = env("humanoid", "limbos");
+        l.reset(seed).unwrap();
+        let Layout::Limbos { bottoms, .. } = &l.course().layout else { panic!() };
+        assert!(bottoms.iter().all(|b| (1.0..=1.3).contains(b)), "humanoid limbo bottoms {bottoms:?}");
+        let mut l = env("walker", "limbos");
+        l.reset(seed).unwrap();
+        let Layout::Limbos { bottoms, .. } = &l.course().layout else { panic!() };
+        assert!(bottoms.iter().all(|b| (1.2..=1.5).contains(b)), "walker limbo bottoms {bottoms:?}");
+
+        let mut g = env("humanoid", "gaps");
+        g.reset(seed).unwrap();
+        let Layout::Gaps { gap_starts, platform_starts } = &g.course().layout else { panic!() };
+        assert_eq!(gap_starts[0], 4.0);
+        for (i, (&gs, &ps)) in gap_starts.iter().zip(platform_starts).enumerate() {
+            assert!((0.2..=0.7).contains(&(ps - gs)), "gap width {}", ps - gs);
+            if let Some(&next_gap) = gap_starts.get(i + 1) {
+                assert!((1.0..=2.5).contains(&(next_gap - ps)), "humanoid platform length {}", next_gap - ps);
+            }
+        }
+        let lava: Vec<_> = g.course().terrain.pieces.iter().filter(|p| p.kind == TerrainKind::Lava).collect();
+        assert_eq!(lava.len(), gap_starts.len());
+        for p in lava {
+            let TerrainShape::Primitive(Shape::Box { half_extents }) = p.shape else { panic!() };
+            assert!((p.pose.translation.z + half_extents.z + 0.05).abs() < 1e-12, "lava top not at -0.05");
+        }
+        assert!(!g.course().terrain.pieces.iter().any(|p| p.shape == TerrainShape::HalfSpace), "gaps has no floor");
+
+        let mut s = env("walker", "stairs");
+        s.reset(seed).unwrap();
+        let Layout::Stairs { steps, centres } = &s.course().layout else { panic!() };
+        assert_eq!((steps.len(), centres.len()), (20, 20));
+        assert_eq!(steps[0][0], 3.0);
+        for (i, st) in steps.iter().enumerate() {
+            let top = if i < 10 { 0.2 * (i + 1) as f64 } else { 2.0 - 0.2 * (i - 10) as f64 };
+            assert!((st[2] - top).abs() < 1e-12, "step {i} top {} vs {top}", st[2]);
+            assert!((0.5..=1.0).contains(&(st[1] - st[0])), "step {i} length");
+        }
+        assert!((steps[10][0] - steps[9][1] - 6.0).abs() < 1e-12, "landing length");
+    }
+}
+
+#[test]
+fn crossing_a_hurdle_pays_once() {
+    let mut e = env("cheetah", "hurdles");
+    e.reset(0).unwrap();
+    let Layout::Hurdles { xs, .. } = e.course().layout.clone() else { panic!() };
+    let zeros = [0.0f32; 6];
+    assert_eq!(e.step(&zeros).unwrap().reward, 0.0);
+    teleport(&mut e, xs[0] + 1.0, 0.7, 0.0);
+    let s = e.step(&zeros).unwrap();
+    assert_eq!((s.reward, s.info.score), (1.0, 1));
+    assert_eq!(e.step(&zeros).unwrap().reward, 0.0, "paid twice for one hurdle");
+    teleport(&mut e, xs[0] - 1.0, 0.7, 0.0);
+    assert_eq!(e.step(&zeros).unwrap().reward, 0.0);
+    teleport(&mut e, xs[0] + 1.0, 0.7, 0.0);
+    let s = e.step(&zeros).unwrap();
+    assert_eq!((s.reward, s.info.score), (0.0, 1), "re-crossing paid");
+    // Features point at the next hurdle.
+    let f = s.task_features;
+    assert!((f[0] as f64 - (xs[1] - s.info.torso_x)).abs() < 1e-4 && f[2] == 1.0, "{f:?}");
+}
+
+#[test]
+fn touching_lava_ends_the_episode_with_minus_one() {
+    // A course whose first gap is wide enough for the walker's feet (0.3 m long).
+    let mut e = env("walker", "gaps");
+    let (gap_start, platform_start) = (0..100)
+        .find_map(|seed| {
+            e.reset(seed).unwrap();
+            let Layout::Gaps { gap_starts, platform_starts } = &e.course().layout else { panic!() };
+            (platform_starts[0] - gap_starts[0] > 0.45).then(|| (gap_starts[0], platform_starts[0]))
+        })
+        .unwrap();
+    // The feet span x − 0.09 .. x + 0.21 around the torso: centre them over the gap, 0.1 m low.
+    teleport(&mut e, (gap_start + platform_start) / 2.0 - 0.06, 1.2, 0.0);
+    let s = e.step(&[0.0; 6]).unwrap();
+    assert!(s.terminated && s.reward == -1.0 && s.info.score == 0, "{:?} {:?}", s.reward, s.info);
+}
+
+#[test]
+fn each_stair_centre_pays_up_to_twenty() {
+    let mut e = env("cheetah", "stairs");
+    e.reset(1).unwrap();
+    let Layout::Stairs { steps, centres } = e.course().layout.clone() else { panic!() };
+    let mut total = 0.0;
+    for (i, c) in centres.iter().enumerate() {
+        // Just past the centre, standing on that step.
+        teleport(&mut e, c + 0.02, steps[i][2] + 0.7, 0.0);
+        let s = e.step(&[0.0; 6]).unwrap();
+        assert!(!s.terminated, "fell on step {i}");
+        total += s.reward;
+    }
+    teleport(&mut e, steps[19][1] + 2.0, 0.7, 0.0);
+    total += e.step(&[0.0; 6]).unwrap().reward;
+    assert_eq!(total, 20.0);
+    // The height in s is above the step below, not above z = 0.
+    teleport(&mut e, centres[9] + 0.02, steps[9][2] + 0.7, 0.0);
+    let s = e.step(&[0.0; 6]).unwrap();
+    assert!(s.obs[0] < 1.0, "height in s {} should be above the step (~0.6), not above z = 0 (~2.6)", s.obs[0]);
+}
+
+#[test]
+fn vtrack_pays_steps_within_a_tenth_of_the_target_speed() {
+    let mut e = env("cheetah", "vtrack");
+    let reset = e.reset(3).unwrap();
+    let target = reset.task_features[0] as f64;
+    assert!((0.5..=4.0).contains(&target));
+    assert_eq!(reset.task_features[1], 1.0);
+    // In the air at exactly the target speed: ballistic, so the torso keeps it.
+    teleport(&mut e, 0.0, 3.0, target);
+    let s = e.step(&[0.0; 6]).unwrap();
+    assert_eq!(s.reward, 1.0, "speed {} vs target {target}", s.info.forward_velocity);
+    teleport(&mut e, 0.0, 3.0, target + 0.5);
+    assert_eq!(e.step(&[0.0; 6]).unwrap().reward, 0.0);
+}
+
+#[test]
+fn reaching_a_goal_pays_and_a_new_target_appears() {
+    let mut e = env("cheetah", "goals");
+    e.reset(2).unwrap();
+    let target = e.goal().unwrap();
+    let distance = target.position.x - e.sim().world().center_of_mass().x;
+    assert!((1.0..=3.0 + 0.3).contains(&distance), "target {distance} m ahead");
+    assert_eq!(target.velocity.norm(), 0.0, "the first target is still");
+    // Place the robot in the air so that its COM sits on the target (no horizontal momentum).
+    let root_x = e.sim().world().torso_pose().translation.x;
+    teleport(&mut e, root_x, 3.0, 0.0);
+    let offset = e.sim().world().center_of_mass().x - root_x;
+    teleport(&mut e, target.position.x - offset, 3.0, 0.0);
+    let s = e.step(&[0.0; 6]).unwrap();
+    assert_eq!((s.reward, s.info.score), (1.0, 1));
+    let next = e.goal().unwrap();
+    assert_ne!(next.position, target.position);
+    assert!(next.position.x > e.sim().world().center_of_mass().x, "planar targets appear ahead");
+    assert!((next.velocity.norm() - 0.2).abs() < 1e-12, "every other target drifts at 0.2 m/s");
+}
+
+#[test]
+fn a_fall_ends_with_minus_one_and_is_not_scored() {
+    let mut e = env("walker", "hurdles");
+    e.reset(0).unwrap();
+    // Torso low: below the walker's fall height of 0.9 m.
+    teleport(&mut e, 0.0, 0.6, 0.0);
+    let s = e.step(&[0.0; 6]).unwrap();
+    assert!(s.terminated && s.info.fell && s.reward == -1.0 && s.info.score == 0 && s.info.episode_return == -1.0);
+}
+
+#[test]
+fn malformed_task_files_name_the_file_key_and_value() {
+    let dir = std::env::temp_dir().join(format!("cmsprl-task-files-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let base = include_str!("../tasks/hurdles.toml");
+    let cases: [(&str, String, &str); 5] = [
+        ("negative", base.replace("half_size_x = 0.05", "half_size_x = -0.05"), "half_size_x"),
+        ("empty_range", base.replace("height = [0.1, 0.3]", "height = [0.3, 0.1]"), "height"),
+        ("unknown_key", base.replace("half_size_y = 8.0", "half_size_y = 8.0\nbounciness = 2"), "bounciness"),
+        ("wrong_type", base.replace("episode_steps = 1000", "episode_steps = \"long\""), "episode_steps"),
+        ("bad_override", format!("{base}\n[overrides.cheetah]\nwidth = 3\n"), "overrides.cheetah.width"),
+    ];
+    for (name, text, key) in cases {
+        let path = dir.join(format!("{name}.toml"));
+        std::fs::write(&path, text).unwrap();
+        let err = TaskSpec::load(path.to_str().unwrap(), "cheetah").unwrap_err();
+        let message = err.to_string();
+        assert!(message.contains(&format!("{name}.toml")) && message.contains(key), "{name}: {message}");
+        if matches!(name, "negative" | "empty_range" | "bad_override") {
+            assert!(matches!(err, TaskError::Field { .. }), "{name}: {err:?}");
+        }
+    }
+    // A valid variant is a new file, not new code.
+    let path = dir.join("low_hurdles.toml");
+    std::fs::write(&path, base.replace("height = [0.1, 0.3]", "height = [0.05, 0.1]")).unwrap();
+    assert!(TaskSpec::load(path.to_str().unwrap(), "cheetah").is_ok());
+    assert!(matches!(TaskSpec::load(Path::new("nope").to_str().unwrap(), "cheetah"), Err(TaskError::UnknownTask(_))));
+    std::fs::remove_dir_all(&dir).ok();
+}
