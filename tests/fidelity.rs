@@ -58,10 +58,13 @@ fn replay_errors(robot: &str, early: f64) -> (f64, f64, f64) {
     let options = WorldOptions { gravity: true, contacts: false, joint_limits: false };
     let mut world = World::new(model.clone(), Terrain::none(), options);
     let (mut max_err, mut max_early, mut sum_sq, mut n) = (0.0f64, 0.0f64, 0.0, 0usize);
+    let mut per_joint: std::collections::BTreeMap<String, f64> = Default::default();
     for (row, t) in replay.times.iter().enumerate() {
         for (joint, reference) in &replay.positions[row] {
             let ours = world.joint_position_by_name(joint).unwrap_or_else(|| panic!("{robot}: no joint {joint}"));
             let e = (ours - reference).abs();
+            let j = per_joint.entry(joint.clone()).or_insert(0.0);
+            *j = j.max(e);
             max_err = max_err.max(e);
             if *t <= early + 1e-9 {
                 max_early = max_early.max(e);
@@ -73,6 +76,9 @@ fn replay_errors(robot: &str, early: f64) -> (f64, f64, f64) {
         for _ in 0..frame_skip {
             world.step_physics();
         }
+    }
+    if std::env::var("CMSPRL_PER_JOINT").is_ok() {
+        println!("{robot} per-joint max error: {per_joint:?}");
     }
     (max_err, (sum_sq / n as f64).sqrt(), max_early)
 }
