@@ -112,6 +112,13 @@ pub struct World {
     link_body: Vec<Option<RigidBodyHandle>>,
     /// Multibody link id of each URDF link that has a body.
     link_mb: Vec<usize>,
+    /// The link whose rigid body carries each link: itself, or for a link welded on by a fixed
+    /// joint (a toe, a hand) the nearest moving ancestor, so no multibody link is spent on it.
+    host: Vec<usize>,
+    /// Each link's frame in its host's frame (identity for hosts).
+    offset: Vec<Isometry3<f64>>,
+    /// Each host body's centre of mass in its frame (its own and its welded links' masses).
+    host_com: Vec<Vector3<f64>>,
     /// Per URDF joint, for the moving joints outside the root.
     dofs: Vec<Option<Dof>>,
     /// Collider → what it belongs to: URDF link index, or `usize::MAX` for terrain.
@@ -146,6 +153,9 @@ impl World {
             mb_index: None,
             link_body: Vec::new(),
             link_mb: Vec::new(),
+            host: Vec::new(),
+            offset: Vec::new(),
+            host_com: Vec::new(),
             dofs: vec![None; n_joints],
             collider_owner: Default::default(),
             ctrl: vec![0.0; n_act],
@@ -232,9 +242,20 @@ impl World {
             .map(|l| l != model.torso && is_ancestor(d, l, model.torso))
             .collect();
         let groups = self_collision_groups(&model);
+        // Welded links ride on their parent's body (same rigid motion, fewer multibody links).
+        self.host = (0..d.links.len()).collect();
+        self.offset = vec![Isometry3::identity(); d.links.len()];
+        for j in d.joints_topological() {
+            let joint = &d.joints[j];
+            if joint.kind == JointKind::Fixed && !root_joints.contains(&j) && joint.child != model.torso {
+                self.host[joint.child] = self.host[joint.parent];
+                self.offset[joint.child] = self.offset[joint.parent] * joint.origin;
+            }
+        }
         self.link_body = vec![None; d.links.len()];
-        for (l, link) in d.links.iter().enumerate() {
-            if above_torso[l] {
+        self.host_com = vec![Vector3::zeros(); d.links.len()];
+        for l in 0..d.links.len() {
+            if above_torso[l] || self.host[l] != l {
                 continue;
             }
             let body_type = if l == model.torso && matches!(model.root, Root::Fixed { .. }) {
@@ -243,23 +264,30 @@ impl World {
                 RigidBodyType::Dynamic
             };
             let mut rb = RigidBodyBuilder::new(body_type).pose(to_pose(&zero[l])).can_sleep(false);
-            if let Some(inertial) = &link.inertial {
-                let com = Vec3::new(inertial.com.x as f32, inertial.com.y as f32, inertial.com.z as f32);
-                let i = inertial.inertia;
+            if let Some((mass, com, inertia)) = self.hosted_mass(d, l) {
+                self.host_com[l] = com;
+                let c = Vec3::new(com.x as f32, com.y as f32, com.z as f32);
+                let i = inertia;
                 let m = Mat3::from_cols_array(&[
                     i[(0, 0)] as f32, i[(1, 0)] as f32, i[(2, 0)] as f32,
                     i[(0, 1)] as f32, i[(1, 1)] as f32, i[(2, 1)] as f32,
                     i[(0, 2)] as f32, i[(1, 2)] as f32, i[(2, 2)] as f32,
                 ]);
-                rb = rb.additional_mass_properties(MassProperties::with_inertia_matrix(com, inertial.mass as f32, m));
+                rb = rb.additional_mass_properties(MassProperties::with_inertia_matrix(c, mass as f32, m));
             }
-            let handle = pw.insert_body(rb.build());
+            self.link_body[l] = Some(pw.insert_body(rb.build()));
+        }
+        for (l, link) in d.links.iter().enumerate() {
+            if above_torso[l] {
+                continue;
+            }
+            let handle = self.link_body[self.host[l]].expect("host has a body");
             self.link_body[l] = Some(handle);
             if self.options.contacts {
                 let friction = data.contact.friction_overrides.get(&link.name).copied().unwrap_or(data.contact.friction);
                 for c in &link.collisions {
                     let collider = ColliderBuilder::new(shared_shape(&c.shape))
-                        .position(to_pose(&c.origin))
+                        .position(to_pose(&(self.offset[l] * c.origin)))
                         .density(0.0)
                         .friction(friction as f32)
                         .friction_combine_rule(CoefficientCombineRule::Max)
@@ -286,17 +314,17 @@ impl World {
             pw.insert_multibody_joint(anchor, torso_body, planar);
         }
         for j in d.joints_topological() {
-            if root_joints.contains(&j) {
+            let joint = &d.joints[j];
+            if root_joints.contains(&j) || self.host[joint.child] != joint.child {
                 continue;
             }
-            let joint = &d.joints[j];
             let (Some(parent), Some(child)) = (self.link_body[joint.parent], self.link_body[joint.child]) else {
                 continue;
             };
             let axis = joint.axis.into_inner();
             let align = Quat::from_rotation_arc(Vec3::X, Vec3::new(axis.x as f32, axis.y as f32, axis.z as f32));
             let frame2 = Pose3::from_rotation(align);
-            let frame1 = to_pose(&joint.origin) * frame2;
+            let frame1 = to_pose(&(self.offset[joint.parent] * joint.origin)) * frame2;
             let (locked, limit_axis) = match joint.kind {
                 JointKind::Revolute | JointKind::Continuous => {
                     (JointAxesMask::LOCKED_REVOLUTE_AXES, Some(JointAxis::AngX))
@@ -326,8 +354,10 @@ impl World {
         mb.damping_mut().fill(0.0);
         self.link_mb = vec![usize::MAX; d.links.len()];
         for link in mb.links() {
-            if let Some(l) = self.link_body.iter().position(|h| *h == Some(link.rigid_body_handle())) {
-                self.link_mb[l] = link.link_id();
+            for l in 0..d.links.len() {
+                if self.link_body[l] == Some(link.rigid_body_handle()) {
+                    self.link_mb[l] = link.link_id();
+                }
             }
         }
         self.dofs = vec![None; d.joints.len()];
@@ -394,7 +424,7 @@ impl World {
         if mb_link == usize::MAX {
             return None;
         }
-        Some(from_pose(self.multibody().link(mb_link)?.local_to_world()))
+        Some(from_pose(self.multibody().link(mb_link)?.local_to_world()) * self.offset[link])
     }
 
     /// World pose of the torso frame.
@@ -424,10 +454,35 @@ impl World {
         }
         let mb = self.multibody();
         let v = mb.body_jacobian(mb_link) * mb.generalized_velocity();
-        Some((
-            Vector3::new(v[0] as f64, v[1] as f64, v[2] as f64),
-            Vector3::new(v[3] as f64, v[4] as f64, v[5] as f64),
-        ))
+        let (v_host, w) = (Vector3::new(v[0] as f64, v[1] as f64, v[2] as f64), Vector3::new(v[3] as f64, v[4] as f64, v[5] as f64));
+        // The Jacobian gives the host body's COM velocity; a welded link's COM is elsewhere on it.
+        let host = self.host[link];
+        let host_pose = self.link_pose(host)?;
+        let host_com = host_pose * Point3::from(self.host_com[host]);
+        let link_com = host_pose * self.offset[link] * Point3::from(self.local_com(link));
+        Some((v_host + w.cross(&(link_com - host_com)), w))
+    }
+
+    /// Mass, COM and inertia about the COM (host frame) of a host link and the links welded to it.
+    fn hosted_mass(&self, d: &crate::robot::RobotDescription, host: usize) -> Option<(f64, Vector3<f64>, nalgebra::Matrix3<f64>)> {
+        let parts: Vec<(f64, Vector3<f64>, nalgebra::Matrix3<f64>)> = (0..d.links.len())
+            .filter(|&l| self.host[l] == host)
+            .filter_map(|l| {
+                let i = d.links[l].inertial.as_ref()?;
+                let r = self.offset[l].rotation.to_rotation_matrix();
+                Some((i.mass, (self.offset[l] * Point3::from(i.com)).coords, r.matrix() * i.inertia * r.matrix().transpose()))
+            })
+            .collect();
+        let mass: f64 = parts.iter().map(|p| p.0).sum();
+        if mass <= 0.0 {
+            return None;
+        }
+        let com = parts.iter().map(|p| p.0 * p.1).sum::<Vector3<f64>>() / mass;
+        let inertia = parts.iter().map(|(m, c, i)| {
+            let r = c - com;
+            i + *m * (nalgebra::Matrix3::identity() * r.norm_squared() - r * r.transpose())
+        }).sum();
+        Some((mass, com, inertia))
     }
 
     /// A link's centre of mass in its own frame (the origin for massless links).
@@ -759,8 +814,8 @@ impl World {
                         if link == usize::MAX || link >= out.len() {
                             continue;
                         }
-                        let Some(body) = self.link_body[link] else { continue };
-                        let com = from_vec(self.pw.bodies[body].center_of_mass());
+                        let Some(pose) = self.link_pose(link) else { continue };
+                        let com = (pose * Point3::from(self.local_com(link))).coords;
                         let f = f_on_1 * sign;
                         out[link].force += f;
                         out[link].torque += (point - com).cross(&f);
