@@ -19,4 +19,5 @@ pub mod physics;
 pub mod report;
 pub mod robot;
 pub mod rl;
+pub mod skills;
 pub mod task;

@@ -136,7 +136,7 @@ pub struct Manifest {
 }
 
 /// Writes a file atomically: temporary name, fsync, rename.
-fn write_atomic(path: &Path, write: impl FnOnce(&mut BufWriter<File>) -> io::Result<()>) -> Result<(), CheckpointError> {
+pub(crate) fn write_atomic(path: &Path, write: impl FnOnce(&mut BufWriter<File>) -> io::Result<()>) -> Result<(), CheckpointError> {
     let tmp = path.with_file_name(format!("{}.tmp", path.file_name().and_then(|n| n.to_str()).unwrap_or("checkpoint")));
     let result = (|| {
         let mut w = BufWriter::new(File::create(&tmp)?);

@@ -5,7 +5,7 @@ pub mod checkpoint;
 pub mod eval;
 pub mod replay;
 pub mod sac;
-mod safetensors;
+pub(crate) mod safetensors;
 pub mod train;
 
 pub use replay::{Batch, ReplayBuffer, ReplayError, Transition};

@@ -1,0 +1,244 @@
+//! The motor primitive module: what pre-training leaves for the task stage, as its own loadable
+//! artifact. A directory with
+//! - `motor_primitives.safetensors`: the policy π_θ(a | s, z^c) (`actor.*`), the encoder E_ξ
+//!   (`encoder.*`) and the discriminator q_φ (`discriminator.*`), or APS's features (`aps_features.*`);
+//! - `manifest.json`: schema version, kind, robot, method, φ, dimensions, progress and the full
+//!   pre-training config (from which the networks are rebuilt before their weights are read).
+//!
+//! Loading checks the version first, then the kind, then every tensor's name and shape, with a
+//! typed error for each.
+
+use std::collections::BTreeMap;
+use std::fs;
+use std::io::Write;
+use std::path::Path;
+
+use faer::Par;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
+use serde::{Deserialize, Serialize};
+
+use super::aps::ApsFeatures;
+use super::config::{Method, PretrainConfig};
+use super::discriminator::Discriminator;
+use super::encoder::SkillEncoder;
+use super::features::FeatureKind;
+use super::SkillError;
+use crate::nn::{GaussianCache, Matrix, Mlp, MlpCache, TanhGaussian, TensorSpec};
+use crate::rl::checkpoint::write_atomic;
+use crate::rl::safetensors::{self, TensorRef};
+use crate::rl::{CheckpointError, Sac};
+
+/// Version of the artifact layout; bumped on any incompatible change.
+pub const ARTIFACT_VERSION: u32 = 1;
+pub const ARTIFACT_KIND: &str = "cmsprl-motor-primitives";
+pub const ARTIFACT_MANIFEST: &str = "manifest.json";
+pub const ARTIFACT_TENSORS: &str = "motor_primitives.safetensors";
+
+/// What the manifest says about a module.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ArtifactManifest {
+    pub schema_version: u32,
+    pub kind: String,
+    /// Robot name (as `RobotModel::load` takes it).
+    pub robot: String,
+    pub method: Method,
+    /// φ the discriminator reads, and its length.
+    pub feature: FeatureKind,
+    pub feature_dim: usize,
+    /// |s| (without the skill), |A|, d_z, C.
+    pub obs_dim: usize,
+    pub action_dim: usize,
+    pub skill_dim: usize,
+    pub num_skills: usize,
+    pub seed: u64,
+    pub episodes: u64,
+    pub env_steps: u64,
+    pub config: PretrainConfig,
+    pub tensor_file: String,
+}
+
+/// A loaded motor primitive module.
+#[derive(Clone, Debug)]
+pub struct MotorPrimitives {
+    pub manifest: ArtifactManifest,
+    actor_net: Mlp,
+    head: TanhGaussian,
+    actor_params: Vec<f32>,
+    /// E_ξ and q_φ (all methods but APS).
+    pub encoder: Option<SkillEncoder>,
+    pub discriminator: Option<Discriminator>,
+    /// APS's learned features (APS only).
+    pub aps_features: Option<ApsFeatures>,
+    input: Matrix,
+    cache: MlpCache,
+    gauss: GaussianCache,
+}
+
+impl MotorPrimitives {
+    /// Networks of the shapes `manifest` describes, weights unset (initialised from a fixed seed).
+    fn build(manifest: ArtifactManifest) -> Result<Self, SkillError> {
+        let c = &manifest.config;
+        let head = TanhGaussian::new(manifest.action_dim);
+        let actor_net = Mlp::d2rl(manifest.obs_dim + manifest.skill_dim, c.sac.hidden_width, c.sac.hidden_depth, head.input_dim())?;
+        let mut rng = ChaCha8Rng::seed_from_u64(0);
+        let (mut encoder, mut discriminator, mut aps_features) = (None, None, None);
+        if manifest.method.uses_discriminator() {
+            encoder = Some(SkillEncoder::new(manifest.num_skills, manifest.skill_dim, c.skill_std as f32, c.encoder_lr, &mut rng)?);
+            let disc = Discriminator::new(manifest.feature_dim, &c.discriminator_hidden, manifest.num_skills, c.discriminator_lr, &mut rng)?;
+            discriminator = Some(disc);
+        } else {
+            aps_features = Some(ApsFeatures::new(manifest.obs_dim, &c.aps_feature_hidden, manifest.skill_dim, c.aps_lr, &mut rng)?);
+        }
+        Ok(Self {
+            actor_params: vec![0.0; actor_net.param_count()],
+            actor_net,
+            head,
+            encoder,
+            discriminator,
+            aps_features,
+            manifest,
+            input: Matrix::default(),
+            cache: MlpCache::default(),
+            gauss: GaussianCache::default(),
+        })
+    }
+
+    /// The module of a pre-training run: copies of its policy, encoder, discriminator or APS features.
+    pub fn from_parts(
+        manifest: ArtifactManifest,
+        sac: &Sac,
+        encoder: Option<&SkillEncoder>,
+        discriminator: Option<&Discriminator>,
+        aps_features: Option<&ApsFeatures>,
+    ) -> Result<Self, SkillError> {
+        let mut m = Self::build(manifest)?;
+        m.actor_params.copy_from_slice(sac.actor_params());
+        m.encoder = encoder.cloned();
+        m.discriminator = discriminator.cloned();
+        m.aps_features = aps_features.cloned();
+        Ok(m)
+    }
+
+    /// Every tensor: name, shape and the flat parameters it reads.
+    fn tensors(&self) -> Vec<(TensorSpec, &[f32])> {
+        let mut out: Vec<(TensorSpec, &[f32])> = self.actor_net.tensors("actor").into_iter().map(|s| (s, &self.actor_params[..])).collect();
+        if let Some(e) = &self.encoder {
+            out.extend(e.tensors().into_iter().map(|s| (s, e.params())));
+        }
+        if let Some(d) = &self.discriminator {
+            out.extend(d.net().tensors("discriminator").into_iter().map(|s| (s, d.params())));
+        }
+        if let Some(a) = &self.aps_features {
+            out.extend(a.net().tensors("aps_features").into_iter().map(|s| (s, a.params())));
+        }
+        out
+    }
+
+    /// Writes the module into `dir` (created if needed): tensors first, the manifest last.
+    pub fn save(&self, dir: &Path) -> Result<(), SkillError> {
+        fs::create_dir_all(dir).map_err(SkillError::io(dir))?;
+        let tensors: Vec<TensorRef<'_>> = self
+            .tensors()
+            .into_iter()
+            .map(|(s, flat)| TensorRef { name: s.name, shape: s.shape, data: &flat[s.range] })
+            .collect();
+        let meta = BTreeMap::from([("kind".to_string(), ARTIFACT_KIND.to_string()), ("schema_version".to_string(), ARTIFACT_VERSION.to_string())]);
+        write_atomic(&dir.join(&self.manifest.tensor_file), |w| safetensors::write(w, &tensors, &meta))?;
+        let text = serde_json::to_vec_pretty(&self.manifest).expect("manifest serialises");
+        write_atomic(&dir.join(ARTIFACT_MANIFEST), |w| w.write_all(&text))?;
+        Ok(())
+    }
+
+    /// Loads a module saved by [`Self::save`], checking version, kind, config, names and shapes.
+    pub fn load(dir: &Path) -> Result<Self, SkillError> {
+        let path = dir.join(ARTIFACT_MANIFEST);
+        let text = fs::read(&path).map_err(SkillError::io(&path))?;
+        let value: serde_json::Value = serde_json::from_slice(&text)
+            .map_err(|e| CheckpointError::BadManifest(format!("{}: {e}", path.display())))?;
+        let found = value.get("schema_version").and_then(|v| v.as_u64()).unwrap_or(0) as u32;
+        if found != ARTIFACT_VERSION {
+            return Err(CheckpointError::Version { found, expected: ARTIFACT_VERSION }.into());
+        }
+        let kind = value.get("kind").and_then(|v| v.as_str()).unwrap_or("");
+        if kind != ARTIFACT_KIND {
+            return Err(SkillError::Mismatch { what: "kind", expected: ARTIFACT_KIND.into(), found: kind.into() });
+        }
+        let manifest: ArtifactManifest =
+            serde_json::from_value(value).map_err(|e| CheckpointError::BadManifest(format!("{}: {e}", path.display())))?;
+        manifest.config.validate()?;
+        let mut m = Self::build(manifest)?;
+        let file = dir.join(&m.manifest.tensor_file);
+        let bytes = fs::read(&file).map_err(SkillError::io(&file))?;
+        let (mut stored, _) = safetensors::decode(&bytes)?;
+        // Check every tensor before copying any.
+        let expected: Vec<(String, Vec<usize>)> = m.tensors().into_iter().map(|(s, _)| (s.name, s.shape)).collect();
+        for (name, shape) in &expected {
+            let t = stored.get(name).ok_or_else(|| CheckpointError::MissingTensor(name.clone()))?;
+            if &t.shape != shape {
+                return Err(CheckpointError::Shape { name: name.clone(), expected: shape.clone(), found: t.shape.clone() }.into());
+            }
+        }
+        if let Some(extra) = stored.keys().find(|k| !expected.iter().any(|(n, _)| n == *k)) {
+            return Err(CheckpointError::UnexpectedTensor(extra.clone()).into());
+        }
+        let mut take = |specs: Vec<TensorSpec>, flat: &mut [f32]| {
+            for s in specs {
+                flat[s.range].copy_from_slice(&stored.remove(&s.name).expect("checked above").data);
+            }
+        };
+        take(m.actor_net.tensors("actor"), &mut m.actor_params);
+        if let Some(e) = m.encoder.as_mut() {
+            let specs = e.tensors();
+            take(specs, e.params_mut());
+        }
+        if let Some(d) = m.discriminator.as_mut() {
+            let specs = d.net().tensors("discriminator");
+            take(specs, d.params_mut());
+        }
+        if let Some(a) = m.aps_features.as_mut() {
+            let specs = a.net().tensors("aps_features");
+            take(specs, a.params_mut());
+        }
+        Ok(m)
+    }
+
+    pub fn obs_dim(&self) -> usize {
+        self.manifest.obs_dim
+    }
+    pub fn action_dim(&self) -> usize {
+        self.manifest.action_dim
+    }
+    pub fn skill_dim(&self) -> usize {
+        self.manifest.skill_dim
+    }
+    pub fn actor_params(&self) -> &[f32] {
+        &self.actor_params
+    }
+
+    /// π_θ(a | s, z^c): the mean action tanh(μ) when `deterministic`, else a sample drawn from `rng`.
+    pub fn act(&mut self, obs: &[f32], skill: &[f32], deterministic: bool, rng: &mut impl rand::Rng, action: &mut [f32]) -> Result<(), SkillError> {
+        let check = |what, expected: usize, found: usize| {
+            if expected == found { Ok(()) } else { Err(SkillError::Mismatch { what, expected: expected.to_string(), found: found.to_string() }) }
+        };
+        check("observation length", self.obs_dim(), obs.len())?;
+        check("skill length", self.skill_dim(), skill.len())?;
+        check("action length", self.action_dim(), action.len())?;
+        self.input.resize(1, obs.len() + skill.len());
+        let d = self.input.data_mut();
+        d[..obs.len()].copy_from_slice(obs);
+        d[obs.len()..].copy_from_slice(skill);
+        let head = self.actor_net.forward(&self.actor_params, &[&self.input], &mut self.cache, Par::Seq);
+        if deterministic {
+            self.head.mean_action(head.view(), action);
+        } else {
+            use rand::RngExt;
+            let eps: Vec<f32> = (0..self.manifest.action_dim).map(|_| rng.sample(StandardNormal)).collect();
+            self.head.sample(head.view(), &eps, &mut self.gauss);
+            action.copy_from_slice(self.gauss.action().data());
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,187 @@
+//! The skill encoder E_ξ (eq7) and its skill-diversity objective (eq8).
+//!
+//! E_ξ is one linear layer from the one-hot v = δ(z) (C entries) to μ (d_z entries), so μ_z is row z
+//! of the weight plus the bias. Each time step draws a fresh latent skill z^c = tanh(μ_z + σ ε),
+//! ε ~ N(0, I) (Algorithm 1, lines 9–10).
+//!
+//! The SD objective (eq8) is maximised by one Adam step per update step:
+//! L(ξ) = Σ_{i<j} ‖μ̂_i − μ̂_j‖₂ with μ̂ = tanh(μ) / ‖μ‖₂ (the norm of μ, not of tanh μ, exactly as
+//! the paper writes it; method.md).
+
+use rand::RngExt;
+use rand_distr::StandardNormal;
+
+use crate::nn::{Adam, AdamConfig, Linear, NnError, TensorSpec};
+
+#[derive(Clone, Debug)]
+pub struct SkillEncoder {
+    layer: Linear,
+    /// W (C × d_z, column-major) then b (d_z), [`Linear`]'s layout.
+    params: Vec<f32>,
+    grad: Vec<f32>,
+    adam: Adam,
+    /// σ of the per-step noise.
+    std: f32,
+}
+
+impl SkillEncoder {
+    /// A PyTorch-initialised encoder for `num_skills` = C skills into `skill_dim` = d_z dims.
+    pub fn new(num_skills: usize, skill_dim: usize, std: f32, lr: f64, rng: &mut impl rand::Rng) -> Result<Self, NnError> {
+        if num_skills == 0 || skill_dim == 0 {
+            return Err(NnError::ZeroSize { what: "encoder size" });
+        }
+        let layer = Linear::new(num_skills, skill_dim);
+        let mut params = vec![0.0; layer.param_count()];
+        layer.init(&mut params, rng);
+        let adam = Adam::new(params.len(), AdamConfig::with_lr(lr))?;
+        Ok(Self { layer, grad: vec![0.0; params.len()], params, adam, std })
+    }
+
+    pub fn num_skills(&self) -> usize {
+        self.layer.in_dim
+    }
+    pub fn skill_dim(&self) -> usize {
+        self.layer.out_dim
+    }
+    pub fn params(&self) -> &[f32] {
+        &self.params
+    }
+    pub fn params_mut(&mut self) -> &mut [f32] {
+        &mut self.params
+    }
+    pub fn adam(&self) -> &Adam {
+        &self.adam
+    }
+    pub fn adam_mut(&mut self) -> &mut Adam {
+        &mut self.adam
+    }
+    /// `encoder.0.weight` `[d_z, C]` and `encoder.0.bias` `[d_z]`, for artifacts.
+    pub fn tensors(&self) -> Vec<TensorSpec> {
+        let w = 0..self.layer.weight_len();
+        let b = w.end..self.layer.param_count();
+        vec![
+            TensorSpec { name: "encoder.0.weight".into(), shape: vec![self.layer.out_dim, self.layer.in_dim], range: w },
+            TensorSpec { name: "encoder.0.bias".into(), shape: vec![self.layer.out_dim], range: b },
+        ]
+    }
+
+    /// μ_z = E_ξ(δ(z)) (eq7) into `out` (d_z entries).
+    pub fn mean(&self, z: usize, out: &mut [f32]) {
+        let (c, bias) = (self.num_skills(), self.layer.bias(&self.params));
+        for (d, o) in out.iter_mut().enumerate() {
+            *o = self.params[d * c + z] + bias[d];
+        }
+    }
+
+    /// A fresh latent skill z^c = tanh(μ_z + σ ε) into `out` (Algorithm 1, lines 9–10).
+    pub fn sample(&self, z: usize, rng: &mut impl rand::Rng, out: &mut [f32]) {
+        self.mean(z, out);
+        for o in out.iter_mut() {
+            let eps: f32 = rng.sample(StandardNormal);
+            *o = (*o + self.std * eps).tanh();
+        }
+    }
+
+    /// All C means μ_0 … μ_{C−1}, one per row.
+    pub fn means(&self) -> Vec<Vec<f32>> {
+        (0..self.num_skills())
+            .map(|z| {
+                let mut m = vec![0.0; self.skill_dim()];
+                self.mean(z, &mut m);
+                m
+            })
+            .collect()
+    }
+
+    /// L(ξ) (eq8) and ∂L/∂ξ (laid out like the parameters) into `grad`.
+    pub fn sd_objective_and_grad(&self, grad: &mut [f32]) -> f64 {
+        let (c, dz) = (self.num_skills(), self.skill_dim());
+        let mu: Vec<Vec<f64>> = self.means().into_iter().map(|m| m.into_iter().map(f64::from).collect()).collect();
+        // μ̂_i = tanh(μ_i) / ‖μ_i‖.
+        let norms: Vec<f64> = mu.iter().map(|m| m.iter().map(|x| x * x).sum::<f64>().sqrt()).collect();
+        let hat: Vec<Vec<f64>> = mu.iter().zip(&norms).map(|(m, &r)| m.iter().map(|x| x.tanh() / r).collect()).collect();
+        let mut value = 0.0;
+        let mut d_hat = vec![vec![0.0; dz]; c];
+        for i in 0..c {
+            for j in i + 1..c {
+                let diff: Vec<f64> = hat[i].iter().zip(&hat[j]).map(|(a, b)| a - b).collect();
+                let n = diff.iter().map(|x| x * x).sum::<f64>().sqrt();
+                value += n;
+                // ‖·‖ has no gradient at 0; two identical skills get none from their pair.
+                if n > 0.0 {
+                    for d in 0..dz {
+                        d_hat[i][d] += diff[d] / n;
+                        d_hat[j][d] -= diff[d] / n;
+                    }
+                }
+            }
+        }
+        grad.fill(0.0);
+        for z in 0..c {
+            // ∂μ̂_k/∂μ_l = δ_kl (1 − tanh² μ_k) / r − tanh(μ_k) μ_l / r³, with r = ‖μ‖.
+            let r = norms[z];
+            if r == 0.0 {
+                continue;
+            }
+            let g_dot_t: f64 = d_hat[z].iter().zip(&mu[z]).map(|(g, m)| g * m.tanh()).sum();
+            for d in 0..dz {
+                let t = mu[z][d].tanh();
+                let g_mu = d_hat[z][d] * (1.0 - t * t) / r - mu[z][d] * g_dot_t / (r * r * r);
+                // μ_z[d] = W[z, d] + b[d].
+                grad[d * c + z] += g_mu as f32;
+                grad[c * dz + d] += g_mu as f32;
+            }
+        }
+        value
+    }
+
+    /// L(ξ) (eq8) alone.
+    pub fn sd_objective(&self) -> f64 {
+        let mut g = vec![0.0; self.params.len()];
+        self.sd_objective_and_grad(&mut g)
+    }
+
+    /// One Adam *ascent* step on L(ξ) (Algorithm 1, line 23). Returns L before the step.
+    pub fn sd_step(&mut self) -> f64 {
+        let mut grad = std::mem::take(&mut self.grad);
+        let value = self.sd_objective_and_grad(&mut grad);
+        grad.iter_mut().for_each(|g| *g = -*g);
+        self.adam.step(&mut self.params, &grad);
+        self.grad = grad;
+        value
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn mean_is_the_weight_row_plus_bias_and_samples_are_bounded() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let enc = SkillEncoder::new(4, 3, 0.3, 3e-4, &mut rng).unwrap();
+        let mut m = [0.0; 3];
+        enc.mean(2, &mut m);
+        let p = enc.params();
+        for d in 0..3 {
+            assert_eq!(m[d], p[d * 4 + 2] + p[12 + d]);
+        }
+        let mut zc = [0.0; 3];
+        for _ in 0..100 {
+            enc.sample(1, &mut rng, &mut zc);
+            assert!(zc.iter().all(|v| v.abs() < 1.0));
+        }
+    }
+
+    #[test]
+    fn sd_steps_increase_the_objective() {
+        let mut enc = SkillEncoder::new(10, 7, 0.3, 1e-2, &mut ChaCha8Rng::seed_from_u64(0)).unwrap();
+        let before = enc.sd_objective();
+        for _ in 0..50 {
+            enc.sd_step();
+        }
+        assert!(enc.sd_objective() > before, "{} ≤ {before}", enc.sd_objective());
+    }
+}

@@ -1,0 +1,448 @@
+//! The pre-training loop (Algorithm 1), shared by every method as a configuration.
+//!
+//! Per episode: sample a discrete skill z ~ U{0, …, C − 1} (APS: a skill w on the unit sphere), roll
+//! out T steps of the basic environment drawing a fresh z^c = tanh(μ_z + σ ε) each step, and store
+//! (s ⊕ z^c, a, s′ ⊕ z^c) with the extra columns (z, r^m, φ(s′)). Then n update steps, each in the
+//! paper's order: SD step on ξ (eq8), discriminator step on φ (eq14), then SAC's critic, actor and α
+//! steps (eq19, eq20) on the same batch.
+//!
+//! Rewards are recomputed at update time: the batch's reward column is overwritten with
+//! r^f = β h(z) r^m + (1 − β) r^z (eq15), r^z from the discriminator just updated (eq13), so the
+//! critic never learns from a stale discriminator. The policy and critics see the augmented
+//! observation s ⊕ z^c, stored as such; s′ is stored with the same z^c (the skill the transition was
+//! taken under), so the target V(s′) is evaluated for the same latent skill.
+
+use std::fs;
+use std::io::{BufWriter, Write};
+use std::path::Path;
+use std::sync::Arc;
+use std::time::Instant;
+
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+
+use super::SkillError;
+use super::aps::{ApsFeatures, sample_unit_sphere};
+use super::artifact::{ARTIFACT_KIND, ARTIFACT_TENSORS, ARTIFACT_VERSION, ArtifactManifest, MotorPrimitives};
+use super::config::{Method, PretrainConfig};
+use super::discriminator::Discriminator;
+use super::encoder::SkillEncoder;
+use super::features::FeatureFn;
+use crate::env::Env;
+use crate::nn::Matrix;
+use crate::rl::checkpoint::{self, Progress};
+use crate::rl::train::episode_seed;
+use crate::rl::{Batch, ReplayBuffer, Sac, Transition, UpdateStats};
+use crate::robot::RobotModel;
+use crate::task::{BasicEnv, BasicEnvConfig};
+
+/// Extra replay columns before φ(s′): the discrete skill z and the motor reward r^m.
+const EXTRA_Z: usize = 0;
+const EXTRA_RM: usize = 1;
+const EXTRA_PHI: usize = 2;
+
+/// One `metrics.csv` row, written after each episode's updates.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct PretrainRow {
+    pub episode: u64,
+    /// Environment steps so far.
+    pub env_steps: u64,
+    /// Update steps so far.
+    pub updates: u64,
+    /// The episode's discrete skill (APS: −1).
+    pub skill: i64,
+    pub episode_length: usize,
+    /// Σ r^f over the episode, r^z from the discriminator before this episode's updates (APS: its
+    /// intrinsic reward within the episode).
+    pub fusion_return: f64,
+    /// Σ r^m.
+    pub motor_return: f64,
+    /// Σ r^z (APS: Σ of the successor-feature reward).
+    pub mi_return: f64,
+    /// Mean forward velocity, m/s.
+    pub forward_velocity: f64,
+    /// Means over the episode's update steps: discriminator accuracy and loss on its batches
+    /// (APS: the feature objective E[w · f̂] as "accuracy").
+    pub discriminator_accuracy: f64,
+    pub discriminator_loss: f64,
+    /// L(ξ) (eq8) after the episode's updates.
+    pub sd_objective: f64,
+    pub critic_loss: f64,
+    pub actor_loss: f64,
+    pub alpha: f64,
+    pub entropy: f64,
+    /// Wall-clock rates (not part of the deterministic state).
+    pub env_steps_per_s: f64,
+    pub updates_per_s: f64,
+}
+
+impl PretrainRow {
+    pub const CSV_HEADER: &'static str = "episode,env_steps,updates,skill,episode_length,fusion_return,motor_return,mi_return,forward_velocity,discriminator_accuracy,discriminator_loss,sd_objective,critic_loss,actor_loss,alpha,entropy,env_steps_per_s,updates_per_s";
+
+    pub fn to_csv(&self) -> String {
+        format!(
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.1},{:.1}",
+            self.episode,
+            self.env_steps,
+            self.updates,
+            self.skill,
+            self.episode_length,
+            self.fusion_return,
+            self.motor_return,
+            self.mi_return,
+            self.forward_velocity,
+            self.discriminator_accuracy,
+            self.discriminator_loss,
+            self.sd_objective,
+            self.critic_loss,
+            self.actor_loss,
+            self.alpha,
+            self.entropy,
+            self.env_steps_per_s,
+            self.updates_per_s
+        )
+    }
+}
+
+/// How a run ended.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PretrainSummary {
+    pub episodes: u64,
+    pub env_steps: u64,
+    pub updates: u64,
+    /// Mean discriminator accuracy over the last 10 % of episodes (at least one).
+    pub final_discriminator_accuracy: f64,
+    /// Totals of wall-clock time spent stepping the environment and updating.
+    pub env_seconds: f64,
+    pub update_seconds: f64,
+}
+
+/// A pre-training run in progress: the environment, every learner and the replay buffer.
+pub struct Pretrainer {
+    config: PretrainConfig,
+    robot: String,
+    seed: u64,
+    env: BasicEnv,
+    features: FeatureFn,
+    sac: Sac,
+    encoder: SkillEncoder,
+    discriminator: Option<Discriminator>,
+    aps: Option<ApsFeatures>,
+    replay: ReplayBuffer,
+    /// Skills, latent noise and replay sampling (the agent's own stream drives policy noise).
+    rng: ChaCha8Rng,
+    pool: Arc<rayon::ThreadPool>,
+    progress: Progress,
+    batch: Batch,
+}
+
+/// Accumulates per-update statistics of one episode.
+#[derive(Default)]
+struct UpdateMeans {
+    n: usize,
+    disc_accuracy: f64,
+    disc_loss: f64,
+    sac: UpdateStats,
+}
+
+impl Pretrainer {
+    pub fn new(robot: &str, config: &PretrainConfig, seed: u64) -> Result<Self, SkillError> {
+        config.validate()?;
+        let model = Arc::new(RobotModel::load(robot)?);
+        let features = FeatureFn::for_robot(&model)?;
+        let env_config = BasicEnvConfig { horizon: config.horizon, reward: config.motor_reward(), ..BasicEnvConfig::default() };
+        let env = BasicEnv::new(model, env_config)?;
+        let (obs_dim, action_dim, dz) = (env.obs_dim(), env.action_dim(), config.skill_dim);
+        // One seed, split into independent streams: the agent's, the skill modules' and the loop's.
+        let mut sac = Sac::new(obs_dim + dz, action_dim, config.sac.clone(), episode_seed(seed, u64::MAX))?;
+        sac.set_threads(config.threads);
+        let mut init_rng = ChaCha8Rng::seed_from_u64(episode_seed(seed, u64::MAX - 1));
+        let encoder = SkillEncoder::new(config.num_skills, dz, config.skill_std as f32, config.encoder_lr, &mut init_rng)?;
+        let (mut discriminator, mut aps) = (None, None);
+        if config.method.uses_discriminator() {
+            let d = Discriminator::new(features.dim(), &config.discriminator_hidden, config.num_skills, config.discriminator_lr, &mut init_rng)?;
+            discriminator = Some(d);
+        } else {
+            aps = Some(ApsFeatures::new(obs_dim, &config.aps_feature_hidden, dz, config.aps_lr, &mut init_rng)?);
+        }
+        let replay = ReplayBuffer::new(config.replay_capacity, obs_dim + dz, action_dim, EXTRA_PHI + features.dim())?;
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(config.threads).build().map_err(|e| SkillError::Threads(e.to_string()))?;
+        let pool = Arc::new(pool);
+        Ok(Self {
+            config: config.clone(),
+            robot: robot.to_string(),
+            seed,
+            env,
+            features,
+            sac,
+            encoder,
+            discriminator,
+            aps,
+            replay,
+            rng: ChaCha8Rng::seed_from_u64(episode_seed(seed, u64::MAX - 2)),
+            pool,
+            progress: Progress::default(),
+            batch: Batch::default(),
+        })
+    }
+
+    pub fn config(&self) -> &PretrainConfig {
+        &self.config
+    }
+    pub fn sac(&self) -> &Sac {
+        &self.sac
+    }
+    pub fn progress(&self) -> Progress {
+        self.progress
+    }
+    pub fn encoder(&self) -> &SkillEncoder {
+        &self.encoder
+    }
+
+    fn method(&self) -> Method {
+        self.config.method
+    }
+
+    /// One episode: the rollout (Algorithm 1, lines 5–19), then n update steps (lines 20–28).
+    pub fn run_episode(&mut self) -> Result<PretrainRow, SkillError> {
+        let t0 = Instant::now();
+        let mut row = self.collect()?;
+        let env_seconds = t0.elapsed().as_secs_f64();
+        let t1 = Instant::now();
+        let mut means = UpdateMeans::default();
+        if self.replay.len() >= self.config.learning_starts {
+            // Inside the pool, so the critics' `rayon::join` and faer use exactly `threads` threads.
+            let pool = Arc::clone(&self.pool);
+            pool.install(|| -> Result<(), SkillError> {
+                for _ in 0..self.config.updates_per_episode {
+                    self.update_step(&mut means)?;
+                }
+                Ok(())
+            })?;
+        }
+        let update_seconds = t1.elapsed().as_secs_f64();
+        let n = means.n.max(1) as f64;
+        row.discriminator_accuracy = means.disc_accuracy / n;
+        row.discriminator_loss = means.disc_loss / n;
+        row.critic_loss = means.sac.critic_loss / n;
+        row.actor_loss = means.sac.actor_loss / n;
+        row.alpha = if means.n > 0 { means.sac.alpha / n } else { self.sac.alpha() };
+        row.entropy = means.sac.entropy / n;
+        row.sd_objective = self.encoder.sd_objective();
+        row.updates = self.sac.updates();
+        row.env_steps_per_s = row.episode_length as f64 / env_seconds.max(1e-9);
+        row.updates_per_s = if means.n > 0 { means.n as f64 / update_seconds.max(1e-9) } else { 0.0 };
+        Ok(row)
+    }
+
+    /// Rolls out one episode into the replay buffer and returns its row (returns filled in).
+    fn collect(&mut self) -> Result<PretrainRow, SkillError> {
+        let (dz, aps) = (self.config.skill_dim, self.method() == Method::Aps);
+        let z = self.rng.random_range(0..self.config.num_skills);
+        let mut skill = vec![0.0f32; dz];
+        if aps {
+            sample_unit_sphere(&mut self.rng, &mut skill);
+        }
+        let mut obs = self.env.reset(episode_seed(self.seed, self.progress.episodes))?.obs;
+        let mut action = vec![0.0f32; self.env.action_dim()];
+        let (mut obs_aug, mut next_aug, mut extra, mut phi) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let mut row = PretrainRow { episode: self.progress.episodes, skill: if aps { -1 } else { z as i64 }, ..PretrainRow::default() };
+        let (mut episode_phi, mut episode_next) = (Vec::new(), Vec::new());
+        loop {
+            if !aps {
+                // A fresh latent skill every step (Algorithm 1, lines 9–10).
+                self.encoder.sample(z, &mut self.rng, &mut skill);
+            }
+            obs_aug.clear();
+            obs_aug.extend_from_slice(&obs);
+            obs_aug.extend_from_slice(&skill);
+            self.sac.act(&obs_aug, false, &mut action)?;
+            let step = self.env.step(&action)?;
+            self.features.compute(self.env.sim().world(), &step.obs, &mut phi);
+            next_aug.clear();
+            next_aug.extend_from_slice(&step.obs);
+            next_aug.extend_from_slice(&skill);
+            extra.clear();
+            extra.extend_from_slice(&[z as f32, step.reward as f32]);
+            extra.extend_from_slice(&phi);
+            // The reward column is rewritten at every update; 0 here.
+            let t = Transition { obs: &obs_aug, action: &action, reward: 0.0, next_obs: &next_aug, terminated: step.terminated, extra: &extra };
+            self.replay.push(&t)?;
+            episode_phi.extend_from_slice(&phi);
+            episode_next.extend_from_slice(&step.obs);
+            row.episode_length += 1;
+            row.motor_return += step.reward;
+            row.forward_velocity += step.info.forward_velocity;
+            obs = step.obs;
+            if step.terminated || step.truncated || row.episode_length >= self.config.horizon {
+                break;
+            }
+        }
+        self.progress.episodes += 1;
+        self.progress.env_steps += row.episode_length as u64;
+        row.env_steps = self.progress.env_steps;
+        row.forward_velocity /= row.episode_length as f64;
+        self.episode_rewards(z, &skill, &episode_phi, &episode_next, &mut row);
+        Ok(row)
+    }
+
+    /// The episode's r^z and r^f returns under the current discriminator (APS: its reward).
+    fn episode_rewards(&mut self, z: usize, skill: &[f32], phi: &[f32], next: &[f32], row: &mut PretrainRow) {
+        let n = row.episode_length;
+        let h = self.config.activity.h(z, self.config.num_skills);
+        if let Some(d) = self.discriminator.as_mut() {
+            let features = row_major_to_matrix(phi, n);
+            let mut r_z = Vec::new();
+            d.mi_reward(&features, &vec![z; n], &mut r_z);
+            row.mi_return = r_z.iter().map(|&r| r as f64).sum();
+            let (beta, method) = (self.config.beta, self.config.method);
+            // Σ over steps of the method's reward: linear in r^m and r^z, so the sums suffice.
+            row.fusion_return = method.reward(beta, h, row.motor_return, row.mi_return);
+        } else if let Some(a) = self.aps.as_mut() {
+            let next_m = row_major_to_matrix(next, n);
+            let w = row_major_to_matrix(&skill.repeat(n), n);
+            let (total, _, sf) = a.reward(&next_m, &w, self.config.aps_knn);
+            row.fusion_return = total.iter().map(|&r| r as f64).sum();
+            row.mi_return = sf.iter().map(|&r| r as f64).sum();
+        }
+    }
+
+    /// One update step: SD (eq8) → discriminator (eq14) → rewards (eq13, eq15) → SAC (eq19, eq20).
+    fn update_step(&mut self, means: &mut UpdateMeans) -> Result<(), SkillError> {
+        if self.method().uses_sd() {
+            self.encoder.sd_step();
+        }
+        let c = &self.config;
+        let (b, obs_dim, dz, fdim) = (c.sac.batch_size, self.env.obs_dim(), c.skill_dim, self.features.dim());
+        let (beta, method, activity, num_skills, knn) = (c.beta, c.method, c.activity, c.num_skills, c.aps_knn);
+        self.replay.sample(b, &mut self.rng, &mut self.batch)?;
+        let batch = &mut self.batch;
+        if let Some(d) = self.discriminator.as_mut() {
+            let phi = Matrix::from_col_major(b, fdim, batch.extra.cols_slice(EXTRA_PHI, fdim).to_vec());
+            let skills: Vec<usize> = batch.extra.col(EXTRA_Z).iter().map(|&z| z as usize).collect();
+            let stats = d.update(&phi, &skills);
+            means.disc_accuracy += stats.accuracy;
+            means.disc_loss += stats.loss;
+            // r^z from the discriminator just updated (eq13), then the method's reward (eq15).
+            let mut r_z = Vec::with_capacity(b);
+            d.mi_reward(&phi, &skills, &mut r_z);
+            let r_m = batch.extra.col(EXTRA_RM);
+            for k in 0..b {
+                let h = activity.h(skills[k], num_skills);
+                batch.reward[k] = method.reward(beta, h, r_m[k] as f64, r_z[k] as f64) as f32;
+            }
+        } else if let Some(a) = self.aps.as_mut() {
+            let s_next = Matrix::from_col_major(b, obs_dim, batch.next_obs.cols_slice(0, obs_dim).to_vec());
+            let w = Matrix::from_col_major(b, dz, batch.next_obs.cols_slice(obs_dim, dz).to_vec());
+            means.disc_accuracy += a.update(&s_next, &w);
+            let (total, _, _) = a.reward(&s_next, &w, knn);
+            batch.reward.copy_from_slice(&total);
+        }
+        let s = self.sac.update_on_batch(&self.batch)?;
+        means.sac.critic_loss += s.critic_loss;
+        means.sac.actor_loss += s.actor_loss;
+        means.sac.alpha += s.alpha;
+        means.sac.entropy += s.entropy;
+        means.n += 1;
+        Ok(())
+    }
+
+    /// The motor primitive module as it stands.
+    pub fn motor_primitives(&self) -> Result<MotorPrimitives, SkillError> {
+        let manifest = ArtifactManifest {
+            schema_version: ARTIFACT_VERSION,
+            kind: ARTIFACT_KIND.into(),
+            robot: self.robot.clone(),
+            method: self.method(),
+            feature: self.features.kind(),
+            feature_dim: self.features.dim(),
+            obs_dim: self.env.obs_dim(),
+            action_dim: self.env.action_dim(),
+            skill_dim: self.config.skill_dim,
+            num_skills: self.config.num_skills,
+            seed: self.seed,
+            episodes: self.progress.episodes,
+            env_steps: self.progress.env_steps,
+            config: self.config.clone(),
+            tensor_file: ARTIFACT_TENSORS.into(),
+        };
+        let uses_disc = self.method().uses_discriminator();
+        let encoder = uses_disc.then_some(&self.encoder);
+        MotorPrimitives::from_parts(manifest, &self.sac, encoder, self.discriminator.as_ref(), self.aps.as_ref())
+    }
+
+    /// Saves the SAC state (critics, targets, Adam; no replay) and the motor primitive module under
+    /// `dir/sac` and `dir/motor_primitives`.
+    pub fn checkpoint(&self, dir: &Path) -> Result<(), SkillError> {
+        let config = serde_json::json!({ "robot": self.robot, "seed": self.seed, "pretrain": self.config });
+        checkpoint::save(&dir.join("sac"), &self.sac, None, self.progress, config)?;
+        self.motor_primitives()?.save(&dir.join("motor_primitives"))
+    }
+}
+
+/// A row-major `n × (len / n)` block as a column-major [`Matrix`].
+fn row_major_to_matrix(data: &[f32], n: usize) -> Matrix {
+    let w = data.len() / n.max(1);
+    let mut m = Matrix::zeros(n, w);
+    for (k, r) in data.chunks_exact(w.max(1)).enumerate().take(n) {
+        for (j, &v) in r.iter().enumerate() {
+            m.set(k, j, v);
+        }
+    }
+    m
+}
+
+/// Pre-trains a motor primitive module for `robot` with `config` and `seed`, writing into `run_dir`
+/// (created if needed): `config.json`, `metrics.csv` (one [`PretrainRow`] per episode),
+/// `checkpoint/` every `checkpoint_every` episodes, and the final module in `motor_primitives/`.
+/// `on_episode` sees every row (a progress bar; returning an error stops the run).
+pub fn pretrain(
+    robot: &str,
+    config: &PretrainConfig,
+    seed: u64,
+    run_dir: &Path,
+    on_episode: &mut dyn FnMut(&PretrainRow) -> Result<(), SkillError>,
+) -> Result<PretrainSummary, SkillError> {
+    let mut run = Pretrainer::new(robot, config, seed)?;
+    fs::create_dir_all(run_dir).map_err(SkillError::io(run_dir))?;
+    let resolved = serde_json::json!({ "command": "pretrain", "robot": robot, "seed": seed, "pretrain": config });
+    let config_path = run_dir.join("config.json");
+    fs::write(&config_path, serde_json::to_string_pretty(&resolved).expect("config serialises")).map_err(SkillError::io(&config_path))?;
+    let metrics_path = run_dir.join("metrics.csv");
+    let file = fs::File::create(&metrics_path).map_err(SkillError::io(&metrics_path))?;
+    let mut csv = BufWriter::new(file);
+    let write_err = SkillError::io(&metrics_path);
+    writeln!(csv, "{}", PretrainRow::CSV_HEADER).map_err(write_err)?;
+    let tail = (config.episodes / 10).max(1);
+    let (mut acc_sum, mut acc_n) = (0.0, 0u64);
+    let (mut env_seconds, mut update_seconds) = (0.0, 0.0);
+    for e in 0..config.episodes {
+        let row = run.run_episode()?;
+        writeln!(csv, "{}", row.to_csv()).and_then(|_| csv.flush()).map_err(SkillError::io(&metrics_path))?;
+        if e + tail >= config.episodes {
+            acc_sum += row.discriminator_accuracy;
+            acc_n += 1;
+        }
+        env_seconds += row.episode_length as f64 / row.env_steps_per_s.max(1e-9);
+        if row.updates_per_s > 0.0 {
+            update_seconds += config.updates_per_episode as f64 / row.updates_per_s;
+        }
+        on_episode(&row)?;
+        let due = config.checkpoint_every > 0 && (e + 1) % config.checkpoint_every == 0;
+        if due && e + 1 < config.episodes {
+            run.checkpoint(&run_dir.join("checkpoint"))?;
+        }
+    }
+    run.checkpoint(&run_dir.join("checkpoint"))?;
+    run.motor_primitives()?.save(&run_dir.join("motor_primitives"))?;
+    let p = run.progress();
+    Ok(PretrainSummary {
+        episodes: p.episodes,
+        env_steps: p.env_steps,
+        updates: run.sac().updates(),
+        final_discriminator_accuracy: acc_sum / acc_n.max(1) as f64,
+        env_seconds,
+        update_seconds,
+    })
+}
