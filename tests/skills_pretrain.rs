@@ -1,0 +1,188 @@
+//! Pre-training end to end on the Cheetah: every method and ablation runs the `quick` preset and
+//! leaves a loadable motor primitive module; runs are deterministic; damaged modules are refused
+//! with typed errors; φ has the shapes method.md gives; the skill report rolls a module out.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use cmsprl::env::Env;
+use cmsprl::robot::RobotModel;
+use cmsprl::rl::CheckpointError;
+use cmsprl::skills::{
+    FeatureFn, FeatureKind, Method, MotorPrimitives, Preset, PretrainConfig, SkillError, SkillReportConfig, pretrain, skill_report,
+};
+use cmsprl::task::{BasicEnv, BasicEnvConfig};
+use rand::SeedableRng;
+
+fn run_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("cmsprl-skills-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+/// Smaller than `quick`, for the tests that only need a module to exist.
+fn tiny(method: Method) -> PretrainConfig {
+    let mut c = PretrainConfig::preset(Preset::Quick, method);
+    c.episodes = 3;
+    c.horizon = 20;
+    c.updates_per_episode = 3;
+    c.sac.batch_size = 16;
+    c.learning_starts = 16;
+    c.sac.hidden_width = 16;
+    c.discriminator_hidden = vec![16];
+    c.aps_feature_hidden = vec![16];
+    c
+}
+
+#[test]
+fn every_method_runs_quick_on_the_cheetah_and_leaves_a_loadable_module() {
+    for method in Method::ALL {
+        let dir = run_dir(method.name());
+        let config = PretrainConfig::preset(Preset::Quick, method);
+        let mut rows = Vec::new();
+        let t = std::time::Instant::now();
+        let summary = pretrain("cheetah", &config, 1, &dir, &mut |r| {
+            rows.push(r.clone());
+            Ok(())
+        })
+        .unwrap();
+        println!("{method}: {:.1} s, {} steps, {} updates", t.elapsed().as_secs_f64(), summary.env_steps, summary.updates);
+        assert_eq!(summary.episodes, config.episodes);
+        assert_eq!(rows.len() as u64, config.episodes);
+        assert!(summary.updates > 0, "{method}: no updates ran");
+        assert!(rows.iter().all(|r| r.fusion_return.is_finite() && r.critic_loss.is_finite()), "{method}");
+        let csv = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
+        assert_eq!(csv.lines().count() as u64, config.episodes + 1);
+        assert!(dir.join("config.json").exists() && dir.join("checkpoint/sac/manifest.json").exists());
+        let mut module = MotorPrimitives::load(&dir.join("motor_primitives")).unwrap();
+        assert_eq!(module.manifest.method, method);
+        assert_eq!(module.manifest.robot, "cheetah");
+        assert_eq!(module.encoder.is_some(), method != Method::Aps);
+        assert_eq!(module.discriminator.is_some(), method != Method::Aps);
+        assert_eq!(module.aps_features.is_some(), method == Method::Aps);
+        let mut a = vec![0.0; module.action_dim()];
+        let obs = vec![0.1; module.obs_dim()];
+        module.act(&obs, &vec![0.2; module.skill_dim()], true, &mut rand_chacha::ChaCha8Rng::seed_from_u64(0), &mut a).unwrap();
+        assert!(a.iter().all(|v| v.abs() < 1.0));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
+
+#[test]
+fn the_same_seed_gives_the_same_run() {
+    let config = tiny(Method::CmsPrl);
+    let strip = |dir: &PathBuf| -> Vec<String> {
+        // Everything but the two wall-clock rate columns.
+        std::fs::read_to_string(dir.join("metrics.csv")).unwrap().lines().map(|l| l.rsplitn(3, ',').last().unwrap().to_string()).collect()
+    };
+    let (a, b) = (run_dir("det-a"), run_dir("det-b"));
+    pretrain("cheetah", &config, 7, &a, &mut |_| Ok(())).unwrap();
+    pretrain("cheetah", &config, 7, &b, &mut |_| Ok(())).unwrap();
+    assert_eq!(strip(&a), strip(&b));
+    let tensors = |d: &PathBuf| std::fs::read(d.join("motor_primitives/motor_primitives.safetensors")).unwrap();
+    assert_eq!(tensors(&a), tensors(&b));
+    let c = run_dir("det-c");
+    pretrain("cheetah", &config, 8, &c, &mut |_| Ok(())).unwrap();
+    assert_ne!(tensors(&a), tensors(&c), "another seed, another run");
+    for d in [a, b, c] {
+        std::fs::remove_dir_all(d).unwrap();
+    }
+}
+
+#[test]
+fn damaged_modules_and_bad_configs_are_refused_with_typed_errors() {
+    let dir = run_dir("damaged");
+    pretrain("cheetah", &tiny(Method::DiaynC), 2, &dir, &mut |_| Ok(())).unwrap();
+    let module_dir = dir.join("motor_primitives");
+    let manifest_path = module_dir.join("manifest.json");
+    let original: serde_json::Value = serde_json::from_slice(&std::fs::read(&manifest_path).unwrap()).unwrap();
+    let write = |v: &serde_json::Value| std::fs::write(&manifest_path, serde_json::to_vec(v).unwrap()).unwrap();
+
+    let mut v = original.clone();
+    v["schema_version"] = 99.into();
+    write(&v);
+    let err = MotorPrimitives::load(&module_dir).unwrap_err();
+    assert!(matches!(err, SkillError::Checkpoint(CheckpointError::Version { found: 99, expected: 1 })), "{err}");
+
+    let mut v = original.clone();
+    v["kind"] = "cmsprl-sac".into();
+    write(&v);
+    assert!(matches!(MotorPrimitives::load(&module_dir), Err(SkillError::Mismatch { what: "kind", .. })));
+
+    // A config whose discriminator is wider than the stored one: the shapes disagree.
+    let mut v = original.clone();
+    v["config"]["discriminator_hidden"] = serde_json::json!([17]);
+    write(&v);
+    let err = MotorPrimitives::load(&module_dir).unwrap_err();
+    assert!(matches!(&err, SkillError::Checkpoint(CheckpointError::Shape { name, .. }) if name.starts_with("discriminator")), "{err}");
+
+    // An APS module expects tensors this file does not hold.
+    let mut v = original.clone();
+    v["method"] = "aps".into();
+    write(&v);
+    let err = MotorPrimitives::load(&module_dir).unwrap_err();
+    assert!(matches!(&err, SkillError::Checkpoint(CheckpointError::MissingTensor(name)) if name.starts_with("aps_features")), "{err}");
+
+    write(&original);
+    MotorPrimitives::load(&module_dir).unwrap();
+    std::fs::remove_dir_all(&dir).unwrap();
+
+    let bad = PretrainConfig { skill_std: -1.0, ..tiny(Method::CmsPrl) };
+    let err = pretrain("cheetah", &bad, 0, &run_dir("never"), &mut |_| Ok(())).unwrap_err();
+    assert!(matches!(err, SkillError::BadConfig { field: "skill_std", .. }), "{err}");
+    let err = pretrain("unicorn", &tiny(Method::CmsPrl), 0, &run_dir("never"), &mut |_| Ok(())).unwrap_err();
+    assert!(matches!(err, SkillError::Robot(_)), "{err}");
+}
+
+#[test]
+fn features_have_the_shapes_method_md_gives() {
+    for (robot, kind) in [("cheetah", FeatureKind::Identity), ("walker", FeatureKind::Identity), ("quadruped", FeatureKind::TorsoAnglesAndToes), ("humanoid", FeatureKind::BodiesInPelvisFrame)] {
+        let model = Arc::new(RobotModel::load(robot).unwrap());
+        let phi = FeatureFn::for_robot(&model).unwrap();
+        assert_eq!(phi.kind(), kind, "{robot}");
+        let mut env = BasicEnv::new(model.clone(), BasicEnvConfig::default()).unwrap();
+        let obs = env.reset(3).unwrap().obs;
+        let mut f = Vec::new();
+        phi.compute(env.sim().world(), &obs, &mut f);
+        assert_eq!(f.len(), phi.dim(), "{robot}");
+        assert!(f.iter().all(|v| v.is_finite()));
+        match kind {
+            FeatureKind::Identity => assert_eq!(f, obs),
+            FeatureKind::TorsoAnglesAndToes => {
+                assert_eq!(f.len(), 15);
+                // Standing after reset: small roll and pitch, toes below the torso in its frame.
+                assert!(f[0].abs() < 0.5 && f[1].abs() < 0.5, "roll/pitch {:?}", &f[..3]);
+                assert!((0..4).all(|t| f[3 + 3 * t + 2] < 0.0), "toes {:?}", &f[3..]);
+            }
+            FeatureKind::BodiesInPelvisFrame => {
+                assert_eq!(f.len(), 3 * (model.bodies.len() - 1));
+                // The head is the body farthest from the pelvis, above it.
+                let head = model.description.link_index("head").unwrap();
+                let i = model.bodies.iter().filter(|&&b| b != model.description.link_index("pelvis").unwrap()).position(|&b| b == head).unwrap();
+                assert!(f[3 * i + 2] > 0.3, "head in the pelvis frame {:?}", &f[3 * i..3 * i + 3]);
+            }
+        }
+        let _ = env.action_dim();
+    }
+}
+
+#[test]
+fn the_skill_report_rolls_out_latent_and_discrete_skills() {
+    let dir = run_dir("report");
+    pretrain("cheetah", &tiny(Method::CmsPrl), 4, &dir, &mut |_| Ok(())).unwrap();
+    let mut module = MotorPrimitives::load(&dir.join("motor_primitives")).unwrap();
+    let config = SkillReportConfig { latent_skills: 4, discrete_episodes: 1, steps: Some(15), ..SkillReportConfig::default() };
+    let report = skill_report(&mut module, &config).unwrap();
+    let c = module.manifest.num_skills;
+    assert_eq!(report.rows.len(), 4 + c);
+    assert!(report.rows[..4].iter().all(|r| r.kind == "latent" && r.latent.len() == 7 && r.steps <= 15));
+    assert!(report.rows[4..].iter().enumerate().all(|(z, r)| r.kind == "discrete" && r.skill == z as i64));
+    let acc = report.discrete_accuracy.unwrap();
+    assert!((0.0..=1.0).contains(&acc));
+    let path = dir.join("skills.csv");
+    report.write_csv(&path).unwrap();
+    let csv = std::fs::read_to_string(&path).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 4 + c);
+    assert!(csv.starts_with("kind,index,skill"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
