@@ -67,18 +67,18 @@ fn sd_objective_value_and_gradient_match_hand_and_finite_differences() {
             want += hat[i].iter().zip(&hat[j]).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt();
         }
     }
-    let mut grad = vec![0.0; enc.params().len()];
+    let mut grad = vec![0.0; enc.learner().params().len()];
     let value = enc.sd_objective_and_grad(&mut grad);
     assert!((value - want).abs() < 1e-9 * want, "{value} vs {want}");
     // Gradient: central differences on every parameter.
     let h = 1e-3f32;
     for k in 0..grad.len() {
-        let p0 = enc.params()[k];
-        enc.params_mut()[k] = p0 + h;
+        let p0 = enc.learner().params()[k];
+        enc.learner_mut().params_mut()[k] = p0 + h;
         let up = enc.sd_objective();
-        enc.params_mut()[k] = p0 - h;
+        enc.learner_mut().params_mut()[k] = p0 - h;
         let down = enc.sd_objective();
-        enc.params_mut()[k] = p0;
+        enc.learner_mut().params_mut()[k] = p0;
         let fd = (up - down) / (2.0 * h as f64);
         let g = grad[k] as f64;
         assert!((fd - g).abs() < 2e-3 * (1.0 + g.abs()), "parameter {k}: analytic {g}, finite difference {fd}");
@@ -89,7 +89,7 @@ fn sd_objective_value_and_gradient_match_hand_and_finite_differences() {
 fn mi_reward_matches_a_hand_computation_with_a_fixed_discriminator() {
     // One linear layer 2 → 3: logits = x W + b with W columns (1, 0), (0, 1), (−1, −1), b = (0, 0.5, 0).
     let mut d = Discriminator::new(2, &[], 3, 3e-4, &mut ChaCha8Rng::seed_from_u64(0)).unwrap();
-    d.params_mut().copy_from_slice(&[1.0, 0.0, 0.0, 1.0, -1.0, -1.0, 0.0, 0.5, 0.0]);
+    d.learner_mut().params_mut().copy_from_slice(&[1.0, 0.0, 0.0, 1.0, -1.0, -1.0, 0.0, 0.5, 0.0]);
     let x = Matrix::from_col_major(2, 2, vec![1.0, 0.0, 2.0, -1.0]); // rows (1, 2) and (0, −1)
     let mut r = Vec::new();
     d.mi_reward(&x, &[1, 2], &mut r);

@@ -9,10 +9,10 @@
 //! Two simplifications against the reference code, both stated here: the k-NN distances are not
 //! divided by a running mean, and a sample is not its own neighbour.
 
-use faer::Par;
 use rand_distr::StandardNormal;
 
-use crate::nn::{Adam, AdamConfig, Matrix, Mlp, MlpCache, NnError};
+use super::learner::Learner;
+use crate::nn::{Matrix, Mlp, NnError};
 
 /// A skill w drawn uniformly on the unit sphere (a normalised standard normal) into `out`.
 pub fn sample_unit_sphere(rng: &mut impl rand::Rng, out: &mut [f32]) {
@@ -55,11 +55,7 @@ pub fn knn_entropy_reward(x: &[f32], dim: usize, k: usize, out: &mut Vec<f32>) {
 /// The learned features f(s′) and their optimiser.
 #[derive(Clone, Debug)]
 pub struct ApsFeatures {
-    net: Mlp,
-    params: Vec<f32>,
-    grad: Vec<f32>,
-    adam: Adam,
-    cache: MlpCache,
+    learner: Learner,
     d_out: Vec<f32>,
 }
 
@@ -70,32 +66,19 @@ fn row(m: &Matrix, k: usize) -> Vec<f32> {
 
 impl ApsFeatures {
     pub fn new(obs_dim: usize, hidden: &[usize], skill_dim: usize, lr: f64, rng: &mut impl rand::Rng) -> Result<Self, NnError> {
-        let net = Mlp::new(obs_dim, hidden, skill_dim)?;
-        let mut params = vec![0.0; net.param_count()];
-        net.init(&mut params, rng);
-        let adam = Adam::new(params.len(), AdamConfig::with_lr(lr))?;
-        Ok(Self { grad: vec![0.0; params.len()], params, net, adam, cache: MlpCache::default(), d_out: Vec::new() })
+        Ok(Self { learner: Learner::new(Mlp::new(obs_dim, hidden, skill_dim)?, lr, rng)?, d_out: Vec::new() })
     }
 
-    pub fn net(&self) -> &Mlp {
-        &self.net
+    pub fn learner(&self) -> &Learner {
+        &self.learner
     }
-    pub fn params(&self) -> &[f32] {
-        &self.params
-    }
-    pub fn params_mut(&mut self) -> &mut [f32] {
-        &mut self.params
-    }
-    pub fn adam(&self) -> &Adam {
-        &self.adam
-    }
-    pub fn adam_mut(&mut self) -> &mut Adam {
-        &mut self.adam
+    pub fn learner_mut(&mut self) -> &mut Learner {
+        &mut self.learner
     }
 
     /// f(s′) for every row of `obs`, row-major `batch × d_z` (not normalised).
     pub fn features(&mut self, obs: &Matrix) -> Vec<f32> {
-        let f = self.net.forward(&self.params, &[obs], &mut self.cache, Par::Seq);
+        let f = self.learner.forward(obs);
         (0..f.rows()).flat_map(|k| row(f, k)).collect()
     }
 
@@ -121,7 +104,7 @@ impl ApsFeatures {
     /// One Adam step maximising E[w · f̂(s′)]; returns that mean before the step.
     pub fn update(&mut self, next_obs: &Matrix, w: &Matrix) -> f64 {
         let (b, dz) = (next_obs.rows(), w.cols());
-        let f = self.net.forward(&self.params, &[next_obs], &mut self.cache, Par::Seq);
+        let f = self.learner.forward(next_obs);
         self.d_out.resize(b * dz, 0.0);
         let mut objective = 0.0f64;
         for k in 0..b {
@@ -134,9 +117,7 @@ impl ApsFeatures {
                 self.d_out[j * b + k] = -(w.get(k, j) - dot * fk[j] / n) / n / b as f32;
             }
         }
-        self.grad.fill(0.0);
-        self.net.backward(&self.params, &mut self.cache, &self.d_out, Some(&mut self.grad), None, Par::Seq);
-        self.adam.step(&mut self.params, &self.grad);
+        self.learner.backward_step(&self.d_out);
         objective / b as f64
     }
 }

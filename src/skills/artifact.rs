@@ -125,14 +125,13 @@ impl MotorPrimitives {
     /// Every tensor: name, shape and the flat parameters it reads.
     fn tensors(&self) -> Vec<(TensorSpec, &[f32])> {
         let mut out: Vec<(TensorSpec, &[f32])> = self.actor_net.tensors("actor").into_iter().map(|s| (s, &self.actor_params[..])).collect();
-        if let Some(e) = &self.encoder {
-            out.extend(e.tensors().into_iter().map(|s| (s, e.params())));
-        }
-        if let Some(d) = &self.discriminator {
-            out.extend(d.net().tensors("discriminator").into_iter().map(|s| (s, d.params())));
-        }
-        if let Some(a) = &self.aps_features {
-            out.extend(a.net().tensors("aps_features").into_iter().map(|s| (s, a.params())));
+        let learners = [
+            ("encoder", self.encoder.as_ref().map(SkillEncoder::learner)),
+            ("discriminator", self.discriminator.as_ref().map(Discriminator::learner)),
+            ("aps_features", self.aps_features.as_ref().map(ApsFeatures::learner)),
+        ];
+        for (prefix, l) in learners.into_iter().filter_map(|(p, l)| l.map(|l| (p, l))) {
+            out.extend(l.net().tensors(prefix).into_iter().map(|s| (s, l.params())));
         }
         out
     }
@@ -190,17 +189,14 @@ impl MotorPrimitives {
             }
         };
         take(m.actor_net.tensors("actor"), &mut m.actor_params);
-        if let Some(e) = m.encoder.as_mut() {
-            let specs = e.tensors();
-            take(specs, e.params_mut());
-        }
-        if let Some(d) = m.discriminator.as_mut() {
-            let specs = d.net().tensors("discriminator");
-            take(specs, d.params_mut());
-        }
-        if let Some(a) = m.aps_features.as_mut() {
-            let specs = a.net().tensors("aps_features");
-            take(specs, a.params_mut());
+        let learners = [
+            ("encoder", m.encoder.as_mut().map(SkillEncoder::learner_mut)),
+            ("discriminator", m.discriminator.as_mut().map(Discriminator::learner_mut)),
+            ("aps_features", m.aps_features.as_mut().map(ApsFeatures::learner_mut)),
+        ];
+        for (prefix, l) in learners.into_iter().filter_map(|(p, l)| l.map(|l| (p, l))) {
+            let specs = l.net().tensors(prefix);
+            take(specs, l.params_mut());
         }
         Ok(m)
     }

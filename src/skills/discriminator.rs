@@ -2,9 +2,8 @@
 //! replay batches labelled with the stored discrete skill (eq14), and the mutual-information reward
 //! it gives, r^z = log C + log q_φ(z | φ(s_{t+1})) (eq13, with s_{t+1} as method.md decides).
 
-use faer::Par;
-
-use crate::nn::{Adam, AdamConfig, Matrix, Mlp, MlpCache, NnError};
+use super::learner::Learner;
+use crate::nn::{Matrix, Mlp, NnError};
 
 /// What one discriminator step saw.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -17,11 +16,7 @@ pub struct DiscriminatorStats {
 
 #[derive(Clone, Debug)]
 pub struct Discriminator {
-    net: Mlp,
-    params: Vec<f32>,
-    grad: Vec<f32>,
-    adam: Adam,
-    cache: MlpCache,
+    learner: Learner,
     /// ∂L/∂logits scratch.
     d_logits: Vec<f32>,
 }
@@ -43,39 +38,27 @@ fn argmax(v: &[f32]) -> usize {
 impl Discriminator {
     /// An MLP `feature_dim → hidden… → num_skills`, PyTorch-initialised from `rng`.
     pub fn new(feature_dim: usize, hidden: &[usize], num_skills: usize, lr: f64, rng: &mut impl rand::Rng) -> Result<Self, NnError> {
-        let net = Mlp::new(feature_dim, hidden, num_skills)?;
-        let mut params = vec![0.0; net.param_count()];
-        net.init(&mut params, rng);
-        let adam = Adam::new(params.len(), AdamConfig::with_lr(lr))?;
-        Ok(Self { grad: vec![0.0; params.len()], params, net, adam, cache: MlpCache::default(), d_logits: Vec::new() })
+        let learner = Learner::new(Mlp::new(feature_dim, hidden, num_skills)?, lr, rng)?;
+        Ok(Self { learner, d_logits: Vec::new() })
     }
 
-    pub fn net(&self) -> &Mlp {
-        &self.net
+    pub fn learner(&self) -> &Learner {
+        &self.learner
     }
-    pub fn params(&self) -> &[f32] {
-        &self.params
-    }
-    pub fn params_mut(&mut self) -> &mut [f32] {
-        &mut self.params
-    }
-    pub fn adam(&self) -> &Adam {
-        &self.adam
-    }
-    pub fn adam_mut(&mut self) -> &mut Adam {
-        &mut self.adam
+    pub fn learner_mut(&mut self) -> &mut Learner {
+        &mut self.learner
     }
     pub fn num_skills(&self) -> usize {
-        self.net.out_dim()
+        self.learner.net().out_dim()
     }
     pub fn feature_dim(&self) -> usize {
-        self.net.in_dim()
+        self.learner.net().in_dim()
     }
 
     /// log q_φ(· | φ) for every row of `features` (`batch × feature_dim`), row-major `batch × C`.
     pub fn log_probs(&mut self, features: &Matrix) -> Vec<f32> {
         let c = self.num_skills();
-        let logits = self.net.forward(&self.params, &[features], &mut self.cache, Par::Seq);
+        let logits = self.learner.forward(features);
         let mut out = vec![0.0; logits.rows() * c];
         for (k, row) in out.chunks_exact_mut(c).enumerate() {
             log_softmax_row(logits, k, row);
@@ -101,7 +84,7 @@ impl Discriminator {
     /// One Adam step on L(φ) = −(1/B) Σ_k log q_φ(z_k | φ_k) (eq14).
     pub fn update(&mut self, features: &Matrix, skills: &[usize]) -> DiscriminatorStats {
         let (b, c) = (features.rows(), self.num_skills());
-        let logits = self.net.forward(&self.params, &[features], &mut self.cache, Par::Seq);
+        let logits = self.learner.forward(features);
         self.d_logits.resize(b * c, 0.0);
         let (mut loss, mut correct) = (0.0f64, 0usize);
         let mut lp = vec![0.0f32; c];
@@ -114,9 +97,7 @@ impl Discriminator {
                 self.d_logits[j * b + k] = (l.exp() - if j == z { 1.0 } else { 0.0 }) / b as f32;
             }
         }
-        self.grad.fill(0.0);
-        self.net.backward(&self.params, &mut self.cache, &self.d_logits, Some(&mut self.grad), None, Par::Seq);
-        self.adam.step(&mut self.params, &self.grad);
+        self.learner.backward_step(&self.d_logits);
         DiscriminatorStats { loss: loss / b as f64, accuracy: correct as f64 / b as f64 }
     }
 }

@@ -11,15 +11,15 @@
 use rand::RngExt;
 use rand_distr::StandardNormal;
 
-use crate::nn::{Adam, AdamConfig, Linear, NnError, TensorSpec};
+use super::learner::Learner;
+use crate::nn::{Mlp, NnError, TensorSpec};
 
 #[derive(Clone, Debug)]
 pub struct SkillEncoder {
-    layer: Linear,
-    /// W (C × d_z, column-major) then b (d_z), [`Linear`]'s layout.
-    params: Vec<f32>,
-    grad: Vec<f32>,
-    adam: Adam,
+    /// One linear layer, no hidden layers: W (C × d_z, column-major) then b (d_z).
+    learner: Learner,
+    num_skills: usize,
+    skill_dim: usize,
     /// σ of the per-step noise.
     std: f32,
 }
@@ -30,46 +30,32 @@ impl SkillEncoder {
         if num_skills == 0 || skill_dim == 0 {
             return Err(NnError::ZeroSize { what: "encoder size" });
         }
-        let layer = Linear::new(num_skills, skill_dim);
-        let mut params = vec![0.0; layer.param_count()];
-        layer.init(&mut params, rng);
-        let adam = Adam::new(params.len(), AdamConfig::with_lr(lr))?;
-        Ok(Self { layer, grad: vec![0.0; params.len()], params, adam, std })
+        let learner = Learner::new(Mlp::new(num_skills, &[], skill_dim)?, lr, rng)?;
+        Ok(Self { learner, num_skills, skill_dim, std })
     }
 
     pub fn num_skills(&self) -> usize {
-        self.layer.in_dim
+        self.num_skills
     }
     pub fn skill_dim(&self) -> usize {
-        self.layer.out_dim
+        self.skill_dim
     }
-    pub fn params(&self) -> &[f32] {
-        &self.params
+    pub fn learner(&self) -> &Learner {
+        &self.learner
     }
-    pub fn params_mut(&mut self) -> &mut [f32] {
-        &mut self.params
-    }
-    pub fn adam(&self) -> &Adam {
-        &self.adam
-    }
-    pub fn adam_mut(&mut self) -> &mut Adam {
-        &mut self.adam
+    pub fn learner_mut(&mut self) -> &mut Learner {
+        &mut self.learner
     }
     /// `encoder.0.weight` `[d_z, C]` and `encoder.0.bias` `[d_z]`, for artifacts.
     pub fn tensors(&self) -> Vec<TensorSpec> {
-        let w = 0..self.layer.weight_len();
-        let b = w.end..self.layer.param_count();
-        vec![
-            TensorSpec { name: "encoder.0.weight".into(), shape: vec![self.layer.out_dim, self.layer.in_dim], range: w },
-            TensorSpec { name: "encoder.0.bias".into(), shape: vec![self.layer.out_dim], range: b },
-        ]
+        self.learner.net().tensors("encoder")
     }
 
     /// μ_z = E_ξ(δ(z)) (eq7) into `out` (d_z entries).
     pub fn mean(&self, z: usize, out: &mut [f32]) {
-        let (c, bias) = (self.num_skills(), self.layer.bias(&self.params));
+        let (c, p) = (self.num_skills, self.learner.params());
         for (d, o) in out.iter_mut().enumerate() {
-            *o = self.params[d * c + z] + bias[d];
+            *o = p[d * c + z] + p[c * self.skill_dim + d];
         }
     }
 
@@ -137,17 +123,16 @@ impl SkillEncoder {
 
     /// L(ξ) (eq8) alone.
     pub fn sd_objective(&self) -> f64 {
-        let mut g = vec![0.0; self.params.len()];
+        let mut g = vec![0.0; self.learner.params().len()];
         self.sd_objective_and_grad(&mut g)
     }
 
     /// One Adam *ascent* step on L(ξ) (Algorithm 1, line 23). Returns L before the step.
     pub fn sd_step(&mut self) -> f64 {
-        let mut grad = std::mem::take(&mut self.grad);
+        let mut grad = vec![0.0; self.learner.params().len()];
         let value = self.sd_objective_and_grad(&mut grad);
         grad.iter_mut().for_each(|g| *g = -*g);
-        self.adam.step(&mut self.params, &grad);
-        self.grad = grad;
+        self.learner.step_with(&grad);
         value
     }
 }
@@ -164,7 +149,7 @@ mod tests {
         let enc = SkillEncoder::new(4, 3, 0.3, 3e-4, &mut rng).unwrap();
         let mut m = [0.0; 3];
         enc.mean(2, &mut m);
-        let p = enc.params();
+        let p = enc.learner().params();
         for d in 0..3 {
             assert_eq!(m[d], p[d * 4 + 2] + p[12 + d]);
         }

@@ -1,0 +1,56 @@
+//! [`Learner`]: a network with its parameters, gradient, Adam state and forward cache, the one shape
+//! every learned piece of `skills` has (encoder E_ξ, discriminator q_φ, APS's features).
+
+use faer::Par;
+
+use crate::nn::{Adam, AdamConfig, Matrix, Mlp, MlpCache, NnError};
+
+#[derive(Clone, Debug)]
+pub struct Learner {
+    net: Mlp,
+    params: Vec<f32>,
+    grad: Vec<f32>,
+    adam: Adam,
+    cache: MlpCache,
+}
+
+impl Learner {
+    /// `net` initialised PyTorch-style from `rng`, optimised by Adam at `lr`.
+    pub fn new(net: Mlp, lr: f64, rng: &mut impl rand::Rng) -> Result<Self, NnError> {
+        let mut params = vec![0.0; net.param_count()];
+        net.init(&mut params, rng);
+        let adam = Adam::new(params.len(), AdamConfig::with_lr(lr))?;
+        Ok(Self { grad: vec![0.0; params.len()], params, net, adam, cache: MlpCache::default() })
+    }
+
+    pub fn net(&self) -> &Mlp {
+        &self.net
+    }
+    pub fn params(&self) -> &[f32] {
+        &self.params
+    }
+    pub fn params_mut(&mut self) -> &mut [f32] {
+        &mut self.params
+    }
+    pub fn adam(&self) -> &Adam {
+        &self.adam
+    }
+
+    /// The network's output for the rows of `x`.
+    pub fn forward(&mut self, x: &Matrix) -> &Matrix {
+        self.net.forward(&self.params, &[x], &mut self.cache, Par::Seq)
+    }
+
+    /// Backward through the last [`Self::forward`] for `d_out = ∂L/∂output`, then one Adam step
+    /// descending L.
+    pub fn backward_step(&mut self, d_out: &[f32]) {
+        self.grad.fill(0.0);
+        self.net.backward(&self.params, &mut self.cache, d_out, Some(&mut self.grad), None, Par::Seq);
+        self.adam.step(&mut self.params, &self.grad);
+    }
+
+    /// One Adam step descending along a gradient computed elsewhere (laid out like the parameters).
+    pub fn step_with(&mut self, grad: &[f32]) {
+        self.adam.step(&mut self.params, grad);
+    }
+}
