@@ -35,7 +35,7 @@ use crate::rl::checkpoint::{self, Progress};
 use crate::rl::train::episode_seed;
 use crate::rl::{Batch, ReplayBuffer, Sac, Transition, UpdateStats};
 use crate::robot::RobotModel;
-use crate::task::{BasicEnv, BasicEnvConfig};
+use crate::task::{BasicEnv, BasicEnvConfig, RobotEnv};
 
 /// Extra replay columns before φ(s′): the discrete skill z and the motor reward r^m.
 const EXTRA_Z: usize = 0;

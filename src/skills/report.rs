@@ -26,7 +26,7 @@ use crate::env::Env;
 use crate::nn::Matrix;
 use crate::rl::train::eval_seed;
 use crate::robot::RobotModel;
-use crate::task::{BasicEnv, BasicEnvConfig, MotorReward};
+use crate::task::{BasicEnv, BasicEnvConfig, MotorReward, RobotEnv};
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct SkillReportConfig {
