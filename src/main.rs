@@ -47,6 +47,35 @@ enum Command {
         #[arg(long, default_value_t = 1000)]
         horizon: usize,
     },
+    /// Pre-train a motor primitive module (CMS-PRL, DIAYN-C, APS or an ablation) in the basic environment.
+    Pretrain {
+        #[arg(long, default_value = "cheetah")]
+        robot: String,
+        /// cms-prl | diayn-c | aps | no-sd | no-activity-reward
+        #[arg(long, default_value = "cms-prl")]
+        method: String,
+        /// quick (a minute) | default (about 10 minutes on 2 cores) | paper (Table Params1: 2e5 episodes)
+        #[arg(long, default_value = "default")]
+        preset: String,
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Run folder name under runs/ (default: <method>-<robot>-<preset>-seed<seed>).
+        #[arg(long)]
+        name: Option<String>,
+    },
+    /// Roll out a pre-trained module's skills (200 random z^c and each discrete z): r^m, speed,
+    /// discriminator accuracy; writes <run>/skills.csv.
+    Skills {
+        /// The pre-training run folder (runs/<name>).
+        #[arg(long)]
+        run: std::path::PathBuf,
+        #[arg(long, default_value_t = 200)]
+        latent_skills: usize,
+        #[arg(long, default_value_t = 5)]
+        episodes_per_skill: usize,
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+    },
     /// Train SAC from scratch in the basic environment on the dense motor reward r^m.
     TrainSac(TrainSacArgs),
     /// Render a rollout in the basic environment to an animated GIF (side view, camera on the torso).
@@ -137,6 +166,8 @@ fn main() -> ExitCode {
         Command::Rollout { robot, task, policy, steps, seed, horizon } => rollout(&robot, &task, policy, steps, seed, horizon),
         Command::Render { robot, task, policy, steps, seed, out } => render(&robot, &task, policy, steps, seed, &out),
         Command::TrainSac(args) => train_sac(args),
+        Command::Pretrain { robot, method, preset, seed, name } => pretrain(&robot, &method, &preset, seed, name),
+        Command::Skills { run, latent_skills, episodes_per_skill, seed } => skills_report(&run, latent_skills, episodes_per_skill, seed),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -361,5 +392,51 @@ fn train_sac(args: TrainSacArgs) -> Result<(), Box<dyn std::error::Error>> {
     }
     println!("run folder: {}", run.display());
     std::io::stdout().flush()?;
+    Ok(())
+}
+
+fn pretrain(robot: &str, method: &str, preset: &str, seed: u64, name: Option<String>) -> Result<(), Box<dyn std::error::Error>> {
+    use cmsprl::skills::{Method, PretrainConfig, PretrainRow, Preset, SkillError, pretrain};
+    let method_v: Method = method.parse()?;
+    let preset_v: Preset = preset.parse()?;
+    let config = PretrainConfig::preset(preset_v, method_v);
+    let name = name.unwrap_or_else(|| format!("{method}-{robot}-{preset}-seed{seed}"));
+    let run = std::path::Path::new("runs").join(&name);
+    std::fs::create_dir_all(&run)?;
+    let bar = indicatif::ProgressBar::new(config.episodes);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} episodes {per_sec} ETA {eta} {msg}")?
+            .progress_chars("=> "),
+    );
+    let mut on_episode = |row: &PretrainRow| -> Result<(), SkillError> {
+        bar.set_position(row.episode + 1);
+        bar.set_message(format!(
+            "r^f {:.1} r^m {:.1} r^z {:.1} disc acc {:.2}",
+            row.fusion_return, row.motor_return, row.mi_return, row.discriminator_accuracy
+        ));
+        Ok(())
+    };
+    let summary = pretrain(robot, &config, seed, &run, &mut on_episode)?;
+    bar.finish();
+    println!(
+        "{} episodes, {} env steps, {} updates; final discriminator accuracy {:.3} (chance {:.2}); env {:.0} s, updates {:.0} s",
+        summary.episodes, summary.env_steps, summary.updates, summary.final_discriminator_accuracy,
+        1.0 / config.num_skills as f64, summary.env_seconds, summary.update_seconds
+    );
+    println!("run folder: {} (motor primitive module in {}/motor_primitives)", run.display(), run.display());
+    Ok(())
+}
+
+fn skills_report(run: &std::path::Path, latent_skills: usize, episodes: usize, seed: u64) -> Result<(), Box<dyn std::error::Error>> {
+    use cmsprl::skills::{SkillReportConfig, skill_report_for_run};
+    let config = SkillReportConfig { latent_skills, discrete_episodes: episodes, seed, ..SkillReportConfig::default() };
+    let report = skill_report_for_run(run, &config)?;
+    println!("{} skills rolled out; rows in {}", report.rows.len(), run.join("skills.csv").display());
+    if let Some(a) = report.discrete_accuracy {
+        println!("discriminator accuracy over the discrete skills: {a:.3}");
+    }
+    if let Some(r) = report.activity_spearman {
+        println!("Spearman correlation between z (h(z)) and mean r^m per discrete skill: {r:.3}");
+    }
     Ok(())
 }
