@@ -11,7 +11,7 @@ use cmsprl::rl::CheckpointError;
 use cmsprl::skills::{
     FeatureFn, FeatureKind, Method, MotorPrimitives, Preset, PretrainConfig, SkillError, SkillReportConfig, pretrain, skill_report,
 };
-use cmsprl::task::{BasicEnv, BasicEnvConfig};
+use cmsprl::task::{BasicEnv, BasicEnvConfig, RobotEnv};
 use rand::SeedableRng;
 
 fn run_dir(name: &str) -> PathBuf {
