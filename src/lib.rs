@@ -14,6 +14,7 @@
 //! No module reaches upward: `physics` knows nothing of learning, `nn` nothing of robots.
 
 pub mod env;
+pub mod hrl;
 pub mod nn;
 pub mod physics;
 pub mod report;

@@ -2,7 +2,8 @@
 //!
 //! Owns the building blocks every learner in the crate uses: [`Matrix`] (a batch of rows),
 //! [`Linear`], ReLU, [`Mlp`] (plain or D2RL), the tanh-squashed Gaussian policy head
-//! [`TanhGaussian`], and [`Adam`]. Knows nothing of robots or of reinforcement learning.
+//! [`TanhGaussian`], [`Adam`], and the [`Network`] trait with the two-tower network [`TwoTower`] of
+//! task training. Knows nothing of robots or of reinforcement learning.
 //!
 //! Conventions, shared by every piece:
 //! - A batch is a column-major `batch × features` matrix: one sample per row. Concatenating
@@ -20,6 +21,7 @@ mod gaussian;
 mod linear;
 mod matrix;
 mod mlp;
+mod network;
 
 pub use activation::{relu_backward, relu_forward};
 pub use adam::{Adam, AdamConfig};
@@ -27,6 +29,7 @@ pub use gaussian::{GaussianCache, TanhGaussian, LOG_STD_MAX, LOG_STD_MIN};
 pub use linear::Linear;
 pub use matrix::{Matrix, gemm};
 pub use mlp::{Mlp, MlpCache, TensorSpec};
+pub use network::{Network, NetworkCache, TowerShape, TwoTower, TwoTowerCache};
 
 use thiserror::Error;
 

@@ -26,6 +26,7 @@ use thiserror::Error;
 use super::replay::{ReplayBuffer, ReplayError};
 use super::safetensors::{self, Tensor, TensorRef};
 use super::sac::Sac;
+use crate::nn::Network;
 
 /// Version of the manifest and tensor naming; bumped on any incompatible change.
 pub const SCHEMA_VERSION: u32 = 1;
@@ -154,9 +155,9 @@ fn metadata(id: &str) -> BTreeMap<String, String> {
 
 /// Saves the agent, optionally its replay buffer, the progress and the caller's config into `dir`
 /// (created if needed). Returns the manifest written.
-pub fn save(
+pub fn save<N: Network>(
     dir: &Path,
-    sac: &Sac,
+    sac: &Sac<N>,
     replay: Option<&ReplayBuffer>,
     progress: Progress,
     config: serde_json::Value,
@@ -256,7 +257,7 @@ fn read_tensors(dir: &Path, file: &str, id: &str) -> Result<BTreeMap<String, Ten
 /// Loads the checkpoint described by `manifest` into `sac` (built with the manifest's config and
 /// dimensions), restoring weights, targets, Adam state, counters and the RNG. Returns the replay
 /// buffer when one was saved.
-pub fn restore(dir: &Path, manifest: &Manifest, sac: &mut Sac) -> Result<Option<ReplayBuffer>, CheckpointError> {
+pub fn restore<N: Network>(dir: &Path, manifest: &Manifest, sac: &mut Sac<N>) -> Result<Option<ReplayBuffer>, CheckpointError> {
     let dims = |what, expected: usize, found: usize| {
         if expected == found { Ok(()) } else { Err(CheckpointError::Mismatch { what, expected: expected.to_string(), found: found.to_string() }) }
     };

@@ -1,4 +1,5 @@
-//! Evaluation: run a policy for N episodes and report the mean ± std of the return.
+//! Evaluation: run a policy for N episodes and report the mean ± std of the return and of the task
+//! score.
 
 use serde::{Deserialize, Serialize};
 
@@ -15,9 +16,17 @@ pub struct EvalReport {
     /// Population standard deviation (numpy's default) of the returns.
     pub std_return: f64,
     pub mean_forward_velocity: f64,
+    /// Task score of each episode (`StepInfo::score` at its end: the count of +1 events).
+    #[serde(default)]
+    pub scores: Vec<f64>,
+    #[serde(default)]
+    pub mean_score: f64,
+    /// Population standard deviation of the scores.
+    #[serde(default)]
+    pub std_score: f64,
 }
 
-fn mean_std(v: &[f64]) -> (f64, f64) {
+pub(crate) fn mean_std(v: &[f64]) -> (f64, f64) {
     if v.is_empty() {
         return (0.0, 0.0);
     }
@@ -44,7 +53,7 @@ where
     for i in 0..episodes {
         let mut obs = env.reset(seeds(i))?.obs;
         let (mut ret, mut vel, mut len) = (0.0, 0.0, 0usize);
-        loop {
+        let score = loop {
             policy(&obs, &mut action)?;
             let step = env.step(&action)?;
             ret += step.reward;
@@ -52,13 +61,15 @@ where
             len += 1;
             obs = step.obs;
             if step.terminated || step.truncated || len >= env.horizon() {
-                break;
+                break step.info.score as f64;
             }
-        }
+        };
         report.returns.push(ret);
         report.forward_velocities.push(vel / len as f64);
         report.lengths.push(len);
+        report.scores.push(score);
     }
+    (report.mean_score, report.std_score) = mean_std(&report.scores);
     (report.mean_return, report.std_return) = mean_std(&report.returns);
     report.mean_forward_velocity = mean_std(&report.forward_velocities).0;
     Ok(report)

@@ -22,7 +22,7 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use super::replay::{Batch, ReplayBuffer, ReplayError};
-use crate::nn::{Adam, AdamConfig, GaussianCache, Matrix, Mlp, MlpCache, NnError, TanhGaussian, TensorSpec};
+use crate::nn::{Adam, AdamConfig, GaussianCache, Matrix, Mlp, Network, NetworkCache, NnError, TanhGaussian, TensorSpec};
 
 #[derive(Debug, Error)]
 pub enum SacError {
@@ -133,14 +133,29 @@ pub struct UpdateStats {
     pub q_mean: f64,
 }
 
+/// Transitions that span several steps of one decision, for a critic conditioned on the step within
+/// the decision: the step-conditioned critic Q(s, a, i) of task training (eq21–eq23).
+///
+/// With it, the batch's `extra` columns are `[c | δ]`: `c` (as wide as `at_decision`) is the
+/// critic's extra input for the stored sample, and `δ` is the sample's bootstrap discount, so that
+/// the critic target is G = r + δ (1 − d) V(s′) with `r` the (already discounted) reward sum up to
+/// the bootstrap state s′. s′ is always a decision point, so V(s′) reads the critics with
+/// `at_decision`, and so does the actor loss (eq22, eq24). Without it, the critic reads (s, a) and
+/// δ = γ: standard one-step SAC.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StepConditioning {
+    /// The critic's extra input at a decision point (for task training: the one-hot of i = 0).
+    pub at_decision: Vec<f32>,
+}
+
 /// One critic: its parameters, Polyak target, gradient, optimiser and scratch.
 #[derive(Clone, Debug)]
-pub(crate) struct Critic {
+pub(crate) struct Critic<C> {
     pub(crate) params: Vec<f32>,
     pub(crate) target: Vec<f32>,
     grad: Vec<f32>,
     pub(crate) adam: Adam,
-    cache: MlpCache,
+    cache: C,
     /// ∂L/∂Q per sample.
     d_q: Vec<f32>,
     /// ∂J(θ)/∂ã through this critic.
@@ -157,10 +172,13 @@ pub(crate) struct Actor {
 
 /// Scratch reused by every update (no allocation after the first).
 #[derive(Clone, Debug, Default)]
-struct Workspace {
+struct Workspace<C> {
     batch: Batch,
+    /// The batch's critic condition (`extra` columns `0..c`) and `at_decision` repeated per row.
+    condition: Matrix,
+    at_decision: Matrix,
     eps: Vec<f32>,
-    actor_cache: MlpCache,
+    actor_cache: C,
     gauss: GaussianCache,
     /// Critic targets G.
     target: Vec<f32>,
@@ -169,31 +187,34 @@ struct Workspace {
     d_log_prob: Vec<f32>,
     /// Single-observation acting.
     act_obs: Matrix,
-    act_cache: MlpCache,
+    act_cache: C,
     act_gauss: GaussianCache,
 }
 
+/// The agent, generic over its networks: [`Mlp`] (D2RL, [`Sac::new`]) unless built with
+/// [`Sac::with_networks`].
 #[derive(Clone, Debug)]
-pub struct Sac {
+pub struct Sac<N: Network = Mlp> {
     config: SacConfig,
     obs_dim: usize,
     action_dim: usize,
-    actor_net: Mlp,
+    actor_net: N,
     head: TanhGaussian,
-    critic_net: Mlp,
+    critic_net: N,
+    conditioning: Option<StepConditioning>,
     pub(crate) actor: Actor,
-    pub(crate) critics: [Critic; 2],
+    pub(crate) critics: [Critic<N::Cache>; 2],
     pub(crate) log_alpha: f32,
     pub(crate) alpha_adam: Adam,
     /// All randomness of the agent: replay sampling and policy noise.
     pub(crate) rng: ChaCha8Rng,
     pub(crate) updates: u64,
     threads: usize,
-    ws: Workspace,
+    ws: Workspace<N::Cache>,
 }
 
 /// Runs `f` on both critics, side by side on two threads when `parallel`.
-fn both<T: Send>(critics: &mut [Critic; 2], parallel: bool, f: impl Fn(&mut Critic) -> T + Sync) -> [T; 2] {
+fn both<T: Send, C: Send>(critics: &mut [Critic<C>; 2], parallel: bool, f: impl Fn(&mut Critic<C>) -> T + Sync) -> [T; 2] {
     let [c0, c1] = critics;
     if parallel {
         let (a, b) = rayon::join(|| f(c0), || f(c1));
@@ -213,25 +234,54 @@ fn check_finite(what: &'static str, value: f64) -> Result<f64, SacError> {
     if value.is_finite() { Ok(value) } else { Err(SacError::NonFinite { what, value }) }
 }
 
-impl Sac {
-    /// A fresh agent: networks initialised PyTorch-style from `seed`, targets equal to the critics.
+fn check_dims(obs_dim: usize, action_dim: usize) -> Result<(), SacError> {
+    if obs_dim == 0 || action_dim == 0 {
+        return Err(SacError::BadConfig { name: "obs_dim/action_dim", value: format!("{obs_dim}/{action_dim}"), why: "must be > 0" });
+    }
+    Ok(())
+}
+
+impl Sac<Mlp> {
+    /// A fresh agent with D2RL networks of `config.hidden_depth × config.hidden_width`: networks
+    /// initialised PyTorch-style from `seed`, targets equal to the critics.
     pub fn new(obs_dim: usize, action_dim: usize, config: SacConfig, seed: u64) -> Result<Self, SacError> {
         config.validate()?;
-        if obs_dim == 0 || action_dim == 0 {
-            return Err(SacError::BadConfig {
-                name: "obs_dim/action_dim",
-                value: format!("{obs_dim}/{action_dim}"),
-                why: "must be > 0",
-            });
-        }
-        let head = TanhGaussian::new(action_dim);
+        check_dims(obs_dim, action_dim)?;
         let (w, d) = (config.hidden_width, config.hidden_depth);
-        let actor_net = Mlp::d2rl(obs_dim, w, d, head.input_dim())?;
+        let actor_net = Mlp::d2rl(obs_dim, w, d, 2 * action_dim)?;
         let critic_net = Mlp::d2rl(obs_dim + action_dim, w, d, 1)?;
+        Self::with_networks(obs_dim, action_dim, actor_net, critic_net, None, config, seed)
+    }
+}
+
+impl<N: Network> Sac<N> {
+    /// A fresh agent on given networks: the actor reads `obs_dim` columns and emits `[μ, log σ]`
+    /// (`2 |A|`); the critics read `[s, a]`, plus the condition columns with `conditioning`, and
+    /// emit Q. `config`'s network sizes are not used.
+    pub fn with_networks(
+        obs_dim: usize,
+        action_dim: usize,
+        actor_net: N,
+        critic_net: N,
+        conditioning: Option<StepConditioning>,
+        config: SacConfig,
+        seed: u64,
+    ) -> Result<Self, SacError> {
+        config.validate()?;
+        check_dims(obs_dim, action_dim)?;
+        let head = TanhGaussian::new(action_dim);
+        let cond_dim = conditioning.as_ref().map_or(0, |c| c.at_decision.len());
+        let shape = |what, expected: usize, got: usize| {
+            if expected == got { Ok(()) } else { Err(SacError::Dim { what, expected, got }) }
+        };
+        shape("actor network input", obs_dim, actor_net.in_dim())?;
+        shape("actor network output", head.input_dim(), actor_net.out_dim())?;
+        shape("critic network input", obs_dim + action_dim + cond_dim, critic_net.in_dim())?;
+        shape("critic network output", 1, critic_net.out_dim())?;
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let mut actor_params = vec![0.0; actor_net.param_count()];
         actor_net.init(&mut actor_params, &mut rng);
-        let mut critic = || -> Result<Critic, SacError> {
+        let mut critic = || -> Result<Critic<N::Cache>, SacError> {
             let mut params = vec![0.0; critic_net.param_count()];
             critic_net.init(&mut params, &mut rng);
             Ok(Critic {
@@ -239,7 +289,7 @@ impl Sac {
                 grad: vec![0.0; params.len()],
                 adam: Adam::new(params.len(), AdamConfig::with_lr(config.critic_lr))?,
                 params,
-                cache: MlpCache::default(),
+                cache: N::Cache::default(),
                 d_q: Vec::new(),
                 d_action: Matrix::default(),
             })
@@ -263,6 +313,7 @@ impl Sac {
             actor_net,
             head,
             critic_net,
+            conditioning,
             config,
         })
     }
@@ -276,11 +327,22 @@ impl Sac {
     pub fn action_dim(&self) -> usize {
         self.action_dim
     }
-    pub fn actor_net(&self) -> &Mlp {
+    pub fn actor_net(&self) -> &N {
         &self.actor_net
     }
-    pub fn critic_net(&self) -> &Mlp {
+    pub fn critic_net(&self) -> &N {
         &self.critic_net
+    }
+    pub fn conditioning(&self) -> Option<&StepConditioning> {
+        self.conditioning.as_ref()
+    }
+    /// Width of the critic's condition input (0 without step conditioning).
+    fn cond_dim(&self) -> usize {
+        self.conditioning.as_ref().map_or(0, |c| c.at_decision.len())
+    }
+    /// `extra` columns a batch needs: the condition and the discount with step conditioning.
+    pub fn extra_dim(&self) -> usize {
+        self.conditioning.as_ref().map_or(0, |c| c.at_decision.len() + 1)
     }
     /// Updates taken so far.
     pub fn updates(&self) -> u64 {
@@ -365,7 +427,9 @@ impl Sac {
     pub fn update(&mut self, replay: &ReplayBuffer) -> Result<UpdateStats, SacError> {
         self.check_dim("replay observation", self.obs_dim, replay.obs_dim())?;
         self.check_dim("replay action", self.action_dim, replay.action_dim())?;
+        self.check_extra("replay extra columns", replay.extra_dim())?;
         replay.sample(self.config.batch_size, &mut self.rng, &mut self.ws.batch)?;
+        self.load_condition();
         self.update_on_sampled_batch()
     }
 
@@ -379,11 +443,33 @@ impl Sac {
     pub fn set_batch(&mut self, batch: &Batch) -> Result<(), SacError> {
         self.check_dim("batch observation", self.obs_dim, batch.obs.cols())?;
         self.check_dim("batch action", self.action_dim, batch.action.cols())?;
+        self.check_extra("batch extra columns", batch.extra.cols())?;
         if batch.is_empty() {
             return Err(ReplayError::ZeroBatch.into());
         }
         self.ws.batch.clone_from(batch);
+        self.load_condition();
         Ok(())
+    }
+
+    /// Step conditioning reads the condition and discount from `extra`, which must hold them.
+    fn check_extra(&self, what: &'static str, got: usize) -> Result<(), SacError> {
+        let need = self.extra_dim();
+        if got >= need { Ok(()) } else { Err(SacError::Dim { what, expected: need, got }) }
+    }
+
+    /// Copies the current batch's condition columns out of `extra` and lays `at_decision` out per
+    /// row, so that both are matrices the critics can read as input blocks.
+    fn load_condition(&mut self) {
+        let Some(cond) = &self.conditioning else { return };
+        let (ws, c) = (&mut self.ws, cond.at_decision.len());
+        let b = ws.batch.len();
+        ws.condition.resize(b, c);
+        ws.condition.data_mut().copy_from_slice(ws.batch.extra.cols_slice(0, c));
+        ws.at_decision.resize(b, c);
+        for (j, &v) in cond.at_decision.iter().enumerate() {
+            ws.at_decision.col_mut(j).fill(v);
+        }
     }
 
     fn update_on_sampled_batch(&mut self) -> Result<UpdateStats, SacError> {
@@ -410,21 +496,26 @@ impl Sac {
 
     /// Fills the critic targets G (eq19) for the current batch with the current noise `eps`:
     /// a′ ~ π_θ(·|s′), G = r + γ (1 − d) [min_i Q_ρ̄ᵢ(s′, a′) − α log π_θ(a′|s′)] (eq17–eq18).
+    /// With step conditioning γ is the sample's own discount δ and the critics read `at_decision`:
+    /// G′ = r + δ (1 − d) V(s′) with V of eq22 (eq21, eq2344).
     pub fn compute_critic_target(&mut self) {
         let (par, parallel, alpha) = (self.par(), self.threads > 1, self.alpha() as f32);
+        let cond_dim = self.cond_dim();
         let ws = &mut self.ws;
         let head = self.actor_net.forward(&self.actor.params, &[&ws.batch.next_obs], &mut ws.actor_cache, par);
         self.head.sample(head.view(), &ws.eps, &mut ws.gauss);
         let (net, batch, next_action) = (&self.critic_net, &ws.batch, ws.gauss.action());
+        let parts = critic_input(&batch.next_obs, next_action, self.conditioning.is_some().then_some(&ws.at_decision));
         both(&mut self.critics, parallel, |c| {
-            net.forward(&c.target, &[&batch.next_obs, next_action], &mut c.cache, Par::Seq);
+            net.forward(&c.target, parts.as_slice(), &mut c.cache, Par::Seq);
         });
         let (q0, q1) = (self.critics[0].cache.output().data(), self.critics[1].cache.output().data());
         let gamma = self.config.gamma as f32;
+        let discount = |k| if self.conditioning.is_some() { batch.extra.get(k, cond_dim) } else { gamma };
         ws.target.clear();
         ws.target.extend((0..batch.len()).map(|k| {
             let v_next = q0[k].min(q1[k]) - alpha * ws.gauss.log_prob()[k];
-            batch.reward[k] + gamma * (1.0 - batch.terminated[k]) * v_next
+            batch.reward[k] + discount(k) * (1.0 - batch.terminated[k]) * v_next
         }));
     }
 
@@ -432,8 +523,9 @@ impl Sac {
     /// targets; leaves ∂J/∂ρᵢ in each critic's gradient. Returns the loss and the mean of Q₁.
     pub fn critic_loss_and_grad(&mut self) -> (f64, f64) {
         let (net, ws) = (&self.critic_net, &self.ws);
+        let parts = critic_input(&ws.batch.obs, &ws.batch.action, self.conditioning.is_some().then_some(&ws.condition));
         let losses = both(&mut self.critics, self.threads > 1, |c| {
-            let q = net.forward(&c.params, &[&ws.batch.obs, &ws.batch.action], &mut c.cache, Par::Seq);
+            let q = net.forward(&c.params, parts.as_slice(), &mut c.cache, Par::Seq);
             let b = q.rows() as f32;
             c.d_q.clear();
             c.d_q.extend(q.data().iter().zip(&ws.target).map(|(q, g)| (q - g) / b));
@@ -465,8 +557,9 @@ impl Sac {
         let head = self.actor_net.forward(&self.actor.params, &[&ws.batch.obs], &mut ws.actor_cache, par);
         self.head.sample(head.view(), &ws.eps, &mut ws.gauss);
         let (net, obs, action) = (&self.critic_net, &ws.batch.obs, ws.gauss.action());
+        let parts = critic_input(obs, action, self.conditioning.is_some().then_some(&ws.at_decision));
         both(&mut self.critics, parallel, |c| {
-            net.forward(&c.params, &[obs, action], &mut c.cache, Par::Seq);
+            net.forward(&c.params, parts.as_slice(), &mut c.cache, Par::Seq);
         });
         // The min routes each sample's gradient to the critic that gave the smaller value.
         let b = obs.rows();
@@ -518,6 +611,22 @@ impl Sac {
     }
 }
 
+/// The critic's input blocks: `[s, a]`, then the condition when there is one.
+struct CriticInput<'a> {
+    parts: [&'a Matrix; 3],
+    len: usize,
+}
+
+impl<'a> CriticInput<'a> {
+    fn as_slice(&self) -> &[&'a Matrix] {
+        &self.parts[..self.len]
+    }
+}
+
+fn critic_input<'a>(obs: &'a Matrix, action: &'a Matrix, condition: Option<&'a Matrix>) -> CriticInput<'a> {
+    CriticInput { parts: [obs, action, condition.unwrap_or(obs)], len: if condition.is_some() { 3 } else { 2 } }
+}
+
 /// Splits a flat parameter-shaped buffer into its tensors' slices (specs tile it in order).
 fn split_specs<'a>(mut flat: &'a mut [f32], specs: &[TensorSpec]) -> Vec<&'a mut [f32]> {
     let mut out = Vec::with_capacity(specs.len());
@@ -532,9 +641,9 @@ fn split_specs<'a>(mut flat: &'a mut [f32], specs: &[TensorSpec]) -> Vec<&'a mut
 /// A named tensor of the agent's state: name, shape (PyTorch convention), values.
 pub(crate) type StateTensor<'a, S> = (String, Vec<usize>, S);
 
-impl Sac {
+impl<N: Network> Sac<N> {
     /// The groups of flat buffers that make up the agent's state, each shaped like a network.
-    fn state_groups(&self) -> Vec<(String, &Mlp, &[f32])> {
+    fn state_groups(&self) -> Vec<(String, &N, &[f32])> {
         let (a, [c1, c2]) = (&self.actor, &self.critics);
         let mut g = vec![
             ("actor".to_string(), &self.actor_net, &a.params[..]),

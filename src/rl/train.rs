@@ -138,16 +138,20 @@ pub struct EpisodeRow {
     pub eval_mean_return: Option<f64>,
     pub eval_std_return: Option<f64>,
     pub eval_forward_velocity: Option<f64>,
+    /// The task score (`StepInfo::score`, count of +1 events) at the episode's end.
+    pub score: f64,
+    pub eval_mean_score: Option<f64>,
+    pub eval_std_score: Option<f64>,
 }
 
 impl EpisodeRow {
-    pub const CSV_HEADER: &'static str = "step,episode,episode_return,episode_length,forward_velocity,critic_loss,actor_loss,alpha_loss,alpha,entropy,updates,updates_per_s,eval_mean_return,eval_std_return,eval_forward_velocity";
+    pub const CSV_HEADER: &'static str = "step,episode,episode_return,episode_length,forward_velocity,critic_loss,actor_loss,alpha_loss,alpha,entropy,updates,updates_per_s,eval_mean_return,eval_std_return,eval_forward_velocity,score,eval_mean_score,eval_std_score";
 
     /// The row in [`Self::CSV_HEADER`]'s column order (empty cells for absent evaluations).
     pub fn to_csv(&self) -> String {
         let opt = |v: Option<f64>| v.map(|x| x.to_string()).unwrap_or_default();
         format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{:.1},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{:.1},{},{},{},{},{},{}",
             self.step,
             self.episode,
             self.episode_return,
@@ -163,6 +167,9 @@ impl EpisodeRow {
             opt(self.eval_mean_return),
             opt(self.eval_std_return),
             opt(self.eval_forward_velocity),
+            self.score,
+            opt(self.eval_mean_score),
+            opt(self.eval_std_score),
         )
     }
 }
@@ -215,13 +222,13 @@ pub fn eval_seed(run_seed: u64, i: usize) -> u64 {
 
 /// Running means of update statistics within an episode.
 #[derive(Default)]
-struct StatsMean {
+pub(crate) struct StatsMean {
     sum: UpdateStats,
-    n: u64,
+    pub(crate) n: u64,
 }
 
 impl StatsMean {
-    fn add(&mut self, s: &UpdateStats) {
+    pub(crate) fn add(&mut self, s: &UpdateStats) {
         self.sum.critic_loss += s.critic_loss;
         self.sum.actor_loss += s.actor_loss;
         self.sum.alpha_loss += s.alpha_loss;
@@ -229,7 +236,7 @@ impl StatsMean {
         self.sum.entropy += s.entropy;
         self.n += 1;
     }
-    fn fill(&self, row: &mut EpisodeRow) {
+    pub(crate) fn fill(&self, row: &mut EpisodeRow) {
         let n = self.n.max(1) as f64;
         row.critic_loss = self.sum.critic_loss / n;
         row.actor_loss = self.sum.actor_loss / n;
@@ -332,6 +339,7 @@ pub fn train<E: Env + ?Sized>(
                 row.episode_length += 1;
                 row.episode_return += step.reward;
                 row.forward_velocity += step.info.forward_velocity;
+                row.score = step.info.score as f64;
                 if let UpdateSchedule::EverySteps { every, updates } = config.schedule
                     && progress.env_steps >= config.learning_starts
                     && progress.env_steps % every == 0
@@ -364,6 +372,8 @@ pub fn train<E: Env + ?Sized>(
                 row.eval_mean_return = Some(report.mean_return);
                 row.eval_std_return = Some(report.std_return);
                 row.eval_forward_velocity = Some(report.mean_forward_velocity);
+                row.eval_mean_score = Some(report.mean_score);
+                row.eval_std_score = Some(report.std_score);
                 last_eval = Some(report);
             }
             on_episode(&row)?;

@@ -1,0 +1,162 @@
+//! [`HrlConfig`]: every task-training hyperparameter, defaults = the paper's Table "Params2", and
+//! the presets `quick | default | paper`.
+
+use std::str::FromStr;
+
+use serde::{Deserialize, Serialize};
+
+use super::HrlError;
+use crate::rl::{SacConfig, TrainConfig, UpdateSchedule};
+
+/// A named budget: `quick` for CI and smoke runs (seconds), `default` for this project's
+/// benchmarks (a small fraction of the paper's budget), `paper` = Params2.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Preset {
+    Quick,
+    Default,
+    Paper,
+}
+
+impl FromStr for Preset {
+    type Err = HrlError;
+    fn from_str(s: &str) -> Result<Self, HrlError> {
+        match s {
+            "quick" => Ok(Self::Quick),
+            "default" => Ok(Self::Default),
+            "paper" => Ok(Self::Paper),
+            _ => Err(HrlError::UnknownPreset(s.to_string())),
+        }
+    }
+}
+
+/// Task training of the high-level controller ψ_ω(z^c | s, s^e) (Algorithm 2).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct HrlConfig {
+    /// SAC's hyperparameters for ψ_ω and Q_υ: B = `batch_size` (Params2: 256), η₂ = the learning
+    /// rates (3·10⁻⁴), γ (0.99), τ, α (automatic, target entropy −d_z). `hidden_width ×
+    /// hidden_depth` is the proprioceptive D2RL tower (4 × 256).
+    pub sac: SacConfig,
+    /// The s^e tower: `task_tower_depth × task_tower_width` (2 × 64).
+    pub task_tower_width: usize,
+    pub task_tower_depth: usize,
+    /// N₂: training episodes. Params2: 10⁴.
+    pub episodes: u64,
+    /// T: control steps per episode (at most the environment's own horizon). Params2: 1000.
+    pub horizon: usize,
+    /// k: control steps per high-level decision. Params2: 3.
+    pub k: usize,
+    /// n: updates after each episode. Params2: 50.
+    pub updates_per_episode: u64,
+    /// Episodes whose skills are drawn uniformly from [−1, 1]^{d_z} instead of from ψ (exploration
+    /// warm-up; not in the paper, 0 there).
+    pub random_episodes: u64,
+    /// Replay capacity in critic samples (one per control step).
+    pub replay_capacity: usize,
+    /// Evaluate the deterministic controller every this many episodes (0: never).
+    pub eval_every: u64,
+    /// Evaluation episodes (reset seeds 0..N−1).
+    pub eval_episodes: usize,
+    /// Checkpoint every this many episodes (0: only at the end; needs a checkpoint directory).
+    pub checkpoint_every: u64,
+    /// Save the replay buffer with each checkpoint, which an exact resume needs.
+    pub checkpoint_replay: bool,
+    /// Seed of everything: network init, noise, replay sampling, episode seeds.
+    pub seed: u64,
+    /// Threads per update.
+    pub threads: usize,
+}
+
+impl Default for HrlConfig {
+    fn default() -> Self {
+        Self {
+            sac: SacConfig::default(),
+            task_tower_width: 64,
+            task_tower_depth: 2,
+            episodes: 10_000,
+            horizon: 1000,
+            k: 3,
+            updates_per_episode: 50,
+            random_episodes: 0,
+            replay_capacity: 1_000_000,
+            eval_every: 100,
+            eval_episodes: 10,
+            checkpoint_every: 50,
+            checkpoint_replay: true,
+            seed: 0,
+            threads: 1,
+        }
+    }
+}
+
+impl HrlConfig {
+    pub fn preset(preset: Preset) -> Self {
+        match preset {
+            Preset::Paper => Self::default(),
+            // 300 episodes of 1000 steps: 3 % of Params2, about an hour on two cores.
+            Preset::Default => Self { episodes: 300, random_episodes: 5, eval_every: 25, checkpoint_every: 25, ..Self::default() },
+            // Seconds: tiny networks, short episodes.
+            Preset::Quick => Self {
+                sac: SacConfig { batch_size: 32, hidden_width: 32, hidden_depth: 2, ..SacConfig::default() },
+                task_tower_width: 16,
+                episodes: 4,
+                horizon: 60,
+                updates_per_episode: 5,
+                random_episodes: 1,
+                replay_capacity: 10_000,
+                eval_every: 2,
+                eval_episodes: 2,
+                checkpoint_every: 2,
+                ..Self::default()
+            },
+        }
+    }
+
+    pub fn validate(&self) -> Result<(), HrlError> {
+        self.sac.validate()?;
+        let bad = |name, value: &dyn std::fmt::Display, why| Err(HrlError::BadConfig { name, value: value.to_string(), why });
+        if self.k == 0 {
+            return bad("k", &self.k, "must be > 0");
+        }
+        if self.horizon == 0 {
+            return bad("horizon", &self.horizon, "must be > 0");
+        }
+        if self.task_tower_width == 0 || self.task_tower_depth == 0 {
+            return bad("task_tower", &format!("{}x{}", self.task_tower_depth, self.task_tower_width), "must be > 0");
+        }
+        if self.replay_capacity == 0 {
+            return bad("replay_capacity", &0, "must be > 0");
+        }
+        if self.threads == 0 {
+            return bad("threads", &0, "must be > 0");
+        }
+        if self.eval_every > 0 && self.eval_episodes == 0 {
+            return bad("eval_episodes", &0, "must be > 0 when evaluating");
+        }
+        Ok(())
+    }
+
+    /// The SAC baseline at the same budget: SAC from scratch on torques with s^+ (through
+    /// [`super::ConcatObs`]), N₂ · T environment steps, the same γ, B and learning rates, updated as
+    /// the reference implementation does (Spinning Up: 50 updates every 50 steps after a random
+    /// warm-up) because Params2's n = 50 per episode is a high-level schedule.
+    pub fn sac_baseline(&self) -> TrainConfig {
+        let total_steps = self.episodes * self.horizon as u64;
+        let warmup = (total_steps / 10).min(10_000);
+        TrainConfig {
+            sac: self.sac.clone(),
+            total_steps,
+            random_steps: warmup,
+            learning_starts: warmup.min(1000),
+            schedule: UpdateSchedule::EverySteps { every: 50, updates: 50 },
+            replay_capacity: self.replay_capacity,
+            eval_every: self.eval_every * self.horizon as u64,
+            eval_episodes: self.eval_episodes,
+            checkpoint_every: self.checkpoint_every,
+            checkpoint_replay: self.checkpoint_replay,
+            seed: self.seed,
+            threads: self.threads,
+        }
+    }
+}

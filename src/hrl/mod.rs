@@ -1,0 +1,53 @@
+//! `hrl`: task training (method.md "High-level controller", the paper's Algorithm 2, eq21–eq24).
+//!
+//! Owns the high-level controller ψ_ω(z^c | s, s^e), which picks a latent skill every k control
+//! steps, and its step-conditioned critic Q_υ(s^+, z^c, i); the [`MotorPrimitives`] trait through
+//! which it drives any frozen low-level module (it never trains one); the task-training loop, its
+//! configuration and presets; evaluation of a trained controller; and the [`ConcatObs`] adapter on
+//! which the SAC baseline trains from scratch with `rl::train`.
+//!
+//! - `primitives`: the frozen low-level policy's trait, and a random stand-in for tests.
+//! - `adapters`: the environments the two learners see (s^+ observations; a skill per k steps).
+//! - `target`: every control step as a critic sample of eq21/eq23, episode ends included.
+//! - `config`: [`HrlConfig`] (Params2) and [`Preset`].
+//! - `train`: the learner (`rl::Sac` on `nn::TwoTower` with `rl::StepConditioning`), Algorithm 2,
+//!   evaluation, loading.
+
+mod adapters;
+mod config;
+mod primitives;
+pub mod target;
+mod train;
+
+pub use adapters::{ConcatObs, ControlStep, SkillEnv};
+pub use config::{HrlConfig, Preset};
+pub use primitives::{MotorPrimitives, RandomPrimitives};
+pub use target::{CriticSample, EpisodeEnd, EpisodeLog, step_conditioned_samples};
+pub use train::{HighLevel, HrlRun, HrlSummary, check_primitives, evaluate, high_level_agent, load, train};
+
+use thiserror::Error;
+
+use crate::env::EnvError;
+use crate::rl::{CheckpointError, ReplayError, SacError};
+
+#[derive(Debug, Error)]
+pub enum HrlError {
+    #[error(transparent)]
+    Env(#[from] EnvError),
+    #[error(transparent)]
+    Sac(#[from] SacError),
+    #[error(transparent)]
+    Replay(#[from] ReplayError),
+    #[error(transparent)]
+    Checkpoint(#[from] CheckpointError),
+    #[error("task-training setting {name} = {value} is invalid: {why}")]
+    BadConfig { name: &'static str, value: String, why: &'static str },
+    #[error("unknown preset {0:?} (expected quick, default or paper)")]
+    UnknownPreset(String),
+    #[error("the motor primitives' {what} dimension is {primitives}, the environment's is {env}")]
+    PrimitivesMismatch { what: &'static str, env: usize, primitives: usize },
+    #[error("writing metrics: {0}")]
+    Metrics(#[from] std::io::Error),
+    #[error("cannot build a thread pool: {0}")]
+    Threads(String),
+}

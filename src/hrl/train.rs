@@ -1,0 +1,244 @@
+//! Algorithm 2: task training of the high-level controller, its evaluation, and loading a trained
+//! run back.
+//!
+//! The learner is `rl::Sac` on two-tower networks with step conditioning: ψ_ω(z^c | s^+) is its
+//! actor, Q_υ(s^+, z^c, i) its twin critics, and the batch's `extra` columns carry one-hot(i) and
+//! the sample's discount (`target::sample_extra`), so the critic regresses G′ of eq2344 (eq23) and
+//! the actor minimises eq24 with Q(s^+, z, 0).
+//!
+//! Episode `e` is reset with `rl::train::episode_seed(seed, e)`, updates run after each episode,
+//! and checkpoints are taken at episode ends, so a run resumed from a checkpoint with its replay
+//! buffer continues bit for bit.
+
+use std::path::Path;
+use std::time::Instant;
+
+use rand::RngExt;
+use serde::{Deserialize, Serialize};
+
+use super::adapters::SkillEnv;
+use super::config::HrlConfig;
+use super::primitives::MotorPrimitives;
+use super::target::{EpisodeEnd, EpisodeLog, push_episode};
+use super::HrlError;
+use crate::env::Env;
+use crate::nn::{TowerShape, TwoTower};
+use crate::rl::checkpoint::{self, CheckpointError, Progress};
+use crate::rl::train::{StatsMean, episode_seed};
+use crate::rl::{EpisodeRow, EvalReport, ReplayBuffer, Sac, SacError, StepConditioning, evaluate as rl_evaluate};
+
+/// The high-level learner: SAC on two-tower networks with a step-conditioned critic.
+pub type HighLevel = Sac<TwoTower>;
+
+/// What a checkpoint's manifest records about a task-training run (its `config` field): the
+/// resolved config and the dimensions the networks were built for.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HrlRun {
+    pub config: HrlConfig,
+    /// dim s.
+    pub obs_dim: usize,
+    /// dim s^e.
+    pub task_features_dim: usize,
+    /// d_z.
+    pub skill_dim: usize,
+}
+
+/// Builds ψ_ω and Q_υ: the proprioceptive input (and, for Q, z^c and one-hot(i)) through the
+/// `hidden_depth × hidden_width` D2RL tower, s^e through the `task_tower` tower, then a linear head.
+pub fn high_level_agent(run: &HrlRun) -> Result<HighLevel, HrlError> {
+    let c = &run.config;
+    c.validate()?;
+    let (s, se, dz, k) = (run.obs_dim, run.task_features_dim, run.skill_dim, c.k);
+    let main = TowerShape { width: c.sac.hidden_width, depth: c.sac.hidden_depth };
+    let side = TowerShape { width: c.task_tower_width, depth: c.task_tower_depth };
+    let sac_err = |e| HrlError::Sac(SacError::Nn(e));
+    let actor = TwoTower::new(s + se, s..s + se, main, side, 2 * dz).map_err(sac_err)?;
+    let critic = TwoTower::new(s + se + dz + k, s..s + se, main, side, 1).map_err(sac_err)?;
+    let mut at_decision = vec![0.0; k];
+    at_decision[0] = 1.0;
+    let conditioning = StepConditioning { at_decision };
+    Ok(Sac::with_networks(s + se, dz, actor, critic, Some(conditioning), c.sac.clone(), c.seed)?)
+}
+
+/// The primitives must read the environment's s and write its actions.
+pub fn check_primitives<E: Env + ?Sized, M: MotorPrimitives + ?Sized>(env: &E, primitives: &M) -> Result<(), HrlError> {
+    let dims = |what, env_dim: usize, primitives_dim: usize| {
+        if env_dim == primitives_dim { Ok(()) } else { Err(HrlError::PrimitivesMismatch { what, env: env_dim, primitives: primitives_dim }) }
+    };
+    dims("observation", env.obs_dim(), primitives.obs_dim())?;
+    dims("action", env.action_dim(), primitives.action_dim())?;
+    if primitives.skill_dim() == 0 {
+        return Err(HrlError::PrimitivesMismatch { what: "skill", env: 1, primitives: 0 });
+    }
+    Ok(())
+}
+
+/// How a run ended.
+#[derive(Clone, Debug, PartialEq)]
+pub struct HrlSummary {
+    pub progress: Progress,
+    pub updates: u64,
+    /// False when resumed from a checkpoint saved without its replay buffer.
+    pub exact: bool,
+    pub last_eval: Option<EvalReport>,
+}
+
+/// Loads a task-training checkpoint directory: the agent (weights, optimiser state, RNG), the run
+/// record, the manifest and the replay buffer when one was saved.
+pub fn load(dir: &Path) -> Result<(HighLevel, HrlRun, checkpoint::Manifest, Option<ReplayBuffer>), HrlError> {
+    let manifest = checkpoint::read_manifest(dir)?;
+    let run: HrlRun = serde_json::from_value(manifest.config.clone())
+        .map_err(|e| CheckpointError::BadManifest(format!("task-training config: {e}")))?;
+    let mut agent = high_level_agent(&run)?;
+    let replay = checkpoint::restore(dir, &manifest, &mut agent)?;
+    Ok((agent, run, manifest, replay))
+}
+
+/// Evaluates the deterministic controller (ψ's mean, then the primitives' mean) on `episodes`
+/// episodes reset with seeds 0..N−1; scores are `StepInfo::score` at each episode's end. The
+/// report's `lengths` count high-level decisions.
+pub fn evaluate<E: Env + ?Sized, M: MotorPrimitives + ?Sized>(
+    env: &mut E,
+    primitives: &mut M,
+    agent: &mut HighLevel,
+    config: &HrlConfig,
+    episodes: usize,
+) -> Result<EvalReport, HrlError> {
+    check_primitives(env, primitives)?;
+    let mut skill_env = SkillEnv::new(env, primitives, config.k, config.horizon);
+    evaluate_on(&mut skill_env, agent, episodes)
+}
+
+fn evaluate_on<E: Env + ?Sized>(skill_env: &mut E, agent: &mut HighLevel, episodes: usize) -> Result<EvalReport, HrlError> {
+    rl_evaluate(skill_env, episodes, |i| i as u64, |obs, z| agent.act(obs, true, z).map_err(HrlError::from))
+}
+
+/// Trains the high-level controller on `env` driving the frozen `primitives` for `config.episodes`
+/// episodes (Algorithm 2), calling `on_episode` with each episode's row (write it with
+/// `rl::MetricsCsv`). Rows carry the score, return, mean losses and α of the episode's updates.
+///
+/// With `checkpoint_dir`, checkpoints are written there; if it already holds one and `resume` is
+/// true, the run continues from it (its saved config wins over `config` except for `episodes` and
+/// `threads`).
+pub fn train<E: Env + ?Sized, M: MotorPrimitives + ?Sized>(
+    env: &mut E,
+    primitives: &mut M,
+    config: &HrlConfig,
+    checkpoint_dir: Option<&Path>,
+    resume: bool,
+    on_episode: &mut dyn FnMut(&EpisodeRow) -> Result<(), HrlError>,
+) -> Result<(HighLevel, HrlSummary), HrlError> {
+    config.validate()?;
+    check_primitives(env, primitives)?;
+    let mut run = HrlRun {
+        config: config.clone(),
+        obs_dim: env.obs_dim(),
+        task_features_dim: env.task_features_dim(),
+        skill_dim: primitives.skill_dim(),
+    };
+    let existing = checkpoint_dir.filter(|d| resume && d.join(checkpoint::MANIFEST).exists());
+    let fresh_replay = |run: &HrlRun| {
+        ReplayBuffer::new(run.config.replay_capacity, run.obs_dim + run.task_features_dim, run.skill_dim, run.config.k + 1)
+    };
+    let (mut agent, mut replay, mut progress, exact) = match existing {
+        Some(dir) => {
+            let (agent, saved, manifest, replay) = load(dir)?;
+            if (saved.obs_dim, saved.task_features_dim, saved.skill_dim) != (run.obs_dim, run.task_features_dim, run.skill_dim) {
+                return Err(CheckpointError::Mismatch {
+                    what: "dimensions (s, s^e, z)",
+                    expected: format!("{:?}", (run.obs_dim, run.task_features_dim, run.skill_dim)),
+                    found: format!("{:?}", (saved.obs_dim, saved.task_features_dim, saved.skill_dim)),
+                }
+                .into());
+            }
+            run.config = HrlConfig { episodes: config.episodes, threads: config.threads, ..saved.config };
+            let replay = match replay {
+                Some(r) => r,
+                None => fresh_replay(&run)?,
+            };
+            (agent, replay, manifest.progress, manifest.exact_resume)
+        }
+        None => (high_level_agent(&run)?, fresh_replay(&run)?, Progress::default(), true),
+    };
+    let config = run.config.clone();
+    agent.set_threads(config.threads);
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(config.threads).build().map_err(|e| HrlError::Threads(e.to_string()))?;
+    let run_json = serde_json::to_value(&run).expect("run record serialises");
+    let save = |agent: &HighLevel, replay: &ReplayBuffer, progress: Progress| -> Result<(), HrlError> {
+        if let Some(dir) = checkpoint_dir {
+            checkpoint::save(dir, agent, config.checkpoint_replay.then_some(replay), progress, run_json.clone())?;
+        }
+        Ok(())
+    };
+    let (k, gamma) = (config.k, config.sac.gamma);
+    let mut skill_env = SkillEnv::new(env, primitives, k, config.horizon);
+    let mut z = vec![0.0f32; run.skill_dim];
+    let mut last_eval = None;
+    while progress.episodes < config.episodes {
+        // Rollout (Algorithm 2, lines 6–19): a decision every k steps, the primitives in between.
+        let mut obs = skill_env.reset(episode_seed(config.seed, progress.episodes))?.obs;
+        let mut row = EpisodeRow { episode: progress.episodes, ..EpisodeRow::default() };
+        let mut log = EpisodeLog::default();
+        let end = loop {
+            if progress.episodes < config.random_episodes {
+                let rng = agent.rng_mut();
+                z.iter_mut().for_each(|v| *v = rng.random::<f32>() * 2.0 - 1.0);
+            } else {
+                agent.act(&obs, false, &mut z)?;
+            }
+            let step = skill_env.step(&z)?;
+            log.steps.extend_from_slice(skill_env.window());
+            log.skills.push(z.clone());
+            row.episode_return += step.reward;
+            row.forward_velocity += step.info.forward_velocity * skill_env.window().len() as f64;
+            row.score = step.info.score as f64;
+            obs = step.obs;
+            if step.terminated {
+                break EpisodeEnd::Terminated;
+            }
+            if step.truncated {
+                break EpisodeEnd::Truncated;
+            }
+        };
+        log.final_obs = obs;
+        row.episode_length = log.steps.len();
+        row.forward_velocity /= row.episode_length as f64;
+        push_episode(&mut replay, &log, end, k, gamma)?;
+        progress.env_steps += row.episode_length as u64;
+        progress.episodes += 1;
+        row.step = progress.env_steps;
+
+        // n updates (lines 20–24), once the buffer holds a batch.
+        let mut stats = StatsMean::default();
+        let started = Instant::now();
+        if replay.len() >= config.sac.batch_size {
+            pool.install(|| -> Result<(), SacError> {
+                for _ in 0..config.updates_per_episode {
+                    stats.add(&agent.update(&replay)?);
+                }
+                Ok(())
+            })?;
+        }
+        stats.fill(&mut row);
+        let seconds = started.elapsed().as_secs_f64();
+        row.updates_per_s = if seconds > 0.0 { stats.n as f64 / seconds } else { 0.0 };
+
+        let finished = progress.episodes >= config.episodes;
+        if config.eval_every > 0 && (progress.episodes % config.eval_every == 0 || finished) {
+            let report = evaluate_on(&mut skill_env, &mut agent, config.eval_episodes)?;
+            row.eval_mean_return = Some(report.mean_return);
+            row.eval_std_return = Some(report.std_return);
+            row.eval_forward_velocity = Some(report.mean_forward_velocity);
+            row.eval_mean_score = Some(report.mean_score);
+            row.eval_std_score = Some(report.std_score);
+            last_eval = Some(report);
+        }
+        on_episode(&row)?;
+        if finished || (config.checkpoint_every > 0 && progress.episodes % config.checkpoint_every == 0) {
+            save(&agent, &replay, progress)?;
+        }
+    }
+    let summary = HrlSummary { progress, updates: agent.updates(), exact, last_eval };
+    Ok((agent, summary))
+}
