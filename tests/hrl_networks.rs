@@ -23,7 +23,7 @@ fn loss(net: &TwoTower, p: &[f32], parts: &[&Matrix], c: &[f32]) -> f64 {
 fn two_tower_backward_matches_finite_differences() {
     let mut r = rng(7);
     // Input [s (3), s^e (2), z (2)]: s^e to the side tower.
-    let net = TwoTower::new(7, 3..5, TowerShape { width: 6, depth: 3 }, TowerShape { width: 4, depth: 2 }, 2).unwrap();
+    let net = TwoTower::new(7, 3..5, TowerShape { width: 6, depth: 3 }, TowerShape { width: 4, depth: 2 }, &[5], 2).unwrap();
     let mut p = vec![0.0; net.param_count()];
     net.init(&mut p, &mut r);
     let b = 4;
@@ -58,7 +58,7 @@ fn step_conditioned_losses_match_finite_differences() {
     };
     let k = config.k;
     let mut agent = high_level_agent(&HrlRun { config, obs_dim: 3, task_features_dim: 2, skill_dim: 2 }).unwrap();
-    let mut r = rng(8);
+    let mut r = rng(11);
     let b = 6;
     let mut extra = Matrix::zeros(b, k + 1);
     for row in 0..b {

@@ -41,6 +41,9 @@ pub struct HrlConfig {
     /// The s^e tower: `task_tower_depth × task_tower_width` (2 × 64).
     pub task_tower_width: usize,
     pub task_tower_depth: usize,
+    /// Hidden layers (of `sac.hidden_width`) in the head after the concatenated towers. Ours: 1 (the
+    /// paper does not size the head; it must mix z^c with s^e, so it is not a single linear layer).
+    pub head_depth: usize,
     /// N₂: training episodes. Params2: 10⁴.
     pub episodes: u64,
     /// T: control steps per episode (at most the environment's own horizon). Params2: 1000.
@@ -74,6 +77,7 @@ impl Default for HrlConfig {
             sac: SacConfig::default(),
             task_tower_width: 64,
             task_tower_depth: 2,
+            head_depth: 1,
             episodes: 10_000,
             horizon: 1000,
             k: 3,

@@ -10,15 +10,18 @@
 //! - `adapters`: the environments the two learners see (s^+ observations; a skill per k steps).
 //! - `target`: every control step as a critic sample of eq21/eq23, episode ends included.
 //! - `config`: [`HrlConfig`] (Params2) and [`Preset`].
+//! - `baseline`: evaluating and loading the SAC baseline.
 //! - `train`: the learner (`rl::Sac` on `nn::TwoTower` with `rl::StepConditioning`), Algorithm 2,
 //!   evaluation, loading.
 
 mod adapters;
+mod baseline;
 mod config;
 mod primitives;
 pub mod target;
 mod train;
 
+pub use baseline::{evaluate_sac_baseline, load_sac_baseline};
 pub use adapters::{ConcatObs, ControlStep, SkillEnv};
 pub use config::{HrlConfig, Preset};
 pub use primitives::{MotorPrimitives, RandomPrimitives};
@@ -50,4 +53,6 @@ pub enum HrlError {
     Metrics(#[from] std::io::Error),
     #[error("cannot build a thread pool: {0}")]
     Threads(String),
+    #[error("SAC baseline: {0}")]
+    Baseline(Box<crate::rl::TrainError>),
 }

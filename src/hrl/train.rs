@@ -45,7 +45,8 @@ pub struct HrlRun {
 }
 
 /// Builds ψ_ω and Q_υ: the proprioceptive input (and, for Q, z^c and one-hot(i)) through the
-/// `hidden_depth × hidden_width` D2RL tower, s^e through the `task_tower` tower, then a linear head.
+/// `hidden_depth × hidden_width` D2RL tower, s^e through the `task_tower` tower, then the head
+/// (`head_depth` hidden layers of `hidden_width`).
 pub fn high_level_agent(run: &HrlRun) -> Result<HighLevel, HrlError> {
     let c = &run.config;
     c.validate()?;
@@ -53,8 +54,9 @@ pub fn high_level_agent(run: &HrlRun) -> Result<HighLevel, HrlError> {
     let main = TowerShape { width: c.sac.hidden_width, depth: c.sac.hidden_depth };
     let side = TowerShape { width: c.task_tower_width, depth: c.task_tower_depth };
     let sac_err = |e| HrlError::Sac(SacError::Nn(e));
-    let actor = TwoTower::new(s + se, s..s + se, main, side, 2 * dz).map_err(sac_err)?;
-    let critic = TwoTower::new(s + se + dz + k, s..s + se, main, side, 1).map_err(sac_err)?;
+    let head = vec![c.sac.hidden_width; c.head_depth];
+    let actor = TwoTower::new(s + se, s..s + se, main, side, &head, 2 * dz).map_err(sac_err)?;
+    let critic = TwoTower::new(s + se + dz + k, s..s + se, main, side, &head, 1).map_err(sac_err)?;
     let mut at_decision = vec![0.0; k];
     at_decision[0] = 1.0;
     let conditioning = StepConditioning { at_decision };
@@ -227,11 +229,7 @@ pub fn train<E: Env + ?Sized, M: MotorPrimitives + ?Sized>(
         let finished = progress.episodes >= config.episodes;
         if config.eval_every > 0 && (progress.episodes % config.eval_every == 0 || finished) {
             let report = evaluate_on(&mut skill_env, &mut agent, config.eval_episodes)?;
-            row.eval_mean_return = Some(report.mean_return);
-            row.eval_std_return = Some(report.std_return);
-            row.eval_forward_velocity = Some(report.mean_forward_velocity);
-            row.eval_mean_score = Some(report.mean_score);
-            row.eval_std_score = Some(report.std_score);
+            row.set_eval(&report);
             last_eval = Some(report);
         }
         on_episode(&row)?;

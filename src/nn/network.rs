@@ -3,8 +3,9 @@
 //!
 //! [`TwoTower`] is the paper's task-training network (method.md, "High-level controller"): the
 //! proprioceptive columns of the input go through a D2RL tower, the task-feature columns `s^e`
-//! through a small plain tower, the two towers' (ReLU) outputs are concatenated, and a linear head
-//! maps them to the output. Which input columns are `s^e` is a contiguous range fixed at build time,
+//! through a small plain tower, the two towers' (ReLU) outputs are concatenated, and a head (an MLP)
+//! maps them to the output. The head needs hidden layers: a linear head would make the output a sum
+//! f(s, z) + g(s^e), unable to express that which skill pays depends on the task features. Which input columns are `s^e` is a contiguous range fixed at build time,
 //! so callers keep passing the input as column blocks in their natural order (`[s, s^e, z, i]`).
 
 use std::ops::Range;
@@ -98,7 +99,7 @@ pub struct TowerShape {
     pub depth: usize,
 }
 
-/// Two towers and a linear head (see the module comment). Parameters: `[main | side | head]`.
+/// Two towers and an MLP head (see the module comment). Parameters: `[main | side | head]`.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct TwoTower {
     in_dim: usize,
@@ -137,15 +138,23 @@ fn tower(in_dim: usize, shape: TowerShape, d2rl: bool) -> Result<Mlp, NnError> {
 
 impl TwoTower {
     /// `in_dim` input columns, of which `side_cols` feed the plain `side` tower and the rest the D2RL
-    /// `main` tower; the head maps both towers' outputs to `out_dim`.
-    pub fn new(in_dim: usize, side_cols: Range<usize>, main: TowerShape, side: TowerShape, out_dim: usize) -> Result<Self, NnError> {
+    /// `main` tower; the head (hidden layers `head_hidden`, ReLU) maps both towers' outputs to
+    /// `out_dim`.
+    pub fn new(
+        in_dim: usize,
+        side_cols: Range<usize>,
+        main: TowerShape,
+        side: TowerShape,
+        head_hidden: &[usize],
+        out_dim: usize,
+    ) -> Result<Self, NnError> {
         if side_cols.end > in_dim || side_cols.start > side_cols.end || side_cols.len() == in_dim {
             return Err(NnError::ZeroSize { what: "main tower input (side columns cover the input or lie outside it)" });
         }
         let main_net = tower(in_dim - side_cols.len(), main, true)?;
         let side_net = if side_cols.is_empty() { None } else { Some(tower(side_cols.len(), side, false)?) };
         let head_in = main.width + side_net.as_ref().map_or(0, |s| s.out_dim());
-        let head = Mlp::new(head_in, &[], out_dim)?;
+        let head = Mlp::new(head_in, head_hidden, out_dim)?;
         Ok(Self { in_dim, side_cols, main: main_net, side: side_net, head })
     }
 
@@ -295,7 +304,7 @@ mod tests {
     #[test]
     fn towers_split_the_input_and_tile_the_parameters() {
         let shape = |width, depth| TowerShape { width, depth };
-        let net = TwoTower::new(10, 4..7, shape(8, 4), shape(5, 2), 3).unwrap();
+        let net = TwoTower::new(10, 4..7, shape(8, 4), shape(5, 2), &[6], 3).unwrap();
         // Main tower: 7 columns (s then z, i), D2RL 3 hidden + output layer of 8.
         let main: Vec<_> = net.main.layers().iter().map(|l| (l.in_dim, l.out_dim)).collect();
         assert_eq!(main, vec![(7, 8), (15, 8), (15, 8), (8, 8)]);
@@ -304,11 +313,11 @@ mod tests {
         let t = net.tensors("q");
         assert_eq!(t[0].name, "q.main.0.weight");
         assert!(t.iter().any(|s| s.name == "q.task.1.bias"));
-        assert_eq!(t.last().unwrap().name, "q.head.0.bias");
+        assert_eq!(t.last().unwrap().name, "q.head.1.bias");
         assert_eq!(t.last().unwrap().range.end, Network::param_count(&net));
         assert!(t.windows(2).all(|w| w[0].range.end == w[1].range.start));
-        let no_side = TwoTower::new(4, 4..4, shape(8, 1), shape(5, 2), 1).unwrap();
+        let no_side = TwoTower::new(4, 4..4, shape(8, 1), shape(5, 2), &[], 1).unwrap();
         assert!(no_side.side.is_none());
-        assert!(TwoTower::new(3, 0..3, shape(8, 1), shape(5, 2), 1).is_err());
+        assert!(TwoTower::new(3, 0..3, shape(8, 1), shape(5, 2), &[], 1).is_err());
     }
 }

@@ -12,4 +12,4 @@ pub use replay::{Batch, ReplayBuffer, ReplayError, Transition};
 pub use checkpoint::{CheckpointError, Manifest, Progress};
 pub use eval::{EvalReport, evaluate};
 pub use sac::{Sac, SacConfig, SacError, StepConditioning, UpdateStats};
-pub use train::{EpisodeRow, MetricsCsv, TrainConfig, TrainError, TrainSummary, UpdateSchedule, train};
+pub use train::{EpisodeRow, MetricsCsv, TrainConfig, TrainError, TrainSummary, UpdateSchedule, load, train};

@@ -145,6 +145,15 @@ pub struct EpisodeRow {
 }
 
 impl EpisodeRow {
+    /// Fills the evaluation columns from an evaluation run after this episode.
+    pub fn set_eval(&mut self, report: &EvalReport) {
+        self.eval_mean_return = Some(report.mean_return);
+        self.eval_std_return = Some(report.std_return);
+        self.eval_forward_velocity = Some(report.mean_forward_velocity);
+        self.eval_mean_score = Some(report.mean_score);
+        self.eval_std_score = Some(report.std_score);
+    }
+
     pub const CSV_HEADER: &'static str = "step,episode,episode_return,episode_length,forward_velocity,critic_loss,actor_loss,alpha_loss,alpha,entropy,updates,updates_per_s,eval_mean_return,eval_std_return,eval_forward_velocity,score,eval_mean_score,eval_std_score";
 
     /// The row in [`Self::CSV_HEADER`]'s column order (empty cells for absent evaluations).
@@ -247,6 +256,18 @@ impl StatsMean {
     }
 }
 
+/// Loads a checkpoint directory written by [`train`]: the agent (weights, optimiser state, RNG), its
+/// run's config, the manifest, and the replay buffer when one was saved.
+pub fn load(dir: &Path) -> Result<(Sac, TrainConfig, checkpoint::Manifest, Option<ReplayBuffer>), TrainError> {
+    let manifest = checkpoint::read_manifest(dir)?;
+    let config: TrainConfig =
+        serde_json::from_value(manifest.config.clone()).map_err(|e| CheckpointError::BadManifest(format!("config: {e}")))?;
+    config.validate()?;
+    let mut sac = Sac::new(manifest.obs_dim, manifest.action_dim, config.sac.clone(), config.seed)?;
+    let replay = checkpoint::restore(dir, &manifest, &mut sac)?;
+    Ok((sac, config, manifest, replay))
+}
+
 /// Trains SAC on `env` for `config.total_steps` steps and returns the trained agent, calling
 /// `on_episode` with each episode's row (write it to `metrics.csv` with [`MetricsCsv`], drive a progress bar…).
 ///
@@ -266,13 +287,10 @@ pub fn train<E: Env + ?Sized>(
     let existing = checkpoint_dir.filter(|d| resume && d.join(checkpoint::MANIFEST).exists());
     let (mut sac, mut replay, mut progress, exact) = match existing {
         Some(dir) => {
-            let manifest = checkpoint::read_manifest(dir)?;
-            let saved: TrainConfig = serde_json::from_value(manifest.config.clone())
-                .map_err(|e| CheckpointError::BadManifest(format!("config: {e}")))?;
+            let (sac, saved, manifest, replay) = load(dir)?;
             config = TrainConfig { total_steps: config.total_steps, threads: config.threads, ..saved };
             config.validate()?;
-            let mut sac = Sac::new(obs_dim, action_dim, config.sac.clone(), config.seed)?;
-            let replay = match checkpoint::restore(dir, &manifest, &mut sac)? {
+            let replay = match replay {
                 Some(r) => r,
                 None => ReplayBuffer::new(config.replay_capacity, obs_dim, action_dim, 0)?,
             };
@@ -369,11 +387,7 @@ pub fn train<E: Env + ?Sized>(
                 let report = evaluate(env, config.eval_episodes, |i| eval_seed(config.seed, i), |o, a| {
                     sac.act(o, true, a).map_err(TrainError::from)
                 })?;
-                row.eval_mean_return = Some(report.mean_return);
-                row.eval_std_return = Some(report.std_return);
-                row.eval_forward_velocity = Some(report.mean_forward_velocity);
-                row.eval_mean_score = Some(report.mean_score);
-                row.eval_std_score = Some(report.std_score);
+                row.set_eval(&report);
                 last_eval = Some(report);
             }
             on_episode(&row)?;
