@@ -138,16 +138,29 @@ pub struct EpisodeRow {
     pub eval_mean_return: Option<f64>,
     pub eval_std_return: Option<f64>,
     pub eval_forward_velocity: Option<f64>,
+    /// The task score (`StepInfo::score`, count of +1 events) at the episode's end.
+    pub score: f64,
+    pub eval_mean_score: Option<f64>,
+    pub eval_std_score: Option<f64>,
 }
 
 impl EpisodeRow {
-    pub const CSV_HEADER: &'static str = "step,episode,episode_return,episode_length,forward_velocity,critic_loss,actor_loss,alpha_loss,alpha,entropy,updates,updates_per_s,eval_mean_return,eval_std_return,eval_forward_velocity";
+    /// Fills the evaluation columns from an evaluation run after this episode.
+    pub fn set_eval(&mut self, report: &EvalReport) {
+        self.eval_mean_return = Some(report.mean_return);
+        self.eval_std_return = Some(report.std_return);
+        self.eval_forward_velocity = Some(report.mean_forward_velocity);
+        self.eval_mean_score = Some(report.mean_score);
+        self.eval_std_score = Some(report.std_score);
+    }
+
+    pub const CSV_HEADER: &'static str = "step,episode,episode_return,episode_length,forward_velocity,critic_loss,actor_loss,alpha_loss,alpha,entropy,updates,updates_per_s,eval_mean_return,eval_std_return,eval_forward_velocity,score,eval_mean_score,eval_std_score";
 
     /// The row in [`Self::CSV_HEADER`]'s column order (empty cells for absent evaluations).
     pub fn to_csv(&self) -> String {
         let opt = |v: Option<f64>| v.map(|x| x.to_string()).unwrap_or_default();
         format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{:.1},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{:.1},{},{},{},{},{},{}",
             self.step,
             self.episode,
             self.episode_return,
@@ -163,6 +176,9 @@ impl EpisodeRow {
             opt(self.eval_mean_return),
             opt(self.eval_std_return),
             opt(self.eval_forward_velocity),
+            self.score,
+            opt(self.eval_mean_score),
+            opt(self.eval_std_score),
         )
     }
 }
@@ -215,13 +231,13 @@ pub fn eval_seed(run_seed: u64, i: usize) -> u64 {
 
 /// Running means of update statistics within an episode.
 #[derive(Default)]
-struct StatsMean {
+pub(crate) struct StatsMean {
     sum: UpdateStats,
-    n: u64,
+    pub(crate) n: u64,
 }
 
 impl StatsMean {
-    fn add(&mut self, s: &UpdateStats) {
+    pub(crate) fn add(&mut self, s: &UpdateStats) {
         self.sum.critic_loss += s.critic_loss;
         self.sum.actor_loss += s.actor_loss;
         self.sum.alpha_loss += s.alpha_loss;
@@ -229,7 +245,7 @@ impl StatsMean {
         self.sum.entropy += s.entropy;
         self.n += 1;
     }
-    fn fill(&self, row: &mut EpisodeRow) {
+    pub(crate) fn fill(&self, row: &mut EpisodeRow) {
         let n = self.n.max(1) as f64;
         row.critic_loss = self.sum.critic_loss / n;
         row.actor_loss = self.sum.actor_loss / n;
@@ -238,6 +254,18 @@ impl StatsMean {
         row.entropy = self.sum.entropy / n;
         row.updates = self.n;
     }
+}
+
+/// Loads a checkpoint directory written by [`train`]: the agent (weights, optimiser state, RNG), its
+/// run's config, the manifest, and the replay buffer when one was saved.
+pub fn load(dir: &Path) -> Result<(Sac, TrainConfig, checkpoint::Manifest, Option<ReplayBuffer>), TrainError> {
+    let manifest = checkpoint::read_manifest(dir)?;
+    let config: TrainConfig =
+        serde_json::from_value(manifest.config.clone()).map_err(|e| CheckpointError::BadManifest(format!("config: {e}")))?;
+    config.validate()?;
+    let mut sac = Sac::new(manifest.obs_dim, manifest.action_dim, config.sac.clone(), config.seed)?;
+    let replay = checkpoint::restore(dir, &manifest, &mut sac)?;
+    Ok((sac, config, manifest, replay))
 }
 
 /// Trains SAC on `env` for `config.total_steps` steps and returns the trained agent, calling
@@ -259,13 +287,10 @@ pub fn train<E: Env + ?Sized>(
     let existing = checkpoint_dir.filter(|d| resume && d.join(checkpoint::MANIFEST).exists());
     let (mut sac, mut replay, mut progress, exact) = match existing {
         Some(dir) => {
-            let manifest = checkpoint::read_manifest(dir)?;
-            let saved: TrainConfig = serde_json::from_value(manifest.config.clone())
-                .map_err(|e| CheckpointError::BadManifest(format!("config: {e}")))?;
+            let (sac, saved, manifest, replay) = load(dir)?;
             config = TrainConfig { total_steps: config.total_steps, threads: config.threads, ..saved };
             config.validate()?;
-            let mut sac = Sac::new(obs_dim, action_dim, config.sac.clone(), config.seed)?;
-            let replay = match checkpoint::restore(dir, &manifest, &mut sac)? {
+            let replay = match replay {
                 Some(r) => r,
                 None => ReplayBuffer::new(config.replay_capacity, obs_dim, action_dim, 0)?,
             };
@@ -332,6 +357,7 @@ pub fn train<E: Env + ?Sized>(
                 row.episode_length += 1;
                 row.episode_return += step.reward;
                 row.forward_velocity += step.info.forward_velocity;
+                row.score = step.info.score as f64;
                 if let UpdateSchedule::EverySteps { every, updates } = config.schedule
                     && progress.env_steps >= config.learning_starts
                     && progress.env_steps % every == 0
@@ -361,9 +387,7 @@ pub fn train<E: Env + ?Sized>(
                 let report = evaluate(env, config.eval_episodes, |i| eval_seed(config.seed, i), |o, a| {
                     sac.act(o, true, a).map_err(TrainError::from)
                 })?;
-                row.eval_mean_return = Some(report.mean_return);
-                row.eval_std_return = Some(report.std_return);
-                row.eval_forward_velocity = Some(report.mean_forward_velocity);
+                row.set_eval(&report);
                 last_eval = Some(report);
             }
             on_episode(&row)?;
