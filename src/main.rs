@@ -76,6 +76,41 @@ enum Command {
         #[arg(long, default_value_t = 0)]
         seed: u64,
     },
+    /// Task training: a high-level controller over a pre-trained module (`--skills runs/<run>`), or
+    /// the SAC baseline on torques from scratch (`--method sac`).
+    Train {
+        #[arg(long)]
+        robot: String,
+        #[arg(long)]
+        task: String,
+        /// A pre-training run folder (any method's motor primitive module).
+        #[arg(long)]
+        skills: Option<std::path::PathBuf>,
+        /// `hrl` (needs --skills) or `sac` (from scratch).
+        #[arg(long, default_value = "hrl")]
+        method: String,
+        /// quick | default | paper (Table Params2: 1e4 episodes of 1000 steps)
+        #[arg(long, default_value = "default")]
+        preset: String,
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Run folder name under runs/ (default: <method>-<robot>-<task>-<preset>-seed<seed>).
+        #[arg(long)]
+        name: Option<String>,
+        /// Continue runs/<name> from its last checkpoint.
+        #[arg(long)]
+        resume: bool,
+    },
+    /// Evaluate a task-training run: deterministic policy on seeds 0..N-1, mean ± std of score and
+    /// return, written to <run>/eval.json; `--render out.gif` renders episode 0.
+    Eval {
+        #[arg(long)]
+        run: std::path::PathBuf,
+        #[arg(long, default_value_t = 50)]
+        episodes: usize,
+        #[arg(long)]
+        render: Option<std::path::PathBuf>,
+    },
     /// Train SAC from scratch in the basic environment on the dense motor reward r^m.
     TrainSac(TrainSacArgs),
     /// Render a rollout in the basic environment to an animated GIF (side view, camera on the torso).
@@ -166,6 +201,10 @@ fn main() -> ExitCode {
         Command::Rollout { robot, task, policy, steps, seed, horizon } => rollout(&robot, &task, policy, steps, seed, horizon),
         Command::Render { robot, task, policy, steps, seed, out } => render(&robot, &task, policy, steps, seed, &out),
         Command::TrainSac(args) => train_sac(args),
+        Command::Train { robot, task, skills, method, preset, seed, name, resume } => {
+            train_task(&robot, &task, skills.as_deref(), &method, &preset, seed, name, resume)
+        }
+        Command::Eval { run, episodes, render } => eval_run(&run, episodes, render.as_deref()),
         Command::Pretrain { robot, method, preset, seed, name } => pretrain(&robot, &method, &preset, seed, name),
         Command::Skills { run, latent_skills, episodes_per_skill, seed } => skills_report(&run, latent_skills, episodes_per_skill, seed),
     };
@@ -437,6 +476,160 @@ fn skills_report(run: &std::path::Path, latent_skills: usize, episodes: usize, s
     }
     if let Some(r) = report.activity_spearman {
         println!("Spearman correlation between z (h(z)) and mean r^m per discrete skill: {r:.3}");
+    }
+    Ok(())
+}
+
+/// What a task-training run folder holds, so `eval` can rebuild its environment and policy.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct TaskRun {
+    method: String,
+    robot: String,
+    task: String,
+    skills: Option<std::path::PathBuf>,
+    preset: String,
+    seed: u64,
+}
+
+fn progress_bar(len: u64, unit: &str) -> Result<indicatif::ProgressBar, Box<dyn std::error::Error>> {
+    let bar = indicatif::ProgressBar::new(len);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(&format!("{{elapsed_precise}} [{{bar:30}}] {{pos}}/{{len}} {unit} {{per_sec}} ETA {{eta}} {{msg}}"))?
+            .progress_chars("=> "),
+    );
+    Ok(bar)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn train_task(robot: &str, task: &str, skills: Option<&std::path::Path>, method: &str, preset: &str, seed: u64, name: Option<String>, resume: bool) -> Result<(), Box<dyn std::error::Error>> {
+    use cmsprl::hrl::{ConcatObs, HrlConfig, Preset};
+    use cmsprl::rl::{EpisodeRow, MetricsCsv};
+    let preset_v: Preset = preset.parse()?;
+    let mut config = HrlConfig::preset(preset_v);
+    config.seed = seed;
+    let model = Arc::new(RobotModel::load(robot)?);
+    let mut env = make_env(model, task, 1000)?;
+    let name = name.unwrap_or_else(|| format!("{method}-{robot}-{task}-{preset}-seed{seed}"));
+    let run = std::path::Path::new("runs").join(&name);
+    std::fs::create_dir_all(&run)?;
+    let record = TaskRun { method: method.into(), robot: robot.into(), task: task.into(), skills: skills.map(|p| p.to_path_buf()), preset: preset.into(), seed };
+    std::fs::write(run.join("run.json"), serde_json::to_string_pretty(&record)?)?;
+    let metrics_path = run.join("metrics.csv");
+    let append = resume && metrics_path.exists();
+    let file = std::fs::OpenOptions::new().create(true).append(append).write(true).truncate(!append).open(&metrics_path)?;
+    let mut csv = MetricsCsv::new(std::io::BufWriter::new(file), !append)?;
+    let checkpoint = run.join("checkpoint");
+    let last_eval = match method {
+        "sac" => {
+            let train_config = config.sac_baseline();
+            std::fs::write(run.join("config.json"), serde_json::to_string_pretty(&train_config)?)?;
+            let bar = progress_bar(train_config.total_steps, "steps")?;
+            let mut on_episode = |row: &EpisodeRow| -> Result<(), cmsprl::rl::TrainError> {
+                csv.write(row)?;
+                bar.set_position(row.step);
+                bar.set_message(format!("score {} return {:.1}", row.score, row.episode_return));
+                Ok(())
+            };
+            let (_, summary) = cmsprl::rl::train(&mut ConcatObs { env: env.as_mut() }, &train_config, Some(&checkpoint), resume, &mut on_episode)?;
+            bar.finish();
+            summary.last_eval
+        }
+        "hrl" => {
+            let skills = skills.ok_or("--method hrl needs --skills runs/<pre-training run>")?;
+            let mut primitives = cmsprl::skills::MotorPrimitives::load(&skills.join("motor_primitives"))?;
+            if primitives.manifest.robot != robot {
+                return Err(format!("{} was pre-trained on {}, not {robot}", skills.display(), primitives.manifest.robot).into());
+            }
+            std::fs::write(run.join("config.json"), serde_json::to_string_pretty(&config)?)?;
+            let bar = progress_bar(config.episodes, "episodes")?;
+            let mut on_episode = |row: &EpisodeRow| -> Result<(), cmsprl::hrl::HrlError> {
+                csv.write(row).map_err(cmsprl::hrl::HrlError::from)?;
+                bar.set_position(row.episode + 1);
+                bar.set_message(format!("score {} return {:.1}", row.score, row.episode_return));
+                Ok(())
+            };
+            let (_, summary) = cmsprl::hrl::train(env.as_mut(), &mut primitives, &config, Some(&checkpoint), resume, &mut on_episode)?;
+            bar.finish();
+            summary.last_eval
+        }
+        other => return Err(format!("--method {other}: expected hrl or sac").into()),
+    };
+    if let Some(e) = last_eval {
+        println!("last evaluation: score {:.2} ± {:.2}, return {:.2} ± {:.2}", e.mean_score, e.std_score, e.mean_return, e.std_return);
+    }
+    println!("run folder: {}", run.display());
+    Ok(())
+}
+
+fn eval_run(run: &std::path::Path, episodes: usize, render_path: Option<&std::path::Path>) -> Result<(), Box<dyn std::error::Error>> {
+    let record: TaskRun = serde_json::from_str(&std::fs::read_to_string(run.join("run.json")).map_err(|e| format!("{}: {e}", run.join("run.json").display()))?)?;
+    let model = Arc::new(RobotModel::load(&record.robot)?);
+    let mut env = make_env(model, &record.task, 1000)?;
+    let checkpoint = run.join("checkpoint");
+    // One policy function for evaluation and rendering: s, s^e → torques.
+    let mut policy: Box<dyn FnMut(&[f32], &[f32], &mut [f32]) -> Result<(), Box<dyn std::error::Error>>>;
+    let report = if record.method == "sac" {
+        let (mut sac, _) = cmsprl::hrl::load_sac_baseline(&checkpoint)?;
+        let report = cmsprl::hrl::evaluate_sac_baseline(env.as_mut(), &mut sac, episodes)?;
+        let mut input = Vec::new();
+        policy = Box::new(move |s, se, a| {
+            input.clear();
+            input.extend_from_slice(s);
+            input.extend_from_slice(se);
+            sac.act(&input, true, a)?;
+            Ok(())
+        });
+        report
+    } else {
+        let skills = record.skills.clone().ok_or("run.json has no skills folder")?;
+        let mut primitives = cmsprl::skills::MotorPrimitives::load(&skills.join("motor_primitives"))?;
+        let (mut agent, hrl_run, _, _) = cmsprl::hrl::load(&checkpoint)?;
+        let report = cmsprl::hrl::evaluate(env.as_mut(), &mut primitives, &mut agent, &hrl_run.config, episodes)?;
+        let (k, mut step, mut z) = (hrl_run.config.k, 0usize, vec![0.0f32; hrl_run.skill_dim]);
+        let mut input = Vec::new();
+        policy = Box::new(move |s, se, a| {
+            if step % k == 0 {
+                input.clear();
+                input.extend_from_slice(s);
+                input.extend_from_slice(se);
+                agent.act(&input, true, &mut z)?;
+            }
+            step += 1;
+            cmsprl::hrl::MotorPrimitives::act(&mut primitives, s, &z, a);
+            Ok(())
+        });
+        report
+    };
+    println!("{} episodes: score {:.2} ± {:.2}, return {:.2} ± {:.2}", report.scores.len(), report.mean_score, report.std_score, report.mean_return, report.std_return);
+    std::fs::write(run.join("eval.json"), serde_json::to_string_pretty(&report)?)?;
+    println!("wrote {}", run.join("eval.json").display());
+    if let Some(out) = render_path {
+        use cmsprl::report::gif::{GifOptions, GifWriter};
+        use cmsprl::report::{Camera, Overlay, render_frame, world_scene};
+        let reset = env.reset(0)?;
+        let (mut s, mut se) = (reset.obs, reset.task_features);
+        let options = GifOptions { frame_delay_s: env.sim().model().data.physics.control_interval.max(0.02), ..Default::default() };
+        let mut gif: Option<GifWriter> = None;
+        let mut action = vec![0.0f32; env.action_dim()];
+        for t in 0..env.horizon() {
+            let world = env.sim().world();
+            let camera = Camera::following(world.torso_pose().translation.x);
+            let frame = render_frame(&world_scene(world), &camera, &Overlay::text(format!("{} {}  step {t}", record.robot, record.task)))?;
+            let writer = match &mut gif {
+                Some(g) => g,
+                None => gif.insert(GifWriter::create(out, frame.width, frame.height, &options)?),
+            };
+            writer.add_frame(&frame)?;
+            policy(&s, &se, &mut action)?;
+            let step = env.step(&action)?;
+            if step.terminated || step.truncated {
+                break;
+            }
+            (s, se) = (step.obs, step.task_features);
+        }
+        if let Some(g) = gif {
+            println!("wrote {}", g.finish()?.display());
+        }
     }
     Ok(())
 }

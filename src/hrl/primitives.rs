@@ -62,3 +62,23 @@ impl MotorPrimitives for RandomPrimitives {
         }
     }
 }
+
+/// A pre-trained module from any pre-training method (`skills::pretrain`), acting with its mean.
+impl MotorPrimitives for crate::skills::MotorPrimitives {
+    fn obs_dim(&self) -> usize {
+        crate::skills::MotorPrimitives::obs_dim(self)
+    }
+    fn skill_dim(&self) -> usize {
+        crate::skills::MotorPrimitives::skill_dim(self)
+    }
+    fn action_dim(&self) -> usize {
+        crate::skills::MotorPrimitives::action_dim(self)
+    }
+    fn act(&mut self, s: &[f32], z: &[f32], action: &mut [f32]) {
+        // Deterministic: the generator is never drawn from, and the dims are the declared ones.
+        let mut unused = ChaCha8Rng::seed_from_u64(0);
+        if crate::skills::MotorPrimitives::act(self, s, z, true, &mut unused, action).is_err() {
+            action.iter_mut().for_each(|a| *a = 0.0);
+        }
+    }
+}

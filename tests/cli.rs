@@ -1,0 +1,50 @@
+//! The command line end to end, as a user runs it: pre-train a module (`quick`), train a task on it
+//! and the SAC baseline, evaluate both, and the inspection commands. Runs in a temporary folder.
+
+use std::path::Path;
+use std::process::Command;
+
+fn run(dir: &Path, args: &[&str]) -> String {
+    let out = Command::new(env!("CARGO_BIN_EXE_cmsprl")).args(args).current_dir(dir).output().expect("run cmsprl");
+    let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert!(out.status.success(), "cmsprl {args:?} failed:\n{text}");
+    text
+}
+
+#[test]
+fn pretrain_train_and_eval_end_to_end() {
+    let dir = std::env::temp_dir().join(format!("cmsprl-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    run(&dir, &["pretrain", "--robot", "cheetah", "--preset", "quick", "--name", "pre"]);
+    assert!(dir.join("runs/pre/motor_primitives").is_dir());
+    let report = run(&dir, &["skills", "--run", "runs/pre", "--latent-skills", "4", "--episodes-per-skill", "1"]);
+    assert!(report.contains("Spearman") && dir.join("runs/pre/skills.csv").is_file(), "{report}");
+    run(&dir, &["train", "--robot", "cheetah", "--task", "hurdles", "--skills", "runs/pre", "--preset", "quick", "--name", "hrl"]);
+    let eval = run(&dir, &["eval", "--run", "runs/hrl", "--episodes", "2"]);
+    assert!(eval.contains("2 episodes: score"), "{eval}");
+    let eval_json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("runs/hrl/eval.json")).unwrap()).unwrap();
+    assert_eq!(eval_json["scores"].as_array().unwrap().len(), 2);
+    run(&dir, &["train", "--robot", "walker", "--task", "gaps", "--method", "sac", "--preset", "quick", "--name", "sac"]);
+    run(&dir, &["eval", "--run", "runs/sac", "--episodes", "2"]);
+    // A module pre-trained on one robot is refused for another.
+    let out = Command::new(env!("CARGO_BIN_EXE_cmsprl"))
+        .args(["train", "--robot", "walker", "--task", "hurdles", "--skills", "runs/pre", "--preset", "quick"])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("pre-trained on cheetah"));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn inspection_commands_describe_robots_and_tasks() {
+    let dir = std::env::temp_dir();
+    let inspect = run(&dir, &["inspect", "humanoid"]);
+    assert!(inspect.contains("observation dim 149") && inspect.contains("actuators (21)"), "{inspect}");
+    let tasks = run(&dir, &["tasks"]);
+    assert!(tasks.contains("limbos") && tasks.contains("walker, humanoid"), "{tasks}");
+    let task = run(&dir, &["inspect", "walker", "--task", "limbos"]);
+    assert!(task.contains("s^e dim 3"), "{task}");
+    let bad = Command::new(env!("CARGO_BIN_EXE_cmsprl")).args(["inspect", "nosuchrobot"]).output().unwrap();
+    assert!(!bad.status.success() && String::from_utf8_lossy(&bad.stderr).contains("unknown robot"));
+}
