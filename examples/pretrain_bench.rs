@@ -3,7 +3,7 @@
 //! discrete skill's mean r^m, environment steps/s and updates/s.
 //!
 //! cargo run --release --example pretrain_bench -- [--robot cheetah] [--method cms-prl]
-//!     [--preset default] [--seed 0] [--episodes N] [--threads T]
+//!     [--preset default] [--seed 0] [--episodes N] [--threads T] [--fixed-alpha A]
 //!
 //! Writes `runs/bench-<robot>-<method>-<preset>-seed<S>/` (config, metrics.csv, checkpoint,
 //! motor_primitives, skills.csv).
@@ -27,7 +27,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if let Some(t) = arg("--threads") {
         config.threads = t.parse()?;
     }
-    let run = PathBuf::from("runs").join(format!("bench-{robot}-{method}-{}-seed{seed}", preset.name()));
+    // DIAYN-style runs usually fix α (≈ 0.1) instead of learning it toward −|A| entropy.
+    if let Some(a) = arg("--fixed-alpha") {
+        config.sac.learn_alpha = false;
+        config.sac.init_alpha = a.parse()?;
+    }
+    let tag = arg("--fixed-alpha").map_or(String::new(), |a| format!("-alpha{a}"));
+    let run = PathBuf::from("runs").join(format!("bench-{robot}-{method}-{}-seed{seed}{tag}", preset.name()));
     println!("pre-training {robot} / {method} / {} ({} episodes) into {}", preset.name(), config.episodes, run.display());
     let t = Instant::now();
     let every = (config.episodes / 20).max(1);

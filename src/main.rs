@@ -129,6 +129,9 @@ enum Command {
         /// Output GIF; a PNG of the last frame is written beside it.
         #[arg(long, default_value = "runs/render/rollout.gif")]
         out: std::path::PathBuf,
+        /// Also write every frame as a PNG into this folder (frame_00000.png, ...).
+        #[arg(long)]
+        frames: Option<std::path::PathBuf>,
     },
 }
 
@@ -199,7 +202,9 @@ fn main() -> ExitCode {
         Command::Inspect { robot, task } => inspect(&robot, task.as_deref()),
         Command::Tasks => list_tasks(),
         Command::Rollout { robot, task, policy, steps, seed, horizon } => rollout(&robot, &task, policy, steps, seed, horizon),
-        Command::Render { robot, task, policy, steps, seed, out } => render(&robot, &task, policy, steps, seed, &out),
+        Command::Render { robot, task, policy, steps, seed, out, frames } => {
+            render(&robot, &task, policy, steps, seed, &out, frames.as_deref())
+        }
         Command::TrainSac(args) => train_sac(args),
         Command::Train { robot, task, skills, method, preset, seed, name, resume } => {
             train_task(&robot, &task, skills.as_deref(), &method, &preset, seed, name, resume)
@@ -332,7 +337,15 @@ fn rollout(robot: &str, task: &str, policy: Policy, steps: usize, seed: u64, hor
     Ok(())
 }
 
-fn render(robot: &str, task: &str, policy: Policy, steps: usize, seed: u64, out: &std::path::Path) -> Result<(), Box<dyn std::error::Error>> {
+fn render(
+    robot: &str,
+    task: &str,
+    policy: Policy,
+    steps: usize,
+    seed: u64,
+    out: &std::path::Path,
+    frames: Option<&std::path::Path>,
+) -> Result<(), Box<dyn std::error::Error>> {
     use cmsprl::report::gif::{GifOptions, GifWriter, write_png};
     use cmsprl::report::{Camera, Overlay, render_frame, world_scene};
     let model = Arc::new(RobotModel::load(robot)?);
@@ -351,7 +364,14 @@ fn render(robot: &str, task: &str, policy: Policy, steps: usize, seed: u64, out:
     let first = frame(env.as_ref(), 0, 0, 0.0)?;
     let options = GifOptions { frame_delay_s: model.data.physics.control_interval.max(0.02), ..Default::default() };
     let mut gif = GifWriter::create(out, first.width, first.height, &options)?;
+    let save_frame = |t: usize, image: &cmsprl::report::RgbaImage| -> Result<(), Box<dyn std::error::Error>> {
+        if let Some(dir) = frames {
+            write_png(dir.join(format!("frame_{t:05}.png")), image)?;
+        }
+        Ok(())
+    };
     gif.add_frame(&first)?;
+    save_frame(0, &first)?;
     let mut last = first;
     for t in 1..=steps {
         if let Policy::Random = policy {
@@ -360,6 +380,7 @@ fn render(robot: &str, task: &str, policy: Policy, steps: usize, seed: u64, out:
         let step = env.step(&action)?;
         last = frame(env.as_ref(), t, step.info.score, step.info.forward_velocity)?;
         gif.add_frame(&last)?;
+        save_frame(t, &last)?;
         if step.terminated || step.truncated {
             break;
         }
