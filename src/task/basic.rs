@@ -3,11 +3,11 @@
 
 use std::sync::Arc;
 
-use crate::env::{Env, EnvError, Reset, Step, StepInfo, check_action};
+use crate::env::{Env, EnvError, Reset, Step, check_action};
 use crate::physics::Terrain;
 use crate::robot::RobotModel;
 
-use super::sim::{RobotSim, SimConfig};
+use super::sim::{Episode, RobotSim, SimConfig};
 
 /// Weights of the basic motor reward r^m_t = w_v · v_x − w_c · ‖a_t‖² + w_f · 𝟙[not fallen].
 #[derive(Clone, Debug, PartialEq)]
@@ -52,9 +52,7 @@ impl Default for BasicEnvConfig {
 pub struct BasicEnv {
     sim: RobotSim,
     config: BasicEnvConfig,
-    step: usize,
-    episode_return: f64,
-    needs_reset: bool,
+    episode: Episode,
     obs: Vec<f32>,
 }
 
@@ -64,7 +62,7 @@ impl BasicEnv {
             return Err(EnvError::Setup("horizon must be at least 1 control step".into()));
         }
         let sim = RobotSim::new(model, Terrain::flat(), config.sim.clone());
-        Ok(BasicEnv { sim, config, step: 0, episode_return: 0.0, needs_reset: true, obs: Vec::new() })
+        Ok(BasicEnv { sim, config, episode: Episode::default(), obs: Vec::new() })
     }
 
 }
@@ -88,56 +86,23 @@ impl Env for BasicEnv {
 
     fn reset(&mut self, seed: u64) -> Result<Reset, EnvError> {
         self.sim.reset(seed).map_err(EnvError::Setup)?;
-        self.step = 0;
-        self.episode_return = 0.0;
-        self.needs_reset = false;
+        self.episode.start();
         self.sim.observe(&mut self.obs);
         Ok(Reset { obs: self.obs.clone(), task_features: Vec::new() })
     }
 
     fn step(&mut self, action: &[f32]) -> Result<Step, EnvError> {
-        if self.needs_reset {
-            return Err(EnvError::NeedsReset);
-        }
         check_action(action, self.action_dim())?;
+        self.episode.begin_step()?;
         let outcome = self.sim.control_step(action);
-        self.step += 1;
-        let torso_x = self.sim.world().torso_pose().translation.x;
         if outcome.blowup {
-            self.needs_reset = true;
-            self.obs.iter_mut().for_each(|o| *o = 0.0);
-            let info = StepInfo {
-                physics_blowup: true,
-                episode_step: self.step,
-                episode_return: self.episode_return,
-                torso_x: if torso_x.is_finite() { torso_x } else { 0.0 },
-                ..StepInfo::default()
-            };
-            return Ok(Step { obs: self.obs.clone(), task_features: Vec::new(), reward: 0.0, terminated: true, truncated: false, info });
+            return Ok(self.episode.blowup(&mut self.obs, &mut []));
         }
-        let torso_z = self.sim.world().torso_pose().translation.z;
-        let fell = self.sim.has_fallen(torso_z);
+        let torso = self.sim.world().torso_pose().translation.vector;
+        let fell = self.sim.has_fallen(torso.z);
         let reward = self.config.reward.reward(outcome.forward_velocity, action, fell);
-        self.episode_return += reward;
         self.sim.observe(&mut self.obs);
-        let truncated = !fell && self.step >= self.config.horizon;
-        self.needs_reset = fell || truncated;
-        Ok(Step {
-            obs: self.obs.clone(),
-            task_features: Vec::new(),
-            reward,
-            terminated: fell,
-            truncated,
-            info: StepInfo {
-                fell,
-                physics_blowup: false,
-                forward_velocity: outcome.forward_velocity,
-                torso_x,
-                episode_step: self.step,
-                score: 0,
-                episode_return: self.episode_return,
-            },
-        })
+        Ok(self.episode.record(reward, false, fell, self.config.horizon, &outcome, torso.x, &self.obs, &[]))
     }
 }
 

@@ -8,6 +8,7 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
+use crate::env::{EnvError, Step, StepInfo};
 use crate::physics::{ObservationBuffers, State, Terrain, TerrainKind, World, WorldOptions};
 use crate::robot::{RobotModel, Root};
 
@@ -173,5 +174,90 @@ fn root_z_index(model: &RobotModel) -> Option<usize> {
         Root::Planar { z, .. } => Some(z),
         Root::Free { .. } => Some(2),
         Root::Fixed { .. } => None,
+    }
+}
+
+/// Episode bookkeeping every environment shares: steps taken, score (+1 events), undiscounted
+/// return, whether the episode has ended, and the `Step` record built from them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Episode {
+    pub step: usize,
+    pub score: u32,
+    pub episode_return: f64,
+    pub ended: bool,
+}
+
+impl Default for Episode {
+    /// Not started: `step` is refused until `start`.
+    fn default() -> Self {
+        Episode { step: 0, score: 0, episode_return: 0.0, ended: true }
+    }
+}
+
+impl Episode {
+    pub fn start(&mut self) {
+        *self = Episode { ended: false, ..Episode::default() };
+    }
+
+    /// Counts a step about to be taken; refuses one after the episode ended (or before a reset).
+    pub fn begin_step(&mut self) -> Result<(), EnvError> {
+        if self.ended {
+            return Err(EnvError::NeedsReset);
+        }
+        self.step += 1;
+        Ok(())
+    }
+
+    /// The step that ends an episode on a physics blow-up: zeroed observations, terminated.
+    pub fn blowup(&mut self, obs: &mut [f32], task_features: &mut [f32]) -> Step {
+        self.ended = true;
+        obs.iter_mut().for_each(|o| *o = 0.0);
+        task_features.iter_mut().for_each(|f| *f = 0.0);
+        let info = StepInfo {
+            physics_blowup: true,
+            episode_step: self.step,
+            score: self.score,
+            episode_return: self.episode_return,
+            ..StepInfo::default()
+        };
+        Step { obs: obs.to_vec(), task_features: task_features.to_vec(), reward: 0.0, terminated: true, truncated: false, info }
+    }
+
+    /// Records a step's reward (`scored`: whether a positive reward counts as a +1 event) and
+    /// builds its `Step`: terminated on a fall, truncated at `horizon`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn record(
+        &mut self,
+        reward: f64,
+        scored: bool,
+        fell: bool,
+        horizon: usize,
+        outcome: &ControlOutcome,
+        torso_x: f64,
+        obs: &[f32],
+        task_features: &[f32],
+    ) -> Step {
+        if scored && reward > 0.0 {
+            self.score += 1;
+        }
+        self.episode_return += reward;
+        let truncated = !fell && self.step >= horizon;
+        self.ended = fell || truncated;
+        Step {
+            obs: obs.to_vec(),
+            task_features: task_features.to_vec(),
+            reward,
+            terminated: fell,
+            truncated,
+            info: StepInfo {
+                fell,
+                physics_blowup: false,
+                forward_velocity: outcome.forward_velocity,
+                torso_x,
+                episode_step: self.step,
+                score: self.score,
+                episode_return: self.episode_return,
+            },
+        }
     }
 }

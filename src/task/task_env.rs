@@ -16,8 +16,8 @@ use rand_chacha::ChaCha8Rng;
 
 use super::config::{TaskKind, TaskSpec};
 use super::course::{Course, Layout};
-use super::sim::{RobotSim, SimConfig};
-use crate::env::{Env, EnvError, Reset, Step, StepInfo, check_action};
+use super::sim::{Episode, RobotSim, SimConfig};
+use crate::env::{Env, EnvError, Reset, Step, check_action};
 use crate::robot::{RobotModel, Root};
 
 /// Mixed into the episode seed for the course, so course and reset noise are independent streams.
@@ -44,10 +44,7 @@ pub struct TaskEnv {
     course: Course,
     tracker: Tracker,
     rng: ChaCha8Rng,
-    step: usize,
-    score: u32,
-    episode_return: f64,
-    needs_reset: bool,
+    episode: Episode,
     obs: Vec<f32>,
     features: Vec<f32>,
     /// Index of the torso height in `s`, replaced by the height above the surface below on Stairs.
@@ -78,10 +75,7 @@ impl TaskEnv {
             course,
             tracker: Tracker::Progress { max: 0 },
             rng,
-            step: 0,
-            score: 0,
-            episode_return: 0.0,
-            needs_reset: true,
+            episode: Episode::default(),
             obs: Vec::new(),
             features: Vec::new(),
             height_index,
@@ -222,10 +216,7 @@ impl Env for TaskEnv {
         self.course = Course::generate(&self.spec, &mut self.rng, walls);
         self.sim.set_terrain(self.course.terrain.clone());
         self.sim.reset(seed).map_err(EnvError::Setup)?;
-        self.step = 0;
-        self.score = 0;
-        self.episode_return = 0.0;
-        self.needs_reset = false;
+        self.episode.start();
         self.tracker = match &self.spec.kind {
             TaskKind::VTrack(v) => {
                 let speed = v.speed;
@@ -242,24 +233,11 @@ impl Env for TaskEnv {
     }
 
     fn step(&mut self, action: &[f32]) -> Result<Step, EnvError> {
-        if self.needs_reset {
-            return Err(EnvError::NeedsReset);
-        }
         check_action(action, self.action_dim())?;
+        self.episode.begin_step()?;
         let outcome = self.sim.control_step(action);
-        self.step += 1;
         if outcome.blowup {
-            self.needs_reset = true;
-            self.obs.iter_mut().for_each(|o| *o = 0.0);
-            self.features.iter_mut().for_each(|f| *f = 0.0);
-            let info = StepInfo {
-                physics_blowup: true,
-                episode_step: self.step,
-                score: self.score,
-                episode_return: self.episode_return,
-                ..StepInfo::default()
-            };
-            return Ok(Step { obs: self.obs.clone(), task_features: self.features.clone(), reward: 0.0, terminated: true, truncated: false, info });
+            return Ok(self.episode.blowup(&mut self.obs, &mut self.features));
         }
         let fell = outcome.lava || self.sim.has_fallen(self.torso_height());
         let torso_x = self.sim.world().torso_pose().translation.x;
@@ -311,29 +289,8 @@ impl Env for TaskEnv {
                 }
             }
         }
-        if reward > 0.0 {
-            self.score += 1;
-        }
-        self.episode_return += reward;
         self.write_observation();
-        let truncated = !fell && self.step >= self.spec.episode_steps;
-        self.needs_reset = fell || truncated;
-        Ok(Step {
-            obs: self.obs.clone(),
-            task_features: self.features.clone(),
-            reward,
-            terminated: fell,
-            truncated,
-            info: StepInfo {
-                fell,
-                physics_blowup: false,
-                forward_velocity: outcome.forward_velocity,
-                torso_x,
-                episode_step: self.step,
-                score: self.score,
-                episode_return: self.episode_return,
-            },
-        })
+        Ok(self.episode.record(reward, true, fell, self.spec.episode_steps, &outcome, torso_x, &self.obs, &self.features))
     }
 }
 
