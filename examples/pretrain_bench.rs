@@ -3,7 +3,7 @@
 //! discrete skill's mean r^m, environment steps/s and updates/s.
 //!
 //! cargo run --release --example pretrain_bench -- [--robot cheetah] [--method cms-prl]
-//!     [--preset default] [--seed 0] [--episodes N] [--threads T] [--fixed-alpha A]
+//!     [--preset default] [--seed 0] [--episodes N] [--threads T] [--fixed-alpha A] [--skill-std S]
 //!
 //! Writes `runs/bench-<robot>-<method>-<preset>-seed<S>/` (config, metrics.csv, checkpoint,
 //! motor_primitives, skills.csv).
@@ -32,7 +32,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         config.sac.learn_alpha = false;
         config.sac.init_alpha = a.parse()?;
     }
-    let tag = arg("--fixed-alpha").map_or(String::new(), |a| format!("-alpha{a}"));
+    // σ of the per-step latent noise z^c = tanh(μ + σ ε) (paper: 0.3).
+    if let Some(sd) = arg("--skill-std") {
+        config.skill_std = sd.parse()?;
+    }
+    let tag = arg("--fixed-alpha").map_or(String::new(), |a| format!("-alpha{a}"))
+        + &arg("--skill-std").map_or(String::new(), |s| format!("-sigma{s}"));
     let run = PathBuf::from("runs").join(format!("bench-{robot}-{method}-{}-seed{seed}{tag}", preset.name()));
     println!("pre-training {robot} / {method} / {} ({} episodes) into {}", preset.name(), config.episodes, run.display());
     let t = Instant::now();

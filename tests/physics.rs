@@ -272,3 +272,24 @@ fn basic_env_pays_the_motor_reward_and_truncates_at_the_horizon() {
         assert_eq!(step.obs.len(), 59);
     }
 }
+
+#[test]
+fn set_state_then_read_it_back() {
+    for robot in ["cheetah", "walker", "quadruped", "humanoid"] {
+        let m = model(robot);
+        let mut world = World::new(m.clone(), Terrain::none(), WorldOptions::default());
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let mut state = world.state();
+        state.qpos.iter_mut().for_each(|q| *q += rng.random_range(-0.2..=0.2));
+        state.qvel.iter_mut().for_each(|v| *v = rng.random_range(-1.0..=1.0));
+        if let cmsprl::robot::Root::Free { .. } = m.root {
+            let n = state.qpos[3..7].iter().map(|x| x * x).sum::<f64>().sqrt();
+            state.qpos[3..7].iter_mut().for_each(|x| *x /= n);
+        }
+        world.set_state(&state).unwrap();
+        let back = world.state();
+        for (a, b) in state.qpos.iter().zip(&back.qpos).chain(state.qvel.iter().zip(&back.qvel)) {
+            assert!((a - b).abs() < 1e-5, "{robot}: set {a}, read {b}\nset {state:?}\nread {back:?}");
+        }
+    }
+}

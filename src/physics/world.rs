@@ -115,10 +115,13 @@ pub struct World {
     /// The link whose rigid body carries each link: itself, or for a link welded on by a fixed
     /// joint (a toe, a hand) the nearest moving ancestor, so no multibody link is spent on it.
     host: Vec<usize>,
-    /// Each link's frame in its host's frame (identity for hosts).
+    /// Each link's frame in its host body's frame (identity, except for welded links and a free
+    /// root's torso, whose body frame sits at its COM).
     offset: Vec<Isometry3<f64>>,
-    /// Each host body's centre of mass in its frame (its own and its welded links' masses).
+    /// Each host body's centre of mass in the body's frame (its own and its welded links' masses).
     host_com: Vec<Vector3<f64>>,
+    /// A free root's body COM in the torso link frame (where its body frame sits).
+    root_com: Vector3<f64>,
     /// Per URDF joint, for the moving joints outside the root.
     dofs: Vec<Option<Dof>>,
     /// Collider → what it belongs to: URDF link index, or `usize::MAX` for terrain.
@@ -156,6 +159,7 @@ impl World {
             host: Vec::new(),
             offset: Vec::new(),
             host_com: Vec::new(),
+            root_com: Vector3::zeros(),
             dofs: vec![None; n_joints],
             collider_owner: Default::default(),
             ctrl: vec![0.0; n_act],
@@ -252,6 +256,19 @@ impl World {
                 self.offset[joint.child] = self.offset[joint.parent] * joint.origin;
             }
         }
+        // rapier takes a free root's generalized linear velocity as its body's COM velocity but moves
+        // the body frame with it; both agree only if the frame is at the body's COM (torso and welded
+        // links together), so put it there.
+        self.root_com = Vector3::zeros();
+        if let (Root::Free { .. }, Some((_, com, _))) = (&model.root, self.hosted_mass(d, model.torso)) {
+            self.root_com = com;
+            let shift = Isometry3::translation(-com.x, -com.y, -com.z);
+            for l in 0..d.links.len() {
+                if self.host[l] == model.torso {
+                    self.offset[l] = shift * self.offset[l];
+                }
+            }
+        }
         self.link_body = vec![None; d.links.len()];
         self.host_com = vec![Vector3::zeros(); d.links.len()];
         for l in 0..d.links.len() {
@@ -263,7 +280,8 @@ impl World {
             } else {
                 RigidBodyType::Dynamic
             };
-            let mut rb = RigidBodyBuilder::new(body_type).pose(to_pose(&zero[l])).can_sleep(false);
+            let body_pose = zero[l] * self.offset[l].inverse();
+            let mut rb = RigidBodyBuilder::new(body_type).pose(to_pose(&body_pose)).can_sleep(false);
             if let Some((mass, com, inertia)) = self.hosted_mass(d, l) {
                 self.host_com[l] = com;
                 let c = Vec3::new(com.x as f32, com.y as f32, com.z as f32);
@@ -457,9 +475,9 @@ impl World {
         let (v_host, w) = (Vector3::new(v[0] as f64, v[1] as f64, v[2] as f64), Vector3::new(v[3] as f64, v[4] as f64, v[5] as f64));
         // The Jacobian gives the host body's COM velocity; a welded link's COM is elsewhere on it.
         let host = self.host[link];
-        let host_pose = self.link_pose(host)?;
-        let host_com = host_pose * Point3::from(self.host_com[host]);
-        let link_com = host_pose * self.offset[link] * Point3::from(self.local_com(link));
+        let body_pose = from_pose(mb.link(mb_link)?.local_to_world());
+        let host_com = body_pose * Point3::from(self.host_com[host]);
+        let link_com = body_pose * self.offset[link] * Point3::from(self.local_com(link));
         Some((v_host + w.cross(&(link_com - host_com)), w))
     }
 
@@ -639,10 +657,12 @@ impl World {
                 let rotation = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[3], q[4], q[5], q[6]));
                 let pose = Isometry3::from_parts(Vector3::new(q[0], q[1], q[2]).into(), rotation);
                 let torso = self.link_body[model.torso].expect("torso body");
-                self.pw.bodies[torso].set_position(to_pose(&pose), true);
-                let lin = Vector3::new(state.qvel[0], state.qvel[1], state.qvel[2]);
+                self.pw.bodies[torso].set_position(to_pose(&(pose * self.offset[model.torso].inverse())), true);
                 let ang_world = rotation * Vector3::new(state.qvel[3], state.qvel[4], state.qvel[5]);
-                // rapier's free-root velocity is the COM-frame... origin velocity: see link_velocity.
+                // qvel holds the torso origin's velocity; the multibody's root velocity is its body
+                // COM's (see `build`), so shift it by ω × (com − origin).
+                let com_offset = rotation * self.root_com;
+                let lin = Vector3::new(state.qvel[0], state.qvel[1], state.qvel[2]) + ang_world.cross(&com_offset);
                 for k in 0..3 {
                     vel[k] = lin[k] as f32;
                     vel[3 + k] = ang_world[k] as f32;
