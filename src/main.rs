@@ -62,6 +62,12 @@ enum Command {
         /// Run folder name under runs/ (default: <method>-<robot>-<preset>-seed<seed>).
         #[arg(long)]
         name: Option<String>,
+        /// σ: std of the per-step latent noise z^c = tanh(μ + σε) (preset value if absent; paper 0.3).
+        #[arg(long)]
+        skill_std: Option<f64>,
+        /// Fix the entropy temperature α at this value instead of learning it.
+        #[arg(long)]
+        fixed_alpha: Option<f64>,
     },
     /// Roll out a pre-trained module's skills (200 random z^c and each discrete z): r^m, speed,
     /// discriminator accuracy; writes <run>/skills.csv.
@@ -210,7 +216,9 @@ fn main() -> ExitCode {
             train_task(&robot, &task, skills.as_deref(), &method, &preset, seed, name, resume)
         }
         Command::Eval { run, episodes, render } => eval_run(&run, episodes, render.as_deref()),
-        Command::Pretrain { robot, method, preset, seed, name } => pretrain(&robot, &method, &preset, seed, name),
+        Command::Pretrain { robot, method, preset, seed, name, skill_std, fixed_alpha } => {
+            pretrain(&robot, &method, &preset, seed, name, skill_std, fixed_alpha)
+        }
         Command::Skills { run, latent_skills, episodes_per_skill, seed } => skills_report(&run, latent_skills, episodes_per_skill, seed),
     };
     match result {
@@ -455,11 +463,26 @@ fn train_sac(args: TrainSacArgs) -> Result<(), Box<dyn std::error::Error>> {
     Ok(())
 }
 
-fn pretrain(robot: &str, method: &str, preset: &str, seed: u64, name: Option<String>) -> Result<(), Box<dyn std::error::Error>> {
+fn pretrain(
+    robot: &str,
+    method: &str,
+    preset: &str,
+    seed: u64,
+    name: Option<String>,
+    skill_std: Option<f64>,
+    fixed_alpha: Option<f64>,
+) -> Result<(), Box<dyn std::error::Error>> {
     use cmsprl::skills::{Method, PretrainConfig, PretrainRow, Preset, SkillError, pretrain};
     let method_v: Method = method.parse()?;
     let preset_v: Preset = preset.parse()?;
-    let config = PretrainConfig::preset(preset_v, method_v);
+    let mut config = PretrainConfig::preset(preset_v, method_v);
+    if let Some(sd) = skill_std {
+        config.skill_std = sd;
+    }
+    if let Some(a) = fixed_alpha {
+        config.sac.learn_alpha = false;
+        config.sac.init_alpha = a;
+    }
     let name = name.unwrap_or_else(|| format!("{method}-{robot}-{preset}-seed{seed}"));
     let run = std::path::Path::new("runs").join(&name);
     std::fs::create_dir_all(&run)?;
