@@ -483,6 +483,7 @@ fn pretrain(
         config.sac.learn_alpha = false;
         config.sac.init_alpha = a;
     }
+    config.validate()?;
     let name = name.unwrap_or_else(|| format!("{method}-{robot}-{preset}-seed{seed}"));
     let run = std::path::Path::new("runs").join(&name);
     std::fs::create_dir_all(&run)?;
