@@ -58,6 +58,8 @@ pub enum EnvError {
     NeedsReset,
     #[error("environment setup failed: {0}")]
     Setup(String),
+    #[error(transparent)]
+    State(#[from] crate::physics::StateError),
 }
 
 /// A reinforcement-learning environment: `reset(seed)` then `step(action)` until `terminated` or

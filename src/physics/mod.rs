@@ -6,4 +6,4 @@ pub mod observation;
 pub mod world;
 
 pub use observation::ObservationBuffers;
-pub use world::{State, Terrain, TerrainKind, TerrainPiece, TerrainShape, World, WorldOptions, Wrench};
+pub use world::{State, StateError, Terrain, TerrainKind, TerrainPiece, TerrainShape, World, WorldOptions, Wrench};

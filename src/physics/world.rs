@@ -77,6 +77,15 @@ impl Default for WorldOptions {
     }
 }
 
+/// A state `World::set_state` cannot take.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum StateError {
+    #[error("state has {positions} positions and {velocities} velocities; the robot has {nq} and {nv}")]
+    Dims { positions: usize, velocities: usize, nq: usize, nv: usize },
+    #[error("state entry {index} is not finite ({value})")]
+    NonFinite { index: usize, value: f64 },
+}
+
 /// A generalized-coordinate state of the robot in the model's layout (see `World::qpos`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct State {
@@ -623,18 +632,12 @@ impl World {
 
     /// Rebuilds the world and puts the robot in `state` (layout of `qpos`/`qvel`; a free root's
     /// quaternion is normalised). Controls and servo filters restart at 0.
-    pub fn set_state(&mut self, state: &State) -> Result<(), String> {
+    pub fn set_state(&mut self, state: &State) -> Result<(), StateError> {
         if state.qpos.len() != self.nq() || state.qvel.len() != self.nv() {
-            return Err(format!(
-                "state has {} positions and {} velocities, the robot has {} and {}",
-                state.qpos.len(),
-                state.qvel.len(),
-                self.nq(),
-                self.nv()
-            ));
+            return Err(StateError::Dims { positions: state.qpos.len(), velocities: state.qvel.len(), nq: self.nq(), nv: self.nv() });
         }
-        if state.qpos.iter().chain(&state.qvel).any(|x| !x.is_finite()) {
-            return Err("state has non-finite entries".into());
+        if let Some((index, &value)) = state.qpos.iter().chain(&state.qvel).enumerate().find(|(_, x)| !x.is_finite()) {
+            return Err(StateError::NonFinite { index, value });
         }
         self.build();
         let model = self.model.clone();

@@ -85,7 +85,7 @@ impl Env for BasicEnv {
     }
 
     fn reset(&mut self, seed: u64) -> Result<Reset, EnvError> {
-        self.sim.reset(seed).map_err(EnvError::Setup)?;
+        self.sim.reset(seed)?;
         self.episode.start();
         self.sim.observe(&mut self.obs);
         Ok(Reset { obs: self.obs.clone(), task_features: Vec::new() })

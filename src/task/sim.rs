@@ -9,7 +9,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
 use crate::env::{EnvError, Step, StepInfo};
-use crate::physics::{ObservationBuffers, State, Terrain, TerrainKind, World, WorldOptions};
+use crate::physics::{ObservationBuffers, State, StateError, Terrain, TerrainKind, World, WorldOptions};
 use crate::robot::{RobotModel, Root};
 
 /// Reset noise and blow-up bound (the common rules of `tasks.md`).
@@ -83,7 +83,7 @@ impl RobotSim {
 
     /// Puts the robot at its noisy initial state for `seed`, lifted so no shape is below z = 0, then
     /// takes one control step with zero action (as `tasks.md` says).
-    pub fn reset(&mut self, seed: u64) -> Result<(), String> {
+    pub fn reset(&mut self, seed: u64) -> Result<(), StateError> {
         self.rng = ChaCha8Rng::seed_from_u64(seed);
         let mut state = State { qpos: zero_qpos(&self.world), qvel: vec![0.0; self.world.nv()] };
         let q = self.config.position_noise;

@@ -215,7 +215,7 @@ impl Env for TaskEnv {
         let walls = matches!(self.sim.model().root, Root::Free { .. });
         self.course = Course::generate(&self.spec, &mut self.rng, walls);
         self.sim.set_terrain(self.course.terrain.clone());
-        self.sim.reset(seed).map_err(EnvError::Setup)?;
+        self.sim.reset(seed)?;
         self.episode.start();
         self.tracker = match &self.spec.kind {
             TaskKind::VTrack(v) => {
