@@ -18,7 +18,10 @@ fn main() {
     let seconds: f64 = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(5.0);
     // MuJoCo's µs per physics step (per CPU-second, method B).
     let mujoco = [("cheetah", 7.6), ("walker", 8.7), ("quadruped", 22.0), ("humanoid", 30.0)];
-    println!("{:<10} {:>8} {:>10} {:>13} {:>13} {:>10} {:>8}", "robot", "iters", "dt", "ctrl steps/s", "phys steps/s", "us/phys", "vs MuJoCo");
+    println!(
+        "{:<10} {:>8} {:>10} {:>13} {:>13} {:>10} {:>8}",
+        "robot", "iters", "dt", "ctrl steps/s", "phys steps/s", "us/phys", "vs MuJoCo"
+    );
     for (robot, mujoco_us) in mujoco {
         let model = Arc::new(RobotModel::load(robot).expect("built-in robot"));
         let mut sim = RobotSim::new(model.clone(), Terrain::flat(), SimConfig::default());

@@ -17,11 +17,15 @@ use rand_chacha::ChaCha8Rng;
 fn macs_per_sample(actor: &Mlp, critic: &Mlp, action_dim: usize) -> f64 {
     let fwd = |n: &Mlp| n.macs_per_sample() as f64;
     let d_hidden = |n: &Mlp| n.layers().windows(2).map(|w| (w[0].out_dim * w[1].out_dim) as f64).sum::<f64>();
-    let d_action = |n: &Mlp| n.layers()[..n.layers().len() - 1].iter().map(|l| (l.out_dim * action_dim) as f64).sum::<f64>();
+    let d_action =
+        |n: &Mlp| n.layers()[..n.layers().len() - 1].iter().map(|l| (l.out_dim * action_dim) as f64).sum::<f64>();
     // target: actor fwd(s′) + 2 target critics; critic step: 2 × (fwd + weight grad + data grad);
     // actor step: actor fwd(s) + 2 critics fwd + 2 critics data grad (hidden + action) + actor backward.
     let actor_side = 2.0 * fwd(actor) + fwd(actor) + d_hidden(actor);
-    let critic_side = 2.0 * fwd(critic) + 2.0 * (2.0 * fwd(critic) + d_hidden(critic)) + 2.0 * fwd(critic) + 2.0 * (d_hidden(critic) + d_action(critic));
+    let critic_side = 2.0 * fwd(critic)
+        + 2.0 * (2.0 * fwd(critic) + d_hidden(critic))
+        + 2.0 * fwd(critic)
+        + 2.0 * (d_hidden(critic) + d_action(critic));
     actor_side + critic_side
 }
 
@@ -37,7 +41,14 @@ fn bench_update(obs_dim: usize, action_dim: usize, threads: usize, updates: usiz
     for _ in 0..10_000 {
         obs.iter_mut().chain(next.iter_mut()).for_each(|v| *v = rng.random::<f32>() * 2.0 - 1.0);
         act.iter_mut().for_each(|v| *v = rng.random::<f32>() * 2.0 - 1.0);
-        let t = Transition { obs: &obs, action: &act, reward: rng.random(), next_obs: &next, terminated: false, extra: &[] };
+        let t = Transition {
+            obs: &obs,
+            action: &act,
+            reward: rng.random(),
+            next_obs: &next,
+            terminated: false,
+            extra: &[],
+        };
         replay.push(&t).expect("push");
     }
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");

@@ -39,7 +39,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let tag = arg("--fixed-alpha").map_or(String::new(), |a| format!("-alpha{a}"))
         + &arg("--skill-std").map_or(String::new(), |s| format!("-sigma{s}"));
     let run = PathBuf::from("runs").join(format!("bench-{robot}-{method}-{}-seed{seed}{tag}", preset.name()));
-    println!("pre-training {robot} / {method} / {} ({} episodes) into {}", preset.name(), config.episodes, run.display());
+    println!(
+        "pre-training {robot} / {method} / {} ({} episodes) into {}",
+        preset.name(),
+        config.episodes,
+        run.display()
+    );
     let t = Instant::now();
     let every = (config.episodes / 20).max(1);
     let summary = pretrain(&robot, &config, seed, &run, &mut |r| {
@@ -66,19 +71,34 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let t = Instant::now();
     let report = skill_report_for_run(&run, &SkillReportConfig { seed, ..SkillReportConfig::default() })?;
     println!("\n{robot} / {method} / {} preset, seed {seed}", preset.name());
-    println!("  pre-training wall time        {wall:.0} s ({} episodes, {} env steps, {} updates)", summary.episodes, summary.env_steps, summary.updates);
-    println!("  environment steps/s           {:.0} (collection only)", summary.env_steps as f64 / summary.env_seconds.max(1e-9));
-    println!("  updates/s                     {:.1} (SD + discriminator + SAC)", summary.updates as f64 / summary.update_seconds.max(1e-9));
+    println!(
+        "  pre-training wall time        {wall:.0} s ({} episodes, {} env steps, {} updates)",
+        summary.episodes, summary.env_steps, summary.updates
+    );
+    println!(
+        "  environment steps/s           {:.0} (collection only)",
+        summary.env_steps as f64 / summary.env_seconds.max(1e-9)
+    );
+    println!(
+        "  updates/s                     {:.1} (SD + discriminator + SAC)",
+        summary.updates as f64 / summary.update_seconds.max(1e-9)
+    );
     println!("  discriminator accuracy, training (last 10 % of episodes)  {:.3}", summary.final_discriminator_accuracy);
     if let Some(a) = report.discrete_accuracy {
-        println!("  discriminator accuracy, skill report (discrete z)        {a:.3}  (chance {:.2})", 1.0 / config.num_skills as f64);
+        println!(
+            "  discriminator accuracy, skill report (discrete z)        {a:.3}  (chance {:.2})",
+            1.0 / config.num_skills as f64
+        );
     }
     match report.activity_spearman {
         Some(rho) => println!("  Spearman ρ(h(z), mean r^m per discrete skill)            {rho:.3}"),
         None => println!("  Spearman ρ: undefined (no discrete skills, or constant values)"),
     }
     for r in report.rows.iter().filter(|r| r.kind == "discrete") {
-        println!("    z = {} h = {:.2}: r^m/step {:>7.3} speed {:>6.2} m/s disc acc {:.2}", r.skill, r.activity, r.mean_motor_reward, r.forward_speed, r.discriminator_accuracy);
+        println!(
+            "    z = {} h = {:.2}: r^m/step {:>7.3} speed {:>6.2} m/s disc acc {:.2}",
+            r.skill, r.activity, r.mean_motor_reward, r.forward_speed, r.discriminator_accuracy
+        );
     }
     let latent: Vec<f64> = report.rows.iter().filter(|r| r.kind == "latent").map(|r| r.mean_motor_reward).collect();
     if !latent.is_empty() {

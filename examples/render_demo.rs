@@ -20,15 +20,7 @@ const HURDLES_X: [f64; 2] = [1.2, 5.0];
 
 /// Two-segment limb hanging from `root` at depth `y`: upper angle from straight down, then the
 /// lower segment bent back by `bend`. Returns the two capsules.
-fn limb(
-    root: Point3<f64>,
-    y: f64,
-    angle: f64,
-    bend: f64,
-    len: f64,
-    radius: f64,
-    color: [u8; 4],
-) -> [SceneShape; 2] {
+fn limb(root: Point3<f64>, y: f64, angle: f64, bend: f64, len: f64, radius: f64, color: [u8; 4]) -> [SceneShape; 2] {
     let root = Point3::new(root.x, y, root.z);
     let joint = root + Vector3::new(angle.sin(), 0.0, -angle.cos()) * len;
     let lower = angle - bend;

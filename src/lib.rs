@@ -18,7 +18,7 @@ pub mod hrl;
 pub mod nn;
 pub mod physics;
 pub mod report;
-pub mod robot;
 pub mod rl;
+pub mod robot;
 pub mod skills;
 pub mod task;

@@ -207,7 +207,9 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Inspect { robot, task } => inspect(&robot, task.as_deref()),
         Command::Tasks => list_tasks(),
-        Command::Rollout { robot, task, policy, steps, seed, horizon } => rollout(&robot, &task, policy, steps, seed, horizon),
+        Command::Rollout { robot, task, policy, steps, seed, horizon } => {
+            rollout(&robot, &task, policy, steps, seed, horizon)
+        }
         Command::Render { robot, task, policy, steps, seed, out, frames } => {
             render(&robot, &task, policy, steps, seed, &out, frames.as_deref())
         }
@@ -219,7 +221,9 @@ fn main() -> ExitCode {
         Command::Pretrain { robot, method, preset, seed, name, skill_std, fixed_alpha } => {
             pretrain(&robot, &method, &preset, seed, name, skill_std, fixed_alpha)
         }
-        Command::Skills { run, latent_skills, episodes_per_skill, seed } => skills_report(&run, latent_skills, episodes_per_skill, seed),
+        Command::Skills { run, latent_skills, episodes_per_skill, seed } => {
+            skills_report(&run, latent_skills, episodes_per_skill, seed)
+        }
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -246,8 +250,15 @@ fn inspect(robot: &str, task: Option<&str>) -> Result<(), Box<dyn std::error::Er
         let model = Arc::new(RobotModel::load(robot)?);
         let spec = TaskSpec::load(task, &model.name)?;
         let env = make_env(model.clone(), task, 1000)?;
-        println!("task {} ({}) for {robot}: s dim {}, s^e dim {}, action dim {}, {} control steps per episode",
-            spec.name, spec.source.display(), env.obs_dim(), env.task_features_dim(), env.action_dim(), spec.episode_steps);
+        println!(
+            "task {} ({}) for {robot}: s dim {}, s^e dim {}, action dim {}, {} control steps per episode",
+            spec.name,
+            spec.source.display(),
+            env.obs_dim(),
+            env.task_features_dim(),
+            env.action_dim(),
+            spec.episode_steps
+        );
         println!("{:#?}", spec.kind);
         return Ok(());
     }
@@ -262,7 +273,12 @@ fn inspect(robot: &str, task: Option<&str>) -> Result<(), Box<dyn std::error::Er
     println!("robot {} ({})", m.name, m.source.display());
     print_description(&m.description);
     println!("root: {:?}", m.data.root.kind);
-    println!("degrees of freedom: {} (root {}, joints {})", m.root_qvel_dim() + m.joints.len(), m.root_qvel_dim(), m.joints.len());
+    println!(
+        "degrees of freedom: {} (root {}, joints {})",
+        m.root_qvel_dim() + m.joints.len(),
+        m.root_qvel_dim(),
+        m.joints.len()
+    );
     println!("actuators ({}):", m.action_dim());
     for a in &m.actuators {
         match a {
@@ -275,10 +291,20 @@ fn inspect(robot: &str, task: Option<&str>) -> Result<(), Box<dyn std::error::Er
             }
         }
     }
-    println!("physics dt {} s, control interval {} s ({} physics steps), solver iterations {}",
-        m.data.physics.dt, m.data.physics.control_interval, m.frame_skip(), m.data.physics.solver_iterations);
-    println!("observation dim {} (qpos {}, qvel {}, contact wrenches 6 x {} bodies)",
-        m.obs_dim(), m.root_qpos_obs_dim() + m.joints.len(), m.root_qvel_dim() + m.joints.len(), m.bodies.len());
+    println!(
+        "physics dt {} s, control interval {} s ({} physics steps), solver iterations {}",
+        m.data.physics.dt,
+        m.data.physics.control_interval,
+        m.frame_skip(),
+        m.data.physics.solver_iterations
+    );
+    println!(
+        "observation dim {} (qpos {}, qvel {}, contact wrenches 6 x {} bodies)",
+        m.obs_dim(),
+        m.root_qpos_obs_dim() + m.joints.len(),
+        m.root_qvel_dim() + m.joints.len(),
+        m.bodies.len()
+    );
     Ok(())
 }
 
@@ -298,12 +324,26 @@ fn print_description(d: &cmsprl::robot::RobotDescription) {
             JointKind::Prismatic => "prismatic",
             JointKind::Floating => "floating",
         };
-        println!("  {:<22} {:<10} {} -> {}  axis {:?}  range {range}  damping {}",
-            j.name, kind, d.links[j.parent].name, d.links[j.child].name, j.axis.as_slice(), j.damping);
+        println!(
+            "  {:<22} {:<10} {} -> {}  axis {:?}  range {range}  damping {}",
+            j.name,
+            kind,
+            d.links[j.parent].name,
+            d.links[j.child].name,
+            j.axis.as_slice(),
+            j.damping
+        );
     }
 }
 
-fn rollout(robot: &str, task: &str, policy: Policy, steps: usize, seed: u64, horizon: usize) -> Result<(), Box<dyn std::error::Error>> {
+fn rollout(
+    robot: &str,
+    task: &str,
+    policy: Policy,
+    steps: usize,
+    seed: u64,
+    horizon: usize,
+) -> Result<(), Box<dyn std::error::Error>> {
     let model = Arc::new(RobotModel::load(robot)?);
     let mut env = make_env(model.clone(), task, horizon)?;
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed);
@@ -338,10 +378,17 @@ fn rollout(robot: &str, task: &str, policy: Policy, steps: usize, seed: u64, hor
     let secs = t0.elapsed().as_secs_f64();
     let physics_steps = steps * model.frame_skip();
     println!("robot {robot}, task {task}, {steps} control steps in {episodes} episode(s)");
-    println!("return {total_return:.3} (mean per episode {:.3}), score of finished episodes {total_score}", total_return / episodes.max(1) as f64);
+    println!(
+        "return {total_return:.3} (mean per episode {:.3}), score of finished episodes {total_score}",
+        total_return / episodes.max(1) as f64
+    );
     println!("falls {falls}, physics blow-ups {blowups}, torso distance {distance:.3} m");
-    println!("{:.0} control steps/s, {:.0} physics steps/s ({:.1} us per physics step)",
-        steps as f64 / secs, physics_steps as f64 / secs, secs * 1e6 / physics_steps as f64);
+    println!(
+        "{:.0} control steps/s, {:.0} physics steps/s ({:.1} us per physics step)",
+        steps as f64 / secs,
+        physics_steps as f64 / secs,
+        secs * 1e6 / physics_steps as f64
+    );
     Ok(())
 }
 
@@ -403,7 +450,11 @@ fn train_sac(args: TrainSacArgs) -> Result<(), Box<dyn std::error::Error>> {
     use cmsprl::rl::{EpisodeRow, MetricsCsv, SacConfig, TrainConfig, UpdateSchedule, train};
     use std::io::Write;
     if args.env != "basic" {
-        return Err(format!("--env {}: only `basic` exists so far (the obstacle tasks come with the tasks issue)", args.env).into());
+        return Err(format!(
+            "--env {}: only `basic` exists so far (the obstacle tasks come with the tasks issue)",
+            args.env
+        )
+        .into());
     }
     let model = Arc::new(RobotModel::load(&args.robot)?);
     let mut env = BasicEnv::new(model, BasicEnvConfig { horizon: args.horizon, ..Default::default() })?;
@@ -436,12 +487,15 @@ fn train_sac(args: TrainSacArgs) -> Result<(), Box<dyn std::error::Error>> {
     std::fs::write(run.join("config.json"), serde_json::to_string_pretty(&resolved)?)?;
     let metrics_path = run.join("metrics.csv");
     let append = args.resume && metrics_path.exists();
-    let file = std::fs::OpenOptions::new().create(true).append(append).write(true).truncate(!append).open(&metrics_path)?;
+    let file =
+        std::fs::OpenOptions::new().create(true).append(append).write(true).truncate(!append).open(&metrics_path)?;
     let mut csv = MetricsCsv::new(std::io::BufWriter::new(file), !append)?;
     let bar = indicatif::ProgressBar::new(args.steps);
     bar.set_style(
-        indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} steps {per_sec} ETA {eta} {msg}")?
-            .progress_chars("=> "),
+        indicatif::ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:30}] {pos}/{len} steps {per_sec} ETA {eta} {msg}",
+        )?
+        .progress_chars("=> "),
     );
     let mut on_episode = |row: &EpisodeRow| -> Result<(), cmsprl::rl::TrainError> {
         csv.write(row)?;
@@ -455,7 +509,10 @@ fn train_sac(args: TrainSacArgs) -> Result<(), Box<dyn std::error::Error>> {
     if let Some(e) = &summary.last_eval {
         println!(
             "final evaluation ({} episodes): return {:.2} ± {:.2}, forward speed {:.2} m/s",
-            e.returns.len(), e.mean_return, e.std_return, e.mean_forward_velocity
+            e.returns.len(),
+            e.mean_return,
+            e.std_return,
+            e.mean_forward_velocity
         );
     }
     println!("run folder: {}", run.display());
@@ -472,7 +529,7 @@ fn pretrain(
     skill_std: Option<f64>,
     fixed_alpha: Option<f64>,
 ) -> Result<(), Box<dyn std::error::Error>> {
-    use cmsprl::skills::{Method, PretrainConfig, PretrainRow, Preset, SkillError, pretrain};
+    use cmsprl::skills::{Method, Preset, PretrainConfig, PretrainRow, SkillError, pretrain};
     let method_v: Method = method.parse()?;
     let preset_v: Preset = preset.parse()?;
     let mut config = PretrainConfig::preset(preset_v, method_v);
@@ -489,8 +546,10 @@ fn pretrain(
     std::fs::create_dir_all(&run)?;
     let bar = indicatif::ProgressBar::new(config.episodes);
     bar.set_style(
-        indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} episodes {per_sec} ETA {eta} {msg}")?
-            .progress_chars("=> "),
+        indicatif::ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:30}] {pos}/{len} episodes {per_sec} ETA {eta} {msg}",
+        )?
+        .progress_chars("=> "),
     );
     let mut on_episode = |row: &PretrainRow| -> Result<(), SkillError> {
         bar.set_position(row.episode + 1);
@@ -504,14 +563,24 @@ fn pretrain(
     bar.finish();
     println!(
         "{} episodes, {} env steps, {} updates; final discriminator accuracy {:.3} (chance {:.2}); env {:.0} s, updates {:.0} s",
-        summary.episodes, summary.env_steps, summary.updates, summary.final_discriminator_accuracy,
-        1.0 / config.num_skills as f64, summary.env_seconds, summary.update_seconds
+        summary.episodes,
+        summary.env_steps,
+        summary.updates,
+        summary.final_discriminator_accuracy,
+        1.0 / config.num_skills as f64,
+        summary.env_seconds,
+        summary.update_seconds
     );
     println!("run folder: {} (motor primitive module in {}/motor_primitives)", run.display(), run.display());
     Ok(())
 }
 
-fn skills_report(run: &std::path::Path, latent_skills: usize, episodes: usize, seed: u64) -> Result<(), Box<dyn std::error::Error>> {
+fn skills_report(
+    run: &std::path::Path,
+    latent_skills: usize,
+    episodes: usize,
+    seed: u64,
+) -> Result<(), Box<dyn std::error::Error>> {
     use cmsprl::skills::{SkillReportConfig, skill_report_for_run};
     let config = SkillReportConfig { latent_skills, discrete_episodes: episodes, seed, ..SkillReportConfig::default() };
     let report = skill_report_for_run(run, &config)?;
@@ -539,14 +608,25 @@ struct TaskRun {
 fn progress_bar(len: u64, unit: &str) -> Result<indicatif::ProgressBar, Box<dyn std::error::Error>> {
     let bar = indicatif::ProgressBar::new(len);
     bar.set_style(
-        indicatif::ProgressStyle::with_template(&format!("{{elapsed_precise}} [{{bar:30}}] {{pos}}/{{len}} {unit} {{per_sec}} ETA {{eta}} {{msg}}"))?
-            .progress_chars("=> "),
+        indicatif::ProgressStyle::with_template(&format!(
+            "{{elapsed_precise}} [{{bar:30}}] {{pos}}/{{len}} {unit} {{per_sec}} ETA {{eta}} {{msg}}"
+        ))?
+        .progress_chars("=> "),
     );
     Ok(bar)
 }
 
 #[allow(clippy::too_many_arguments)]
-fn train_task(robot: &str, task: &str, skills: Option<&std::path::Path>, method: &str, preset: &str, seed: u64, name: Option<String>, resume: bool) -> Result<(), Box<dyn std::error::Error>> {
+fn train_task(
+    robot: &str,
+    task: &str,
+    skills: Option<&std::path::Path>,
+    method: &str,
+    preset: &str,
+    seed: u64,
+    name: Option<String>,
+    resume: bool,
+) -> Result<(), Box<dyn std::error::Error>> {
     use cmsprl::hrl::{ConcatObs, HrlConfig, Preset};
     use cmsprl::rl::{EpisodeRow, MetricsCsv};
     let preset_v: Preset = preset.parse()?;
@@ -557,11 +637,19 @@ fn train_task(robot: &str, task: &str, skills: Option<&std::path::Path>, method:
     let name = name.unwrap_or_else(|| format!("{method}-{robot}-{task}-{preset}-seed{seed}"));
     let run = std::path::Path::new("runs").join(&name);
     std::fs::create_dir_all(&run)?;
-    let record = TaskRun { method: method.into(), robot: robot.into(), task: task.into(), skills: skills.map(|p| p.to_path_buf()), preset: preset.into(), seed };
+    let record = TaskRun {
+        method: method.into(),
+        robot: robot.into(),
+        task: task.into(),
+        skills: skills.map(|p| p.to_path_buf()),
+        preset: preset.into(),
+        seed,
+    };
     std::fs::write(run.join("run.json"), serde_json::to_string_pretty(&record)?)?;
     let metrics_path = run.join("metrics.csv");
     let append = resume && metrics_path.exists();
-    let file = std::fs::OpenOptions::new().create(true).append(append).write(true).truncate(!append).open(&metrics_path)?;
+    let file =
+        std::fs::OpenOptions::new().create(true).append(append).write(true).truncate(!append).open(&metrics_path)?;
     let mut csv = MetricsCsv::new(std::io::BufWriter::new(file), !append)?;
     let checkpoint = run.join("checkpoint");
     let last_eval = match method {
@@ -575,7 +663,13 @@ fn train_task(robot: &str, task: &str, skills: Option<&std::path::Path>, method:
                 bar.set_message(format!("score {} return {:.1}", row.score, row.episode_return));
                 Ok(())
             };
-            let (_, summary) = cmsprl::rl::train(&mut ConcatObs { env: env.as_mut() }, &train_config, Some(&checkpoint), resume, &mut on_episode)?;
+            let (_, summary) = cmsprl::rl::train(
+                &mut ConcatObs { env: env.as_mut() },
+                &train_config,
+                Some(&checkpoint),
+                resume,
+                &mut on_episode,
+            )?;
             bar.finish();
             summary.last_eval
         }
@@ -583,7 +677,12 @@ fn train_task(robot: &str, task: &str, skills: Option<&std::path::Path>, method:
             let skills = skills.ok_or("--method hrl needs --skills runs/<pre-training run>")?;
             let mut primitives = cmsprl::skills::MotorPrimitives::load(&skills.join("motor_primitives"))?;
             if primitives.manifest.robot != robot {
-                return Err(format!("{} was pre-trained on {}, not {robot}", skills.display(), primitives.manifest.robot).into());
+                return Err(format!(
+                    "{} was pre-trained on {}, not {robot}",
+                    skills.display(),
+                    primitives.manifest.robot
+                )
+                .into());
             }
             std::fs::write(run.join("config.json"), serde_json::to_string_pretty(&config)?)?;
             let bar = progress_bar(config.episodes, "episodes")?;
@@ -593,21 +692,32 @@ fn train_task(robot: &str, task: &str, skills: Option<&std::path::Path>, method:
                 bar.set_message(format!("score {} return {:.1}", row.score, row.episode_return));
                 Ok(())
             };
-            let (_, summary) = cmsprl::hrl::train(env.as_mut(), &mut primitives, &config, Some(&checkpoint), resume, &mut on_episode)?;
+            let (_, summary) =
+                cmsprl::hrl::train(env.as_mut(), &mut primitives, &config, Some(&checkpoint), resume, &mut on_episode)?;
             bar.finish();
             summary.last_eval
         }
         other => return Err(format!("--method {other}: expected hrl or sac").into()),
     };
     if let Some(e) = last_eval {
-        println!("last evaluation: score {:.2} ± {:.2}, return {:.2} ± {:.2}", e.mean_score, e.std_score, e.mean_return, e.std_return);
+        println!(
+            "last evaluation: score {:.2} ± {:.2}, return {:.2} ± {:.2}",
+            e.mean_score, e.std_score, e.mean_return, e.std_return
+        );
     }
     println!("run folder: {}", run.display());
     Ok(())
 }
 
-fn eval_run(run: &std::path::Path, episodes: usize, render_path: Option<&std::path::Path>) -> Result<(), Box<dyn std::error::Error>> {
-    let record: TaskRun = serde_json::from_str(&std::fs::read_to_string(run.join("run.json")).map_err(|e| format!("{}: {e}", run.join("run.json").display()))?)?;
+fn eval_run(
+    run: &std::path::Path,
+    episodes: usize,
+    render_path: Option<&std::path::Path>,
+) -> Result<(), Box<dyn std::error::Error>> {
+    let record: TaskRun = serde_json::from_str(
+        &std::fs::read_to_string(run.join("run.json"))
+            .map_err(|e| format!("{}: {e}", run.join("run.json").display()))?,
+    )?;
     let model = Arc::new(RobotModel::load(&record.robot)?);
     let mut env = make_env(model, &record.task, 1000)?;
     let checkpoint = run.join("checkpoint");
@@ -645,7 +755,14 @@ fn eval_run(run: &std::path::Path, episodes: usize, render_path: Option<&std::pa
         });
         report
     };
-    println!("{} episodes: score {:.2} ± {:.2}, return {:.2} ± {:.2}", report.scores.len(), report.mean_score, report.std_score, report.mean_return, report.std_return);
+    println!(
+        "{} episodes: score {:.2} ± {:.2}, return {:.2} ± {:.2}",
+        report.scores.len(),
+        report.mean_score,
+        report.std_score,
+        report.mean_return,
+        report.std_return
+    );
     std::fs::write(run.join("eval.json"), serde_json::to_string_pretty(&report)?)?;
     println!("wrote {}", run.join("eval.json").display());
     if let Some(out) = render_path {
@@ -653,13 +770,20 @@ fn eval_run(run: &std::path::Path, episodes: usize, render_path: Option<&std::pa
         use cmsprl::report::{Camera, Overlay, render_frame, world_scene};
         let reset = env.reset(0)?;
         let (mut s, mut se) = (reset.obs, reset.task_features);
-        let options = GifOptions { frame_delay_s: env.sim().model().data.physics.control_interval.max(0.02), ..Default::default() };
+        let options = GifOptions {
+            frame_delay_s: env.sim().model().data.physics.control_interval.max(0.02),
+            ..Default::default()
+        };
         let mut gif: Option<GifWriter> = None;
         let mut action = vec![0.0f32; env.action_dim()];
         for t in 0..env.horizon() {
             let world = env.sim().world();
             let camera = Camera::following(world.torso_pose().translation.x);
-            let frame = render_frame(&world_scene(world), &camera, &Overlay::text(format!("{} {}  step {t}", record.robot, record.task)))?;
+            let frame = render_frame(
+                &world_scene(world),
+                &camera,
+                &Overlay::text(format!("{} {}  step {t}", record.robot, record.task)),
+            )?;
             let writer = match &mut gif {
                 Some(g) => g,
                 None => gif.insert(GifWriter::create(out, frame.width, frame.height, &options)?),

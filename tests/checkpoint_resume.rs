@@ -95,7 +95,20 @@ fn resumed_training_equals_uninterrupted_training() {
     assert_same_agent(&whole, &resumed);
     // Rows agree too, except that a run also evaluates when it ends (the split run at step 600):
     // evaluation is deterministic and leaves the training state alone.
-    let no_eval = |r: EpisodeRow| if r.step == 600 { EpisodeRow { eval_mean_return: None, eval_std_return: None, eval_forward_velocity: None, eval_mean_score: None, eval_std_score: None, ..r } } else { r };
+    let no_eval = |r: EpisodeRow| {
+        if r.step == 600 {
+            EpisodeRow {
+                eval_mean_return: None,
+                eval_std_return: None,
+                eval_forward_velocity: None,
+                eval_mean_score: None,
+                eval_std_score: None,
+                ..r
+            }
+        } else {
+            r
+        }
+    };
     let joined: Vec<_> = first_rows.into_iter().chain(rest_rows).map(no_eval).collect();
     let whole_rows: Vec<_> = whole_rows.into_iter().map(no_eval).collect();
     assert_eq!(joined.len(), whole_rows.len());

@@ -19,12 +19,22 @@ fn pretrain_train_and_eval_end_to_end() {
     assert!(dir.join("runs/pre/motor_primitives").is_dir());
     let report = run(&dir, &["skills", "--run", "runs/pre", "--latent-skills", "4", "--episodes-per-skill", "1"]);
     assert!(report.contains("Spearman") && dir.join("runs/pre/skills.csv").is_file(), "{report}");
-    run(&dir, &["train", "--robot", "cheetah", "--task", "hurdles", "--skills", "runs/pre", "--preset", "quick", "--name", "hrl"]);
+    run(
+        &dir,
+        &[
+            "train", "--robot", "cheetah", "--task", "hurdles", "--skills", "runs/pre", "--preset", "quick", "--name",
+            "hrl",
+        ],
+    );
     let eval = run(&dir, &["eval", "--run", "runs/hrl", "--episodes", "2"]);
     assert!(eval.contains("2 episodes: score"), "{eval}");
-    let eval_json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("runs/hrl/eval.json")).unwrap()).unwrap();
+    let eval_json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("runs/hrl/eval.json")).unwrap()).unwrap();
     assert_eq!(eval_json["scores"].as_array().unwrap().len(), 2);
-    run(&dir, &["train", "--robot", "walker", "--task", "gaps", "--method", "sac", "--preset", "quick", "--name", "sac"]);
+    run(
+        &dir,
+        &["train", "--robot", "walker", "--task", "gaps", "--method", "sac", "--preset", "quick", "--name", "sac"],
+    );
     run(&dir, &["eval", "--run", "runs/sac", "--episodes", "2"]);
     // A module pre-trained on one robot is refused for another.
     let out = Command::new(env!("CARGO_BIN_EXE_cmsprl"))

@@ -85,7 +85,9 @@ fn replay_errors(robot: &str, early: f64) -> (f64, f64, f64) {
 
 fn check(robot: &str, max_early_bound: f64, max_bound: f64, rms_bound: f64) {
     let (max_err, rms, early) = replay_errors(robot, 0.5);
-    println!("{robot}: fixed-base replay vs MuJoCo: max {max_err:.5} rad, RMS {rms:.5} rad, max over first 0.5 s {early:.5} rad");
+    println!(
+        "{robot}: fixed-base replay vs MuJoCo: max {max_err:.5} rad, RMS {rms:.5} rad, max over first 0.5 s {early:.5} rad"
+    );
     assert!(early < max_early_bound, "{robot}: first-0.5 s error {early} >= {max_early_bound}");
     assert!(max_err < max_bound, "{robot}: max error {max_err} >= {max_bound}");
     assert!(rms < rms_bound, "{robot}: RMS error {rms} >= {rms_bound}");

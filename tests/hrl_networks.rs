@@ -23,11 +23,13 @@ fn loss(net: &TwoTower, p: &[f32], parts: &[&Matrix], c: &[f32]) -> f64 {
 fn two_tower_backward_matches_finite_differences() {
     let mut r = rng(7);
     // Input [s (3), s^e (2), z (2)]: s^e to the side tower.
-    let net = TwoTower::new(7, 3..5, TowerShape { width: 6, depth: 3 }, TowerShape { width: 4, depth: 2 }, &[5], 2).unwrap();
+    let net =
+        TwoTower::new(7, 3..5, TowerShape { width: 6, depth: 3 }, TowerShape { width: 4, depth: 2 }, &[5], 2).unwrap();
     let mut p = vec![0.0; net.param_count()];
     net.init(&mut p, &mut r);
     let b = 4;
-    let (s, se, z) = (random_matrix(&mut r, b, 3, 1.0), random_matrix(&mut r, b, 2, 1.0), random_matrix(&mut r, b, 2, 1.0));
+    let (s, se, z) =
+        (random_matrix(&mut r, b, 3, 1.0), random_matrix(&mut r, b, 2, 1.0), random_matrix(&mut r, b, 2, 1.0));
     let c = random_vec(&mut r, b * 2, 1.0);
     let mut cache = TwoTowerCache::default();
     net.forward(&p, &[&s, &se, &z], &mut cache, Par::Seq);

@@ -5,7 +5,9 @@
 mod common;
 
 use cmsprl::hrl::target::{push_episode, sample_extra};
-use cmsprl::hrl::{ControlStep, CriticSample, EpisodeEnd, EpisodeLog, HrlConfig, HrlRun, high_level_agent, step_conditioned_samples};
+use cmsprl::hrl::{
+    ControlStep, CriticSample, EpisodeEnd, EpisodeLog, HrlConfig, HrlRun, high_level_agent, step_conditioned_samples,
+};
 use cmsprl::nn::{GaussianCache, Matrix, Network, TanhGaussian, TwoTowerCache};
 use cmsprl::rl::{Batch, ReplayBuffer, SacConfig};
 use common::{random_vec, rng};
@@ -85,7 +87,14 @@ fn episode() -> EpisodeLog {
 #[test]
 fn the_learner_regresses_the_step_conditioned_target() {
     let config = HrlConfig {
-        sac: SacConfig { gamma: GAMMA, hidden_width: 8, hidden_depth: 2, batch_size: 7, init_alpha: 0.3, ..SacConfig::default() },
+        sac: SacConfig {
+            gamma: GAMMA,
+            hidden_width: 8,
+            hidden_depth: 2,
+            batch_size: 7,
+            init_alpha: 0.3,
+            ..SacConfig::default()
+        },
         task_tower_width: 4,
         ..HrlConfig::default()
     };
@@ -100,9 +109,16 @@ fn the_learner_regresses_the_step_conditioned_target() {
     let hand = step_conditioned_samples(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0], EpisodeEnd::Truncated, K, GAMMA);
     for (row, &t) in batch.indices.iter().enumerate() {
         let next = log.steps.get(t + hand[t].steps).map_or(&log.final_obs, |s| &s.obs);
-        assert_eq!((0..3).map(|j| batch.next_obs.get(row, j)).collect::<Vec<_>>(), *next, "bootstrap state of step {t}");
+        assert_eq!(
+            (0..3).map(|j| batch.next_obs.get(row, j)).collect::<Vec<_>>(),
+            *next,
+            "bootstrap state of step {t}"
+        );
         assert_eq!((0..2).map(|j| batch.action.get(row, j)).collect::<Vec<_>>(), log.skills[t / K]);
-        assert_eq!((0..K + 1).map(|j| batch.extra.get(row, j)).collect::<Vec<_>>(), sample_extra(t % K, K, hand[t].discount));
+        assert_eq!(
+            (0..K + 1).map(|j| batch.extra.get(row, j)).collect::<Vec<_>>(),
+            sample_extra(t % K, K, hand[t].discount)
+        );
     }
     let eps = random_vec(&mut rng(2), batch.len() * 2, 1.0);
     agent.set_batch(&batch).unwrap();
@@ -119,7 +135,11 @@ fn the_learner_regresses_the_step_conditioned_target() {
     let q: Vec<Vec<f32>> = (0..2)
         .map(|c| {
             let mut cache = TwoTowerCache::default();
-            agent.critic_net().forward(agent.critic_target_params(c), &[&batch.next_obs, g.action(), &i0], &mut cache, Par::Seq).data().to_vec()
+            agent
+                .critic_net()
+                .forward(agent.critic_target_params(c), &[&batch.next_obs, g.action(), &i0], &mut cache, Par::Seq)
+                .data()
+                .to_vec()
         })
         .collect();
     for (row, &t) in batch.indices.iter().enumerate() {

@@ -9,7 +9,9 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use cmsprl::env::{Env, EnvError, Reset, Step, StepInfo, check_action};
-use cmsprl::hrl::{self, ConcatObs, HighLevel, HrlConfig, HrlError, MotorPrimitives, Preset, RandomPrimitives, SkillEnv};
+use cmsprl::hrl::{
+    self, ConcatObs, HighLevel, HrlConfig, HrlError, MotorPrimitives, Preset, RandomPrimitives, SkillEnv,
+};
 use cmsprl::rl::{self, EpisodeRow, SacConfig};
 use cmsprl::robot::RobotModel;
 use cmsprl::task::TaskEnv;
@@ -55,7 +57,14 @@ impl Env for Sign {
         self.t += 1;
         self.score += reward as u32;
         let info = StepInfo { episode_step: self.t, score: self.score, ..StepInfo::default() };
-        Ok(Step { obs: self.obs(), task_features: vec![self.sign], reward, terminated: false, truncated: self.t >= Self::T, info })
+        Ok(Step {
+            obs: self.obs(),
+            task_features: vec![self.sign],
+            reward,
+            terminated: false,
+            truncated: self.t >= Self::T,
+            info,
+        })
     }
 }
 
@@ -81,7 +90,16 @@ impl MotorPrimitives for Fixed {
 
 fn toy_config(episodes: u64) -> HrlConfig {
     HrlConfig {
-        sac: SacConfig { hidden_width: 32, hidden_depth: 2, batch_size: 64, critic_lr: 1e-3, actor_lr: 1e-3, alpha_lr: 1e-3, init_alpha: 0.05, ..SacConfig::default() },
+        sac: SacConfig {
+            hidden_width: 32,
+            hidden_depth: 2,
+            batch_size: 64,
+            critic_lr: 1e-3,
+            actor_lr: 1e-3,
+            alpha_lr: 1e-3,
+            init_alpha: 0.05,
+            ..SacConfig::default()
+        },
         task_tower_width: 16,
         episodes,
         horizon: Sign::T,
@@ -105,10 +123,15 @@ fn random_controller_score(episodes: usize) -> f64 {
     let (mut env, mut prim) = (new_sign(), Fixed);
     let mut skill_env = SkillEnv::new(&mut env, &mut prim, 3, Sign::T);
     let mut rng = ChaCha8Rng::seed_from_u64(9);
-    let report = rl::evaluate(&mut skill_env, episodes, |i| i as u64, |_, z| {
-        z.iter_mut().for_each(|v| *v = rng.random::<f32>() * 2.0 - 1.0);
-        Ok::<(), HrlError>(())
-    })
+    let report = rl::evaluate(
+        &mut skill_env,
+        episodes,
+        |i| i as u64,
+        |_, z| {
+            z.iter_mut().for_each(|v| *v = rng.random::<f32>() * 2.0 - 1.0);
+            Ok::<(), HrlError>(())
+        },
+    )
     .unwrap();
     report.mean_score
 }
@@ -121,7 +144,10 @@ fn the_controller_learns_the_rewarded_skill_direction() {
     let config = toy_config(40);
     let (mut agent, _) = hrl::train(&mut new_sign(), &mut Fixed, &config, None, false, &mut |_| Ok(())).unwrap();
     let report = hrl::evaluate(&mut new_sign(), &mut Fixed, &mut agent, &config, 20).unwrap();
-    println!("toy task: random controller {random:.2} / 30, trained controller {:.2} ± {:.2}", report.mean_score, report.std_score);
+    println!(
+        "toy task: random controller {random:.2} / 30, trained controller {:.2} ± {:.2}",
+        report.mean_score, report.std_score
+    );
     // 24 of 30 needs z₀ σ > ½ on 8 of 10 decisions: a random controller gets there with
     // probability below 10⁻⁴ per episode.
     assert!(report.mean_score >= 24.0, "trained controller scores {} (random {random})", report.mean_score);
@@ -172,7 +198,10 @@ fn a_resumed_run_equals_the_uninterrupted_run() {
     let err = hrl::train(&mut new_sign(), &mut wrong, &toy_config(1), None, false, &mut |_| Ok(())).err().unwrap();
     assert!(matches!(err, HrlError::PrimitivesMismatch { what: "observation", .. }), "{err}");
     let bad = HrlConfig { k: 0, ..toy_config(1) };
-    assert!(matches!(hrl::train(&mut new_sign(), &mut Fixed, &bad, None, false, &mut |_| Ok(())), Err(HrlError::BadConfig { .. })));
+    assert!(matches!(
+        hrl::train(&mut new_sign(), &mut Fixed, &bad, None, false, &mut |_| Ok(())),
+        Err(HrlError::BadConfig { .. })
+    ));
     assert!("fast".parse::<Preset>().is_err());
     std::fs::remove_dir_all(&whole_dir).unwrap();
     std::fs::remove_dir_all(&part_dir).unwrap();

@@ -97,7 +97,13 @@ fn d2rl_reference(net: &Mlp, p: &[f32], x: &[f64]) -> Vec<f64> {
     let mut offset = 0;
     let n = net.layers().len();
     for (l, layer) in net.layers().iter().enumerate() {
-        let input: Vec<f64> = if l == 0 { x.to_vec() } else if l + 1 < n { h.iter().chain(x).copied().collect() } else { h.clone() };
+        let input: Vec<f64> = if l == 0 {
+            x.to_vec()
+        } else if l + 1 < n {
+            h.iter().chain(x).copied().collect()
+        } else {
+            h.clone()
+        };
         assert_eq!(input.len(), layer.in_dim);
         let w = &p[offset..offset + layer.weight_len()];
         let b = &p[offset + layer.weight_len()..offset + layer.param_count()];
@@ -150,7 +156,8 @@ fn squashed_gaussian_log_prob_matches_f64_and_its_gradient_matches_finite_differ
     for b in 0..batch {
         let mut want = 0.0f64;
         for j in 0..na {
-            let (mu, ls, e) = (head[j * batch + b] as f64, head[(na + j) * batch + b] as f64, eps[j * batch + b] as f64);
+            let (mu, ls, e) =
+                (head[j * batch + b] as f64, head[(na + j) * batch + b] as f64, eps[j * batch + b] as f64);
             let u = mu + ls.exp() * e;
             want += -0.5 * e * e - ls - 0.5 * (2.0 * std::f64::consts::PI).ln() - (1.0 - u.tanh().powi(2)).ln();
         }

@@ -48,7 +48,8 @@ fn centre_of_mass_falls_at_g_whatever_the_joints_do() {
     // exactly g and keep its horizontal velocity. A torque applied to one body only would fail this.
     for (robot, random) in [("quadruped", false), ("quadruped", true), ("humanoid", false), ("humanoid", true)] {
         let m = model(robot);
-        let mut world = World::new(m.clone(), Terrain::none(), WorldOptions { gravity: true, contacts: false, joint_limits: true });
+        let mut world =
+            World::new(m.clone(), Terrain::none(), WorldOptions { gravity: true, contacts: false, joint_limits: true });
         let mut rng = ChaCha8Rng::seed_from_u64(1);
         let c0 = world.center_of_mass();
         let v0 = world.center_of_mass_velocity();
@@ -65,13 +66,21 @@ fn centre_of_mass_falls_at_g_whatever_the_joints_do() {
         let t = steps as f64 * dt;
         let v = world.center_of_mass_velocity();
         let c = world.center_of_mass();
-        println!("{robot} (random actions: {random}): COM velocity change {:?} after {t} s (g t = {})", v - v0, 9.81 * t);
+        println!(
+            "{robot} (random actions: {random}): COM velocity change {:?} after {t} s (g t = {})",
+            v - v0,
+            9.81 * t
+        );
         // rapier's semi-implicit multibody integrator is not exactly momentum-conserving at the
         // humanoid's random-action joint speeds (tens of rad/s): measured 7 % there, 0.01 % on
         // the quadruped, exact at zero action. The humanoid case is bounded loosely.
         let tol = if robot == "humanoid" && random { 0.1 } else { 0.002 };
         assert!((v.z - v0.z + 9.81 * t).abs() < tol * 9.81 * t, "{robot}: vertical {:?}", v - v0);
-        assert!((v.x - v0.x).abs() < tol * 9.81 * t && (v.y - v0.y).abs() < tol * 9.81 * t, "{robot}: horizontal drift {:?}", v - v0);
+        assert!(
+            (v.x - v0.x).abs() < tol * 9.81 * t && (v.y - v0.y).abs() < tol * 9.81 * t,
+            "{robot}: horizontal drift {:?}",
+            v - v0
+        );
         // Semi-implicit Euler falls g·dt²·n(n+1)/2, not exactly g t²/2.
         let fall = c0.z - c.z;
         let discrete = 9.81 * dt * dt * (steps * (steps + 1)) as f64 / 2.0;
@@ -85,13 +94,17 @@ fn planar_robots_stay_exactly_planar() {
         let m = model(robot);
         let mut sim = RobotSim::new(m.clone(), Terrain::flat(), SimConfig::default());
         sim.reset(3).unwrap();
-        let y0: Vec<f64> = (0..m.description.links.len()).filter_map(|l| sim.world().link_pose(l)).map(|p| p.translation.y).collect();
+        let y0: Vec<f64> =
+            (0..m.description.links.len()).filter_map(|l| sim.world().link_pose(l)).map(|p| p.translation.y).collect();
         let mut rng = ChaCha8Rng::seed_from_u64(4);
         let mut action = vec![0.0f32; m.action_dim()];
         for _ in 0..(5.0 / m.data.physics.control_interval) as usize {
             action.iter_mut().for_each(|a| *a = rng.random_range(-1.0..=1.0));
             sim.control_step(&action);
-            let ys: Vec<f64> = (0..m.description.links.len()).filter_map(|l| sim.world().link_pose(l)).map(|p| p.translation.y).collect();
+            let ys: Vec<f64> = (0..m.description.links.len())
+                .filter_map(|l| sim.world().link_pose(l))
+                .map(|p| p.translation.y)
+                .collect();
             for (y, y0) in ys.iter().zip(&y0) {
                 assert!((y - y0).abs() < 1e-6, "{robot}: a link left the plane: y {y} vs {y0}");
             }
@@ -175,7 +188,9 @@ fn random_actions_for_ten_seconds_stay_sane_and_in_mujocos_bands() {
             }
             let dx = sim.world().torso_pose().translation.x - x0;
             let mean_z = z_sum / steps as f64;
-            println!("{robot} episode {episode}: dx {dx:.3} m, mean torso z {mean_z:.3} m, limit overshoot {overshoot:.3} rad, floor penetration {penetration:.4} m");
+            println!(
+                "{robot} episode {episode}: dx {dx:.3} m, mean torso z {mean_z:.3} m, limit overshoot {overshoot:.3} rad, floor penetration {penetration:.4} m"
+            );
             assert!(overshoot < 0.15, "{robot}: joint limit overshoot {overshoot}");
             assert!(penetration < 0.02, "{robot}: floor penetration {penetration}");
             assert!(mean_z > z_lo && mean_z < z_hi, "{robot}: mean torso z {mean_z} outside [{z_lo}, {z_hi}]");
@@ -191,9 +206,18 @@ fn random_actions_for_ten_seconds_stay_sane_and_in_mujocos_bands() {
 fn standing_robots_come_to_rest_under_zero_action() {
     // (robot, seconds to settle, plausible resting torso height band). The cheetah and quadruped
     // stand; the walker and humanoid collapse first (dm_control's too), which takes longer.
-    for (robot, secs, lo, hi) in [("cheetah", 3.0, 0.45, 0.75), ("quadruped", 3.0, 0.2, 0.65), ("walker", 3.0, 0.03, 0.5), ("humanoid", 6.0, 0.05, 0.4)] {
+    for (robot, secs, lo, hi) in [
+        ("cheetah", 3.0, 0.45, 0.75),
+        ("quadruped", 3.0, 0.2, 0.65),
+        ("walker", 3.0, 0.03, 0.5),
+        ("humanoid", 6.0, 0.05, 0.4),
+    ] {
         let m = model(robot);
-        let mut sim = RobotSim::new(m.clone(), Terrain::flat(), SimConfig { position_noise: 0.0, velocity_noise: 0.0, ..SimConfig::default() });
+        let mut sim = RobotSim::new(
+            m.clone(),
+            Terrain::flat(),
+            SimConfig { position_noise: 0.0, velocity_noise: 0.0, ..SimConfig::default() },
+        );
         sim.reset(0).unwrap();
         let zeros = vec![0.0f32; m.action_dim()];
         let steps = (secs / m.data.physics.control_interval) as usize;
@@ -217,7 +241,11 @@ fn planar_root_keeps_floor_friction() {
         let mut m = RobotModel::load("cheetah").unwrap();
         m.data.contact.friction = mu;
         let m = Arc::new(m);
-        let mut sim = RobotSim::new(m.clone(), Terrain::flat(), SimConfig { position_noise: 0.0, velocity_noise: 0.0, ..SimConfig::default() });
+        let mut sim = RobotSim::new(
+            m.clone(),
+            Terrain::flat(),
+            SimConfig { position_noise: 0.0, velocity_noise: 0.0, ..SimConfig::default() },
+        );
         sim.reset(0).unwrap();
         let zeros = vec![0.0f32; 6];
         for _ in 0..20 {

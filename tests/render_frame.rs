@@ -16,10 +16,7 @@ fn at(x: f64, y: f64, z: f64) -> Isometry3<f64> {
 
 /// A pose at (x, y, z) whose local z axis is turned by `angle` about world y (towards +x).
 fn turned(x: f64, y: f64, z: f64, angle: f64) -> Isometry3<f64> {
-    Isometry3::from_parts(
-        Translation3::new(x, y, z),
-        UnitQuaternion::from_axis_angle(&Vector3::y_axis(), angle),
-    )
+    Isometry3::from_parts(Translation3::new(x, y, z), UnitQuaternion::from_axis_angle(&Vector3::y_axis(), angle))
 }
 
 fn robot(shape: Primitive, pose: Isometry3<f64>, color: [u8; 4]) -> SceneShape {
@@ -105,11 +102,7 @@ fn a_capsule_fills_the_stadium_between_its_projected_endpoints() {
     // Half length 0.5 along local z, turned 60° towards +x, centred at (0, 0, 0.6).
     let angle = 60f64.to_radians();
     let mut scene = Scene::new();
-    scene.push(robot(
-        Primitive::Capsule { half_length: 0.5, radius: 0.05 },
-        turned(0.0, 0.0, 0.6, angle),
-        RED,
-    ));
+    scene.push(robot(Primitive::Capsule { half_length: 0.5, radius: 0.05 }, turned(0.0, 0.0, 0.6, angle), RED));
     let img = render(&scene, &cam);
 
     let (dir_x, dir_z) = (angle.sin(), angle.cos());
@@ -341,19 +334,11 @@ fn a_sloped_half_space_fills_below_its_rising_line() {
     let cam = plain_camera();
     let ground = [100, 160, 80, 255];
     // Normal tilted back: the surface rises 0.25 m per metre of x through (0, 0, 0.5).
-    let slope = SceneShape::new(
-        Primitive::HalfSpace { normal: [-0.25, 0.0, 1.0] },
-        at(0.0, 0.0, 0.5),
-        ground,
-        Layer::Floor,
-    );
+    let slope =
+        SceneShape::new(Primitive::HalfSpace { normal: [-0.25, 0.0, 1.0] }, at(0.0, 0.0, 0.5), ground, Layer::Floor);
     let img = render(&Scene { shapes: vec![slope] }, &cam);
     for (x, surface) in [(-1.0, 0.25), (0.0, 0.5), (1.0, 0.75)] {
-        assert_eq!(
-            &pixel_at(&img, &cam, x, surface - 0.05)[..3],
-            &ground[..3],
-            "below the surface at x = {x}"
-        );
+        assert_eq!(&pixel_at(&img, &cam, x, surface - 0.05)[..3], &ground[..3], "below the surface at x = {x}");
         assert_eq!(&pixel_at(&img, &cam, x, surface + 0.05)[..3], &cam.sky, "above the surface at x = {x}");
     }
 }

@@ -84,10 +84,7 @@ fn bad_gif_input_is_an_error_naming_the_file() {
         let err = GifWriter::create(&path, 10, 10, &options).err().expect("rejected");
         assert!(matches!(err, WriteError::BadOptions { .. }) && err.to_string().contains("bad.gif"), "{err}");
     }
-    assert!(matches!(
-        GifWriter::create(&path, 70_000, 10, &GifOptions::default()),
-        Err(WriteError::GifSize { .. })
-    ));
+    assert!(matches!(GifWriter::create(&path, 70_000, 10, &GifOptions::default()), Err(WriteError::GifSize { .. })));
     let short = RgbaImage { width: 160, height: 90, pixels: vec![0; 10] };
     assert!(matches!(write_gif(&path, &[short], &GifOptions::default()), Err(WriteError::PixelCount { .. })));
     // A directory where the file should go: an I/O error that names the path.

@@ -5,8 +5,8 @@ use std::collections::HashMap;
 use std::path::Path;
 use std::sync::Arc;
 
-use cmsprl::robot::{Actuator, RobotError, RobotModel, load_urdf};
 use cmsprl::physics::{Terrain, World, WorldOptions};
+use cmsprl::robot::{Actuator, RobotError, RobotModel, load_urdf};
 
 const ROBOTS: [&str; 4] = ["cheetah", "walker", "quadruped", "humanoid"];
 
@@ -130,7 +130,9 @@ fn zero_pose_body_origins_equal_the_tables() {
             let expected: Vec<f64> = v[1..4].iter().map(|x| x.parse().unwrap()).collect();
             let l = model.description.link_index(v[0]).unwrap();
             // The description's forward kinematics (f64) must be exact ...
-            let fk = model.root.origin() * model.description.zero_pose()[model.torso].inverse() * model.description.zero_pose()[l];
+            let fk = model.root.origin()
+                * model.description.zero_pose()[model.torso].inverse()
+                * model.description.zero_pose()[l];
             for k in 0..3 {
                 assert!((fk.translation.vector[k] - expected[k]).abs() < 1e-6, "{robot} {} FK", v[0]);
             }

@@ -50,7 +50,10 @@ fn critic_target_is_the_soft_bellman_backup() {
     let q: Vec<Vec<f32>> = (0..2)
         .map(|i| {
             let mut c = MlpCache::default();
-            sac.critic_net().forward(sac.critic_target_params(i), &[&batch.next_obs, g.action()], &mut c, Par::Seq).data().to_vec()
+            sac.critic_net()
+                .forward(sac.critic_target_params(i), &[&batch.next_obs, g.action()], &mut c, Par::Seq)
+                .data()
+                .to_vec()
         })
         .collect();
     for k in 0..B {

@@ -15,7 +15,15 @@ const THRESHOLD: f64 = -5.0;
 
 pub fn learning_config(seed: u64) -> TrainConfig {
     TrainConfig {
-        sac: SacConfig { hidden_width: 64, hidden_depth: 2, batch_size: 128, critic_lr: 1e-3, actor_lr: 1e-3, alpha_lr: 1e-3, ..SacConfig::default() },
+        sac: SacConfig {
+            hidden_width: 64,
+            hidden_depth: 2,
+            batch_size: 128,
+            critic_lr: 1e-3,
+            actor_lr: 1e-3,
+            alpha_lr: 1e-3,
+            ..SacConfig::default()
+        },
         total_steps: 8_000,
         random_steps: 1_000,
         learning_starts: 500,

@@ -6,10 +6,11 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use cmsprl::env::Env;
-use cmsprl::robot::RobotModel;
 use cmsprl::rl::CheckpointError;
+use cmsprl::robot::RobotModel;
 use cmsprl::skills::{
-    FeatureFn, FeatureKind, Method, MotorPrimitives, Preset, PretrainConfig, SkillError, SkillReportConfig, pretrain, skill_report,
+    FeatureFn, FeatureKind, Method, MotorPrimitives, Preset, PretrainConfig, SkillError, SkillReportConfig, pretrain,
+    skill_report,
 };
 use cmsprl::task::{BasicEnv, BasicEnvConfig, RobotEnv};
 use rand::SeedableRng;
@@ -46,7 +47,12 @@ fn every_method_runs_quick_on_the_cheetah_and_leaves_a_loadable_module() {
             Ok(())
         })
         .unwrap();
-        println!("{method}: {:.1} s, {} steps, {} updates", t.elapsed().as_secs_f64(), summary.env_steps, summary.updates);
+        println!(
+            "{method}: {:.1} s, {} steps, {} updates",
+            t.elapsed().as_secs_f64(),
+            summary.env_steps,
+            summary.updates
+        );
         assert_eq!(summary.episodes, config.episodes);
         assert_eq!(rows.len() as u64, config.episodes);
         assert!(summary.updates > 0, "{method}: no updates ran");
@@ -62,7 +68,9 @@ fn every_method_runs_quick_on_the_cheetah_and_leaves_a_loadable_module() {
         assert_eq!(module.aps_features.is_some(), method == Method::Aps);
         let mut a = vec![0.0; module.action_dim()];
         let obs = vec![0.1; module.obs_dim()];
-        module.act(&obs, &vec![0.2; module.skill_dim()], true, &mut rand_chacha::ChaCha8Rng::seed_from_u64(0), &mut a).unwrap();
+        module
+            .act(&obs, &vec![0.2; module.skill_dim()], true, &mut rand_chacha::ChaCha8Rng::seed_from_u64(0), &mut a)
+            .unwrap();
         assert!(a.iter().all(|v| v.abs() < 1.0));
         std::fs::remove_dir_all(&dir).unwrap();
     }
@@ -73,7 +81,11 @@ fn the_same_seed_gives_the_same_run() {
     let config = tiny(Method::CmsPrl);
     let strip = |dir: &PathBuf| -> Vec<String> {
         // Everything but the two wall-clock rate columns.
-        std::fs::read_to_string(dir.join("metrics.csv")).unwrap().lines().map(|l| l.rsplitn(3, ',').last().unwrap().to_string()).collect()
+        std::fs::read_to_string(dir.join("metrics.csv"))
+            .unwrap()
+            .lines()
+            .map(|l| l.rsplitn(3, ',').last().unwrap().to_string())
+            .collect()
     };
     let (a, b) = (run_dir("det-a"), run_dir("det-b"));
     pretrain("cheetah", &config, 7, &a, &mut |_| Ok(())).unwrap();
@@ -114,14 +126,20 @@ fn damaged_modules_and_bad_configs_are_refused_with_typed_errors() {
     v["config"]["discriminator_hidden"] = serde_json::json!([17]);
     write(&v);
     let err = MotorPrimitives::load(&module_dir).unwrap_err();
-    assert!(matches!(&err, SkillError::Checkpoint(CheckpointError::Shape { name, .. }) if name.starts_with("discriminator")), "{err}");
+    assert!(
+        matches!(&err, SkillError::Checkpoint(CheckpointError::Shape { name, .. }) if name.starts_with("discriminator")),
+        "{err}"
+    );
 
     // An APS module expects tensors this file does not hold.
     let mut v = original.clone();
     v["method"] = "aps".into();
     write(&v);
     let err = MotorPrimitives::load(&module_dir).unwrap_err();
-    assert!(matches!(&err, SkillError::Checkpoint(CheckpointError::MissingTensor(name)) if name.starts_with("aps_features")), "{err}");
+    assert!(
+        matches!(&err, SkillError::Checkpoint(CheckpointError::MissingTensor(name)) if name.starts_with("aps_features")),
+        "{err}"
+    );
 
     write(&original);
     MotorPrimitives::load(&module_dir).unwrap();
@@ -136,7 +154,12 @@ fn damaged_modules_and_bad_configs_are_refused_with_typed_errors() {
 
 #[test]
 fn features_have_the_shapes_method_md_gives() {
-    for (robot, kind) in [("cheetah", FeatureKind::Identity), ("walker", FeatureKind::Identity), ("quadruped", FeatureKind::TorsoAnglesAndToes), ("humanoid", FeatureKind::BodiesInPelvisFrame)] {
+    for (robot, kind) in [
+        ("cheetah", FeatureKind::Identity),
+        ("walker", FeatureKind::Identity),
+        ("quadruped", FeatureKind::TorsoAnglesAndToes),
+        ("humanoid", FeatureKind::BodiesInPelvisFrame),
+    ] {
         let model = Arc::new(RobotModel::load(robot).unwrap());
         let phi = FeatureFn::for_robot(&model).unwrap();
         assert_eq!(phi.kind(), kind, "{robot}");
@@ -158,7 +181,12 @@ fn features_have_the_shapes_method_md_gives() {
                 assert_eq!(f.len(), 3 * (model.bodies.len() - 1));
                 // The head is the body farthest from the pelvis, above it.
                 let head = model.description.link_index("head").unwrap();
-                let i = model.bodies.iter().filter(|&&b| b != model.description.link_index("pelvis").unwrap()).position(|&b| b == head).unwrap();
+                let i = model
+                    .bodies
+                    .iter()
+                    .filter(|&&b| b != model.description.link_index("pelvis").unwrap())
+                    .position(|&b| b == head)
+                    .unwrap();
                 assert!(f[3 * i + 2] > 0.3, "head in the pelvis frame {:?}", &f[3 * i..3 * i + 3]);
             }
         }
@@ -171,7 +199,8 @@ fn the_skill_report_rolls_out_latent_and_discrete_skills() {
     let dir = run_dir("report");
     pretrain("cheetah", &tiny(Method::CmsPrl), 4, &dir, &mut |_| Ok(())).unwrap();
     let mut module = MotorPrimitives::load(&dir.join("motor_primitives")).unwrap();
-    let config = SkillReportConfig { latent_skills: 4, discrete_episodes: 1, steps: Some(15), ..SkillReportConfig::default() };
+    let config =
+        SkillReportConfig { latent_skills: 4, discrete_episodes: 1, steps: Some(15), ..SkillReportConfig::default() };
     let report = skill_report(&mut module, &config).unwrap();
     let c = module.manifest.num_skills;
     assert_eq!(report.rows.len(), 4 + c);

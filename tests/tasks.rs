@@ -93,10 +93,18 @@ fn course_geometry_stays_inside_the_task_ranges() {
         assert!(*xs.last().unwrap() <= 192.0);
         assert!(heights.iter().all(|h| (0.1..=0.3).contains(h)));
         // Each box's top is at 1.5 h + 0.01 (bisk), half-size x 0.05, spanning y ±8.
-        let boxes: Vec<_> = h.course().terrain.pieces.iter().filter_map(|p| match p.shape {
-            TerrainShape::Primitive(Shape::Box { half_extents }) if p.kind == TerrainKind::Solid => Some((p.pose.translation.z, half_extents)),
-            _ => None,
-        }).collect();
+        let boxes: Vec<_> = h
+            .course()
+            .terrain
+            .pieces
+            .iter()
+            .filter_map(|p| match p.shape {
+                TerrainShape::Primitive(Shape::Box { half_extents }) if p.kind == TerrainKind::Solid => {
+                    Some((p.pose.translation.z, half_extents))
+                }
+                _ => None,
+            })
+            .collect();
         assert_eq!(boxes.len(), xs.len());
         for ((z, half), hh) in boxes.iter().zip(heights) {
             assert!((z + half.z - (1.5 * hh + 0.01)).abs() < 1e-12 && half.x == 0.05 && half.y == 8.0);

@@ -135,7 +135,14 @@ impl<E: Env + ?Sized, M: MotorPrimitives + ?Sized> Env for SkillEnv<'_, E, M> {
             if step.terminated || truncated || self.window.len() == self.k {
                 let mut info = step.info;
                 info.forward_velocity = velocity / self.window.len() as f64;
-                return Ok(Step { obs: concat(&self.s, &self.se), task_features: Vec::new(), reward, terminated: step.terminated, truncated, info });
+                return Ok(Step {
+                    obs: concat(&self.s, &self.se),
+                    task_features: Vec::new(),
+                    reward,
+                    terminated: step.terminated,
+                    truncated,
+                    info,
+                });
             }
         }
     }

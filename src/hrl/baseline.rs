@@ -4,13 +4,17 @@
 
 use std::path::Path;
 
-use super::adapters::ConcatObs;
 use super::HrlError;
+use super::adapters::ConcatObs;
 use crate::env::Env;
 use crate::rl::{self, EvalReport, Sac, TrainConfig};
 
 /// Evaluates the deterministic SAC policy on `episodes` episodes reset with seeds 0..N−1.
-pub fn evaluate_sac_baseline<E: Env + ?Sized>(env: &mut E, sac: &mut Sac, episodes: usize) -> Result<EvalReport, HrlError> {
+pub fn evaluate_sac_baseline<E: Env + ?Sized>(
+    env: &mut E,
+    sac: &mut Sac,
+    episodes: usize,
+) -> Result<EvalReport, HrlError> {
     rl::evaluate(&mut ConcatObs { env }, episodes, |i| i as u64, |obs, a| sac.act(obs, true, a).map_err(HrlError::from))
 }
 

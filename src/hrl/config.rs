@@ -99,7 +99,9 @@ impl HrlConfig {
         match preset {
             Preset::Paper => Self::default(),
             // 300 episodes of 1000 steps: 3 % of Params2, about an hour on two cores.
-            Preset::Default => Self { episodes: 300, random_episodes: 5, eval_every: 25, checkpoint_every: 25, ..Self::default() },
+            Preset::Default => {
+                Self { episodes: 300, random_episodes: 5, eval_every: 25, checkpoint_every: 25, ..Self::default() }
+            }
             // Seconds: tiny networks, short episodes.
             Preset::Quick => Self {
                 sac: SacConfig { batch_size: 32, hidden_width: 32, hidden_depth: 2, ..SacConfig::default() },
@@ -119,7 +121,8 @@ impl HrlConfig {
 
     pub fn validate(&self) -> Result<(), HrlError> {
         self.sac.validate()?;
-        let bad = |name, value: &dyn std::fmt::Display, why| Err(HrlError::BadConfig { name, value: value.to_string(), why });
+        let bad =
+            |name, value: &dyn std::fmt::Display, why| Err(HrlError::BadConfig { name, value: value.to_string(), why });
         if self.k == 0 {
             return bad("k", &self.k, "must be > 0");
         }

@@ -21,8 +21,8 @@ mod primitives;
 pub mod target;
 mod train;
 
-pub use baseline::{evaluate_sac_baseline, load_sac_baseline};
 pub use adapters::{ConcatObs, ControlStep, SkillEnv};
+pub use baseline::{evaluate_sac_baseline, load_sac_baseline};
 pub use config::{HrlConfig, Preset};
 pub use primitives::{MotorPrimitives, RandomPrimitives};
 pub use target::{CriticSample, EpisodeEnd, EpisodeLog, step_conditioned_samples};

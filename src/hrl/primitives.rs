@@ -34,7 +34,13 @@ pub struct RandomPrimitives {
 
 impl RandomPrimitives {
     /// `obs_dim + skill_dim → hidden → action_dim`, weights drawn from `seed`.
-    pub fn new(obs_dim: usize, skill_dim: usize, action_dim: usize, hidden: usize, seed: u64) -> Result<Self, crate::nn::NnError> {
+    pub fn new(
+        obs_dim: usize,
+        skill_dim: usize,
+        action_dim: usize,
+        hidden: usize,
+        seed: u64,
+    ) -> Result<Self, crate::nn::NnError> {
         let net = Mlp::new(obs_dim + skill_dim, &[hidden], action_dim)?;
         let mut params = vec![0.0; net.param_count()];
         net.init(&mut params, &mut ChaCha8Rng::seed_from_u64(seed));

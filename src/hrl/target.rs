@@ -87,7 +87,13 @@ pub fn sample_extra(i: usize, k: usize, discount: f64) -> Vec<f32> {
 
 /// Pushes an episode's critic samples into `replay` (obs s^+, action z^c, the reward sum, the
 /// bootstrap state and `sample_extra`). Returns the number of samples pushed.
-pub fn push_episode(replay: &mut ReplayBuffer, log: &EpisodeLog, end: EpisodeEnd, k: usize, gamma: f64) -> Result<usize, ReplayError> {
+pub fn push_episode(
+    replay: &mut ReplayBuffer,
+    log: &EpisodeLog,
+    end: EpisodeEnd,
+    k: usize,
+    gamma: f64,
+) -> Result<usize, ReplayError> {
     let rewards: Vec<f64> = log.steps.iter().map(|s| s.reward).collect();
     let samples = step_conditioned_samples(&rewards, end, k, gamma);
     for s in &samples {

@@ -16,11 +16,11 @@ use std::time::Instant;
 use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
+use super::HrlError;
 use super::adapters::SkillEnv;
 use super::config::HrlConfig;
 use super::primitives::MotorPrimitives;
 use super::target::{EpisodeEnd, EpisodeLog, push_episode};
-use super::HrlError;
 use crate::env::Env;
 use crate::nn::{TowerShape, TwoTower};
 use crate::rl::checkpoint::{self, CheckpointError, Progress};
@@ -66,7 +66,11 @@ pub fn high_level_agent(run: &HrlRun) -> Result<HighLevel, HrlError> {
 /// The primitives must read the environment's s and write its actions.
 pub fn check_primitives<E: Env + ?Sized, M: MotorPrimitives + ?Sized>(env: &E, primitives: &M) -> Result<(), HrlError> {
     let dims = |what, env_dim: usize, primitives_dim: usize| {
-        if env_dim == primitives_dim { Ok(()) } else { Err(HrlError::PrimitivesMismatch { what, env: env_dim, primitives: primitives_dim }) }
+        if env_dim == primitives_dim {
+            Ok(())
+        } else {
+            Err(HrlError::PrimitivesMismatch { what, env: env_dim, primitives: primitives_dim })
+        }
     };
     dims("observation", env.obs_dim(), primitives.obs_dim())?;
     dims("action", env.action_dim(), primitives.action_dim())?;
@@ -112,7 +116,11 @@ pub fn evaluate<E: Env + ?Sized, M: MotorPrimitives + ?Sized>(
     evaluate_on(&mut skill_env, agent, episodes)
 }
 
-fn evaluate_on<E: Env + ?Sized>(skill_env: &mut E, agent: &mut HighLevel, episodes: usize) -> Result<EvalReport, HrlError> {
+fn evaluate_on<E: Env + ?Sized>(
+    skill_env: &mut E,
+    agent: &mut HighLevel,
+    episodes: usize,
+) -> Result<EvalReport, HrlError> {
     rl_evaluate(skill_env, episodes, |i| i as u64, |obs, z| agent.act(obs, true, z).map_err(HrlError::from))
 }
 
@@ -141,12 +149,19 @@ pub fn train<E: Env + ?Sized, M: MotorPrimitives + ?Sized>(
     };
     let existing = checkpoint_dir.filter(|d| resume && d.join(checkpoint::MANIFEST).exists());
     let fresh_replay = |run: &HrlRun| {
-        ReplayBuffer::new(run.config.replay_capacity, run.obs_dim + run.task_features_dim, run.skill_dim, run.config.k + 1)
+        ReplayBuffer::new(
+            run.config.replay_capacity,
+            run.obs_dim + run.task_features_dim,
+            run.skill_dim,
+            run.config.k + 1,
+        )
     };
     let (mut agent, mut replay, mut progress, exact) = match existing {
         Some(dir) => {
             let (agent, saved, manifest, replay) = load(dir)?;
-            if (saved.obs_dim, saved.task_features_dim, saved.skill_dim) != (run.obs_dim, run.task_features_dim, run.skill_dim) {
+            if (saved.obs_dim, saved.task_features_dim, saved.skill_dim)
+                != (run.obs_dim, run.task_features_dim, run.skill_dim)
+            {
                 return Err(CheckpointError::Mismatch {
                     what: "dimensions (s, s^e, z)",
                     expected: format!("{:?}", (run.obs_dim, run.task_features_dim, run.skill_dim)),
@@ -165,7 +180,10 @@ pub fn train<E: Env + ?Sized, M: MotorPrimitives + ?Sized>(
     };
     let config = run.config.clone();
     agent.set_threads(config.threads);
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(config.threads).build().map_err(|e| HrlError::Threads(e.to_string()))?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(config.threads)
+        .build()
+        .map_err(|e| HrlError::Threads(e.to_string()))?;
     let run_json = serde_json::to_value(&run).expect("run record serialises");
     let save = |agent: &HighLevel, replay: &ReplayBuffer, progress: Progress| -> Result<(), HrlError> {
         if let Some(dir) = checkpoint_dir {

@@ -88,15 +88,7 @@ impl Linear {
     /// The gradient with respect to input columns `first..first + n` only: `dx = dy W[first.., :]ᵀ`
     /// into `dx` (`batch × n`, contiguous), replacing or adding. Restricting the columns skips the
     /// work for inputs nobody needs a gradient of (D2RL's repeated input, a critic's observation).
-    pub fn backward_input(
-        &self,
-        p: &[f32],
-        dy: &[f32],
-        first: usize,
-        dx: &mut [f32],
-        accumulate: bool,
-        par: Par,
-    ) {
+    pub fn backward_input(&self, p: &[f32], dy: &[f32], first: usize, dx: &mut [f32], accumulate: bool, par: Par) {
         let batch = dy.len() / self.out_dim;
         let n = dx.len() / batch;
         let w_rows = self.weight(p).subrows(first, n);

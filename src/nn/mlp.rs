@@ -8,10 +8,10 @@ use std::ops::Range;
 
 use faer::Par;
 
+use super::NnError;
 use super::activation::{relu_backward, relu_forward};
 use super::linear::Linear;
 use super::matrix::Matrix;
-use super::NnError;
 
 /// Where one named tensor lives in a network's flat parameter slice, for checkpoints.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -142,7 +142,11 @@ impl Mlp {
         for (l, layer) in self.layers.iter().enumerate() {
             let w = self.offsets[l]..self.offsets[l] + layer.weight_len();
             let b = w.end..w.end + layer.out_dim;
-            out.push(TensorSpec { name: format!("{prefix}.{l}.weight"), shape: vec![layer.out_dim, layer.in_dim], range: w });
+            out.push(TensorSpec {
+                name: format!("{prefix}.{l}.weight"),
+                shape: vec![layer.out_dim, layer.in_dim],
+                range: w,
+            });
             out.push(TensorSpec { name: format!("{prefix}.{l}.bias"), shape: vec![layer.out_dim], range: b });
         }
         out

@@ -25,7 +25,7 @@ mod network;
 
 pub use activation::{relu_backward, relu_forward};
 pub use adam::{Adam, AdamConfig};
-pub use gaussian::{GaussianCache, TanhGaussian, LOG_STD_MAX, LOG_STD_MIN};
+pub use gaussian::{GaussianCache, LOG_STD_MAX, LOG_STD_MIN, TanhGaussian};
 pub use linear::Linear;
 pub use matrix::{Matrix, gemm};
 pub use mlp::{Mlp, MlpCache, TensorSpec};

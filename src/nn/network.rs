@@ -12,10 +12,10 @@ use std::ops::Range;
 
 use faer::Par;
 
+use super::NnError;
 use super::activation::{relu_backward, relu_forward};
 use super::matrix::Matrix;
 use super::mlp::{Mlp, MlpCache, TensorSpec};
-use super::NnError;
 
 /// What a forward pass keeps for its backward pass, and its output.
 pub trait NetworkCache: Clone + std::fmt::Debug + Default + Send + Sync {
@@ -149,7 +149,9 @@ impl TwoTower {
         out_dim: usize,
     ) -> Result<Self, NnError> {
         if side_cols.end > in_dim || side_cols.start > side_cols.end || side_cols.len() == in_dim {
-            return Err(NnError::ZeroSize { what: "main tower input (side columns cover the input or lie outside it)" });
+            return Err(NnError::ZeroSize {
+                what: "main tower input (side columns cover the input or lie outside it)",
+            });
         }
         let main_net = tower(in_dim - side_cols.len(), main, true)?;
         let side_net = if side_cols.is_empty() { None } else { Some(tower(side_cols.len(), side, false)?) };
@@ -276,10 +278,22 @@ impl Network for TwoTower {
                 let range = *first..*first + dst.cols();
                 let inside = side.contains(&range.start);
                 assert!(
-                    range.is_empty() || (inside && range.end <= side.end) || range.end <= side.start || range.start >= side.end,
+                    range.is_empty()
+                        || (inside && range.end <= side.end)
+                        || range.end <= side.start
+                        || range.start >= side.end,
                     "TwoTower::backward: input gradient range {range:?} straddles the side columns {side:?}"
                 );
-                (inside, if inside { range.start - side.start } else if range.start < side.start { range.start } else { range.start - side.len() })
+                (
+                    inside,
+                    if inside {
+                        range.start - side.start
+                    } else if range.start < side.start {
+                        range.start
+                    } else {
+                        range.start - side.len()
+                    },
+                )
             }
             None => (false, 0),
         };

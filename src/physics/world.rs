@@ -54,7 +54,13 @@ pub struct Terrain {
 impl Terrain {
     /// A flat floor at z = 0.
     pub fn flat() -> Self {
-        Terrain { pieces: vec![TerrainPiece { shape: TerrainShape::HalfSpace, pose: Isometry3::identity(), kind: TerrainKind::Solid }] }
+        Terrain {
+            pieces: vec![TerrainPiece {
+                shape: TerrainShape::HalfSpace,
+                pose: Isometry3::identity(),
+                kind: TerrainKind::Solid,
+            }],
+        }
     }
 
     /// No ground at all (fixed-base replays and free fall).
@@ -251,9 +257,8 @@ impl World {
         // for free and fixed roots, or hangs from the ground by one planar joint.
         let zero = d.zero_pose();
         let root_joints = model.root.urdf_joints();
-        let above_torso: Vec<bool> = (0..d.links.len())
-            .map(|l| l != model.torso && is_ancestor(d, l, model.torso))
-            .collect();
+        let above_torso: Vec<bool> =
+            (0..d.links.len()).map(|l| l != model.torso && is_ancestor(d, l, model.torso)).collect();
         let groups = self_collision_groups(&model);
         // Welded links ride on their parent's body (same rigid motion, fewer multibody links).
         self.host = (0..d.links.len()).collect();
@@ -296,9 +301,15 @@ impl World {
                 let c = Vec3::new(com.x as f32, com.y as f32, com.z as f32);
                 let i = inertia;
                 let m = Mat3::from_cols_array(&[
-                    i[(0, 0)] as f32, i[(1, 0)] as f32, i[(2, 0)] as f32,
-                    i[(0, 1)] as f32, i[(1, 1)] as f32, i[(2, 1)] as f32,
-                    i[(0, 2)] as f32, i[(1, 2)] as f32, i[(2, 2)] as f32,
+                    i[(0, 0)] as f32,
+                    i[(1, 0)] as f32,
+                    i[(2, 0)] as f32,
+                    i[(0, 1)] as f32,
+                    i[(1, 1)] as f32,
+                    i[(2, 1)] as f32,
+                    i[(0, 2)] as f32,
+                    i[(1, 2)] as f32,
+                    i[(2, 2)] as f32,
                 ]);
                 rb = rb.additional_mass_properties(MassProperties::with_inertia_matrix(c, mass as f32, m));
             }
@@ -311,7 +322,8 @@ impl World {
             let handle = self.link_body[self.host[l]].expect("host has a body");
             self.link_body[l] = Some(handle);
             if self.options.contacts {
-                let friction = data.contact.friction_overrides.get(&link.name).copied().unwrap_or(data.contact.friction);
+                let friction =
+                    data.contact.friction_overrides.get(&link.name).copied().unwrap_or(data.contact.friction);
                 for c in &link.collisions {
                     let collider = ColliderBuilder::new(shared_shape(&c.shape))
                         .position(to_pose(&(self.offset[l] * c.origin)))
@@ -360,10 +372,8 @@ impl World {
                 JointKind::Fixed => (JointAxesMask::LOCKED_FIXED_AXES, None),
                 JointKind::Floating => unreachable!("floating joints are root joints (checked by RobotModel)"),
             };
-            let mut builder = GenericJointBuilder::new(locked)
-                .local_frame1(frame1)
-                .local_frame2(frame2)
-                .contacts_enabled(false);
+            let mut builder =
+                GenericJointBuilder::new(locked).local_frame1(frame1).local_frame2(frame2).contacts_enabled(false);
             if let (Some(axis), Some([lo, hi]), true) = (limit_axis, joint.limits, self.options.joint_limits) {
                 builder = builder.limits(axis, [lo as f32, hi as f32]);
             }
@@ -481,7 +491,8 @@ impl World {
         }
         let mb = self.multibody();
         let v = mb.body_jacobian(mb_link) * mb.generalized_velocity();
-        let (v_host, w) = (Vector3::new(v[0] as f64, v[1] as f64, v[2] as f64), Vector3::new(v[3] as f64, v[4] as f64, v[5] as f64));
+        let (v_host, w) =
+            (Vector3::new(v[0] as f64, v[1] as f64, v[2] as f64), Vector3::new(v[3] as f64, v[4] as f64, v[5] as f64));
         // The Jacobian gives the host body's COM velocity; a welded link's COM is elsewhere on it.
         let host = self.host[link];
         let body_pose = from_pose(mb.link(mb_link)?.local_to_world());
@@ -491,13 +502,21 @@ impl World {
     }
 
     /// Mass, COM and inertia about the COM (host frame) of a host link and the links welded to it.
-    fn hosted_mass(&self, d: &crate::robot::RobotDescription, host: usize) -> Option<(f64, Vector3<f64>, nalgebra::Matrix3<f64>)> {
+    fn hosted_mass(
+        &self,
+        d: &crate::robot::RobotDescription,
+        host: usize,
+    ) -> Option<(f64, Vector3<f64>, nalgebra::Matrix3<f64>)> {
         let parts: Vec<(f64, Vector3<f64>, nalgebra::Matrix3<f64>)> = (0..d.links.len())
             .filter(|&l| self.host[l] == host)
             .filter_map(|l| {
                 let i = d.links[l].inertial.as_ref()?;
                 let r = self.offset[l].rotation.to_rotation_matrix();
-                Some((i.mass, (self.offset[l] * Point3::from(i.com)).coords, r.matrix() * i.inertia * r.matrix().transpose()))
+                Some((
+                    i.mass,
+                    (self.offset[l] * Point3::from(i.com)).coords,
+                    r.matrix() * i.inertia * r.matrix().transpose(),
+                ))
             })
             .collect();
         let mass: f64 = parts.iter().map(|p| p.0).sum();
@@ -505,10 +524,13 @@ impl World {
             return None;
         }
         let com = parts.iter().map(|p| p.0 * p.1).sum::<Vector3<f64>>() / mass;
-        let inertia = parts.iter().map(|(m, c, i)| {
-            let r = c - com;
-            i + *m * (nalgebra::Matrix3::identity() * r.norm_squared() - r * r.transpose())
-        }).sum();
+        let inertia = parts
+            .iter()
+            .map(|(m, c, i)| {
+                let r = c - com;
+                i + *m * (nalgebra::Matrix3::identity() * r.norm_squared() - r * r.transpose())
+            })
+            .sum();
         Some((mass, com, inertia))
     }
 
@@ -552,7 +574,9 @@ impl World {
     pub fn kinetic_energy(&self) -> f64 {
         let mut e = 0.0;
         for (l, link) in self.model.description.links.iter().enumerate() {
-            if let (Some(inertial), Some((v, w)), Some(pose)) = (&link.inertial, self.link_com_velocity(l), self.link_pose(l)) {
+            if let (Some(inertial), Some((v, w)), Some(pose)) =
+                (&link.inertial, self.link_com_velocity(l), self.link_pose(l))
+            {
                 let r = pose.rotation.to_rotation_matrix();
                 let inertia_world = r.matrix() * inertial.inertia * r.matrix().transpose();
                 e += 0.5 * inertial.mass * v.norm_squared() + 0.5 * w.dot(&(inertia_world * w));
@@ -634,7 +658,12 @@ impl World {
     /// quaternion is normalised). Controls and servo filters restart at 0.
     pub fn set_state(&mut self, state: &State) -> Result<(), StateError> {
         if state.qpos.len() != self.nq() || state.qvel.len() != self.nv() {
-            return Err(StateError::Dims { positions: state.qpos.len(), velocities: state.qvel.len(), nq: self.nq(), nv: self.nv() });
+            return Err(StateError::Dims {
+                positions: state.qpos.len(),
+                velocities: state.qvel.len(),
+                nq: self.nq(),
+                nv: self.nv(),
+            });
         }
         if let Some((index, &value)) = state.qpos.iter().chain(&state.qvel).enumerate().find(|(_, x)| !x.is_finite()) {
             return Err(StateError::NonFinite { index, value });
@@ -924,10 +953,10 @@ impl World {
         let ray = Ray::new(Vec3::new(from.x as f32, from.y as f32, from.z as f32), -Vec3::Z);
         let mut best: Option<f64> = None;
         for (h, c) in self.pw.colliders.iter() {
-            if self.collider_owner.get(&h).is_some_and(|(l, _)| *l == usize::MAX) {
-                if let Some(toi) = c.shape().cast_ray(c.position(), &ray, 1e4, true) {
-                    best = Some(best.map_or(toi as f64, |b: f64| b.min(toi as f64)));
-                }
+            if self.collider_owner.get(&h).is_some_and(|(l, _)| *l == usize::MAX)
+                && let Some(toi) = c.shape().cast_ray(c.position(), &ray, 1e4, true)
+            {
+                best = Some(best.map_or(toi as f64, |b: f64| b.min(toi as f64)));
             }
         }
         best

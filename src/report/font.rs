@@ -188,13 +188,7 @@ mod tests {
     fn glyphs_are_distinct() {
         for a in FIRST..=LAST {
             for b in (a + 1)..=LAST {
-                assert_ne!(
-                    glyph(a as char),
-                    glyph(b as char),
-                    "{:?} and {:?} look alike",
-                    a as char,
-                    b as char
-                );
+                assert_ne!(glyph(a as char), glyph(b as char), "{:?} and {:?} look alike", a as char, b as char);
             }
         }
     }

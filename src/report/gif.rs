@@ -68,12 +68,7 @@ pub struct GifWriter {
 impl GifWriter {
     /// Create (or overwrite) the GIF at `path`, making missing parent directories, for frames of
     /// `width` × `height` pixels.
-    pub fn create(
-        path: impl AsRef<Path>,
-        width: u32,
-        height: u32,
-        options: &GifOptions,
-    ) -> Result<Self, WriteError> {
+    pub fn create(path: impl AsRef<Path>, width: u32, height: u32, options: &GifOptions) -> Result<Self, WriteError> {
         let path = path.as_ref().to_path_buf();
         let bad = |problem: String| WriteError::BadOptions { path: path.clone(), problem };
         if !(options.frame_delay_s.is_finite() && options.frame_delay_s > 0.0) {
@@ -116,12 +111,9 @@ impl GifWriter {
         check_pixel_count(&self.path, image)?;
         // The quantiser works in place, so it gets a copy (one frame, ~1 MB at 640 × 360).
         let mut pixels = image.pixels.clone();
-        let mut frame =
-            ::gif::Frame::from_rgba_speed(self.width as u16, self.height as u16, &mut pixels, self.speed);
+        let mut frame = ::gif::Frame::from_rgba_speed(self.width as u16, self.height as u16, &mut pixels, self.speed);
         frame.delay = self.delay_cs;
-        self.encoder
-            .write_frame(&frame)
-            .map_err(|source| WriteError::Gif { path: self.path.clone(), source })?;
+        self.encoder.write_frame(&frame).map_err(|source| WriteError::Gif { path: self.path.clone(), source })?;
         self.frames += 1;
         Ok(())
     }
@@ -134,19 +126,14 @@ impl GifWriter {
     /// Write the trailer and flush the file; returns its path.
     pub fn finish(self) -> Result<PathBuf, WriteError> {
         let GifWriter { path, encoder, .. } = self;
-        let mut out =
-            encoder.into_inner().map_err(|source| WriteError::Gif { path: path.clone(), source })?;
+        let mut out = encoder.into_inner().map_err(|source| WriteError::Gif { path: path.clone(), source })?;
         out.flush().map_err(|source| WriteError::Io { path: path.clone(), source })?;
         Ok(path)
     }
 }
 
 /// Write `frames` (all one size, at least one) as an animated GIF at `path`.
-pub fn write_gif(
-    path: impl AsRef<Path>,
-    frames: &[RgbaImage],
-    options: &GifOptions,
-) -> Result<PathBuf, WriteError> {
+pub fn write_gif(path: impl AsRef<Path>, frames: &[RgbaImage], options: &GifOptions) -> Result<PathBuf, WriteError> {
     let path = path.as_ref();
     let Some(first) = frames.first() else {
         return Err(WriteError::NoFrames { path: path.to_path_buf() });

@@ -13,7 +13,5 @@ mod raster;
 pub mod render;
 pub mod world_view;
 
-pub use render::{
-    Camera, Layer, Overlay, Primitive, RenderError, RgbaImage, Scene, SceneShape, render_frame,
-};
+pub use render::{Camera, Layer, Overlay, Primitive, RenderError, RgbaImage, Scene, SceneShape, render_frame};
 pub use world_view::world_scene;

@@ -99,25 +99,13 @@ impl SceneShape {
 
     /// A capsule of `radius` around the world segment `a`–`b` (rapier's `Capsule { segment, radius }`
     /// with the collider pose applied to both endpoints).
-    pub fn capsule_between(
-        a: Point3<f64>,
-        b: Point3<f64>,
-        radius: f64,
-        color: [u8; 4],
-        layer: Layer,
-    ) -> Self {
+    pub fn capsule_between(a: Point3<f64>, b: Point3<f64>, radius: f64, color: [u8; 4], layer: Layer) -> Self {
         let axis = b - a;
         // Turn local z onto the segment. A capsule is symmetric end to end, so a segment along −z
         // (where no unique shortest turn exists) and a zero-length one can both keep the identity.
-        let rotation =
-            UnitQuaternion::rotation_between(&Vector3::z(), &axis).unwrap_or_else(UnitQuaternion::identity);
+        let rotation = UnitQuaternion::rotation_between(&Vector3::z(), &axis).unwrap_or_else(UnitQuaternion::identity);
         let pose = Isometry3::from_parts(Translation3::from(nalgebra::center(&a, &b).coords), rotation);
-        SceneShape {
-            shape: Primitive::Capsule { half_length: axis.norm() / 2.0, radius },
-            pose,
-            color,
-            layer,
-        }
+        SceneShape { shape: Primitive::Capsule { half_length: axis.norm() / 2.0, radius }, pose, color, layer }
     }
 
     /// A flat floor whose surface is at world height `z`.
@@ -220,9 +208,7 @@ impl Camera {
             return Err(RenderError::ImageTooLarge { width, height });
         }
         let bad = |field: &'static str, value: f64| Err(RenderError::BadCamera { field, value });
-        for (field, value) in
-            [("center_x", self.center_x), ("center_y", self.center_y), ("center_z", self.center_z)]
-        {
+        for (field, value) in [("center_x", self.center_x), ("center_y", self.center_y), ("center_z", self.center_z)] {
             if !value.is_finite() {
                 return bad(field, value);
             }
@@ -295,9 +281,7 @@ pub enum RenderError {
     EmptyImage { width: u32, height: u32 },
     #[error("image size {width}x{height} is over the limit of {MAX_IMAGE_SIDE} pixels a side")]
     ImageTooLarge { width: u32, height: u32 },
-    #[error(
-        "camera {field} = {value} is out of range (must be finite; sizes positive; shading and outline >= 0)"
-    )]
+    #[error("camera {field} = {value} is out of range (must be finite; sizes positive; shading and outline >= 0)")]
     BadCamera { field: &'static str, value: f64 },
     #[error("overlay scale must be at least 1")]
     BadOverlayScale,
@@ -325,9 +309,7 @@ pub fn render_frame(scene: &Scene, camera: &Camera, overlay: &Overlay) -> Result
     }
     // Layer first, then farthest first. A stable sort keeps the scene's order among equal depths,
     // so planar robots (all at y = 0) draw in the order their shapes were listed.
-    items.sort_by(|(a, _), (b, _)| {
-        a.layer.cmp(&b.layer).then(b.pose.translation.y.total_cmp(&a.pose.translation.y))
-    });
+    items.sort_by(|(a, _), (b, _)| a.layer.cmp(&b.layer).then(b.pose.translation.y.total_cmp(&a.pose.translation.y)));
 
     let (w, h) = (camera.width as usize, camera.height as usize);
     let mut canvas = Canvas::new(w, h, rgb(camera.sky));
@@ -385,11 +367,9 @@ fn project(s: &SceneShape, camera: &Camera) -> Option<Shape2> {
             let c = world(0.0, 0.0, 0.0);
             Shape2::Stadium { a: c, b: c, radius: radius * ppm }
         }
-        Primitive::Capsule { half_length, radius } => Shape2::Stadium {
-            a: world(0.0, 0.0, -half_length),
-            b: world(0.0, 0.0, half_length),
-            radius: radius * ppm,
-        },
+        Primitive::Capsule { half_length, radius } => {
+            Shape2::Stadium { a: world(0.0, 0.0, -half_length), b: world(0.0, 0.0, half_length), radius: radius * ppm }
+        }
         Primitive::Cylinder { half_length, radius } => {
             // Both end circles, sampled; their convex hull is the cylinder's outline from any side.
             let mut rim = Vec::with_capacity(2 * CYLINDER_RIM_POINTS);
@@ -521,20 +501,14 @@ mod tests {
         let zero = Camera { width: 0, ..Camera::default() };
         assert!(matches!(render_frame(&scene, &zero, &Overlay::none()), Err(RenderError::EmptyImage { .. })));
         let huge = Camera { height: MAX_IMAGE_SIDE + 1, ..Camera::default() };
-        assert!(matches!(
-            render_frame(&scene, &huge, &Overlay::none()),
-            Err(RenderError::ImageTooLarge { .. })
-        ));
+        assert!(matches!(render_frame(&scene, &huge, &Overlay::none()), Err(RenderError::ImageTooLarge { .. })));
         for cam in [
             Camera { pixels_per_metre: 0.0, ..Camera::default() },
             Camera { center_x: f64::NAN, ..Camera::default() },
             Camera { grid_spacing: Some(-1.0), ..Camera::default() },
             Camera { outline_px: -1.0, ..Camera::default() },
         ] {
-            assert!(matches!(
-                render_frame(&scene, &cam, &Overlay::none()),
-                Err(RenderError::BadCamera { .. })
-            ));
+            assert!(matches!(render_frame(&scene, &cam, &Overlay::none()), Err(RenderError::BadCamera { .. })));
         }
         let zero_scale = Overlay { text: "x".into(), scale: 0 };
         assert_eq!(render_frame(&scene, &Camera::default(), &zero_scale), Err(RenderError::BadOverlayScale));
@@ -570,8 +544,7 @@ mod tests {
         let s = SceneShape::capsule_between(a, b, 0.05, [0; 4], Layer::Robot);
         let Primitive::Capsule { half_length, radius } = s.shape else { panic!("not a capsule") };
         assert_eq!(radius, 0.05);
-        let ends =
-            [s.pose * Point3::new(0.0, 0.0, -half_length), s.pose * Point3::new(0.0, 0.0, half_length)];
+        let ends = [s.pose * Point3::new(0.0, 0.0, -half_length), s.pose * Point3::new(0.0, 0.0, half_length)];
         assert!((ends[0] - a).norm() < 1e-12 && (ends[1] - b).norm() < 1e-12, "{ends:?}");
         // Degenerate directions do not fail: straight down, and a single point.
         let down = SceneShape::capsule_between(b, b - Vector3::z(), 0.05, [0; 4], Layer::Robot);

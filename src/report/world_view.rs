@@ -27,8 +27,12 @@ pub fn world_scene(world: &World) -> Scene {
         let (layer, shape) = match (piece.kind, piece.shape) {
             (TerrainKind::Wall, _) => continue,
             (TerrainKind::Lava, TerrainShape::Primitive(s)) => (Layer::Lava, primitive(&s)),
-            (TerrainKind::Lava, TerrainShape::HalfSpace) => (Layer::Lava, Primitive::HalfSpace { normal: [0.0, 0.0, 1.0] }),
-            (TerrainKind::Solid, TerrainShape::HalfSpace) => (Layer::Floor, Primitive::HalfSpace { normal: [0.0, 0.0, 1.0] }),
+            (TerrainKind::Lava, TerrainShape::HalfSpace) => {
+                (Layer::Lava, Primitive::HalfSpace { normal: [0.0, 0.0, 1.0] })
+            }
+            (TerrainKind::Solid, TerrainShape::HalfSpace) => {
+                (Layer::Floor, Primitive::HalfSpace { normal: [0.0, 0.0, 1.0] })
+            }
             (TerrainKind::Solid, TerrainShape::Primitive(s)) => (Layer::Obstacle, primitive(&s)),
         };
         scene.push(SceneShape::new(shape, piece.pose, layer.default_color(), layer));

@@ -24,8 +24,8 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use super::replay::{ReplayBuffer, ReplayError};
-use super::safetensors::{self, Tensor, TensorRef};
 use super::sac::Sac;
+use super::safetensors::{self, Tensor, TensorRef};
 use crate::nn::Network;
 
 /// Version of the manifest and tensor naming; bumped on any incompatible change.
@@ -137,7 +137,10 @@ pub struct Manifest {
 }
 
 /// Writes a file atomically: temporary name, fsync, rename.
-pub(crate) fn write_atomic(path: &Path, write: impl FnOnce(&mut BufWriter<File>) -> io::Result<()>) -> Result<(), CheckpointError> {
+pub(crate) fn write_atomic(
+    path: &Path,
+    write: impl FnOnce(&mut BufWriter<File>) -> io::Result<()>,
+) -> Result<(), CheckpointError> {
     let tmp = path.with_file_name(format!("{}.tmp", path.file_name().and_then(|n| n.to_str()).unwrap_or("checkpoint")));
     let result = (|| {
         let mut w = BufWriter::new(File::create(&tmp)?);
@@ -150,7 +153,10 @@ pub(crate) fn write_atomic(path: &Path, write: impl FnOnce(&mut BufWriter<File>)
 }
 
 fn metadata(id: &str) -> BTreeMap<String, String> {
-    BTreeMap::from([("checkpoint".to_string(), id.to_string()), ("schema_version".to_string(), SCHEMA_VERSION.to_string())])
+    BTreeMap::from([
+        ("checkpoint".to_string(), id.to_string()),
+        ("schema_version".to_string(), SCHEMA_VERSION.to_string()),
+    ])
 }
 
 /// Saves the agent, optionally its replay buffer, the progress and the caller's config into `dir`
@@ -174,7 +180,11 @@ pub fn save<N: Network>(
             let cols: Vec<TensorRef<'_>> = r
                 .columns()
                 .into_iter()
-                .map(|(name, width, data)| TensorRef { name: format!("replay.{name}"), shape: vec![r.len(), width], data })
+                .map(|(name, width, data)| TensorRef {
+                    name: format!("replay.{name}"),
+                    shape: vec![r.len(), width],
+                    data,
+                })
                 .collect();
             write_atomic(&dir.join(&file), |w| safetensors::write(w, &cols, &metadata(&id)))?;
             Some(ReplayManifest {
@@ -257,9 +267,17 @@ fn read_tensors(dir: &Path, file: &str, id: &str) -> Result<BTreeMap<String, Ten
 /// Loads the checkpoint described by `manifest` into `sac` (built with the manifest's config and
 /// dimensions), restoring weights, targets, Adam state, counters and the RNG. Returns the replay
 /// buffer when one was saved.
-pub fn restore<N: Network>(dir: &Path, manifest: &Manifest, sac: &mut Sac<N>) -> Result<Option<ReplayBuffer>, CheckpointError> {
+pub fn restore<N: Network>(
+    dir: &Path,
+    manifest: &Manifest,
+    sac: &mut Sac<N>,
+) -> Result<Option<ReplayBuffer>, CheckpointError> {
     let dims = |what, expected: usize, found: usize| {
-        if expected == found { Ok(()) } else { Err(CheckpointError::Mismatch { what, expected: expected.to_string(), found: found.to_string() }) }
+        if expected == found {
+            Ok(())
+        } else {
+            Err(CheckpointError::Mismatch { what, expected: expected.to_string(), found: found.to_string() })
+        }
     };
     dims("observation dimension", sac.obs_dim(), manifest.obs_dim)?;
     dims("action dimension", sac.action_dim(), manifest.action_dim)?;

@@ -8,8 +8,8 @@ pub mod sac;
 pub(crate) mod safetensors;
 pub mod train;
 
-pub use replay::{Batch, ReplayBuffer, ReplayError, Transition};
 pub use checkpoint::{CheckpointError, Manifest, Progress};
 pub use eval::{EvalReport, evaluate};
+pub use replay::{Batch, ReplayBuffer, ReplayError, Transition};
 pub use sac::{Sac, SacConfig, SacError, StepConditioning, UpdateStats};
 pub use train::{EpisodeRow, MetricsCsv, TrainConfig, TrainError, TrainSummary, UpdateSchedule, load, train};

@@ -238,8 +238,15 @@ mod tests {
 
     fn push(buf: &mut ReplayBuffer, x: f32) {
         let (o, n) = (t(x), t(x + 0.5));
-        buf.push(&Transition { obs: &o, action: &[x], reward: x, next_obs: &n, terminated: x > 2.0, extra: &[10.0 * x] })
-            .unwrap();
+        buf.push(&Transition {
+            obs: &o,
+            action: &[x],
+            reward: x,
+            next_obs: &n,
+            terminated: x > 2.0,
+            extra: &[10.0 * x],
+        })
+        .unwrap();
     }
 
     #[test]
@@ -279,7 +286,14 @@ mod tests {
         buf.sample(8, &mut ChaCha8Rng::seed_from_u64(7), &mut other).unwrap();
         assert_eq!(batch.indices, other.indices);
         assert_eq!(buf.sample(0, &mut ChaCha8Rng::seed_from_u64(0), &mut batch), Err(ReplayError::ZeroBatch));
-        let bad = buf.push(&Transition { obs: &[1.0], action: &[0.0], reward: 0.0, next_obs: &[1.0, 2.0], terminated: false, extra: &[0.0] });
+        let bad = buf.push(&Transition {
+            obs: &[1.0],
+            action: &[0.0],
+            reward: 0.0,
+            next_obs: &[1.0, 2.0],
+            terminated: false,
+            extra: &[0.0],
+        });
         assert!(matches!(bad, Err(ReplayError::Width { what: "observation", .. })));
         assert_eq!(ReplayBuffer::new(0, 1, 1, 0), Err(ReplayError::ZeroCapacity));
     }

@@ -22,7 +22,9 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use super::replay::{Batch, ReplayBuffer, ReplayError};
-use crate::nn::{Adam, AdamConfig, GaussianCache, Matrix, Mlp, Network, NetworkCache, NnError, TanhGaussian, TensorSpec};
+use crate::nn::{
+    Adam, AdamConfig, GaussianCache, Matrix, Mlp, Network, NetworkCache, NnError, TanhGaussian, TensorSpec,
+};
 
 #[derive(Debug, Error)]
 pub enum SacError {
@@ -86,9 +88,8 @@ impl Default for SacConfig {
 
 impl SacConfig {
     pub fn validate(&self) -> Result<(), SacError> {
-        let bad = |name, value: &dyn std::fmt::Display, why| {
-            Err(SacError::BadConfig { name, value: value.to_string(), why })
-        };
+        let bad =
+            |name, value: &dyn std::fmt::Display, why| Err(SacError::BadConfig { name, value: value.to_string(), why });
         if !(0.0..=1.0).contains(&self.gamma) {
             return bad("gamma", &self.gamma, "must be in [0, 1]");
         }
@@ -104,7 +105,11 @@ impl SacConfig {
             return bad("batch_size", &self.batch_size, "must be > 0");
         }
         if self.hidden_width == 0 || self.hidden_depth == 0 {
-            return bad("hidden_width/hidden_depth", &format!("{}x{}", self.hidden_depth, self.hidden_width), "must be > 0");
+            return bad(
+                "hidden_width/hidden_depth",
+                &format!("{}x{}", self.hidden_depth, self.hidden_width),
+                "must be > 0",
+            );
         }
         if !(self.init_alpha.is_finite() && self.init_alpha > 0.0) {
             return bad("init_alpha", &self.init_alpha, "must be finite and > 0");
@@ -214,7 +219,11 @@ pub struct Sac<N: Network = Mlp> {
 }
 
 /// Runs `f` on both critics, side by side on two threads when `parallel`.
-fn both<T: Send, C: Send>(critics: &mut [Critic<C>; 2], parallel: bool, f: impl Fn(&mut Critic<C>) -> T + Sync) -> [T; 2] {
+fn both<T: Send, C: Send>(
+    critics: &mut [Critic<C>; 2],
+    parallel: bool,
+    f: impl Fn(&mut Critic<C>) -> T + Sync,
+) -> [T; 2] {
     let [c0, c1] = critics;
     if parallel {
         let (a, b) = rayon::join(|| f(c0), || f(c1));
@@ -236,7 +245,11 @@ fn check_finite(what: &'static str, value: f64) -> Result<f64, SacError> {
 
 fn check_dims(obs_dim: usize, action_dim: usize) -> Result<(), SacError> {
     if obs_dim == 0 || action_dim == 0 {
-        return Err(SacError::BadConfig { name: "obs_dim/action_dim", value: format!("{obs_dim}/{action_dim}"), why: "must be > 0" });
+        return Err(SacError::BadConfig {
+            name: "obs_dim/action_dim",
+            value: format!("{obs_dim}/{action_dim}"),
+            why: "must be > 0",
+        });
     }
     Ok(())
 }
@@ -582,13 +595,21 @@ impl<N: Network> Sac<N> {
             net.backward(&c.params, &mut c.cache, &c.d_q, None, Some((obs_dim, &mut c.d_action)), Par::Seq);
         });
         ws.d_action.clear();
-        ws.d_action.extend(self.critics[0].d_action.data().iter().zip(self.critics[1].d_action.data()).map(|(a, b)| a + b));
+        ws.d_action
+            .extend(self.critics[0].d_action.data().iter().zip(self.critics[1].d_action.data()).map(|(a, b)| a + b));
         ws.d_log_prob.clear();
         ws.d_log_prob.resize(b, alpha / b as f32);
         ws.d_head.resize(b * self.head.input_dim(), 0.0);
         self.head.backward(&ws.gauss, &ws.d_action, &ws.d_log_prob, &mut ws.d_head);
         self.actor.grad.fill(0.0);
-        self.actor_net.backward(&self.actor.params, &mut ws.actor_cache, &ws.d_head, Some(&mut self.actor.grad), None, par);
+        self.actor_net.backward(
+            &self.actor.params,
+            &mut ws.actor_cache,
+            &ws.d_head,
+            Some(&mut self.actor.grad),
+            None,
+            par,
+        );
         (loss / b as f64, mean_log_prob)
     }
 

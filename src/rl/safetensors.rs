@@ -43,7 +43,7 @@ pub fn write(w: &mut impl Write, tensors: &[TensorRef<'_>], metadata: &BTreeMap<
     }
     let mut head = serde_json::to_vec(&Value::Object(header)).expect("JSON of strings and numbers");
     // Pad with spaces so the data starts 8-byte aligned, as the reference writer does.
-    while (8 + head.len()) % 8 != 0 {
+    while !(8 + head.len()).is_multiple_of(8) {
         head.push(b' ');
     }
     w.write_all(&(head.len() as u64).to_le_bytes())?;
@@ -71,7 +71,10 @@ pub fn encode(tensors: &[TensorRef<'_>], metadata: &BTreeMap<String, String>) ->
 pub fn decode(bytes: &[u8]) -> Result<(BTreeMap<String, Tensor>, BTreeMap<String, String>), CheckpointError> {
     let bad = |why: String| CheckpointError::BadTensorFile(why);
     if bytes.len() < 8 {
-        return Err(CheckpointError::Truncated(format!("{} bytes, shorter than the 8-byte header length", bytes.len())));
+        return Err(CheckpointError::Truncated(format!(
+            "{} bytes, shorter than the 8-byte header length",
+            bytes.len()
+        )));
     }
     let n = u64::from_le_bytes(bytes[..8].try_into().expect("8 bytes"));
     if n > MAX_HEADER {
@@ -81,7 +84,8 @@ pub fn decode(bytes: &[u8]) -> Result<(BTreeMap<String, Tensor>, BTreeMap<String
     if bytes.len() < 8 + n {
         return Err(CheckpointError::Truncated(format!("header needs {n} bytes, file has {}", bytes.len() - 8)));
     }
-    let header: Map<String, Value> = serde_json::from_slice(&bytes[8..8 + n]).map_err(|e| bad(format!("header JSON: {e}")))?;
+    let header: Map<String, Value> =
+        serde_json::from_slice(&bytes[8..8 + n]).map_err(|e| bad(format!("header JSON: {e}")))?;
     let data = &bytes[8 + n..];
     let mut metadata = BTreeMap::new();
     let mut ranges = Vec::new();
@@ -115,9 +119,13 @@ pub fn decode(bytes: &[u8]) -> Result<(BTreeMap<String, Tensor>, BTreeMap<String
             return Err(bad(format!("tensor {name}: shape {shape:?} does not match bytes {begin}..{end}")));
         }
         if end > data.len() {
-            return Err(CheckpointError::Truncated(format!("tensor {name} ends at byte {end}, data has {}", data.len())));
+            return Err(CheckpointError::Truncated(format!(
+                "tensor {name} ends at byte {end}, data has {}",
+                data.len()
+            )));
         }
-        let values = data[begin..end].chunks_exact(4).map(|b| f32::from_le_bytes(b.try_into().expect("4 bytes"))).collect();
+        let values =
+            data[begin..end].chunks_exact(4).map(|b| f32::from_le_bytes(b.try_into().expect("4 bytes"))).collect();
         ranges.push((begin, end, name.clone()));
         tensors.insert(name.clone(), Tensor { shape, data: values });
     }
@@ -145,7 +153,10 @@ mod tests {
         let b = [7.0f32];
         let meta = BTreeMap::from([("step".to_string(), "42".to_string())]);
         let bytes = encode(
-            &[TensorRef { name: "a".into(), shape: vec![2, 2], data: &a }, TensorRef { name: "b".into(), shape: vec![1], data: &b }],
+            &[
+                TensorRef { name: "a".into(), shape: vec![2, 2], data: &a },
+                TensorRef { name: "b".into(), shape: vec![1], data: &b },
+            ],
             &meta,
         );
         let n = u64::from_le_bytes(bytes[..8].try_into().unwrap()) as usize;

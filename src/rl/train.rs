@@ -260,8 +260,8 @@ impl StatsMean {
 /// run's config, the manifest, and the replay buffer when one was saved.
 pub fn load(dir: &Path) -> Result<(Sac, TrainConfig, checkpoint::Manifest, Option<ReplayBuffer>), TrainError> {
     let manifest = checkpoint::read_manifest(dir)?;
-    let config: TrainConfig =
-        serde_json::from_value(manifest.config.clone()).map_err(|e| CheckpointError::BadManifest(format!("config: {e}")))?;
+    let config: TrainConfig = serde_json::from_value(manifest.config.clone())
+        .map_err(|e| CheckpointError::BadManifest(format!("config: {e}")))?;
     config.validate()?;
     let mut sac = Sac::new(manifest.obs_dim, manifest.action_dim, config.sac.clone(), config.seed)?;
     let replay = checkpoint::restore(dir, &manifest, &mut sac)?;
@@ -382,11 +382,15 @@ pub fn train<E: Env + ?Sized>(
             row.updates_per_s = if update_time > 0.0 { stats.n as f64 / update_time } else { 0.0 };
             let steps_before = progress.env_steps - row.episode_length as u64;
             let eval_due = config.eval_every > 0
-                && (progress.env_steps / config.eval_every > steps_before / config.eval_every || progress.env_steps >= config.total_steps);
+                && (progress.env_steps / config.eval_every > steps_before / config.eval_every
+                    || progress.env_steps >= config.total_steps);
             if eval_due {
-                let report = evaluate(env, config.eval_episodes, |i| eval_seed(config.seed, i), |o, a| {
-                    sac.act(o, true, a).map_err(TrainError::from)
-                })?;
+                let report = evaluate(
+                    env,
+                    config.eval_episodes,
+                    |i| eval_seed(config.seed, i),
+                    |o, a| sac.act(o, true, a).map_err(TrainError::from),
+                )?;
                 row.set_eval(&report);
                 last_eval = Some(report);
             }

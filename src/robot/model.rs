@@ -169,7 +169,12 @@ impl RobotModel {
         &self.description.joints[j].name
     }
 
-    fn resolve(name: String, description: RobotDescription, data: ModelData, source: PathBuf) -> Result<Self, RobotError> {
+    fn resolve(
+        name: String,
+        description: RobotDescription,
+        data: ModelData,
+        source: PathBuf,
+    ) -> Result<Self, RobotError> {
         let err = |element: String, value: String, why: &str| RobotError::Field {
             path: source.clone(),
             element,
@@ -246,14 +251,20 @@ impl RobotModel {
         }
         let moving = |key: String, joint: &str| -> Result<usize, RobotError> {
             let j = joint_of(key.clone(), joint)?;
-            if joints.contains(&j) { Ok(j) } else { Err(err(key, joint.to_string(), "is not a moving joint outside the root")) }
+            if joints.contains(&j) {
+                Ok(j)
+            } else {
+                Err(err(key, joint.to_string(), "is not a moving joint outside the root"))
+            }
         };
         let mut actuators = Vec::with_capacity(data.actuators.len());
         for (i, a) in data.actuators.iter().enumerate() {
             actuators.push(match a {
-                ActuatorData::Motor { name, joint, gear } => {
-                    Actuator::Motor { name: name.clone(), joint: moving(format!("actuator[{i}].joint"), joint)?, gear: *gear }
-                }
+                ActuatorData::Motor { name, joint, gear } => Actuator::Motor {
+                    name: name.clone(),
+                    joint: moving(format!("actuator[{i}].joint"), joint)?,
+                    gear: *gear,
+                },
                 ActuatorData::Servo { name, joints: coefs, gain, filter_time_constant, ctrl_range } => {
                     let mut resolved = Vec::new();
                     for (joint, c) in coefs {
@@ -281,7 +292,11 @@ impl RobotModel {
         }
         for link in data.contact.friction_overrides.keys() {
             if d.link_index(link).is_none() {
-                return Err(err(format!("contact.friction_overrides.{link}"), link.clone(), "names a link that is not in the URDF"));
+                return Err(err(
+                    format!("contact.friction_overrides.{link}"),
+                    link.clone(),
+                    "names a link that is not in the URDF",
+                ));
             }
         }
         let bodies: Vec<usize> = (0..d.links.len()).filter(|&l| d.links[l].inertial.is_some()).collect();

@@ -120,13 +120,7 @@ pub enum ActuatorData {
     /// onto `ctrl_range`, filtered (time constant `filter_time_constant`) into an activation, and the
     /// force `gain · (activation − length)` acts along `length = Σ coef_i q_i`, i.e. joint i gets
     /// `coef_i · force`.
-    Servo {
-        name: String,
-        joints: BTreeMap<String, f64>,
-        gain: f64,
-        filter_time_constant: f64,
-        ctrl_range: [f64; 2],
-    },
+    Servo { name: String, joints: BTreeMap<String, f64>, gain: f64, filter_time_constant: f64, ctrl_range: [f64; 2] },
 }
 
 impl ActuatorData {
@@ -159,10 +153,8 @@ impl ModelData {
 
     /// Parses and validates companion-file text; `path` is only used in error messages.
     pub fn from_str(text: &str, path: &Path) -> Result<Self, RobotError> {
-        let data: ModelData = toml::from_str(text).map_err(|e| RobotError::Toml {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        })?;
+        let data: ModelData =
+            toml::from_str(text).map_err(|e| RobotError::Toml { path: path.to_path_buf(), message: e.to_string() })?;
         data.validate(path)?;
         Ok(data)
     }
@@ -196,16 +188,11 @@ impl ModelData {
             ));
         }
         if p.solver_iterations == 0 || p.solver_iterations > 64 {
-            return Err(bad(
-                "physics.solver_iterations",
-                p.solver_iterations.to_string(),
-                "must be in 1..=64",
-            ));
+            return Err(bad("physics.solver_iterations", p.solver_iterations.to_string(), "must be in 1..=64"));
         }
         nonneg(self.contact.friction, "contact.friction").map_err(|(k, v, w)| bad(k, v, w))?;
         for (link, mu) in &self.contact.friction_overrides {
-            nonneg(*mu, &format!("contact.friction_overrides.{link}"))
-                .map_err(|(k, v, w)| bad(&k, v, w))?;
+            nonneg(*mu, &format!("contact.friction_overrides.{link}")).map_err(|(k, v, w)| bad(k, v, w))?;
         }
         let f = &self.fall;
         if f.torso_z_below.is_none() && f.upright_below.is_none() && f.pitch_abs_above.is_none() {
@@ -216,17 +203,15 @@ impl ModelData {
             ("fall.upright_below", f.upright_below),
             ("fall.pitch_abs_above", f.pitch_abs_above),
         ] {
-            if let Some(v) = v {
-                if !v.is_finite() {
-                    return Err(bad(key, v.to_string(), "must be finite"));
-                }
+            if let Some(v) = v
+                && !v.is_finite()
+            {
+                return Err(bad(key, v.to_string(), "must be finite"));
             }
         }
         for (joint, j) in &self.joints {
-            nonneg(j.stiffness, &format!("joints.{joint}.stiffness"))
-                .map_err(|(k, v, w)| bad(&k, v, w))?;
-            nonneg(j.armature, &format!("joints.{joint}.armature"))
-                .map_err(|(k, v, w)| bad(&k, v, w))?;
+            nonneg(j.stiffness, &format!("joints.{joint}.stiffness")).map_err(|(k, v, w)| bad(k, v, w))?;
+            nonneg(j.armature, &format!("joints.{joint}.armature")).map_err(|(k, v, w)| bad(k, v, w))?;
         }
         let mut names = std::collections::BTreeSet::new();
         for (i, a) in self.actuators.iter().enumerate() {
@@ -235,12 +220,12 @@ impl ModelData {
             }
             match a {
                 ActuatorData::Motor { gear, .. } => {
-                    positive(*gear, &format!("actuator[{i}].gear")).map_err(|(k, v, w)| bad(&k, v, w))?
+                    positive(*gear, &format!("actuator[{i}].gear")).map_err(|(k, v, w)| bad(k, v, w))?
                 }
                 ActuatorData::Servo { joints, gain, filter_time_constant, ctrl_range, .. } => {
-                    positive(*gain, &format!("actuator[{i}].gain")).map_err(|(k, v, w)| bad(&k, v, w))?;
+                    positive(*gain, &format!("actuator[{i}].gain")).map_err(|(k, v, w)| bad(k, v, w))?;
                     positive(*filter_time_constant, &format!("actuator[{i}].filter_time_constant"))
-                        .map_err(|(k, v, w)| bad(&k, v, w))?;
+                        .map_err(|(k, v, w)| bad(k, v, w))?;
                     if !(ctrl_range[0].is_finite() && ctrl_range[1].is_finite() && ctrl_range[0] < ctrl_range[1]) {
                         return Err(bad(
                             &format!("actuator[{i}].ctrl_range"),
@@ -248,15 +233,14 @@ impl ModelData {
                             "must be finite with lower < upper",
                         ));
                     }
-                    check_coefficients(joints, &format!("actuator[{i}].joints"))
-                        .map_err(|(k, v, w)| bad(&k, v, w))?;
+                    check_coefficients(joints, &format!("actuator[{i}].joints")).map_err(|(k, v, w)| bad(&k, v, w))?;
                 }
             }
         }
         for (i, c) in self.couplings.iter().enumerate() {
             check_coefficients(&c.joints, &format!("coupling[{i}].joints")).map_err(|(k, v, w)| bad(&k, v, w))?;
-            positive(c.stiffness, &format!("coupling[{i}].stiffness")).map_err(|(k, v, w)| bad(&k, v, w))?;
-            nonneg(c.damping, &format!("coupling[{i}].damping")).map_err(|(k, v, w)| bad(&k, v, w))?;
+            positive(c.stiffness, &format!("coupling[{i}].stiffness")).map_err(|(k, v, w)| bad(k, v, w))?;
+            nonneg(c.damping, &format!("coupling[{i}].damping")).map_err(|(k, v, w)| bad(k, v, w))?;
         }
         Ok(())
     }

@@ -97,7 +97,11 @@ pub fn parse_urdf(text: &str, path: &Path) -> Result<RobotDescription, RobotErro
         [] => return Err(err("robot".into(), parsed.name.clone(), "has no root link (the joints form a cycle)")),
         many => {
             let names: Vec<&str> = many.iter().map(|&i| links[i].name.as_str()).collect();
-            return Err(err("robot".into(), names.join(", "), "has several root links (a link without a parent joint)"));
+            return Err(err(
+                "robot".into(),
+                names.join(", "),
+                "has several root links (a link without a parent joint)",
+            ));
         }
     };
     for start in 0..links.len() {
@@ -138,7 +142,11 @@ fn pose(p: &urdf_rs::Pose, element: &str) -> Result<Isometry3<f64>, Problem> {
 }
 
 fn positive(v: f64, element: &str) -> Result<f64, Problem> {
-    if v.is_finite() && v > 0.0 { Ok(v) } else { Err((element.to_string(), v.to_string(), "must be a finite number > 0")) }
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err((element.to_string(), v.to_string(), "must be a finite number > 0"))
+    }
 }
 
 fn convert_link(l: &urdf_rs::Link) -> Result<Link, Problem> {
@@ -167,11 +175,7 @@ fn convert_link(l: &urdf_rs::Link) -> Result<Link, Problem> {
             ));
         }
         let r = origin.rotation.to_rotation_matrix();
-        Some(Inertial {
-            mass,
-            com: origin.translation.vector,
-            inertia: r.matrix() * local * r.matrix().transpose(),
-        })
+        Some(Inertial { mass, com: origin.translation.vector, inertia: r.matrix() * local * r.matrix().transpose() })
     };
     let mut collisions = Vec::with_capacity(l.collision.len());
     for (k, c) in l.collision.iter().enumerate() {
@@ -313,14 +317,12 @@ fn attribute(tag: &str, name: &str) -> Option<String> {
     while let Some(pos) = search.find(name) {
         let before_ok = pos == 0 || search[..pos].ends_with(|c: char| c.is_whitespace());
         let after = search[pos + name.len()..].trim_start();
-        if before_ok {
-            if let Some(value) = after.strip_prefix('=') {
-                let value = value.trim_start();
-                let quote = value.chars().next()?;
-                if quote == '"' || quote == '\'' {
-                    let body = &value[1..];
-                    return body.find(quote).map(|e| body[..e].to_string());
-                }
+        if before_ok && let Some(value) = after.strip_prefix('=') {
+            let value = value.trim_start();
+            let quote = value.chars().next()?;
+            if quote == '"' || quote == '\'' {
+                let body = &value[1..];
+                return body.find(quote).map(|e| body[..e].to_string());
             }
         }
         search = &search[pos + name.len()..];

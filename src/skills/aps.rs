@@ -65,7 +65,13 @@ fn row(m: &Matrix, k: usize) -> Vec<f32> {
 }
 
 impl ApsFeatures {
-    pub fn new(obs_dim: usize, hidden: &[usize], skill_dim: usize, lr: f64, rng: &mut impl rand::Rng) -> Result<Self, NnError> {
+    pub fn new(
+        obs_dim: usize,
+        hidden: &[usize],
+        skill_dim: usize,
+        lr: f64,
+        rng: &mut impl rand::Rng,
+    ) -> Result<Self, NnError> {
         Ok(Self { learner: Learner::new(Mlp::new(obs_dim, hidden, skill_dim)?, lr, rng)?, d_out: Vec::new() })
     }
 

@@ -19,12 +19,12 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 
+use super::SkillError;
 use super::aps::ApsFeatures;
 use super::config::{Method, PretrainConfig};
 use super::discriminator::Discriminator;
 use super::encoder::SkillEncoder;
 use super::features::FeatureKind;
-use super::SkillError;
 use crate::nn::{GaussianCache, Matrix, Mlp, MlpCache, TanhGaussian, TensorSpec};
 use crate::rl::checkpoint::write_atomic;
 use crate::rl::safetensors::{self, TensorRef};
@@ -82,15 +82,34 @@ impl MotorPrimitives {
     fn build(manifest: ArtifactManifest) -> Result<Self, SkillError> {
         let c = &manifest.config;
         let head = TanhGaussian::new(manifest.action_dim);
-        let actor_net = Mlp::d2rl(manifest.obs_dim + manifest.skill_dim, c.sac.hidden_width, c.sac.hidden_depth, head.input_dim())?;
+        let actor_net =
+            Mlp::d2rl(manifest.obs_dim + manifest.skill_dim, c.sac.hidden_width, c.sac.hidden_depth, head.input_dim())?;
         let mut rng = ChaCha8Rng::seed_from_u64(0);
         let (mut encoder, mut discriminator, mut aps_features) = (None, None, None);
         if manifest.method.uses_discriminator() {
-            encoder = Some(SkillEncoder::new(manifest.num_skills, manifest.skill_dim, c.skill_std as f32, c.encoder_lr, &mut rng)?);
-            let disc = Discriminator::new(manifest.feature_dim, &c.discriminator_hidden, manifest.num_skills, c.discriminator_lr, &mut rng)?;
+            encoder = Some(SkillEncoder::new(
+                manifest.num_skills,
+                manifest.skill_dim,
+                c.skill_std as f32,
+                c.encoder_lr,
+                &mut rng,
+            )?);
+            let disc = Discriminator::new(
+                manifest.feature_dim,
+                &c.discriminator_hidden,
+                manifest.num_skills,
+                c.discriminator_lr,
+                &mut rng,
+            )?;
             discriminator = Some(disc);
         } else {
-            aps_features = Some(ApsFeatures::new(manifest.obs_dim, &c.aps_feature_hidden, manifest.skill_dim, c.aps_lr, &mut rng)?);
+            aps_features = Some(ApsFeatures::new(
+                manifest.obs_dim,
+                &c.aps_feature_hidden,
+                manifest.skill_dim,
+                c.aps_lr,
+                &mut rng,
+            )?);
         }
         Ok(Self {
             actor_params: vec![0.0; actor_net.param_count()],
@@ -124,7 +143,8 @@ impl MotorPrimitives {
 
     /// Every tensor: name, shape and the flat parameters it reads.
     fn tensors(&self) -> Vec<(TensorSpec, &[f32])> {
-        let mut out: Vec<(TensorSpec, &[f32])> = self.actor_net.tensors("actor").into_iter().map(|s| (s, &self.actor_params[..])).collect();
+        let mut out: Vec<(TensorSpec, &[f32])> =
+            self.actor_net.tensors("actor").into_iter().map(|s| (s, &self.actor_params[..])).collect();
         let learners = [
             ("encoder", self.encoder.as_ref().map(SkillEncoder::learner)),
             ("discriminator", self.discriminator.as_ref().map(Discriminator::learner)),
@@ -144,7 +164,10 @@ impl MotorPrimitives {
             .into_iter()
             .map(|(s, flat)| TensorRef { name: s.name, shape: s.shape, data: &flat[s.range] })
             .collect();
-        let meta = BTreeMap::from([("kind".to_string(), ARTIFACT_KIND.to_string()), ("schema_version".to_string(), ARTIFACT_VERSION.to_string())]);
+        let meta = BTreeMap::from([
+            ("kind".to_string(), ARTIFACT_KIND.to_string()),
+            ("schema_version".to_string(), ARTIFACT_VERSION.to_string()),
+        ]);
         write_atomic(&dir.join(&self.manifest.tensor_file), |w| safetensors::write(w, &tensors, &meta))?;
         let text = serde_json::to_vec_pretty(&self.manifest).expect("manifest serialises");
         write_atomic(&dir.join(ARTIFACT_MANIFEST), |w| w.write_all(&text))?;
@@ -165,8 +188,8 @@ impl MotorPrimitives {
         if kind != ARTIFACT_KIND {
             return Err(SkillError::Mismatch { what: "kind", expected: ARTIFACT_KIND.into(), found: kind.into() });
         }
-        let manifest: ArtifactManifest =
-            serde_json::from_value(value).map_err(|e| CheckpointError::BadManifest(format!("{}: {e}", path.display())))?;
+        let manifest: ArtifactManifest = serde_json::from_value(value)
+            .map_err(|e| CheckpointError::BadManifest(format!("{}: {e}", path.display())))?;
         manifest.config.validate()?;
         let mut m = Self::build(manifest)?;
         let file = dir.join(&m.manifest.tensor_file);
@@ -177,7 +200,12 @@ impl MotorPrimitives {
         for (name, shape) in &expected {
             let t = stored.get(name).ok_or_else(|| CheckpointError::MissingTensor(name.clone()))?;
             if &t.shape != shape {
-                return Err(CheckpointError::Shape { name: name.clone(), expected: shape.clone(), found: t.shape.clone() }.into());
+                return Err(CheckpointError::Shape {
+                    name: name.clone(),
+                    expected: shape.clone(),
+                    found: t.shape.clone(),
+                }
+                .into());
             }
         }
         if let Some(extra) = stored.keys().find(|k| !expected.iter().any(|(n, _)| n == *k)) {
@@ -215,9 +243,20 @@ impl MotorPrimitives {
     }
 
     /// π_θ(a | s, z^c): the mean action tanh(μ) when `deterministic`, else a sample drawn from `rng`.
-    pub fn act(&mut self, obs: &[f32], skill: &[f32], deterministic: bool, rng: &mut impl rand::Rng, action: &mut [f32]) -> Result<(), SkillError> {
+    pub fn act(
+        &mut self,
+        obs: &[f32],
+        skill: &[f32],
+        deterministic: bool,
+        rng: &mut impl rand::Rng,
+        action: &mut [f32],
+    ) -> Result<(), SkillError> {
         let check = |what, expected: usize, found: usize| {
-            if expected == found { Ok(()) } else { Err(SkillError::Mismatch { what, expected: expected.to_string(), found: found.to_string() }) }
+            if expected == found {
+                Ok(())
+            } else {
+                Err(SkillError::Mismatch { what, expected: expected.to_string(), found: found.to_string() })
+            }
         };
         check("observation length", self.obs_dim(), obs.len())?;
         check("skill length", self.skill_dim(), skill.len())?;

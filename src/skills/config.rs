@@ -205,7 +205,13 @@ impl PretrainConfig {
                 encoder_lr: 1e-3,
                 discriminator_lr: 1e-3,
                 aps_lr: 1e-3,
-                sac: SacConfig { hidden_width: 128, critic_lr: 1e-3, actor_lr: 1e-3, alpha_lr: 1e-3, ..SacConfig::default() },
+                sac: SacConfig {
+                    hidden_width: 128,
+                    critic_lr: 1e-3,
+                    actor_lr: 1e-3,
+                    alpha_lr: 1e-3,
+                    ..SacConfig::default()
+                },
                 checkpoint_every: 100,
                 ..paper
             },
@@ -263,12 +269,16 @@ impl PretrainConfig {
                 return bad(field, w, "must be finite");
             }
         }
-        for (field, lr) in [("encoder_lr", self.encoder_lr), ("discriminator_lr", self.discriminator_lr), ("aps_lr", self.aps_lr)] {
+        for (field, lr) in
+            [("encoder_lr", self.encoder_lr), ("discriminator_lr", self.discriminator_lr), ("aps_lr", self.aps_lr)]
+        {
             if !(lr.is_finite() && lr > 0.0) {
                 return bad(field, lr, "must be finite and > 0");
             }
         }
-        for (field, h) in [("discriminator_hidden", &self.discriminator_hidden), ("aps_feature_hidden", &self.aps_feature_hidden)] {
+        for (field, h) in
+            [("discriminator_hidden", &self.discriminator_hidden), ("aps_feature_hidden", &self.aps_feature_hidden)]
+        {
             if h.contains(&0) {
                 return bad(field, format!("{h:?}"), "hidden widths must be > 0");
             }

@@ -37,7 +37,13 @@ fn argmax(v: &[f32]) -> usize {
 
 impl Discriminator {
     /// An MLP `feature_dim → hidden… → num_skills`, PyTorch-initialised from `rng`.
-    pub fn new(feature_dim: usize, hidden: &[usize], num_skills: usize, lr: f64, rng: &mut impl rand::Rng) -> Result<Self, NnError> {
+    pub fn new(
+        feature_dim: usize,
+        hidden: &[usize],
+        num_skills: usize,
+        lr: f64,
+        rng: &mut impl rand::Rng,
+    ) -> Result<Self, NnError> {
         let learner = Learner::new(Mlp::new(feature_dim, hidden, num_skills)?, lr, rng)?;
         Ok(Self { learner, d_logits: Vec::new() })
     }

@@ -26,7 +26,13 @@ pub struct SkillEncoder {
 
 impl SkillEncoder {
     /// A PyTorch-initialised encoder for `num_skills` = C skills into `skill_dim` = d_z dims.
-    pub fn new(num_skills: usize, skill_dim: usize, std: f32, lr: f64, rng: &mut impl rand::Rng) -> Result<Self, NnError> {
+    pub fn new(
+        num_skills: usize,
+        skill_dim: usize,
+        std: f32,
+        lr: f64,
+        rng: &mut impl rand::Rng,
+    ) -> Result<Self, NnError> {
         if num_skills == 0 || skill_dim == 0 {
             return Err(NnError::ZeroSize { what: "encoder size" });
         }
@@ -85,7 +91,8 @@ impl SkillEncoder {
         let mu: Vec<Vec<f64>> = self.means().into_iter().map(|m| m.into_iter().map(f64::from).collect()).collect();
         // μ̂_i = tanh(μ_i) / ‖μ_i‖.
         let norms: Vec<f64> = mu.iter().map(|m| m.iter().map(|x| x * x).sum::<f64>().sqrt()).collect();
-        let hat: Vec<Vec<f64>> = mu.iter().zip(&norms).map(|(m, &r)| m.iter().map(|x| x.tanh() / r).collect()).collect();
+        let hat: Vec<Vec<f64>> =
+            mu.iter().zip(&norms).map(|(m, &r)| m.iter().map(|x| x.tanh() / r).collect()).collect();
         let mut value = 0.0;
         let mut d_hat = vec![vec![0.0; dz]; c];
         for i in 0..c {

@@ -42,7 +42,8 @@ impl FeatureFn {
         let (kind, frame, links) = match model.name.as_str() {
             "quadruped" => {
                 let toes = ["toe_front_left", "toe_front_right", "toe_back_right", "toe_back_left"];
-                let links = toes.iter().map(|n| d.link_index(n).ok_or_else(|| missing(n))).collect::<Result<Vec<_>, _>>()?;
+                let links =
+                    toes.iter().map(|n| d.link_index(n).ok_or_else(|| missing(n))).collect::<Result<Vec<_>, _>>()?;
                 (FeatureKind::TorsoAnglesAndToes, model.torso, links)
             }
             "humanoid" => {

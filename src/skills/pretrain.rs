@@ -151,23 +151,34 @@ impl Pretrainer {
         config.validate()?;
         let model = Arc::new(RobotModel::load(robot)?);
         let features = FeatureFn::for_robot(&model)?;
-        let env_config = BasicEnvConfig { horizon: config.horizon, reward: config.motor_reward(), ..BasicEnvConfig::default() };
+        let env_config =
+            BasicEnvConfig { horizon: config.horizon, reward: config.motor_reward(), ..BasicEnvConfig::default() };
         let env = BasicEnv::new(model, env_config)?;
         let (obs_dim, action_dim, dz) = (env.obs_dim(), env.action_dim(), config.skill_dim);
         // One seed, split into independent streams: the agent's, the skill modules' and the loop's.
         let mut sac = Sac::new(obs_dim + dz, action_dim, config.sac.clone(), episode_seed(seed, u64::MAX))?;
         sac.set_threads(config.threads);
         let mut init_rng = ChaCha8Rng::seed_from_u64(episode_seed(seed, u64::MAX - 1));
-        let encoder = SkillEncoder::new(config.num_skills, dz, config.skill_std as f32, config.encoder_lr, &mut init_rng)?;
+        let encoder =
+            SkillEncoder::new(config.num_skills, dz, config.skill_std as f32, config.encoder_lr, &mut init_rng)?;
         let (mut discriminator, mut aps) = (None, None);
         if config.method.uses_discriminator() {
-            let d = Discriminator::new(features.dim(), &config.discriminator_hidden, config.num_skills, config.discriminator_lr, &mut init_rng)?;
+            let d = Discriminator::new(
+                features.dim(),
+                &config.discriminator_hidden,
+                config.num_skills,
+                config.discriminator_lr,
+                &mut init_rng,
+            )?;
             discriminator = Some(d);
         } else {
             aps = Some(ApsFeatures::new(obs_dim, &config.aps_feature_hidden, dz, config.aps_lr, &mut init_rng)?);
         }
         let replay = ReplayBuffer::new(config.replay_capacity, obs_dim + dz, action_dim, EXTRA_PHI + features.dim())?;
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(config.threads).build().map_err(|e| SkillError::Threads(e.to_string()))?;
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(config.threads)
+            .build()
+            .map_err(|e| SkillError::Threads(e.to_string()))?;
         let pool = Arc::new(pool);
         Ok(Self {
             config: config.clone(),
@@ -247,7 +258,11 @@ impl Pretrainer {
         let mut obs = self.env.reset(episode_seed(self.seed, self.progress.episodes))?.obs;
         let mut action = vec![0.0f32; self.env.action_dim()];
         let (mut obs_aug, mut next_aug, mut extra, mut phi) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-        let mut row = PretrainRow { episode: self.progress.episodes, skill: if aps { -1 } else { z as i64 }, ..PretrainRow::default() };
+        let mut row = PretrainRow {
+            episode: self.progress.episodes,
+            skill: if aps { -1 } else { z as i64 },
+            ..PretrainRow::default()
+        };
         let (mut episode_phi, mut episode_next) = (Vec::new(), Vec::new());
         loop {
             if !aps {
@@ -267,7 +282,14 @@ impl Pretrainer {
             extra.extend_from_slice(&[z as f32, step.reward as f32]);
             extra.extend_from_slice(&phi);
             // The reward column is rewritten at every update; 0 here.
-            let t = Transition { obs: &obs_aug, action: &action, reward: 0.0, next_obs: &next_aug, terminated: step.terminated, extra: &extra };
+            let t = Transition {
+                obs: &obs_aug,
+                action: &action,
+                reward: 0.0,
+                next_obs: &next_aug,
+                terminated: step.terminated,
+                extra: &extra,
+            };
             self.replay.push(&t)?;
             episode_phi.extend_from_slice(&phi);
             episode_next.extend_from_slice(&step.obs);
@@ -408,7 +430,8 @@ pub fn pretrain(
     fs::create_dir_all(run_dir).map_err(SkillError::io(run_dir))?;
     let resolved = serde_json::json!({ "command": "pretrain", "robot": robot, "seed": seed, "pretrain": config });
     let config_path = run_dir.join("config.json");
-    fs::write(&config_path, serde_json::to_string_pretty(&resolved).expect("config serialises")).map_err(SkillError::io(&config_path))?;
+    fs::write(&config_path, serde_json::to_string_pretty(&resolved).expect("config serialises"))
+        .map_err(SkillError::io(&config_path))?;
     let metrics_path = run_dir.join("metrics.csv");
     let file = fs::File::create(&metrics_path).map_err(SkillError::io(&metrics_path))?;
     let mut csv = BufWriter::new(file);

@@ -86,8 +86,7 @@ pub struct SkillReport {
 }
 
 impl SkillReport {
-    pub const CSV_HEADER: &'static str =
-        "kind,index,skill,activity,steps,motor_return,mean_motor_reward,forward_speed,discriminator_accuracy,predicted_skill,latent";
+    pub const CSV_HEADER: &'static str = "kind,index,skill,activity,steps,motor_return,mean_motor_reward,forward_speed,discriminator_accuracy,predicted_skill,latent";
 
     pub fn write_csv(&self, path: &Path) -> Result<(), SkillError> {
         let file = fs::File::create(path).map_err(SkillError::io(path))?;
@@ -190,7 +189,14 @@ fn transpose(data: &[f32], rows: usize, cols: usize) -> Vec<f32> {
     out
 }
 
-fn row(kind: &'static str, index: usize, skill: Option<usize>, activity: f64, r: &Rollouts, latent: Vec<f32>) -> SkillRow {
+fn row(
+    kind: &'static str,
+    index: usize,
+    skill: Option<usize>,
+    activity: f64,
+    r: &Rollouts,
+    latent: Vec<f32>,
+) -> SkillRow {
     let mode = r.predicted.iter().enumerate().max_by_key(|(i, n)| (**n, std::cmp::Reverse(*i))).map(|(i, _)| i);
     let total: usize = r.predicted.iter().sum();
     let accuracy = match (skill, mode) {

@@ -64,7 +64,6 @@ impl BasicEnv {
         let sim = RobotSim::new(model, Terrain::flat(), config.sim.clone());
         Ok(BasicEnv { sim, config, episode: Episode::default(), obs: Vec::new() })
     }
-
 }
 
 impl Env for BasicEnv {

@@ -187,7 +187,8 @@ impl TaskSpec {
                 (text, path)
             }
         };
-        let table: toml::Table = toml::from_str(&text).map_err(|e| TaskError::Toml { path: path.clone(), message: e.to_string() })?;
+        let table: toml::Table =
+            toml::from_str(&text).map_err(|e| TaskError::Toml { path: path.clone(), message: e.to_string() })?;
         let header = header(&table, &path)?;
         Ok(header.robots)
     }
@@ -198,7 +199,11 @@ impl TaskSpec {
         let table: toml::Table = toml::from_str(text).map_err(|e| toml_err(e.to_string()))?;
         let header = header(&table, path)?;
         if !header.robots.iter().any(|r| r == robot) {
-            return Err(TaskError::WrongRobot { task: header.name, robot: robot.to_string(), applies_to: header.robots });
+            return Err(TaskError::WrongRobot {
+                task: header.name,
+                robot: robot.to_string(),
+                applies_to: header.robots,
+            });
         }
         let mut params = table.clone();
         for k in HEADER_KEYS {
@@ -219,7 +224,12 @@ impl TaskSpec {
                 if r == robot {
                     for (k, v) in o {
                         if !params.contains_key(k) {
-                            return Err(field(path, &format!("overrides.{r}.{k}"), &v.to_string(), "overrides a key the task does not have"));
+                            return Err(field(
+                                path,
+                                &format!("overrides.{r}.{k}"),
+                                &v.to_string(),
+                                "overrides a key the task does not have",
+                            ));
                         }
                         params.insert(k.clone(), v.clone());
                     }
@@ -237,7 +247,12 @@ impl TaskSpec {
             "vtrack" => TaskKind::VTrack(toml::from_str(&text).map_err(decode_err)?),
             "goals" => TaskKind::Goals(toml::from_str(&text).map_err(decode_err)?),
             other => {
-                return Err(field(path, "kind", other, "unknown task kind (hurdles, limbos, gaps, stairs, vtrack, goals)"));
+                return Err(field(
+                    path,
+                    "kind",
+                    other,
+                    "unknown task kind (hurdles, limbos, gaps, stairs, vtrack, goals)",
+                ));
             }
         };
         let spec = TaskSpec {
@@ -278,7 +293,12 @@ impl TaskSpec {
                 range(p, "platform", g.platform, true)?;
                 finite(p, "course_end", g.course_end)?;
                 if g.lava_top >= 0.0 || !g.lava_top.is_finite() {
-                    return Err(field(p, "lava_top", &g.lava_top.to_string(), "must be below the platforms' top (z = 0)"));
+                    return Err(field(
+                        p,
+                        "lava_top",
+                        &g.lava_top.to_string(),
+                        "must be below the platforms' top (z = 0)",
+                    ));
                 }
                 positive(p, "thickness", g.thickness)?;
             }

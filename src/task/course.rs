@@ -85,7 +85,8 @@ fn slab(x0: f64, x1: f64, top: f64, thickness: f64, half_y: f64, kind: TerrainKi
 impl Course {
     /// Generates the course of `spec` from `rng`; `walls` adds the corridor walls (3D robots).
     pub fn generate(spec: &TaskSpec, rng: &mut ChaCha8Rng, walls: bool) -> Course {
-        let floor = TerrainPiece { shape: TerrainShape::HalfSpace, pose: Isometry3::identity(), kind: TerrainKind::Solid };
+        let floor =
+            TerrainPiece { shape: TerrainShape::HalfSpace, pose: Isometry3::identity(), kind: TerrainKind::Solid };
         let mut pieces = Vec::new();
         let layout = match &spec.kind {
             TaskKind::Hurdles(h) => {

@@ -13,7 +13,7 @@ pub use basic::{BasicEnv, BasicEnvConfig, MotorReward};
 pub use config::{BUILTIN_TASKS, TaskError, TaskKind, TaskSpec};
 pub use course::{Course, Layout};
 pub use sim::{ControlOutcome, Episode, RobotSim, SimConfig};
-pub use task_env::{TaskEnv, Target, make_env};
+pub use task_env::{Target, TaskEnv, make_env};
 
 /// An environment with a robot simulation inside: what tools that look at or place the robot need
 /// (rendering, teleporting in tests) beyond the `Env` trait.

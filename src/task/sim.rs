@@ -100,11 +100,11 @@ impl RobotSim {
         }
         self.world.set_state(&state)?;
         let lowest = self.world.lowest_point();
-        if lowest < 0.0 {
-            if let Some(z) = root_z_index(self.model()) {
-                state.qpos[z] -= lowest;
-                self.world.set_state(&state)?;
-            }
+        if lowest < 0.0
+            && let Some(z) = root_z_index(self.model())
+        {
+            state.qpos[z] -= lowest;
+            self.world.set_state(&state)?;
         }
         let zeros = vec![0.0; self.model().action_dim()];
         self.control_step(&zeros);
@@ -155,7 +155,13 @@ fn zero_qpos(world: &World) -> Vec<f64> {
         Root::Planar { x, z, .. } => {
             let o = model.root.origin().translation.vector;
             for k in 0..3 {
-                q.push(if k == *x { o.x } else if k == *z { o.z } else { 0.0 });
+                q.push(if k == *x {
+                    o.x
+                } else if k == *z {
+                    o.z
+                } else {
+                    0.0
+                });
             }
         }
         Root::Free { origin, .. } => {
@@ -220,7 +226,14 @@ impl Episode {
             episode_return: self.episode_return,
             ..StepInfo::default()
         };
-        Step { obs: obs.to_vec(), task_features: task_features.to_vec(), reward: 0.0, terminated: true, truncated: false, info }
+        Step {
+            obs: obs.to_vec(),
+            task_features: task_features.to_vec(),
+            reward: 0.0,
+            terminated: true,
+            truncated: false,
+            info,
+        }
     }
 
     /// Records a step's reward (`scored`: whether a positive reward counts as a +1 event) and

@@ -116,7 +116,11 @@ impl TaskEnv {
         let TaskKind::Goals(g) = &self.spec.kind else { unreachable!("goals only") };
         let (g_distance, g_half_angle, g_drift) = (g.distance, g.heading_half_angle, g.drift_speed);
         let com = self.sim.world().center_of_mass();
-        let distance = if g_distance[0] == g_distance[1] { g_distance[0] } else { self.rng.random_range(g_distance[0]..=g_distance[1]) };
+        let distance = if g_distance[0] == g_distance[1] {
+            g_distance[0]
+        } else {
+            self.rng.random_range(g_distance[0]..=g_distance[1])
+        };
         let (position, drift_dir) = if self.is_planar() {
             let dir = if self.rng.random_bool(0.5) { 1.0 } else { -1.0 };
             (Vector2::new(com.x + distance, 0.0), Vector2::new(dir, 0.0))
@@ -124,7 +128,10 @@ impl TaskEnv {
             let heading = self.heading();
             let angle = heading + self.rng.random_range(-g_half_angle..=g_half_angle);
             let drift = self.rng.random_range(-PI..PI);
-            (Vector2::new(com.x + distance * angle.cos(), com.y + distance * angle.sin()), Vector2::new(drift.cos(), drift.sin()))
+            (
+                Vector2::new(com.x + distance * angle.cos(), com.y + distance * angle.sin()),
+                Vector2::new(drift.cos(), drift.sin()),
+            )
         };
         // Every other target moves.
         let velocity = if index % 2 == 1 { drift_dir * g_drift } else { Vector2::zeros() };
@@ -220,7 +227,10 @@ impl Env for TaskEnv {
         self.tracker = match &self.spec.kind {
             TaskKind::VTrack(v) => {
                 let speed = v.speed;
-                Tracker::VTrack { target_speed: self.rng.random_range(speed[0]..=speed[1]), steps_to_change: v.change_every }
+                Tracker::VTrack {
+                    target_speed: self.rng.random_range(speed[0]..=speed[1]),
+                    steps_to_change: v.change_every,
+                }
             }
             TaskKind::Goals(_) => {
                 let target = self.new_target(0);
@@ -290,12 +300,25 @@ impl Env for TaskEnv {
             }
         }
         self.write_observation();
-        Ok(self.episode.record(reward, true, fell, self.spec.episode_steps, &outcome, torso_x, &self.obs, &self.features))
+        Ok(self.episode.record(
+            reward,
+            true,
+            fell,
+            self.spec.episode_steps,
+            &outcome,
+            torso_x,
+            &self.obs,
+            &self.features,
+        ))
     }
 }
 
 /// The environment named by `task` for `model`: `basic` or a task.
-pub fn make_env(model: Arc<RobotModel>, task: &str, basic_horizon: usize) -> Result<Box<dyn super::RobotEnv>, EnvError> {
+pub fn make_env(
+    model: Arc<RobotModel>,
+    task: &str,
+    basic_horizon: usize,
+) -> Result<Box<dyn super::RobotEnv>, EnvError> {
     if task == "basic" {
         let config = super::BasicEnvConfig { horizon: basic_horizon, ..Default::default() };
         return Ok(Box::new(super::BasicEnv::new(model, config)?));

@@ -116,7 +116,13 @@ impl Env for PointMass {
         self.ret += reward;
         let truncated = self.t >= Self::HORIZON;
         self.live = !truncated;
-        let info = StepInfo { forward_velocity: self.v, torso_x: self.x, episode_step: self.t, episode_return: self.ret, ..StepInfo::default() };
+        let info = StepInfo {
+            forward_velocity: self.v,
+            torso_x: self.x,
+            episode_step: self.t,
+            episode_return: self.ret,
+            ..StepInfo::default()
+        };
         Ok(Step { obs: self.obs(), task_features: vec![], reward, terminated: false, truncated, info })
     }
 }
