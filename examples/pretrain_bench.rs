@@ -3,7 +3,7 @@
 //! discrete skill's mean r^m, environment steps/s and updates/s.
 //!
 //! cargo run --release --example pretrain_bench -- [--robot cheetah] [--method cms-prl]
-//!     [--preset default] [--seed 0] [--episodes N] [--threads T] [--fixed-alpha A] [--skill-std S]
+//!     [--preset default] [--seed 0] [--episodes N] [--threads T] [--fixed-alpha A] [--skill-std S] [--sd-form paper|tanh]
 //!
 //! Writes `runs/bench-<robot>-<method>-<preset>-seed<S>/` (config, metrics.csv, checkpoint,
 //! motor_primitives, skills.csv).
@@ -36,7 +36,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if let Some(sd) = arg("--skill-std") {
         config.skill_std = sd.parse()?;
     }
-    let tag = arg("--fixed-alpha").map_or(String::new(), |a| format!("-alpha{a}"))
+    if let Some(f) = arg("--sd-form") {
+        config.sd_form = match f.as_str() {
+            "paper" => cmsprl::skills::SdForm::Paper,
+            "tanh" => cmsprl::skills::SdForm::Tanh,
+            other => return Err(format!("--sd-form {other}: expected paper or tanh").into()),
+        };
+    }
+    let tag = arg("--sd-form").map_or(String::new(), |f| format!("-sd{f}"))
+        + &arg("--fixed-alpha").map_or(String::new(), |a| format!("-alpha{a}"))
         + &arg("--skill-std").map_or(String::new(), |s| format!("-sigma{s}"));
     let run = PathBuf::from("runs").join(format!("bench-{robot}-{method}-{}-seed{seed}{tag}", preset.name()));
     println!(

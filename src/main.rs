@@ -68,6 +68,9 @@ enum Command {
         /// Fix the entropy temperature α at this value instead of learning it.
         #[arg(long)]
         fixed_alpha: Option<f64>,
+        /// SD objective form: paper (tanh(μ)/‖μ‖, which shrinks the codes) or tanh.
+        #[arg(long, value_enum)]
+        sd_form: Option<SdFormArg>,
     },
     /// Roll out a pre-trained module's skills (200 random z^c and each discrete z): r^m, speed,
     /// discriminator accuracy; writes <run>/skills.csv.
@@ -197,6 +200,12 @@ struct TrainSacArgs {
 }
 
 #[derive(Clone, Copy, ValueEnum)]
+enum SdFormArg {
+    Paper,
+    Tanh,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
 enum Policy {
     Zero,
     Random,
@@ -218,8 +227,8 @@ fn main() -> ExitCode {
             train_task(&robot, &task, skills.as_deref(), &method, &preset, seed, name, resume)
         }
         Command::Eval { run, episodes, render } => eval_run(&run, episodes, render.as_deref()),
-        Command::Pretrain { robot, method, preset, seed, name, skill_std, fixed_alpha } => {
-            pretrain(&robot, &method, &preset, seed, name, skill_std, fixed_alpha)
+        Command::Pretrain { robot, method, preset, seed, name, skill_std, fixed_alpha, sd_form } => {
+            pretrain(&robot, &method, &preset, seed, name, skill_std, fixed_alpha, sd_form)
         }
         Command::Skills { run, latent_skills, episodes_per_skill, seed } => {
             skills_report(&run, latent_skills, episodes_per_skill, seed)
@@ -528,8 +537,9 @@ fn pretrain(
     name: Option<String>,
     skill_std: Option<f64>,
     fixed_alpha: Option<f64>,
+    sd_form: Option<SdFormArg>,
 ) -> Result<(), Box<dyn std::error::Error>> {
-    use cmsprl::skills::{Method, Preset, PretrainConfig, PretrainRow, SkillError, pretrain};
+    use cmsprl::skills::{Method, Preset, PretrainConfig, PretrainRow, SdForm, SkillError, pretrain};
     let method_v: Method = method.parse()?;
     let preset_v: Preset = preset.parse()?;
     let mut config = PretrainConfig::preset(preset_v, method_v);
@@ -539,6 +549,11 @@ fn pretrain(
     if let Some(a) = fixed_alpha {
         config.sac.learn_alpha = false;
         config.sac.init_alpha = a;
+    }
+    match sd_form {
+        Some(SdFormArg::Paper) => config.sd_form = SdForm::Paper,
+        Some(SdFormArg::Tanh) => config.sd_form = SdForm::Tanh,
+        None => {}
     }
     config.validate()?;
     let name = name.unwrap_or_else(|| format!("{method}-{robot}-{preset}-seed{seed}"));

@@ -86,6 +86,40 @@ fn sd_objective_value_and_gradient_match_hand_and_finite_differences() {
 }
 
 #[test]
+fn the_tanh_form_of_sd_has_its_gradient_and_spreads_codes_where_the_papers_shrinks_them() {
+    use cmsprl::skills::SdForm;
+    let code_norm = |enc: &SkillEncoder| {
+        let means = enc.means();
+        means.iter().map(|m| m.iter().map(|x| x.tanh().powi(2)).sum::<f32>().sqrt()).sum::<f32>() / means.len() as f32
+    };
+    let mut tanh_form = SkillEncoder::new(C, 7, 0.3, 1e-2, &mut ChaCha8Rng::seed_from_u64(5)).unwrap();
+    tanh_form.set_sd_form(SdForm::Tanh);
+    let mut grad = vec![0.0; tanh_form.learner().params().len()];
+    tanh_form.sd_objective_and_grad(&mut grad);
+    let h = 1e-3f32;
+    for k in 0..grad.len() {
+        let p0 = tanh_form.learner().params()[k];
+        tanh_form.learner_mut().params_mut()[k] = p0 + h;
+        let up = tanh_form.sd_objective();
+        tanh_form.learner_mut().params_mut()[k] = p0 - h;
+        let down = tanh_form.sd_objective();
+        tanh_form.learner_mut().params_mut()[k] = p0;
+        let fd = (up - down) / (2.0 * h as f64);
+        let g = grad[k] as f64;
+        assert!((fd - g).abs() < 2e-3 * (1.0 + g.abs()), "parameter {k}: analytic {g}, finite difference {fd}");
+    }
+    // 300 ascent steps: the paper's form shrinks the codes tanh(μ), the tanh form grows them.
+    let mut paper = SkillEncoder::new(C, 7, 0.3, 1e-2, &mut ChaCha8Rng::seed_from_u64(5)).unwrap();
+    let (paper0, tanh0) = (code_norm(&paper), code_norm(&tanh_form));
+    for _ in 0..300 {
+        paper.sd_step();
+        tanh_form.sd_step();
+    }
+    assert!(code_norm(&paper) < 0.5 * paper0, "paper form: {} -> {}", paper0, code_norm(&paper));
+    assert!(code_norm(&tanh_form) > 1.5 * tanh0, "tanh form: {} -> {}", tanh0, code_norm(&tanh_form));
+}
+
+#[test]
 fn mi_reward_matches_a_hand_computation_with_a_fixed_discriminator() {
     // One linear layer 2 → 3: logits = x W + b with W columns (1, 0), (0, 1), (−1, −1), b = (0, 0.5, 0).
     let mut d = Discriminator::new(2, &[], 3, 3e-4, &mut ChaCha8Rng::seed_from_u64(0)).unwrap();

@@ -126,6 +126,8 @@ pub struct PretrainConfig {
     pub skill_dim: usize,
     /// σ_z: standard deviation of the latent skill around μ before the tanh (eq7). Paper: 0.3.
     pub skill_std: f64,
+    /// The form of μ̂ in the SD objective (eq8): `paper` (tanh(μ)/‖μ‖, method.md) or `tanh`.
+    pub sd_form: super::encoder::SdForm,
     /// β: share of the motor reward in the fusion reward (eq15). Paper: 0.5.
     pub beta: f64,
     /// (D, k1, k2) of the skill activity function h(z) (eq11). Paper: (1, 1, 1).
@@ -170,6 +172,7 @@ impl Default for PretrainConfig {
             num_skills: 10,
             skill_dim: 7,
             skill_std: 0.3,
+            sd_form: super::encoder::SdForm::Paper,
             beta: 0.5,
             activity: ActivityParams::NORMAL,
             w_v: 1.0,

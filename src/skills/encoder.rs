@@ -22,6 +22,20 @@ pub struct SkillEncoder {
     skill_dim: usize,
     /// σ of the per-step noise.
     std: f32,
+    /// Which μ̂ the SD objective spreads apart.
+    sd_form: SdForm,
+}
+
+/// The point of each skill whose pairwise distances the SD objective (eq8) maximises.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SdForm {
+    /// μ̂ = tanh(μ)/‖μ‖₂, as the paper writes it (method.md). Largest for ‖μ‖ → 0, so its ascent
+    /// shrinks every skill's code toward the same point.
+    #[default]
+    Paper,
+    /// μ̂ = tanh(μ): the codes' own distances, which grow as the codes spread and saturate.
+    Tanh,
 }
 
 impl SkillEncoder {
@@ -37,7 +51,7 @@ impl SkillEncoder {
             return Err(NnError::ZeroSize { what: "encoder size" });
         }
         let learner = Learner::new(Mlp::new(num_skills, &[], skill_dim)?, lr, rng)?;
-        Ok(Self { learner, num_skills, skill_dim, std })
+        Ok(Self { learner, num_skills, skill_dim, std, sd_form: SdForm::Paper })
     }
 
     pub fn num_skills(&self) -> usize {
@@ -85,12 +99,20 @@ impl SkillEncoder {
             .collect()
     }
 
+    /// Chooses the SD objective's form (default: the paper's).
+    pub fn set_sd_form(&mut self, form: SdForm) {
+        self.sd_form = form;
+    }
+
     /// L(ξ) (eq8) and ∂L/∂ξ (laid out like the parameters) into `grad`.
     pub fn sd_objective_and_grad(&self, grad: &mut [f32]) -> f64 {
         let (c, dz) = (self.num_skills(), self.skill_dim());
         let mu: Vec<Vec<f64>> = self.means().into_iter().map(|m| m.into_iter().map(f64::from).collect()).collect();
-        // μ̂_i = tanh(μ_i) / ‖μ_i‖.
-        let norms: Vec<f64> = mu.iter().map(|m| m.iter().map(|x| x * x).sum::<f64>().sqrt()).collect();
+        // Paper: μ̂_i = tanh(μ_i) / ‖μ_i‖. Tanh: μ̂_i = tanh(μ_i), i.e. the same with r = 1 held fixed.
+        let norms: Vec<f64> = match self.sd_form {
+            SdForm::Paper => mu.iter().map(|m| m.iter().map(|x| x * x).sum::<f64>().sqrt()).collect(),
+            SdForm::Tanh => vec![1.0; c],
+        };
         let hat: Vec<Vec<f64>> =
             mu.iter().zip(&norms).map(|(m, &r)| m.iter().map(|x| x.tanh() / r).collect()).collect();
         let mut value = 0.0;
@@ -116,7 +138,11 @@ impl SkillEncoder {
             if r == 0.0 {
                 continue;
             }
-            let g_dot_t: f64 = d_hat[z].iter().zip(&mu[z]).map(|(g, m)| g * m.tanh()).sum();
+            // The second term is the derivative of 1/r, absent when r is held at 1.
+            let g_dot_t: f64 = match self.sd_form {
+                SdForm::Paper => d_hat[z].iter().zip(&mu[z]).map(|(g, m)| g * m.tanh()).sum(),
+                SdForm::Tanh => 0.0,
+            };
             for d in 0..dz {
                 let t = mu[z][d].tanh();
                 let g_mu = d_hat[z][d] * (1.0 - t * t) / r - mu[z][d] * g_dot_t / (r * r * r);

@@ -28,7 +28,7 @@ pub use activity::ActivityParams;
 pub use artifact::MotorPrimitives;
 pub use config::{Method, Preset, PretrainConfig, fusion_reward};
 pub use discriminator::Discriminator;
-pub use encoder::SkillEncoder;
+pub use encoder::{SdForm, SkillEncoder};
 pub use features::{FeatureFn, FeatureKind};
 pub use learner::Learner;
 pub use pretrain::{PretrainRow, PretrainSummary, Pretrainer, pretrain};

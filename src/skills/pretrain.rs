@@ -159,8 +159,9 @@ impl Pretrainer {
         let mut sac = Sac::new(obs_dim + dz, action_dim, config.sac.clone(), episode_seed(seed, u64::MAX))?;
         sac.set_threads(config.threads);
         let mut init_rng = ChaCha8Rng::seed_from_u64(episode_seed(seed, u64::MAX - 1));
-        let encoder =
+        let mut encoder =
             SkillEncoder::new(config.num_skills, dz, config.skill_std as f32, config.encoder_lr, &mut init_rng)?;
+        encoder.set_sd_form(config.sd_form);
         let (mut discriminator, mut aps) = (None, None);
         if config.method.uses_discriminator() {
             let d = Discriminator::new(
