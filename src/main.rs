@@ -499,13 +499,7 @@ fn train_sac(args: TrainSacArgs) -> Result<(), Box<dyn std::error::Error>> {
     let file =
         std::fs::OpenOptions::new().create(true).append(append).write(true).truncate(!append).open(&metrics_path)?;
     let mut csv = MetricsCsv::new(std::io::BufWriter::new(file), !append)?;
-    let bar = indicatif::ProgressBar::new(args.steps);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{elapsed_precise} [{bar:30}] {pos}/{len} steps {per_sec} ETA {eta} {msg}",
-        )?
-        .progress_chars("=> "),
-    );
+    let bar = progress_bar(args.steps, "steps")?;
     let mut on_episode = |row: &EpisodeRow| -> Result<(), cmsprl::rl::TrainError> {
         csv.write(row)?;
         bar.set_position(row.step);
@@ -559,13 +553,7 @@ fn pretrain(
     let name = name.unwrap_or_else(|| format!("{method}-{robot}-{preset}-seed{seed}"));
     let run = std::path::Path::new("runs").join(&name);
     std::fs::create_dir_all(&run)?;
-    let bar = indicatif::ProgressBar::new(config.episodes);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{elapsed_precise} [{bar:30}] {pos}/{len} episodes {per_sec} ETA {eta} {msg}",
-        )?
-        .progress_chars("=> "),
-    );
+    let bar = progress_bar(config.episodes, "episodes")?;
     let mut on_episode = |row: &PretrainRow| -> Result<(), SkillError> {
         bar.set_position(row.episode + 1);
         bar.set_message(format!(

@@ -70,7 +70,11 @@ fn sd_objective_value_and_gradient_match_hand_and_finite_differences() {
     let mut grad = vec![0.0; enc.learner().params().len()];
     let value = enc.sd_objective_and_grad(&mut grad);
     assert!((value - want).abs() < 1e-9 * want, "{value} vs {want}");
-    // Gradient: central differences on every parameter.
+    assert_sd_gradient_matches_finite_differences(&mut enc, &grad);
+}
+
+/// Central differences of L(ξ) on every encoder parameter against the analytic `grad`.
+fn assert_sd_gradient_matches_finite_differences(enc: &mut SkillEncoder, grad: &[f32]) {
     let h = 1e-3f32;
     for k in 0..grad.len() {
         let p0 = enc.learner().params()[k];
@@ -96,18 +100,7 @@ fn the_tanh_form_of_sd_has_its_gradient_and_spreads_codes_where_the_papers_shrin
     tanh_form.set_sd_form(SdForm::Tanh);
     let mut grad = vec![0.0; tanh_form.learner().params().len()];
     tanh_form.sd_objective_and_grad(&mut grad);
-    let h = 1e-3f32;
-    for k in 0..grad.len() {
-        let p0 = tanh_form.learner().params()[k];
-        tanh_form.learner_mut().params_mut()[k] = p0 + h;
-        let up = tanh_form.sd_objective();
-        tanh_form.learner_mut().params_mut()[k] = p0 - h;
-        let down = tanh_form.sd_objective();
-        tanh_form.learner_mut().params_mut()[k] = p0;
-        let fd = (up - down) / (2.0 * h as f64);
-        let g = grad[k] as f64;
-        assert!((fd - g).abs() < 2e-3 * (1.0 + g.abs()), "parameter {k}: analytic {g}, finite difference {fd}");
-    }
+    assert_sd_gradient_matches_finite_differences(&mut tanh_form, &grad);
     // 300 ascent steps: the paper's form shrinks the codes tanh(μ), the tanh form grows them.
     let mut paper = SkillEncoder::new(C, 7, 0.3, 1e-2, &mut ChaCha8Rng::seed_from_u64(5)).unwrap();
     let (paper0, tanh0) = (code_norm(&paper), code_norm(&tanh_form));
