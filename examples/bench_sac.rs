@@ -56,11 +56,19 @@ fn bench_update(obs_dim: usize, action_dim: usize, threads: usize, updates: usiz
         for _ in 0..5 {
             sac.update(&replay).expect("update");
         }
-        let t = Instant::now();
-        for _ in 0..updates {
-            sac.update(&replay).expect("update");
-        }
-        t.elapsed().as_secs_f64() * 1e3 / updates as f64
+        // The median of five timed blocks: a shared 2-core machine has bursts of other load.
+        let block = updates.div_ceil(5);
+        let mut ms: Vec<f64> = (0..5)
+            .map(|_| {
+                let t = Instant::now();
+                for _ in 0..block {
+                    sac.update(&replay).expect("update");
+                }
+                t.elapsed().as_secs_f64() * 1e3 / block as f64
+            })
+            .collect();
+        ms.sort_by(f64::total_cmp);
+        ms[2]
     });
     let flops = 2.0 * config.batch_size as f64 * macs_per_sample(sac.actor_net(), sac.critic_net(), action_dim);
     (ms, flops / (ms * 1e-3) / 1e9)
@@ -88,7 +96,9 @@ fn bench_gemm(threads: usize) -> f64 {
 
 fn main() {
     let updates: usize = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(100);
-    println!("SAC update, D2RL 4 x 256 actor and twin critics, batch 256, {updates} updates per cell");
+    println!(
+        "SAC update, D2RL 4 x 256 actor and twin critics, batch 256, {updates} updates per cell (median of 5 blocks)"
+    );
     println!("| case | threads | ms/update | GFLOP/s |");
     println!("|---|---|---|---|");
     for (name, obs, act) in [("Cheetah+skill (59+7, |A|=6)", 66, 6), ("Humanoid+skill (149+7, |A|=21)", 156, 21)] {

@@ -456,7 +456,7 @@ fn render(
 }
 
 fn train_sac(args: TrainSacArgs) -> Result<(), Box<dyn std::error::Error>> {
-    use cmsprl::rl::{EpisodeRow, MetricsCsv, SacConfig, TrainConfig, UpdateSchedule, train};
+    use cmsprl::rl::{EpisodeRow, RunMetrics, SacConfig, TrainConfig, UpdateSchedule, train};
     use std::io::Write;
     if args.env != "basic" {
         return Err(format!(
@@ -494,11 +494,7 @@ fn train_sac(args: TrainSacArgs) -> Result<(), Box<dyn std::error::Error>> {
     std::fs::create_dir_all(&run)?;
     let resolved = serde_json::json!({ "command": "train-sac", "robot": args.robot, "env": args.env, "horizon": args.horizon, "train": config });
     std::fs::write(run.join("config.json"), serde_json::to_string_pretty(&resolved)?)?;
-    let metrics_path = run.join("metrics.csv");
-    let append = args.resume && metrics_path.exists();
-    let file =
-        std::fs::OpenOptions::new().create(true).append(append).write(true).truncate(!append).open(&metrics_path)?;
-    let mut csv = MetricsCsv::new(std::io::BufWriter::new(file), !append)?;
+    let mut csv = RunMetrics::open(&run.join("metrics.csv"), args.resume)?;
     let bar = progress_bar(args.steps, "steps")?;
     let mut on_episode = |row: &EpisodeRow| -> Result<(), cmsprl::rl::TrainError> {
         csv.write(row)?;
@@ -631,7 +627,7 @@ fn train_task(
     resume: bool,
 ) -> Result<(), Box<dyn std::error::Error>> {
     use cmsprl::hrl::{ConcatObs, HrlConfig, Preset};
-    use cmsprl::rl::{EpisodeRow, MetricsCsv};
+    use cmsprl::rl::{EpisodeRow, RunMetrics};
     let preset_v: Preset = preset.parse()?;
     let mut config = HrlConfig::preset(preset_v);
     config.seed = seed;
@@ -649,11 +645,7 @@ fn train_task(
         seed,
     };
     std::fs::write(run.join("run.json"), serde_json::to_string_pretty(&record)?)?;
-    let metrics_path = run.join("metrics.csv");
-    let append = resume && metrics_path.exists();
-    let file =
-        std::fs::OpenOptions::new().create(true).append(append).write(true).truncate(!append).open(&metrics_path)?;
-    let mut csv = MetricsCsv::new(std::io::BufWriter::new(file), !append)?;
+    let mut csv = RunMetrics::open(&run.join("metrics.csv"), resume)?;
     let checkpoint = run.join("checkpoint");
     let last_eval = match method {
         "sac" => {

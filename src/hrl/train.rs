@@ -126,7 +126,7 @@ fn evaluate_on<E: Env + ?Sized>(
 
 /// Trains the high-level controller on `env` driving the frozen `primitives` for `config.episodes`
 /// episodes (Algorithm 2), calling `on_episode` with each episode's row (write it with
-/// `rl::MetricsCsv`). Rows carry the score, return, mean losses and α of the episode's updates.
+/// `rl::RunMetrics`). Rows carry the score, return, mean losses and α of the episode's updates.
 ///
 /// With `checkpoint_dir`, checkpoints are written there; if it already holds one and `resume` is
 /// true, the run continues from it (its saved config wins over `config` except for `episodes` and

@@ -6,6 +6,7 @@
 //! The moments and the step count `t` are state: a checkpoint saves them so a resumed run continues
 //! the same update sequence.
 
+use faer::Par;
 use serde::{Deserialize, Serialize};
 
 use super::NnError;
@@ -66,6 +67,12 @@ impl Adam {
 
     /// One update of `params` with gradient `grads` (same length as the moments).
     pub fn step(&mut self, params: &mut [f32], grads: &[f32]) {
+        self.step_par(params, grads, Par::Seq);
+    }
+
+    /// [`Self::step`], with the parameters split in halves over two threads when `par` has them
+    /// (element-wise, so the result is the same).
+    pub fn step_par(&mut self, params: &mut [f32], grads: &[f32], par: Par) {
         assert!(params.len() == self.m.len() && grads.len() == self.m.len(), "Adam: length mismatch");
         self.t += 1;
         let c = &self.config;
@@ -75,10 +82,22 @@ impl Adam {
         // 1 − β in f64 first: `1.0 - 0.999f32` is off by 5·10⁻⁵ relative.
         let (b1, b2, eps) = (c.beta1 as f32, c.beta2 as f32, c.eps as f32);
         let (one_b1, one_b2) = ((1.0 - c.beta1) as f32, (1.0 - c.beta2) as f32);
-        for (((p, &g), m), v) in params.iter_mut().zip(grads).zip(&mut self.m).zip(&mut self.v) {
-            *m = b1 * *m + one_b1 * g;
-            *v = b2 * *v + one_b2 * g * g;
-            *p -= step_size * *m / (v.sqrt() * inv_sqrt_bc2 + eps);
+        let apply = |params: &mut [f32], grads: &[f32], m: &mut [f32], v: &mut [f32]| {
+            for (((p, &g), m), v) in params.iter_mut().zip(grads).zip(m).zip(v) {
+                *m = b1 * *m + one_b1 * g;
+                *v = b2 * *v + one_b2 * g * g;
+                *p -= step_size * *m / (v.sqrt() * inv_sqrt_bc2 + eps);
+            }
+        };
+        if par.degree() > 1 {
+            let half = params.len() / 2;
+            let (p0, p1) = params.split_at_mut(half);
+            let (g0, g1) = grads.split_at(half);
+            let (m0, m1) = self.m.split_at_mut(half);
+            let (v0, v1) = self.v.split_at_mut(half);
+            rayon::join(|| apply(p0, g0, m0, v0), || apply(p1, g1, m1, v1));
+        } else {
+            apply(params, grads, &mut self.m, &mut self.v);
         }
     }
 }
@@ -103,5 +122,20 @@ mod tests {
         a.step(&mut p, &[3.0, -0.5]);
         assert!((p[0] - 0.9).abs() < 1e-6 && (p[1] - 1.1).abs() < 1e-6);
         assert_eq!(a.t, 1);
+    }
+
+    #[test]
+    fn the_two_thread_step_equals_the_sequential_step() {
+        let grads: Vec<f32> = (0..1001).map(|i| ((i * 37 % 101) as f32 - 50.0) * 0.01).collect();
+        let (mut seq, mut par) =
+            (Adam::new(1001, AdamConfig::default()).unwrap(), Adam::new(1001, AdamConfig::default()).unwrap());
+        let (mut p_seq, mut p_par) = (vec![0.5f32; 1001], vec![0.5f32; 1001]);
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+        for _ in 0..3 {
+            seq.step(&mut p_seq, &grads);
+            pool.install(|| par.step_par(&mut p_par, &grads, Par::rayon(2)));
+        }
+        assert_eq!(p_seq, p_par);
+        assert_eq!((seq.m, seq.v), (par.m, par.v));
     }
 }

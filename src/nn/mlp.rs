@@ -201,6 +201,11 @@ impl Mlp {
     /// Backward pass for the last forward through `cache`, given `d_out = ∂L/∂output`.
     /// Adds `∂L/∂p` into `grad` when given (a critic seen from the actor needs none). When `d_input`
     /// is `(first, dst)`, writes `∂L/∂x` for input columns `first..first + dst.cols()` into `dst`.
+    ///
+    /// With `par` of two or more threads, each layer's weight gradient runs beside the gradient it
+    /// sends down (both read only that layer's upstream gradient): two products of about the same
+    /// size, so two cores halve the time where faer alone gains little at these sizes. Every
+    /// product itself stays sequential, so the result is the same for every `par`.
     pub fn backward(
         &self,
         p: &[f32],
@@ -210,6 +215,7 @@ impl Mlp {
         mut d_input: Option<(usize, &mut Matrix)>,
         par: Par,
     ) {
+        let parallel = par.degree() > 1;
         let last = self.layers.len() - 1;
         let mut input_written = false;
         for l in (0..=last).rev() {
@@ -217,17 +223,31 @@ impl Mlp {
             let pl = self.layer_params(p, l);
             let (before, from_l) = cache.d_hidden.split_at_mut(l.min(last));
             let dy: &[f32] = if l == last { d_out } else { from_l[0].data() };
-            if let Some(g) = grad.as_deref_mut() {
-                layer.backward_params(cache.inputs[l].view(), dy, &mut g[self.offsets[l]..], par);
-            }
-            if let (Some(off), Some((first, dst))) = (self.input_offset(l), d_input.as_mut()) {
-                layer.backward_input(pl, dy, off + *first, dst.data_mut(), input_written, par);
-                input_written = true;
-            }
-            if l > 0 {
-                let dh = before[l - 1].data_mut();
-                layer.backward_input(pl, dy, 0, dh, false, par);
-                relu_backward(dh, cache.inputs[l].cols_slice(0, self.layers[l - 1].out_dim));
+            let x = &cache.inputs[l];
+            let weights = grad.as_deref_mut().map(|g| &mut g[self.offsets[l]..]);
+            let weight_grad = move || {
+                if let Some(g) = weights {
+                    layer.backward_params(x.view(), dy, g, Par::Seq);
+                }
+            };
+            let to_input = self.input_offset(l).zip(d_input.as_mut()).map(|(off, (first, dst))| (off + *first, dst));
+            let below = (l > 0).then(|| (before[l - 1].data_mut(), self.layers[l - 1].out_dim));
+            let accumulate_input = input_written;
+            input_written |= to_input.is_some();
+            let data_grad = move || {
+                if let Some((first, dst)) = to_input {
+                    layer.backward_input(pl, dy, first, dst.data_mut(), accumulate_input, Par::Seq);
+                }
+                if let Some((dh, width)) = below {
+                    layer.backward_input(pl, dy, 0, dh, false, Par::Seq);
+                    relu_backward(dh, x.cols_slice(0, width));
+                }
+            };
+            if parallel {
+                rayon::join(weight_grad, data_grad);
+            } else {
+                weight_grad();
+                data_grad();
             }
         }
     }
@@ -262,5 +282,27 @@ mod tests {
         assert_eq!(t[0].shape, vec![4, 3]);
         assert_eq!(t.last().unwrap().range.end, net.param_count());
         assert!(t.windows(2).all(|w| w[0].range.end == w[1].range.start));
+    }
+
+    #[test]
+    fn the_two_thread_backward_gives_the_same_bits() {
+        use rand::SeedableRng;
+        let net = Mlp::d2rl(7, 16, 3, 4).unwrap();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let mut p = vec![0.0; net.param_count()];
+        net.init(&mut p, &mut rng);
+        let x = Matrix::from_col_major(9, 7, (0..63).map(|i| ((i * 13 % 17) as f32 - 8.0) * 0.1).collect());
+        let d_out: Vec<f32> = (0..36).map(|i| ((i * 7 % 11) as f32 - 5.0) * 0.1).collect();
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+        let run = |par: Par| {
+            let mut cache = MlpCache::default();
+            let (mut grad, mut dx) = (vec![0.0f32; net.param_count()], Matrix::zeros(9, 3));
+            net.forward(&p, &[&x], &mut cache, Par::Seq);
+            pool.install(|| net.backward(&p, &mut cache, &d_out, Some(&mut grad), Some((2, &mut dx)), par));
+            (grad, dx.data().to_vec())
+        };
+        let (seq, par) = (run(Par::Seq), run(Par::rayon(2)));
+        assert!(seq.0.iter().any(|&g| g != 0.0) && seq.1.iter().any(|&g| g != 0.0));
+        assert_eq!(seq, par);
     }
 }

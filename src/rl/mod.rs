@@ -12,4 +12,6 @@ pub use checkpoint::{CheckpointError, Manifest, Progress};
 pub use eval::{EvalReport, evaluate};
 pub use replay::{Batch, ReplayBuffer, ReplayError, Transition};
 pub use sac::{Sac, SacConfig, SacError, StepConditioning, UpdateStats};
-pub use train::{EpisodeRow, MetricsCsv, TrainConfig, TrainError, TrainSummary, UpdateSchedule, load, train};
+pub use train::{
+    EpisodeRow, MetricsCsv, RunMetrics, TrainConfig, TrainError, TrainSummary, UpdateSchedule, load, train,
+};

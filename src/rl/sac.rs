@@ -10,9 +10,12 @@
 //! step with the updated critics; α step. Policy and critics read the observation as one vector, so a
 //! caller that conditions on a skill z^c appends it to `s` (the paper's π_θ(a|s, z^c)).
 //!
-//! Two threads: the twin critics are independent, so with `threads ≥ 2` each runs on its own core
-//! (`rayon::join`), forward, backward, Adam and Polyak alike; the actor's products use faer's own
-//! parallelism. Results are bit-identical for a given thread count.
+//! Two threads (`threads ≥ 2`, `rayon::join`): the twin critics are independent, so each runs on
+//! its own core, forward, backward, Adam and Polyak alike; the actor's passes at s′ (critic target)
+//! and at s (actor loss) run side by side before the critic step, since the actor does not change
+//! until its own step; and the actor's backward runs each layer's weight gradient beside the
+//! gradient it sends down ([`Mlp::backward`]). No product is split, so the numbers are bit-identical
+//! whatever the thread count.
 
 use faer::Par;
 use rand::SeedableRng;
@@ -182,6 +185,11 @@ struct Workspace<C> {
     /// The batch's critic condition (`extra` columns `0..c`) and `at_decision` repeated per row.
     condition: Matrix,
     at_decision: Matrix,
+    /// The policy at s′ for the critic target: noise, forward pass, sampled a′.
+    next_eps: Vec<f32>,
+    next_cache: C,
+    next_gauss: GaussianCache,
+    /// The policy at s for the actor loss: noise, forward pass (kept for its backward), sampled ã.
     eps: Vec<f32>,
     actor_cache: C,
     gauss: GaussianCache,
@@ -218,6 +226,25 @@ pub struct Sac<N: Network = Mlp> {
     ws: Workspace<N::Cache>,
 }
 
+/// Runs `a` and `b`, side by side on two threads when `parallel`.
+fn join<A: Send, B: Send>(parallel: bool, a: impl FnOnce() -> A + Send, b: impl FnOnce() -> B + Send) -> (A, B) {
+    if parallel { rayon::join(a, b) } else { (a(), b()) }
+}
+
+/// One forward pass of the policy on `obs` and a tanh-Gaussian sample with noise `eps`.
+fn sample_policy<N: Network>(
+    net: &N,
+    params: &[f32],
+    head: &TanhGaussian,
+    obs: &Matrix,
+    eps: &[f32],
+    cache: &mut N::Cache,
+    gauss: &mut GaussianCache,
+) {
+    let out = net.forward(params, &[obs], cache, Par::Seq);
+    head.sample(out.view(), eps, gauss);
+}
+
 /// Runs `f` on both critics, side by side on two threads when `parallel`.
 fn both<T: Send, C: Send>(
     critics: &mut [Critic<C>; 2],
@@ -225,12 +252,8 @@ fn both<T: Send, C: Send>(
     f: impl Fn(&mut Critic<C>) -> T + Sync,
 ) -> [T; 2] {
     let [c0, c1] = critics;
-    if parallel {
-        let (a, b) = rayon::join(|| f(c0), || f(c1));
-        [a, b]
-    } else {
-        [f(c0), f(c1)]
-    }
+    let (a, b) = join(parallel, || f(c0), || f(c1));
+    [a, b]
 }
 
 fn fill_normal(rng: &mut ChaCha8Rng, out: &mut Vec<f32>, n: usize) {
@@ -488,15 +511,19 @@ impl<N: Network> Sac<N> {
     fn update_on_sampled_batch(&mut self) -> Result<UpdateStats, SacError> {
         let n = self.ws.batch.len() * self.action_dim;
         // Noise is drawn up front, in a fixed order, so results never depend on the thread count.
+        fill_normal(&mut self.rng, &mut self.ws.next_eps, n);
         fill_normal(&mut self.rng, &mut self.ws.eps, n);
-        self.compute_critic_target();
+        // The actor does not change before its own step, so its passes at s′ (for the critic
+        // target) and at s (for the actor loss) can both run now, one on each core.
+        self.sample_policy_at_next_and_current();
+        self.critic_target_from_sample();
         let (critic_loss, q_mean) = self.critic_loss_and_grad();
         check_finite("critic loss", critic_loss)?;
         self.critic_step();
-        fill_normal(&mut self.rng, &mut self.ws.eps, n);
-        let (actor_loss, mean_log_prob) = self.actor_loss_and_grad();
+        let (actor_loss, mean_log_prob) = self.actor_loss_and_grad_from_sample();
         check_finite("actor loss", actor_loss)?;
-        self.actor.adam.step(&mut self.actor.params, &self.actor.grad);
+        let par = self.par();
+        self.actor.adam.step_par(&mut self.actor.params, &self.actor.grad, par);
         let (alpha_loss, alpha_grad) = self.alpha_loss_and_grad(mean_log_prob);
         if self.config.learn_alpha {
             let mut la = [self.log_alpha];
@@ -507,17 +534,44 @@ impl<N: Network> Sac<N> {
         Ok(UpdateStats { critic_loss, actor_loss, alpha_loss, alpha: self.alpha(), entropy: -mean_log_prob, q_mean })
     }
 
-    /// Fills the critic targets G (eq19) for the current batch with the current noise `eps`:
+    /// Fills the critic targets G (eq19) for the current batch with the current noise:
     /// a′ ~ π_θ(·|s′), G = r + γ (1 − d) [min_i Q_ρ̄ᵢ(s′, a′) − α log π_θ(a′|s′)] (eq17–eq18).
     /// With step conditioning γ is the sample's own discount δ and the critics read `at_decision`:
     /// G′ = r + δ (1 − d) V(s′) with V of eq22 (eq21, eq2344).
     pub fn compute_critic_target(&mut self) {
-        let (par, parallel, alpha) = (self.par(), self.threads > 1, self.alpha() as f32);
+        let ws = &mut self.ws;
+        let obs = &ws.batch.next_obs;
+        sample_policy(
+            &self.actor_net,
+            &self.actor.params,
+            &self.head,
+            obs,
+            &ws.next_eps,
+            &mut ws.next_cache,
+            &mut ws.next_gauss,
+        );
+        self.critic_target_from_sample();
+    }
+
+    /// The policy's samples a′ at s′ and ã at s, side by side with two threads.
+    fn sample_policy_at_next_and_current(&mut self) {
+        let (net, params, head, ws) = (&self.actor_net, &self.actor.params, &self.head, &mut self.ws);
+        let (batch, next_eps, eps) = (&ws.batch, &ws.next_eps, &ws.eps);
+        let (next_cache, next_gauss) = (&mut ws.next_cache, &mut ws.next_gauss);
+        let (cache, gauss) = (&mut ws.actor_cache, &mut ws.gauss);
+        join(
+            self.threads > 1,
+            || sample_policy(net, params, head, &batch.next_obs, next_eps, next_cache, next_gauss),
+            || sample_policy(net, params, head, &batch.obs, eps, cache, gauss),
+        );
+    }
+
+    /// The critic target G from the current sample a′ at s′.
+    fn critic_target_from_sample(&mut self) {
+        let (parallel, alpha) = (self.threads > 1, self.alpha() as f32);
         let cond_dim = self.cond_dim();
         let ws = &mut self.ws;
-        let head = self.actor_net.forward(&self.actor.params, &[&ws.batch.next_obs], &mut ws.actor_cache, par);
-        self.head.sample(head.view(), &ws.eps, &mut ws.gauss);
-        let (net, batch, next_action) = (&self.critic_net, &ws.batch, ws.gauss.action());
+        let (net, batch, next_action) = (&self.critic_net, &ws.batch, ws.next_gauss.action());
         let parts = critic_input(&batch.next_obs, next_action, self.conditioning.is_some().then_some(&ws.at_decision));
         both(&mut self.critics, parallel, |c| {
             net.forward(&c.target, parts.as_slice(), &mut c.cache, Par::Seq);
@@ -527,7 +581,7 @@ impl<N: Network> Sac<N> {
         let discount = |k| if self.conditioning.is_some() { batch.extra.get(k, cond_dim) } else { gamma };
         ws.target.clear();
         ws.target.extend((0..batch.len()).map(|k| {
-            let v_next = q0[k].min(q1[k]) - alpha * ws.gauss.log_prob()[k];
+            let v_next = q0[k].min(q1[k]) - alpha * ws.next_gauss.log_prob()[k];
             batch.reward[k] + discount(k) * (1.0 - batch.terminated[k]) * v_next
         }));
     }
@@ -565,10 +619,23 @@ impl<N: Network> Sac<N> {
     /// Actor loss J(θ) = E[α log π_θ(ã|s) − min_i Q_ρᵢ(s, ã)] (eq20) with the current noise; leaves
     /// ∂J/∂θ in the actor's gradient. Returns the loss and E[log π_θ(ã|s)].
     pub fn actor_loss_and_grad(&mut self) -> (f64, f64) {
+        let ws = &mut self.ws;
+        sample_policy(
+            &self.actor_net,
+            &self.actor.params,
+            &self.head,
+            &ws.batch.obs,
+            &ws.eps,
+            &mut ws.actor_cache,
+            &mut ws.gauss,
+        );
+        self.actor_loss_and_grad_from_sample()
+    }
+
+    /// The actor loss and gradient from the current sample ã at s (its forward pass in the cache).
+    fn actor_loss_and_grad_from_sample(&mut self) -> (f64, f64) {
         let (par, parallel, alpha) = (self.par(), self.threads > 1, self.alpha() as f32);
         let ws = &mut self.ws;
-        let head = self.actor_net.forward(&self.actor.params, &[&ws.batch.obs], &mut ws.actor_cache, par);
-        self.head.sample(head.view(), &ws.eps, &mut ws.gauss);
         let (net, obs, action) = (&self.critic_net, &ws.batch.obs, ws.gauss.action());
         let parts = critic_input(obs, action, self.conditioning.is_some().then_some(&ws.at_decision));
         both(&mut self.critics, parallel, |c| {
@@ -625,10 +692,12 @@ impl<N: Network> Sac<N> {
         &self.ws.target
     }
 
-    /// Replaces the policy noise used by the next `*_loss_and_grad` call (tests: fixed noise).
+    /// Replaces the policy noise used by the next [`Self::compute_critic_target`] and
+    /// [`Self::actor_loss_and_grad`] calls, the same for both (tests: fixed noise).
     pub fn set_noise(&mut self, eps: &[f32]) {
         self.ws.eps.clear();
         self.ws.eps.extend_from_slice(eps);
+        self.ws.next_eps.clone_from(&self.ws.eps);
     }
 }
 

@@ -201,6 +201,65 @@ impl<W: Write> MetricsCsv<W> {
     }
 }
 
+/// A run folder's `metrics.csv`. A fresh run starts the file anew. A resumed run keeps the rows
+/// written before its checkpoint: the first new row drops every old row at or past its own step
+/// (rows the interrupted run wrote after its last checkpoint, which the resumed run writes again),
+/// and old rows under an older, shorter header of this schema get empty cells for the new columns.
+pub struct RunMetrics {
+    path: std::path::PathBuf,
+    /// Rows of the file being resumed, not yet reconciled with the first new row.
+    resumed: Option<Vec<String>>,
+    csv: MetricsCsv<std::io::BufWriter<std::fs::File>>,
+}
+
+impl RunMetrics {
+    pub fn open(path: &Path, resume: bool) -> std::io::Result<Self> {
+        let invalid = |why: String| std::io::Error::new(std::io::ErrorKind::InvalidData, why);
+        let resumed = if resume && path.exists() {
+            let text = std::fs::read_to_string(path)?;
+            let mut lines = text.lines();
+            let header = lines.next().unwrap_or_default();
+            let current: Vec<&str> = EpisodeRow::CSV_HEADER.split(',').collect();
+            let old: Vec<&str> = header.split(',').collect();
+            if old.len() > current.len() || current[..old.len()] != old[..] {
+                return Err(invalid(format!(
+                    "{}: header `{header}` is not this version's metrics schema; move the file aside to resume",
+                    path.display()
+                )));
+            }
+            let pad = ",".repeat(current.len() - old.len());
+            Some(lines.filter(|l| !l.is_empty()).map(|l| format!("{l}{pad}")).collect())
+        } else {
+            None
+        };
+        let file = match resumed {
+            Some(_) => std::fs::OpenOptions::new().append(true).open(path)?,
+            None => std::fs::File::create(path)?,
+        };
+        let csv = MetricsCsv::new(std::io::BufWriter::new(file), resumed.is_none())?;
+        Ok(Self { path: path.to_path_buf(), resumed, csv })
+    }
+
+    pub fn write(&mut self, row: &EpisodeRow) -> std::io::Result<()> {
+        if let Some(old) = self.resumed.take() {
+            let before = |line: &String| {
+                line.split(',').next().and_then(|s| s.parse::<u64>().ok()).is_some_and(|s| s < row.step)
+            };
+            let mut text = format!("{}\n", EpisodeRow::CSV_HEADER);
+            for line in old.iter().filter(|l| before(l)) {
+                text.push_str(line);
+                text.push('\n');
+            }
+            let tmp = self.path.with_extension("csv.tmp");
+            std::fs::write(&tmp, text)?;
+            std::fs::rename(&tmp, &self.path)?;
+            let file = std::fs::OpenOptions::new().append(true).open(&self.path)?;
+            self.csv = MetricsCsv::new(std::io::BufWriter::new(file), false)?;
+        }
+        self.csv.write(row)
+    }
+}
+
 /// How a run ended.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TrainSummary {
@@ -403,4 +462,66 @@ pub fn train<E: Env + ?Sized>(
     }
     let summary = TrainSummary { progress, updates: sac.updates(), exact, last_eval };
     Ok((sac, summary))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(step: u64) -> EpisodeRow {
+        EpisodeRow { step, episode: step / 10, ..EpisodeRow::default() }
+    }
+
+    fn steps_in(path: &Path) -> Vec<u64> {
+        let text = std::fs::read_to_string(path).unwrap();
+        let mut lines = text.lines();
+        assert_eq!(lines.next(), Some(EpisodeRow::CSV_HEADER));
+        let width = EpisodeRow::CSV_HEADER.split(',').count();
+        lines
+            .map(|l| {
+                assert_eq!(l.split(',').count(), width, "row `{l}`");
+                l.split(',').next().unwrap().parse().unwrap()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn resumed_metrics_drop_rows_past_the_checkpoint_and_pad_old_schemas() {
+        let dir = std::env::temp_dir().join(format!("cmsprl-metrics-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("metrics.csv");
+        let mut m = RunMetrics::open(&path, false).unwrap();
+        for s in [10, 20, 30, 40] {
+            m.write(&row(s)).unwrap();
+        }
+        drop(m);
+        // The interrupted run checkpointed after step 20: the resumed run writes 30 again.
+        let mut m = RunMetrics::open(&path, true).unwrap();
+        m.write(&row(30)).unwrap();
+        m.write(&row(40)).unwrap();
+        drop(m);
+        assert_eq!(steps_in(&path), vec![10, 20, 30, 40]);
+
+        // A file from an older version whose header is a prefix of today's is padded.
+        let old_width = 15;
+        let old_header: Vec<&str> = EpisodeRow::CSV_HEADER.split(',').take(old_width).collect();
+        let old_row = |s: u64| format!("{s}{}", ",0".repeat(old_width - 1));
+        std::fs::write(&path, format!("{}\n{}\n{}\n", old_header.join(","), old_row(10), old_row(20))).unwrap();
+        let mut m = RunMetrics::open(&path, true).unwrap();
+        m.write(&row(20)).unwrap();
+        drop(m);
+        assert_eq!(steps_in(&path), vec![10, 20]);
+
+        // Another schema is refused, naming the file, and the file is left as it was.
+        std::fs::write(&path, "episode,fusion_return\n1,2\n").unwrap();
+        let err = RunMetrics::open(&path, true).err().expect("foreign header");
+        assert!(err.to_string().contains("metrics.csv"), "{err}");
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "episode,fusion_return\n1,2\n");
+        // Without resume the file starts anew.
+        let mut m = RunMetrics::open(&path, false).unwrap();
+        m.write(&row(10)).unwrap();
+        drop(m);
+        assert_eq!(steps_in(&path), vec![10]);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }
