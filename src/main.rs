@@ -71,6 +71,9 @@ enum Command {
         /// SD objective form: paper (tanh(μ)/‖μ‖, which shrinks the codes) or tanh.
         #[arg(long, value_enum)]
         sd_form: Option<SdFormArg>,
+        /// Threads per update (the numbers do not depend on it; 2 uses both cores of a 2-core machine).
+        #[arg(long, default_value_t = 2)]
+        threads: usize,
     },
     /// Roll out a pre-trained module's skills (200 random z^c and each discrete z): r^m, speed,
     /// discriminator accuracy; writes <run>/skills.csv.
@@ -109,6 +112,9 @@ enum Command {
         /// Continue runs/<name> from its last checkpoint.
         #[arg(long)]
         resume: bool,
+        /// Threads per update (the numbers do not depend on it; 2 uses both cores of a 2-core machine).
+        #[arg(long, default_value_t = 2)]
+        threads: usize,
     },
     /// Evaluate a task-training run: deterministic policy on seeds 0..N-1, mean ± std of score and
     /// return, written to <run>/eval.json; `--render out.gif` renders episode 0.
@@ -223,12 +229,12 @@ fn main() -> ExitCode {
             render(&robot, &task, policy, steps, seed, &out, frames.as_deref())
         }
         Command::TrainSac(args) => train_sac(args),
-        Command::Train { robot, task, skills, method, preset, seed, name, resume } => {
-            train_task(&robot, &task, skills.as_deref(), &method, &preset, seed, name, resume)
+        Command::Train { robot, task, skills, method, preset, seed, name, resume, threads } => {
+            train_task(&robot, &task, skills.as_deref(), &method, &preset, seed, name, resume, threads)
         }
         Command::Eval { run, episodes, render } => eval_run(&run, episodes, render.as_deref()),
-        Command::Pretrain { robot, method, preset, seed, name, skill_std, fixed_alpha, sd_form } => {
-            pretrain(&robot, &method, &preset, seed, name, skill_std, fixed_alpha, sd_form)
+        Command::Pretrain { robot, method, preset, seed, name, skill_std, fixed_alpha, sd_form, threads } => {
+            pretrain(&robot, &method, &preset, seed, name, skill_std, fixed_alpha, sd_form, threads)
         }
         Command::Skills { run, latent_skills, episodes_per_skill, seed } => {
             skills_report(&run, latent_skills, episodes_per_skill, seed)
@@ -528,11 +534,13 @@ fn pretrain(
     skill_std: Option<f64>,
     fixed_alpha: Option<f64>,
     sd_form: Option<SdFormArg>,
+    threads: usize,
 ) -> Result<(), Box<dyn std::error::Error>> {
     use cmsprl::skills::{Method, Preset, PretrainConfig, PretrainRow, SdForm, SkillError, pretrain};
     let method_v: Method = method.parse()?;
     let preset_v: Preset = preset.parse()?;
     let mut config = PretrainConfig::preset(preset_v, method_v);
+    config.threads = threads;
     if let Some(sd) = skill_std {
         config.skill_std = sd;
     }
@@ -625,12 +633,14 @@ fn train_task(
     seed: u64,
     name: Option<String>,
     resume: bool,
+    threads: usize,
 ) -> Result<(), Box<dyn std::error::Error>> {
     use cmsprl::hrl::{ConcatObs, HrlConfig, Preset};
     use cmsprl::rl::{EpisodeRow, RunMetrics};
     let preset_v: Preset = preset.parse()?;
     let mut config = HrlConfig::preset(preset_v);
     config.seed = seed;
+    config.threads = threads;
     let model = Arc::new(RobotModel::load(robot)?);
     let mut env = make_env(model, task, 1000)?;
     let name = name.unwrap_or_else(|| format!("{method}-{robot}-{task}-{preset}-seed{seed}"));
