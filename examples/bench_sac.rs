@@ -1,7 +1,7 @@
 //! Benchmark: milliseconds per full SAC update (critic + targets + actor + α) at the paper's sizes,
 //! with 1 and 2 threads, and the GFLOP/s achieved beside a raw faer GEMM at 256 × 322 × 256.
 //!
-//! Run with `cargo run --release --example bench_sac [-- updates]`.
+//! Run with `cargo run --release --example bench_sac [-- updates [cheetah|humanoid [threads]]]`.
 
 use std::time::Instant;
 
@@ -96,13 +96,22 @@ fn bench_gemm(threads: usize) -> f64 {
 
 fn main() {
     let updates: usize = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(100);
+    // Optional filters, for profiling one cell: a case name prefix and a thread count.
+    let only_case = std::env::args().nth(2).map(|s| s.to_lowercase());
+    let only_threads: Option<usize> = std::env::args().nth(3).and_then(|s| s.parse().ok());
     println!(
         "SAC update, D2RL 4 x 256 actor and twin critics, batch 256, {updates} updates per cell (median of 5 blocks)"
     );
     println!("| case | threads | ms/update | GFLOP/s |");
     println!("|---|---|---|---|");
     for (name, obs, act) in [("Cheetah+skill (59+7, |A|=6)", 66, 6), ("Humanoid+skill (149+7, |A|=21)", 156, 21)] {
+        if only_case.as_ref().is_some_and(|c| !name.to_lowercase().starts_with(c.as_str())) {
+            continue;
+        }
         for threads in [1, 2] {
+            if only_threads.is_some_and(|t| t != threads) {
+                continue;
+            }
             let (ms, gflops) = bench_update(obs, act, threads, updates);
             println!("| {name} | {threads} | {ms:.2} | {gflops:.1} |");
         }
