@@ -147,7 +147,7 @@ fn discriminator_separates_skills_on_separable_features() {
     let mut rng = ChaCha8Rng::seed_from_u64(11);
     let centres: Vec<Vec<f32>> =
         (0..skills).map(|_| (0..dim).map(|_| 2.0 * rng.sample::<f32, _>(StandardNormal)).collect()).collect();
-    let mut draw = |rng: &mut ChaCha8Rng| {
+    let draw = |rng: &mut ChaCha8Rng| {
         let z: Vec<usize> = (0..batch).map(|_| rng.random_range(0..skills)).collect();
         let mut x = Matrix::zeros(batch, dim);
         for (k, &zk) in z.iter().enumerate() {

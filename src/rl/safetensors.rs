@@ -67,8 +67,11 @@ pub fn encode(tensors: &[TensorRef<'_>], metadata: &BTreeMap<String, String>) ->
     out
 }
 
+/// A decoded file: tensors by name, and the metadata.
+pub type Decoded = (BTreeMap<String, Tensor>, BTreeMap<String, String>);
+
 /// Decodes safetensors bytes into tensors by name and the metadata.
-pub fn decode(bytes: &[u8]) -> Result<(BTreeMap<String, Tensor>, BTreeMap<String, String>), CheckpointError> {
+pub fn decode(bytes: &[u8]) -> Result<Decoded, CheckpointError> {
     let bad = |why: String| CheckpointError::BadTensorFile(why);
     if bytes.len() < 8 {
         return Err(CheckpointError::Truncated(format!(

@@ -30,7 +30,7 @@ pub fn sample_unit_sphere(rng: &mut impl rand::Rng, out: &mut [f32]) {
 /// r^ent_i = log(1 + (1/k) Σ_{j ∈ kNN(i)} ‖x_i − x_j‖) for the rows of `x` (`n × dim`, row-major),
 /// neighbours taken among the other rows (k is capped at n − 1).
 pub fn knn_entropy_reward(x: &[f32], dim: usize, k: usize, out: &mut Vec<f32>) {
-    let n = if dim == 0 { 0 } else { x.len() / dim };
+    let n = x.len().checked_div(dim).unwrap_or(0);
     let k = k.min(n.saturating_sub(1));
     out.clear();
     let mut dist = Vec::with_capacity(n);
@@ -119,8 +119,8 @@ impl ApsFeatures {
             let dot: f32 = fk.iter().enumerate().map(|(j, v)| v / n * w.get(k, j)).sum();
             objective += dot as f64;
             // Loss −(1/B) w·f̂; ∂(w·f̂)/∂f = (w − (w·f̂) f̂) / ‖f‖.
-            for j in 0..dz {
-                self.d_out[j * b + k] = -(w.get(k, j) - dot * fk[j] / n) / n / b as f32;
+            for (j, &f) in fk.iter().enumerate().take(dz) {
+                self.d_out[j * b + k] = -(w.get(k, j) - dot * f / n) / n / b as f32;
             }
         }
         self.learner.backward_step(&self.d_out);
