@@ -54,7 +54,7 @@ enum Command {
         /// cms-prl | diayn-c | aps | no-sd | no-activity-reward
         #[arg(long, default_value = "cms-prl")]
         method: String,
-        /// quick (a minute) | default (about 10 minutes on 2 cores) | paper (Table Params1: 2e5 episodes)
+        /// quick (seconds: a smoke test) | default (5–12 minutes per robot here) | paper (Table Params1: 2e5 episodes)
         #[arg(long, default_value = "default")]
         preset: String,
         #[arg(long, default_value_t = 0)]
