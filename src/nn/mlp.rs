@@ -232,6 +232,7 @@ impl Mlp {
             };
             let to_input = self.input_offset(l).zip(d_input.as_mut()).map(|(off, (first, dst))| (off + *first, dst));
             let below = (l > 0).then(|| (before[l - 1].data_mut(), self.layers[l - 1].out_dim));
+            let has_data_grad = to_input.is_some() || below.is_some();
             let accumulate_input = input_written;
             input_written |= to_input.is_some();
             let data_grad = move || {
@@ -243,7 +244,8 @@ impl Mlp {
                     relu_backward(dh, x.cols_slice(0, width));
                 }
             };
-            if parallel {
+            // A layer with nothing to send down (the first, without an input gradient) runs alone.
+            if parallel && has_data_grad {
                 rayon::join(weight_grad, data_grad);
             } else {
                 weight_grad();
