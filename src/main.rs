@@ -126,6 +126,21 @@ enum Command {
         #[arg(long)]
         render: Option<std::path::PathBuf>,
     },
+    /// Plot a run's metrics.csv as PNG line charts: its standard charts into the run folder, or
+    /// chosen columns (`--y`, repeatable) against `--x` into `--out`.
+    Plot {
+        #[arg(long)]
+        run: std::path::PathBuf,
+        /// The x column (default: the file's first column).
+        #[arg(long)]
+        x: Option<String>,
+        /// Columns to plot against x; without any, the run's standard charts are written.
+        #[arg(long)]
+        y: Vec<String>,
+        /// Output PNG for `--y` charts (default: <run>/<first y>.png).
+        #[arg(long)]
+        out: Option<std::path::PathBuf>,
+    },
     /// Train SAC from scratch in the basic environment on the dense motor reward r^m.
     TrainSac(TrainSacArgs),
     /// Render a rollout in the basic environment to an animated GIF (side view, camera on the torso).
@@ -233,6 +248,7 @@ fn main() -> ExitCode {
             train_task(&robot, &task, skills.as_deref(), &method, &preset, seed, name, resume, threads)
         }
         Command::Eval { run, episodes, render } => eval_run(&run, episodes, render.as_deref()),
+        Command::Plot { run, x, y, out } => plot(&run, x.as_deref(), &y, out.as_deref()),
         Command::Pretrain { robot, method, preset, seed, name, skill_std, fixed_alpha, sd_form, threads } => {
             pretrain(&robot, &method, &preset, seed, name, skill_std, fixed_alpha, sd_form, threads)
         }
@@ -247,6 +263,42 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+/// Writes a finished run's standard charts and names them.
+fn print_plots(run: &std::path::Path) -> Result<(), Box<dyn std::error::Error>> {
+    for file in cmsprl::report::plot::plot_run(run)? {
+        println!("plot: {}", file.display());
+    }
+    Ok(())
+}
+
+fn plot(
+    run: &std::path::Path,
+    x: Option<&str>,
+    ys: &[String],
+    out: Option<&std::path::Path>,
+) -> Result<(), Box<dyn std::error::Error>> {
+    use cmsprl::report::plot::plot_csv;
+    if ys.is_empty() {
+        return print_plots(run);
+    }
+    let csv = run.join("metrics.csv");
+    let header = std::fs::read_to_string(&csv)
+        .map_err(|e| format!("{}: {e}", csv.display()))?
+        .lines()
+        .next()
+        .unwrap_or_default()
+        .split(',')
+        .next()
+        .unwrap_or_default()
+        .to_string();
+    let x = x.unwrap_or(&header);
+    let out = out.map(|p| p.to_path_buf()).unwrap_or_else(|| run.join(format!("{}.png", ys[0])));
+    let ys: Vec<&str> = ys.iter().map(String::as_str).collect();
+    let title = format!("{}: {}", run.display(), ys.join(", "));
+    println!("plot: {}", plot_csv(&csv, x, &ys, &title, &out)?.display());
+    Ok(())
 }
 
 fn list_tasks() -> Result<(), Box<dyn std::error::Error>> {
@@ -520,6 +572,7 @@ fn train_sac(args: TrainSacArgs) -> Result<(), Box<dyn std::error::Error>> {
             e.mean_forward_velocity
         );
     }
+    print_plots(&run)?;
     println!("run folder: {}", run.display());
     std::io::stdout().flush()?;
     Ok(())
@@ -579,6 +632,7 @@ fn pretrain(
         summary.env_seconds,
         summary.update_seconds
     );
+    print_plots(&run)?;
     println!("run folder: {} (motor primitive module in {}/motor_primitives)", run.display(), run.display());
     Ok(())
 }
@@ -711,6 +765,7 @@ fn train_task(
             e.mean_score, e.std_score, e.mean_return, e.std_return
         );
     }
+    print_plots(&run)?;
     println!("run folder: {}", run.display());
     Ok(())
 }

@@ -6,9 +6,11 @@
 //! - [`render`]: the scene description and the side-view rasteriser ([`render::render_frame`]).
 //! - [`gif`]: animated GIFs and PNG stills of rendered frames.
 //! - [`world_view`]: a physics `World` as a `Scene` (the only part that knows the simulator).
+//! - [`plot`]: line charts of a run's `metrics.csv` (learning curves) as PNG.
 
 mod font;
 pub mod gif;
+pub mod plot;
 mod raster;
 pub mod render;
 pub mod world_view;
