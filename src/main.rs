@@ -131,8 +131,8 @@ enum Command {
     Plot {
         #[arg(long)]
         run: std::path::PathBuf,
-        /// The x column (default: the file's first column).
-        #[arg(long)]
+        /// The x column for `--y` charts (default: the file's first column).
+        #[arg(long, requires = "y")]
         x: Option<String>,
         /// Columns to plot against x; without any, the run's standard charts are written.
         #[arg(long)]
@@ -284,16 +284,6 @@ fn plot(
         return print_plots(run);
     }
     let csv = run.join("metrics.csv");
-    let header = std::fs::read_to_string(&csv)
-        .map_err(|e| format!("{}: {e}", csv.display()))?
-        .lines()
-        .next()
-        .unwrap_or_default()
-        .split(',')
-        .next()
-        .unwrap_or_default()
-        .to_string();
-    let x = x.unwrap_or(&header);
     let out = out.map(|p| p.to_path_buf()).unwrap_or_else(|| run.join(format!("{}.png", ys[0])));
     let ys: Vec<&str> = ys.iter().map(String::as_str).collect();
     let title = format!("{}: {}", run.display(), ys.join(", "));

@@ -57,11 +57,22 @@ const TOP: usize = 28;
 const BOTTOM: usize = 40;
 
 /// Columns `ys` of the CSV file at `path` against column `x`, one series per column; rows whose
-/// cell in either column is empty are skipped.
+/// cell in either column is empty are skipped, and a column with no values at all is an error.
 pub fn read_series(path: &Path, x: &str, ys: &[&str]) -> Result<Vec<Series>, PlotError> {
+    let (_, series) = read_columns(path, Some(x), ys)?;
+    if let Some(s) = series.iter().find(|s| s.points.is_empty()) {
+        return Err(PlotError::Empty { path: path.into(), column: s.label.clone() });
+    }
+    Ok(series)
+}
+
+/// [`read_series`] without the check for empty columns; `x` defaults to the first column, whose
+/// name comes back with the series.
+fn read_columns(path: &Path, x: Option<&str>, ys: &[&str]) -> Result<(String, Vec<Series>), PlotError> {
     let text = std::fs::read_to_string(path).map_err(|source| PlotError::Io { path: path.into(), source })?;
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
+    let x = x.unwrap_or(header[0]);
     let index = |column: &str| {
         header.iter().position(|h| *h == column).ok_or_else(|| PlotError::MissingColumn {
             path: path.into(),
@@ -90,17 +101,12 @@ pub fn read_series(path: &Path, x: &str, ys: &[&str]) -> Result<Vec<Series>, Plo
         };
         let Some(xv) = number(xi)? else { continue };
         for (s, &yi) in series.iter_mut().zip(&yis) {
-            if let Some(yv) = number(yi)? {
+            if let Some(yv) = number(yi)?.filter(|y| y.is_finite() && xv.is_finite()) {
                 s.points.push((xv, yv));
             }
         }
     }
-    for s in &series {
-        if s.points.iter().all(|(x, y)| !x.is_finite() || !y.is_finite()) {
-            return Err(PlotError::Empty { path: path.into(), column: s.label.clone() });
-        }
-    }
-    Ok(series)
+    Ok((x.to_string(), series))
 }
 
 /// Tick spacing: 1, 2 or 5 times a power of ten, giving about `target` intervals over `span`.
@@ -214,12 +220,19 @@ pub fn render_chart(chart: &Chart) -> Result<RgbaImage, PlotError> {
     Ok(RgbaImage { width: w as u32, height: h as u32, pixels: canvas.into_rgba() })
 }
 
-/// Plots columns `ys` of `csv` against `x` into the PNG file `out` (640 × 360).
-pub fn plot_csv(csv: &Path, x: &str, ys: &[&str], title: &str, out: &Path) -> Result<PathBuf, PlotError> {
-    let series = read_series(csv, x, ys)?;
-    let chart = Chart { title: title.into(), x_label: x.into(), series, width: 640, height: 360 };
-    let image = render_chart(&chart)?;
-    Ok(write_png(out, &image)?)
+/// Plots columns `ys` of `csv` against `x` (default: the first column) into the PNG file `out`.
+pub fn plot_csv(csv: &Path, x: Option<&str>, ys: &[&str], title: &str, out: &Path) -> Result<PathBuf, PlotError> {
+    let (x, series) = read_columns(csv, x, ys)?;
+    if let Some(s) = series.iter().find(|s| s.points.is_empty()) {
+        return Err(PlotError::Empty { path: csv.into(), column: s.label.clone() });
+    }
+    write_chart(series, title, &x, out)
+}
+
+/// Renders `series` as a 640 × 360 chart into the PNG file `out`.
+fn write_chart(series: Vec<Series>, title: &str, x_label: &str, out: &Path) -> Result<PathBuf, PlotError> {
+    let chart = Chart { title: title.into(), x_label: x_label.into(), series, width: 640, height: 360 };
+    Ok(write_png(out, &render_chart(&chart)?)?)
 }
 
 /// The charts every run folder gets, by the columns its `metrics.csv` has: for pre-training the
@@ -250,13 +263,13 @@ pub fn plot_run(run: &Path) -> Result<Vec<PathBuf>, PlotError> {
     };
     let mut written = Vec::new();
     for (chart, x, ys) in charts {
+        let ys: Vec<&str> = ys.into_iter().filter(|y| has(y)).collect();
+        let (x, mut series) = read_columns(&csv, Some(x), &ys)?;
         // A column with no values yet (no evaluation so far) is left out rather than failing.
-        let present: Vec<&str> = ys.into_iter().filter(|y| has(y) && read_series(&csv, x, &[y]).is_ok()).collect();
-        if present.is_empty() {
-            continue;
+        series.retain(|s| !s.points.is_empty());
+        if !series.is_empty() {
+            written.push(write_chart(series, &format!("{name}: {chart}"), &x, &run.join(format!("{chart}.png")))?);
         }
-        let title = format!("{name}: {chart}");
-        written.push(plot_csv(&csv, x, &present, &title, &run.join(format!("{chart}.png")))?);
     }
     Ok(written)
 }
@@ -324,7 +337,7 @@ mod tests {
         assert!(matches!(read_series(&path, "step", &["ret"]), Err(PlotError::Empty { .. })));
         let out = dir.join("plot.png");
         std::fs::write(&path, "step,ret\n1,0.5\n2,0.7\n").unwrap();
-        plot_csv(&path, "step", &["ret"], "a run", &out).unwrap();
+        plot_csv(&path, None, &["ret"], "a run", &out).unwrap();
         assert!(std::fs::metadata(&out).unwrap().len() > 100);
         std::fs::remove_dir_all(&dir).unwrap();
     }
