@@ -215,8 +215,10 @@ pub struct RunMetrics {
 impl RunMetrics {
     pub fn open(path: &Path, resume: bool) -> std::io::Result<Self> {
         let invalid = |why: String| std::io::Error::new(std::io::ErrorKind::InvalidData, why);
-        let resumed = if resume && path.exists() {
-            let text = std::fs::read_to_string(path)?;
+        let existing = if resume && path.exists() { std::fs::read_to_string(path)? } else { String::new() };
+        // An empty file (a run stopped before its first row) resumes like a fresh one.
+        let resumed = if !existing.trim().is_empty() {
+            let text = existing;
             let mut lines = text.lines();
             let header = lines.next().unwrap_or_default();
             let current: Vec<&str> = EpisodeRow::CSV_HEADER.split(',').collect();
@@ -517,6 +519,12 @@ mod tests {
         let err = RunMetrics::open(&path, true).err().expect("foreign header");
         assert!(err.to_string().contains("metrics.csv"), "{err}");
         assert_eq!(std::fs::read_to_string(&path).unwrap(), "episode,fusion_return\n1,2\n");
+        // An empty file resumes as a fresh one.
+        std::fs::write(&path, "").unwrap();
+        let mut m = RunMetrics::open(&path, true).unwrap();
+        m.write(&row(10)).unwrap();
+        drop(m);
+        assert_eq!(steps_in(&path), vec![10]);
         // Without resume the file starts anew.
         let mut m = RunMetrics::open(&path, false).unwrap();
         m.write(&row(10)).unwrap();
