@@ -17,6 +17,10 @@ fn pretrain_train_and_eval_end_to_end() {
     std::fs::create_dir_all(&dir).unwrap();
     run(&dir, &["pretrain", "--robot", "cheetah", "--preset", "quick", "--name", "pre"]);
     assert!(dir.join("runs/pre/motor_primitives").is_dir());
+    // Every run folder gets its charts; `plot` draws chosen columns.
+    assert!(dir.join("runs/pre/discriminator_accuracy.png").is_file() && dir.join("runs/pre/returns.png").is_file());
+    let plotted = run(&dir, &["plot", "--run", "runs/pre", "--y", "sd_objective", "--out", "sd.png"]);
+    assert!(plotted.contains("sd.png") && dir.join("sd.png").is_file(), "{plotted}");
     let report = run(&dir, &["skills", "--run", "runs/pre", "--latent-skills", "4", "--episodes-per-skill", "1"]);
     assert!(report.contains("Spearman") && dir.join("runs/pre/skills.csv").is_file(), "{report}");
     run(
@@ -36,6 +40,7 @@ fn pretrain_train_and_eval_end_to_end() {
         &["train", "--robot", "walker", "--task", "gaps", "--method", "sac", "--preset", "quick", "--name", "sac"],
     );
     run(&dir, &["eval", "--run", "runs/sac", "--episodes", "2"]);
+    assert!(["return", "speed", "score"].iter().all(|c| dir.join(format!("runs/sac/{c}.png")).is_file()));
     // A module pre-trained on one robot is refused for another.
     let out = Command::new(env!("CARGO_BIN_EXE_cmsprl"))
         .args(["train", "--robot", "walker", "--task", "hurdles", "--skills", "runs/pre", "--preset", "quick"])
