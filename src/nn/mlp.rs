@@ -225,6 +225,7 @@ impl Mlp {
             let dy: &[f32] = if l == last { d_out } else { from_l[0].data() };
             let x = &cache.inputs[l];
             let weights = grad.as_deref_mut().map(|g| &mut g[self.offsets[l]..]);
+            let has_weight_grad = weights.is_some();
             let weight_grad = move || {
                 if let Some(g) = weights {
                     layer.backward_params(x.view(), dy, g, Par::Seq);
@@ -244,8 +245,10 @@ impl Mlp {
                     relu_backward(dh, x.cols_slice(0, width));
                 }
             };
-            // A layer with nothing to send down (the first, without an input gradient) runs alone.
-            if parallel && has_data_grad {
+            // Only two halves with work are worth a second thread (the first layer has nothing to
+            // send down unless an input gradient is asked for; a critic seen from the actor has no
+            // weight gradient).
+            if parallel && has_data_grad && has_weight_grad {
                 rayon::join(weight_grad, data_grad);
             } else {
                 weight_grad();
