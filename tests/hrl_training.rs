@@ -19,7 +19,7 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 /// A toy task: s = (t / T, 1), s^e = (σ) with σ = ±1 drawn from the seed; +1 on every step whose
-/// first torque points along σ by more than ½. T = 30 steps.
+/// first torque points along σ by more than ½. T = 30 steps; the forward velocity of step t is t.
 struct Sign {
     sign: f32,
     t: usize,
@@ -56,7 +56,12 @@ impl Env for Sign {
         let reward = if action[0] * self.sign > 0.5 { 1.0 } else { 0.0 };
         self.t += 1;
         self.score += reward as u32;
-        let info = StepInfo { episode_step: self.t, score: self.score, ..StepInfo::default() };
+        let info = StepInfo {
+            episode_step: self.t,
+            score: self.score,
+            forward_velocity: self.t as f64,
+            ..StepInfo::default()
+        };
         Ok(Step {
             obs: self.obs(),
             task_features: vec![self.sign],
@@ -144,6 +149,7 @@ fn the_controller_learns_the_rewarded_skill_direction() {
     let config = toy_config(40);
     let (mut agent, _) = hrl::train(&mut new_sign(), &mut Fixed, &config, None, false, &mut |_| Ok(())).unwrap();
     let report = hrl::evaluate(&mut new_sign(), &mut Fixed, &mut agent, &config, 20).unwrap();
+    assert!(report.lengths.iter().all(|&l| l == Sign::T), "lengths {:?}", report.lengths);
     println!(
         "toy task: random controller {random:.2} / 30, trained controller {:.2} ± {:.2}",
         report.mean_score, report.std_score
@@ -151,6 +157,26 @@ fn the_controller_learns_the_rewarded_skill_direction() {
     // 24 of 30 needs z₀ σ > ½ on 8 of 10 decisions: a random controller gets there with
     // probability below 10⁻⁴ per episode.
     assert!(report.mean_score >= 24.0, "trained controller scores {} (random {random})", report.mean_score);
+}
+
+#[test]
+fn evaluation_counts_control_steps_not_decisions() {
+    // T = 7, k = 3: decisions over steps (1, 2, 3), (4, 5, 6), (7). Per control step the mean velocity
+    // is 28 / 7 = 4; the mean of the three decisions' means would be (2 + 5 + 7) / 3.
+    let (mut env, mut prim) = (new_sign(), Fixed);
+    let mut skill_env = SkillEnv::new(&mut env, &mut prim, 3, 7);
+    let report = rl::evaluate(
+        &mut skill_env,
+        2,
+        |i| i as u64,
+        |_, z| {
+            z.fill(0.0);
+            Ok::<(), HrlError>(())
+        },
+    )
+    .unwrap();
+    assert_eq!(report.lengths, vec![7, 7]);
+    assert_eq!(report.forward_velocities, vec![4.0, 4.0]);
 }
 
 fn scratch(name: &str) -> PathBuf {

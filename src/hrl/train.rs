@@ -103,7 +103,7 @@ pub fn load(dir: &Path) -> Result<(HighLevel, HrlRun, checkpoint::Manifest, Opti
 
 /// Evaluates the deterministic controller (ψ's mean, then the primitives' mean) on `episodes`
 /// episodes reset with seeds 0..N−1; scores are `StepInfo::score` at each episode's end. The
-/// report's `lengths` count high-level decisions.
+/// report's `lengths` count control steps, as a SAC run's do.
 pub fn evaluate<E: Env + ?Sized, M: MotorPrimitives + ?Sized>(
     env: &mut E,
     primitives: &mut M,

@@ -11,6 +11,8 @@ pub struct EvalReport {
     pub returns: Vec<f64>,
     /// Mean forward velocity of each episode (m/s, from `StepInfo`).
     pub forward_velocities: Vec<f64>,
+    /// Control steps of each episode (`StepInfo::episode_step` at its end), also for an environment
+    /// whose step spans several control steps (the high-level controller's `SkillEnv`).
     pub lengths: Vec<usize>,
     pub mean_return: f64,
     /// Population standard deviation (numpy's default) of the returns.
@@ -37,7 +39,8 @@ pub(crate) fn mean_std(v: &[f64]) -> (f64, f64) {
 
 /// Runs `episodes` episodes, episode `i` reset with `seeds(i)`, choosing actions with `policy`
 /// (e.g. `|obs, a| sac.act(obs, true, a)`). Episodes end on termination, truncation or the
-/// environment's horizon.
+/// environment's horizon. Lengths and mean velocities are over control steps: a step that spans
+/// several (per `StepInfo::episode_step`) weighs its velocity by their number.
 pub fn evaluate<E: Env + ?Sized, P, Err>(
     env: &mut E,
     episodes: usize,
@@ -52,21 +55,24 @@ where
     let mut action = vec![0.0f32; env.action_dim()];
     for i in 0..episodes {
         let mut obs = env.reset(seeds(i))?.obs;
-        let (mut ret, mut vel, mut len) = (0.0, 0.0, 0usize);
+        let (mut ret, mut vel, mut steps, mut control_steps) = (0.0, 0.0, 0usize, 0usize);
         let score = loop {
             policy(&obs, &mut action)?;
             let step = env.step(&action)?;
+            // An environment that does not count its control steps counts as one per step.
+            let spanned = step.info.episode_step.saturating_sub(control_steps).max(1);
+            control_steps += spanned;
             ret += step.reward;
-            vel += step.info.forward_velocity;
-            len += 1;
+            vel += step.info.forward_velocity * spanned as f64;
+            steps += 1;
             obs = step.obs;
-            if step.terminated || step.truncated || len >= env.horizon() {
+            if step.terminated || step.truncated || steps >= env.horizon() {
                 break step.info.score as f64;
             }
         };
         report.returns.push(ret);
-        report.forward_velocities.push(vel / len as f64);
-        report.lengths.push(len);
+        report.forward_velocities.push(vel / control_steps as f64);
+        report.lengths.push(control_steps);
         report.scores.push(score);
     }
     (report.mean_score, report.std_score) = mean_std(&report.scores);
