@@ -95,7 +95,7 @@ impl Adam {
             let (g0, g1) = grads.split_at(half);
             let (m0, m1) = self.m.split_at_mut(half);
             let (v0, v1) = self.v.split_at_mut(half);
-            rayon::join(|| apply(p0, g0, m0, v0), || apply(p1, g1, m1, v1));
+            super::join(|| apply(p0, g0, m0, v0), || apply(p1, g1, m1, v1));
         } else {
             apply(params, grads, &mut self.m, &mut self.v);
         }

@@ -26,7 +26,8 @@ use thiserror::Error;
 
 use super::replay::{Batch, ReplayBuffer, ReplayError};
 use crate::nn::{
-    Adam, AdamConfig, GaussianCache, Matrix, Mlp, Network, NetworkCache, NnError, TanhGaussian, TensorSpec,
+    self as nn, Adam, AdamConfig, FlushDenormals, GaussianCache, Matrix, Mlp, Network, NetworkCache, NnError,
+    TanhGaussian, TensorSpec,
 };
 
 #[derive(Debug, Error)]
@@ -228,7 +229,7 @@ pub struct Sac<N: Network = Mlp> {
 
 /// Runs `a` and `b`, side by side on two threads when `parallel`.
 fn join<A: Send, B: Send>(parallel: bool, a: impl FnOnce() -> A + Send, b: impl FnOnce() -> B + Send) -> (A, B) {
-    if parallel { rayon::join(a, b) } else { (a(), b()) }
+    if parallel { nn::join(a, b) } else { (a(), b()) }
 }
 
 /// One forward pass of the policy on `obs` and a tanh-Gaussian sample with noise `eps`.
@@ -509,6 +510,7 @@ impl<N: Network> Sac<N> {
     }
 
     fn update_on_sampled_batch(&mut self) -> Result<UpdateStats, SacError> {
+        let _flush = FlushDenormals::new();
         let n = self.ws.batch.len() * self.action_dim;
         // Noise is drawn up front, in a fixed order, so results never depend on the thread count.
         fill_normal(&mut self.rng, &mut self.ws.next_eps, n);
