@@ -680,7 +680,7 @@ fn train_task(
     resume: bool,
     threads: usize,
 ) -> Result<(), Box<dyn std::error::Error>> {
-    use cmsprl::hrl::{ConcatObs, HrlConfig, Preset};
+    use cmsprl::hrl::{HrlConfig, Preset};
     use cmsprl::rl::{EpisodeRow, RunMetrics};
     let preset_v: Preset = preset.parse()?;
     let mut config = HrlConfig::preset(preset_v);
@@ -704,7 +704,7 @@ fn train_task(
     let checkpoint = run.join("checkpoint");
     let last_eval = match method {
         "sac" => {
-            let train_config = config.sac_baseline();
+            let train_config = config.sac_baseline(env.task_features_dim());
             std::fs::write(run.join("config.json"), serde_json::to_string_pretty(&train_config)?)?;
             let bar = progress_bar(train_config.total_steps, "steps")?;
             let mut on_episode = |row: &EpisodeRow| -> Result<(), cmsprl::rl::TrainError> {
@@ -713,13 +713,8 @@ fn train_task(
                 bar.set_message(format!("score {} return {:.1}", row.score, row.episode_return));
                 Ok(())
             };
-            let (_, summary) = cmsprl::rl::train(
-                &mut ConcatObs { env: env.as_mut() },
-                &train_config,
-                Some(&checkpoint),
-                resume,
-                &mut on_episode,
-            )?;
+            let (_, summary) =
+                cmsprl::hrl::train_sac_baseline(env.as_mut(), &config, Some(&checkpoint), resume, &mut on_episode)?;
             bar.finish();
             summary.last_eval
         }
@@ -776,7 +771,8 @@ fn eval_run(
     let mut policy: Box<dyn FnMut(&[f32], &[f32], &mut [f32]) -> Result<(), Box<dyn std::error::Error>>>;
     let report = if record.method == "sac" {
         let (mut sac, _) = cmsprl::hrl::load_sac_baseline(&checkpoint)?;
-        let report = cmsprl::hrl::evaluate_sac_baseline(env.as_mut(), &mut sac, episodes)?;
+        let horizon = cmsprl::hrl::HrlConfig::preset(record.preset.parse()?).horizon;
+        let report = cmsprl::hrl::evaluate_sac_baseline(env.as_mut(), &mut sac, horizon, episodes)?;
         let mut input = Vec::new();
         policy = Box::new(move |s, se, a| {
             input.clear();

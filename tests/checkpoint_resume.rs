@@ -24,6 +24,7 @@ fn tiny_config(total_steps: u64) -> TrainConfig {
         checkpoint_replay: true,
         seed: 3,
         threads: 1,
+        towers: None,
     }
 }
 

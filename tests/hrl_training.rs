@@ -9,9 +9,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use cmsprl::env::{Env, EnvError, Reset, Step, StepInfo, check_action};
-use cmsprl::hrl::{
-    self, ConcatObs, HighLevel, HrlConfig, HrlError, MotorPrimitives, Preset, RandomPrimitives, SkillEnv,
-};
+use cmsprl::hrl::{self, HighLevel, HrlConfig, HrlError, MotorPrimitives, Preset, RandomPrimitives, SkillEnv};
 use cmsprl::rl::{self, EpisodeRow, SacConfig};
 use cmsprl::robot::RobotModel;
 use cmsprl::task::TaskEnv;
@@ -255,15 +253,29 @@ fn quick_runs_on_walker_hurdles() {
     assert_eq!(report.scores.len(), 2);
     assert!(dir.join("manifest.json").exists());
     // The SAC baseline at the quick budget: torques from s^+.
-    let mut baseline_rows = 0;
-    let (mut sac, _) = rl::train(&mut ConcatObs { env: &mut env }, &config.sac_baseline(), None, false, &mut |_| {
-        baseline_rows += 1;
+    let mut baseline_lengths = Vec::new();
+    let base_dir = scratch("walker-sac");
+    let (mut sac, _) = hrl::train_sac_baseline(&mut env, &config, Some(&base_dir), false, &mut |row| {
+        baseline_lengths.push(row.episode_length);
         Ok(())
     })
     .unwrap();
-    assert!(baseline_rows > 0);
+    // The controller's budget in the controller's episodes: N₂ episodes of at most T steps.
+    assert!(baseline_lengths.len() as u64 >= config.episodes, "baseline episodes {baseline_lengths:?}");
+    assert!(baseline_lengths.iter().all(|&l| l <= config.horizon), "baseline episodes {baseline_lengths:?}");
     assert_eq!(sac.obs_dim(), s + 3);
-    let base = hrl::evaluate_sac_baseline(&mut env, &mut sac, 2).unwrap();
+    // On the controller's networks: s^e through the side tower.
+    assert_eq!(sac.actor_net().side_cols(), s..s + 3);
+    let base = hrl::evaluate_sac_baseline(&mut env, &mut sac, config.horizon, 2).unwrap();
     assert_eq!(base.scores.len(), 2);
+    assert!(base.lengths.iter().all(|&l| l <= config.horizon));
+    // The checkpoint loads back as the same two-tower agent; as plain D2RL networks it is refused.
+    let (mut loaded, _) = hrl::load_sac_baseline(&base_dir).unwrap();
+    assert_eq!(hrl::evaluate_sac_baseline(&mut env, &mut loaded, config.horizon, 2).unwrap(), base);
+    let err = rl::load(&base_dir).err().expect("a two-tower run is not a D2RL run").to_string();
+    assert!(err.contains("towers"), "{err}");
+    // The controller's checkpoint is not a baseline's.
+    assert!(hrl::load_sac_baseline(&dir).is_err());
     std::fs::remove_dir_all(&dir).unwrap();
+    std::fs::remove_dir_all(&base_dir).unwrap();
 }

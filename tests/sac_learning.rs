@@ -35,6 +35,7 @@ pub fn learning_config(seed: u64) -> TrainConfig {
         checkpoint_replay: false,
         seed,
         threads: 1,
+        towers: None,
     }
 }
 

@@ -17,9 +17,18 @@ fn concat(s: &[f32], se: &[f32]) -> Vec<f32> {
     v
 }
 
-/// An environment whose observation is s^+ and which has no separate task features.
+/// An environment whose observation is s^+ and which has no separate task features; episodes end
+/// after T = `horizon` control steps (at most the wrapped environment's), as the controller's do.
 pub struct ConcatObs<'a, E: Env + ?Sized> {
-    pub env: &'a mut E,
+    env: &'a mut E,
+    horizon: usize,
+}
+
+impl<'a, E: Env + ?Sized> ConcatObs<'a, E> {
+    pub fn new(env: &'a mut E, horizon: usize) -> Self {
+        let horizon = horizon.min(env.horizon()).max(1);
+        Self { env, horizon }
+    }
 }
 
 impl<E: Env + ?Sized> Env for ConcatObs<'_, E> {
@@ -33,7 +42,7 @@ impl<E: Env + ?Sized> Env for ConcatObs<'_, E> {
         self.env.action_dim()
     }
     fn horizon(&self) -> usize {
-        self.env.horizon()
+        self.horizon
     }
     fn reset(&mut self, seed: u64) -> Result<Reset, EnvError> {
         let r = self.env.reset(seed)?;
@@ -41,7 +50,8 @@ impl<E: Env + ?Sized> Env for ConcatObs<'_, E> {
     }
     fn step(&mut self, action: &[f32]) -> Result<Step, EnvError> {
         let step = self.env.step(action)?;
-        Ok(Step { obs: concat(&step.obs, &step.task_features), task_features: Vec::new(), ..step })
+        let truncated = step.truncated || (step.info.episode_step >= self.horizon && !step.terminated);
+        Ok(Step { obs: concat(&step.obs, &step.task_features), task_features: Vec::new(), truncated, ..step })
     }
 }
 

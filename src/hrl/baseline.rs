@@ -1,28 +1,50 @@
 //! The SAC baseline (method.md "Baselines"): SAC from scratch on the task's sparse reward, acting on
-//! torques from s^+. Training is `rl::train` on [`ConcatObs`] (with `HrlConfig::sac_baseline` for
-//! the same budget); this module evaluates and loads such a run the same way as the controller.
+//! torques from s^+, on the controller's two-tower networks ("all on the same networks"). Training
+//! is `rl::train_with` on [`ConcatObs`] with `HrlConfig::sac_baseline` (the same budget and episode
+//! length T); this module trains, evaluates and loads such a run the same way as the controller.
 
 use std::path::Path;
 
 use super::HrlError;
 use super::adapters::ConcatObs;
+use super::config::HrlConfig;
 use crate::env::Env;
-use crate::rl::{self, EvalReport, Sac, TrainConfig};
+use crate::nn::TwoTower;
+use crate::rl::{self, EpisodeRow, EvalReport, Sac, TrainConfig, TrainError, TrainSummary};
 
-/// Evaluates the deterministic SAC policy on `episodes` episodes reset with seeds 0..N−1.
+/// The baseline's agent: SAC on two-tower networks over s^+, no step conditioning.
+pub type SacBaseline = Sac<TwoTower>;
+
+/// Trains the baseline on `env` at `config`'s budget (see [`rl::train`] for checkpoints, resume
+/// and `on_episode`).
+pub fn train_sac_baseline<E: Env + ?Sized>(
+    env: &mut E,
+    config: &HrlConfig,
+    checkpoint_dir: Option<&Path>,
+    resume: bool,
+    on_episode: &mut dyn FnMut(&EpisodeRow) -> Result<(), TrainError>,
+) -> Result<(SacBaseline, TrainSummary), TrainError> {
+    let train_config = config.sac_baseline(env.task_features_dim());
+    rl::train_with(&mut ConcatObs::new(env, config.horizon), &train_config, checkpoint_dir, resume, on_episode)
+}
+
+/// Evaluates the deterministic SAC policy on `episodes` episodes of at most `horizon` control steps,
+/// reset with seeds 0..N−1.
 pub fn evaluate_sac_baseline<E: Env + ?Sized>(
     env: &mut E,
-    sac: &mut Sac,
+    sac: &mut SacBaseline,
+    horizon: usize,
     episodes: usize,
 ) -> Result<EvalReport, HrlError> {
-    rl::evaluate(&mut ConcatObs { env }, episodes, |i| i as u64, |obs, a| sac.act(obs, true, a).map_err(HrlError::from))
+    let mut env = ConcatObs::new(env, horizon);
+    rl::evaluate(&mut env, episodes, |i| i as u64, |obs, a| sac.act(obs, true, a).map_err(HrlError::from))
 }
 
 /// Loads a SAC baseline run's checkpoint directory: the agent and its config.
-pub fn load_sac_baseline(dir: &Path) -> Result<(Sac, TrainConfig), HrlError> {
-    let (sac, config, _, _) = rl::load(dir).map_err(|e| match e {
-        rl::TrainError::Checkpoint(c) => HrlError::Checkpoint(c),
-        rl::TrainError::Sac(s) => HrlError::Sac(s),
+pub fn load_sac_baseline(dir: &Path) -> Result<(SacBaseline, TrainConfig), HrlError> {
+    let (sac, config, _, _) = rl::load_with::<TwoTower>(dir).map_err(|e| match e {
+        TrainError::Checkpoint(c) => HrlError::Checkpoint(c),
+        TrainError::Sac(s) => HrlError::Sac(s),
         other => HrlError::Baseline(Box::new(other)),
     })?;
     Ok((sac, config))

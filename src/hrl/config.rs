@@ -6,7 +6,7 @@ use std::str::FromStr;
 use serde::{Deserialize, Serialize};
 
 use super::HrlError;
-use crate::rl::{SacConfig, TrainConfig, UpdateSchedule};
+use crate::rl::{SacConfig, TaskTowers, TrainConfig, UpdateSchedule};
 
 /// A named budget: `quick` for CI and smoke runs (seconds), `default` for this project's
 /// benchmarks (a small fraction of the paper's budget), `paper` = Params2.
@@ -59,7 +59,8 @@ pub struct HrlConfig {
     pub replay_capacity: usize,
     /// Evaluate the deterministic controller every this many episodes (0: never).
     pub eval_every: u64,
-    /// Evaluation episodes (reset seeds 0..N−1).
+    /// Evaluation episodes during training (reset seeds `rl::train::eval_seed`, as the SAC baseline's;
+    /// the `eval` command uses 0..N−1).
     pub eval_episodes: usize,
     /// Checkpoint every this many episodes (0: only at the end; needs a checkpoint directory).
     pub checkpoint_every: u64,
@@ -132,8 +133,11 @@ impl HrlConfig {
         if self.task_tower_width == 0 || self.task_tower_depth == 0 {
             return bad("task_tower", &format!("{}x{}", self.task_tower_depth, self.task_tower_width), "must be > 0");
         }
-        if self.replay_capacity == 0 {
-            return bad("replay_capacity", &0, "must be > 0");
+        if self.head_depth == 0 {
+            return bad("head_depth", &0, "must be > 0 (a linear head cannot mix z^c with s^e)");
+        }
+        if self.replay_capacity < self.sac.batch_size {
+            return bad("replay_capacity", &self.replay_capacity, "must hold at least one batch (sac.batch_size)");
         }
         if self.threads == 0 {
             return bad("threads", &0, "must be > 0");
@@ -145,10 +149,12 @@ impl HrlConfig {
     }
 
     /// The SAC baseline at the same budget: SAC from scratch on torques with s^+ (through
-    /// [`super::ConcatObs`]), N₂ · T environment steps, the same γ, B and learning rates, updated as
-    /// the reference implementation does (Spinning Up: 50 updates every 50 steps after a random
-    /// warm-up) because Params2's n = 50 per episode is a high-level schedule.
-    pub fn sac_baseline(&self) -> TrainConfig {
+    /// [`super::ConcatObs`]) on the controller's networks (method.md: "all on the same networks"; the
+    /// last `task_features` columns of s^+ through the side tower), N₂ · T environment steps in
+    /// episodes of T, the same γ, B and learning rates, updated as the reference implementation does
+    /// (Spinning Up: 50 updates every 50 steps after a random warm-up) because Params2's n = 50 per
+    /// episode is a high-level schedule.
+    pub fn sac_baseline(&self, task_features: usize) -> TrainConfig {
         let total_steps = self.episodes * self.horizon as u64;
         let warmup = (total_steps / 10).min(10_000);
         TrainConfig {
@@ -164,6 +170,12 @@ impl HrlConfig {
             checkpoint_replay: self.checkpoint_replay,
             seed: self.seed,
             threads: self.threads,
+            towers: Some(TaskTowers {
+                task_features,
+                side_width: self.task_tower_width,
+                side_depth: self.task_tower_depth,
+                head_depth: self.head_depth,
+            }),
         }
     }
 }

@@ -22,7 +22,7 @@ pub mod target;
 mod train;
 
 pub use adapters::{ConcatObs, ControlStep, SkillEnv};
-pub use baseline::{evaluate_sac_baseline, load_sac_baseline};
+pub use baseline::{SacBaseline, evaluate_sac_baseline, load_sac_baseline, train_sac_baseline};
 pub use config::{HrlConfig, Preset};
 pub use primitives::{MotorPrimitives, RandomPrimitives};
 pub use target::{CriticSample, EpisodeEnd, EpisodeLog, step_conditioned_samples};

@@ -24,7 +24,7 @@ use super::target::{EpisodeEnd, EpisodeLog, push_episode};
 use crate::env::Env;
 use crate::nn::{TowerShape, TwoTower};
 use crate::rl::checkpoint::{self, CheckpointError, Progress};
-use crate::rl::train::{StatsMean, episode_seed};
+use crate::rl::train::{StatsMean, episode_seed, eval_seed};
 use crate::rl::{EpisodeRow, EvalReport, ReplayBuffer, Sac, SacError, StepConditioning, evaluate as rl_evaluate};
 
 /// The high-level learner: SAC on two-tower networks with a step-conditioned critic.
@@ -113,15 +113,16 @@ pub fn evaluate<E: Env + ?Sized, M: MotorPrimitives + ?Sized>(
 ) -> Result<EvalReport, HrlError> {
     check_primitives(env, primitives)?;
     let mut skill_env = SkillEnv::new(env, primitives, config.k, config.horizon);
-    evaluate_on(&mut skill_env, agent, episodes)
+    evaluate_on(&mut skill_env, agent, episodes, |i| i as u64)
 }
 
 fn evaluate_on<E: Env + ?Sized>(
     skill_env: &mut E,
     agent: &mut HighLevel,
     episodes: usize,
+    seeds: impl Fn(usize) -> u64,
 ) -> Result<EvalReport, HrlError> {
-    rl_evaluate(skill_env, episodes, |i| i as u64, |obs, z| agent.act(obs, true, z).map_err(HrlError::from))
+    rl_evaluate(skill_env, episodes, seeds, |obs, z| agent.act(obs, true, z).map_err(HrlError::from))
 }
 
 /// Trains the high-level controller on `env` driving the frozen `primitives` for `config.episodes`
@@ -246,7 +247,9 @@ pub fn train<E: Env + ?Sized, M: MotorPrimitives + ?Sized>(
 
         let finished = progress.episodes >= config.episodes;
         if config.eval_every > 0 && (progress.episodes % config.eval_every == 0 || finished) {
-            let report = evaluate_on(&mut skill_env, &mut agent, config.eval_episodes)?;
+            // The episodes a SAC run (the baseline) evaluates on during training.
+            let seeds = |i| eval_seed(config.seed, i);
+            let report = evaluate_on(&mut skill_env, &mut agent, config.eval_episodes, seeds)?;
             row.set_eval(&report);
             last_eval = Some(report);
         }

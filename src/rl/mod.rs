@@ -13,5 +13,6 @@ pub use eval::{EvalReport, evaluate};
 pub use replay::{Batch, ReplayBuffer, ReplayError, Transition};
 pub use sac::{Sac, SacConfig, SacError, StepConditioning, UpdateStats};
 pub use train::{
-    EpisodeRow, MetricsCsv, RunMetrics, TrainConfig, TrainError, TrainSummary, UpdateSchedule, load, train,
+    AgentNetworks, EpisodeRow, MetricsCsv, RunMetrics, TaskTowers, TrainConfig, TrainError, TrainSummary,
+    UpdateSchedule, load, load_with, train, train_with,
 };

@@ -1,4 +1,6 @@
 //! [`train`]: the SAC training loop, generic over [`Env`], with metrics rows and checkpoint/resume.
+//! [`train_with`] is the same loop on other networks ([`AgentNetworks`]: D2RL [`Mlp`]s, or
+//! [`TwoTower`]s for an observation that ends in task features).
 //!
 //! Episode `e` is reset with a seed derived from the run's seed and `e`, and checkpoints are taken
 //! at episode ends, so a run resumed from a checkpoint (with its replay buffer) continues exactly as
@@ -17,6 +19,7 @@ use super::eval::{EvalReport, evaluate};
 use super::replay::{ReplayBuffer, ReplayError, Transition};
 use super::sac::{Sac, SacConfig, SacError, UpdateStats};
 use crate::env::{Env, EnvError};
+use crate::nn::{Mlp, Network, TowerShape, TwoTower};
 
 #[derive(Debug, Error)]
 pub enum TrainError {
@@ -74,6 +77,23 @@ pub struct TrainConfig {
     pub seed: u64,
     /// Threads per update (1 or 2 on this project's machines).
     pub threads: usize,
+    /// Two-tower networks for an observation whose last columns are task features s^e (the task
+    /// baseline's s^+); `None` (the default): D2RL networks over the whole observation.
+    pub towers: Option<TaskTowers>,
+}
+
+/// The two-tower layout of method.md "High-level controller", for an agent observing s^+ = (s, s^e):
+/// s (and, for the critics, the action) through the `sac.hidden_depth × sac.hidden_width` D2RL tower,
+/// the last `task_features` columns through a `side_depth × side_width` tower, then a head of
+/// `head_depth` hidden layers of `sac.hidden_width`.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TaskTowers {
+    /// dim s^e: the observation's trailing columns the side tower reads.
+    pub task_features: usize,
+    pub side_width: usize,
+    pub side_depth: usize,
+    pub head_depth: usize,
 }
 
 impl Default for TrainConfig {
@@ -91,6 +111,7 @@ impl Default for TrainConfig {
             checkpoint_replay: true,
             seed: 0,
             threads: 1,
+            towers: None,
         }
     }
 }
@@ -111,7 +132,52 @@ impl TrainConfig {
         if self.eval_every > 0 && self.eval_episodes == 0 {
             return bad("eval_episodes", "0".into(), "must be > 0 when evaluating");
         }
+        if let Some(t) = &self.towers
+            && (t.task_features == 0 || t.side_width == 0 || t.side_depth == 0)
+        {
+            let value = format!("{} features, {}x{}", t.task_features, t.side_depth, t.side_width);
+            return bad("towers", value, "task features and the side tower must be > 0");
+        }
         Ok(())
+    }
+}
+
+/// The networks an agent of [`train_with`] is built on, from the run's config.
+pub trait AgentNetworks: Network + Sized {
+    /// A fresh agent for `obs_dim` observations and `action_dim` actions, seeded by `config.seed`.
+    fn agent(obs_dim: usize, action_dim: usize, config: &TrainConfig) -> Result<Sac<Self>, TrainError>;
+}
+
+impl AgentNetworks for Mlp {
+    fn agent(obs_dim: usize, action_dim: usize, config: &TrainConfig) -> Result<Sac<Self>, TrainError> {
+        if let Some(t) = &config.towers {
+            let value = format!("{} task features", t.task_features);
+            return Err(TrainError::BadConfig { name: "towers", value, why: "a two-tower run: load it with TwoTower" });
+        }
+        Ok(Sac::new(obs_dim, action_dim, config.sac.clone(), config.seed)?)
+    }
+}
+
+impl AgentNetworks for TwoTower {
+    fn agent(obs_dim: usize, action_dim: usize, config: &TrainConfig) -> Result<Sac<Self>, TrainError> {
+        let t = config.towers.as_ref().ok_or(TrainError::BadConfig {
+            name: "towers",
+            value: "none".into(),
+            why: "two-tower networks need the task-feature layout (a run of plain D2RL networks?)",
+        })?;
+        let s = obs_dim.checked_sub(t.task_features).filter(|&s| s > 0).ok_or_else(|| TrainError::BadConfig {
+            name: "towers.task_features",
+            value: t.task_features.to_string(),
+            why: "must be smaller than the observation",
+        })?;
+        let c = &config.sac;
+        let main = TowerShape { width: c.hidden_width, depth: c.hidden_depth };
+        let side = TowerShape { width: t.side_width, depth: t.side_depth };
+        let head = vec![c.hidden_width; t.head_depth];
+        let sac_err = |e| TrainError::Sac(SacError::Nn(e));
+        let actor = TwoTower::new(obs_dim, s..obs_dim, main, side, &head, 2 * action_dim).map_err(sac_err)?;
+        let critic = TwoTower::new(obs_dim + action_dim, s..obs_dim, main, side, &head, 1).map_err(sac_err)?;
+        Ok(Sac::with_networks(obs_dim, action_dim, actor, critic, None, c.clone(), config.seed)?)
     }
 }
 
@@ -320,11 +386,18 @@ impl StatsMean {
 /// Loads a checkpoint directory written by [`train`]: the agent (weights, optimiser state, RNG), its
 /// run's config, the manifest, and the replay buffer when one was saved.
 pub fn load(dir: &Path) -> Result<(Sac, TrainConfig, checkpoint::Manifest, Option<ReplayBuffer>), TrainError> {
+    load_with(dir)
+}
+
+/// [`load`] for a run on networks `N`.
+pub fn load_with<N: AgentNetworks>(
+    dir: &Path,
+) -> Result<(Sac<N>, TrainConfig, checkpoint::Manifest, Option<ReplayBuffer>), TrainError> {
     let manifest = checkpoint::read_manifest(dir)?;
     let config: TrainConfig = serde_json::from_value(manifest.config.clone())
         .map_err(|e| CheckpointError::BadManifest(format!("config: {e}")))?;
     config.validate()?;
-    let mut sac = Sac::new(manifest.obs_dim, manifest.action_dim, config.sac.clone(), config.seed)?;
+    let mut sac = N::agent(manifest.obs_dim, manifest.action_dim, &config)?;
     let replay = checkpoint::restore(dir, &manifest, &mut sac)?;
     Ok((sac, config, manifest, replay))
 }
@@ -342,13 +415,24 @@ pub fn train<E: Env + ?Sized>(
     resume: bool,
     on_episode: &mut dyn FnMut(&EpisodeRow) -> Result<(), TrainError>,
 ) -> Result<(Sac, TrainSummary), TrainError> {
+    train_with(env, config, checkpoint_dir, resume, on_episode)
+}
+
+/// [`train`] on networks `N` (`config.towers` says their layout for [`TwoTower`]).
+pub fn train_with<N: AgentNetworks, E: Env + ?Sized>(
+    env: &mut E,
+    config: &TrainConfig,
+    checkpoint_dir: Option<&Path>,
+    resume: bool,
+    on_episode: &mut dyn FnMut(&EpisodeRow) -> Result<(), TrainError>,
+) -> Result<(Sac<N>, TrainSummary), TrainError> {
     config.validate()?;
     let (obs_dim, action_dim) = (env.obs_dim(), env.action_dim());
     let mut config = config.clone();
     let existing = checkpoint_dir.filter(|d| resume && d.join(checkpoint::MANIFEST).exists());
     let (mut sac, mut replay, mut progress, exact) = match existing {
         Some(dir) => {
-            let (sac, saved, manifest, replay) = load(dir)?;
+            let (sac, saved, manifest, replay) = load_with::<N>(dir)?;
             config = TrainConfig { total_steps: config.total_steps, threads: config.threads, ..saved };
             config.validate()?;
             let replay = match replay {
@@ -358,7 +442,7 @@ pub fn train<E: Env + ?Sized>(
             (sac, replay, manifest.progress, manifest.exact_resume)
         }
         None => (
-            Sac::new(obs_dim, action_dim, config.sac.clone(), config.seed)?,
+            N::agent(obs_dim, action_dim, &config)?,
             ReplayBuffer::new(config.replay_capacity, obs_dim, action_dim, 0)?,
             Progress::default(),
             true,
@@ -372,7 +456,7 @@ pub fn train<E: Env + ?Sized>(
     let config_json = serde_json::to_value(&config).expect("config serialises");
     let mut last_eval = None;
     let mut action = vec![0.0f32; action_dim];
-    let save = |sac: &Sac, replay: &ReplayBuffer, progress: Progress| -> Result<(), TrainError> {
+    let save = |sac: &Sac<N>, replay: &ReplayBuffer, progress: Progress| -> Result<(), TrainError> {
         if let Some(dir) = checkpoint_dir {
             let kept = config.checkpoint_replay.then_some(replay);
             checkpoint::save(dir, sac, kept, progress, config_json.clone())?;
@@ -385,7 +469,7 @@ pub fn train<E: Env + ?Sized>(
             let mut row = EpisodeRow { episode: progress.episodes, ..EpisodeRow::default() };
             let mut stats = StatsMean::default();
             let mut update_time = 0.0;
-            let mut run_updates = |sac: &mut Sac, replay: &ReplayBuffer, n: u64| -> Result<(), TrainError> {
+            let mut run_updates = |sac: &mut Sac<N>, replay: &ReplayBuffer, n: u64| -> Result<(), TrainError> {
                 let t = Instant::now();
                 // Updates run inside the pool so that the critics' `rayon::join` and faer's
                 // parallel products use exactly `threads` threads.
