@@ -647,7 +647,7 @@ fn skills_report(
 }
 
 /// What a task-training run folder holds, so `eval` can rebuild its environment and policy.
-#[derive(serde::Serialize, serde::Deserialize)]
+#[derive(serde::Serialize, serde::Deserialize, Clone, Debug, PartialEq)]
 struct TaskRun {
     method: String,
     robot: String,
@@ -690,7 +690,6 @@ fn train_task(
     let mut env = make_env(model, task, 1000)?;
     let name = name.unwrap_or_else(|| format!("{method}-{robot}-{task}-{preset}-seed{seed}"));
     let run = std::path::Path::new("runs").join(&name);
-    std::fs::create_dir_all(&run)?;
     let record = TaskRun {
         method: method.into(),
         robot: robot.into(),
@@ -699,13 +698,18 @@ fn train_task(
         preset: preset.into(),
         seed,
     };
+    claim_task_run(&run, &record, resume)?;
     std::fs::write(run.join("run.json"), serde_json::to_string_pretty(&record)?)?;
+    // On resume the checkpoint's config wins (see `hrl::train`), so the first config.json stays.
+    let write_config = !(resume && run.join("config.json").exists());
     let mut csv = RunMetrics::open(&run.join("metrics.csv"), resume)?;
     let checkpoint = run.join("checkpoint");
     let last_eval = match method {
         "sac" => {
             let train_config = config.sac_baseline(env.task_features_dim());
-            std::fs::write(run.join("config.json"), serde_json::to_string_pretty(&train_config)?)?;
+            if write_config {
+                std::fs::write(run.join("config.json"), serde_json::to_string_pretty(&train_config)?)?;
+            }
             let bar = progress_bar(train_config.total_steps, "steps")?;
             let mut on_episode = |row: &EpisodeRow| -> Result<(), cmsprl::rl::TrainError> {
                 csv.write(row)?;
@@ -729,7 +733,9 @@ fn train_task(
                 )
                 .into());
             }
-            std::fs::write(run.join("config.json"), serde_json::to_string_pretty(&config)?)?;
+            if write_config {
+                std::fs::write(run.join("config.json"), serde_json::to_string_pretty(&config)?)?;
+            }
             let bar = progress_bar(config.episodes, "episodes")?;
             let mut on_episode = |row: &EpisodeRow| -> Result<(), cmsprl::hrl::HrlError> {
                 csv.write(row).map_err(cmsprl::hrl::HrlError::from)?;
@@ -752,6 +758,47 @@ fn train_task(
     }
     print_plots(&run)?;
     println!("run folder: {}", run.display());
+    Ok(())
+}
+
+/// Makes `run` the folder of the task run `record`. A folder that already holds a checkpoint is
+/// continued only with `--resume` and only by the same run: method, robot, task, skills folder and
+/// seed decide the checkpoint's numbers (the preset may change, to extend the budget).
+fn claim_task_run(run: &std::path::Path, record: &TaskRun, resume: bool) -> Result<(), Box<dyn std::error::Error>> {
+    let has_checkpoint = run.join("checkpoint").join(cmsprl::rl::checkpoint::MANIFEST).exists();
+    if has_checkpoint && !resume {
+        return Err(format!(
+            "{} already holds a trained run; pass --resume to continue it or --name to start another",
+            run.display()
+        )
+        .into());
+    }
+    let saved_path = run.join("run.json");
+    if has_checkpoint && saved_path.exists() {
+        let text = std::fs::read_to_string(&saved_path).map_err(|e| format!("{}: {e}", saved_path.display()))?;
+        let saved: TaskRun = serde_json::from_str(&text).map_err(|e| format!("{}: {e}", saved_path.display()))?;
+        let canonical = |p: &Option<std::path::PathBuf>| p.as_ref().map(|p| p.canonicalize().unwrap_or(p.clone()));
+        let fields = [
+            ("method", saved.method != record.method, saved.method.clone(), record.method.clone()),
+            ("robot", saved.robot != record.robot, saved.robot.clone(), record.robot.clone()),
+            ("task", saved.task != record.task, saved.task.clone(), record.task.clone()),
+            (
+                "skills",
+                canonical(&saved.skills) != canonical(&record.skills),
+                format!("{:?}", saved.skills),
+                format!("{:?}", record.skills),
+            ),
+            ("seed", saved.seed != record.seed, saved.seed.to_string(), record.seed.to_string()),
+        ];
+        if let Some((field, _, was, now)) = fields.into_iter().find(|f| f.1) {
+            return Err(format!(
+                "{}: {field} is {was}, not {now}; --resume continues the same run",
+                saved_path.display()
+            )
+            .into());
+        }
+    }
+    std::fs::create_dir_all(run)?;
     Ok(())
 }
 

@@ -11,6 +11,13 @@ fn run(dir: &Path, args: &[&str]) -> String {
     text
 }
 
+/// Runs a command that must fail; returns its error output.
+fn fails(dir: &Path, args: &[&str]) -> String {
+    let out = Command::new(env!("CARGO_BIN_EXE_cmsprl")).args(args).current_dir(dir).output().expect("run cmsprl");
+    assert!(!out.status.success(), "cmsprl {args:?} succeeded");
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
 #[test]
 fn pretrain_train_and_eval_end_to_end() {
     let dir = std::env::temp_dir().join(format!("cmsprl-cli-{}", std::process::id()));
@@ -42,12 +49,21 @@ fn pretrain_train_and_eval_end_to_end() {
     run(&dir, &["eval", "--run", "runs/sac", "--episodes", "2"]);
     assert!(["return", "speed", "score"].iter().all(|c| dir.join(format!("runs/sac/{c}.png")).is_file()));
     // A module pre-trained on one robot is refused for another.
-    let out = Command::new(env!("CARGO_BIN_EXE_cmsprl"))
-        .args(["train", "--robot", "walker", "--task", "hurdles", "--skills", "runs/pre", "--preset", "quick"])
-        .current_dir(&dir)
-        .output()
-        .unwrap();
-    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("pre-trained on cheetah"));
+    let err =
+        fails(&dir, &["train", "--robot", "walker", "--task", "hurdles", "--skills", "runs/pre", "--preset", "quick"]);
+    assert!(err.contains("pre-trained on cheetah"), "{err}");
+    // A trained run is neither overwritten nor continued as another run.
+    let sac = ["train", "--robot", "walker", "--task", "gaps", "--method", "sac", "--preset", "quick", "--name", "sac"];
+    let err = fails(&dir, &sac);
+    assert!(err.contains("already holds a trained run") && err.contains("--resume"), "{err}");
+    let mut other_task = sac.to_vec();
+    other_task[4] = "hurdles";
+    other_task.push("--resume");
+    let err = fails(&dir, &other_task);
+    assert!(err.contains("run.json: task is gaps, not hurdles"), "{err}");
+    let mut resumed = sac.to_vec();
+    resumed.push("--resume");
+    run(&dir, &resumed);
     std::fs::remove_dir_all(&dir).ok();
 }
 
