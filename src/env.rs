@@ -58,6 +58,8 @@ pub enum EnvError {
     NeedsReset,
     #[error("environment setup failed: {0}")]
     Setup(String),
+    #[error("the motor primitives failed: {0}")]
+    Primitives(String),
     #[error(transparent)]
     State(#[from] crate::physics::StateError),
 }

@@ -844,8 +844,7 @@ fn eval_run(
                 agent.act(&input, true, &mut z)?;
             }
             step += 1;
-            cmsprl::hrl::MotorPrimitives::act(&mut primitives, s, &z, a);
-            Ok(())
+            Ok(cmsprl::hrl::MotorPrimitives::act(&mut primitives, s, &z, a)?)
         });
         report
     };

@@ -85,9 +85,10 @@ impl MotorPrimitives for Fixed {
     fn action_dim(&self) -> usize {
         2
     }
-    fn act(&mut self, _s: &[f32], z: &[f32], action: &mut [f32]) {
+    fn act(&mut self, _s: &[f32], z: &[f32], action: &mut [f32]) -> Result<(), EnvError> {
         action[0] = z[0];
         action[1] = 0.5 * (z[1] - z[2]);
+        Ok(())
     }
 }
 
@@ -175,6 +176,31 @@ fn evaluation_counts_control_steps_not_decisions() {
     .unwrap();
     assert_eq!(report.lengths, vec![7, 7]);
     assert_eq!(report.forward_velocities, vec![4.0, 4.0]);
+}
+
+/// Primitives that cannot act: their error ends the episode as an error, not as zero torques.
+struct Broken;
+
+impl MotorPrimitives for Broken {
+    fn obs_dim(&self) -> usize {
+        2
+    }
+    fn skill_dim(&self) -> usize {
+        3
+    }
+    fn action_dim(&self) -> usize {
+        2
+    }
+    fn act(&mut self, _s: &[f32], _z: &[f32], _action: &mut [f32]) -> Result<(), EnvError> {
+        Err(EnvError::Primitives("weights missing".into()))
+    }
+}
+
+#[test]
+fn a_failing_module_is_an_error() {
+    let config = toy_config(1);
+    let err = hrl::train(&mut new_sign(), &mut Broken, &config, None, false, &mut |_| Ok(())).err().unwrap();
+    assert!(err.to_string().contains("weights missing"), "{err}");
 }
 
 fn scratch(name: &str) -> PathBuf {

@@ -134,7 +134,7 @@ impl<E: Env + ?Sized, M: MotorPrimitives + ?Sized> Env for SkillEnv<'_, E, M> {
         let mut reward = 0.0;
         let mut velocity = 0.0;
         loop {
-            self.primitives.act(&self.s, z, &mut self.action);
+            self.primitives.act(&self.s, z, &mut self.action)?;
             let step = self.env.step(&self.action)?;
             self.window.push(ControlStep { obs: concat(&self.s, &self.se), reward: step.reward });
             self.t += 1;

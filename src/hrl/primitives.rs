@@ -5,6 +5,7 @@
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
+use crate::env::EnvError;
 use crate::nn::{Matrix, Mlp, MlpCache};
 
 /// A frozen motor primitive module: torques from the proprioceptive state `s` and a latent skill
@@ -17,8 +18,8 @@ pub trait MotorPrimitives {
     /// Dimension of the action it writes (the environment's `action_dim`).
     fn action_dim(&self) -> usize;
     /// The deterministic action for `(s, z)`, written into `action` (`action_dim` values in [−1, 1]).
-    /// Callers pass slices of the declared dimensions.
-    fn act(&mut self, s: &[f32], z: &[f32], action: &mut [f32]);
+    /// Callers pass slices of the declared dimensions; a module that cannot act says why.
+    fn act(&mut self, s: &[f32], z: &[f32], action: &mut [f32]) -> Result<(), EnvError>;
 }
 
 /// A stand-in module for tests and smoke runs: a randomly initialised MLP `[s, z] → tanh(a)`, so
@@ -58,7 +59,7 @@ impl MotorPrimitives for RandomPrimitives {
     fn action_dim(&self) -> usize {
         self.net.out_dim()
     }
-    fn act(&mut self, s: &[f32], z: &[f32], action: &mut [f32]) {
+    fn act(&mut self, s: &[f32], z: &[f32], action: &mut [f32]) -> Result<(), EnvError> {
         let x = self.input.data_mut();
         x[..s.len()].copy_from_slice(s);
         x[s.len()..].copy_from_slice(z);
@@ -66,6 +67,7 @@ impl MotorPrimitives for RandomPrimitives {
         for (a, &o) in action.iter_mut().zip(out.data()) {
             *a = o.tanh();
         }
+        Ok(())
     }
 }
 
@@ -80,11 +82,10 @@ impl MotorPrimitives for crate::skills::MotorPrimitives {
     fn action_dim(&self) -> usize {
         crate::skills::MotorPrimitives::action_dim(self)
     }
-    fn act(&mut self, s: &[f32], z: &[f32], action: &mut [f32]) {
-        // Deterministic: the generator is never drawn from, and the dims are the declared ones.
+    fn act(&mut self, s: &[f32], z: &[f32], action: &mut [f32]) -> Result<(), EnvError> {
+        // Deterministic: the generator is never drawn from.
         let mut unused = ChaCha8Rng::seed_from_u64(0);
-        if crate::skills::MotorPrimitives::act(self, s, z, true, &mut unused, action).is_err() {
-            action.iter_mut().for_each(|a| *a = 0.0);
-        }
+        crate::skills::MotorPrimitives::act(self, s, z, true, &mut unused, action)
+            .map_err(|e| EnvError::Primitives(e.to_string()))
     }
 }
