@@ -139,6 +139,12 @@ fn damaged_or_mismatched_checkpoints_give_their_errors() {
     fs::write(&model, &good).unwrap();
     load(&dir).unwrap();
 
+    // Resuming on an environment of other dimensions (a walker, not the point mass) is refused.
+    let walker = std::sync::Arc::new(cmsprl::robot::RobotModel::load("walker").unwrap());
+    let mut env = cmsprl::task::BasicEnv::new(walker, Default::default()).unwrap();
+    let err = train(&mut env, &tiny_config(400), Some(&dir), true, &mut |_| Ok(())).err().unwrap().to_string();
+    assert!(err.contains("environment dimensions"), "{err}");
+
     // Another agent shape: the critics' first layer differs.
     let mut cfg: TrainConfig = serde_json::from_value(m.config.clone()).unwrap();
     cfg.sac.hidden_width = 8;

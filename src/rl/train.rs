@@ -433,6 +433,14 @@ pub fn train_with<N: AgentNetworks, E: Env + ?Sized>(
     let (mut sac, mut replay, mut progress, exact) = match existing {
         Some(dir) => {
             let (sac, saved, manifest, replay) = load_with::<N>(dir)?;
+            if (manifest.obs_dim, manifest.action_dim) != (obs_dim, action_dim) {
+                return Err(CheckpointError::Mismatch {
+                    what: "environment dimensions (observation, action)",
+                    expected: format!("{:?}", (obs_dim, action_dim)),
+                    found: format!("{:?}", (manifest.obs_dim, manifest.action_dim)),
+                }
+                .into());
+            }
             config = TrainConfig { total_steps: config.total_steps, threads: config.threads, ..saved };
             config.validate()?;
             let replay = match replay {
