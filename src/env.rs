@@ -91,3 +91,99 @@ pub fn check_action(action: &[f32], expected: usize) -> Result<(), EnvError> {
     }
     Ok(())
 }
+
+/// `env` with its episodes cut after `steps` control steps (or at its own horizon, if sooner):
+/// [`Env::horizon`] says so, and the step that reaches it is `truncated` (unless it terminated).
+pub struct Capped<'a, E: Env + ?Sized> {
+    env: &'a mut E,
+    horizon: usize,
+    /// Control steps taken in this episode.
+    t: usize,
+}
+
+impl<'a, E: Env + ?Sized> Capped<'a, E> {
+    pub fn new(env: &'a mut E, steps: usize) -> Self {
+        let horizon = steps.min(env.horizon()).max(1);
+        Self { env, horizon, t: 0 }
+    }
+}
+
+impl<E: Env + ?Sized> Env for Capped<'_, E> {
+    fn obs_dim(&self) -> usize {
+        self.env.obs_dim()
+    }
+    fn task_features_dim(&self) -> usize {
+        self.env.task_features_dim()
+    }
+    fn action_dim(&self) -> usize {
+        self.env.action_dim()
+    }
+    fn horizon(&self) -> usize {
+        self.horizon
+    }
+    fn reset(&mut self, seed: u64) -> Result<Reset, EnvError> {
+        self.t = 0;
+        self.env.reset(seed)
+    }
+    fn step(&mut self, action: &[f32]) -> Result<Step, EnvError> {
+        let mut step = self.env.step(action)?;
+        self.t += 1;
+        step.truncated |= self.t >= self.horizon && !step.terminated;
+        Ok(step)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Counts its steps; never terminates; its own horizon is 10.
+    struct Counter(usize);
+
+    impl Env for Counter {
+        fn obs_dim(&self) -> usize {
+            1
+        }
+        fn task_features_dim(&self) -> usize {
+            0
+        }
+        fn action_dim(&self) -> usize {
+            1
+        }
+        fn horizon(&self) -> usize {
+            10
+        }
+        fn reset(&mut self, _seed: u64) -> Result<Reset, EnvError> {
+            self.0 = 0;
+            Ok(Reset { obs: vec![0.0], task_features: Vec::new() })
+        }
+        fn step(&mut self, _action: &[f32]) -> Result<Step, EnvError> {
+            self.0 += 1;
+            let info = StepInfo::default(); // does not count its steps
+            Ok(Step {
+                obs: vec![self.0 as f32],
+                task_features: Vec::new(),
+                reward: 0.0,
+                terminated: false,
+                truncated: false,
+                info,
+            })
+        }
+    }
+
+    fn truncations(env: &mut impl Env, steps: usize) -> Vec<bool> {
+        env.reset(0).unwrap();
+        (0..steps).map(|_| env.step(&[0.0]).unwrap().truncated).collect()
+    }
+
+    #[test]
+    fn a_capped_episode_is_truncated_at_its_cap_and_again_after_reset() {
+        let mut inner = Counter(0);
+        let mut env = Capped::new(&mut inner, 3);
+        assert_eq!(env.horizon(), 3);
+        assert_eq!(truncations(&mut env, 3), vec![false, false, true]);
+        assert_eq!(truncations(&mut env, 3), vec![false, false, true], "reset starts the count again");
+        let mut inner = Counter(0);
+        assert_eq!(Capped::new(&mut inner, 50).horizon(), 10, "never past the environment's own horizon");
+    }
+}

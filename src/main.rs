@@ -700,8 +700,9 @@ fn train_task(
     };
     claim_task_run(&run, &record, resume)?;
     std::fs::write(run.join("run.json"), serde_json::to_string_pretty(&record)?)?;
-    // On resume the checkpoint's config wins (see `hrl::train`), so the first config.json stays.
-    let write_config = !(resume && run.join("config.json").exists());
+    // On resume from a checkpoint its config wins (see `hrl::train`), so the first config.json stays.
+    let resuming = resume && run.join("checkpoint").join(cmsprl::rl::checkpoint::MANIFEST).exists();
+    let write_config = !(resuming && run.join("config.json").exists());
     let mut csv = RunMetrics::open(&run.join("metrics.csv"), resume)?;
     let checkpoint = run.join("checkpoint");
     let last_eval = match method {
@@ -817,8 +818,8 @@ fn eval_run(
     // One policy function for evaluation and rendering: s, s^e → torques.
     let mut policy: Box<dyn FnMut(&[f32], &[f32], &mut [f32]) -> Result<(), Box<dyn std::error::Error>>>;
     let report = if record.method == "sac" {
-        let (mut sac, _) = cmsprl::hrl::load_sac_baseline(&checkpoint)?;
-        let horizon = cmsprl::hrl::HrlConfig::preset(record.preset.parse()?).horizon;
+        let (mut sac, train_config) = cmsprl::hrl::load_sac_baseline(&checkpoint)?;
+        let horizon = train_config.episode_steps.unwrap_or(usize::MAX);
         let report = cmsprl::hrl::evaluate_sac_baseline(env.as_mut(), &mut sac, horizon, episodes)?;
         let mut input = Vec::new();
         policy = Box::new(move |s, se, a| {

@@ -25,6 +25,7 @@ fn tiny_config(total_steps: u64) -> TrainConfig {
         seed: 3,
         threads: 1,
         towers: None,
+        episode_steps: None,
     }
 }
 

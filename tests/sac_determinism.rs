@@ -2,11 +2,12 @@
 
 mod common;
 
-use cmsprl::rl::{Sac, SacConfig, TrainConfig, UpdateSchedule, train};
+use cmsprl::nn::{Network, TwoTower};
+use cmsprl::rl::{Sac, SacConfig, TaskTowers, TrainConfig, UpdateSchedule, train, train_with};
 use common::PointMass;
 
-fn run(threads: usize) -> Sac {
-    let config = TrainConfig {
+fn config(threads: usize) -> TrainConfig {
+    TrainConfig {
         sac: SacConfig { hidden_width: 32, hidden_depth: 2, batch_size: 64, ..SacConfig::default() },
         total_steps: 400,
         random_steps: 100,
@@ -18,11 +19,21 @@ fn run(threads: usize) -> Sac {
         seed: 9,
         threads,
         ..TrainConfig::default()
-    };
-    train(&mut PointMass::new(), &config, None, false, &mut |_| Ok(())).unwrap().0
+    }
 }
 
-fn bits(s: &Sac) -> Vec<u32> {
+fn run(threads: usize) -> Sac {
+    train(&mut PointMass::new(), &config(threads), None, false, &mut |_| Ok(())).unwrap().0
+}
+
+/// The task baseline's networks: the point mass's velocity plays the task feature.
+fn run_two_tower(threads: usize) -> Sac<TwoTower> {
+    let towers = TaskTowers { task_features: 1, side_width: 8, side_depth: 2, head_depth: 1 };
+    let config = TrainConfig { towers: Some(towers), ..config(threads) };
+    train_with(&mut PointMass::new(), &config, None, false, &mut |_| Ok(())).unwrap().0
+}
+
+fn bits<N: Network>(s: &Sac<N>) -> Vec<u32> {
     s.actor_params().iter().chain(s.critic_params(0)).chain(s.critic_params(1)).map(|x| x.to_bits()).collect()
 }
 
@@ -33,4 +44,10 @@ fn same_seed_gives_the_same_bits() {
     let two = bits(&run(2));
     assert_eq!(two, bits(&run(2)));
     assert_eq!(one, two, "the two-thread update computes the same numbers as the one-thread update");
+}
+
+#[test]
+fn two_tower_networks_give_the_same_bits_on_one_thread_and_two() {
+    let one = bits(&run_two_tower(1));
+    assert_eq!(one, bits(&run_two_tower(2)));
 }

@@ -36,6 +36,7 @@ pub fn learning_config(seed: u64) -> TrainConfig {
         seed,
         threads: 1,
         towers: None,
+        episode_steps: None,
     }
 }
 

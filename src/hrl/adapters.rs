@@ -17,18 +17,9 @@ fn concat(s: &[f32], se: &[f32]) -> Vec<f32> {
     v
 }
 
-/// An environment whose observation is s^+ and which has no separate task features; episodes end
-/// after T = `horizon` control steps (at most the wrapped environment's), as the controller's do.
+/// An environment whose observation is s^+ and which has no separate task features.
 pub struct ConcatObs<'a, E: Env + ?Sized> {
-    env: &'a mut E,
-    horizon: usize,
-}
-
-impl<'a, E: Env + ?Sized> ConcatObs<'a, E> {
-    pub fn new(env: &'a mut E, horizon: usize) -> Self {
-        let horizon = horizon.min(env.horizon()).max(1);
-        Self { env, horizon }
-    }
+    pub env: &'a mut E,
 }
 
 impl<E: Env + ?Sized> Env for ConcatObs<'_, E> {
@@ -42,7 +33,7 @@ impl<E: Env + ?Sized> Env for ConcatObs<'_, E> {
         self.env.action_dim()
     }
     fn horizon(&self) -> usize {
-        self.horizon
+        self.env.horizon()
     }
     fn reset(&mut self, seed: u64) -> Result<Reset, EnvError> {
         let r = self.env.reset(seed)?;
@@ -50,8 +41,7 @@ impl<E: Env + ?Sized> Env for ConcatObs<'_, E> {
     }
     fn step(&mut self, action: &[f32]) -> Result<Step, EnvError> {
         let step = self.env.step(action)?;
-        let truncated = step.truncated || (step.info.episode_step >= self.horizon && !step.terminated);
-        Ok(Step { obs: concat(&step.obs, &step.task_features), task_features: Vec::new(), truncated, ..step })
+        Ok(Step { obs: concat(&step.obs, &step.task_features), task_features: Vec::new(), ..step })
     }
 }
 
@@ -145,6 +135,7 @@ impl<E: Env + ?Sized, M: MotorPrimitives + ?Sized> Env for SkillEnv<'_, E, M> {
             if step.terminated || truncated || self.window.len() == self.k {
                 let mut info = step.info;
                 info.forward_velocity = velocity / self.window.len() as f64;
+                info.episode_step = self.t;
                 return Ok(Step {
                     obs: concat(&self.s, &self.se),
                     task_features: Vec::new(),

@@ -8,7 +8,7 @@ use std::path::Path;
 use super::HrlError;
 use super::adapters::ConcatObs;
 use super::config::HrlConfig;
-use crate::env::Env;
+use crate::env::{Capped, Env};
 use crate::nn::TwoTower;
 use crate::rl::{self, EpisodeRow, EvalReport, Sac, TrainConfig, TrainError, TrainSummary};
 
@@ -25,7 +25,7 @@ pub fn train_sac_baseline<E: Env + ?Sized>(
     on_episode: &mut dyn FnMut(&EpisodeRow) -> Result<(), TrainError>,
 ) -> Result<(SacBaseline, TrainSummary), TrainError> {
     let train_config = config.sac_baseline(env.task_features_dim());
-    rl::train_with(&mut ConcatObs::new(env, config.horizon), &train_config, checkpoint_dir, resume, on_episode)
+    rl::train_with(&mut ConcatObs { env }, &train_config, checkpoint_dir, resume, on_episode)
 }
 
 /// Evaluates the deterministic SAC policy on `episodes` episodes of at most `horizon` control steps,
@@ -36,11 +36,13 @@ pub fn evaluate_sac_baseline<E: Env + ?Sized>(
     horizon: usize,
     episodes: usize,
 ) -> Result<EvalReport, HrlError> {
-    let mut env = ConcatObs::new(env, horizon);
+    let mut env = ConcatObs { env };
+    let mut env = Capped::new(&mut env, horizon);
     rl::evaluate(&mut env, episodes, |i| i as u64, |obs, a| sac.act(obs, true, a).map_err(HrlError::from))
 }
 
-/// Loads a SAC baseline run's checkpoint directory: the agent and its config.
+/// Loads a SAC baseline run's checkpoint directory: the agent and its config (whose
+/// `episode_steps` is the run's T).
 pub fn load_sac_baseline(dir: &Path) -> Result<(SacBaseline, TrainConfig), HrlError> {
     let (sac, config, _, _) = rl::load_with::<TwoTower>(dir).map_err(|e| match e {
         TrainError::Checkpoint(c) => HrlError::Checkpoint(c),

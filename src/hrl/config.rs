@@ -170,6 +170,7 @@ impl HrlConfig {
             checkpoint_replay: self.checkpoint_replay,
             seed: self.seed,
             threads: self.threads,
+            episode_steps: Some(self.horizon),
             towers: Some(TaskTowers {
                 task_features,
                 side_width: self.task_tower_width,

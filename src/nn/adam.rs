@@ -5,11 +5,30 @@
 //!
 //! The moments and the step count `t` are state: a checkpoint saves them so a resumed run continues
 //! the same update sequence.
+//!
+//! One departure, for speed: no number in the step is allowed to become subnormal. The moments of a
+//! parameter whose gradient stays zero or tiny (a dead ReLU, a rarely active input) decay
+//! geometrically, and below 1.18·10⁻³⁸ every operation on them costs an x86 core a microcode assist
+//! of about 25 normal ones: a Walker SAC run at 207k updates held 28 % of its moments there, and the
+//! Adam steps had become a quarter of its update time. So gradients below [`GRAD_FLUSH`] count as 0
+//! and moments below [`MOMENT_FLUSH`] are set to 0, thresholds chosen so that nothing downstream of
+//! them can underflow either. (Flush-to-zero CPU modes would do the same in hardware, but Rust
+//! assumes the default floating-point environment: changing it is undefined behaviour.) What this
+//! drops moves a weight by less than 10⁻²⁰ per step.
 
 use faer::Par;
 use serde::{Deserialize, Serialize};
 
 use super::NnError;
+
+/// Gradients smaller than this count as 0: (1 − β₂) g² then stays a normal float.
+pub const GRAD_FLUSH: f32 = 1e-17;
+/// Moments smaller than this are set to 0: β m, √v and lr · m then stay normal floats.
+pub const MOMENT_FLUSH: f32 = 1e-30;
+
+fn flush(x: f32, below: f32) -> f32 {
+    if x.abs() < below { 0.0 } else { x }
+}
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct AdamConfig {
@@ -84,8 +103,9 @@ impl Adam {
         let (one_b1, one_b2) = ((1.0 - c.beta1) as f32, (1.0 - c.beta2) as f32);
         let apply = |params: &mut [f32], grads: &[f32], m: &mut [f32], v: &mut [f32]| {
             for (((p, &g), m), v) in params.iter_mut().zip(grads).zip(m).zip(v) {
-                *m = b1 * *m + one_b1 * g;
-                *v = b2 * *v + one_b2 * g * g;
+                let g = flush(g, GRAD_FLUSH);
+                *m = flush(b1 * *m + one_b1 * g, MOMENT_FLUSH);
+                *v = flush(b2 * *v + one_b2 * g * g, MOMENT_FLUSH);
                 *p -= step_size * *m / (v.sqrt() * inv_sqrt_bc2 + eps);
             }
         };
@@ -95,7 +115,7 @@ impl Adam {
             let (g0, g1) = grads.split_at(half);
             let (m0, m1) = self.m.split_at_mut(half);
             let (v0, v1) = self.v.split_at_mut(half);
-            super::join(|| apply(p0, g0, m0, v0), || apply(p1, g1, m1, v1));
+            rayon::join(|| apply(p0, g0, m0, v0), || apply(p1, g1, m1, v1));
         } else {
             apply(params, grads, &mut self.m, &mut self.v);
         }
@@ -122,6 +142,32 @@ mod tests {
         a.step(&mut p, &[3.0, -0.5]);
         assert!((p[0] - 0.9).abs() < 1e-6 && (p[1] - 1.1).abs() < 1e-6);
         assert_eq!(a.t, 1);
+    }
+
+    /// No moment is left subnormal, whatever it held before and however small the gradient, and
+    /// normal-sized numbers are Adam's own.
+    #[test]
+    fn moments_never_stay_subnormal() {
+        let mut a = Adam::new(4, AdamConfig::default()).unwrap();
+        a.m = vec![1e-39, 2e-30, 0.5, 1e-39];
+        a.v = vec![5e-39, 2e-30, 0.25, 1e-39];
+        let mut p = vec![1.0f32; 4];
+        let grads = [0.0, 0.0, 0.1, 1e-20];
+        a.step(&mut p, &grads);
+        assert_eq!(a.m[0], 0.0);
+        assert_eq!(a.v[0], 0.0);
+        assert_eq!(p[0], 1.0, "a parameter with no moment and no gradient stays put");
+        // 0.9 · 2e-30 = 1.8e-30 stays; 0.999 · 2e-30 stays.
+        assert_eq!(a.m[1], 0.9 * 2e-30);
+        assert_eq!(a.v[1], 0.999 * 2e-30);
+        assert_eq!(a.m[2], 0.9 * 0.5 + 0.1 * 0.1);
+        assert_eq!((a.m[3], a.v[3]), (0.0, 0.0), "a 1e-20 gradient counts as none");
+        let subnormal = |x: f32| x != 0.0 && x.abs() < f32::MIN_POSITIVE;
+        for _ in 0..2000 {
+            a.step(&mut p, &[0.0, 0.0, 0.0, 3e-18]);
+            assert!(!a.m.iter().chain(&a.v).chain(&p).any(|&x| subnormal(x)), "m {:?} v {:?}", a.m, a.v);
+        }
+        assert_eq!(a.m[1], 0.0, "a decaying moment reaches 0 instead of the subnormals");
     }
 
     #[test]

@@ -249,7 +249,7 @@ impl Mlp {
             // send down unless an input gradient is asked for; a critic seen from the actor has no
             // weight gradient).
             if parallel && has_data_grad && has_weight_grad {
-                super::join(weight_grad, data_grad);
+                rayon::join(weight_grad, data_grad);
             } else {
                 weight_grad();
                 data_grad();

@@ -3,8 +3,7 @@
 //! Owns the building blocks every learner in the crate uses: [`Matrix`] (a batch of rows),
 //! [`Linear`], ReLU, [`Mlp`] (plain or D2RL), the tanh-squashed Gaussian policy head
 //! [`TanhGaussian`], [`Adam`], and the [`Network`] trait with the two-tower network [`TwoTower`] of
-//! task training, and [`FlushDenormals`] (the flush-to-zero mode every update runs in). Knows nothing
-//! of robots or of reinforcement learning.
+//! task training. Knows nothing of robots or of reinforcement learning.
 //!
 //! Conventions, shared by every piece:
 //! - A batch is a column-major `batch × features` matrix: one sample per row. Concatenating
@@ -18,7 +17,6 @@
 
 mod activation;
 mod adam;
-mod denormal;
 mod gaussian;
 mod linear;
 mod matrix;
@@ -27,7 +25,6 @@ mod network;
 
 pub use activation::{relu_backward, relu_forward};
 pub use adam::{Adam, AdamConfig};
-pub use denormal::{FlushDenormals, join};
 pub use gaussian::{GaussianCache, LOG_STD_MAX, LOG_STD_MIN, TanhGaussian};
 pub use linear::Linear;
 pub use matrix::{Matrix, gemm};

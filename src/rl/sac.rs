@@ -26,8 +26,7 @@ use thiserror::Error;
 
 use super::replay::{Batch, ReplayBuffer, ReplayError};
 use crate::nn::{
-    self as nn, Adam, AdamConfig, FlushDenormals, GaussianCache, Matrix, Mlp, Network, NetworkCache, NnError,
-    TanhGaussian, TensorSpec,
+    Adam, AdamConfig, GaussianCache, Matrix, Mlp, Network, NetworkCache, NnError, TanhGaussian, TensorSpec,
 };
 
 #[derive(Debug, Error)]
@@ -229,7 +228,7 @@ pub struct Sac<N: Network = Mlp> {
 
 /// Runs `a` and `b`, side by side on two threads when `parallel`.
 fn join<A: Send, B: Send>(parallel: bool, a: impl FnOnce() -> A + Send, b: impl FnOnce() -> B + Send) -> (A, B) {
-    if parallel { nn::join(a, b) } else { (a(), b()) }
+    if parallel { rayon::join(a, b) } else { (a(), b()) }
 }
 
 /// One forward pass of the policy on `obs` and a tanh-Gaussian sample with noise `eps`.
@@ -398,8 +397,10 @@ impl<N: Network> Sac<N> {
     }
 
     /// Threads one update may use: 1 runs everything on the calling thread; 2 or more puts the
-    /// critics side by side (`rayon::join` on the current rayon pool) and lets faer split the actor's
-    /// products. The caller sizes the pool (e.g. `ThreadPool::install`).
+    /// critics side by side, the actor's two forward passes side by side, each actor layer's two
+    /// backward products side by side and Adam's halves side by side (`rayon::join` on the current
+    /// rayon pool, which the caller sizes, e.g. with `ThreadPool::install`). No product is split,
+    /// so the numbers do not depend on the thread count.
     pub fn set_threads(&mut self, threads: usize) {
         self.threads = threads.max(1);
     }
@@ -510,7 +511,6 @@ impl<N: Network> Sac<N> {
     }
 
     fn update_on_sampled_batch(&mut self) -> Result<UpdateStats, SacError> {
-        let _flush = FlushDenormals::new();
         let n = self.ws.batch.len() * self.action_dim;
         // Noise is drawn up front, in a fixed order, so results never depend on the thread count.
         fill_normal(&mut self.rng, &mut self.ws.next_eps, n);

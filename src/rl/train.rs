@@ -18,7 +18,7 @@ use super::checkpoint::{self, CheckpointError, Progress};
 use super::eval::{EvalReport, evaluate};
 use super::replay::{ReplayBuffer, ReplayError, Transition};
 use super::sac::{Sac, SacConfig, SacError, UpdateStats};
-use crate::env::{Env, EnvError};
+use crate::env::{Capped, Env, EnvError};
 use crate::nn::{Mlp, Network, TowerShape, TwoTower};
 
 #[derive(Debug, Error)]
@@ -80,6 +80,8 @@ pub struct TrainConfig {
     /// Two-tower networks for an observation whose last columns are task features s^e (the task
     /// baseline's s^+); `None` (the default): D2RL networks over the whole observation.
     pub towers: Option<TaskTowers>,
+    /// T: control steps per episode, at most the environment's horizon (`None`: the horizon).
+    pub episode_steps: Option<usize>,
 }
 
 /// The two-tower layout of method.md "High-level controller", for an agent observing s^+ = (s, s^e):
@@ -112,6 +114,7 @@ impl Default for TrainConfig {
             seed: 0,
             threads: 1,
             towers: None,
+            episode_steps: None,
         }
     }
 }
@@ -133,10 +136,14 @@ impl TrainConfig {
             return bad("eval_episodes", "0".into(), "must be > 0 when evaluating");
         }
         if let Some(t) = &self.towers
-            && (t.task_features == 0 || t.side_width == 0 || t.side_depth == 0)
+            && (t.task_features == 0 || t.side_width == 0 || t.side_depth == 0 || t.head_depth == 0)
         {
-            let value = format!("{} features, {}x{}", t.task_features, t.side_depth, t.side_width);
-            return bad("towers", value, "task features and the side tower must be > 0");
+            let value =
+                format!("{} features, side {}x{}, head {}", t.task_features, t.side_depth, t.side_width, t.head_depth);
+            return bad("towers", value, "task features, the side tower and the head must be > 0");
+        }
+        if self.episode_steps == Some(0) {
+            return bad("episode_steps", "0".into(), "must be > 0");
         }
         Ok(())
     }
@@ -427,6 +434,8 @@ pub fn train_with<N: AgentNetworks, E: Env + ?Sized>(
     on_episode: &mut dyn FnMut(&EpisodeRow) -> Result<(), TrainError>,
 ) -> Result<(Sac<N>, TrainSummary), TrainError> {
     config.validate()?;
+    let mut env = Capped::new(env, config.episode_steps.unwrap_or(usize::MAX));
+    let env = &mut env;
     let (obs_dim, action_dim) = (env.obs_dim(), env.action_dim());
     let mut config = config.clone();
     let existing = checkpoint_dir.filter(|d| resume && d.join(checkpoint::MANIFEST).exists());

@@ -333,7 +333,6 @@ impl Pretrainer {
 
     /// One update step: SD (eq8) → discriminator (eq14) → rewards (eq13, eq15) → SAC (eq19, eq20).
     fn update_step(&mut self, means: &mut UpdateMeans) -> Result<(), SkillError> {
-        let _flush = crate::nn::FlushDenormals::new();
         if self.method().uses_sd() {
             self.encoder.sd_step();
         }
