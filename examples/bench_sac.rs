@@ -2,6 +2,10 @@
 //! with 1 and 2 threads, and the GFLOP/s achieved beside a raw faer GEMM at 256 × 322 × 256.
 //!
 //! Run with `cargo run --release --example bench_sac [-- updates [cheetah|humanoid [threads]]]`.
+//!
+//! `bench_sac -- --checkpoint DIR [updates [threads]]` times updates on a saved D2RL agent and its
+//! replay buffer instead (a `train-sac` run, or a task run's `checkpoint/`): deep into a run the
+//! numbers an update meets differ from fresh networks' (e.g. Adam moments decayed near zero).
 
 use std::time::Instant;
 
@@ -94,7 +98,44 @@ fn bench_gemm(threads: usize) -> f64 {
     })
 }
 
+/// Median ms per update, over 5 blocks, of the agent and replay buffer saved in `dir`.
+fn bench_checkpoint(dir: &std::path::Path, updates: usize, threads: usize) {
+    let (mut sac, _, manifest, replay) = cmsprl::rl::load(dir).expect("a D2RL SAC checkpoint");
+    let replay = replay.expect("the checkpoint holds its replay buffer");
+    sac.set_threads(threads);
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
+    let block = updates.div_ceil(5);
+    let mut ms: Vec<f64> = pool.install(|| {
+        (0..5)
+            .map(|_| {
+                let t = Instant::now();
+                for _ in 0..block {
+                    sac.update(&replay).expect("update");
+                }
+                t.elapsed().as_secs_f64() * 1e3 / block as f64
+            })
+            .collect()
+    });
+    ms.sort_by(f64::total_cmp);
+    println!(
+        "{}: agent at {} updates, {} threads: {:.2} ms/update (median of 5 blocks of {block}; blocks {:.2}..{:.2})",
+        dir.display(),
+        manifest.updates,
+        threads,
+        ms[2],
+        ms[0],
+        ms[4]
+    );
+}
+
 fn main() {
+    if std::env::args().nth(1).as_deref() == Some("--checkpoint") {
+        let dir = std::env::args().nth(2).expect("--checkpoint DIR");
+        let updates = std::env::args().nth(3).and_then(|s| s.parse().ok()).unwrap_or(150);
+        let threads = std::env::args().nth(4).and_then(|s| s.parse().ok()).unwrap_or(1);
+        bench_checkpoint(std::path::Path::new(&dir), updates, threads);
+        return;
+    }
     let updates: usize = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(100);
     // Optional filters, for profiling one cell: a case name prefix and a thread count.
     let only_case = std::env::args().nth(2).map(|s| s.to_lowercase());
