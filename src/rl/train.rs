@@ -434,8 +434,6 @@ pub fn train_with<N: AgentNetworks, E: Env + ?Sized>(
     on_episode: &mut dyn FnMut(&EpisodeRow) -> Result<(), TrainError>,
 ) -> Result<(Sac<N>, TrainSummary), TrainError> {
     config.validate()?;
-    let mut env = Capped::new(env, config.episode_steps.unwrap_or(usize::MAX));
-    let env = &mut env;
     let (obs_dim, action_dim) = (env.obs_dim(), env.action_dim());
     let mut config = config.clone();
     let existing = checkpoint_dir.filter(|d| resume && d.join(checkpoint::MANIFEST).exists());
@@ -466,6 +464,9 @@ pub fn train_with<N: AgentNetworks, E: Env + ?Sized>(
         ),
     };
     sac.set_threads(config.threads);
+    // Episodes of the run's own T (a resumed run's saved one).
+    let mut env = Capped::new(env, config.episode_steps.unwrap_or(usize::MAX));
+    let env = &mut env;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(config.threads)
         .build()
@@ -488,8 +489,8 @@ pub fn train_with<N: AgentNetworks, E: Env + ?Sized>(
             let mut update_time = 0.0;
             let mut run_updates = |sac: &mut Sac<N>, replay: &ReplayBuffer, n: u64| -> Result<(), TrainError> {
                 let t = Instant::now();
-                // Updates run inside the pool so that the critics' `rayon::join` and faer's
-                // parallel products use exactly `threads` threads.
+                // Updates run inside the pool so that the update's `rayon::join`s use exactly
+                // `threads` threads.
                 pool.install(|| -> Result<(), SacError> {
                     for _ in 0..n {
                         stats.add(&sac.update(replay)?);
