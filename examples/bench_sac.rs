@@ -3,9 +3,9 @@
 //!
 //! Run with `cargo run --release --example bench_sac [-- updates [cheetah|humanoid [threads]]]`.
 //!
-//! `bench_sac -- --checkpoint DIR [updates [threads]]` times updates on a saved D2RL agent and its
-//! replay buffer instead (a `train-sac` run, or a task run's `checkpoint/`): deep into a run the
-//! numbers an update meets differ from fresh networks' (e.g. Adam moments decayed near zero).
+//! `bench_sac -- --checkpoint DIR [updates [threads]]` times updates on a saved SAC agent and its
+//! replay buffer instead (a `train-sac` run's or a task baseline's `checkpoint/`): deep into a run
+//! the numbers an update meets differ from fresh networks' (e.g. Adam moments decayed near zero).
 
 use std::time::Instant;
 
@@ -98,9 +98,29 @@ fn bench_gemm(threads: usize) -> f64 {
     })
 }
 
-/// Median ms per update, over 5 blocks, of the agent and replay buffer saved in `dir`.
+/// Median ms per update, over 5 blocks, of the agent and replay buffer saved in `dir` (D2RL or,
+/// for a task baseline's checkpoint, two-tower networks).
 fn bench_checkpoint(dir: &std::path::Path, updates: usize, threads: usize) {
-    let (mut sac, _, manifest, replay) = cmsprl::rl::load(dir).expect("a D2RL SAC checkpoint");
+    let manifest = cmsprl::rl::checkpoint::read_manifest(dir).expect("a SAC checkpoint");
+    let two_tower = manifest.config.get("towers").is_some_and(|t| !t.is_null());
+    let ms = if two_tower {
+        time_checkpoint::<cmsprl::nn::TwoTower>(dir, updates, threads)
+    } else {
+        time_checkpoint::<Mlp>(dir, updates, threads)
+    };
+    println!(
+        "{}: {} networks at {} updates, {threads} threads: {:.2} ms/update (median of 5 blocks; blocks {:.2}..{:.2})",
+        dir.display(),
+        if two_tower { "two-tower" } else { "D2RL" },
+        manifest.updates,
+        ms[2],
+        ms[0],
+        ms[4]
+    );
+}
+
+fn time_checkpoint<N: cmsprl::rl::AgentNetworks>(dir: &std::path::Path, updates: usize, threads: usize) -> Vec<f64> {
+    let (mut sac, _, _, replay) = cmsprl::rl::load_with::<N>(dir).expect("the checkpoint loads");
     let replay = replay.expect("the checkpoint holds its replay buffer");
     sac.set_threads(threads);
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
@@ -117,15 +137,7 @@ fn bench_checkpoint(dir: &std::path::Path, updates: usize, threads: usize) {
             .collect()
     });
     ms.sort_by(f64::total_cmp);
-    println!(
-        "{}: agent at {} updates, {} threads: {:.2} ms/update (median of 5 blocks of {block}; blocks {:.2}..{:.2})",
-        dir.display(),
-        manifest.updates,
-        threads,
-        ms[2],
-        ms[0],
-        ms[4]
-    );
+    ms
 }
 
 fn main() {
