@@ -71,6 +71,9 @@ enum Command {
         /// SD objective form: paper (tanh(μ)/‖μ‖, which shrinks the codes) or tanh.
         #[arg(long, value_enum)]
         sd_form: Option<SdFormArg>,
+        /// N1: pre-training episodes (the preset's if absent), e.g. a longer budget than `default`.
+        #[arg(long)]
+        episodes: Option<u64>,
         /// Threads per update (the numbers do not depend on it; 2 uses both cores of a 2-core machine).
         #[arg(long, default_value_t = 2)]
         threads: usize,
@@ -112,6 +115,10 @@ enum Command {
         /// Continue runs/<name> from its last checkpoint.
         #[arg(long)]
         resume: bool,
+        /// N2: task episodes (the preset's if absent; the SAC baseline trains N2 · T steps). With
+        /// --resume, extends or shortens the run.
+        #[arg(long)]
+        episodes: Option<u64>,
         /// Threads per update (the numbers do not depend on it; 2 uses both cores of a 2-core machine).
         #[arg(long, default_value_t = 2)]
         threads: usize,
@@ -244,13 +251,22 @@ fn main() -> ExitCode {
             render(&robot, &task, policy, steps, seed, &out, frames.as_deref())
         }
         Command::TrainSac(args) => train_sac(args),
-        Command::Train { robot, task, skills, method, preset, seed, name, resume, threads } => {
-            train_task(&robot, &task, skills.as_deref(), &method, &preset, seed, name, resume, threads)
+        Command::Train { robot, task, skills, method, preset, seed, name, resume, episodes, threads } => {
+            let budget = TaskBudget { preset, episodes };
+            train_task(&robot, &task, skills.as_deref(), &method, &budget, seed, name, resume, threads)
         }
         Command::Eval { run, episodes, render } => eval_run(&run, episodes, render.as_deref()),
         Command::Plot { run, x, y, out } => plot(&run, x.as_deref(), &y, out.as_deref()),
-        Command::Pretrain { robot, method, preset, seed, name, skill_std, fixed_alpha, sd_form, threads } => {
-            pretrain(&robot, &method, &preset, seed, name, skill_std, fixed_alpha, sd_form, threads)
+        Command::Pretrain { robot, method, preset, seed, name, skill_std, fixed_alpha, sd_form, episodes, threads } => {
+            pretrain(
+                &robot,
+                &method,
+                &preset,
+                seed,
+                name,
+                PretrainOverrides { skill_std, fixed_alpha, sd_form, episodes },
+                threads,
+            )
         }
         Command::Skills { run, latent_skills, episodes_per_skill, seed } => {
             skills_report(&run, latent_skills, episodes_per_skill, seed)
@@ -568,18 +584,24 @@ fn train_sac(args: TrainSacArgs) -> Result<(), Box<dyn std::error::Error>> {
     Ok(())
 }
 
-#[allow(clippy::too_many_arguments)]
+/// Pre-training settings the command line may change from the preset's.
+struct PretrainOverrides {
+    skill_std: Option<f64>,
+    fixed_alpha: Option<f64>,
+    sd_form: Option<SdFormArg>,
+    episodes: Option<u64>,
+}
+
 fn pretrain(
     robot: &str,
     method: &str,
     preset: &str,
     seed: u64,
     name: Option<String>,
-    skill_std: Option<f64>,
-    fixed_alpha: Option<f64>,
-    sd_form: Option<SdFormArg>,
+    overrides: PretrainOverrides,
     threads: usize,
 ) -> Result<(), Box<dyn std::error::Error>> {
+    let PretrainOverrides { skill_std, fixed_alpha, sd_form, episodes } = overrides;
     use cmsprl::skills::{Method, Preset, PretrainConfig, PretrainRow, SdForm, SkillError, pretrain};
     let method_v: Method = method.parse()?;
     let preset_v: Preset = preset.parse()?;
@@ -596,6 +618,9 @@ fn pretrain(
         Some(SdFormArg::Paper) => config.sd_form = SdForm::Paper,
         Some(SdFormArg::Tanh) => config.sd_form = SdForm::Tanh,
         None => {}
+    }
+    if let Some(n) = episodes {
+        config.episodes = n;
     }
     config.validate()?;
     let name = name.unwrap_or_else(|| format!("{method}-{robot}-{preset}-seed{seed}"));
@@ -668,13 +693,19 @@ fn progress_bar(len: u64, unit: &str) -> Result<indicatif::ProgressBar, Box<dyn 
     Ok(bar)
 }
 
+/// A task run's budget: a preset, and optionally its episode count changed.
+struct TaskBudget {
+    preset: String,
+    episodes: Option<u64>,
+}
+
 #[allow(clippy::too_many_arguments)]
 fn train_task(
     robot: &str,
     task: &str,
     skills: Option<&std::path::Path>,
     method: &str,
-    preset: &str,
+    budget: &TaskBudget,
     seed: u64,
     name: Option<String>,
     resume: bool,
@@ -682,8 +713,12 @@ fn train_task(
 ) -> Result<(), Box<dyn std::error::Error>> {
     use cmsprl::hrl::{HrlConfig, Preset};
     use cmsprl::rl::{EpisodeRow, RunMetrics};
+    let preset = budget.preset.as_str();
     let preset_v: Preset = preset.parse()?;
     let mut config = HrlConfig::preset(preset_v);
+    if let Some(n) = budget.episodes {
+        config.episodes = n;
+    }
     config.seed = seed;
     config.threads = threads;
     let model = Arc::new(RobotModel::load(robot)?);

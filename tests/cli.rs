@@ -64,6 +64,21 @@ fn pretrain_train_and_eval_end_to_end() {
     let mut resumed = sac.to_vec();
     resumed.push("--resume");
     run(&dir, &resumed);
+    // --episodes changes a preset's budget: one metrics row per episode.
+    let rows = |run_name: &str| {
+        std::fs::read_to_string(dir.join(format!("runs/{run_name}/metrics.csv"))).unwrap().lines().count() - 1
+    };
+    run(&dir, &["pretrain", "--robot", "cheetah", "--preset", "quick", "--episodes", "3", "--name", "pre3"]);
+    assert_eq!(rows("pre3"), 3);
+    let hrl3 = [
+        "train", "--robot", "cheetah", "--task", "gaps", "--skills", "runs/pre", "--preset", "quick", "--name", "hrl3",
+    ];
+    run(&dir, &[&hrl3[..], &["--episodes", "3"]].concat());
+    assert_eq!(rows("hrl3"), 3);
+    let mut hrl0 = hrl3.to_vec();
+    hrl0[10] = "hrl0";
+    let err = fails(&dir, &[&hrl0[..], &["--episodes", "0"]].concat());
+    assert!(err.contains("episodes"), "{err}");
     std::fs::remove_dir_all(&dir).ok();
 }
 

@@ -124,6 +124,9 @@ impl HrlConfig {
         self.sac.validate()?;
         let bad =
             |name, value: &dyn std::fmt::Display, why| Err(HrlError::BadConfig { name, value: value.to_string(), why });
+        if self.episodes == 0 {
+            return bad("episodes", &0, "must be > 0");
+        }
         if self.k == 0 {
             return bad("k", &self.k, "must be > 0");
         }
