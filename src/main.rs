@@ -59,7 +59,8 @@ enum Command {
         preset: String,
         #[arg(long, default_value_t = 0)]
         seed: u64,
-        /// Run folder name under runs/ (default: <method>-<robot>-<preset>-seed<seed>).
+        /// Run folder name under runs/ (default: <method>-<robot>-<preset>-seed<seed>; with --episodes N,
+        /// <method>-<robot>-<preset>-<N>ep-seed<seed>).
         #[arg(long)]
         name: Option<String>,
         /// σ: std of the per-step latent noise z^c = tanh(μ + σε) (preset value if absent; paper 0.3).
@@ -555,9 +556,13 @@ fn train_sac(args: TrainSacArgs) -> Result<(), Box<dyn std::error::Error>> {
     };
     let name = args.name.clone().unwrap_or_else(|| format!("sac-{}-seed{}", args.robot, args.seed));
     let run = std::path::Path::new("runs").join(&name);
+    let resuming = claim_resumable_run(&run, args.resume)?;
     std::fs::create_dir_all(&run)?;
-    let resolved = serde_json::json!({ "command": "train-sac", "robot": args.robot, "env": args.env, "horizon": args.horizon, "train": config });
-    std::fs::write(run.join("config.json"), serde_json::to_string_pretty(&resolved)?)?;
+    // A resumed run keeps the configuration it was started with (its checkpoint holds it too).
+    if !resuming {
+        let resolved = serde_json::json!({ "command": "train-sac", "robot": args.robot, "env": args.env, "horizon": args.horizon, "train": config });
+        std::fs::write(run.join("config.json"), serde_json::to_string_pretty(&resolved)?)?;
+    }
     let mut csv = RunMetrics::open(&run.join("metrics.csv"), args.resume)?;
     let bar = progress_bar(args.steps, "steps")?;
     let mut on_episode = |row: &EpisodeRow| -> Result<(), cmsprl::rl::TrainError> {
@@ -623,8 +628,17 @@ fn pretrain(
         config.episodes = n;
     }
     config.validate()?;
-    let name = name.unwrap_or_else(|| format!("{method}-{robot}-{preset}-seed{seed}"));
+    // A changed budget gets its own default folder, so it does not meet the preset's run.
+    let budget = episodes.map_or(String::new(), |n| format!("-{n}ep"));
+    let name = name.unwrap_or_else(|| format!("{method}-{robot}-{preset}{budget}-seed{seed}"));
     let run = std::path::Path::new("runs").join(&name);
+    if ["motor_primitives", "checkpoint"].iter().any(|artifact| run.join(artifact).exists()) {
+        return Err(format!(
+            "{} already holds a pre-training run (pretrain cannot continue one); pass --name to start another",
+            run.display()
+        )
+        .into());
+    }
     std::fs::create_dir_all(&run)?;
     let bar = progress_bar(config.episodes, "episodes")?;
     let mut on_episode = |row: &PretrainRow| -> Result<(), SkillError> {
@@ -800,7 +814,9 @@ fn train_task(
 /// Makes `run` the folder of the task run `record`. A folder that already holds a checkpoint is
 /// continued only with `--resume` and only by the same run: method, robot, task, skills folder and
 /// seed decide the checkpoint's numbers (the preset may change, to extend the budget).
-fn claim_task_run(run: &std::path::Path, record: &TaskRun, resume: bool) -> Result<(), Box<dyn std::error::Error>> {
+/// Refuses to start a fresh run over a folder holding a trained one (its checkpoint), so nothing trained
+/// is lost to a repeated command; returns whether there is a checkpoint to resume.
+fn claim_resumable_run(run: &std::path::Path, resume: bool) -> Result<bool, Box<dyn std::error::Error>> {
     let has_checkpoint = run.join("checkpoint").join(cmsprl::rl::checkpoint::MANIFEST).exists();
     if has_checkpoint && !resume {
         return Err(format!(
@@ -809,6 +825,11 @@ fn claim_task_run(run: &std::path::Path, record: &TaskRun, resume: bool) -> Resu
         )
         .into());
     }
+    Ok(has_checkpoint)
+}
+
+fn claim_task_run(run: &std::path::Path, record: &TaskRun, resume: bool) -> Result<(), Box<dyn std::error::Error>> {
+    let has_checkpoint = claim_resumable_run(run, resume)?;
     let saved_path = run.join("run.json");
     if has_checkpoint && saved_path.exists() {
         let text = std::fs::read_to_string(&saved_path).map_err(|e| format!("{}: {e}", saved_path.display()))?;
@@ -838,6 +859,9 @@ fn claim_task_run(run: &std::path::Path, record: &TaskRun, resume: bool) -> Resu
     Ok(())
 }
 
+/// One policy function for evaluation and rendering: s, s^e → torques.
+type TaskPolicy = Box<dyn FnMut(&[f32], &[f32], &mut [f32]) -> Result<(), Box<dyn std::error::Error>>>;
+
 fn eval_run(
     run: &std::path::Path,
     episodes: usize,
@@ -850,8 +874,7 @@ fn eval_run(
     let model = Arc::new(RobotModel::load(&record.robot)?);
     let mut env = make_env(model, &record.task, 1000)?;
     let checkpoint = run.join("checkpoint");
-    // One policy function for evaluation and rendering: s, s^e → torques.
-    let mut policy: Box<dyn FnMut(&[f32], &[f32], &mut [f32]) -> Result<(), Box<dyn std::error::Error>>>;
+    let mut policy: TaskPolicy;
     let report = if record.method == "sac" {
         let (mut sac, train_config) = cmsprl::hrl::load_sac_baseline(&checkpoint)?;
         let horizon = train_config.episode_steps.unwrap_or(usize::MAX);

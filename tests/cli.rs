@@ -70,6 +70,11 @@ fn pretrain_train_and_eval_end_to_end() {
     };
     run(&dir, &["pretrain", "--robot", "cheetah", "--preset", "quick", "--episodes", "3", "--name", "pre3"]);
     assert_eq!(rows("pre3"), 3);
+    // A pre-trained module is not overwritten; a changed budget gets its own default folder.
+    let err = fails(&dir, &["pretrain", "--robot", "cheetah", "--preset", "quick", "--name", "pre"]);
+    assert!(err.contains("already holds a pre-training run") && err.contains("--name"), "{err}");
+    run(&dir, &["pretrain", "--robot", "cheetah", "--preset", "quick", "--episodes", "2"]);
+    assert_eq!(rows("cms-prl-cheetah-quick-2ep-seed0"), 2);
     let hrl3 = [
         "train", "--robot", "cheetah", "--task", "gaps", "--skills", "runs/pre", "--preset", "quick", "--name", "hrl3",
     ];
@@ -79,6 +84,38 @@ fn pretrain_train_and_eval_end_to_end() {
     hrl0[10] = "hrl0";
     let err = fails(&dir, &[&hrl0[..], &["--episodes", "0"]].concat());
     assert!(err.contains("episodes"), "{err}");
+    // `train-sac` protects its runs the same way, and a resumed run keeps its first config.json.
+    let sac_basic = [
+        "train-sac",
+        "--robot",
+        "cheetah",
+        "--steps",
+        "60",
+        "--horizon",
+        "20",
+        "--random-steps",
+        "20",
+        "--hidden-width",
+        "8",
+        "--hidden-depth",
+        "1",
+        "--batch-size",
+        "8",
+        "--eval-every",
+        "0",
+        "--name",
+        "basic",
+    ];
+    run(&dir, &sac_basic);
+    let err = fails(&dir, &sac_basic);
+    assert!(err.contains("already holds a trained run") && err.contains("--resume"), "{err}");
+    let config_before = std::fs::read_to_string(dir.join("runs/basic/config.json")).unwrap();
+    let mut longer = sac_basic.to_vec();
+    longer[4] = "80";
+    longer.push("--resume");
+    run(&dir, &longer);
+    assert_eq!(std::fs::read_to_string(dir.join("runs/basic/config.json")).unwrap(), config_before);
+    assert_eq!(rows("basic"), 4);
     std::fs::remove_dir_all(&dir).ok();
 }
 
