@@ -747,10 +747,9 @@ fn train_task(
         preset: preset.into(),
         seed,
     };
-    claim_task_run(&run, &record, resume)?;
+    let resuming = claim_task_run(&run, &record, resume)?;
     std::fs::write(run.join("run.json"), serde_json::to_string_pretty(&record)?)?;
     // On resume from a checkpoint its config wins (see `hrl::train`), so the first config.json stays.
-    let resuming = resume && run.join("checkpoint").join(cmsprl::rl::checkpoint::MANIFEST).exists();
     let write_config = !(resuming && run.join("config.json").exists());
     let mut csv = RunMetrics::open(&run.join("metrics.csv"), resume)?;
     let checkpoint = run.join("checkpoint");
@@ -811,9 +810,6 @@ fn train_task(
     Ok(())
 }
 
-/// Makes `run` the folder of the task run `record`. A folder that already holds a checkpoint is
-/// continued only with `--resume` and only by the same run: method, robot, task, skills folder and
-/// seed decide the checkpoint's numbers (the preset may change, to extend the budget).
 /// Refuses to start a fresh run over a folder holding a trained one (its checkpoint), so nothing trained
 /// is lost to a repeated command; returns whether there is a checkpoint to resume.
 fn claim_resumable_run(run: &std::path::Path, resume: bool) -> Result<bool, Box<dyn std::error::Error>> {
@@ -828,7 +824,11 @@ fn claim_resumable_run(run: &std::path::Path, resume: bool) -> Result<bool, Box<
     Ok(has_checkpoint)
 }
 
-fn claim_task_run(run: &std::path::Path, record: &TaskRun, resume: bool) -> Result<(), Box<dyn std::error::Error>> {
+/// Makes `run` the folder of the task run `record`; returns whether it resumes a checkpoint. A folder
+/// that already holds a checkpoint is continued only with `--resume` and only by the same run: method,
+/// robot, task, skills folder and seed decide the checkpoint's numbers (the preset may change, to
+/// extend the budget).
+fn claim_task_run(run: &std::path::Path, record: &TaskRun, resume: bool) -> Result<bool, Box<dyn std::error::Error>> {
     let has_checkpoint = claim_resumable_run(run, resume)?;
     let saved_path = run.join("run.json");
     if has_checkpoint && saved_path.exists() {
@@ -856,7 +856,7 @@ fn claim_task_run(run: &std::path::Path, record: &TaskRun, resume: bool) -> Resu
         }
     }
     std::fs::create_dir_all(run)?;
-    Ok(())
+    Ok(has_checkpoint)
 }
 
 /// One policy function for evaluation and rendering: s, s^e → torques.
