@@ -564,12 +564,11 @@ fn train_sac(args: TrainSacArgs) -> Result<(), Box<dyn std::error::Error>> {
         std::fs::write(run.join("config.json"), serde_json::to_string_pretty(&resolved)?)?;
     }
     let mut csv = RunMetrics::open(&run.join("metrics.csv"), args.resume)?;
-    let bar = progress_bar(args.steps, "steps")?;
+    let mut bar = Progress::new(args.steps, "steps")?;
     let mut on_episode = |row: &EpisodeRow| -> Result<(), cmsprl::rl::TrainError> {
         csv.write(row)?;
-        bar.set_position(row.step);
         let eval = row.eval_forward_velocity.map_or(String::new(), |v| format!(" eval speed {v:.2} m/s"));
-        bar.set_message(format!("return {:.1} speed {:.2} m/s{eval}", row.episode_return, row.forward_velocity));
+        bar.update(row.step, format!("return {:.1} speed {:.2} m/s{eval}", row.episode_return, row.forward_velocity));
         Ok(())
     };
     let (_, summary) = train(&mut env, &config, Some(&run.join("checkpoint")), args.resume, &mut on_episode)?;
@@ -640,13 +639,15 @@ fn pretrain(
         .into());
     }
     std::fs::create_dir_all(&run)?;
-    let bar = progress_bar(config.episodes, "episodes")?;
+    let mut bar = Progress::new(config.episodes, "episodes")?;
     let mut on_episode = |row: &PretrainRow| -> Result<(), SkillError> {
-        bar.set_position(row.episode + 1);
-        bar.set_message(format!(
-            "r^f {:.1} r^m {:.1} r^z {:.1} disc acc {:.2}",
-            row.fusion_return, row.motor_return, row.mi_return, row.discriminator_accuracy
-        ));
+        bar.update(
+            row.episode + 1,
+            format!(
+                "r^f {:.1} r^m {:.1} r^z {:.1} disc acc {:.2}",
+                row.fusion_return, row.motor_return, row.mi_return, row.discriminator_accuracy
+            ),
+        );
         Ok(())
     };
     let summary = pretrain(robot, &config, seed, &run, &mut on_episode)?;
@@ -696,15 +697,100 @@ struct TaskRun {
     seed: u64,
 }
 
-fn progress_bar(len: u64, unit: &str) -> Result<indicatif::ProgressBar, Box<dyn std::error::Error>> {
-    let bar = indicatif::ProgressBar::new(len);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(&format!(
-            "{{elapsed_precise}} [{{bar:30}}] {{pos}}/{{len}} {unit} {{per_sec}} ETA {{eta}} {{msg}}"
-        ))?
-        .progress_chars("=> "),
-    );
-    Ok(bar)
+/// A long job's progress: indicatif's bar (rate, ETA) on a terminal. indicatif draws nothing when
+/// stderr is not a terminal, so a run under `nohup` or CI would log nothing; there it prints a plain
+/// line every [`Progress::LINE_EVERY`] and one at the end instead.
+enum Progress {
+    Bar(indicatif::ProgressBar),
+    Lines(ProgressLines),
+}
+
+struct ProgressLines {
+    len: u64,
+    unit: String,
+    start: std::time::Instant,
+    /// The first position reported and when: a resumed run starts part way, and its rate counts from here.
+    first: Option<(u64, std::time::Instant)>,
+    last_line: std::time::Instant,
+    position: u64,
+    message: String,
+}
+
+impl Progress {
+    const LINE_EVERY: std::time::Duration = std::time::Duration::from_secs(30);
+
+    fn new(len: u64, unit: &str) -> Result<Progress, Box<dyn std::error::Error>> {
+        use std::io::IsTerminal;
+        if !std::io::stderr().is_terminal() {
+            let now = std::time::Instant::now();
+            return Ok(Progress::Lines(ProgressLines {
+                len,
+                unit: unit.to_string(),
+                start: now,
+                first: None,
+                last_line: now,
+                position: 0,
+                message: String::new(),
+            }));
+        }
+        let bar = indicatif::ProgressBar::new(len);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(&format!(
+                "{{elapsed_precise}} [{{bar:30}}] {{pos}}/{{len}} {unit} {{per_sec}} ETA {{eta}} {{msg}}"
+            ))?
+            .progress_chars("=> "),
+        );
+        Ok(Progress::Bar(bar))
+    }
+
+    fn update(&mut self, position: u64, message: String) {
+        match self {
+            Progress::Bar(bar) => {
+                bar.set_position(position);
+                bar.set_message(message);
+            }
+            Progress::Lines(lines) => {
+                let now = std::time::Instant::now();
+                lines.first.get_or_insert((position, now));
+                lines.position = position;
+                lines.message = message;
+                if now.duration_since(lines.last_line) >= Self::LINE_EVERY {
+                    lines.last_line = now;
+                    eprintln!("{}", lines.line(now));
+                }
+            }
+        }
+    }
+
+    fn finish(&self) {
+        match self {
+            Progress::Bar(bar) => bar.finish(),
+            Progress::Lines(lines) => eprintln!("{}", lines.line(std::time::Instant::now())),
+        }
+    }
+}
+
+impl ProgressLines {
+    /// `[0:12:30] 12345/300000 steps (4.1 %) 33.2/s ETA 2:24:10 <message>`
+    fn line(&self, now: std::time::Instant) -> String {
+        let clock = |secs: f64| {
+            let s = secs.max(0.0).round() as u64;
+            format!("{}:{:02}:{:02}", s / 3600, s / 60 % 60, s % 60)
+        };
+        let percent = 100.0 * self.position as f64 / self.len.max(1) as f64;
+        let (done_since, since) = self.first.unwrap_or((self.position, now));
+        let seconds = now.duration_since(since).as_secs_f64();
+        let rate = if seconds > 0.0 { (self.position - done_since.min(self.position)) as f64 / seconds } else { 0.0 };
+        let eta = if rate > 0.0 { clock(self.len.saturating_sub(self.position) as f64 / rate) } else { "?".into() };
+        format!(
+            "[{}] {}/{} {} ({percent:.1} %) {rate:.1}/s ETA {eta} {}",
+            clock(now.duration_since(self.start).as_secs_f64()),
+            self.position,
+            self.len,
+            self.unit,
+            self.message
+        )
+    }
 }
 
 /// A task run's budget: a preset, and optionally its episode count changed.
@@ -759,11 +845,10 @@ fn train_task(
             if write_config {
                 std::fs::write(run.join("config.json"), serde_json::to_string_pretty(&train_config)?)?;
             }
-            let bar = progress_bar(train_config.total_steps, "steps")?;
+            let mut bar = Progress::new(train_config.total_steps, "steps")?;
             let mut on_episode = |row: &EpisodeRow| -> Result<(), cmsprl::rl::TrainError> {
                 csv.write(row)?;
-                bar.set_position(row.step);
-                bar.set_message(format!("score {} return {:.1}", row.score, row.episode_return));
+                bar.update(row.step, format!("score {} return {:.1}", row.score, row.episode_return));
                 Ok(())
             };
             let (_, summary) =
@@ -785,11 +870,10 @@ fn train_task(
             if write_config {
                 std::fs::write(run.join("config.json"), serde_json::to_string_pretty(&config)?)?;
             }
-            let bar = progress_bar(config.episodes, "episodes")?;
+            let mut bar = Progress::new(config.episodes, "episodes")?;
             let mut on_episode = |row: &EpisodeRow| -> Result<(), cmsprl::hrl::HrlError> {
                 csv.write(row).map_err(cmsprl::hrl::HrlError::from)?;
-                bar.set_position(row.episode + 1);
-                bar.set_message(format!("score {} return {:.1}", row.score, row.episode_return));
+                bar.update(row.episode + 1, format!("score {} return {:.1}", row.score, row.episode_return));
                 Ok(())
             };
             let (_, summary) =

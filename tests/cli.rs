@@ -22,7 +22,9 @@ fn fails(dir: &Path, args: &[&str]) -> String {
 fn pretrain_train_and_eval_end_to_end() {
     let dir = std::env::temp_dir().join(format!("cmsprl-cli-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    run(&dir, &["pretrain", "--robot", "cheetah", "--preset", "quick", "--name", "pre"]);
+    let pretrained = run(&dir, &["pretrain", "--robot", "cheetah", "--preset", "quick", "--name", "pre"]);
+    // Off a terminal (here, a pipe) progress comes as plain lines, the last at 100 %.
+    assert!(pretrained.contains(" episodes (100.0 %)"), "{pretrained}");
     assert!(dir.join("runs/pre/motor_primitives").is_dir());
     // Every run folder gets its charts; `plot` draws chosen columns.
     assert!(dir.join("runs/pre/discriminator_accuracy.png").is_file() && dir.join("runs/pre/returns.png").is_file());
@@ -42,10 +44,11 @@ fn pretrain_train_and_eval_end_to_end() {
     let eval_json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("runs/hrl/eval.json")).unwrap()).unwrap();
     assert_eq!(eval_json["scores"].as_array().unwrap().len(), 2);
-    run(
+    let baseline = run(
         &dir,
         &["train", "--robot", "walker", "--task", "gaps", "--method", "sac", "--preset", "quick", "--name", "sac"],
     );
+    assert!(baseline.contains(" steps (100.0 %)"), "{baseline}");
     run(&dir, &["eval", "--run", "runs/sac", "--episodes", "2"]);
     assert!(["return", "speed", "score"].iter().all(|c| dir.join(format!("runs/sac/{c}.png")).is_file()));
     // A module pre-trained on one robot is refused for another.
