@@ -780,7 +780,7 @@ impl ProgressLines {
         let percent = 100.0 * self.position as f64 / self.len.max(1) as f64;
         let (done_since, since) = self.first.unwrap_or((self.position, now));
         let seconds = now.duration_since(since).as_secs_f64();
-        let rate = if seconds > 0.0 { (self.position - done_since.min(self.position)) as f64 / seconds } else { 0.0 };
+        let rate = if seconds > 0.0 { self.position.saturating_sub(done_since) as f64 / seconds } else { 0.0 };
         let eta = if rate > 0.0 { clock(self.len.saturating_sub(self.position) as f64 / rate) } else { "?".into() };
         format!(
             "[{}] {}/{} {} ({percent:.1} %) {rate:.1}/s ETA {eta} {}",
