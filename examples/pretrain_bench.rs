@@ -55,7 +55,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     );
     let t = Instant::now();
     let every = (config.episodes / 20).max(1);
-    let summary = pretrain(&robot, &config, seed, &run, &mut |r| {
+    let summary = pretrain(&robot, &config, seed, &run, false, &mut |r| {
         if (r.episode + 1) % every == 0 {
             println!(
                 "episode {:>6} steps {:>8} | r^f {:>8.2} r^m {:>7.2} r^z {:>7.2} | disc acc {:.2} | SD {:.2} | critic {:.3} α {:.3} | {:.0} steps/s {:.0} updates/s | {:.0} s",

@@ -6,9 +6,10 @@
 //! robot (URDF + companion TOML → RobotDescription)
 //!   → physics (rapier multibody World: actuation, sensing)
 //!     → env (the Env trait) ← task (basic environment, obstacle tasks)
-//!       → nn (faer layers) → rl (SAC, replay, checkpoints)
-//!         → skills (CMS-PRL pre-training) → hrl (high-level controller)
-//!           → report (metrics, plots, rendering)
+//!       → nn (faer layers) → run (the run loop, run folders, metrics, tensor files)
+//!         → rl (SAC, replay, checkpoints)
+//!           → skills (CMS-PRL pre-training) → hrl (high-level controller)
+//!             → report (metrics, plots, rendering)
 //! ```
 //!
 //! No module reaches upward: `physics` knows nothing of learning, `nn` nothing of robots.
@@ -20,5 +21,6 @@ pub mod physics;
 pub mod report;
 pub mod rl;
 pub mod robot;
+pub mod run;
 pub mod skills;
 pub mod task;

@@ -73,8 +73,13 @@ enum Command {
         #[arg(long, value_enum)]
         sd_form: Option<SdFormArg>,
         /// N1: pre-training episodes (the preset's if absent), e.g. a longer budget than `default`.
+        /// With --resume, extends the run to N1 episodes in all.
         #[arg(long)]
         episodes: Option<u64>,
+        /// Continue runs/<name> from its last checkpoint, bit for bit as if it had not stopped (pass
+        /// --name when --episodes changes, since the default name depends on it).
+        #[arg(long)]
+        resume: bool,
         /// Threads per update (the numbers do not depend on it; 2 uses both cores of a 2-core machine).
         #[arg(long, default_value_t = 2)]
         threads: usize,
@@ -258,17 +263,28 @@ fn main() -> ExitCode {
         }
         Command::Eval { run, episodes, render } => eval_run(&run, episodes, render.as_deref()),
         Command::Plot { run, x, y, out } => plot(&run, x.as_deref(), &y, out.as_deref()),
-        Command::Pretrain { robot, method, preset, seed, name, skill_std, fixed_alpha, sd_form, episodes, threads } => {
-            pretrain(
-                &robot,
-                &method,
-                &preset,
-                seed,
-                name,
-                PretrainOverrides { skill_std, fixed_alpha, sd_form, episodes },
-                threads,
-            )
-        }
+        Command::Pretrain {
+            robot,
+            method,
+            preset,
+            seed,
+            name,
+            skill_std,
+            fixed_alpha,
+            sd_form,
+            episodes,
+            resume,
+            threads,
+        } => pretrain(
+            &robot,
+            &method,
+            &preset,
+            seed,
+            name,
+            PretrainOverrides { skill_std, fixed_alpha, sd_form, episodes },
+            resume,
+            threads,
+        ),
         Command::Skills { run, latent_skills, episodes_per_skill, seed } => {
             skills_report(&run, latent_skills, episodes_per_skill, seed)
         }
@@ -521,7 +537,8 @@ fn render(
 }
 
 fn train_sac(args: TrainSacArgs) -> Result<(), Box<dyn std::error::Error>> {
-    use cmsprl::rl::{EpisodeRow, RunMetrics, SacConfig, TrainConfig, UpdateSchedule, train};
+    use cmsprl::rl::{EpisodeRow, SacConfig, TrainConfig, UpdateSchedule, train};
+    use cmsprl::run::{RunFolder, RunIdentity};
     use std::io::Write;
     if args.env != "basic" {
         return Err(format!(
@@ -555,15 +572,31 @@ fn train_sac(args: TrainSacArgs) -> Result<(), Box<dyn std::error::Error>> {
         ..TrainConfig::default()
     };
     let name = args.name.clone().unwrap_or_else(|| format!("sac-{}-seed{}", args.robot, args.seed));
+    config.validate()?;
     let run = std::path::Path::new("runs").join(&name);
-    let resuming = claim_resumable_run(&run, args.resume)?;
-    std::fs::create_dir_all(&run)?;
+    // Everything but the budget and the thread count makes the run the run it is.
+    let identity = RunIdentity::default()
+        .fixed("command", "train-sac")
+        .fixed("robot", &args.robot)
+        .fixed("env", &args.env)
+        .fixed("horizon", args.horizon)
+        .fixed("seed", args.seed)
+        .fixed("gamma", args.gamma)
+        .fixed("tau", args.tau)
+        .fixed("lr", args.lr)
+        .fixed("batch_size", args.batch_size)
+        .fixed("hidden_width", args.hidden_width)
+        .fixed("hidden_depth", args.hidden_depth)
+        .fixed("random_steps", args.random_steps)
+        .fixed("updates_per_step", args.updates_per_step)
+        .fixed("eval_every", args.eval_every)
+        .fixed("eval_episodes", args.eval_episodes)
+        .free("steps", args.steps);
+    let folder = RunFolder::claim(&run, &identity, args.resume, "trained run")?;
     // A resumed run keeps the configuration it was started with (its checkpoint holds it too).
-    if !resuming {
-        let resolved = serde_json::json!({ "command": "train-sac", "robot": args.robot, "env": args.env, "horizon": args.horizon, "train": config });
-        std::fs::write(run.join("config.json"), serde_json::to_string_pretty(&resolved)?)?;
-    }
-    let mut csv = RunMetrics::open(&run.join("metrics.csv"), args.resume)?;
+    let resolved = serde_json::json!({ "command": "train-sac", "robot": args.robot, "env": args.env, "horizon": args.horizon, "train": config });
+    folder.write_config(&resolved)?;
+    let mut csv = folder.metrics::<EpisodeRow>()?;
     let mut bar = Progress::new(args.steps, "steps")?;
     let mut on_episode = |row: &EpisodeRow| -> Result<(), cmsprl::rl::TrainError> {
         csv.write(row)?;
@@ -571,7 +604,7 @@ fn train_sac(args: TrainSacArgs) -> Result<(), Box<dyn std::error::Error>> {
         bar.update(row.step, format!("return {:.1} speed {:.2} m/s{eval}", row.episode_return, row.forward_velocity));
         Ok(())
     };
-    let (_, summary) = train(&mut env, &config, Some(&run.join("checkpoint")), args.resume, &mut on_episode)?;
+    let (_, summary) = train(&mut env, &config, Some(&folder.checkpoint_dir()), folder.resuming(), &mut on_episode)?;
     bar.finish();
     if let Some(e) = &summary.last_eval {
         println!(
@@ -596,6 +629,7 @@ struct PretrainOverrides {
     episodes: Option<u64>,
 }
 
+#[allow(clippy::too_many_arguments)]
 fn pretrain(
     robot: &str,
     method: &str,
@@ -603,6 +637,7 @@ fn pretrain(
     seed: u64,
     name: Option<String>,
     overrides: PretrainOverrides,
+    resume: bool,
     threads: usize,
 ) -> Result<(), Box<dyn std::error::Error>> {
     let PretrainOverrides { skill_std, fixed_alpha, sd_form, episodes } = overrides;
@@ -631,14 +666,6 @@ fn pretrain(
     let budget = episodes.map_or(String::new(), |n| format!("-{n}ep"));
     let name = name.unwrap_or_else(|| format!("{method}-{robot}-{preset}{budget}-seed{seed}"));
     let run = std::path::Path::new("runs").join(&name);
-    if ["motor_primitives", "checkpoint"].iter().any(|artifact| run.join(artifact).exists()) {
-        return Err(format!(
-            "{} already holds a pre-training run (pretrain cannot continue one); pass --name to start another",
-            run.display()
-        )
-        .into());
-    }
-    std::fs::create_dir_all(&run)?;
     let mut bar = Progress::new(config.episodes, "episodes")?;
     let mut on_episode = |row: &PretrainRow| -> Result<(), SkillError> {
         bar.update(
@@ -650,7 +677,7 @@ fn pretrain(
         );
         Ok(())
     };
-    let summary = pretrain(robot, &config, seed, &run, &mut on_episode)?;
+    let summary = pretrain(robot, &config, seed, &run, resume, &mut on_episode)?;
     bar.finish();
     println!(
         "{} episodes, {} env steps, {} updates; final discriminator accuracy {:.3} (chance {:.2}); env {:.0} s, updates {:.0} s",
@@ -812,7 +839,8 @@ fn train_task(
     threads: usize,
 ) -> Result<(), Box<dyn std::error::Error>> {
     use cmsprl::hrl::{HrlConfig, Preset};
-    use cmsprl::rl::{EpisodeRow, RunMetrics};
+    use cmsprl::rl::EpisodeRow;
+    use cmsprl::run::{RunFolder, RunIdentity};
     let preset = budget.preset.as_str();
     let preset_v: Preset = preset.parse()?;
     let mut config = HrlConfig::preset(preset_v);
@@ -821,30 +849,51 @@ fn train_task(
     }
     config.seed = seed;
     config.threads = threads;
+    config.validate()?;
+    if !["hrl", "sac"].contains(&method) {
+        return Err(format!("--method {method}: expected hrl or sac").into());
+    }
+    // The module is checked before the run folder is claimed, so a refused command leaves none.
+    let mut primitives = match (method, skills) {
+        ("hrl", None) => return Err("--method hrl needs --skills runs/<pre-training run>".into()),
+        ("hrl", Some(skills)) => {
+            let primitives = cmsprl::skills::MotorPrimitives::load(&skills.join("motor_primitives"))?;
+            if primitives.manifest.robot != robot {
+                let found = &primitives.manifest.robot;
+                return Err(format!("{} was pre-trained on {found}, not {robot}", skills.display()).into());
+            }
+            Some(primitives)
+        }
+        ("sac", Some(skills)) => {
+            return Err(
+                format!("--skills {}: the SAC baseline trains from scratch; drop --skills", skills.display()).into()
+            );
+        }
+        _ => None,
+    };
     let model = Arc::new(RobotModel::load(robot)?);
     let mut env = make_env(model, task, 1000)?;
     let name = name.unwrap_or_else(|| format!("{method}-{robot}-{task}-{preset}-seed{seed}"));
     let run = std::path::Path::new("runs").join(&name);
-    let record = TaskRun {
-        method: method.into(),
-        robot: robot.into(),
-        task: task.into(),
-        skills: skills.map(|p| p.to_path_buf()),
-        preset: preset.into(),
-        seed,
-    };
-    let resuming = claim_task_run(&run, &record, resume)?;
-    std::fs::write(run.join("run.json"), serde_json::to_string_pretty(&record)?)?;
+    // The module by its absolute path, so `eval` finds it from any directory. Method, robot, task,
+    // module and seed decide the checkpoint's numbers; the preset and budget may change on resume.
+    let skills_abs = skills.map(|p| p.canonicalize().unwrap_or_else(|_| p.to_path_buf()));
+    let identity = RunIdentity::default()
+        .fixed("method", method)
+        .fixed("robot", robot)
+        .fixed("task", task)
+        .fixed("skills", &skills_abs)
+        .fixed("seed", seed)
+        .free("preset", preset)
+        .free("episodes", config.episodes);
+    let folder = RunFolder::claim(&run, &identity, resume, "trained run")?;
     // On resume from a checkpoint its config wins (see `hrl::train`), so the first config.json stays.
-    let write_config = !(resuming && run.join("config.json").exists());
-    let mut csv = RunMetrics::open(&run.join("metrics.csv"), resume)?;
-    let checkpoint = run.join("checkpoint");
-    let last_eval = match method {
-        "sac" => {
+    let mut csv = folder.metrics::<EpisodeRow>()?;
+    let (checkpoint, resume) = (folder.checkpoint_dir(), folder.resuming());
+    let last_eval = match primitives.as_mut() {
+        None => {
             let train_config = config.sac_baseline(env.task_features_dim());
-            if write_config {
-                std::fs::write(run.join("config.json"), serde_json::to_string_pretty(&train_config)?)?;
-            }
+            folder.write_config(&train_config)?;
             let mut bar = Progress::new(train_config.total_steps, "steps")?;
             let mut on_episode = |row: &EpisodeRow| -> Result<(), cmsprl::rl::TrainError> {
                 csv.write(row)?;
@@ -856,20 +905,8 @@ fn train_task(
             bar.finish();
             summary.last_eval
         }
-        "hrl" => {
-            let skills = skills.ok_or("--method hrl needs --skills runs/<pre-training run>")?;
-            let mut primitives = cmsprl::skills::MotorPrimitives::load(&skills.join("motor_primitives"))?;
-            if primitives.manifest.robot != robot {
-                return Err(format!(
-                    "{} was pre-trained on {}, not {robot}",
-                    skills.display(),
-                    primitives.manifest.robot
-                )
-                .into());
-            }
-            if write_config {
-                std::fs::write(run.join("config.json"), serde_json::to_string_pretty(&config)?)?;
-            }
+        Some(primitives) => {
+            folder.write_config(&config)?;
             let mut bar = Progress::new(config.episodes, "episodes")?;
             let mut on_episode = |row: &EpisodeRow| -> Result<(), cmsprl::hrl::HrlError> {
                 csv.write(row).map_err(cmsprl::hrl::HrlError::from)?;
@@ -877,11 +914,10 @@ fn train_task(
                 Ok(())
             };
             let (_, summary) =
-                cmsprl::hrl::train(env.as_mut(), &mut primitives, &config, Some(&checkpoint), resume, &mut on_episode)?;
+                cmsprl::hrl::train(env.as_mut(), primitives, &config, Some(&checkpoint), resume, &mut on_episode)?;
             bar.finish();
             summary.last_eval
         }
-        other => return Err(format!("--method {other}: expected hrl or sac").into()),
     };
     if let Some(e) = last_eval {
         println!(
@@ -892,55 +928,6 @@ fn train_task(
     print_plots(&run)?;
     println!("run folder: {}", run.display());
     Ok(())
-}
-
-/// Refuses to start a fresh run over a folder holding a trained one (its checkpoint), so nothing trained
-/// is lost to a repeated command; returns whether there is a checkpoint to resume.
-fn claim_resumable_run(run: &std::path::Path, resume: bool) -> Result<bool, Box<dyn std::error::Error>> {
-    let has_checkpoint = run.join("checkpoint").join(cmsprl::rl::checkpoint::MANIFEST).exists();
-    if has_checkpoint && !resume {
-        return Err(format!(
-            "{} already holds a trained run; pass --resume to continue it or --name to start another",
-            run.display()
-        )
-        .into());
-    }
-    Ok(has_checkpoint)
-}
-
-/// Makes `run` the folder of the task run `record`; returns whether it resumes a checkpoint. A folder
-/// that already holds a checkpoint is continued only with `--resume` and only by the same run: method,
-/// robot, task, skills folder and seed decide the checkpoint's numbers (the preset may change, to
-/// extend the budget).
-fn claim_task_run(run: &std::path::Path, record: &TaskRun, resume: bool) -> Result<bool, Box<dyn std::error::Error>> {
-    let has_checkpoint = claim_resumable_run(run, resume)?;
-    let saved_path = run.join("run.json");
-    if has_checkpoint && saved_path.exists() {
-        let text = std::fs::read_to_string(&saved_path).map_err(|e| format!("{}: {e}", saved_path.display()))?;
-        let saved: TaskRun = serde_json::from_str(&text).map_err(|e| format!("{}: {e}", saved_path.display()))?;
-        let canonical = |p: &Option<std::path::PathBuf>| p.as_ref().map(|p| p.canonicalize().unwrap_or(p.clone()));
-        let fields = [
-            ("method", saved.method != record.method, saved.method.clone(), record.method.clone()),
-            ("robot", saved.robot != record.robot, saved.robot.clone(), record.robot.clone()),
-            ("task", saved.task != record.task, saved.task.clone(), record.task.clone()),
-            (
-                "skills",
-                canonical(&saved.skills) != canonical(&record.skills),
-                format!("{:?}", saved.skills),
-                format!("{:?}", record.skills),
-            ),
-            ("seed", saved.seed != record.seed, saved.seed.to_string(), record.seed.to_string()),
-        ];
-        if let Some((field, _, was, now)) = fields.into_iter().find(|f| f.1) {
-            return Err(format!(
-                "{}: {field} is {was}, not {now}; --resume continues the same run",
-                saved_path.display()
-            )
-            .into());
-        }
-    }
-    std::fs::create_dir_all(run)?;
-    Ok(has_checkpoint)
 }
 
 /// One policy function for evaluation and rendering: s, s^e → torques.

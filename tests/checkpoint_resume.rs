@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 
 use cmsprl::rl::checkpoint::{self, CheckpointError};
 use cmsprl::rl::{EpisodeRow, Sac, SacConfig, TrainConfig, UpdateSchedule, train};
+use cmsprl::run::TensorFileError;
 use common::PointMass;
 
 fn tiny_config(total_steps: u64) -> TrainConfig {
@@ -129,14 +130,22 @@ fn damaged_or_mismatched_checkpoints_give_their_errors() {
     let model = dir.join(&m.model_file);
     let good = fs::read(&model).unwrap();
 
+    // Tensor-file damage names the file.
+    let damaged = |expect: fn(&TensorFileError) -> bool, what: &str| match load(&dir) {
+        Err(CheckpointError::TensorFile { path, source }) => {
+            assert!(expect(&source), "{what}: {source}");
+            assert_eq!(path, model, "{what}");
+        }
+        other => panic!("{what}: {other:?}"),
+    };
     fs::write(&model, &good[..good.len() - 10]).unwrap();
-    assert!(matches!(load(&dir), Err(CheckpointError::Truncated(_))), "truncated data");
+    damaged(|e| matches!(e, TensorFileError::Truncated(_)), "truncated data");
     fs::write(&model, &good[..5]).unwrap();
-    assert!(matches!(load(&dir), Err(CheckpointError::Truncated(_))), "truncated length");
+    damaged(|e| matches!(e, TensorFileError::Truncated(_)), "truncated length");
     let mut bad = good.clone();
     bad[8] = b'[';
     fs::write(&model, &bad).unwrap();
-    assert!(matches!(load(&dir), Err(CheckpointError::BadTensorFile(_))), "corrupt header");
+    damaged(|e| matches!(e, TensorFileError::Malformed(_)), "corrupt header");
     fs::write(&model, &good).unwrap();
     load(&dir).unwrap();
 

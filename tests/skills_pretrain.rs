@@ -21,19 +21,8 @@ fn run_dir(name: &str) -> PathBuf {
     dir
 }
 
-/// Smaller than `quick`, for the tests that only need a module to exist.
-fn tiny(method: Method) -> PretrainConfig {
-    let mut c = PretrainConfig::preset(Preset::Quick, method);
-    c.episodes = 3;
-    c.horizon = 20;
-    c.updates_per_episode = 3;
-    c.sac.batch_size = 16;
-    c.learning_starts = 16;
-    c.sac.hidden_width = 16;
-    c.discriminator_hidden = vec![16];
-    c.aps_feature_hidden = vec![16];
-    c
-}
+mod common;
+use common::tiny_pretrain as tiny;
 
 #[test]
 fn every_method_runs_quick_on_the_cheetah_and_leaves_a_loadable_module() {
@@ -42,7 +31,7 @@ fn every_method_runs_quick_on_the_cheetah_and_leaves_a_loadable_module() {
         let config = PretrainConfig::preset(Preset::Quick, method);
         let mut rows = Vec::new();
         let t = std::time::Instant::now();
-        let summary = pretrain("cheetah", &config, 1, &dir, &mut |r| {
+        let summary = pretrain("cheetah", &config, 1, &dir, false, &mut |r| {
             rows.push(r.clone());
             Ok(())
         })
@@ -59,7 +48,7 @@ fn every_method_runs_quick_on_the_cheetah_and_leaves_a_loadable_module() {
         assert!(rows.iter().all(|r| r.fusion_return.is_finite() && r.critic_loss.is_finite()), "{method}");
         let csv = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
         assert_eq!(csv.lines().count() as u64, config.episodes + 1);
-        assert!(dir.join("config.json").exists() && dir.join("checkpoint/sac/manifest.json").exists());
+        assert!(dir.join("config.json").exists() && dir.join("checkpoint/manifest.json").exists());
         let mut module = MotorPrimitives::load(&dir.join("motor_primitives")).unwrap();
         assert_eq!(module.manifest.method, method);
         assert_eq!(module.manifest.robot, "cheetah");
@@ -88,13 +77,13 @@ fn the_same_seed_gives_the_same_run() {
             .collect()
     };
     let (a, b) = (run_dir("det-a"), run_dir("det-b"));
-    pretrain("cheetah", &config, 7, &a, &mut |_| Ok(())).unwrap();
-    pretrain("cheetah", &config, 7, &b, &mut |_| Ok(())).unwrap();
+    pretrain("cheetah", &config, 7, &a, false, &mut |_| Ok(())).unwrap();
+    pretrain("cheetah", &config, 7, &b, false, &mut |_| Ok(())).unwrap();
     assert_eq!(strip(&a), strip(&b));
     let tensors = |d: &PathBuf| std::fs::read(d.join("motor_primitives/motor_primitives.safetensors")).unwrap();
     assert_eq!(tensors(&a), tensors(&b));
     let c = run_dir("det-c");
-    pretrain("cheetah", &config, 8, &c, &mut |_| Ok(())).unwrap();
+    pretrain("cheetah", &config, 8, &c, false, &mut |_| Ok(())).unwrap();
     assert_ne!(tensors(&a), tensors(&c), "another seed, another run");
     for d in [a, b, c] {
         std::fs::remove_dir_all(d).unwrap();
@@ -104,7 +93,7 @@ fn the_same_seed_gives_the_same_run() {
 #[test]
 fn damaged_modules_and_bad_configs_are_refused_with_typed_errors() {
     let dir = run_dir("damaged");
-    pretrain("cheetah", &tiny(Method::DiaynC), 2, &dir, &mut |_| Ok(())).unwrap();
+    pretrain("cheetah", &tiny(Method::DiaynC), 2, &dir, false, &mut |_| Ok(())).unwrap();
     let module_dir = dir.join("motor_primitives");
     let manifest_path = module_dir.join("manifest.json");
     let original: serde_json::Value = serde_json::from_slice(&std::fs::read(&manifest_path).unwrap()).unwrap();
@@ -146,9 +135,9 @@ fn damaged_modules_and_bad_configs_are_refused_with_typed_errors() {
     std::fs::remove_dir_all(&dir).unwrap();
 
     let bad = PretrainConfig { skill_std: -1.0, ..tiny(Method::CmsPrl) };
-    let err = pretrain("cheetah", &bad, 0, &run_dir("never"), &mut |_| Ok(())).unwrap_err();
+    let err = pretrain("cheetah", &bad, 0, &run_dir("never"), false, &mut |_| Ok(())).unwrap_err();
     assert!(matches!(err, SkillError::BadConfig { field: "skill_std", .. }), "{err}");
-    let err = pretrain("unicorn", &tiny(Method::CmsPrl), 0, &run_dir("never"), &mut |_| Ok(())).unwrap_err();
+    let err = pretrain("unicorn", &tiny(Method::CmsPrl), 0, &run_dir("never"), false, &mut |_| Ok(())).unwrap_err();
     assert!(matches!(err, SkillError::Robot(_)), "{err}");
 }
 
@@ -197,7 +186,7 @@ fn features_have_the_shapes_method_md_gives() {
 #[test]
 fn the_skill_report_rolls_out_latent_and_discrete_skills() {
     let dir = run_dir("report");
-    pretrain("cheetah", &tiny(Method::CmsPrl), 4, &dir, &mut |_| Ok(())).unwrap();
+    pretrain("cheetah", &tiny(Method::CmsPrl), 4, &dir, false, &mut |_| Ok(())).unwrap();
     let mut module = MotorPrimitives::load(&dir.join("motor_primitives")).unwrap();
     let config =
         SkillReportConfig { latent_skills: 4, discrete_episodes: 1, steps: Some(15), ..SkillReportConfig::default() };

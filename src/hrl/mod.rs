@@ -26,7 +26,7 @@ pub use baseline::{SacBaseline, evaluate_sac_baseline, load_sac_baseline, train_
 pub use config::{HrlConfig, Preset};
 pub use primitives::{MotorPrimitives, RandomPrimitives};
 pub use target::{CriticSample, EpisodeEnd, EpisodeLog, step_conditioned_samples};
-pub use train::{HighLevel, HrlRun, HrlSummary, check_primitives, evaluate, high_level_agent, load, train};
+pub use train::{HighLevel, HrlJob, HrlRun, HrlSummary, check_primitives, evaluate, high_level_agent, load, train};
 
 use thiserror::Error;
 
@@ -51,8 +51,8 @@ pub enum HrlError {
     PrimitivesMismatch { what: &'static str, env: usize, primitives: usize },
     #[error("writing metrics: {0}")]
     Metrics(#[from] std::io::Error),
-    #[error("cannot build a thread pool: {0}")]
-    Threads(String),
+    #[error(transparent)]
+    Run(#[from] crate::run::RunError),
     #[error("SAC baseline: {0}")]
     Baseline(Box<crate::rl::TrainError>),
 }

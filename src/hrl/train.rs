@@ -6,9 +6,9 @@
 //! the sample's discount (`target::sample_extra`), so the critic regresses G′ of eq2344 (eq23) and
 //! the actor minimises eq24 with Q(s^+, z, 0).
 //!
-//! Episode `e` is reset with `rl::train::episode_seed(seed, e)`, updates run after each episode,
-//! and checkpoints are taken at episode ends, so a run resumed from a checkpoint with its replay
-//! buffer continues bit for bit.
+//! Training is a [`Job`] that `run::drive` runs: episode `e` is reset with `run::episode_seed(seed,
+//! e)`, updates run after each episode, and checkpoints are taken at episode ends, so a run resumed
+//! from a checkpoint with its replay buffer continues bit for bit.
 
 use std::path::Path;
 use std::time::Instant;
@@ -23,9 +23,11 @@ use super::primitives::MotorPrimitives;
 use super::target::{EpisodeEnd, EpisodeLog, push_episode};
 use crate::env::Env;
 use crate::nn::{TowerShape, TwoTower};
-use crate::rl::checkpoint::{self, CheckpointError, Progress};
-use crate::rl::train::{StatsMean, episode_seed, eval_seed};
-use crate::rl::{EpisodeRow, EvalReport, ReplayBuffer, Sac, SacError, StepConditioning, evaluate as rl_evaluate};
+use crate::rl::checkpoint::{self, CheckpointError};
+use crate::rl::train::StatsMean;
+use crate::rl::{EpisodeRow, ReplayBuffer, Sac, SacError, StepConditioning};
+pub use crate::run::RunSummary as HrlSummary;
+use crate::run::{Cadence, EvalReport, Every, Job, Progress, episode_seed, eval_seed, evaluate as rl_evaluate};
 
 /// The high-level learner: SAC on two-tower networks with a step-conditioned critic.
 pub type HighLevel = Sac<TwoTower>;
@@ -80,16 +82,6 @@ pub fn check_primitives<E: Env + ?Sized, M: MotorPrimitives + ?Sized>(env: &E, p
     Ok(())
 }
 
-/// How a run ended.
-#[derive(Clone, Debug, PartialEq)]
-pub struct HrlSummary {
-    pub progress: Progress,
-    pub updates: u64,
-    /// False when resumed from a checkpoint saved without its replay buffer.
-    pub exact: bool,
-    pub last_eval: Option<EvalReport>,
-}
-
 /// Loads a task-training checkpoint directory: the agent (weights, optimiser state, RNG), the run
 /// record, the manifest and the replay buffer when one was saved.
 pub fn load(dir: &Path) -> Result<(HighLevel, HrlRun, checkpoint::Manifest, Option<ReplayBuffer>), HrlError> {
@@ -140,63 +132,112 @@ pub fn train<E: Env + ?Sized, M: MotorPrimitives + ?Sized>(
     resume: bool,
     on_episode: &mut dyn FnMut(&EpisodeRow) -> Result<(), HrlError>,
 ) -> Result<(HighLevel, HrlSummary), HrlError> {
-    config.validate()?;
-    check_primitives(env, primitives)?;
-    let mut run = HrlRun {
-        config: config.clone(),
-        obs_dim: env.obs_dim(),
-        task_features_dim: env.task_features_dim(),
-        skill_dim: primitives.skill_dim(),
-    };
-    let existing = checkpoint_dir.filter(|d| resume && d.join(checkpoint::MANIFEST).exists());
-    let fresh_replay = |run: &HrlRun| {
-        ReplayBuffer::new(
-            run.config.replay_capacity,
-            run.obs_dim + run.task_features_dim,
-            run.skill_dim,
-            run.config.k + 1,
-        )
-    };
-    let (mut agent, mut replay, mut progress, exact) = match existing {
-        Some(dir) => {
-            let (agent, saved, manifest, replay) = load(dir)?;
-            if (saved.obs_dim, saved.task_features_dim, saved.skill_dim)
-                != (run.obs_dim, run.task_features_dim, run.skill_dim)
-            {
-                return Err(CheckpointError::Mismatch {
-                    what: "dimensions (s, s^e, z)",
-                    expected: format!("{:?}", (run.obs_dim, run.task_features_dim, run.skill_dim)),
-                    found: format!("{:?}", (saved.obs_dim, saved.task_features_dim, saved.skill_dim)),
+    let resume_from = checkpoint_dir.filter(|d| resume && d.join(checkpoint::MANIFEST).exists());
+    let mut job = HrlJob::new(env, primitives, config, resume_from)?;
+    let cadence = job.cadence();
+    let summary = crate::run::drive(&mut job, cadence, checkpoint_dir, on_episode)?;
+    Ok((job.agent, summary))
+}
+
+/// Task training as a [`Job`]: one episode of decisions every k steps, then n updates.
+pub struct HrlJob<'a, E: Env + ?Sized, M: MotorPrimitives + ?Sized> {
+    skill_env: SkillEnv<'a, E, M>,
+    run: HrlRun,
+    /// The run record as the checkpoint keeps it.
+    run_json: serde_json::Value,
+    agent: HighLevel,
+    replay: ReplayBuffer,
+    progress: Progress,
+    exact: bool,
+    z: Vec<f32>,
+}
+
+impl<'a, E: Env + ?Sized, M: MotorPrimitives + ?Sized> HrlJob<'a, E, M> {
+    /// A fresh run of `config`, or the run checkpointed in `resume_from` (its saved config wins over
+    /// `config` except for `episodes` and `threads`).
+    pub fn new(
+        env: &'a mut E,
+        primitives: &'a mut M,
+        config: &HrlConfig,
+        resume_from: Option<&Path>,
+    ) -> Result<Self, HrlError> {
+        config.validate()?;
+        check_primitives(env, primitives)?;
+        let mut run = HrlRun {
+            config: config.clone(),
+            obs_dim: env.obs_dim(),
+            task_features_dim: env.task_features_dim(),
+            skill_dim: primitives.skill_dim(),
+        };
+        let fresh_replay = |run: &HrlRun| {
+            ReplayBuffer::new(
+                run.config.replay_capacity,
+                run.obs_dim + run.task_features_dim,
+                run.skill_dim,
+                run.config.k + 1,
+            )
+        };
+        let (mut agent, replay, progress, exact) = match resume_from {
+            Some(dir) => {
+                let (agent, saved, manifest, replay) = load(dir)?;
+                if (saved.obs_dim, saved.task_features_dim, saved.skill_dim)
+                    != (run.obs_dim, run.task_features_dim, run.skill_dim)
+                {
+                    return Err(CheckpointError::Mismatch {
+                        what: "dimensions (s, s^e, z)",
+                        expected: format!("{:?}", (run.obs_dim, run.task_features_dim, run.skill_dim)),
+                        found: format!("{:?}", (saved.obs_dim, saved.task_features_dim, saved.skill_dim)),
+                    }
+                    .into());
                 }
-                .into());
+                run.config = HrlConfig { episodes: config.episodes, threads: config.threads, ..saved.config };
+                let replay = match replay {
+                    Some(r) => r,
+                    None => fresh_replay(&run)?,
+                };
+                (agent, replay, manifest.progress, manifest.exact_resume)
             }
-            run.config = HrlConfig { episodes: config.episodes, threads: config.threads, ..saved.config };
-            let replay = match replay {
-                Some(r) => r,
-                None => fresh_replay(&run)?,
-            };
-            (agent, replay, manifest.progress, manifest.exact_resume)
+            None => (high_level_agent(&run)?, fresh_replay(&run)?, Progress::default(), true),
+        };
+        agent.set_threads(run.config.threads);
+        let run_json = serde_json::to_value(&run).expect("run record serialises");
+        let skill_env = SkillEnv::new(env, primitives, run.config.k, run.config.horizon);
+        let z = vec![0.0f32; run.skill_dim];
+        Ok(Self { skill_env, run, run_json, agent, replay, progress, exact, z })
+    }
+
+    /// The run's evaluation and checkpoint cadence (in episodes) and threads.
+    pub fn cadence(&self) -> Cadence {
+        let c = &self.run.config;
+        Cadence {
+            eval: (c.eval_every > 0).then_some(Every::Episodes(c.eval_every)),
+            checkpoint: Every::Episodes(c.checkpoint_every),
+            threads: c.threads,
         }
-        None => (high_level_agent(&run)?, fresh_replay(&run)?, Progress::default(), true),
-    };
-    let config = run.config.clone();
-    agent.set_threads(config.threads);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(config.threads)
-        .build()
-        .map_err(|e| HrlError::Threads(e.to_string()))?;
-    let run_json = serde_json::to_value(&run).expect("run record serialises");
-    let save = |agent: &HighLevel, replay: &ReplayBuffer, progress: Progress| -> Result<(), HrlError> {
-        if let Some(dir) = checkpoint_dir {
-            checkpoint::save(dir, agent, config.checkpoint_replay.then_some(replay), progress, run_json.clone())?;
-        }
-        Ok(())
-    };
-    let (k, gamma) = (config.k, config.sac.gamma);
-    let mut skill_env = SkillEnv::new(env, primitives, k, config.horizon);
-    let mut z = vec![0.0f32; run.skill_dim];
-    let mut last_eval = None;
-    while progress.episodes < config.episodes {
+    }
+}
+
+impl<E: Env + ?Sized, M: MotorPrimitives + ?Sized> Job for HrlJob<'_, E, M> {
+    type Row = EpisodeRow;
+    type Error = HrlError;
+
+    fn progress(&self) -> Progress {
+        self.progress
+    }
+    fn finished(&self) -> bool {
+        self.progress.episodes >= self.run.config.episodes
+    }
+    fn updates(&self) -> u64 {
+        self.agent.updates()
+    }
+    fn exact(&self) -> bool {
+        self.exact
+    }
+
+    fn episode(&mut self, pool: &rayon::ThreadPool) -> Result<EpisodeRow, HrlError> {
+        let Self { skill_env, run, agent, replay, progress, z, .. } = self;
+        let config = &run.config;
+        let (k, gamma) = (config.k, config.sac.gamma);
         // Rollout (Algorithm 2, lines 6–19): a decision every k steps, the primitives in between.
         let mut obs = skill_env.reset(episode_seed(config.seed, progress.episodes))?.obs;
         let mut row = EpisodeRow { episode: progress.episodes, ..EpisodeRow::default() };
@@ -206,9 +247,9 @@ pub fn train<E: Env + ?Sized, M: MotorPrimitives + ?Sized>(
                 let rng = agent.rng_mut();
                 z.iter_mut().for_each(|v| *v = rng.random::<f32>() * 2.0 - 1.0);
             } else {
-                agent.act(&obs, false, &mut z)?;
+                agent.act(&obs, false, z)?;
             }
-            let step = skill_env.step(&z)?;
+            let step = skill_env.step(z)?;
             log.steps.extend_from_slice(skill_env.window());
             log.skills.push(z.clone());
             row.episode_return += step.reward;
@@ -225,7 +266,7 @@ pub fn train<E: Env + ?Sized, M: MotorPrimitives + ?Sized>(
         log.final_obs = obs;
         row.episode_length = log.steps.len();
         row.forward_velocity /= row.episode_length as f64;
-        push_episode(&mut replay, &log, end, k, gamma)?;
+        push_episode(replay, &log, end, k, gamma)?;
         progress.env_steps += row.episode_length as u64;
         progress.episodes += 1;
         row.step = progress.env_steps;
@@ -236,7 +277,7 @@ pub fn train<E: Env + ?Sized, M: MotorPrimitives + ?Sized>(
         if replay.len() >= config.sac.batch_size {
             pool.install(|| -> Result<(), SacError> {
                 for _ in 0..config.updates_per_episode {
-                    stats.add(&agent.update(&replay)?);
+                    stats.add(&agent.update(replay)?);
                 }
                 Ok(())
             })?;
@@ -244,20 +285,21 @@ pub fn train<E: Env + ?Sized, M: MotorPrimitives + ?Sized>(
         stats.fill(&mut row);
         let seconds = started.elapsed().as_secs_f64();
         row.updates_per_s = if seconds > 0.0 { stats.n as f64 / seconds } else { 0.0 };
-
-        let finished = progress.episodes >= config.episodes;
-        if config.eval_every > 0 && (progress.episodes % config.eval_every == 0 || finished) {
-            // The episodes a SAC run (the baseline) evaluates on during training.
-            let seeds = |i| eval_seed(config.seed, i);
-            let report = evaluate_on(&mut skill_env, &mut agent, config.eval_episodes, seeds)?;
-            row.set_eval(&report);
-            last_eval = Some(report);
-        }
-        on_episode(&row)?;
-        if finished || (config.checkpoint_every > 0 && progress.episodes % config.checkpoint_every == 0) {
-            save(&agent, &replay, progress)?;
-        }
+        Ok(row)
     }
-    let summary = HrlSummary { progress, updates: agent.updates(), exact, last_eval };
-    Ok((agent, summary))
+
+    fn evaluate(&mut self, row: &mut EpisodeRow) -> Result<Option<EvalReport>, HrlError> {
+        // The episodes a SAC run (the baseline) evaluates on during training.
+        let seed = self.run.config.seed;
+        let seeds = |i| eval_seed(seed, i);
+        let report = evaluate_on(&mut self.skill_env, &mut self.agent, self.run.config.eval_episodes, seeds)?;
+        row.set_eval(&report);
+        Ok(Some(report))
+    }
+
+    fn save(&self, dir: &Path) -> Result<(), HrlError> {
+        let replay = self.run.config.checkpoint_replay.then_some(&self.replay);
+        checkpoint::save(dir, &self.agent, replay, self.progress, self.run_json.clone())?;
+        Ok(())
+    }
 }

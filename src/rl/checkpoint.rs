@@ -15,18 +15,18 @@
 
 use std::collections::BTreeMap;
 use std::fs::{self, File};
-use std::io::{self, BufWriter, Write};
+use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use super::replay::{ReplayBuffer, ReplayError};
 use super::sac::Sac;
-use super::safetensors::{self, Tensor, TensorRef};
 use crate::nn::Network;
+use crate::run::tensor_file::{self, Tensor, TensorFileError, TensorRef};
+pub use crate::run::{Progress, RngState};
+use crate::run::{RunError, write_atomic};
 
 /// Version of the manifest and tensor naming; bumped on any incompatible change.
 pub const SCHEMA_VERSION: u32 = 1;
@@ -37,10 +37,10 @@ const KIND: &str = "cmsprl-sac";
 pub enum CheckpointError {
     #[error("{path}: {source}")]
     Io { path: PathBuf, source: io::Error },
-    #[error("checkpoint file is truncated: {0}")]
-    Truncated(String),
-    #[error("checkpoint tensor file is malformed: {0}")]
-    BadTensorFile(String),
+    #[error("{path}: {source}")]
+    TensorFile { path: PathBuf, source: TensorFileError },
+    #[error(transparent)]
+    Run(#[from] RunError),
     #[error("checkpoint manifest is malformed: {0}")]
     BadManifest(String),
     #[error("checkpoint schema version {found}; this build reads version {expected}")]
@@ -63,44 +63,18 @@ fn io_err(path: &Path) -> impl FnOnce(io::Error) -> CheckpointError + '_ {
     move |source| CheckpointError::Io { path: path.to_path_buf(), source }
 }
 
-/// How far a run got: restored on resume.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-pub struct Progress {
-    pub env_steps: u64,
-    pub episodes: u64,
+/// Reads a tensor file, naming it in any error.
+pub fn read_tensor_file(path: &Path) -> Result<tensor_file::Decoded, CheckpointError> {
+    let bytes = fs::read(path).map_err(io_err(path))?;
+    tensor_file::decode(&bytes).map_err(|source| CheckpointError::TensorFile { path: path.to_path_buf(), source })
 }
 
-/// ChaCha8's full state: seed, stream and position (in 32-bit words).
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub struct RngState {
-    pub seed_hex: String,
-    pub stream: u64,
-    /// u128 as a decimal string (JSON numbers stop at 2⁵³ in many readers).
-    pub word_pos: String,
-}
-
-impl RngState {
-    pub fn of(rng: &ChaCha8Rng) -> Self {
-        let seed_hex = rng.get_seed().iter().map(|b| format!("{b:02x}")).collect();
-        Self { seed_hex, stream: rng.get_stream(), word_pos: rng.get_word_pos().to_string() }
-    }
-
-    pub fn restore(&self) -> Result<ChaCha8Rng, CheckpointError> {
-        let bad = || CheckpointError::BadManifest(format!("rng state {self:?}"));
-        let hex = self.seed_hex.as_bytes();
-        if hex.len() != 64 {
-            return Err(bad());
-        }
-        let mut seed = [0u8; 32];
-        for (i, b) in seed.iter_mut().enumerate() {
-            let s = std::str::from_utf8(&hex[2 * i..2 * i + 2]).map_err(|_| bad())?;
-            *b = u8::from_str_radix(s, 16).map_err(|_| bad())?;
-        }
-        let mut rng = ChaCha8Rng::from_seed(seed);
-        rng.set_stream(self.stream);
-        rng.set_word_pos(self.word_pos.parse().map_err(|_| bad())?);
-        Ok(rng)
-    }
+/// A job's own state saved beside the agent's: more tensors in the model file (names must not
+/// clash with the agent's) and a JSON value in the manifest.
+#[derive(Default)]
+pub struct JobState<'a> {
+    pub tensors: Vec<TensorRef<'a>>,
+    pub state: serde_json::Value,
 }
 
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -134,22 +108,9 @@ pub struct Manifest {
     /// True when the replay buffer was saved: a resumed run then continues bit for bit. When false,
     /// a resume starts from an empty buffer and is not the uninterrupted run.
     pub exact_resume: bool,
-}
-
-/// Writes a file atomically: temporary name, fsync, rename.
-pub(crate) fn write_atomic(
-    path: &Path,
-    write: impl FnOnce(&mut BufWriter<File>) -> io::Result<()>,
-) -> Result<(), CheckpointError> {
-    let tmp = path.with_file_name(format!("{}.tmp", path.file_name().and_then(|n| n.to_str()).unwrap_or("checkpoint")));
-    let result = (|| {
-        let mut w = BufWriter::new(File::create(&tmp)?);
-        write(&mut w)?;
-        let file = w.into_inner().map_err(|e| e.into_error())?;
-        file.sync_all()?;
-        fs::rename(&tmp, path)
-    })();
-    result.map_err(io_err(path))
+    /// The job's own state beside the agent's ([`JobState::state`]); null for plain SAC runs.
+    #[serde(default, skip_serializing_if = "serde_json::Value::is_null")]
+    pub job: serde_json::Value,
 }
 
 fn metadata(id: &str) -> BTreeMap<String, String> {
@@ -168,12 +129,25 @@ pub fn save<N: Network>(
     progress: Progress,
     config: serde_json::Value,
 ) -> Result<Manifest, CheckpointError> {
+    save_with(dir, sac, replay, progress, config, JobState::default())
+}
+
+/// [`save`] with a job's own state beside the agent's.
+pub fn save_with<N: Network>(
+    dir: &Path,
+    sac: &Sac<N>,
+    replay: Option<&ReplayBuffer>,
+    progress: Progress,
+    config: serde_json::Value,
+    job: JobState<'_>,
+) -> Result<Manifest, CheckpointError> {
     fs::create_dir_all(dir).map_err(io_err(dir))?;
     let id = format!("e{:09}-u{:010}", progress.episodes, sac.updates());
     let model_file = format!("model-{id}.safetensors");
-    let tensors: Vec<TensorRef<'_>> =
+    let mut tensors: Vec<TensorRef<'_>> =
         sac.state_tensors().into_iter().map(|(name, shape, data)| TensorRef { name, shape, data }).collect();
-    write_atomic(&dir.join(&model_file), |w| safetensors::write(w, &tensors, &metadata(&id)))?;
+    tensors.extend(job.tensors);
+    write_atomic(&dir.join(&model_file), |w| tensor_file::write(w, &tensors, &metadata(&id)))?;
     let replay_manifest = match replay {
         Some(r) => {
             let file = format!("replay-{id}.safetensors");
@@ -186,7 +160,7 @@ pub fn save<N: Network>(
                     data,
                 })
                 .collect();
-            write_atomic(&dir.join(&file), |w| safetensors::write(w, &cols, &metadata(&id)))?;
+            write_atomic(&dir.join(&file), |w| tensor_file::write(w, &cols, &metadata(&id)))?;
             Some(ReplayManifest {
                 file,
                 capacity: r.capacity(),
@@ -213,6 +187,7 @@ pub fn save<N: Network>(
         model_file,
         exact_resume: replay_manifest.is_some(),
         replay: replay_manifest,
+        job: job.state,
     };
     let text = serde_json::to_vec_pretty(&manifest).expect("manifest serialises");
     write_atomic(&dir.join(MANIFEST), |w| w.write_all(&text))?;
@@ -254,9 +229,7 @@ pub fn read_manifest(dir: &Path) -> Result<Manifest, CheckpointError> {
 
 /// Reads a tensor file and checks it belongs to checkpoint `id`.
 fn read_tensors(dir: &Path, file: &str, id: &str) -> Result<BTreeMap<String, Tensor>, CheckpointError> {
-    let path = dir.join(file);
-    let bytes = fs::read(&path).map_err(io_err(&path))?;
-    let (tensors, meta) = safetensors::decode(&bytes)?;
+    let (tensors, meta) = read_tensor_file(&dir.join(file))?;
     let found = meta.get("checkpoint").cloned().unwrap_or_default();
     if found != id {
         return Err(CheckpointError::Inconsistent { file: file.into(), expected: id.into(), found });
@@ -272,6 +245,17 @@ pub fn restore<N: Network>(
     manifest: &Manifest,
     sac: &mut Sac<N>,
 ) -> Result<Option<ReplayBuffer>, CheckpointError> {
+    restore_with(dir, manifest, sac, Vec::new())
+}
+
+/// [`restore`] for a checkpoint with a job's own tensors: each of `job_tensors` (name, shape, where
+/// it goes) must be in the model file; nothing is written anywhere unless everything checks.
+pub fn restore_with<N: Network>(
+    dir: &Path,
+    manifest: &Manifest,
+    sac: &mut Sac<N>,
+    job_tensors: Vec<(String, Vec<usize>, &mut [f32])>,
+) -> Result<Option<ReplayBuffer>, CheckpointError> {
     let dims = |what, expected: usize, found: usize| {
         if expected == found {
             Ok(())
@@ -283,22 +267,24 @@ pub fn restore<N: Network>(
     dims("action dimension", sac.action_dim(), manifest.action_dim)?;
     let mut tensors = read_tensors(dir, &manifest.model_file, &manifest.id)?;
     // Check everything before writing anything, so a failed load leaves the agent untouched.
-    for (name, shape, _) in sac.state_tensors() {
-        let t = tensors.get(&name).ok_or_else(|| CheckpointError::MissingTensor(name.clone()))?;
-        if t.shape != shape {
-            return Err(CheckpointError::Shape { name, expected: shape, found: t.shape.clone() });
+    let mut expected: Vec<(String, Vec<usize>)> = sac.state_tensors().into_iter().map(|(n, s, _)| (n, s)).collect();
+    expected.extend(job_tensors.iter().map(|(n, s, _)| (n.clone(), s.clone())));
+    for (name, shape) in &expected {
+        let t = tensors.get(name).ok_or_else(|| CheckpointError::MissingTensor(name.clone()))?;
+        if &t.shape != shape {
+            return Err(CheckpointError::Shape { name: name.clone(), expected: shape.clone(), found: t.shape.clone() });
         }
     }
-    let rng = manifest.rng.restore()?;
+    if let Some(extra) = tensors.keys().find(|k| !expected.iter().any(|(n, _)| n == *k)) {
+        return Err(CheckpointError::UnexpectedTensor(extra.clone()));
+    }
+    let rng = manifest.rng.restore(&dir.join(MANIFEST))?;
     let replay = match &manifest.replay {
         Some(r) => Some(restore_replay(dir, r, &manifest.id)?),
         None => None,
     };
-    for (name, _, dst) in sac.state_tensors_mut() {
+    for (name, _, dst) in sac.state_tensors_mut().into_iter().chain(job_tensors) {
         dst.copy_from_slice(&tensors.remove(&name).expect("checked above").data);
-    }
-    if let Some(extra) = tensors.keys().next() {
-        return Err(CheckpointError::UnexpectedTensor(extra.clone()));
     }
     sac.rng = rng;
     sac.set_adam_steps(manifest.adam_steps);

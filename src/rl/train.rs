@@ -1,12 +1,7 @@
-//! [`train`]: the SAC training loop, generic over [`Env`], with metrics rows and checkpoint/resume.
-//! [`train_with`] is the same loop on other networks ([`AgentNetworks`]: D2RL [`Mlp`]s, or
-//! [`TwoTower`]s for an observation that ends in task features).
-//!
-//! Episode `e` is reset with a seed derived from the run's seed and `e`, and checkpoints are taken
-//! at episode ends, so a run resumed from a checkpoint (with its replay buffer) continues exactly as
-//! the uninterrupted run would have, bit for bit.
+//! [`train`]: SAC on any [`Env`], as a [`Job`] that `run::drive` runs (episodes, evaluation,
+//! checkpoints and resume are the run loop's). [`train_with`] is the same on other networks
+//! ([`AgentNetworks`]: D2RL [`Mlp`]s, or [`TwoTower`]s for an observation that ends in task features).
 
-use std::io::Write;
 use std::path::Path;
 use std::time::Instant;
 
@@ -14,12 +9,13 @@ use rand::RngExt;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use super::checkpoint::{self, CheckpointError, Progress};
-use super::eval::{EvalReport, evaluate};
+use super::checkpoint::{self, CheckpointError};
 use super::replay::{ReplayBuffer, ReplayError, Transition};
 use super::sac::{Sac, SacConfig, SacError, UpdateStats};
 use crate::env::{Capped, Env, EnvError};
 use crate::nn::{Mlp, Network, TowerShape, TwoTower};
+use crate::run::{Cadence, EvalReport, Every, Job, Progress, RunError, evaluate};
+pub use crate::run::{RunSummary as TrainSummary, episode_seed, eval_seed};
 
 #[derive(Debug, Error)]
 pub enum TrainError {
@@ -35,8 +31,8 @@ pub enum TrainError {
     BadConfig { name: &'static str, value: String, why: &'static str },
     #[error("writing metrics: {0}")]
     Metrics(#[from] std::io::Error),
-    #[error("cannot build a thread pool: {0}")]
-    Threads(String),
+    #[error(transparent)]
+    Run(#[from] RunError),
 }
 
 /// When updates happen.
@@ -188,7 +184,7 @@ impl AgentNetworks for TwoTower {
     }
 }
 
-/// One `metrics.csv` row, written at the end of every training episode.
+/// One `metrics.csv` row, written at the end of every training episode (`run::MetricsFile`).
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct EpisodeRow {
     /// Environment steps so far.
@@ -226,141 +222,6 @@ impl EpisodeRow {
         self.eval_mean_score = Some(report.mean_score);
         self.eval_std_score = Some(report.std_score);
     }
-
-    pub const CSV_HEADER: &'static str = "step,episode,episode_return,episode_length,forward_velocity,critic_loss,actor_loss,alpha_loss,alpha,entropy,updates,updates_per_s,eval_mean_return,eval_std_return,eval_forward_velocity,score,eval_mean_score,eval_std_score";
-
-    /// The row in [`Self::CSV_HEADER`]'s column order (empty cells for absent evaluations).
-    pub fn to_csv(&self) -> String {
-        let opt = |v: Option<f64>| v.map(|x| x.to_string()).unwrap_or_default();
-        format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{:.1},{},{},{},{},{},{}",
-            self.step,
-            self.episode,
-            self.episode_return,
-            self.episode_length,
-            self.forward_velocity,
-            self.critic_loss,
-            self.actor_loss,
-            self.alpha_loss,
-            self.alpha,
-            self.entropy,
-            self.updates,
-            self.updates_per_s,
-            opt(self.eval_mean_return),
-            opt(self.eval_std_return),
-            opt(self.eval_forward_velocity),
-            self.score,
-            opt(self.eval_mean_score),
-            opt(self.eval_std_score),
-        )
-    }
-}
-
-/// Writes rows as CSV (header first unless appending to an existing file).
-pub struct MetricsCsv<W: Write> {
-    out: W,
-}
-
-impl<W: Write> MetricsCsv<W> {
-    pub fn new(mut out: W, write_header: bool) -> std::io::Result<Self> {
-        if write_header {
-            writeln!(out, "{}", EpisodeRow::CSV_HEADER)?;
-        }
-        Ok(Self { out })
-    }
-    pub fn write(&mut self, row: &EpisodeRow) -> std::io::Result<()> {
-        writeln!(self.out, "{}", row.to_csv())?;
-        self.out.flush()
-    }
-}
-
-/// A run folder's `metrics.csv`. A fresh run starts the file anew. A resumed run keeps the rows
-/// written before its checkpoint: the first new row drops every old row at or past its own step
-/// (rows the interrupted run wrote after its last checkpoint, which the resumed run writes again),
-/// and old rows under an older, shorter header of this schema get empty cells for the new columns.
-pub struct RunMetrics {
-    path: std::path::PathBuf,
-    /// Rows of the file being resumed, not yet reconciled with the first new row.
-    resumed: Option<Vec<String>>,
-    csv: MetricsCsv<std::io::BufWriter<std::fs::File>>,
-}
-
-impl RunMetrics {
-    pub fn open(path: &Path, resume: bool) -> std::io::Result<Self> {
-        let invalid = |why: String| std::io::Error::new(std::io::ErrorKind::InvalidData, why);
-        let existing = if resume && path.exists() { std::fs::read_to_string(path)? } else { String::new() };
-        // An empty file (a run stopped before its first row) resumes like a fresh one.
-        let resumed = if !existing.trim().is_empty() {
-            let text = existing;
-            let mut lines = text.lines();
-            let header = lines.next().unwrap_or_default();
-            let current: Vec<&str> = EpisodeRow::CSV_HEADER.split(',').collect();
-            let old: Vec<&str> = header.split(',').collect();
-            if old.len() > current.len() || current[..old.len()] != old[..] {
-                return Err(invalid(format!(
-                    "{}: header `{header}` is not this version's metrics schema; move the file aside to resume",
-                    path.display()
-                )));
-            }
-            let pad = ",".repeat(current.len() - old.len());
-            Some(lines.filter(|l| !l.is_empty()).map(|l| format!("{l}{pad}")).collect())
-        } else {
-            None
-        };
-        let file = match resumed {
-            Some(_) => std::fs::OpenOptions::new().append(true).open(path)?,
-            None => std::fs::File::create(path)?,
-        };
-        let csv = MetricsCsv::new(std::io::BufWriter::new(file), resumed.is_none())?;
-        Ok(Self { path: path.to_path_buf(), resumed, csv })
-    }
-
-    pub fn write(&mut self, row: &EpisodeRow) -> std::io::Result<()> {
-        if let Some(old) = self.resumed.take() {
-            let before = |line: &String| {
-                line.split(',').next().and_then(|s| s.parse::<u64>().ok()).is_some_and(|s| s < row.step)
-            };
-            let mut text = format!("{}\n", EpisodeRow::CSV_HEADER);
-            for line in old.iter().filter(|l| before(l)) {
-                text.push_str(line);
-                text.push('\n');
-            }
-            let tmp = self.path.with_extension("csv.tmp");
-            std::fs::write(&tmp, text)?;
-            std::fs::rename(&tmp, &self.path)?;
-            let file = std::fs::OpenOptions::new().append(true).open(&self.path)?;
-            self.csv = MetricsCsv::new(std::io::BufWriter::new(file), false)?;
-        }
-        self.csv.write(row)
-    }
-}
-
-/// How a run ended.
-#[derive(Clone, Debug, PartialEq)]
-pub struct TrainSummary {
-    pub progress: Progress,
-    pub updates: u64,
-    /// False when resumed from a checkpoint saved without its replay buffer.
-    pub exact: bool,
-    pub last_eval: Option<EvalReport>,
-}
-
-/// SplitMix64: decorrelates the per-episode seeds derived from one run seed.
-fn mix(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
-
-/// The reset seed of training episode `episode`.
-pub fn episode_seed(run_seed: u64, episode: u64) -> u64 {
-    mix(mix(run_seed) ^ episode)
-}
-
-/// The reset seed of evaluation episode `i` (the same episodes at every evaluation).
-pub fn eval_seed(run_seed: u64, i: usize) -> u64 {
-    mix(mix(run_seed ^ 0xE7A1_0000_0000_0000) ^ i as u64)
 }
 
 /// Running means of update statistics within an episode.
@@ -433,205 +294,177 @@ pub fn train_with<N: AgentNetworks, E: Env + ?Sized>(
     resume: bool,
     on_episode: &mut dyn FnMut(&EpisodeRow) -> Result<(), TrainError>,
 ) -> Result<(Sac<N>, TrainSummary), TrainError> {
-    config.validate()?;
-    let (obs_dim, action_dim) = (env.obs_dim(), env.action_dim());
-    let mut config = config.clone();
-    let existing = checkpoint_dir.filter(|d| resume && d.join(checkpoint::MANIFEST).exists());
-    let (mut sac, mut replay, mut progress, exact) = match existing {
-        Some(dir) => {
-            let (sac, saved, manifest, replay) = load_with::<N>(dir)?;
-            if (manifest.obs_dim, manifest.action_dim) != (obs_dim, action_dim) {
-                return Err(CheckpointError::Mismatch {
-                    what: "environment dimensions (observation, action)",
-                    expected: format!("{:?}", (obs_dim, action_dim)),
-                    found: format!("{:?}", (manifest.obs_dim, manifest.action_dim)),
-                }
-                .into());
-            }
-            config = TrainConfig { total_steps: config.total_steps, threads: config.threads, ..saved };
-            config.validate()?;
-            let replay = match replay {
-                Some(r) => r,
-                None => ReplayBuffer::new(config.replay_capacity, obs_dim, action_dim, 0)?,
-            };
-            (sac, replay, manifest.progress, manifest.exact_resume)
-        }
-        None => (
-            N::agent(obs_dim, action_dim, &config)?,
-            ReplayBuffer::new(config.replay_capacity, obs_dim, action_dim, 0)?,
-            Progress::default(),
-            true,
-        ),
-    };
-    sac.set_threads(config.threads);
-    // Episodes of the run's own T (a resumed run's saved one).
-    let mut env = Capped::new(env, config.episode_steps.unwrap_or(usize::MAX));
-    let env = &mut env;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(config.threads)
-        .build()
-        .map_err(|e| TrainError::Threads(e.to_string()))?;
-    let config_json = serde_json::to_value(&config).expect("config serialises");
-    let mut last_eval = None;
-    let mut action = vec![0.0f32; action_dim];
-    let save = |sac: &Sac<N>, replay: &ReplayBuffer, progress: Progress| -> Result<(), TrainError> {
-        if let Some(dir) = checkpoint_dir {
-            let kept = config.checkpoint_replay.then_some(replay);
-            checkpoint::save(dir, sac, kept, progress, config_json.clone())?;
-        }
-        Ok(())
-    };
-    {
-        while progress.env_steps < config.total_steps {
-            let mut obs = env.reset(episode_seed(config.seed, progress.episodes))?.obs;
-            let mut row = EpisodeRow { episode: progress.episodes, ..EpisodeRow::default() };
-            let mut stats = StatsMean::default();
-            let mut update_time = 0.0;
-            let mut run_updates = |sac: &mut Sac<N>, replay: &ReplayBuffer, n: u64| -> Result<(), TrainError> {
-                let t = Instant::now();
-                // Updates run inside the pool so that the update's `rayon::join`s use exactly
-                // `threads` threads.
-                pool.install(|| -> Result<(), SacError> {
-                    for _ in 0..n {
-                        stats.add(&sac.update(replay)?);
-                    }
-                    Ok(())
-                })?;
-                update_time += t.elapsed().as_secs_f64();
-                Ok(())
-            };
-            loop {
-                if progress.env_steps < config.random_steps {
-                    let rng = sac.rng_mut();
-                    action.iter_mut().for_each(|a| *a = rng.random::<f32>() * 2.0 - 1.0);
-                } else {
-                    sac.act(&obs, false, &mut action)?;
-                }
-                let step = env.step(&action)?;
-                replay.push(&Transition {
-                    obs: &obs,
-                    action: &action,
-                    reward: step.reward as f32,
-                    next_obs: &step.obs,
-                    terminated: step.terminated,
-                    extra: &[],
-                })?;
-                progress.env_steps += 1;
-                row.episode_length += 1;
-                row.episode_return += step.reward;
-                row.forward_velocity += step.info.forward_velocity;
-                row.score = step.info.score as f64;
-                if let UpdateSchedule::EverySteps { every, updates } = config.schedule
-                    && progress.env_steps >= config.learning_starts
-                    && progress.env_steps % every == 0
-                {
-                    run_updates(&mut sac, &replay, updates)?;
-                }
-                obs = step.obs;
-                let out_of_steps = progress.env_steps >= config.total_steps;
-                if step.terminated || step.truncated || row.episode_length >= env.horizon() || out_of_steps {
-                    break;
-                }
-            }
-            if let UpdateSchedule::PerEpisode { updates } = config.schedule
-                && progress.env_steps >= config.learning_starts
-            {
-                run_updates(&mut sac, &replay, updates)?;
-            }
-            progress.episodes += 1;
-            row.step = progress.env_steps;
-            row.forward_velocity /= row.episode_length as f64;
-            stats.fill(&mut row);
-            row.updates_per_s = if update_time > 0.0 { stats.n as f64 / update_time } else { 0.0 };
-            let steps_before = progress.env_steps - row.episode_length as u64;
-            let eval_due = config.eval_every > 0
-                && (progress.env_steps / config.eval_every > steps_before / config.eval_every
-                    || progress.env_steps >= config.total_steps);
-            if eval_due {
-                let report = evaluate(
-                    env,
-                    config.eval_episodes,
-                    |i| eval_seed(config.seed, i),
-                    |o, a| sac.act(o, true, a).map_err(TrainError::from),
-                )?;
-                row.set_eval(&report);
-                last_eval = Some(report);
-            }
-            on_episode(&row)?;
-            let finished = progress.env_steps >= config.total_steps;
-            if finished || (config.checkpoint_every > 0 && progress.episodes % config.checkpoint_every == 0) {
-                save(&sac, &replay, progress)?;
-            }
-        }
-    }
-    let summary = TrainSummary { progress, updates: sac.updates(), exact, last_eval };
-    Ok((sac, summary))
+    let resume_from = checkpoint_dir.filter(|d| resume && d.join(checkpoint::MANIFEST).exists());
+    let mut job = SacJob::<N, E>::new(env, config, resume_from)?;
+    let cadence = job.cadence();
+    let summary = crate::run::drive(&mut job, cadence, checkpoint_dir, on_episode)?;
+    Ok((job.sac, summary))
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
+/// SAC training as a [`Job`]: one episode of environment steps with the schedule's updates.
+pub struct SacJob<'e, N: AgentNetworks, E: Env + ?Sized> {
+    env: Capped<'e, E>,
+    config: TrainConfig,
+    /// The resolved config as the checkpoint records it.
+    config_json: serde_json::Value,
+    sac: Sac<N>,
+    replay: ReplayBuffer,
+    progress: Progress,
+    exact: bool,
+    action: Vec<f32>,
+}
 
-    fn row(step: u64) -> EpisodeRow {
-        EpisodeRow { step, episode: step / 10, ..EpisodeRow::default() }
+impl<'e, N: AgentNetworks, E: Env + ?Sized> SacJob<'e, N, E> {
+    /// A fresh run of `config` on `env`, or the run checkpointed in `resume_from` (its saved config
+    /// wins over `config` except for `total_steps` and `threads`, which may be changed to extend or
+    /// re-thread a run).
+    pub fn new(env: &'e mut E, config: &TrainConfig, resume_from: Option<&Path>) -> Result<Self, TrainError> {
+        config.validate()?;
+        let (obs_dim, action_dim) = (env.obs_dim(), env.action_dim());
+        let mut config = config.clone();
+        let (mut sac, replay, progress, exact) = match resume_from {
+            Some(dir) => {
+                let (sac, saved, manifest, replay) = load_with::<N>(dir)?;
+                if (manifest.obs_dim, manifest.action_dim) != (obs_dim, action_dim) {
+                    return Err(CheckpointError::Mismatch {
+                        what: "environment dimensions (observation, action)",
+                        expected: format!("{:?}", (obs_dim, action_dim)),
+                        found: format!("{:?}", (manifest.obs_dim, manifest.action_dim)),
+                    }
+                    .into());
+                }
+                config = TrainConfig { total_steps: config.total_steps, threads: config.threads, ..saved };
+                config.validate()?;
+                let replay = match replay {
+                    Some(r) => r,
+                    None => ReplayBuffer::new(config.replay_capacity, obs_dim, action_dim, 0)?,
+                };
+                (sac, replay, manifest.progress, manifest.exact_resume)
+            }
+            None => (
+                N::agent(obs_dim, action_dim, &config)?,
+                ReplayBuffer::new(config.replay_capacity, obs_dim, action_dim, 0)?,
+                Progress::default(),
+                true,
+            ),
+        };
+        sac.set_threads(config.threads);
+        // Episodes of the run's own T (a resumed run's saved one).
+        let env = Capped::new(env, config.episode_steps.unwrap_or(usize::MAX));
+        let config_json = serde_json::to_value(&config).expect("config serialises");
+        Ok(Self { env, config_json, sac, replay, progress, exact, action: vec![0.0; action_dim], config })
     }
 
-    fn steps_in(path: &Path) -> Vec<u64> {
-        let text = std::fs::read_to_string(path).unwrap();
-        let mut lines = text.lines();
-        assert_eq!(lines.next(), Some(EpisodeRow::CSV_HEADER));
-        let width = EpisodeRow::CSV_HEADER.split(',').count();
-        lines
-            .map(|l| {
-                assert_eq!(l.split(',').count(), width, "row `{l}`");
-                l.split(',').next().unwrap().parse().unwrap()
-            })
-            .collect()
-    }
-
-    #[test]
-    fn resumed_metrics_drop_rows_past_the_checkpoint_and_pad_old_schemas() {
-        let dir = std::env::temp_dir().join(format!("cmsprl-metrics-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let path = dir.join("metrics.csv");
-        let mut m = RunMetrics::open(&path, false).unwrap();
-        for s in [10, 20, 30, 40] {
-            m.write(&row(s)).unwrap();
+    /// The run's evaluation and checkpoint cadence and threads, from its config.
+    pub fn cadence(&self) -> Cadence {
+        let c = &self.config;
+        Cadence {
+            eval: (c.eval_every > 0).then_some(Every::Steps(c.eval_every)),
+            checkpoint: Every::Episodes(c.checkpoint_every),
+            threads: c.threads,
         }
-        drop(m);
-        // The interrupted run checkpointed after step 20: the resumed run writes 30 again.
-        let mut m = RunMetrics::open(&path, true).unwrap();
-        m.write(&row(30)).unwrap();
-        m.write(&row(40)).unwrap();
-        drop(m);
-        assert_eq!(steps_in(&path), vec![10, 20, 30, 40]);
+    }
 
-        // A file from an older version whose header is a prefix of today's is padded.
-        let old_width = 15;
-        let old_header: Vec<&str> = EpisodeRow::CSV_HEADER.split(',').take(old_width).collect();
-        let old_row = |s: u64| format!("{s}{}", ",0".repeat(old_width - 1));
-        std::fs::write(&path, format!("{}\n{}\n{}\n", old_header.join(","), old_row(10), old_row(20))).unwrap();
-        let mut m = RunMetrics::open(&path, true).unwrap();
-        m.write(&row(20)).unwrap();
-        drop(m);
-        assert_eq!(steps_in(&path), vec![10, 20]);
+    pub fn sac(&self) -> &Sac<N> {
+        &self.sac
+    }
+}
 
-        // Another schema is refused, naming the file, and the file is left as it was.
-        std::fs::write(&path, "episode,fusion_return\n1,2\n").unwrap();
-        let err = RunMetrics::open(&path, true).err().expect("foreign header");
-        assert!(err.to_string().contains("metrics.csv"), "{err}");
-        assert_eq!(std::fs::read_to_string(&path).unwrap(), "episode,fusion_return\n1,2\n");
-        // An empty file resumes as a fresh one.
-        std::fs::write(&path, "").unwrap();
-        let mut m = RunMetrics::open(&path, true).unwrap();
-        m.write(&row(10)).unwrap();
-        drop(m);
-        assert_eq!(steps_in(&path), vec![10]);
-        // Without resume the file starts anew.
-        let mut m = RunMetrics::open(&path, false).unwrap();
-        m.write(&row(10)).unwrap();
-        drop(m);
-        assert_eq!(steps_in(&path), vec![10]);
-        std::fs::remove_dir_all(&dir).unwrap();
+impl<N: AgentNetworks, E: Env + ?Sized> Job for SacJob<'_, N, E> {
+    type Row = EpisodeRow;
+    type Error = TrainError;
+
+    fn progress(&self) -> Progress {
+        self.progress
+    }
+    fn finished(&self) -> bool {
+        self.progress.env_steps >= self.config.total_steps
+    }
+    fn updates(&self) -> u64 {
+        self.sac.updates()
+    }
+    fn exact(&self) -> bool {
+        self.exact
+    }
+
+    fn episode(&mut self, pool: &rayon::ThreadPool) -> Result<EpisodeRow, TrainError> {
+        let Self { env, config, sac, replay, progress, action, .. } = self;
+        let mut obs = env.reset(episode_seed(config.seed, progress.episodes))?.obs;
+        let mut row = EpisodeRow { episode: progress.episodes, ..EpisodeRow::default() };
+        let mut stats = StatsMean::default();
+        let mut update_time = 0.0;
+        let mut run_updates = |sac: &mut Sac<N>, replay: &ReplayBuffer, n: u64| -> Result<(), TrainError> {
+            let t = Instant::now();
+            pool.install(|| -> Result<(), SacError> {
+                for _ in 0..n {
+                    stats.add(&sac.update(replay)?);
+                }
+                Ok(())
+            })?;
+            update_time += t.elapsed().as_secs_f64();
+            Ok(())
+        };
+        loop {
+            if progress.env_steps < config.random_steps {
+                let rng = sac.rng_mut();
+                action.iter_mut().for_each(|a| *a = rng.random::<f32>() * 2.0 - 1.0);
+            } else {
+                sac.act(&obs, false, action)?;
+            }
+            let step = env.step(action)?;
+            replay.push(&Transition {
+                obs: &obs,
+                action,
+                reward: step.reward as f32,
+                next_obs: &step.obs,
+                terminated: step.terminated,
+                extra: &[],
+            })?;
+            progress.env_steps += 1;
+            row.episode_length += 1;
+            row.episode_return += step.reward;
+            row.forward_velocity += step.info.forward_velocity;
+            row.score = step.info.score as f64;
+            if let UpdateSchedule::EverySteps { every, updates } = config.schedule
+                && progress.env_steps >= config.learning_starts
+                && progress.env_steps % every == 0
+            {
+                run_updates(sac, replay, updates)?;
+            }
+            obs = step.obs;
+            let out_of_steps = progress.env_steps >= config.total_steps;
+            if step.terminated || step.truncated || row.episode_length >= env.horizon() || out_of_steps {
+                break;
+            }
+        }
+        if let UpdateSchedule::PerEpisode { updates } = config.schedule
+            && progress.env_steps >= config.learning_starts
+        {
+            run_updates(sac, replay, updates)?;
+        }
+        progress.episodes += 1;
+        row.step = progress.env_steps;
+        row.forward_velocity /= row.episode_length as f64;
+        stats.fill(&mut row);
+        row.updates_per_s = if update_time > 0.0 { stats.n as f64 / update_time } else { 0.0 };
+        Ok(row)
+    }
+
+    fn evaluate(&mut self, row: &mut EpisodeRow) -> Result<Option<EvalReport>, TrainError> {
+        let (seed, sac) = (self.config.seed, &mut self.sac);
+        let report = evaluate(
+            &mut self.env,
+            self.config.eval_episodes,
+            |i| eval_seed(seed, i),
+            |o, a| sac.act(o, true, a).map_err(TrainError::from),
+        )?;
+        row.set_eval(&report);
+        Ok(Some(report))
+    }
+
+    fn save(&self, dir: &Path) -> Result<(), TrainError> {
+        let kept = self.config.checkpoint_replay.then_some(&self.replay);
+        checkpoint::save(dir, &self.sac, kept, self.progress, self.config_json.clone())?;
+        Ok(())
     }
 }

@@ -26,9 +26,10 @@ use super::discriminator::Discriminator;
 use super::encoder::SkillEncoder;
 use super::features::FeatureKind;
 use crate::nn::{GaussianCache, Matrix, Mlp, MlpCache, TanhGaussian, TensorSpec};
-use crate::rl::checkpoint::write_atomic;
-use crate::rl::safetensors::{self, TensorRef};
+use crate::rl::checkpoint::read_tensor_file;
 use crate::rl::{CheckpointError, Sac};
+use crate::run::tensor_file::{self, TensorRef};
+use crate::run::write_atomic;
 
 /// Version of the artifact layout; bumped on any incompatible change.
 pub const ARTIFACT_VERSION: u32 = 1;
@@ -168,9 +169,10 @@ impl MotorPrimitives {
             ("kind".to_string(), ARTIFACT_KIND.to_string()),
             ("schema_version".to_string(), ARTIFACT_VERSION.to_string()),
         ]);
-        write_atomic(&dir.join(&self.manifest.tensor_file), |w| safetensors::write(w, &tensors, &meta))?;
+        write_atomic(&dir.join(&self.manifest.tensor_file), |w| tensor_file::write(w, &tensors, &meta))
+            .map_err(CheckpointError::from)?;
         let text = serde_json::to_vec_pretty(&self.manifest).expect("manifest serialises");
-        write_atomic(&dir.join(ARTIFACT_MANIFEST), |w| w.write_all(&text))?;
+        write_atomic(&dir.join(ARTIFACT_MANIFEST), |w| w.write_all(&text)).map_err(CheckpointError::from)?;
         Ok(())
     }
 
@@ -192,9 +194,7 @@ impl MotorPrimitives {
             .map_err(|e| CheckpointError::BadManifest(format!("{}: {e}", path.display())))?;
         manifest.config.validate()?;
         let mut m = Self::build(manifest)?;
-        let file = dir.join(&m.manifest.tensor_file);
-        let bytes = fs::read(&file).map_err(SkillError::io(&file))?;
-        let (mut stored, _) = safetensors::decode(&bytes)?;
+        let (mut stored, _) = read_tensor_file(&dir.join(&m.manifest.tensor_file))?;
         // Check every tensor before copying any.
         let expected: Vec<(String, Vec<usize>)> = m.tensors().into_iter().map(|(s, _)| (s.name, s.shape)).collect();
         for (name, shape) in &expected {

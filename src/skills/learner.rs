@@ -4,6 +4,7 @@
 use faer::Par;
 
 use crate::nn::{Adam, AdamConfig, Matrix, Mlp, MlpCache, NnError};
+use crate::run::TensorRef;
 
 #[derive(Clone, Debug)]
 pub struct Learner {
@@ -34,6 +35,33 @@ impl Learner {
     }
     pub fn adam(&self) -> &Adam {
         &self.adam
+    }
+
+    /// What a checkpoint keeps of it, as tensors `{prefix}.params`, `{prefix}.adam_m`, `{prefix}.adam_v`
+    /// (the Adam step count is [`Self::adam_steps`]; gradient and cache are scratch).
+    pub fn checkpoint_tensors(&self, prefix: &str) -> Vec<TensorRef<'_>> {
+        let n = self.params.len();
+        [("params", &self.params), ("adam_m", &self.adam.m), ("adam_v", &self.adam.v)]
+            .into_iter()
+            .map(|(what, data)| TensorRef { name: format!("{prefix}.{what}"), shape: vec![n], data })
+            .collect()
+    }
+
+    /// Where each of [`Self::checkpoint_tensors`] is restored to: name, shape, slot.
+    pub fn checkpoint_slots(&mut self, prefix: &str) -> Vec<(String, Vec<usize>, &mut [f32])> {
+        let n = self.params.len();
+        let (params, adam) = (&mut self.params, &mut self.adam);
+        [("params", &mut params[..]), ("adam_m", &mut adam.m[..]), ("adam_v", &mut adam.v[..])]
+            .into_iter()
+            .map(|(what, slot)| (format!("{prefix}.{what}"), vec![n], slot))
+            .collect()
+    }
+
+    pub fn adam_steps(&self) -> u64 {
+        self.adam.t
+    }
+    pub fn set_adam_steps(&mut self, t: u64) {
+        self.adam.t = t;
     }
 
     /// The network's output for the rows of `x`.

@@ -62,8 +62,8 @@ pub enum SkillError {
     Io { path: PathBuf, source: std::io::Error },
     #[error("motor primitive module is for {what} {found}, expected {expected}")]
     Mismatch { what: &'static str, expected: String, found: String },
-    #[error("cannot build a thread pool: {0}")]
-    Threads(String),
+    #[error(transparent)]
+    Run(#[from] crate::run::RunError),
     #[error("stopped by the caller: {0}")]
     Stopped(String),
 }

@@ -6,21 +6,24 @@
 //! paper's order: SD step on ξ (eq8), discriminator step on φ (eq14), then SAC's critic, actor and α
 //! steps (eq19, eq20) on the same batch.
 //!
+//! The loop is a [`Job`] that `run::drive` runs, and a checkpoint holds everything the next
+//! episode depends on (SAC with its Adam state and RNG, the replay buffer, E_ξ, q_φ or APS's
+//! features with their Adam states, the loop's own RNG and the counters), so a resumed run
+//! continues exactly as the uninterrupted one would have, bit for bit.
+//!
 //! Rewards are recomputed at update time: the batch's reward column is overwritten with
 //! r^f = β h(z) r^m + (1 − β) r^z (eq15), r^z from the discriminator just updated (eq13), so the
 //! critic never learns from a stale discriminator. The policy and critics see the augmented
 //! observation s ⊕ z^c, stored as such; s′ is stored with the same z^c (the skill the transition was
 //! taken under), so the target V(s′) is evaluated for the same latent skill.
 
-use std::fs;
-use std::io::{BufWriter, Write};
 use std::path::Path;
 use std::sync::Arc;
 use std::time::Instant;
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::SkillError;
 use super::aps::{ApsFeatures, sample_unit_sphere};
@@ -31,10 +34,10 @@ use super::encoder::SkillEncoder;
 use super::features::FeatureFn;
 use crate::env::Env;
 use crate::nn::Matrix;
-use crate::rl::checkpoint::{self, Progress};
-use crate::rl::train::episode_seed;
+use crate::rl::checkpoint::{self, CheckpointError, JobState};
 use crate::rl::{Batch, ReplayBuffer, Sac, Transition, UpdateStats};
 use crate::robot::RobotModel;
+use crate::run::{Cadence, Every, Job, Progress, RngState, RunFolder, RunIdentity, episode_seed};
 use crate::task::{BasicEnv, BasicEnvConfig, RobotEnv};
 
 /// Extra replay columns before φ(s′): the discrete skill z and the motor reward r^m.
@@ -77,34 +80,6 @@ pub struct PretrainRow {
     pub updates_per_s: f64,
 }
 
-impl PretrainRow {
-    pub const CSV_HEADER: &'static str = "episode,env_steps,updates,skill,episode_length,fusion_return,motor_return,mi_return,forward_velocity,discriminator_accuracy,discriminator_loss,sd_objective,critic_loss,actor_loss,alpha,entropy,env_steps_per_s,updates_per_s";
-
-    pub fn to_csv(&self) -> String {
-        format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.1},{:.1}",
-            self.episode,
-            self.env_steps,
-            self.updates,
-            self.skill,
-            self.episode_length,
-            self.fusion_return,
-            self.motor_return,
-            self.mi_return,
-            self.forward_velocity,
-            self.discriminator_accuracy,
-            self.discriminator_loss,
-            self.sd_objective,
-            self.critic_loss,
-            self.actor_loss,
-            self.alpha,
-            self.entropy,
-            self.env_steps_per_s,
-            self.updates_per_s
-        )
-    }
-}
-
 /// How a run ended.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PretrainSummary {
@@ -113,9 +88,31 @@ pub struct PretrainSummary {
     pub updates: u64,
     /// Mean discriminator accuracy over the last 10 % of episodes (at least one).
     pub final_discriminator_accuracy: f64,
-    /// Totals of wall-clock time spent stepping the environment and updating.
+    /// Totals of wall-clock time spent stepping the environment and updating, and the whole
+    /// (this process's part of the run).
     pub env_seconds: f64,
     pub update_seconds: f64,
+    pub wall_seconds: f64,
+}
+
+/// The pre-training loop's own state in a checkpoint, beside SAC's (`manifest.json`'s `job`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PretrainState {
+    rng: RngState,
+    /// Adam step counts of E_ξ, and of q_φ or APS's features.
+    encoder_adam_steps: u64,
+    discriminator_adam_steps: Option<u64>,
+    aps_adam_steps: Option<u64>,
+}
+
+/// What a pre-training checkpoint's manifest records as its config.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PretrainRun {
+    robot: String,
+    seed: u64,
+    pretrain: PretrainConfig,
 }
 
 /// A pre-training run in progress: the environment, every learner and the replay buffer.
@@ -132,7 +129,6 @@ pub struct Pretrainer {
     replay: ReplayBuffer,
     /// Skills, latent noise and replay sampling (the agent's own stream drives policy noise).
     rng: ChaCha8Rng,
-    pool: Arc<rayon::ThreadPool>,
     progress: Progress,
     batch: Batch,
 }
@@ -176,11 +172,6 @@ impl Pretrainer {
             aps = Some(ApsFeatures::new(obs_dim, &config.aps_feature_hidden, dz, config.aps_lr, &mut init_rng)?);
         }
         let replay = ReplayBuffer::new(config.replay_capacity, obs_dim + dz, action_dim, EXTRA_PHI + features.dim())?;
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(config.threads)
-            .build()
-            .map_err(|e| SkillError::Threads(e.to_string()))?;
-        let pool = Arc::new(pool);
         Ok(Self {
             config: config.clone(),
             robot: robot.to_string(),
@@ -193,7 +184,6 @@ impl Pretrainer {
             aps,
             replay,
             rng: ChaCha8Rng::seed_from_u64(episode_seed(seed, u64::MAX - 2)),
-            pool,
             progress: Progress::default(),
             batch: Batch::default(),
         })
@@ -216,16 +206,56 @@ impl Pretrainer {
         self.config.method
     }
 
-    /// One episode: the rollout (Algorithm 1, lines 5–19), then n update steps (lines 20–28).
-    pub fn run_episode(&mut self) -> Result<PretrainRow, SkillError> {
+    /// The run checkpointed in `dir`, to continue for `episodes` episodes in all with `threads`
+    /// threads (the only settings a resume may change; everything else is the checkpoint's).
+    pub fn resume(dir: &Path, episodes: u64, threads: usize) -> Result<Self, SkillError> {
+        let manifest = checkpoint::read_manifest(dir)?;
+        let manifest_path = dir.join(checkpoint::MANIFEST);
+        let bad = |what: &str, e: serde_json::Error| {
+            CheckpointError::BadManifest(format!("{}: {what}: {e}", manifest_path.display()))
+        };
+        let run: PretrainRun = serde_json::from_value(manifest.config.clone()).map_err(|e| bad("config", e))?;
+        let state: PretrainState = serde_json::from_value(manifest.job.clone()).map_err(|e| bad("job", e))?;
+        let config = PretrainConfig { episodes, threads, ..run.pretrain };
+        let mut job = Self::new(&run.robot, &config, run.seed)?;
+        let mut slots = job.encoder.learner_mut().checkpoint_slots("encoder");
+        if let Some(d) = job.discriminator.as_mut() {
+            slots.extend(d.learner_mut().checkpoint_slots("discriminator"));
+        }
+        if let Some(a) = job.aps.as_mut() {
+            slots.extend(a.learner_mut().checkpoint_slots("aps_features"));
+        }
+        let replay = checkpoint::restore_with(dir, &manifest, &mut job.sac, slots)?;
+        job.replay = replay.ok_or_else(|| {
+            CheckpointError::BadManifest(format!(
+                "{}: a pre-training checkpoint needs its replay",
+                manifest_path.display()
+            ))
+        })?;
+        job.encoder.learner_mut().set_adam_steps(state.encoder_adam_steps);
+        let steps = |name: &'static str, t: Option<u64>| {
+            t.ok_or_else(|| CheckpointError::BadManifest(format!("{}: job.{name} missing", manifest_path.display())))
+        };
+        if let Some(d) = job.discriminator.as_mut() {
+            d.learner_mut().set_adam_steps(steps("discriminator_adam_steps", state.discriminator_adam_steps)?);
+        }
+        if let Some(a) = job.aps.as_mut() {
+            a.learner_mut().set_adam_steps(steps("aps_adam_steps", state.aps_adam_steps)?);
+        }
+        job.rng = state.rng.restore(&manifest_path)?;
+        job.progress = manifest.progress;
+        Ok(job)
+    }
+
+    /// One episode: the rollout (Algorithm 1, lines 5–19), then n update steps (lines 20–28), the
+    /// updates inside `pool` so the critics' `rayon::join` and faer use exactly `threads` threads.
+    pub fn run_episode(&mut self, pool: &rayon::ThreadPool) -> Result<PretrainRow, SkillError> {
         let t0 = Instant::now();
         let mut row = self.collect()?;
         let env_seconds = t0.elapsed().as_secs_f64();
         let t1 = Instant::now();
         let mut means = UpdateMeans::default();
         if self.replay.len() >= self.config.learning_starts {
-            // Inside the pool, so the critics' `rayon::join` and faer use exactly `threads` threads.
-            let pool = Arc::clone(&self.pool);
             pool.install(|| -> Result<(), SkillError> {
                 for _ in 0..self.config.updates_per_episode {
                     self.update_step(&mut means)?;
@@ -395,12 +425,47 @@ impl Pretrainer {
         MotorPrimitives::from_parts(manifest, &self.sac, encoder, self.discriminator.as_ref(), self.aps.as_ref())
     }
 
-    /// Saves the SAC state (critics, targets, Adam; no replay) and the motor primitive module under
-    /// `dir/sac` and `dir/motor_primitives`.
-    pub fn checkpoint(&self, dir: &Path) -> Result<(), SkillError> {
-        let config = serde_json::json!({ "robot": self.robot, "seed": self.seed, "pretrain": self.config });
-        checkpoint::save(&dir.join("sac"), &self.sac, None, self.progress, config)?;
-        self.motor_primitives()?.save(&dir.join("motor_primitives"))
+    /// The run's checkpoint cadence and threads.
+    pub fn cadence(&self) -> Cadence {
+        Cadence { eval: None, checkpoint: Every::Episodes(self.config.checkpoint_every), threads: self.config.threads }
+    }
+}
+
+impl Job for Pretrainer {
+    type Row = PretrainRow;
+    type Error = SkillError;
+
+    fn progress(&self) -> Progress {
+        self.progress
+    }
+    fn finished(&self) -> bool {
+        self.progress.episodes >= self.config.episodes
+    }
+    fn updates(&self) -> u64 {
+        self.sac.updates()
+    }
+    fn episode(&mut self, pool: &rayon::ThreadPool) -> Result<PretrainRow, SkillError> {
+        self.run_episode(pool)
+    }
+
+    /// SAC (with its replay), the skill learners and the loop's RNG into `dir`.
+    fn save(&self, dir: &Path) -> Result<(), SkillError> {
+        let run = PretrainRun { robot: self.robot.clone(), seed: self.seed, pretrain: self.config.clone() };
+        let mut tensors = self.encoder.learner().checkpoint_tensors("encoder");
+        let d = self.discriminator.as_ref().map(Discriminator::learner);
+        let a = self.aps.as_ref().map(ApsFeatures::learner);
+        tensors.extend(d.map(|l| l.checkpoint_tensors("discriminator")).unwrap_or_default());
+        tensors.extend(a.map(|l| l.checkpoint_tensors("aps_features")).unwrap_or_default());
+        let state = PretrainState {
+            rng: RngState::of(&self.rng),
+            encoder_adam_steps: self.encoder.learner().adam_steps(),
+            discriminator_adam_steps: d.map(|l| l.adam_steps()),
+            aps_adam_steps: a.map(|l| l.adam_steps()),
+        };
+        let job = JobState { tensors, state: serde_json::to_value(state).expect("state serialises") };
+        let config = serde_json::to_value(run).expect("config serialises");
+        checkpoint::save_with(dir, &self.sac, Some(&self.replay), self.progress, config, job)?;
+        Ok(())
     }
 }
 
@@ -416,57 +481,63 @@ fn row_major_to_matrix(data: &[f32], n: usize) -> Matrix {
     m
 }
 
-/// Pre-trains a motor primitive module for `robot` with `config` and `seed`, writing into `run_dir`
-/// (created if needed): `config.json`, `metrics.csv` (one [`PretrainRow`] per episode),
-/// `checkpoint/` every `checkpoint_every` episodes, and the final module in `motor_primitives/`.
-/// `on_episode` sees every row (a progress bar; returning an error stops the run).
+/// Pre-trains a motor primitive module for `robot` with `config` and `seed` in the run folder
+/// `run_dir` (claimed as `run::RunFolder` does: locked, never started over a checkpoint; with
+/// `resume`, continued from its checkpoint for `config.episodes` episodes in all, refused if the robot,
+/// method or seed differ). Writes `config.json`, `metrics.csv` (one [`PretrainRow`] per episode),
+/// `checkpoint/` every `checkpoint_every` episodes and at the end, and the final module in
+/// `motor_primitives/`. `on_episode` sees every row (a progress bar; returning an error stops the run).
 pub fn pretrain(
     robot: &str,
     config: &PretrainConfig,
     seed: u64,
     run_dir: &Path,
+    resume: bool,
     on_episode: &mut dyn FnMut(&PretrainRow) -> Result<(), SkillError>,
 ) -> Result<PretrainSummary, SkillError> {
-    let mut run = Pretrainer::new(robot, config, seed)?;
-    fs::create_dir_all(run_dir).map_err(SkillError::io(run_dir))?;
-    let resolved = serde_json::json!({ "command": "pretrain", "robot": robot, "seed": seed, "pretrain": config });
-    let config_path = run_dir.join("config.json");
-    fs::write(&config_path, serde_json::to_string_pretty(&resolved).expect("config serialises"))
-        .map_err(SkillError::io(&config_path))?;
-    let metrics_path = run_dir.join("metrics.csv");
-    let file = fs::File::create(&metrics_path).map_err(SkillError::io(&metrics_path))?;
-    let mut csv = BufWriter::new(file);
-    let write_err = SkillError::io(&metrics_path);
-    writeln!(csv, "{}", PretrainRow::CSV_HEADER).map_err(write_err)?;
-    let tail = (config.episodes / 10).max(1);
+    config.validate()?;
+    let identity = RunIdentity::default()
+        .fixed("command", "pretrain")
+        .fixed("robot", robot)
+        .fixed("method", config.method)
+        .fixed("seed", seed)
+        .free("episodes", config.episodes);
+    let folder = RunFolder::claim(run_dir, &identity, resume, "pre-training run")?;
+    let mut job = if folder.resuming() {
+        Pretrainer::resume(&folder.checkpoint_dir(), config.episodes, config.threads)?
+    } else {
+        Pretrainer::new(robot, config, seed)?
+    };
+    let resolved = serde_json::json!({ "command": "pretrain", "robot": robot, "seed": seed, "pretrain": job.config() });
+    folder.write_config(&resolved)?;
+    let mut metrics = folder.metrics::<PretrainRow>()?;
+    let episodes = job.config().episodes;
+    let tail = (episodes / 10).max(1);
     let (mut acc_sum, mut acc_n) = (0.0, 0u64);
     let (mut env_seconds, mut update_seconds) = (0.0, 0.0);
-    for e in 0..config.episodes {
-        let row = run.run_episode()?;
-        writeln!(csv, "{}", row.to_csv()).and_then(|_| csv.flush()).map_err(SkillError::io(&metrics_path))?;
-        if e + tail >= config.episodes {
+    let updates_per_episode = job.config().updates_per_episode as f64;
+    let mut on_row = |row: &PretrainRow| -> Result<(), SkillError> {
+        metrics.write(row).map_err(SkillError::io(metrics.path()))?;
+        if row.episode + tail >= episodes {
             acc_sum += row.discriminator_accuracy;
             acc_n += 1;
         }
         env_seconds += row.episode_length as f64 / row.env_steps_per_s.max(1e-9);
         if row.updates_per_s > 0.0 {
-            update_seconds += config.updates_per_episode as f64 / row.updates_per_s;
+            update_seconds += updates_per_episode / row.updates_per_s;
         }
-        on_episode(&row)?;
-        let due = config.checkpoint_every > 0 && (e + 1) % config.checkpoint_every == 0;
-        if due && e + 1 < config.episodes {
-            run.checkpoint(&run_dir.join("checkpoint"))?;
-        }
-    }
-    run.checkpoint(&run_dir.join("checkpoint"))?;
-    run.motor_primitives()?.save(&run_dir.join("motor_primitives"))?;
-    let p = run.progress();
+        on_episode(row)
+    };
+    let cadence = job.cadence();
+    let summary = crate::run::drive(&mut job, cadence, Some(&folder.checkpoint_dir()), &mut on_row)?;
+    job.motor_primitives()?.save(&run_dir.join("motor_primitives"))?;
     Ok(PretrainSummary {
-        episodes: p.episodes,
-        env_steps: p.env_steps,
-        updates: run.sac().updates(),
+        episodes: summary.progress.episodes,
+        env_steps: summary.progress.env_steps,
+        updates: summary.updates,
         final_discriminator_accuracy: acc_sum / acc_n.max(1) as f64,
         env_seconds,
         update_seconds,
+        wall_seconds: summary.wall_seconds,
     })
 }

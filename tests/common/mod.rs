@@ -126,3 +126,17 @@ impl Env for PointMass {
         Ok(Step { obs: self.obs(), task_features: vec![], reward, terminated: false, truncated, info })
     }
 }
+
+/// A pre-training config smaller than `quick`, for tests that need a module or a run to exist.
+pub fn tiny_pretrain(method: cmsprl::skills::Method) -> cmsprl::skills::PretrainConfig {
+    let mut c = cmsprl::skills::PretrainConfig::preset(cmsprl::skills::Preset::Quick, method);
+    c.episodes = 3;
+    c.horizon = 20;
+    c.updates_per_episode = 3;
+    c.sac.batch_size = 16;
+    c.learning_starts = 16;
+    c.sac.hidden_width = 16;
+    c.discriminator_hidden = vec![16];
+    c.aps_feature_hidden = vec![16];
+    c
+}

@@ -1,4 +1,5 @@
-//! The safetensors file format, written and read here (the `safetensors` crate's dependencies would
+//! Tensor files: the safetensors format, written and read here. Checkpoints and the motor
+//! primitive module both store their tensors this way (the `safetensors` crate's dependencies would
 //! bring a `-sys` crate): an 8-byte little-endian header length `N`, a JSON header of `N` bytes
 //! `{name: {"dtype", "shape", "data_offsets": [begin, end]}, "__metadata__": {str: str}}`, then
 //! the raw little-endian tensor bytes, offsets relative to the end of the header. Only F32 tensors.
@@ -11,7 +12,16 @@ use std::io::{self, Write};
 
 use serde_json::{Map, Value, json};
 
-use super::checkpoint::CheckpointError;
+use thiserror::Error;
+
+/// What a damaged tensor file can get wrong; the caller adds which file it was.
+#[derive(Debug, Error, PartialEq)]
+pub enum TensorFileError {
+    #[error("tensor file is truncated: {0}")]
+    Truncated(String),
+    #[error("tensor file is malformed: {0}")]
+    Malformed(String),
+}
 
 /// Headers beyond this are refused before allocating (a corrupt length field).
 const MAX_HEADER: u64 = 100 << 20;
@@ -71,10 +81,10 @@ pub fn encode(tensors: &[TensorRef<'_>], metadata: &BTreeMap<String, String>) ->
 pub type Decoded = (BTreeMap<String, Tensor>, BTreeMap<String, String>);
 
 /// Decodes safetensors bytes into tensors by name and the metadata.
-pub fn decode(bytes: &[u8]) -> Result<Decoded, CheckpointError> {
-    let bad = |why: String| CheckpointError::BadTensorFile(why);
+pub fn decode(bytes: &[u8]) -> Result<Decoded, TensorFileError> {
+    let bad = |why: String| TensorFileError::Malformed(why);
     if bytes.len() < 8 {
-        return Err(CheckpointError::Truncated(format!(
+        return Err(TensorFileError::Truncated(format!(
             "{} bytes, shorter than the 8-byte header length",
             bytes.len()
         )));
@@ -85,7 +95,7 @@ pub fn decode(bytes: &[u8]) -> Result<Decoded, CheckpointError> {
     }
     let n = n as usize;
     if bytes.len() < 8 + n {
-        return Err(CheckpointError::Truncated(format!("header needs {n} bytes, file has {}", bytes.len() - 8)));
+        return Err(TensorFileError::Truncated(format!("header needs {n} bytes, file has {}", bytes.len() - 8)));
     }
     let header: Map<String, Value> =
         serde_json::from_slice(&bytes[8..8 + n]).map_err(|e| bad(format!("header JSON: {e}")))?;
@@ -107,7 +117,7 @@ pub fn decode(bytes: &[u8]) -> Result<Decoded, CheckpointError> {
         if dtype != "F32" {
             return Err(bad(format!("tensor {name}: dtype {dtype}, only F32 is supported")));
         }
-        let as_usizes = |v: &Value, what: &str| -> Result<Vec<usize>, CheckpointError> {
+        let as_usizes = |v: &Value, what: &str| -> Result<Vec<usize>, TensorFileError> {
             v.as_array()
                 .and_then(|a| a.iter().map(|x| x.as_u64().map(|x| x as usize)).collect::<Option<Vec<_>>>())
                 .ok_or_else(|| bad(format!("tensor {name}: {what} is not a list of integers")))
@@ -122,7 +132,7 @@ pub fn decode(bytes: &[u8]) -> Result<Decoded, CheckpointError> {
             return Err(bad(format!("tensor {name}: shape {shape:?} does not match bytes {begin}..{end}")));
         }
         if end > data.len() {
-            return Err(CheckpointError::Truncated(format!(
+            return Err(TensorFileError::Truncated(format!(
                 "tensor {name} ends at byte {end}, data has {}",
                 data.len()
             )));
@@ -175,13 +185,13 @@ mod tests {
     fn damage_is_reported() {
         let d = [1.0f32, 2.0];
         let bytes = encode(&[TensorRef { name: "a".into(), shape: vec![2], data: &d }], &BTreeMap::new());
-        assert!(matches!(decode(&bytes[..bytes.len() - 1]), Err(CheckpointError::Truncated(_))));
-        assert!(matches!(decode(&bytes[..4]), Err(CheckpointError::Truncated(_))));
+        assert!(matches!(decode(&bytes[..bytes.len() - 1]), Err(TensorFileError::Truncated(_))));
+        assert!(matches!(decode(&bytes[..4]), Err(TensorFileError::Truncated(_))));
         let mut junk = bytes.clone();
         junk[9] = b'#';
-        assert!(matches!(decode(&junk), Err(CheckpointError::BadTensorFile(_))));
+        assert!(matches!(decode(&junk), Err(TensorFileError::Malformed(_))));
         let mut long = bytes.clone();
         long.push(0);
-        assert!(matches!(decode(&long), Err(CheckpointError::BadTensorFile(_))));
+        assert!(matches!(decode(&long), Err(TensorFileError::Malformed(_))));
     }
 }

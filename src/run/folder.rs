@@ -1,0 +1,211 @@
+//! A run folder (`runs/<name>/`) and the rules every job keeps with it:
+//! - one process at a time: the folder is locked (`run.lock`, an OS file lock released when the
+//!   process ends, however it ends) while a [`RunFolder`] owns it;
+//! - nothing trained is lost to a repeated command: a folder holding a checkpoint is continued only
+//!   with `resume`, and `resume` needs a checkpoint to continue;
+//! - a run is one thing: `run.json` records the run's identity (robot, task, method, seed, …), and
+//!   a resume that gives another value for any of its fields is refused, naming it;
+//! - `config.json` is the run's first resolved configuration; a resume keeps it.
+
+use std::fs::{self, File, OpenOptions, TryLockError};
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+use serde_json::{Map, Value};
+
+use super::{RunError, write_atomic};
+
+/// The sub-folder of a run's checkpoint.
+pub const CHECKPOINT_DIR: &str = "checkpoint";
+/// The file whose presence makes a checkpoint complete (written last).
+pub const CHECKPOINT_MANIFEST: &str = "manifest.json";
+
+/// What makes a run the run it is: the fields a resume must match, and what else `run.json` keeps.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RunIdentity {
+    /// Fields a resume must give the same value for (paths compare as the files they name).
+    pub fixed: Map<String, Value>,
+    /// Recorded too, but a resume may change them (a budget, a preset).
+    pub free: Map<String, Value>,
+}
+
+impl RunIdentity {
+    /// Adds a field a resume must match.
+    pub fn fixed(mut self, field: &str, value: impl Serialize) -> Self {
+        self.fixed.insert(field.into(), serde_json::to_value(value).expect("identity values serialise"));
+        self
+    }
+    /// Adds a field a resume may change.
+    pub fn free(mut self, field: &str, value: impl Serialize) -> Self {
+        self.free.insert(field.into(), serde_json::to_value(value).expect("identity values serialise"));
+        self
+    }
+    fn record(&self) -> Value {
+        let mut all = self.fixed.clone();
+        all.extend(self.free.clone());
+        Value::Object(all)
+    }
+}
+
+/// A run folder this process owns.
+#[derive(Debug)]
+pub struct RunFolder {
+    path: PathBuf,
+    resuming: bool,
+    /// Held for the folder's lifetime: the OS releases the lock when the file closes.
+    _lock: File,
+}
+
+impl RunFolder {
+    /// Claims `path` for the run `identity` (a `what`, e.g. "trained run", in messages): locks it,
+    /// refuses a fresh start over a checkpoint and a resume without one, checks a resume against
+    /// `run.json`, and writes `run.json`. The folder is created only when the claim succeeds.
+    pub fn claim(path: &Path, identity: &RunIdentity, resume: bool, what: &str) -> Result<Self, RunError> {
+        let folder_err = |why: String| RunError::Folder { path: path.to_path_buf(), why };
+        let checkpoint = path.join(CHECKPOINT_DIR);
+        let has_checkpoint = checkpoint.join(CHECKPOINT_MANIFEST).exists();
+        if checkpoint.exists() && !resume {
+            return Err(folder_err(format!(
+                "already holds a {what}; pass --resume to continue it or --name to start another"
+            )));
+        }
+        if resume && !has_checkpoint {
+            return Err(folder_err(format!(
+                "--resume: there is no checkpoint here ({} is missing); drop --resume to start afresh",
+                checkpoint.join(CHECKPOINT_MANIFEST).display()
+            )));
+        }
+        let record_path = path.join("run.json");
+        if resume && record_path.exists() {
+            let text = fs::read_to_string(&record_path).map_err(RunError::io(&record_path))?;
+            let saved: Map<String, Value> = serde_json::from_str(&text)
+                .map_err(|e| RunError::Folder { path: record_path.clone(), why: format!("not a run record: {e}") })?;
+            for (field, given) in &identity.fixed {
+                let was = saved.get(field).unwrap_or(&Value::Null);
+                if !same(was, given) {
+                    return Err(RunError::Identity {
+                        path: record_path,
+                        field: field.clone(),
+                        saved: show(was),
+                        given: show(given),
+                    });
+                }
+            }
+        }
+        fs::create_dir_all(path).map_err(RunError::io(path))?;
+        let lock_path = path.join("run.lock");
+        let lock = OpenOptions::new()
+            .create(true)
+            .truncate(false)
+            .write(true)
+            .open(&lock_path)
+            .map_err(RunError::io(&lock_path))?;
+        match lock.try_lock() {
+            Ok(()) => {}
+            Err(TryLockError::WouldBlock) => {
+                return Err(folder_err("another process is running this run (run.lock is held)".into()));
+            }
+            Err(TryLockError::Error(e)) => return Err(RunError::io(&lock_path)(e)),
+        }
+        let text = serde_json::to_vec_pretty(&identity.record()).expect("run record serialises");
+        write_atomic(&record_path, |w| std::io::Write::write_all(w, &text))?;
+        Ok(Self { path: path.to_path_buf(), resuming: has_checkpoint && resume, _lock: lock })
+    }
+
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Whether this claim continues a checkpoint.
+    pub fn resuming(&self) -> bool {
+        self.resuming
+    }
+
+    pub fn checkpoint_dir(&self) -> PathBuf {
+        self.path.join(CHECKPOINT_DIR)
+    }
+
+    /// Writes `config.json` (atomically) for a fresh run; a resumed run keeps its first one.
+    pub fn write_config(&self, config: &impl Serialize) -> Result<(), RunError> {
+        let path = self.path.join("config.json");
+        if self.resuming && path.exists() {
+            return Ok(());
+        }
+        let text = serde_json::to_vec_pretty(config).expect("config serialises");
+        write_atomic(&path, |w| std::io::Write::write_all(w, &text))
+    }
+
+    /// This run's `metrics.csv` for rows of type `R`, continued when resuming.
+    pub fn metrics<R: Serialize + Default>(&self) -> Result<super::MetricsFile<R>, RunError> {
+        let path = self.path.join("metrics.csv");
+        super::MetricsFile::open(&path, self.resuming).map_err(RunError::io(&path))
+    }
+}
+
+/// Equal values, or two strings naming the same file.
+fn same(a: &Value, b: &Value) -> bool {
+    if a == b {
+        return true;
+    }
+    match (a, b) {
+        (Value::String(x), Value::String(y)) => {
+            let (x, y) = (Path::new(x).canonicalize(), Path::new(y).canonicalize());
+            matches!((x, y), (Ok(x), Ok(y)) if x == y)
+        }
+        _ => false,
+    }
+}
+
+fn show(v: &Value) -> String {
+    match v {
+        Value::String(s) => s.clone(),
+        Value::Null => "unset".into(),
+        other => other.to_string(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scratch(name: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("cmsprl-folder-{name}-{}", std::process::id()));
+        let _ = fs::remove_dir_all(&dir);
+        dir
+    }
+
+    fn fake_checkpoint(dir: &Path) {
+        fs::create_dir_all(dir.join(CHECKPOINT_DIR)).unwrap();
+        fs::write(dir.join(CHECKPOINT_DIR).join(CHECKPOINT_MANIFEST), "{}").unwrap();
+    }
+
+    #[test]
+    fn a_run_folder_is_locked_and_claimed_by_one_run() {
+        let dir = scratch("claim");
+        let id = RunIdentity::default().fixed("robot", "cheetah").fixed("seed", 0).free("episodes", 10);
+        // Resume needs a checkpoint; the refused claim leaves no folder behind.
+        let err = RunFolder::claim(&dir, &id, true, "trained run").unwrap_err().to_string();
+        assert!(err.contains("no checkpoint"), "{err}");
+        assert!(!dir.exists());
+        let first = RunFolder::claim(&dir, &id, false, "trained run").unwrap();
+        assert!(!first.resuming());
+        first.write_config(&serde_json::json!({"lr": 1})).unwrap();
+        // A second owner is refused while the first holds the folder.
+        let err = RunFolder::claim(&dir, &id, false, "trained run").unwrap_err().to_string();
+        assert!(err.contains("another process"), "{err}");
+        drop(first);
+        fake_checkpoint(&dir);
+        let err = RunFolder::claim(&dir, &id, false, "trained run").unwrap_err().to_string();
+        assert!(err.contains("already holds a trained run") && err.contains("--resume"), "{err}");
+        let other = RunIdentity::default().fixed("robot", "walker").fixed("seed", 0).free("episodes", 10);
+        let err = RunFolder::claim(&dir, &other, true, "trained run").unwrap_err().to_string();
+        assert!(err.contains("run.json: robot is cheetah, not walker"), "{err}");
+        // The free field may change; config.json keeps the first run's.
+        let longer = RunIdentity::default().fixed("robot", "cheetah").fixed("seed", 0).free("episodes", 20);
+        let resumed = RunFolder::claim(&dir, &longer, true, "trained run").unwrap();
+        assert!(resumed.resuming());
+        resumed.write_config(&serde_json::json!({"lr": 2})).unwrap();
+        assert_eq!(fs::read_to_string(dir.join("config.json")).unwrap(), "{\n  \"lr\": 1\n}");
+        fs::remove_dir_all(&dir).unwrap();
+    }
+}

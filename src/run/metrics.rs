@@ -1,0 +1,357 @@
+//! `metrics.csv`: one row per episode, its columns the fields of the job's row type.
+//!
+//! A row type is a plain struct deriving `Serialize` whose fields are numbers, booleans, strings or
+//! `Option`s of them; its field names are the header, in declaration order, and `None` is an empty
+//! cell. So a column cannot be added to the header without being added to the rows, or the reverse.
+//! Numbers are written with Rust's `Display` (shortest round-trip, no exponent).
+//!
+//! A fresh run starts the file anew. A resumed run keeps the rows written before its checkpoint: the
+//! first new row drops every old row at or past its own first column's value (rows the interrupted
+//! run wrote after its last checkpoint, which the resumed run writes again), and old rows under an
+//! older, shorter header of this schema get empty cells for the new columns.
+
+use std::fmt::Display;
+use std::fs::{self, File, OpenOptions};
+use std::io::{self, BufWriter, Write};
+use std::marker::PhantomData;
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+use serde::ser::{self, Impossible};
+
+/// The header line of row type `R` (its field names, comma-separated).
+pub fn csv_header<R: Serialize + Default>() -> String {
+    let mut cells = CsvCells::default();
+    R::default().serialize(&mut cells).expect("a row type is a flat struct");
+    cells.names.join(",")
+}
+
+/// The CSV line of `row` (no newline).
+pub fn csv_row<R: Serialize>(row: &R) -> Result<String, CsvError> {
+    let mut cells = CsvCells::default();
+    row.serialize(&mut cells)?;
+    Ok(cells.values.join(","))
+}
+
+/// A row type that is not a flat struct of plain values.
+#[derive(Debug, thiserror::Error)]
+#[error("metrics row: {0}")]
+pub struct CsvError(String);
+
+impl ser::Error for CsvError {
+    fn custom<T: Display>(msg: T) -> Self {
+        CsvError(msg.to_string())
+    }
+}
+
+/// A run folder's `metrics.csv`, written one row at a time (each row flushed).
+pub struct MetricsFile<R> {
+    path: PathBuf,
+    header: String,
+    /// Rows of the file being resumed, not yet reconciled with the first new row.
+    resumed: Option<Vec<String>>,
+    out: BufWriter<File>,
+    row: PhantomData<fn(&R)>,
+}
+
+impl<R: Serialize + Default> MetricsFile<R> {
+    /// Opens `path`: anew, or (with `resume`) keeping the rows of an existing file of this schema.
+    /// A file of another schema is refused, naming it, and left as it was.
+    pub fn open(path: &Path, resume: bool) -> io::Result<Self> {
+        let header = csv_header::<R>();
+        let existing = if resume && path.exists() { fs::read_to_string(path)? } else { String::new() };
+        // An empty file (a run stopped before its first row) resumes like a fresh one.
+        let resumed = if existing.trim().is_empty() { None } else { Some(old_rows(path, &header, &existing)?) };
+        let mut out = match resumed {
+            Some(_) => BufWriter::new(OpenOptions::new().append(true).open(path)?),
+            None => BufWriter::new(File::create(path)?),
+        };
+        if resumed.is_none() {
+            writeln!(out, "{header}")?;
+            out.flush()?;
+        }
+        Ok(Self { path: path.to_path_buf(), header, resumed, out, row: PhantomData })
+    }
+
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Appends `row` (after reconciling a resumed file with it, the first time).
+    pub fn write(&mut self, row: &R) -> io::Result<()> {
+        let line = csv_row(row).map_err(io::Error::other)?;
+        if let Some(old) = self.resumed.take() {
+            let first = |l: &str| l.split(',').next().and_then(|s| s.parse::<f64>().ok());
+            let key = first(&line);
+            let mut text = format!("{}\n", self.header);
+            for l in old.iter().filter(|l| matches!((first(l), key), (Some(a), Some(b)) if a < b)) {
+                text.push_str(l);
+                text.push('\n');
+            }
+            let tmp = self.path.with_extension("csv.tmp");
+            fs::write(&tmp, text)?;
+            fs::rename(&tmp, &self.path)?;
+            self.out = BufWriter::new(OpenOptions::new().append(true).open(&self.path)?);
+        }
+        writeln!(self.out, "{line}")?;
+        self.out.flush()
+    }
+}
+
+/// The rows of an existing file whose header is `header` or a prefix of it, padded to its width.
+fn old_rows(path: &Path, header: &str, text: &str) -> io::Result<Vec<String>> {
+    let mut lines = text.lines();
+    let old = lines.next().unwrap_or_default();
+    let current: Vec<&str> = header.split(',').collect();
+    let old_cols: Vec<&str> = old.split(',').collect();
+    if old_cols.len() > current.len() || current[..old_cols.len()] != old_cols[..] {
+        return Err(io::Error::new(
+            io::ErrorKind::InvalidData,
+            format!(
+                "{}: header `{old}` is not this version's metrics schema; move the file aside to resume",
+                path.display()
+            ),
+        ));
+    }
+    let pad = ",".repeat(current.len() - old_cols.len());
+    Ok(lines.filter(|l| !l.is_empty()).map(|l| format!("{l}{pad}")).collect())
+}
+
+/// A serializer that takes a flat struct apart into field names and cell texts.
+#[derive(Default)]
+struct CsvCells {
+    names: Vec<String>,
+    values: Vec<String>,
+}
+
+impl CsvCells {
+    fn cell(&mut self, v: impl Display) -> Result<(), CsvError> {
+        self.values.push(v.to_string());
+        Ok(())
+    }
+}
+
+fn not_flat<T>(what: &str) -> Result<T, CsvError> {
+    Err(CsvError(format!("a {what} cannot be a CSV cell")))
+}
+
+impl<'a> ser::Serializer for &'a mut CsvCells {
+    type Ok = ();
+    type Error = CsvError;
+    type SerializeSeq = Impossible<(), CsvError>;
+    type SerializeTuple = Impossible<(), CsvError>;
+    type SerializeTupleStruct = Impossible<(), CsvError>;
+    type SerializeTupleVariant = Impossible<(), CsvError>;
+    type SerializeMap = Impossible<(), CsvError>;
+    type SerializeStruct = Self;
+    type SerializeStructVariant = Impossible<(), CsvError>;
+
+    fn serialize_bool(self, v: bool) -> Result<(), CsvError> {
+        self.cell(v)
+    }
+    fn serialize_i8(self, v: i8) -> Result<(), CsvError> {
+        self.cell(v)
+    }
+    fn serialize_i16(self, v: i16) -> Result<(), CsvError> {
+        self.cell(v)
+    }
+    fn serialize_i32(self, v: i32) -> Result<(), CsvError> {
+        self.cell(v)
+    }
+    fn serialize_i64(self, v: i64) -> Result<(), CsvError> {
+        self.cell(v)
+    }
+    fn serialize_u8(self, v: u8) -> Result<(), CsvError> {
+        self.cell(v)
+    }
+    fn serialize_u16(self, v: u16) -> Result<(), CsvError> {
+        self.cell(v)
+    }
+    fn serialize_u32(self, v: u32) -> Result<(), CsvError> {
+        self.cell(v)
+    }
+    fn serialize_u64(self, v: u64) -> Result<(), CsvError> {
+        self.cell(v)
+    }
+    fn serialize_f32(self, v: f32) -> Result<(), CsvError> {
+        self.cell(v)
+    }
+    fn serialize_f64(self, v: f64) -> Result<(), CsvError> {
+        self.cell(v)
+    }
+    fn serialize_char(self, v: char) -> Result<(), CsvError> {
+        self.cell(v)
+    }
+    fn serialize_str(self, v: &str) -> Result<(), CsvError> {
+        if v.contains([',', '\n', '"']) {
+            return not_flat("string with a comma, quote or newline");
+        }
+        self.cell(v)
+    }
+    fn serialize_bytes(self, _: &[u8]) -> Result<(), CsvError> {
+        not_flat("byte string")
+    }
+    fn serialize_none(self) -> Result<(), CsvError> {
+        self.cell("")
+    }
+    fn serialize_some<T: ?Sized + Serialize>(self, v: &T) -> Result<(), CsvError> {
+        v.serialize(self)
+    }
+    fn serialize_unit(self) -> Result<(), CsvError> {
+        self.cell("")
+    }
+    fn serialize_unit_struct(self, _: &'static str) -> Result<(), CsvError> {
+        self.cell("")
+    }
+    fn serialize_unit_variant(self, _: &'static str, _: u32, variant: &'static str) -> Result<(), CsvError> {
+        self.cell(variant)
+    }
+    fn serialize_newtype_struct<T: ?Sized + Serialize>(self, _: &'static str, v: &T) -> Result<(), CsvError> {
+        v.serialize(self)
+    }
+    fn serialize_newtype_variant<T: ?Sized + Serialize>(
+        self,
+        _: &'static str,
+        _: u32,
+        _: &'static str,
+        _: &T,
+    ) -> Result<(), CsvError> {
+        not_flat("enum variant with data")
+    }
+    fn serialize_seq(self, _: Option<usize>) -> Result<Self::SerializeSeq, CsvError> {
+        not_flat("sequence")
+    }
+    fn serialize_tuple(self, _: usize) -> Result<Self::SerializeTuple, CsvError> {
+        not_flat("tuple")
+    }
+    fn serialize_tuple_struct(self, _: &'static str, _: usize) -> Result<Self::SerializeTupleStruct, CsvError> {
+        not_flat("tuple struct")
+    }
+    fn serialize_tuple_variant(
+        self,
+        _: &'static str,
+        _: u32,
+        _: &'static str,
+        _: usize,
+    ) -> Result<Self::SerializeTupleVariant, CsvError> {
+        not_flat("tuple variant")
+    }
+    fn serialize_map(self, _: Option<usize>) -> Result<Self::SerializeMap, CsvError> {
+        not_flat("map")
+    }
+    fn serialize_struct(self, _: &'static str, _: usize) -> Result<Self, CsvError> {
+        if !self.names.is_empty() {
+            return not_flat("nested struct");
+        }
+        Ok(self)
+    }
+    fn serialize_struct_variant(
+        self,
+        _: &'static str,
+        _: u32,
+        _: &'static str,
+        _: usize,
+    ) -> Result<Self::SerializeStructVariant, CsvError> {
+        not_flat("struct variant")
+    }
+}
+
+impl<'a> ser::SerializeStruct for &'a mut CsvCells {
+    type Ok = ();
+    type Error = CsvError;
+    fn serialize_field<T: ?Sized + Serialize>(&mut self, key: &'static str, value: &T) -> Result<(), CsvError> {
+        self.names.push(key.to_string());
+        let before = self.values.len();
+        value.serialize(&mut **self).map_err(|e| CsvError(format!("field {key}: {}", e.0)))?;
+        if self.values.len() != before + 1 {
+            return not_flat(&format!("field {key} that is not one value"));
+        }
+        Ok(())
+    }
+    fn end(self) -> Result<(), CsvError> {
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(Serialize, Default)]
+    struct Row {
+        step: u64,
+        loss: f64,
+        eval: Option<f64>,
+    }
+
+    #[derive(Serialize, Default)]
+    struct Nested {
+        inner: Vec<f64>,
+    }
+
+    fn row(step: u64) -> Row {
+        Row { step, loss: 0.5, eval: None }
+    }
+
+    fn steps_in(path: &Path) -> Vec<u64> {
+        let text = fs::read_to_string(path).unwrap();
+        let mut lines = text.lines();
+        assert_eq!(lines.next(), Some("step,loss,eval"));
+        lines
+            .map(|l| {
+                assert_eq!(l.split(',').count(), 3, "row `{l}`");
+                l.split(',').next().unwrap().parse().unwrap()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn header_and_cells_come_from_the_row_type() {
+        assert_eq!(csv_header::<Row>(), "step,loss,eval");
+        assert_eq!(csv_row(&Row { step: 3, loss: 1e-7, eval: Some(-2.5) }).unwrap(), "3,0.0000001,-2.5");
+        assert_eq!(csv_row(&row(4)).unwrap(), "4,0.5,");
+        assert!(csv_row(&Nested { inner: vec![1.0] }).unwrap_err().to_string().contains("inner"));
+    }
+
+    #[test]
+    fn resumed_metrics_drop_rows_past_the_checkpoint_and_pad_old_schemas() {
+        let dir = std::env::temp_dir().join(format!("cmsprl-run-metrics-{}", std::process::id()));
+        fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("metrics.csv");
+        let mut m = MetricsFile::<Row>::open(&path, false).unwrap();
+        for s in [10, 20, 30, 40] {
+            m.write(&row(s)).unwrap();
+        }
+        drop(m);
+        // The interrupted run checkpointed after step 20: the resumed run writes 30 again.
+        let mut m = MetricsFile::<Row>::open(&path, true).unwrap();
+        m.write(&row(30)).unwrap();
+        m.write(&row(40)).unwrap();
+        drop(m);
+        assert_eq!(steps_in(&path), vec![10, 20, 30, 40]);
+
+        // A file from an older version whose header is a prefix of today's is padded.
+        fs::write(&path, "step,loss\n10,0\n20,0\n").unwrap();
+        let mut m = MetricsFile::<Row>::open(&path, true).unwrap();
+        m.write(&row(20)).unwrap();
+        drop(m);
+        assert_eq!(steps_in(&path), vec![10, 20]);
+
+        // Another schema is refused, naming the file, and the file is left as it was.
+        fs::write(&path, "episode,fusion_return\n1,2\n").unwrap();
+        let err = MetricsFile::<Row>::open(&path, true).err().expect("foreign header");
+        assert!(err.to_string().contains("metrics.csv"), "{err}");
+        assert_eq!(fs::read_to_string(&path).unwrap(), "episode,fusion_return\n1,2\n");
+        // An empty file resumes as a fresh one; without resume the file starts anew.
+        fs::write(&path, "").unwrap();
+        let mut m = MetricsFile::<Row>::open(&path, true).unwrap();
+        m.write(&row(10)).unwrap();
+        drop(m);
+        assert_eq!(steps_in(&path), vec![10]);
+        let mut m = MetricsFile::<Row>::open(&path, false).unwrap();
+        m.write(&row(10)).unwrap();
+        drop(m);
+        assert_eq!(steps_in(&path), vec![10]);
+        fs::remove_dir_all(&dir).unwrap();
+    }
+}

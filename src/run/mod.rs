@@ -1,0 +1,275 @@
+//! `run`: what every long job shares, written once. A job (SAC training, task training of the
+//! high-level controller, skill pre-training) says how to run one episode with its updates, how to
+//! evaluate and how to save itself; [`drive`] owns the loop around it: the thread pool the updates
+//! run in, the evaluation and checkpoint cadence, timing, and the row handed on after each episode.
+//!
+//! Also here, because checkpoints and artifacts of every layer above use them: the run folder and
+//! its lock ([`folder`]), `metrics.csv` from a serde row type ([`metrics`]), tensor files
+//! ([`tensor_file`]), atomic file writes, counters and RNG state ([`Progress`], [`RngState`]) and
+//! policy evaluation ([`eval`]).
+//!
+//! Determinism: a job resets episode `e` with a seed derived from the run's seed and `e`, and
+//! checkpoints are taken at episode ends, so a run resumed from a checkpoint (with its replay
+//! buffer) continues exactly as the uninterrupted run would have, bit for bit.
+
+pub mod eval;
+pub mod folder;
+pub mod metrics;
+pub mod tensor_file;
+
+use std::fs::{self, File};
+use std::io::{self, BufWriter};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+pub use eval::{EvalReport, evaluate};
+pub use folder::{RunFolder, RunIdentity};
+pub use metrics::{MetricsFile, csv_header, csv_row};
+pub use tensor_file::{Tensor, TensorFileError, TensorRef};
+
+/// What the shared run machinery can get wrong.
+#[derive(Debug, Error)]
+pub enum RunError {
+    #[error("{path}: {source}")]
+    Io { path: PathBuf, source: io::Error },
+    #[error("cannot build a thread pool: {0}")]
+    Threads(String),
+    #[error("{path}: RNG state {state} is malformed")]
+    BadRng { path: PathBuf, state: String },
+    #[error("{path}: {why}")]
+    Folder { path: PathBuf, why: String },
+    #[error(
+        "{path}: {field} is {saved}, not {given}; --resume continues the same run (pass another --name for a new one)"
+    )]
+    Identity { path: PathBuf, field: String, saved: String, given: String },
+}
+
+impl RunError {
+    pub fn io(path: &Path) -> impl FnOnce(io::Error) -> RunError + '_ {
+        move |source| RunError::Io { path: path.to_path_buf(), source }
+    }
+}
+
+/// How far a run got: restored on resume.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Progress {
+    pub env_steps: u64,
+    pub episodes: u64,
+}
+
+/// ChaCha8's full state: seed, stream and position (in 32-bit words).
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct RngState {
+    pub seed_hex: String,
+    pub stream: u64,
+    /// u128 as a decimal string (JSON numbers stop at 2⁵³ in many readers).
+    pub word_pos: String,
+}
+
+impl RngState {
+    pub fn of(rng: &ChaCha8Rng) -> Self {
+        let seed_hex = rng.get_seed().iter().map(|b| format!("{b:02x}")).collect();
+        Self { seed_hex, stream: rng.get_stream(), word_pos: rng.get_word_pos().to_string() }
+    }
+
+    /// The generator this state describes; `path` names the file it was read from in an error.
+    pub fn restore(&self, path: &Path) -> Result<ChaCha8Rng, RunError> {
+        let bad = || RunError::BadRng { path: path.to_path_buf(), state: format!("{self:?}") };
+        let hex = self.seed_hex.as_bytes();
+        if hex.len() != 64 {
+            return Err(bad());
+        }
+        let mut seed = [0u8; 32];
+        for (i, b) in seed.iter_mut().enumerate() {
+            let s = std::str::from_utf8(&hex[2 * i..2 * i + 2]).map_err(|_| bad())?;
+            *b = u8::from_str_radix(s, 16).map_err(|_| bad())?;
+        }
+        let mut rng = ChaCha8Rng::from_seed(seed);
+        rng.set_stream(self.stream);
+        rng.set_word_pos(self.word_pos.parse().map_err(|_| bad())?);
+        Ok(rng)
+    }
+}
+
+/// Writes a file atomically: temporary name, fsync, rename. A crash leaves the old file or the new
+/// one, never a mix.
+pub fn write_atomic(path: &Path, write: impl FnOnce(&mut BufWriter<File>) -> io::Result<()>) -> Result<(), RunError> {
+    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("file");
+    let tmp = path.with_file_name(format!("{name}.tmp"));
+    let result = (|| {
+        let mut w = BufWriter::new(File::create(&tmp)?);
+        write(&mut w)?;
+        let file = w.into_inner().map_err(|e| e.into_error())?;
+        file.sync_all()?;
+        fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = fs::remove_file(&tmp);
+    }
+    result.map_err(RunError::io(path))
+}
+
+/// SplitMix64: decorrelates the per-episode seeds derived from one run seed.
+fn mix(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// The reset seed of training episode `episode` (also the seed of a job's independent streams,
+/// with `episode` near `u64::MAX`).
+pub fn episode_seed(run_seed: u64, episode: u64) -> u64 {
+    mix(mix(run_seed) ^ episode)
+}
+
+/// The reset seed of evaluation episode `i` (the same episodes at every evaluation).
+pub fn eval_seed(run_seed: u64, i: usize) -> u64 {
+    mix(mix(run_seed ^ 0xE7A1_0000_0000_0000) ^ i as u64)
+}
+
+/// How often something happens during a run, besides once at its end.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Every {
+    /// Only at the end (evaluation: never).
+    End,
+    /// When an episode ends past a multiple of this many environment steps.
+    Steps(u64),
+    /// After every this many episodes.
+    Episodes(u64),
+}
+
+impl Every {
+    /// `Steps(0)` and `Episodes(0)` mean [`Every::End`].
+    fn due(self, before: Progress, after: Progress) -> bool {
+        match self {
+            Every::End => false,
+            Every::Steps(0) | Every::Episodes(0) => false,
+            Every::Steps(n) => after.env_steps / n > before.env_steps / n,
+            Every::Episodes(n) => after.episodes / n > before.episodes / n,
+        }
+    }
+}
+
+/// When a run evaluates and checkpoints.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Cadence {
+    /// Evaluations: at this cadence and at the end; `None`: never.
+    pub eval: Option<Every>,
+    /// Checkpoints (when the run has a checkpoint folder): at this cadence and at the end.
+    pub checkpoint: Every,
+    /// Threads of the pool the updates run in.
+    pub threads: usize,
+}
+
+/// One long job, as [`drive`] runs it.
+pub trait Job {
+    /// One `metrics.csv` row, made after each episode.
+    type Row;
+    type Error: From<RunError>;
+
+    fn progress(&self) -> Progress;
+    /// Whether the budget is spent.
+    fn finished(&self) -> bool;
+    /// Update steps taken so far.
+    fn updates(&self) -> u64;
+    /// False when the run was resumed from a checkpoint saved without its replay buffer.
+    fn exact(&self) -> bool {
+        true
+    }
+    /// One episode with the updates that belong to it; updates run inside `pool`, so that every
+    /// `rayon::join` of an update uses exactly the run's threads.
+    fn episode(&mut self, pool: &rayon::ThreadPool) -> Result<Self::Row, Self::Error>;
+    /// Evaluates the deterministic policy and records the result in `row`.
+    fn evaluate(&mut self, _row: &mut Self::Row) -> Result<Option<EvalReport>, Self::Error> {
+        Ok(None)
+    }
+    /// Writes a checkpoint into `dir`.
+    fn save(&self, dir: &Path) -> Result<(), Self::Error>;
+}
+
+/// How a run ended.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunSummary {
+    pub progress: Progress,
+    pub updates: u64,
+    /// False when resumed from a checkpoint saved without its replay buffer.
+    pub exact: bool,
+    pub last_eval: Option<EvalReport>,
+    /// Wall-clock seconds of this process's part of the run, and its update rate.
+    pub wall_seconds: f64,
+    pub updates_per_s: f64,
+}
+
+/// Runs `job` until its budget is spent: episode, evaluation when due, `on_row`, checkpoint into
+/// `checkpoint_dir` when due (and at the end).
+pub fn drive<J: Job>(
+    job: &mut J,
+    cadence: Cadence,
+    checkpoint_dir: Option<&Path>,
+    on_row: &mut dyn FnMut(&J::Row) -> Result<(), J::Error>,
+) -> Result<RunSummary, J::Error> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(cadence.threads.max(1))
+        .build()
+        .map_err(|e| RunError::Threads(e.to_string()))?;
+    let started = Instant::now();
+    let updates_before = job.updates();
+    let mut last_eval = None;
+    while !job.finished() {
+        let before = job.progress();
+        let mut row = job.episode(&pool)?;
+        let after = job.progress();
+        let finished = job.finished();
+        if let Some(every) = cadence.eval
+            && (finished || every.due(before, after))
+            && let Some(report) = job.evaluate(&mut row)?
+        {
+            last_eval = Some(report);
+        }
+        on_row(&row)?;
+        if let Some(dir) = checkpoint_dir
+            && (finished || cadence.checkpoint.due(before, after))
+        {
+            job.save(dir)?;
+        }
+    }
+    let wall_seconds = started.elapsed().as_secs_f64();
+    let updates = job.updates();
+    let updates_per_s = if wall_seconds > 0.0 { (updates - updates_before) as f64 / wall_seconds } else { 0.0 };
+    Ok(RunSummary { progress: job.progress(), updates, exact: job.exact(), last_eval, wall_seconds, updates_per_s })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cadence_counts_crossings_of_multiples() {
+        let p = |env_steps, episodes| Progress { env_steps, episodes };
+        assert!(Every::Steps(10).due(p(8, 1), p(12, 2)));
+        assert!(!Every::Steps(10).due(p(10, 1), p(19, 2)));
+        assert!(Every::Steps(10).due(p(5, 1), p(30, 2)));
+        assert!(Every::Episodes(2).due(p(0, 1), p(9, 2)));
+        assert!(!Every::Episodes(2).due(p(0, 2), p(9, 3)));
+        assert!(!Every::Episodes(0).due(p(0, 0), p(9, 1)));
+        assert!(!Every::End.due(p(0, 0), p(9, 1)));
+    }
+
+    #[test]
+    fn rng_state_round_trips_and_bad_state_names_the_file() {
+        use rand::RngExt;
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let _: u64 = rng.random();
+        let state = RngState::of(&rng);
+        let mut back = state.restore(Path::new("m.json")).unwrap();
+        assert_eq!(rng.random::<u64>(), back.random::<u64>());
+        let bad = RngState { seed_hex: "zz".into(), ..state };
+        assert!(bad.restore(Path::new("m.json")).unwrap_err().to_string().contains("m.json"));
+    }
+}
