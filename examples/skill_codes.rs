@@ -3,11 +3,11 @@
 //!
 //! `cargo run --release --example skill_codes -- runs/<pretrain-run>`
 
-use cmsprl::skills::MotorPrimitives;
+use cmsprl::skills::PretrainedModule;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let run = std::env::args().nth(1).ok_or("usage: skill_codes runs/<pretrain-run>")?;
-    let module = MotorPrimitives::load(&std::path::Path::new(&run).join("motor_primitives"))?;
+    let module = PretrainedModule::load(&std::path::Path::new(&run).join("motor_primitives"))?;
     let encoder = module.encoder.as_ref().ok_or("this module has no skill encoder (APS)")?;
     for (z, mu) in encoder.means().iter().enumerate() {
         let norm = mu.iter().map(|m| m * m).sum::<f32>().sqrt();

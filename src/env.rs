@@ -1,4 +1,5 @@
-//! The `Env` trait every environment implements (Gymnasium-like), and the step record it returns.
+//! The `Env` trait every environment implements (Gymnasium-like), the step record it returns, and
+//! the [`MotorPrimitives`] trait of a frozen low-level policy that a high-level controller drives.
 //!
 //! Observations are split in two: the proprioceptive state `s` (what a low-level policy sees) and the
 //! task features `s^e` (what only a high-level controller or a task-aware baseline sees). The basic
@@ -130,6 +131,64 @@ impl<E: Env + ?Sized> Env for Capped<'_, E> {
         self.t += 1;
         step.truncated |= self.t >= self.horizon && !step.terminated;
         Ok(step)
+    }
+}
+
+/// The frozen low-level policy π_θ*(a | s, z^c) a high-level controller drives: torques from the
+/// proprioceptive state `s` and a latent skill z^c ∈ [−1, 1]^{d_z}. Task training only calls it (the
+/// deterministic mean action, method.md), never trains it, so any pre-training method's module plugs
+/// in by implementing it.
+pub trait MotorPrimitives {
+    /// Dimension of `s` it reads (the environment's `obs_dim`).
+    fn obs_dim(&self) -> usize;
+    /// d_z, the latent skill dimension (the high-level controller's action dimension).
+    fn skill_dim(&self) -> usize;
+    /// Dimension of the action it writes (the environment's `action_dim`).
+    fn action_dim(&self) -> usize;
+    /// The deterministic action for `(s, z)`, written into `action` (`action_dim` values in [−1, 1]).
+    /// Callers pass slices of the declared dimensions; a module that cannot act says why.
+    fn act(&mut self, s: &[f32], z: &[f32], action: &mut [f32]) -> Result<(), EnvError>;
+}
+
+/// What picks an environment's actions, one step at a time: a trained agent, a hierarchical
+/// controller, a scripted or random policy. Evaluation and rendering run any of them the same way.
+pub trait Policy {
+    /// A new episode begins (e.g. a controller's decision clock restarts).
+    fn reset(&mut self) {}
+    /// The action for observation `obs` (the environment's `s`, followed by its task features `s^e`
+    /// when it has any), written into `action`.
+    fn act(&mut self, obs: &[f32], action: &mut [f32]) -> Result<(), EnvError>;
+}
+
+/// Zero actions (the robot's passive dynamics).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct ZeroPolicy;
+
+impl Policy for ZeroPolicy {
+    fn act(&mut self, _obs: &[f32], action: &mut [f32]) -> Result<(), EnvError> {
+        action.fill(0.0);
+        Ok(())
+    }
+}
+
+/// Actions drawn uniformly from [−1, 1], from its own seeded generator.
+#[derive(Clone, Debug)]
+pub struct RandomPolicy {
+    rng: rand_chacha::ChaCha8Rng,
+}
+
+impl RandomPolicy {
+    pub fn new(seed: u64) -> Self {
+        use rand::SeedableRng;
+        Self { rng: rand_chacha::ChaCha8Rng::seed_from_u64(seed) }
+    }
+}
+
+impl Policy for RandomPolicy {
+    fn act(&mut self, _obs: &[f32], action: &mut [f32]) -> Result<(), EnvError> {
+        use rand::RngExt;
+        action.iter_mut().for_each(|a| *a = self.rng.random_range(-1.0..=1.0));
+        Ok(())
     }
 }
 

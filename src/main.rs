@@ -857,7 +857,7 @@ fn train_task(
     let mut primitives = match (method, skills) {
         ("hrl", None) => return Err("--method hrl needs --skills runs/<pre-training run>".into()),
         ("hrl", Some(skills)) => {
-            let primitives = cmsprl::skills::MotorPrimitives::load(&skills.join("motor_primitives"))?;
+            let primitives = cmsprl::skills::PretrainedModule::load(&skills.join("motor_primitives"))?;
             if primitives.manifest.robot != robot {
                 let found = &primitives.manifest.robot;
                 return Err(format!("{} was pre-trained on {found}, not {robot}", skills.display()).into());
@@ -887,7 +887,7 @@ fn train_task(
         .free("preset", preset)
         .free("episodes", config.episodes);
     let folder = RunFolder::claim(&run, &identity, resume, "trained run")?;
-    // On resume from a checkpoint its config wins (see `hrl::train`), so the first config.json stays.
+    // On resume from a checkpoint its config wins (see `hrl::train_controller`), so the first config.json stays.
     let mut csv = folder.metrics::<EpisodeRow>()?;
     let (checkpoint, resume) = (folder.checkpoint_dir(), folder.resuming());
     let last_eval = match primitives.as_mut() {
@@ -913,8 +913,14 @@ fn train_task(
                 bar.update(row.episode + 1, format!("score {} return {:.1}", row.score, row.episode_return));
                 Ok(())
             };
-            let (_, summary) =
-                cmsprl::hrl::train(env.as_mut(), primitives, &config, Some(&checkpoint), resume, &mut on_episode)?;
+            let (_, summary) = cmsprl::hrl::train_controller(
+                env.as_mut(),
+                primitives,
+                &config,
+                Some(&checkpoint),
+                resume,
+                &mut on_episode,
+            )?;
             bar.finish();
             summary.last_eval
         }
@@ -961,9 +967,10 @@ fn eval_run(
         report
     } else {
         let skills = record.skills.clone().ok_or("run.json has no skills folder")?;
-        let mut primitives = cmsprl::skills::MotorPrimitives::load(&skills.join("motor_primitives"))?;
-        let (mut agent, hrl_run, _, _) = cmsprl::hrl::load(&checkpoint)?;
-        let report = cmsprl::hrl::evaluate(env.as_mut(), &mut primitives, &mut agent, &hrl_run.config, episodes)?;
+        let mut primitives = cmsprl::skills::PretrainedModule::load(&skills.join("motor_primitives"))?;
+        let (mut agent, hrl_run, _, _) = cmsprl::hrl::load_controller(&checkpoint)?;
+        let report =
+            cmsprl::hrl::evaluate_controller(env.as_mut(), &mut primitives, &mut agent, &hrl_run.config, episodes)?;
         let (k, mut step, mut z) = (hrl_run.config.k, 0usize, vec![0.0f32; hrl_run.skill_dim]);
         let mut input = Vec::new();
         policy = Box::new(move |s, se, a| {

@@ -146,8 +146,9 @@ fn the_controller_learns_the_rewarded_skill_direction() {
     // P(z₀ σ > ½) = ¼: about 7.5 of 30.
     assert!((5.0..10.0).contains(&random), "random controller scores {random}");
     let config = toy_config(40);
-    let (mut agent, _) = hrl::train(&mut new_sign(), &mut Fixed, &config, None, false, &mut |_| Ok(())).unwrap();
-    let report = hrl::evaluate(&mut new_sign(), &mut Fixed, &mut agent, &config, 20).unwrap();
+    let (mut agent, _) =
+        hrl::train_controller(&mut new_sign(), &mut Fixed, &config, None, false, &mut |_| Ok(())).unwrap();
+    let report = hrl::evaluate_controller(&mut new_sign(), &mut Fixed, &mut agent, &config, 20).unwrap();
     assert!(report.lengths.iter().all(|&l| l == Sign::T), "lengths {:?}", report.lengths);
     println!(
         "toy task: random controller {random:.2} / 30, trained controller {:.2} ± {:.2}",
@@ -199,7 +200,7 @@ impl MotorPrimitives for Broken {
 #[test]
 fn a_failing_module_is_an_error() {
     let config = toy_config(1);
-    let err = hrl::train(&mut new_sign(), &mut Broken, &config, None, false, &mut |_| Ok(())).err().unwrap();
+    let err = hrl::train_controller(&mut new_sign(), &mut Broken, &config, None, false, &mut |_| Ok(())).err().unwrap();
     assert!(err.to_string().contains("weights missing"), "{err}");
 }
 
@@ -215,7 +216,7 @@ fn bits(v: &[f32]) -> Vec<u32> {
 
 fn run(config: &HrlConfig, dir: &std::path::Path, resume: bool) -> (HighLevel, Vec<EpisodeRow>) {
     let mut rows = Vec::new();
-    let (agent, _) = hrl::train(&mut new_sign(), &mut Fixed, config, Some(dir), resume, &mut |r| {
+    let (agent, _) = hrl::train_controller(&mut new_sign(), &mut Fixed, config, Some(dir), resume, &mut |r| {
         rows.push(EpisodeRow { updates_per_s: 0.0, ..r.clone() });
         Ok(())
     })
@@ -237,19 +238,20 @@ fn a_resumed_run_equals_the_uninterrupted_run() {
     assert_eq!(whole.log_alpha().to_bits(), resumed.log_alpha().to_bits());
     assert_eq!(first.into_iter().chain(rest).collect::<Vec<_>>(), whole_rows);
     // Loading the finished run gives the same controller back.
-    let (mut loaded, saved, _, _) = hrl::load(&whole_dir).unwrap();
+    let (mut loaded, saved, _, _) = hrl::load_controller(&whole_dir).unwrap();
     assert_eq!(bits(loaded.actor_params()), bits(whole.actor_params()));
     assert_eq!((saved.obs_dim, saved.task_features_dim, saved.skill_dim), (2, 1, 3));
-    let a = hrl::evaluate(&mut new_sign(), &mut Fixed, &mut loaded, &saved.config, 3).unwrap();
-    let b = hrl::evaluate(&mut new_sign(), &mut Fixed, &mut whole.clone(), &saved.config, 3).unwrap();
+    let a = hrl::evaluate_controller(&mut new_sign(), &mut Fixed, &mut loaded, &saved.config, 3).unwrap();
+    let b = hrl::evaluate_controller(&mut new_sign(), &mut Fixed, &mut whole.clone(), &saved.config, 3).unwrap();
     assert_eq!(a, b);
     // Primitives of the wrong shape are a typed error.
     let mut wrong = RandomPrimitives::new(5, 3, 2, 8, 0).unwrap();
-    let err = hrl::train(&mut new_sign(), &mut wrong, &toy_config(1), None, false, &mut |_| Ok(())).err().unwrap();
+    let err =
+        hrl::train_controller(&mut new_sign(), &mut wrong, &toy_config(1), None, false, &mut |_| Ok(())).err().unwrap();
     assert!(matches!(err, HrlError::PrimitivesMismatch { what: "observation", .. }), "{err}");
     let bad = HrlConfig { k: 0, ..toy_config(1) };
     assert!(matches!(
-        hrl::train(&mut new_sign(), &mut Fixed, &bad, None, false, &mut |_| Ok(())),
+        hrl::train_controller(&mut new_sign(), &mut Fixed, &bad, None, false, &mut |_| Ok(())),
         Err(HrlError::BadConfig { .. })
     ));
     assert!("fast".parse::<Preset>().is_err());
@@ -266,7 +268,7 @@ fn quick_runs_on_walker_hurdles() {
     let config = HrlConfig::preset(Preset::Quick);
     let dir = scratch("walker");
     let mut rows = Vec::new();
-    let (mut agent, summary) = hrl::train(&mut env, &mut prim, &config, Some(&dir), false, &mut |r| {
+    let (mut agent, summary) = hrl::train_controller(&mut env, &mut prim, &config, Some(&dir), false, &mut |r| {
         rows.push(r.clone());
         Ok(())
     })
@@ -275,7 +277,7 @@ fn quick_runs_on_walker_hurdles() {
     assert!(rows.iter().all(|r| r.episode_length > 0 && r.episode_length <= config.horizon));
     assert!(rows.last().unwrap().updates > 0 && rows.last().unwrap().alpha > 0.0);
     assert_eq!(summary.progress.episodes, config.episodes);
-    let report = hrl::evaluate(&mut env, &mut prim, &mut agent, &config, 2).unwrap();
+    let report = hrl::evaluate_controller(&mut env, &mut prim, &mut agent, &config, 2).unwrap();
     assert_eq!(report.scores.len(), 2);
     assert!(dir.join("manifest.json").exists());
     // The SAC baseline at the quick budget: torques from s^+.

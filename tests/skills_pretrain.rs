@@ -9,7 +9,7 @@ use cmsprl::env::Env;
 use cmsprl::rl::CheckpointError;
 use cmsprl::robot::RobotModel;
 use cmsprl::skills::{
-    FeatureFn, FeatureKind, Method, MotorPrimitives, Preset, PretrainConfig, SkillError, SkillReportConfig, pretrain,
+    FeatureFn, FeatureKind, Method, Preset, PretrainConfig, PretrainedModule, SkillError, SkillReportConfig, pretrain,
     skill_report,
 };
 use cmsprl::task::{BasicEnv, BasicEnvConfig, RobotEnv};
@@ -49,7 +49,7 @@ fn every_method_runs_quick_on_the_cheetah_and_leaves_a_loadable_module() {
         let csv = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
         assert_eq!(csv.lines().count() as u64, config.episodes + 1);
         assert!(dir.join("config.json").exists() && dir.join("checkpoint/manifest.json").exists());
-        let mut module = MotorPrimitives::load(&dir.join("motor_primitives")).unwrap();
+        let mut module = PretrainedModule::load(&dir.join("motor_primitives")).unwrap();
         assert_eq!(module.manifest.method, method);
         assert_eq!(module.manifest.robot, "cheetah");
         assert_eq!(module.encoder.is_some(), method != Method::Aps);
@@ -102,19 +102,19 @@ fn damaged_modules_and_bad_configs_are_refused_with_typed_errors() {
     let mut v = original.clone();
     v["schema_version"] = 99.into();
     write(&v);
-    let err = MotorPrimitives::load(&module_dir).unwrap_err();
+    let err = PretrainedModule::load(&module_dir).unwrap_err();
     assert!(matches!(err, SkillError::Checkpoint(CheckpointError::Version { found: 99, expected: 1 })), "{err}");
 
     let mut v = original.clone();
     v["kind"] = "cmsprl-sac".into();
     write(&v);
-    assert!(matches!(MotorPrimitives::load(&module_dir), Err(SkillError::Mismatch { what: "kind", .. })));
+    assert!(matches!(PretrainedModule::load(&module_dir), Err(SkillError::Mismatch { what: "kind", .. })));
 
     // A config whose discriminator is wider than the stored one: the shapes disagree.
     let mut v = original.clone();
     v["config"]["discriminator_hidden"] = serde_json::json!([17]);
     write(&v);
-    let err = MotorPrimitives::load(&module_dir).unwrap_err();
+    let err = PretrainedModule::load(&module_dir).unwrap_err();
     assert!(
         matches!(&err, SkillError::Checkpoint(CheckpointError::Shape { name, .. }) if name.starts_with("discriminator")),
         "{err}"
@@ -124,14 +124,14 @@ fn damaged_modules_and_bad_configs_are_refused_with_typed_errors() {
     let mut v = original.clone();
     v["method"] = "aps".into();
     write(&v);
-    let err = MotorPrimitives::load(&module_dir).unwrap_err();
+    let err = PretrainedModule::load(&module_dir).unwrap_err();
     assert!(
         matches!(&err, SkillError::Checkpoint(CheckpointError::MissingTensor(name)) if name.starts_with("aps_features")),
         "{err}"
     );
 
     write(&original);
-    MotorPrimitives::load(&module_dir).unwrap();
+    PretrainedModule::load(&module_dir).unwrap();
     std::fs::remove_dir_all(&dir).unwrap();
 
     let bad = PretrainConfig { skill_std: -1.0, ..tiny(Method::CmsPrl) };
@@ -187,7 +187,7 @@ fn features_have_the_shapes_method_md_gives() {
 fn the_skill_report_rolls_out_latent_and_discrete_skills() {
     let dir = run_dir("report");
     pretrain("cheetah", &tiny(Method::CmsPrl), 4, &dir, false, &mut |_| Ok(())).unwrap();
-    let mut module = MotorPrimitives::load(&dir.join("motor_primitives")).unwrap();
+    let mut module = PretrainedModule::load(&dir.join("motor_primitives")).unwrap();
     let config =
         SkillReportConfig { latent_skills: 4, discrete_episodes: 1, steps: Some(15), ..SkillReportConfig::default() };
     let report = skill_report(&mut module, &config).unwrap();

@@ -7,7 +7,7 @@
 
 use crate::env::{Env, EnvError, Reset, Step, check_action};
 
-use super::primitives::MotorPrimitives;
+use crate::env::MotorPrimitives;
 
 /// s^+ = (s, s^e).
 fn concat(s: &[f32], se: &[f32]) -> Vec<f32> {

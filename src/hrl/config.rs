@@ -1,34 +1,11 @@
 //! [`HrlConfig`]: every task-training hyperparameter, defaults = the paper's Table "Params2", and
 //! the presets `quick | default | paper`.
 
-use std::str::FromStr;
-
 use serde::{Deserialize, Serialize};
 
 use super::HrlError;
 use crate::rl::{SacConfig, TaskTowers, TrainConfig, UpdateSchedule};
-
-/// A named budget: `quick` for CI and smoke runs (seconds), `default` for this project's
-/// benchmarks (a small fraction of the paper's budget), `paper` = Params2.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Preset {
-    Quick,
-    Default,
-    Paper,
-}
-
-impl FromStr for Preset {
-    type Err = HrlError;
-    fn from_str(s: &str) -> Result<Self, HrlError> {
-        match s {
-            "quick" => Ok(Self::Quick),
-            "default" => Ok(Self::Default),
-            "paper" => Ok(Self::Paper),
-            _ => Err(HrlError::UnknownPreset(s.to_string())),
-        }
-    }
-}
+use crate::run::Preset;
 
 /// Task training of the high-level controller ψ_ω(z^c | s, s^e) (Algorithm 2).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -1,15 +1,15 @@
 //! `hrl`: task training (method.md "High-level controller", the paper's Algorithm 2, eq21–eq24).
 //!
 //! Owns the high-level controller ψ_ω(z^c | s, s^e), which picks a latent skill every k control
-//! steps, and its step-conditioned critic Q_υ(s^+, z^c, i); the [`MotorPrimitives`] trait through
-//! which it drives any frozen low-level module (it never trains one); the task-training loop, its
+//! steps, and its step-conditioned critic Q_υ(s^+, z^c, i), which drives any frozen low-level module
+//! through `env::MotorPrimitives` (it never trains one); the task-training loop, its
 //! configuration and presets; evaluation of a trained controller; and the [`ConcatObs`] adapter on
 //! which the SAC baseline trains from scratch with `rl::train`.
 //!
-//! - `primitives`: the frozen low-level policy's trait, and a random stand-in for tests.
+//! - `primitives`: a random stand-in for a frozen low-level module, for tests.
 //! - `adapters`: the environments the two learners see (s^+ observations; a skill per k steps).
 //! - `target`: every control step as a critic sample of eq21/eq23, episode ends included.
-//! - `config`: [`HrlConfig`] (Params2) and [`Preset`].
+//! - `config`: [`HrlConfig`] (Params2) and its presets.
 //! - `baseline`: evaluating and loading the SAC baseline.
 //! - `train`: the learner (`rl::Sac` on `nn::TwoTower` with `rl::StepConditioning`), Algorithm 2,
 //!   evaluation, loading.
@@ -21,12 +21,17 @@ mod primitives;
 pub mod target;
 mod train;
 
+pub use crate::env::MotorPrimitives;
+pub use crate::run::Preset;
 pub use adapters::{ConcatObs, ControlStep, SkillEnv};
 pub use baseline::{SacBaseline, evaluate_sac_baseline, load_sac_baseline, train_sac_baseline};
-pub use config::{HrlConfig, Preset};
-pub use primitives::{MotorPrimitives, RandomPrimitives};
+pub use config::HrlConfig;
+pub use primitives::RandomPrimitives;
 pub use target::{CriticSample, EpisodeEnd, EpisodeLog, step_conditioned_samples};
-pub use train::{HighLevel, HrlJob, HrlRun, HrlSummary, check_primitives, evaluate, high_level_agent, load, train};
+pub use train::{
+    HighLevel, HrlJob, HrlRun, HrlSummary, check_primitives, evaluate_controller, high_level_agent, load_controller,
+    train_controller,
+};
 
 use thiserror::Error;
 
@@ -45,8 +50,6 @@ pub enum HrlError {
     Checkpoint(#[from] CheckpointError),
     #[error("task-training setting {name} = {value} is invalid: {why}")]
     BadConfig { name: &'static str, value: String, why: &'static str },
-    #[error("unknown preset {0:?} (expected quick, default or paper)")]
-    UnknownPreset(String),
     #[error("the motor primitives' {what} dimension is {primitives}, the environment's is {env}")]
     PrimitivesMismatch { what: &'static str, env: usize, primitives: usize },
     #[error("writing metrics: {0}")]

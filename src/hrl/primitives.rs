@@ -1,26 +1,11 @@
-//! [`MotorPrimitives`]: the frozen low-level policy π_θ*(a | s, z^c) the high-level controller
-//! drives. Task training only calls it (deterministic mean action, method.md), never trains it, so
-//! any pre-training method's artifact plugs in by implementing this trait.
+//! [`RandomPrimitives`]: a stand-in for the frozen low-level policy π_θ*(a | s, z^c) the high-level
+//! controller drives (the `env::MotorPrimitives` trait), for tests and smoke runs.
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use crate::env::EnvError;
+use crate::env::{EnvError, MotorPrimitives};
 use crate::nn::{Matrix, Mlp, MlpCache};
-
-/// A frozen motor primitive module: torques from the proprioceptive state `s` and a latent skill
-/// z^c ∈ [−1, 1]^{d_z}.
-pub trait MotorPrimitives {
-    /// Dimension of `s` it reads (the environment's `obs_dim`).
-    fn obs_dim(&self) -> usize;
-    /// d_z, the latent skill dimension (the high-level controller's action dimension).
-    fn skill_dim(&self) -> usize;
-    /// Dimension of the action it writes (the environment's `action_dim`).
-    fn action_dim(&self) -> usize;
-    /// The deterministic action for `(s, z)`, written into `action` (`action_dim` values in [−1, 1]).
-    /// Callers pass slices of the declared dimensions; a module that cannot act says why.
-    fn act(&mut self, s: &[f32], z: &[f32], action: &mut [f32]) -> Result<(), EnvError>;
-}
 
 /// A stand-in module for tests and smoke runs: a randomly initialised MLP `[s, z] → tanh(a)`, so
 /// different skills give different, state-dependent torques.
@@ -68,24 +53,5 @@ impl MotorPrimitives for RandomPrimitives {
             *a = o.tanh();
         }
         Ok(())
-    }
-}
-
-/// A pre-trained module from any pre-training method (`skills::pretrain`), acting with its mean.
-impl MotorPrimitives for crate::skills::MotorPrimitives {
-    fn obs_dim(&self) -> usize {
-        crate::skills::MotorPrimitives::obs_dim(self)
-    }
-    fn skill_dim(&self) -> usize {
-        crate::skills::MotorPrimitives::skill_dim(self)
-    }
-    fn action_dim(&self) -> usize {
-        crate::skills::MotorPrimitives::action_dim(self)
-    }
-    fn act(&mut self, s: &[f32], z: &[f32], action: &mut [f32]) -> Result<(), EnvError> {
-        // Deterministic: the generator is never drawn from.
-        let mut unused = ChaCha8Rng::seed_from_u64(0);
-        crate::skills::MotorPrimitives::act(self, s, z, true, &mut unused, action)
-            .map_err(|e| EnvError::Primitives(e.to_string()))
     }
 }

@@ -19,9 +19,9 @@ use serde::{Deserialize, Serialize};
 use super::HrlError;
 use super::adapters::SkillEnv;
 use super::config::HrlConfig;
-use super::primitives::MotorPrimitives;
 use super::target::{EpisodeEnd, EpisodeLog, push_episode};
 use crate::env::Env;
+use crate::env::MotorPrimitives;
 use crate::nn::{TowerShape, TwoTower};
 use crate::rl::checkpoint::{self, CheckpointError};
 use crate::rl::train::StatsMean;
@@ -84,7 +84,9 @@ pub fn check_primitives<E: Env + ?Sized, M: MotorPrimitives + ?Sized>(env: &E, p
 
 /// Loads a task-training checkpoint directory: the agent (weights, optimiser state, RNG), the run
 /// record, the manifest and the replay buffer when one was saved.
-pub fn load(dir: &Path) -> Result<(HighLevel, HrlRun, checkpoint::Manifest, Option<ReplayBuffer>), HrlError> {
+pub fn load_controller(
+    dir: &Path,
+) -> Result<(HighLevel, HrlRun, checkpoint::Manifest, Option<ReplayBuffer>), HrlError> {
     let manifest = checkpoint::read_manifest(dir)?;
     let run: HrlRun = serde_json::from_value(manifest.config.clone())
         .map_err(|e| CheckpointError::BadManifest(format!("task-training config: {e}")))?;
@@ -96,7 +98,7 @@ pub fn load(dir: &Path) -> Result<(HighLevel, HrlRun, checkpoint::Manifest, Opti
 /// Evaluates the deterministic controller (ψ's mean, then the primitives' mean) on `episodes`
 /// episodes reset with seeds 0..N−1; scores are `StepInfo::score` at each episode's end. The
 /// report's `lengths` count control steps, as a SAC run's do.
-pub fn evaluate<E: Env + ?Sized, M: MotorPrimitives + ?Sized>(
+pub fn evaluate_controller<E: Env + ?Sized, M: MotorPrimitives + ?Sized>(
     env: &mut E,
     primitives: &mut M,
     agent: &mut HighLevel,
@@ -124,7 +126,7 @@ fn evaluate_on<E: Env + ?Sized>(
 /// With `checkpoint_dir`, checkpoints are written there; if it already holds one and `resume` is
 /// true, the run continues from it (its saved config wins over `config` except for `episodes` and
 /// `threads`).
-pub fn train<E: Env + ?Sized, M: MotorPrimitives + ?Sized>(
+pub fn train_controller<E: Env + ?Sized, M: MotorPrimitives + ?Sized>(
     env: &mut E,
     primitives: &mut M,
     config: &HrlConfig,
@@ -179,7 +181,7 @@ impl<'a, E: Env + ?Sized, M: MotorPrimitives + ?Sized> HrlJob<'a, E, M> {
         };
         let (mut agent, replay, progress, exact) = match resume_from {
             Some(dir) => {
-                let (agent, saved, manifest, replay) = load(dir)?;
+                let (agent, saved, manifest, replay) = load_controller(dir)?;
                 if (saved.obs_dim, saved.task_features_dim, saved.skill_dim)
                     != (run.obs_dim, run.task_features_dim, run.skill_dim)
                 {

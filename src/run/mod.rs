@@ -41,6 +41,8 @@ pub enum RunError {
     Threads(String),
     #[error("{path}: RNG state {state} is malformed")]
     BadRng { path: PathBuf, state: String },
+    #[error("unknown preset {0:?} (quick, default, paper)")]
+    UnknownPreset(String),
     #[error("{path}: {why}")]
     Folder { path: PathBuf, why: String },
     #[error(
@@ -131,6 +133,41 @@ pub fn episode_seed(run_seed: u64, episode: u64) -> u64 {
 /// The reset seed of evaluation episode `i` (the same episodes at every evaluation).
 pub fn eval_seed(run_seed: u64, i: usize) -> u64 {
     mix(mix(run_seed ^ 0xE7A1_0000_0000_0000) ^ i as u64)
+}
+
+/// A named budget, the same three for every job: `quick` (seconds: CI and smoke runs), `default`
+/// (this project's benchmarks, minutes on a 2-core machine: a small fraction of the paper's budget),
+/// `paper` (the paper's tables exactly: Params1 for pre-training, Params2 for task training).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Preset {
+    Quick,
+    Default,
+    Paper,
+}
+
+impl Preset {
+    pub const ALL: [Preset; 3] = [Preset::Quick, Preset::Default, Preset::Paper];
+    pub fn name(self) -> &'static str {
+        match self {
+            Preset::Quick => "quick",
+            Preset::Default => "default",
+            Preset::Paper => "paper",
+        }
+    }
+}
+
+impl std::fmt::Display for Preset {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Preset {
+    type Err = RunError;
+    fn from_str(s: &str) -> Result<Self, RunError> {
+        Preset::ALL.into_iter().find(|p| p.name() == s).ok_or_else(|| RunError::UnknownPreset(s.to_string()))
+    }
 }
 
 /// How often something happens during a run, besides once at its end.

@@ -1,5 +1,6 @@
-//! The motor primitive module: what pre-training leaves for the task stage, as its own loadable
-//! artifact. A directory with
+//! [`PretrainedModule`]: what pre-training leaves for the task stage (the motor primitive module), as
+//! its own loadable artifact, and the frozen `env::MotorPrimitives` the high-level controller drives.
+//! A directory with
 //! - `motor_primitives.safetensors`: the policy π_θ(a | s, z^c) (`actor.*`), the encoder E_ξ
 //!   (`encoder.*`) and the discriminator q_φ (`discriminator.*`), or APS's features (`aps_features.*`);
 //! - `manifest.json`: schema version, kind, robot, method, φ, dimensions, progress and the full
@@ -25,6 +26,7 @@ use super::config::{Method, PretrainConfig};
 use super::discriminator::Discriminator;
 use super::encoder::SkillEncoder;
 use super::features::FeatureKind;
+use crate::env::{EnvError, MotorPrimitives};
 use crate::nn::{GaussianCache, Matrix, Mlp, MlpCache, TanhGaussian, TensorSpec};
 use crate::rl::checkpoint::read_tensor_file;
 use crate::rl::{CheckpointError, Sac};
@@ -63,7 +65,7 @@ pub struct ArtifactManifest {
 
 /// A loaded motor primitive module.
 #[derive(Clone, Debug)]
-pub struct MotorPrimitives {
+pub struct PretrainedModule {
     pub manifest: ArtifactManifest,
     actor_net: Mlp,
     head: TanhGaussian,
@@ -78,7 +80,7 @@ pub struct MotorPrimitives {
     gauss: GaussianCache,
 }
 
-impl MotorPrimitives {
+impl PretrainedModule {
     /// Networks of the shapes `manifest` describes, weights unset (initialised from a fixed seed).
     fn build(manifest: ArtifactManifest) -> Result<Self, SkillError> {
         let c = &manifest.config;
@@ -275,5 +277,23 @@ impl MotorPrimitives {
             action.copy_from_slice(self.gauss.action().data());
         }
         Ok(())
+    }
+}
+
+/// The module as the high-level controller drives it: frozen, acting with its mean.
+impl MotorPrimitives for PretrainedModule {
+    fn obs_dim(&self) -> usize {
+        PretrainedModule::obs_dim(self)
+    }
+    fn skill_dim(&self) -> usize {
+        PretrainedModule::skill_dim(self)
+    }
+    fn action_dim(&self) -> usize {
+        PretrainedModule::action_dim(self)
+    }
+    fn act(&mut self, s: &[f32], z: &[f32], action: &mut [f32]) -> Result<(), EnvError> {
+        // Deterministic: the generator is never drawn from.
+        let mut unused = ChaCha8Rng::seed_from_u64(0);
+        PretrainedModule::act(self, s, z, true, &mut unused, action).map_err(|e| EnvError::Primitives(e.to_string()))
     }
 }

@@ -9,6 +9,7 @@ use serde::{Deserialize, Serialize};
 use super::SkillError;
 use super::activity::ActivityParams;
 use crate::rl::SacConfig;
+use crate::run::Preset;
 use crate::task::MotorReward;
 
 /// The pre-training methods, all run by the same loop (method.md, "Baselines and ablations").
@@ -78,34 +79,6 @@ impl FromStr for Method {
     type Err = SkillError;
     fn from_str(s: &str) -> Result<Self, SkillError> {
         Method::ALL.into_iter().find(|m| m.name() == s).ok_or_else(|| SkillError::UnknownMethod(s.to_string()))
-    }
-}
-
-/// Budgets: `quick` (seconds, for smoke tests), `default` (about 10 minutes for the Cheetah on a
-/// 2-core machine), `paper` (Table "Params1" exactly).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Preset {
-    Quick,
-    Default,
-    Paper,
-}
-
-impl Preset {
-    pub const ALL: [Preset; 3] = [Preset::Quick, Preset::Default, Preset::Paper];
-    pub fn name(self) -> &'static str {
-        match self {
-            Preset::Quick => "quick",
-            Preset::Default => "default",
-            Preset::Paper => "paper",
-        }
-    }
-}
-
-impl FromStr for Preset {
-    type Err = SkillError;
-    fn from_str(s: &str) -> Result<Self, SkillError> {
-        Preset::ALL.into_iter().find(|p| p.name() == s).ok_or_else(|| SkillError::UnknownPreset(s.to_string()))
     }
 }
 

@@ -24,9 +24,10 @@ use std::path::PathBuf;
 
 use thiserror::Error;
 
+pub use crate::run::Preset;
 pub use activity::ActivityParams;
-pub use artifact::MotorPrimitives;
-pub use config::{Method, Preset, PretrainConfig, fusion_reward};
+pub use artifact::PretrainedModule;
+pub use config::{Method, PretrainConfig, fusion_reward};
 pub use discriminator::Discriminator;
 pub use encoder::{SdForm, SkillEncoder};
 pub use features::{FeatureFn, FeatureKind};
@@ -42,8 +43,6 @@ pub enum SkillError {
     BadConfig { field: &'static str, value: String, why: &'static str },
     #[error("unknown method {0:?} (cms-prl, diayn-c, no-sd, no-activity-reward, aps)")]
     UnknownMethod(String),
-    #[error("unknown preset {0:?} (quick, default, paper)")]
-    UnknownPreset(String),
     #[error("feature function for robot {robot}: {why}")]
     Features { robot: String, why: String },
     #[error(transparent)]

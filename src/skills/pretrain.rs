@@ -27,7 +27,7 @@ use serde::{Deserialize, Serialize};
 
 use super::SkillError;
 use super::aps::{ApsFeatures, sample_unit_sphere};
-use super::artifact::{ARTIFACT_KIND, ARTIFACT_TENSORS, ARTIFACT_VERSION, ArtifactManifest, MotorPrimitives};
+use super::artifact::{ARTIFACT_KIND, ARTIFACT_TENSORS, ARTIFACT_VERSION, ArtifactManifest, PretrainedModule};
 use super::config::{Method, PretrainConfig};
 use super::discriminator::Discriminator;
 use super::encoder::SkillEncoder;
@@ -402,7 +402,7 @@ impl Pretrainer {
     }
 
     /// The motor primitive module as it stands.
-    pub fn motor_primitives(&self) -> Result<MotorPrimitives, SkillError> {
+    pub fn motor_primitives(&self) -> Result<PretrainedModule, SkillError> {
         let manifest = ArtifactManifest {
             schema_version: ARTIFACT_VERSION,
             kind: ARTIFACT_KIND.into(),
@@ -422,7 +422,7 @@ impl Pretrainer {
         };
         let uses_disc = self.method().uses_discriminator();
         let encoder = uses_disc.then_some(&self.encoder);
-        MotorPrimitives::from_parts(manifest, &self.sac, encoder, self.discriminator.as_ref(), self.aps.as_ref())
+        PretrainedModule::from_parts(manifest, &self.sac, encoder, self.discriminator.as_ref(), self.aps.as_ref())
     }
 
     /// The run's checkpoint cadence and threads.

@@ -19,7 +19,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
 use super::SkillError;
-use super::artifact::MotorPrimitives;
+use super::artifact::PretrainedModule;
 use super::features::FeatureFn;
 use super::stats::spearman;
 use crate::env::Env;
@@ -132,7 +132,7 @@ struct Rollouts {
 struct Runner<'a> {
     env: BasicEnv,
     features: FeatureFn,
-    module: &'a mut MotorPrimitives,
+    module: &'a mut PretrainedModule,
     rng: ChaCha8Rng,
     deterministic: bool,
     next_episode: usize,
@@ -221,7 +221,7 @@ fn row(
 }
 
 /// Rolls out `module` in the basic environment of its robot (see the module comment).
-pub fn skill_report(module: &mut MotorPrimitives, config: &SkillReportConfig) -> Result<SkillReport, SkillError> {
+pub fn skill_report(module: &mut PretrainedModule, config: &SkillReportConfig) -> Result<SkillReport, SkillError> {
     let model = Arc::new(RobotModel::load(&module.manifest.robot)?);
     if model.obs_dim() != module.obs_dim() || model.action_dim() != module.action_dim() {
         return Err(SkillError::Mismatch {
@@ -276,7 +276,7 @@ pub fn skill_report(module: &mut MotorPrimitives, config: &SkillReportConfig) ->
 
 /// The report of the run in `run_dir` (its `motor_primitives/`), also written to `run_dir/skills.csv`.
 pub fn skill_report_for_run(run_dir: &Path, config: &SkillReportConfig) -> Result<SkillReport, SkillError> {
-    let mut module = MotorPrimitives::load(&run_dir.join("motor_primitives"))?;
+    let mut module = PretrainedModule::load(&run_dir.join("motor_primitives"))?;
     let report = skill_report(&mut module, config)?;
     report.write_csv(&run_dir.join("skills.csv"))?;
     Ok(report)
