@@ -4,7 +4,7 @@
 //!
 //! ```text
 //! robot (URDF + companion TOML → RobotDescription)
-//!   → physics (rapier multibody World: actuation, sensing)
+//!   → physics (robots inserted into rapier sets; World around one: actuation, sensing)
 //!     → env (the Env trait) ← task (basic environment, obstacle tasks)
 //!       → nn (faer layers) → rl (SAC, replay, checkpoints)
 //!         → skills (CMS-PRL pre-training) → hrl (high-level controller)

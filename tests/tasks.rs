@@ -5,9 +5,9 @@ use std::path::Path;
 use std::sync::Arc;
 
 use cmsprl::env::Env;
-use cmsprl::physics::{State, TerrainKind, TerrainShape};
+use cmsprl::physics::{State, TerrainShape};
 use cmsprl::robot::{RobotModel, Shape};
-use cmsprl::task::{BUILTIN_TASKS, Layout, RobotEnv, TaskEnv, TaskError, TaskSpec};
+use cmsprl::task::{BUILTIN_TASKS, Layout, RobotEnv, TaskEnv, TaskError, TaskSpec, TerrainKind};
 
 fn env(robot: &str, task: &str) -> TaskEnv {
     TaskEnv::new(Arc::new(RobotModel::load(robot).unwrap()), task).unwrap()
@@ -99,7 +99,7 @@ fn course_geometry_stays_inside_the_task_ranges() {
             .pieces
             .iter()
             .filter_map(|p| match p.shape {
-                TerrainShape::Primitive(Shape::Box { half_extents }) if p.kind == TerrainKind::Solid => {
+                TerrainShape::Primitive(Shape::Box { half_extents }) if TerrainKind::of(p) == TerrainKind::Solid => {
                     Some((p.pose.translation.z, half_extents))
                 }
                 _ => None,
@@ -129,7 +129,8 @@ fn course_geometry_stays_inside_the_task_ranges() {
                 assert!((1.0..=2.5).contains(&(next_gap - ps)), "humanoid platform length {}", next_gap - ps);
             }
         }
-        let lava: Vec<_> = g.course().terrain.pieces.iter().filter(|p| p.kind == TerrainKind::Lava).collect();
+        let lava: Vec<_> =
+            g.course().terrain.pieces.iter().filter(|p| TerrainKind::of(p) == TerrainKind::Lava).collect();
         assert_eq!(lava.len(), gap_starts.len());
         for p in lava {
             let TerrainShape::Primitive(Shape::Box { half_extents }) = p.shape else { panic!() };

@@ -4,7 +4,8 @@
 //! velocity), then for every body with mass its contact wrench (torque xyz, force xyz about its
 //! COM, world frame), each entry clipped to [−1, 1].
 
-use super::world::{World, Wrench};
+use super::sensing::Wrench;
+use super::world::World;
 use crate::robot::Root;
 
 /// Reusable buffers for building observations without allocating per step.

@@ -1,9 +1,11 @@
 //! A `physics::World` as a renderable `Scene`: the robot's collision shapes where the multibody has
-//! them, and the terrain pieces (solid ground, lava). This is the one bridge from physics to the
+//! them, and the terrain pieces the task draws (solid ground, lava; walls are not drawn), as the
+//! task layer's `TerrainKind` reads their tags. This is the one bridge from physics to the
 //! renderer; the renderer itself knows nothing of rapier.
 
-use crate::physics::{TerrainKind, TerrainShape, World};
+use crate::physics::{TerrainShape, World};
 use crate::robot::Shape;
+use crate::task::TerrainKind;
 
 use super::render::{Layer, Primitive, Scene, SceneShape};
 
@@ -24,7 +26,8 @@ fn primitive(shape: &Shape) -> Primitive {
 pub fn world_scene(world: &World) -> Scene {
     let mut scene = Scene::new();
     for piece in &world.terrain().pieces {
-        let (layer, shape) = match (piece.kind, piece.shape) {
+        let (layer, shape) = match (TerrainKind::of(piece), piece.shape) {
+            // Walls bound the course but would hide the side view.
             (TerrainKind::Wall, _) => continue,
             (TerrainKind::Lava, TerrainShape::Primitive(s)) => (Layer::Lava, primitive(&s)),
             (TerrainKind::Lava, TerrainShape::HalfSpace) => {

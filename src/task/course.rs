@@ -1,13 +1,15 @@
 //! Courses: a task's obstacles generated from the episode's seed for the whole course, as terrain
 //! pieces (fixed colliders), plus what the reward and the task features need to know about them
-//! (the x positions that count as progress, the next obstacle's size).
+//! (the x positions that count as progress, the next obstacle's size). What a piece means to the
+//! task (`TerrainKind`: solid, lava, wall) is defined here and travels through physics as the
+//! piece's opaque tag.
 
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
 
 use super::config::{Range, Spacing, TaskKind, TaskSpec};
-use crate::physics::{Terrain, TerrainKind, TerrainPiece, TerrainShape};
+use crate::physics::{Terrain, TerrainPiece, TerrainShape, TerrainTag};
 use crate::robot::Shape;
 
 /// Where the course's floor extends along x (tasks.md: floor x ∈ [−8, 192]).
@@ -15,6 +17,38 @@ const FLOOR_START: f64 = -8.0;
 const FLOOR_END: f64 = 192.0;
 const WALL_HEIGHT: f64 = 2.0;
 const WALL_HALF_THICKNESS: f64 = 0.1;
+
+/// What a terrain piece means to a task. Physics only stores and reports its tag (`tag`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TerrainKind {
+    /// Ground and obstacles (and what an untagged piece, like `Terrain::flat`'s floor, is).
+    Solid,
+    /// Solid, and touching it ends a task episode (`RobotSim::control_step` reports it).
+    Lava,
+    /// Solid, bounding the course (not drawn: a side wall would hide the side view).
+    Wall,
+}
+
+impl TerrainKind {
+    /// The tag a piece of this kind carries.
+    pub const fn tag(self) -> TerrainTag {
+        match self {
+            TerrainKind::Solid => TerrainTag::UNTAGGED,
+            TerrainKind::Lava => TerrainTag(1),
+            TerrainKind::Wall => TerrainTag(2),
+        }
+    }
+
+    /// The kind a tag stands for; tags the tasks never use are solid ground.
+    pub fn from_tag(tag: TerrainTag) -> TerrainKind {
+        [TerrainKind::Lava, TerrainKind::Wall].into_iter().find(|k| k.tag() == tag).unwrap_or(TerrainKind::Solid)
+    }
+
+    /// The kind of a terrain piece.
+    pub fn of(piece: &TerrainPiece) -> TerrainKind {
+        TerrainKind::from_tag(piece.tag)
+    }
+}
 
 /// A generated course.
 #[derive(Clone, Debug, PartialEq)]
@@ -70,7 +104,7 @@ fn spaced_marks(rng: &mut ChaCha8Rng, s: &Spacing) -> Vec<f64> {
 }
 
 fn piece(shape: Shape, x: f64, y: f64, z: f64, kind: TerrainKind) -> TerrainPiece {
-    TerrainPiece { shape: TerrainShape::Primitive(shape), pose: Isometry3::translation(x, y, z), kind }
+    TerrainPiece { shape: TerrainShape::Primitive(shape), pose: Isometry3::translation(x, y, z), tag: kind.tag() }
 }
 
 fn slab(x0: f64, x1: f64, top: f64, thickness: f64, half_y: f64, kind: TerrainKind) -> TerrainPiece {
@@ -78,7 +112,7 @@ fn slab(x0: f64, x1: f64, top: f64, thickness: f64, half_y: f64, kind: TerrainKi
     TerrainPiece {
         shape: TerrainShape::Primitive(shape),
         pose: Isometry3::translation((x0 + x1) / 2.0, 0.0, top - thickness / 2.0),
-        kind,
+        tag: kind.tag(),
     }
 }
 
@@ -86,7 +120,7 @@ impl Course {
     /// Generates the course of `spec` from `rng`; `walls` adds the corridor walls (3D robots).
     pub fn generate(spec: &TaskSpec, rng: &mut ChaCha8Rng, walls: bool) -> Course {
         let floor =
-            TerrainPiece { shape: TerrainShape::HalfSpace, pose: Isometry3::identity(), kind: TerrainKind::Solid };
+            TerrainPiece { shape: TerrainShape::HalfSpace, pose: Isometry3::identity(), tag: TerrainKind::Solid.tag() };
         let mut pieces = Vec::new();
         let layout = match &spec.kind {
             TaskKind::Hurdles(h) => {
@@ -108,7 +142,11 @@ impl Course {
                     // Capsules run along local z: turn the bar to lie along y.
                     let rotation = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2);
                     let pose = Isometry3::from_parts(Vector3::new(x, 0.0, b + l.radius).into(), rotation);
-                    pieces.push(TerrainPiece { shape: TerrainShape::Primitive(bar), pose, kind: TerrainKind::Solid });
+                    pieces.push(TerrainPiece {
+                        shape: TerrainShape::Primitive(bar),
+                        pose,
+                        tag: TerrainKind::Solid.tag(),
+                    });
                 }
                 Layout::Limbos { xs, bottoms }
             }

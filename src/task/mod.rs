@@ -11,7 +11,7 @@ pub mod task_env;
 
 pub use basic::{BasicEnv, BasicEnvConfig, MotorReward};
 pub use config::{BUILTIN_TASKS, TaskError, TaskKind, TaskSpec};
-pub use course::{Course, Layout};
+pub use course::{Course, Layout, TerrainKind};
 pub use sim::{ControlOutcome, Episode, RobotSim, SimConfig};
 pub use task_env::{Target, TaskEnv, make_env};
 

@@ -8,8 +8,9 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
+use super::course::TerrainKind;
 use crate::env::{EnvError, Step, StepInfo};
-use crate::physics::{ObservationBuffers, State, StateError, Terrain, TerrainKind, World, WorldOptions};
+use crate::physics::{ObservationBuffers, State, StateError, Terrain, World, WorldOptions};
 use crate::robot::{RobotModel, Root};
 
 /// Reset noise and blow-up bound (the common rules of `tasks.md`).
@@ -116,14 +117,16 @@ impl RobotSim {
         let x0 = self.world.torso_pose().translation.x;
         self.world.set_action(action);
         let mut out = ControlOutcome::default();
-        let has_lava = self.world.terrain().pieces.iter().any(|p| p.kind == TerrainKind::Lava);
+        // The lava rule: touching a piece tagged lava in any physics step of the control step.
+        let lava = TerrainKind::Lava.tag();
+        let has_lava = self.world.terrain().pieces.iter().any(|p| p.tag == lava);
         for _ in 0..self.model().frame_skip() {
             self.world.step_physics();
             if !self.world.is_finite() || self.world.max_speed() > self.config.max_speed {
                 out.blowup = true;
                 return out;
             }
-            if has_lava && self.world.touches_lava() {
+            if has_lava && self.world.touches_tag(lava) {
                 out.lava = true;
             }
         }

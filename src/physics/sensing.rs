@@ -1,0 +1,310 @@
+//! Sensing: what a robot's multibody and the contact graph say about it, through `RobotView`
+//! (the robot plus its multibody, borrowed from the caller's set). Poses and velocities are read
+//! from the multibody links and generalized velocity, not from the rigid-body copies, which rapier
+//! only updates at the next step. Contact queries take the caller's narrow phase and a predicate
+//! saying which other colliders count (terrain with some tag, the caller's own box, anything).
+
+use nalgebra::{Isometry3, Point3, Vector3};
+use rapier3d::glamx::Vec3;
+use rapier3d::prelude::*;
+
+use super::build::{HandleError, Robot};
+use super::convert::{from_pose, from_vec};
+use crate::robot::{RobotModel, Shape};
+
+/// The contact wrench on one body, world frame, about the body's centre of mass.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Wrench {
+    pub torque: Vector3<f64>,
+    pub force: Vector3<f64>,
+}
+
+/// A robot together with its multibody: the read side of `Robot`.
+#[derive(Clone, Copy)]
+pub struct RobotView<'a> {
+    pub(super) robot: &'a Robot,
+    pub(super) mb: &'a Multibody,
+}
+
+impl Robot {
+    /// Reads the robot from the multibody joint set it was inserted into.
+    pub fn view<'a>(&'a self, multibody_joints: &'a MultibodyJointSet) -> Result<RobotView<'a>, HandleError> {
+        Ok(RobotView { robot: self, mb: self.multibody(multibody_joints)? })
+    }
+}
+
+impl<'a> RobotView<'a> {
+    pub fn robot(&self) -> &'a Robot {
+        self.robot
+    }
+
+    pub fn model(&self) -> &'a RobotModel {
+        &self.robot.model
+    }
+
+    pub fn multibody(&self) -> &'a Multibody {
+        self.mb
+    }
+
+    /// World pose of a link's frame, read from the multibody.
+    pub fn link_pose(&self, link: usize) -> Option<Isometry3<f64>> {
+        let mb_link = *self.robot.link_mb.get(link)?;
+        if mb_link == usize::MAX {
+            return None;
+        }
+        Some(from_pose(self.mb.link(mb_link)?.local_to_world()) * self.robot.offset[link])
+    }
+
+    /// World pose of the torso frame.
+    pub fn torso_pose(&self) -> Isometry3<f64> {
+        // The torso always has a multibody link (`Robot::insert` fails otherwise).
+        self.link_pose(self.robot.model.torso).unwrap_or_else(Isometry3::identity)
+    }
+
+    /// Torso linear velocity (of the frame origin) and angular velocity, world frame.
+    pub fn torso_velocity(&self) -> (Vector3<f64>, Vector3<f64>) {
+        self.link_velocity(self.robot.model.torso).unwrap_or_default()
+    }
+
+    /// Linear velocity of a link frame's origin and angular velocity, world frame, from the
+    /// multibody's generalized velocity (the rigid-body copies lag by one step).
+    pub fn link_velocity(&self, link: usize) -> Option<(Vector3<f64>, Vector3<f64>)> {
+        let (v_com, w) = self.link_com_velocity(link)?;
+        let pose = self.link_pose(link)?;
+        let com = pose * Point3::from(self.local_com(link));
+        Some((v_com + w.cross(&(pose.translation.vector - com.coords)), w))
+    }
+
+    /// Velocity of a link's centre of mass and its angular velocity, world frame.
+    pub fn link_com_velocity(&self, link: usize) -> Option<(Vector3<f64>, Vector3<f64>)> {
+        let r = self.robot;
+        let mb_link = *r.link_mb.get(link)?;
+        if mb_link == usize::MAX {
+            return None;
+        }
+        let mb = self.mb;
+        let v = mb.body_jacobian(mb_link) * mb.generalized_velocity();
+        let (v_host, w) =
+            (Vector3::new(v[0] as f64, v[1] as f64, v[2] as f64), Vector3::new(v[3] as f64, v[4] as f64, v[5] as f64));
+        // The Jacobian gives the host body's COM velocity; a welded link's COM is elsewhere on it.
+        let host = r.host[link];
+        let body_pose = from_pose(mb.link(mb_link)?.local_to_world());
+        let host_com = body_pose * Point3::from(r.host_com[host]);
+        let link_com = body_pose * r.offset[link] * Point3::from(self.local_com(link));
+        Some((v_host + w.cross(&(link_com - host_com)), w))
+    }
+
+    /// A link's centre of mass in its own frame (the origin for massless links).
+    fn local_com(&self, link: usize) -> Vector3<f64> {
+        self.robot.model.description.links[link].inertial.as_ref().map_or(Vector3::zeros(), |i| i.com)
+    }
+
+    /// Pitch of the torso about world y (planar robots: exactly the root hinge angle).
+    pub fn torso_pitch(&self) -> f64 {
+        let r = self.torso_pose().rotation.to_rotation_matrix();
+        // For a rotation about y by θ: R[0,2] = sin θ, R[0,0] = cos θ.
+        r[(0, 2)].atan2(r[(0, 0)])
+    }
+
+    /// Whole-robot centre of mass, world frame.
+    pub fn center_of_mass(&self) -> Vector3<f64> {
+        let (mut m, mut c) = (0.0, Vector3::zeros());
+        for (l, link) in self.robot.model.description.links.iter().enumerate() {
+            if let (Some(inertial), Some(pose)) = (&link.inertial, self.link_pose(l)) {
+                m += inertial.mass;
+                c += inertial.mass * (pose * Point3::from(inertial.com)).coords;
+            }
+        }
+        if m > 0.0 { c / m } else { c }
+    }
+
+    /// Velocity of the whole-robot centre of mass (dm_control's torso subtreelinvel), world frame.
+    pub fn center_of_mass_velocity(&self) -> Vector3<f64> {
+        let (mut m, mut p) = (0.0, Vector3::zeros());
+        for (l, link) in self.robot.model.description.links.iter().enumerate() {
+            if let (Some(inertial), Some((v, _))) = (&link.inertial, self.link_com_velocity(l)) {
+                m += inertial.mass;
+                p += inertial.mass * v;
+            }
+        }
+        if m > 0.0 { p / m } else { p }
+    }
+
+    /// Kinetic energy of the robot, J (armature excluded).
+    pub fn kinetic_energy(&self) -> f64 {
+        let mut e = 0.0;
+        for (l, link) in self.robot.model.description.links.iter().enumerate() {
+            if let (Some(inertial), Some((v, w)), Some(pose)) =
+                (&link.inertial, self.link_com_velocity(l), self.link_pose(l))
+            {
+                let r = pose.rotation.to_rotation_matrix();
+                let inertia_world = r.matrix() * inertial.inertia * r.matrix().transpose();
+                e += 0.5 * inertial.mass * v.norm_squared() + 0.5 * w.dot(&(inertia_world * w));
+            }
+        }
+        e
+    }
+
+    /// Every robot collision shape with its world pose (for rendering), read from the multibody.
+    pub fn robot_shapes(&self) -> Vec<(usize, Shape, Isometry3<f64>)> {
+        let d = &self.robot.model.description;
+        let mut out = Vec::new();
+        for (l, link) in d.links.iter().enumerate() {
+            if let Some(pose) = self.link_pose(l) {
+                for c in &link.collisions {
+                    out.push((l, c.shape, pose * c.origin));
+                }
+            }
+        }
+        out
+    }
+
+    /// Lowest point of the robot's collision shapes, m, from the multibody's current poses (collider
+    /// copies only move at the next step).
+    pub fn lowest_point(&self) -> f64 {
+        self.robot_shapes().iter().map(|(_, shape, pose)| lowest_z(shape, pose)).fold(f64::INFINITY, f64::min)
+    }
+
+    /// The largest |generalized velocity| entry, for blow-up detection.
+    pub fn max_speed(&self) -> f64 {
+        self.mb.generalized_velocity().iter().fold(0.0f64, |m, v| m.max((*v as f64).abs()))
+    }
+
+    /// True when every generalized coordinate and velocity is finite.
+    pub fn is_finite(&self) -> bool {
+        let mb = self.mb;
+        mb.generalized_velocity().iter().all(|v| v.is_finite())
+            && mb.links().all(|l| l.joint().coords().iter().all(|c| c.is_finite()) && l.local_to_world().is_finite())
+    }
+
+    /// The contact wrench on each URDF link from the last physics step (world frame, about the
+    /// link's COM), from every active contact of a robot collider: with other robot links (both
+    /// sides get their share) and with anything else in `narrow_phase`. `dt` turns the solver's
+    /// impulses into forces (the step's `dt`).
+    pub fn contact_wrenches(&self, narrow_phase: &NarrowPhase, colliders: &ColliderSet, dt: f64, out: &mut [Wrench]) {
+        out.iter_mut().for_each(|w| *w = Wrench::default());
+        let inv_dt = 1.0 / dt;
+        let owner = |h| self.robot.collider_link(h);
+        for pair in narrow_phase.contact_pairs() {
+            let (l1, l2) = (owner(pair.collider1), owner(pair.collider2));
+            if (l1.is_none() && l2.is_none()) || !pair.has_any_active_contact() {
+                continue;
+            }
+            let Some(c1) = colliders.get(pair.collider1) else { continue };
+            for m in pair.manifolds() {
+                let n = from_vec(m.data.normal);
+                let t1 = from_vec(rapier3d::utils::OrthonormalBasis::orthonormal_vector(m.data.normal));
+                let t2 = n.cross(&t1);
+                for p in &m.points {
+                    let f_on_1 = -(n * p.data.impulse as f64
+                        + t1 * p.data.tangent_impulse[0] as f64
+                        + t2 * p.data.tangent_impulse[1] as f64)
+                        * inv_dt;
+                    let point = from_vec(c1.position().transform_point(p.local_p1));
+                    for (link, sign) in [(l1, 1.0), (l2, -1.0)] {
+                        let Some(link) = link.filter(|&l| l < out.len()) else { continue };
+                        let Some(pose) = self.link_pose(link) else { continue };
+                        let com = (pose * Point3::from(self.local_com(link))).coords;
+                        let f = f_on_1 * sign;
+                        out[link].force += f;
+                        out[link].torque += (point - com).cross(&f);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Marks in `out` (one per URDF link) the links with an active contact, in the last physics
+    /// step, with a collider outside the robot that `counts` accepts.
+    pub fn links_touching(
+        &self,
+        narrow_phase: &NarrowPhase,
+        counts: impl Fn(ColliderHandle) -> bool,
+        out: &mut [bool],
+    ) {
+        out.iter_mut().for_each(|c| *c = false);
+        for (link, other) in self.external_contacts(narrow_phase) {
+            if link < out.len() && counts(other) {
+                out[link] = true;
+            }
+        }
+    }
+
+    /// Whether any robot link has an active contact with a collider outside the robot that
+    /// `counts` accepts (last physics step).
+    pub fn touches(&self, narrow_phase: &NarrowPhase, counts: impl Fn(ColliderHandle) -> bool) -> bool {
+        self.external_contacts(narrow_phase).any(|(_, other)| counts(other))
+    }
+
+    /// (robot link, other collider) for every active contact pair between the robot and a collider
+    /// that is not the robot's.
+    fn external_contacts<'n>(&self, narrow_phase: &'n NarrowPhase) -> impl Iterator<Item = (usize, ColliderHandle)> + 'n
+    where
+        'a: 'n,
+    {
+        let robot = self.robot;
+        narrow_phase.contact_pairs().filter(|pair| pair.has_any_active_contact()).filter_map(move |pair| {
+            match (robot.collider_link(pair.collider1), robot.collider_link(pair.collider2)) {
+                (Some(l), None) => Some((l, pair.collider2)),
+                (None, Some(l)) => Some((l, pair.collider1)),
+                _ => None,
+            }
+        })
+    }
+
+    /// Deepest penetration of a robot collider into a collider outside the robot in the last
+    /// physics step, m (0 if none).
+    pub fn max_external_penetration(&self, narrow_phase: &NarrowPhase) -> f64 {
+        let mut depth = 0.0f64;
+        for pair in narrow_phase.contact_pairs() {
+            let ours = (self.robot.collider_link(pair.collider1), self.robot.collider_link(pair.collider2));
+            if ours.0.is_some() == ours.1.is_some() {
+                continue;
+            }
+            for m in pair.manifolds() {
+                for p in &m.points {
+                    depth = depth.max(-p.dist as f64);
+                }
+            }
+        }
+        depth
+    }
+
+    /// A vertical ray from `from` downward against the colliders outside the robot that `counts`
+    /// accepts: the height above the surface below.
+    pub fn height_above(
+        &self,
+        colliders: &ColliderSet,
+        from: Point3<f64>,
+        counts: impl Fn(ColliderHandle, &Collider) -> bool,
+    ) -> Option<f64> {
+        let ray = Ray::new(Vec3::new(from.x as f32, from.y as f32, from.z as f32), -Vec3::Z);
+        let mut best: Option<f64> = None;
+        for (h, c) in colliders.iter() {
+            if self.robot.collider_link(h).is_none()
+                && counts(h, c)
+                && let Some(toi) = c.shape().cast_ray(c.position(), &ray, 1e4, true)
+            {
+                best = Some(best.map_or(toi as f64, |b: f64| b.min(toi as f64)));
+            }
+        }
+        best
+    }
+}
+
+/// Lowest world z of a shape at `pose` (cylinders and capsules along local z).
+fn lowest_z(shape: &Shape, pose: &Isometry3<f64>) -> f64 {
+    let c = pose.translation.vector.z;
+    let axis_z = (pose.rotation * Vector3::z()).z;
+    match *shape {
+        Shape::Sphere { radius } => c - radius,
+        Shape::Capsule { radius, half_length } => c - axis_z.abs() * half_length - radius,
+        Shape::Cylinder { radius, half_length } => {
+            c - axis_z.abs() * half_length - radius * (1.0 - axis_z * axis_z).max(0.0).sqrt()
+        }
+        Shape::Box { half_extents: h } => {
+            let r = pose.rotation.to_rotation_matrix();
+            c - (0..3).map(|k| (r[(2, k)] * h[k]).abs()).sum::<f64>()
+        }
+    }
+}
