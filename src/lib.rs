@@ -4,7 +4,7 @@
 //!
 //! ```text
 //! robot (URDF + companion TOML → RobotDescription)
-//!   → physics (rapier multibody World: actuation, sensing)
+//!   → physics (robots inserted into rapier sets; World around one: actuation, sensing)
 //!     → env (the Env trait) ← task (basic environment, obstacle tasks)
 //!       → nn (faer layers) → run (the run loop, run folders, metrics, tensor files)
 //!         → rl (SAC, replay, checkpoints)
