@@ -2,7 +2,7 @@
 <robot name="cheetah">
   <!--
     cheetah: dm_control's suite model (google-deepmind/dm_control cheetah.xml, HEAD 985d0940) re-expressed as
-    URDF. Generated from spec/robots-urdf-tables.txt (link frames on the joint axes; COMs, inertias about the
+    URDF. Generated from tests/data/robots-urdf-tables.txt (link frames on the joint axes; COMs, inertias about the
     COM in link axes, and collision shapes in link frames; checked there against MuJoCo 4.0.1 forward
     kinematics). Where the tables print an angle, axis or length rounded to 5 digits and its exact source is
     known (XML degrees, a normalised integer axis, a fromto segment), the exact value is written; every such

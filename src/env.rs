@@ -61,6 +61,8 @@ pub enum EnvError {
     Setup(String),
     #[error("the motor primitives failed: {0}")]
     Primitives(String),
+    #[error("the policy failed: {0}")]
+    Policy(String),
     #[error(transparent)]
     State(#[from] crate::physics::StateError),
 }
@@ -136,8 +138,8 @@ impl<E: Env + ?Sized> Env for Capped<'_, E> {
 
 /// The frozen low-level policy π_θ*(a | s, z^c) a high-level controller drives: torques from the
 /// proprioceptive state `s` and a latent skill z^c ∈ [−1, 1]^{d_z}. Task training only calls it (the
-/// deterministic mean action, method.md), never trains it, so any pre-training method's module plugs
-/// in by implementing it.
+/// deterministic mean action, docs/method.md "High-level controller"), never trains it, so any
+/// pre-training method's module plugs in by implementing it.
 pub trait MotorPrimitives {
     /// Dimension of `s` it reads (the environment's `obs_dim`).
     fn obs_dim(&self) -> usize;
@@ -158,6 +160,15 @@ pub trait Policy {
     /// The action for observation `obs` (the environment's `s`, followed by its task features `s^e`
     /// when it has any), written into `action`.
     fn act(&mut self, obs: &[f32], action: &mut [f32]) -> Result<(), EnvError>;
+}
+
+/// A closure `(obs, action)` as a policy with no per-episode state.
+pub struct FnPolicy<F>(pub F);
+
+impl<F: FnMut(&[f32], &mut [f32]) -> Result<(), EnvError>> Policy for FnPolicy<F> {
+    fn act(&mut self, obs: &[f32], action: &mut [f32]) -> Result<(), EnvError> {
+        (self.0)(obs, action)
+    }
 }
 
 /// Zero actions (the robot's passive dynamics).

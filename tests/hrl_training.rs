@@ -8,7 +8,7 @@ mod common;
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use cmsprl::env::{Env, EnvError, Reset, Step, StepInfo, check_action};
+use cmsprl::env::{Env, EnvError, FnPolicy, Reset, Step, StepInfo, check_action};
 use cmsprl::hrl::{self, HighLevel, HrlConfig, HrlError, MotorPrimitives, Preset, RandomPrimitives, SkillEnv};
 use cmsprl::rl::{self, EpisodeRow, SacConfig};
 use cmsprl::robot::RobotModel;
@@ -127,16 +127,11 @@ fn random_controller_score(episodes: usize) -> f64 {
     let (mut env, mut prim) = (new_sign(), Fixed);
     let mut skill_env = SkillEnv::new(&mut env, &mut prim, 3, Sign::T);
     let mut rng = ChaCha8Rng::seed_from_u64(9);
-    let report = rl::evaluate(
-        &mut skill_env,
-        episodes,
-        |i| i as u64,
-        |_, z| {
-            z.iter_mut().for_each(|v| *v = rng.random::<f32>() * 2.0 - 1.0);
-            Ok::<(), HrlError>(())
-        },
-    )
-    .unwrap();
+    let mut random = FnPolicy(|_: &[f32], z: &mut [f32]| {
+        z.iter_mut().for_each(|v| *v = rng.random::<f32>() * 2.0 - 1.0);
+        Ok(())
+    });
+    let report = rl::evaluate(&mut skill_env, episodes, |i| i as u64, &mut random).unwrap();
     report.mean_score
 }
 
@@ -165,16 +160,7 @@ fn evaluation_counts_control_steps_not_decisions() {
     // is 28 / 7 = 4; the mean of the three decisions' means would be (2 + 5 + 7) / 3.
     let (mut env, mut prim) = (new_sign(), Fixed);
     let mut skill_env = SkillEnv::new(&mut env, &mut prim, 3, 7);
-    let report = rl::evaluate(
-        &mut skill_env,
-        2,
-        |i| i as u64,
-        |_, z| {
-            z.fill(0.0);
-            Ok::<(), HrlError>(())
-        },
-    )
-    .unwrap();
+    let report = rl::evaluate(&mut skill_env, 2, |i| i as u64, &mut cmsprl::env::ZeroPolicy).unwrap();
     assert_eq!(report.lengths, vec![7, 7]);
     assert_eq!(report.forward_velocities, vec![4.0, 4.0]);
 }

@@ -235,7 +235,7 @@ fn standing_robots_come_to_rest_under_zero_action() {
 
 #[test]
 fn planar_root_keeps_floor_friction() {
-    // rapier-notes.md: locking y in the planar root lost friction. Slide the cheetah with μ = 0 and
+    // docs/physics.md "Planar roots": locking y in the planar root lost friction. Slide the cheetah with μ = 0 and
     // μ = 1: with friction it must stop, without it must keep going.
     let slide = |mu: f64| {
         let mut m = RobotModel::load("cheetah").unwrap();

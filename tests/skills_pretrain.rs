@@ -1,6 +1,6 @@
 //! Pre-training end to end on the Cheetah: every method and ablation runs the `quick` preset and
 //! leaves a loadable motor primitive module; runs are deterministic; damaged modules are refused
-//! with typed errors; φ has the shapes method.md gives; the skill report rolls a module out.
+//! with typed errors; φ has the shapes docs/method.md "Feature function φ" gives; the skill report rolls a module out.
 
 use std::path::PathBuf;
 use std::sync::Arc;

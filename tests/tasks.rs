@@ -1,4 +1,4 @@
-//! The six tasks: dims per robot, seeded courses, geometry within tasks.md's ranges, the sparse
+//! The six tasks: dims per robot, seeded courses, geometry within the ranges of docs/tasks.md, the sparse
 //! reward with the robot placed by hand, and malformed task files.
 
 use std::path::Path;

@@ -1,5 +1,5 @@
 //! Two `Env` adapters over a task environment, both observing s^+ = (s, s^e) as one vector:
-//! - [`ConcatObs`]: the SAC baseline's view (torques from s^+, method.md "Baselines").
+//! - [`ConcatObs`]: the SAC baseline's view (torques from s^+, docs/method.md "SAC baseline").
 //! - [`SkillEnv`]: the high-level controller's view. Its action is a latent skill z^c; one step runs
 //!   the frozen motor primitives with that z^c for k control steps (fewer when the episode ends), as
 //!   Algorithm 2 does between two decisions. The control steps of the last call stay readable
@@ -90,6 +90,11 @@ impl<'a, E: Env + ?Sized, M: MotorPrimitives + ?Sized> SkillEnv<'a, E, M> {
 
     pub fn k(&self) -> usize {
         self.k
+    }
+
+    /// The wrapped environment and primitives (e.g. to evaluate a controller on them).
+    pub fn parts(&mut self) -> (&mut E, &mut M) {
+        (self.env, self.primitives)
     }
 }
 

@@ -1,4 +1,4 @@
-//! The SAC baseline (method.md "Baselines"): SAC from scratch on the task's sparse reward, acting on
+//! The SAC baseline (docs/method.md "SAC baseline"): SAC from scratch on the task's sparse reward, acting on
 //! torques from s^+, on the controller's two-tower networks ("all on the same networks"). Training
 //! is `rl::train_with` on [`ConcatObs`] with `HrlConfig::sac_baseline` (the same budget and episode
 //! length T); this module trains, evaluates and loads such a run the same way as the controller.
@@ -38,7 +38,8 @@ pub fn evaluate_sac_baseline<E: Env + ?Sized>(
 ) -> Result<EvalReport, HrlError> {
     let mut env = ConcatObs { env };
     let mut env = Capped::new(&mut env, horizon);
-    rl::evaluate(&mut env, episodes, |i| i as u64, |obs, a| sac.act(obs, true, a).map_err(HrlError::from))
+    let mut policy = rl::SacPolicy { sac, deterministic: true };
+    Ok(rl::evaluate(&mut env, episodes, |i| i as u64, &mut policy)?)
 }
 
 /// Loads a SAC baseline run's checkpoint directory: the agent and its config (whose

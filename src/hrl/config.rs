@@ -129,8 +129,9 @@ impl HrlConfig {
     }
 
     /// The SAC baseline at the same budget: SAC from scratch on torques with s^+ (through
-    /// [`super::ConcatObs`]) on the controller's networks (method.md: "all on the same networks"; the
-    /// last `task_features` columns of s^+ through the side tower), N₂ · T environment steps in
+    /// [`super::ConcatObs`]) on the controller's networks (docs/method.md "Baselines and ablations":
+    /// "all on the same networks"; the last `task_features` columns of s^+ through the side tower),
+    /// N₂ · T environment steps in
     /// episodes of T, the same γ, B and learning rates, updated as the reference implementation does
     /// (Spinning Up: 50 updates every 50 steps after a random warm-up) because Params2's n = 50 per
     /// episode is a high-level schedule.

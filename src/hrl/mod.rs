@@ -1,4 +1,4 @@
-//! `hrl`: task training (method.md "High-level controller", the paper's Algorithm 2, eq21–eq24).
+//! `hrl`: task training (docs/method.md "High-level controller", the paper's Algorithm 2, eq21–eq24).
 //!
 //! Owns the high-level controller ψ_ω(z^c | s, s^e), which picks a latent skill every k control
 //! steps, and its step-conditioned critic Q_υ(s^+, z^c, i), which drives any frozen low-level module
@@ -29,8 +29,8 @@ pub use config::HrlConfig;
 pub use primitives::RandomPrimitives;
 pub use target::{CriticSample, EpisodeEnd, EpisodeLog, step_conditioned_samples};
 pub use train::{
-    HighLevel, HrlJob, HrlRun, HrlSummary, check_primitives, evaluate_controller, high_level_agent, load_controller,
-    train_controller,
+    Controller, HighLevel, HrlJob, HrlRun, HrlSummary, check_primitives, evaluate_controller, high_level_agent,
+    load_controller, train_controller,
 };
 
 use thiserror::Error;

@@ -9,8 +9,8 @@
 //! - a window the end cuts short (t + k − i > L) has m = L − t: the sum stops at the end;
 //! - on termination the last window has no bootstrap (the terminal flag is set);
 //! - on truncation (the horizon T, or the environment's own cut) it bootstraps from s^+_L with
-//!   γ^{L−t}, as if a decision were taken there (method.md: "episode end truncates the sum and drops
-//!   the bootstrap on termination").
+//!   γ^{L−t}, as if a decision were taken there (docs/method.md "Episode ends": "the sum stops at the
+//!   episode's end, and a terminated episode has no bootstrap").
 //!
 //! So every one of the L steps yields a usable sample; none is dropped. (The paper's count
 //! T − (k − 1) is the number of full length-k windows; with the step index as an input each step's

@@ -17,11 +17,11 @@ use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
 use super::HrlError;
-use super::adapters::SkillEnv;
+use super::adapters::{ConcatObs, SkillEnv};
 use super::config::HrlConfig;
 use super::target::{EpisodeEnd, EpisodeLog, push_episode};
 use crate::env::Env;
-use crate::env::MotorPrimitives;
+use crate::env::{Capped, EnvError, MotorPrimitives, Policy};
 use crate::nn::{TowerShape, TwoTower};
 use crate::rl::checkpoint::{self, CheckpointError};
 use crate::rl::train::StatsMean;
@@ -105,18 +105,60 @@ pub fn evaluate_controller<E: Env + ?Sized, M: MotorPrimitives + ?Sized>(
     config: &HrlConfig,
     episodes: usize,
 ) -> Result<EvalReport, HrlError> {
-    check_primitives(env, primitives)?;
-    let mut skill_env = SkillEnv::new(env, primitives, config.k, config.horizon);
-    evaluate_on(&mut skill_env, agent, episodes, |i| i as u64)
+    evaluate_on(env, primitives, agent, config, episodes, |i| i as u64)
 }
 
-fn evaluate_on<E: Env + ?Sized>(
-    skill_env: &mut E,
+/// [`evaluate_controller`] on the episodes `seeds` gives: the controller as one [`Controller`]
+/// policy over s^+ = (s, s^e), in episodes of at most T control steps.
+fn evaluate_on<E: Env + ?Sized, M: MotorPrimitives + ?Sized>(
+    env: &mut E,
+    primitives: &mut M,
     agent: &mut HighLevel,
+    config: &HrlConfig,
     episodes: usize,
     seeds: impl Fn(usize) -> u64,
 ) -> Result<EvalReport, HrlError> {
-    rl_evaluate(skill_env, episodes, seeds, |obs, z| agent.act(obs, true, z).map_err(HrlError::from))
+    check_primitives(env, primitives)?;
+    let mut controller = Controller::new(agent, primitives, config.k, env.obs_dim());
+    let mut concat = ConcatObs { env };
+    let mut env = Capped::new(&mut concat, config.horizon);
+    Ok(rl_evaluate(&mut env, episodes, seeds, &mut controller)?)
+}
+
+/// The trained high-level controller and its frozen primitives as one `env::Policy` over
+/// s^+ = (s, s^e): every k control steps ψ's mean picks z^c from s^+, and in between the primitives'
+/// mean action acts on s with it. Evaluation and rendering run it like any other policy.
+pub struct Controller<'a, M: MotorPrimitives + ?Sized> {
+    agent: &'a mut HighLevel,
+    primitives: &'a mut M,
+    k: usize,
+    /// dim s: the first columns of s^+, which the primitives read.
+    s_dim: usize,
+    /// Control steps since the episode began.
+    step: usize,
+    z: Vec<f32>,
+}
+
+impl<'a, M: MotorPrimitives + ?Sized> Controller<'a, M> {
+    /// `k ≥ 1` control steps per decision; `s_dim` = dim s of the environment.
+    pub fn new(agent: &'a mut HighLevel, primitives: &'a mut M, k: usize, s_dim: usize) -> Self {
+        let z = vec![0.0; primitives.skill_dim()];
+        Self { agent, primitives, k: k.max(1), s_dim, step: 0, z }
+    }
+}
+
+impl<M: MotorPrimitives + ?Sized> Policy for Controller<'_, M> {
+    fn reset(&mut self) {
+        self.step = 0;
+    }
+    fn act(&mut self, obs: &[f32], action: &mut [f32]) -> Result<(), EnvError> {
+        if self.step % self.k == 0 {
+            self.agent.act(obs, true, &mut self.z).map_err(|e| EnvError::Policy(e.to_string()))?;
+        }
+        self.step += 1;
+        let s = obs.get(..self.s_dim).ok_or(EnvError::ActionDim { expected: self.s_dim, got: obs.len() })?;
+        self.primitives.act(s, &self.z, action)
+    }
 }
 
 /// Trains the high-level controller on `env` driving the frozen `primitives` for `config.episodes`
@@ -292,9 +334,10 @@ impl<E: Env + ?Sized, M: MotorPrimitives + ?Sized> Job for HrlJob<'_, E, M> {
 
     fn evaluate(&mut self, row: &mut EpisodeRow) -> Result<Option<EvalReport>, HrlError> {
         // The episodes a SAC run (the baseline) evaluates on during training.
-        let seed = self.run.config.seed;
+        let (seed, config) = (self.run.config.seed, &self.run.config);
+        let (env, primitives) = self.skill_env.parts();
         let seeds = |i| eval_seed(seed, i);
-        let report = evaluate_on(&mut self.skill_env, &mut self.agent, self.run.config.eval_episodes, seeds)?;
+        let report = evaluate_on(env, primitives, &mut self.agent, config, config.eval_episodes, seeds)?;
         row.set_eval(&report);
         Ok(Some(report))
     }

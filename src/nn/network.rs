@@ -1,7 +1,7 @@
 //! [`Network`]: what a learner needs from a network (shape, init, named tensors, forward, backward),
 //! implemented by [`Mlp`] and by [`TwoTower`].
 //!
-//! [`TwoTower`] is the paper's task-training network (method.md, "High-level controller"): the
+//! [`TwoTower`] is the paper's task-training network (docs/method.md "Two-tower networks"): the
 //! proprioceptive columns of the input go through a D2RL tower, the task-feature columns `s^e`
 //! through a small plain tower, the two towers' (ReLU) outputs are concatenated, and a head (an MLP)
 //! maps them to the output. The head needs hidden layers: a linear head would make the output a sum

@@ -3,7 +3,7 @@
 //! layout and actuation state needed to drive and read it every physics step
 //! (`actuation`, `state`, `sensing`). `World` is one user of it; `examples/embed_rapier.rs` another.
 //!
-//! What the insertion does, after `rapier-notes.md` (our measurements of rapier against MuJoCo):
+//! What the insertion does, after `docs/physics.md` (our measurements of rapier against MuJoCo):
 //! - Links welded on by fixed joints (toes, hands) ride on their nearest moving ancestor's body, so
 //!   no multibody link is spent on them; a free root's body frame sits at its COM (see `insert`).
 //! - A planar root is one joint locking only roll and yaw, hung from its own fixed anchor body:

@@ -2,12 +2,14 @@
 //! (tensor files + JSON manifest) and the SAC job, which `run::drive` runs over any [`crate::env::Env`].
 
 pub mod checkpoint;
+pub mod policy;
 pub mod replay;
 pub mod sac;
 pub mod train;
 
 pub use crate::run::{EvalReport, Progress, evaluate};
 pub use checkpoint::{CheckpointError, Manifest};
+pub use policy::SacPolicy;
 pub use replay::{Batch, ReplayBuffer, ReplayError, Transition};
 pub use sac::{Sac, SacConfig, SacError, StepConditioning, UpdateStats};
 pub use train::{

@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use super::checkpoint::{self, CheckpointError};
+use super::policy::SacPolicy;
 use super::replay::{ReplayBuffer, ReplayError, Transition};
 use super::sac::{Sac, SacConfig, SacError, UpdateStats};
 use crate::env::{Capped, Env, EnvError};
@@ -80,7 +81,7 @@ pub struct TrainConfig {
     pub episode_steps: Option<usize>,
 }
 
-/// The two-tower layout of method.md "High-level controller", for an agent observing s^+ = (s, s^e):
+/// The two-tower layout of docs/method.md "Two-tower networks", for an agent observing s^+ = (s, s^e):
 /// s (and, for the critics, the action) through the `sac.hidden_depth × sac.hidden_width` D2RL tower,
 /// the last `task_features` columns through a `side_depth × side_width` tower, then a head of
 /// `head_depth` hidden layers of `sac.hidden_width`.
@@ -451,13 +452,9 @@ impl<N: AgentNetworks, E: Env + ?Sized> Job for SacJob<'_, N, E> {
     }
 
     fn evaluate(&mut self, row: &mut EpisodeRow) -> Result<Option<EvalReport>, TrainError> {
-        let (seed, sac) = (self.config.seed, &mut self.sac);
-        let report = evaluate(
-            &mut self.env,
-            self.config.eval_episodes,
-            |i| eval_seed(seed, i),
-            |o, a| sac.act(o, true, a).map_err(TrainError::from),
-        )?;
+        let seed = self.config.seed;
+        let mut policy = SacPolicy { sac: &mut self.sac, deterministic: true };
+        let report = evaluate(&mut self.env, self.config.eval_episodes, |i| eval_seed(seed, i), &mut policy)?;
         row.set_eval(&report);
         Ok(Some(report))
     }

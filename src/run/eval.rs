@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::env::{Env, EnvError};
+use crate::env::{Env, EnvError, Policy};
 
 /// Returns of `episodes` evaluation episodes and their summary.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -37,27 +37,24 @@ pub(crate) fn mean_std(v: &[f64]) -> (f64, f64) {
     (mean, var.sqrt())
 }
 
-/// Runs `episodes` episodes, episode `i` reset with `seeds(i)`, choosing actions with `policy`
-/// (e.g. `|obs, a| sac.act(obs, true, a)`). Episodes end on termination, truncation or the
-/// environment's horizon. Lengths and mean velocities are over control steps: a step that spans
-/// several (per `StepInfo::episode_step`) weighs its velocity by their number.
-pub fn evaluate<E: Env + ?Sized, P, Err>(
+/// Runs `episodes` episodes of `policy` (reset at each episode's start), episode `i` reset with
+/// `seeds(i)`. Episodes end on termination, truncation or the environment's horizon. Lengths and mean
+/// velocities are over control steps: a step that spans several (per `StepInfo::episode_step`) weighs
+/// its velocity by their number.
+pub fn evaluate<E: Env + ?Sized, P: Policy + ?Sized>(
     env: &mut E,
     episodes: usize,
     seeds: impl Fn(usize) -> u64,
-    mut policy: P,
-) -> Result<EvalReport, Err>
-where
-    P: FnMut(&[f32], &mut [f32]) -> Result<(), Err>,
-    Err: From<EnvError>,
-{
+    policy: &mut P,
+) -> Result<EvalReport, EnvError> {
     let mut report = EvalReport::default();
     let mut action = vec![0.0f32; env.action_dim()];
     for i in 0..episodes {
         let mut obs = env.reset(seeds(i))?.obs;
+        policy.reset();
         let (mut ret, mut vel, mut steps, mut control_steps) = (0.0, 0.0, 0usize, 0usize);
         let score = loop {
-            policy(&obs, &mut action)?;
+            policy.act(&obs, &mut action)?;
             let step = env.step(&action)?;
             // An environment that does not count its control steps counts as one per step.
             let spanned = step.info.episode_step.saturating_sub(control_steps).max(1);

@@ -5,7 +5,7 @@
 //!
 //! Under normal parameters (D = k1 = k2 = 1) this is z / (C − 1): skill 0 is paid nothing for moving,
 //! skill C − 1 the full motor reward. k2 = 0 ("severe HD" in Table 5) is outside the paper's range;
-//! method.md defines it as the limit k2 → 0⁺: h(0) = 0 and h(z) = 1 for z > 0.
+//! docs/method.md "Skill activity function h(z)" defines it as the limit k2 → 0⁺: h(0) = 0 and h(z) = 1 for z > 0.
 
 use serde::{Deserialize, Serialize};
 

@@ -1,4 +1,4 @@
-//! APS (Liu & Abbeel 2021) as method.md describes it, on the same SAC and networks as CMS-PRL:
+//! APS (Liu & Abbeel 2021) as docs/method.md "APS" describes it, on the same SAC and networks as CMS-PRL:
 //! - skills w on the unit sphere in d_z dims, one per episode (in place of z^c);
 //! - learned features f(s′) (an MLP over the observation) trained by APS's mutual-information
 //!   objective max E[w · f̂(s′)], f̂ = f / ‖f‖ (the von Mises–Fisher log-likelihood up to constants);

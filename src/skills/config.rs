@@ -12,7 +12,7 @@ use crate::rl::SacConfig;
 use crate::run::Preset;
 use crate::task::MotorReward;
 
-/// The pre-training methods, all run by the same loop (method.md, "Baselines and ablations").
+/// The pre-training methods, all run by the same loop (docs/method.md "Baselines and ablations").
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Method {
@@ -99,7 +99,7 @@ pub struct PretrainConfig {
     pub skill_dim: usize,
     /// σ_z: standard deviation of the latent skill around μ before the tanh (eq7). Paper: 0.3.
     pub skill_std: f64,
-    /// The form of μ̂ in the SD objective (eq8): `paper` (tanh(μ)/‖μ‖, method.md) or `tanh`.
+    /// The form of μ̂ in the SD objective (eq8): `paper` (tanh(μ)/‖μ‖, docs/method.md "SD objective") or `tanh`.
     pub sd_form: super::encoder::SdForm,
     /// β: share of the motor reward in the fusion reward (eq15). Paper: 0.5.
     pub beta: f64,
@@ -115,9 +115,9 @@ pub struct PretrainConfig {
     pub encoder_lr: f64,
     /// η for φ: learning rate of the discriminator (eq14). Paper: 3·10⁻⁴.
     pub discriminator_lr: f64,
-    /// Hidden widths of the discriminator q_φ. method.md: 2 × 256.
+    /// Hidden widths of the discriminator q_φ. docs/method.md "Discriminator": 2 × 256.
     pub discriminator_hidden: Vec<usize>,
-    /// APS: k of the k-nearest-neighbour particle entropy, within the batch. method.md: 12.
+    /// APS: k of the k-nearest-neighbour particle entropy, within the batch. docs/method.md "APS": 12.
     pub aps_knn: usize,
     /// APS: hidden widths of the learned feature network (the discriminator's size).
     pub aps_feature_hidden: Vec<usize>,

@@ -1,6 +1,7 @@
 //! The discriminator q_φ(z | φ(s)): an MLP from features to C logits, trained by cross-entropy on
 //! replay batches labelled with the stored discrete skill (eq14), and the mutual-information reward
-//! it gives, r^z = log C + log q_φ(z | φ(s_{t+1})) (eq13, with s_{t+1} as method.md decides).
+//! it gives, r^z = log C + log q_φ(z | φ(s_{t+1})) (eq13, with s_{t+1} as docs/method.md decides in
+//! "Mutual-information reward r^z").
 
 use super::learner::Learner;
 use crate::nn::{Matrix, Mlp, NnError};

@@ -6,7 +6,7 @@
 //!
 //! The SD objective (eq8) is maximised by one Adam step per update step:
 //! L(ξ) = Σ_{i<j} ‖μ̂_i − μ̂_j‖₂ with μ̂ = tanh(μ) / ‖μ‖₂ (the norm of μ, not of tanh μ, exactly as
-//! the paper writes it; method.md).
+//! the paper writes it; docs/method.md "SD objective").
 
 use rand::RngExt;
 use rand_distr::StandardNormal;
@@ -30,7 +30,7 @@ pub struct SkillEncoder {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum SdForm {
-    /// μ̂ = tanh(μ)/‖μ‖₂, as the paper writes it (method.md). Largest for ‖μ‖ → 0, so its ascent
+    /// μ̂ = tanh(μ)/‖μ‖₂, as the paper writes it (docs/method.md "SD objective"). Largest for ‖μ‖ → 0, so its ascent
     /// shrinks every skill's code toward the same point.
     #[default]
     Paper,

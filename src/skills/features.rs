@@ -1,4 +1,4 @@
-//! The feature function φ(s) the discriminator reads (method.md):
+//! The feature function φ(s) the discriminator reads (docs/method.md "Feature function φ"):
 //! - Cheetah, Walker (and any robot without a rule): the proprioceptive observation itself;
 //! - Quadruped: torso roll, pitch, yaw and the four toe positions relative to the torso, in the torso
 //!   frame (15 values);

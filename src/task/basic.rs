@@ -1,5 +1,5 @@
 //! The basic environment for pre-training: the robot alone on a flat floor, rewarded by the basic
-//! motor reward r^m (method.md), ended by its fall rule, truncated at the horizon T.
+//! motor reward r^m (docs/method.md "Basic motor reward r^m"), ended by its fall rule, truncated at the horizon T.
 
 use std::sync::Arc;
 

@@ -12,7 +12,7 @@ use super::config::{Range, Spacing, TaskKind, TaskSpec};
 use crate::physics::{Terrain, TerrainPiece, TerrainShape, TerrainTag};
 use crate::robot::Shape;
 
-/// Where the course's floor extends along x (tasks.md: floor x ∈ [−8, 192]).
+/// Where the course extends along x (docs/tasks.md "The course": x ∈ [−8, 192]; the floor is a half-space).
 const FLOOR_START: f64 = -8.0;
 const FLOOR_END: f64 = 192.0;
 const WALL_HEIGHT: f64 = 2.0;
@@ -83,7 +83,7 @@ impl Layout {
         }
     }
 
-    /// Number of marks behind `x` (tasks.md: progress = obstacle x-positions behind the torso).
+    /// Number of marks behind `x` (docs/tasks.md "Progress": the obstacle x-positions behind the torso).
     pub fn progress(&self, x: f64) -> usize {
         self.progress_marks().partition_point(|&m| m < x)
     }

@@ -1,5 +1,6 @@
 //! `RobotSim`: what every environment does with its robot, in one place: the seeded reset with
-//! `tasks.md`'s noise, a control step of `frame_skip` physics steps, the fall rule, blow-up
+//! the noise of docs/tasks.md "Reset noise", a control step of `frame_skip` physics steps, the fall
+//! rule, blow-up
 //! detection, and the proprioceptive observation.
 
 use std::sync::Arc;
@@ -13,7 +14,7 @@ use crate::env::{EnvError, Step, StepInfo};
 use crate::physics::{ObservationBuffers, State, StateError, Terrain, World, WorldOptions};
 use crate::robot::{RobotModel, Root};
 
-/// Reset noise and blow-up bound (the common rules of `tasks.md`).
+/// Reset noise and blow-up bound (docs/tasks.md "Reset noise" and "Physics blow-up").
 #[derive(Clone, Debug, PartialEq)]
 pub struct SimConfig {
     /// Joint positions get U(−q, q) noise at reset (a free root: its position and quaternion).
@@ -83,7 +84,7 @@ impl RobotSim {
     }
 
     /// Puts the robot at its noisy initial state for `seed`, lifted so no shape is below z = 0, then
-    /// takes one control step with zero action (as `tasks.md` says).
+    /// takes one control step with zero action (docs/tasks.md "Reset noise").
     pub fn reset(&mut self, seed: u64) -> Result<(), StateError> {
         self.rng = ChaCha8Rng::seed_from_u64(seed);
         let mut state = State { qpos: zero_qpos(&self.world), qvel: vec![0.0; self.world.nv()] };

@@ -1,4 +1,4 @@
-//! `TaskEnv`: a robot on a task's course with the task's sparse reward (tasks.md):
+//! `TaskEnv`: a robot on a task's course with the task's sparse reward (docs/tasks.md "Common rules"):
 //! +1 when progress rises above its previous maximum (at most one a step), −1 and the end on a fall
 //! or a lava contact, 0 otherwise; truncated after the task's episode steps. V-track pays +1 per step
 //! on the target speed, Goals +1 per target reached. `info.score` counts the +1 events and
@@ -152,7 +152,7 @@ impl TaskEnv {
         self.features = self.task_features();
     }
 
-    /// s^e for the current state (tasks.md).
+    /// s^e for the current state (docs/tasks.md "Observation and task features s^e").
     pub fn task_features(&self) -> Vec<f32> {
         let x = self.sim.world().torso_pose().translation.x;
         let next = |marks: &[f64]| marks.iter().position(|&m| m > x);
