@@ -119,18 +119,37 @@ fn pretrain_train_and_eval_end_to_end() {
     run(&dir, &longer);
     assert_eq!(std::fs::read_to_string(dir.join("runs/basic/config.json")).unwrap(), config_before);
     assert_eq!(rows("basic"), 4);
+    // Pre-training resumes and extends; a --config file sets any field, and a typo names file and key.
+    run(&dir, &["pretrain", "--robot", "cheetah", "--preset", "quick", "--episodes", "2", "--name", "pr"]);
+    run(&dir, &["pretrain", "--robot", "cheetah", "--preset", "quick", "--episodes", "3", "--name", "pr", "--resume"]);
+    assert_eq!(rows("pr"), 3);
+    let err = fails(&dir, &["pretrain", "--robot", "walker", "--preset", "quick", "--name", "pr", "--resume"]);
+    assert!(err.contains("run.json: robot is cheetah, not walker"), "{err}");
+    std::fs::write(dir.join("two.toml"), "episodes = 2\nhorizon = 10\n").unwrap();
+    run(&dir, &["pretrain", "--robot", "cheetah", "--preset", "quick", "--config", "two.toml", "--name", "cfg"]);
+    assert_eq!(rows("cfg"), 2);
+    let config: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("runs/cfg/config.json")).unwrap()).unwrap();
+    assert_eq!(config["pretrain"]["horizon"], 10);
+    std::fs::write(dir.join("typo.toml"), "episodez = 2\n").unwrap();
+    let err = fails(&dir, &["pretrain", "--preset", "quick", "--config", "typo.toml", "--name", "typo"]);
+    assert!(err.contains("typo.toml") && err.contains("episodez"), "{err}");
+    // A run name is one folder under runs/.
+    let err = fails(&dir, &["pretrain", "--preset", "quick", "--name", "../outside"]);
+    assert!(err.contains("one folder name under runs/"), "{err}");
+    assert!(!dir.join("outside").exists() && !dir.join("runs/typo").exists());
     std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]
 fn inspection_commands_describe_robots_and_tasks() {
     let dir = std::env::temp_dir();
-    let inspect = run(&dir, &["inspect", "humanoid"]);
+    let inspect = run(&dir, &["inspect", "--robot", "humanoid"]);
     assert!(inspect.contains("observation dim 149") && inspect.contains("actuators (21)"), "{inspect}");
     let tasks = run(&dir, &["tasks"]);
     assert!(tasks.contains("limbos") && tasks.contains("walker, humanoid"), "{tasks}");
-    let task = run(&dir, &["inspect", "walker", "--task", "limbos"]);
+    let task = run(&dir, &["inspect", "--robot", "walker", "--task", "limbos"]);
     assert!(task.contains("s^e dim 3"), "{task}");
-    let bad = Command::new(env!("CARGO_BIN_EXE_cmsprl")).args(["inspect", "nosuchrobot"]).output().unwrap();
+    let bad = Command::new(env!("CARGO_BIN_EXE_cmsprl")).args(["inspect", "--robot", "nosuchrobot"]).output().unwrap();
     assert!(!bad.status.success() && String::from_utf8_lossy(&bad.stderr).contains("unknown robot"));
 }

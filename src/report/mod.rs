@@ -6,6 +6,7 @@
 //! - [`render`]: the scene description and the side-view rasteriser ([`render::render_frame`]).
 //! - [`gif`]: animated GIFs and PNG stills of rendered frames.
 //! - [`world_view`]: a physics `World` as a `Scene` (the only part that knows the simulator).
+//! - [`rollout`]: one episode of any policy recorded as a GIF (the one rendering loop).
 //! - [`plot`]: line charts of a run's `metrics.csv` (learning curves) as PNG.
 
 mod font;
@@ -13,7 +14,9 @@ pub mod gif;
 pub mod plot;
 mod raster;
 pub mod render;
+pub mod rollout;
 pub mod world_view;
 
 pub use render::{Camera, Layer, Overlay, Primitive, RenderError, RgbaImage, Scene, SceneShape, render_frame};
+pub use rollout::{RecordOptions, Recording, RolloutError, record_rollout};
 pub use world_view::world_scene;

@@ -3,8 +3,9 @@
 //!   process ends, however it ends) while a [`RunFolder`] owns it;
 //! - nothing trained is lost to a repeated command: a folder holding a checkpoint is continued only
 //!   with `resume`, and `resume` needs a checkpoint to continue;
-//! - a run is one thing: `run.json` records the run's identity (robot, task, method, seed, …), and
-//!   a resume that gives another value for any of its fields is refused, naming it;
+//! - a run is one thing: `run.json` records the run's identity (robot, task, method, seed, every
+//!   hyperparameter), and a resume that gives another value for any of its fields is refused, naming
+//!   it (a field an older version did not record is not compared);
 //! - `config.json` is the run's first resolved configuration; a resume keeps it.
 
 use std::fs::{self, File, OpenOptions, TryLockError};
@@ -33,6 +34,29 @@ impl RunIdentity {
     /// Adds a field a resume must match.
     pub fn fixed(mut self, field: &str, value: impl Serialize) -> Self {
         self.fixed.insert(field.into(), serde_json::to_value(value).expect("identity values serialise"));
+        self
+    }
+    /// Adds every field of `config` (nested tables as `a.b`) as a field a resume must match, except
+    /// the top-level fields named in `except` (a budget, a thread count).
+    pub fn fixed_fields(mut self, config: &impl Serialize, except: &[&str]) -> Self {
+        fn flatten(prefix: &str, v: Value, out: &mut Map<String, Value>) {
+            match v {
+                Value::Object(m) => {
+                    for (k, v) in m {
+                        flatten(&if prefix.is_empty() { k } else { format!("{prefix}.{k}") }, v, out);
+                    }
+                }
+                other => {
+                    out.insert(prefix.to_string(), other);
+                }
+            }
+        }
+        let Value::Object(fields) = serde_json::to_value(config).expect("configs serialise") else {
+            return self.fixed("config", config);
+        };
+        for (k, v) in fields.into_iter().filter(|(k, _)| !except.contains(&k.as_str())) {
+            flatten(&k, v, &mut self.fixed);
+        }
         self
     }
     /// Adds a field a resume may change.
@@ -80,8 +104,9 @@ impl RunFolder {
             let text = fs::read_to_string(&record_path).map_err(RunError::io(&record_path))?;
             let saved: Map<String, Value> = serde_json::from_str(&text)
                 .map_err(|e| RunError::Folder { path: record_path.clone(), why: format!("not a run record: {e}") })?;
+            // A field the record lacks was not recorded by the version that started the run.
             for (field, given) in &identity.fixed {
-                let was = saved.get(field).unwrap_or(&Value::Null);
+                let Some(was) = saved.get(field) else { continue };
                 if !same(was, given) {
                     return Err(RunError::Identity {
                         path: record_path,

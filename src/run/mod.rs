@@ -5,13 +5,14 @@
 //!
 //! Also here, because checkpoints and artifacts of every layer above use them: the run folder and
 //! its lock ([`folder`]), `metrics.csv` from a serde row type ([`metrics`]), tensor files
-//! ([`tensor_file`]), atomic file writes, counters and RNG state ([`Progress`], [`RngState`]) and
-//! policy evaluation ([`eval`]).
+//! ([`tensor_file`]), atomic file writes, counters and RNG state ([`Progress`], [`RngState`]), policy
+//! evaluation ([`eval`]), config files laid over presets ([`config`]) and the presets ([`Preset`]).
 //!
 //! Determinism: a job resets episode `e` with a seed derived from the run's seed and `e`, and
 //! checkpoints are taken at episode ends, so a run resumed from a checkpoint (with its replay
 //! buffer) continues exactly as the uninterrupted run would have, bit for bit.
 
+pub mod config;
 pub mod eval;
 pub mod folder;
 pub mod metrics;
@@ -27,6 +28,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
+pub use config::overlay_toml;
 pub use eval::{EvalReport, evaluate};
 pub use folder::{RunFolder, RunIdentity};
 pub use metrics::{MetricsFile, csv_header, csv_row};
@@ -41,6 +43,8 @@ pub enum RunError {
     Threads(String),
     #[error("{path}: RNG state {state} is malformed")]
     BadRng { path: PathBuf, state: String },
+    #[error("{path}: {why}")]
+    Config { path: PathBuf, why: String },
     #[error("unknown preset {0:?} (quick, default, paper)")]
     UnknownPreset(String),
     #[error("{path}: {why}")]
@@ -140,6 +144,7 @@ pub fn eval_seed(run_seed: u64, i: usize) -> u64 {
 /// `paper` (the paper's tables exactly: Params1 for pre-training, Params2 for task training).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Preset {
     Quick,
     Default,

@@ -15,6 +15,7 @@ use crate::task::MotorReward;
 /// The pre-training methods, all run by the same loop (docs/method.md "Baselines and ablations").
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Method {
     /// The paper's method: r^f = β h(z) r^m + (1 − β) r^z (eq15), with SD steps on the encoder.
     CmsPrl,

@@ -29,6 +29,7 @@ pub struct SkillEncoder {
 /// The point of each skill whose pairwise distances the SD objective (eq8) maximises.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum SdForm {
     /// μ̂ = tanh(μ)/‖μ‖₂, as the paper writes it (docs/method.md "SD objective"). Largest for ‖μ‖ → 0, so its ascent
     /// shrinks every skill's code toward the same point.

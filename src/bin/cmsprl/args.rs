@@ -1,0 +1,76 @@
+//! Flags shared by several commands, and the helpers every run command uses.
+
+use std::path::{Path, PathBuf};
+
+use clap::ValueEnum;
+
+pub type CliResult = Result<(), Box<dyn std::error::Error>>;
+
+/// Where a long run lives and how it is run.
+#[derive(clap::Args, Clone, Debug)]
+pub struct RunArgs {
+    /// Run folder name under runs/ (one path component; the default names robot, method, preset and seed).
+    #[arg(long)]
+    pub name: Option<String>,
+    /// Continue runs/<name> from its last checkpoint, exactly as if it had not stopped. A resume may
+    /// change the budget (--episodes, --steps) and --threads, nothing else.
+    #[arg(long)]
+    pub resume: bool,
+    /// Threads per update (the numbers do not depend on it; 2 uses both cores of a 2-core machine).
+    #[arg(long, default_value_t = 2)]
+    pub threads: usize,
+    /// A TOML file of config fields laid over the preset (any hyperparameter; flags win over it).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+}
+
+impl RunArgs {
+    /// runs/<name>, or runs/<default> when no --name is given. A name must be one path component.
+    pub fn folder(&self, default: String) -> Result<PathBuf, Box<dyn std::error::Error>> {
+        let name = self.name.clone().unwrap_or(default);
+        let mut parts = Path::new(&name).components();
+        let single = matches!((parts.next(), parts.next()), (Some(std::path::Component::Normal(_)), None));
+        if !single {
+            return Err(format!(
+                "--name {name:?}: a run name is one folder name under runs/ (no '/', '..' or absolute path)"
+            )
+            .into());
+        }
+        Ok(Path::new("runs").join(name))
+    }
+
+    /// `base` with the --config file laid over it.
+    pub fn layered<T: serde::Serialize + serde::de::DeserializeOwned>(
+        &self,
+        base: T,
+    ) -> Result<T, cmsprl::run::RunError> {
+        match &self.config {
+            Some(path) => cmsprl::run::overlay_toml(&base, path),
+            None => Ok(base),
+        }
+    }
+}
+
+/// A scripted policy for `rollout` and `render`.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum ScriptedPolicy {
+    Zero,
+    Random,
+}
+
+impl ScriptedPolicy {
+    pub fn build(self, seed: u64) -> Box<dyn cmsprl::env::Policy> {
+        match self {
+            ScriptedPolicy::Zero => Box::new(cmsprl::env::ZeroPolicy),
+            ScriptedPolicy::Random => Box::new(cmsprl::env::RandomPolicy::new(seed ^ 0x5eed)),
+        }
+    }
+}
+
+/// Writes a finished run's standard charts and names them.
+pub fn print_plots(run: &Path) -> CliResult {
+    for file in cmsprl::report::plot::plot_run(run)? {
+        println!("plot: {}", file.display());
+    }
+    Ok(())
+}

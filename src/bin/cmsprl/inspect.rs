@@ -1,0 +1,121 @@
+//! `inspect` (a robot, or a task for a robot) and `tasks` (the list of tasks).
+
+use std::sync::Arc;
+
+use cmsprl::robot::{JointKind, RobotModel, load_urdf};
+use cmsprl::task::{BUILTIN_TASKS, TaskSpec, make_env};
+
+use crate::args::CliResult;
+
+#[derive(clap::Args)]
+pub struct InspectArgs {
+    /// A built-in robot (cheetah, walker, quadruped, humanoid), a companion .toml, or a bare .urdf.
+    #[arg(long)]
+    pub robot: String,
+    /// Also describe a task for this robot (its s^e dims and geometry).
+    #[arg(long)]
+    pub task: Option<String>,
+}
+
+pub fn list_tasks() -> CliResult {
+    println!("{:<8} {:>6} {:>9}  robots", "task", "s^e", "episode");
+    for task in BUILTIN_TASKS {
+        let robots = TaskSpec::robots_of(task)?;
+        let model = Arc::new(RobotModel::load(&robots[0])?);
+        let env = make_env(model, task, 1000)?;
+        println!("{task:<8} {:>6} {:>9}  {}", env.task_features_dim(), env.horizon(), robots.join(", "));
+    }
+    Ok(())
+}
+
+pub fn inspect(args: InspectArgs) -> CliResult {
+    let (robot, task) = (args.robot.as_str(), args.task.as_deref());
+    if let Some(task) = task {
+        let model = Arc::new(RobotModel::load(robot)?);
+        let spec = TaskSpec::load(task, &model.name)?;
+        let env = make_env(model.clone(), task, 1000)?;
+        println!(
+            "task {} ({}) for {robot}: s dim {}, s^e dim {}, action dim {}, {} control steps per episode",
+            spec.name,
+            spec.source.display(),
+            env.obs_dim(),
+            env.task_features_dim(),
+            env.action_dim(),
+            spec.episode_steps
+        );
+        println!("{:#?}", spec.kind);
+        return Ok(());
+    }
+    if robot.ends_with(".urdf") {
+        let d = load_urdf(std::path::Path::new(robot))?;
+        println!("robot {} ({robot})", d.name);
+        print_description(&d);
+        println!("degrees of freedom: {}", d.dofs());
+        return Ok(());
+    }
+    let m = RobotModel::load(robot)?;
+    println!("robot {} ({})", m.name, m.source.display());
+    print_description(&m.description);
+    println!("root: {:?}", m.data.root.kind);
+    println!(
+        "degrees of freedom: {} (root {}, joints {})",
+        m.root_qvel_dim() + m.joints.len(),
+        m.root_qvel_dim(),
+        m.joints.len()
+    );
+    println!("actuators ({}):", m.action_dim());
+    for a in &m.actuators {
+        match a {
+            cmsprl::robot::Actuator::Motor { name, joint, gear } => {
+                println!("  {name:<22} motor  joint {:<18} gear {gear}", m.joint_name(*joint))
+            }
+            cmsprl::robot::Actuator::Servo { name, joints, gain, ctrl_range, .. } => {
+                let js: Vec<String> = joints.iter().map(|(j, c)| format!("{c}*{}", m.joint_name(*j))).collect();
+                println!("  {name:<22} servo  {} gain {gain} range {ctrl_range:?}", js.join(" + "))
+            }
+        }
+    }
+    println!(
+        "physics dt {} s, control interval {} s ({} physics steps), solver iterations {}",
+        m.data.physics.dt,
+        m.data.physics.control_interval,
+        m.frame_skip(),
+        m.data.physics.solver_iterations
+    );
+    println!(
+        "observation dim {} (qpos {}, qvel {}, contact wrenches 6 x {} bodies)",
+        m.obs_dim(),
+        m.root_qpos_obs_dim() + m.joints.len(),
+        m.root_qvel_dim() + m.joints.len(),
+        m.bodies.len()
+    );
+    Ok(())
+}
+
+fn print_description(d: &cmsprl::robot::RobotDescription) {
+    println!("links ({}), total mass {:.4} kg:", d.links.len(), d.total_mass());
+    for l in &d.links {
+        let mass = l.inertial.as_ref().map_or("massless".to_string(), |i| format!("{:.5} kg", i.mass));
+        println!("  {:<34} {:>12}  {} collision shape(s)", l.name, mass, l.collisions.len());
+    }
+    println!("joints ({}):", d.joints.len());
+    for j in &d.joints {
+        let range = j.limits.map_or(String::from("unlimited"), |[lo, hi]| format!("[{lo:.4}, {hi:.4}]"));
+        let kind = match j.kind {
+            JointKind::Fixed => "fixed",
+            JointKind::Revolute => "revolute",
+            JointKind::Continuous => "continuous",
+            JointKind::Prismatic => "prismatic",
+            JointKind::Floating => "floating",
+        };
+        println!(
+            "  {:<22} {:<10} {} -> {}  axis {:?}  range {range}  damping {}",
+            j.name,
+            kind,
+            d.links[j.parent].name,
+            d.links[j.child].name,
+            j.axis.as_slice(),
+            j.damping
+        );
+    }
+}

@@ -1,0 +1,119 @@
+//! `pretrain` (a motor primitive module, any method) and `skills` (the report of a module's skills).
+
+use std::path::PathBuf;
+
+use cmsprl::run::Preset;
+use cmsprl::skills::{
+    Method, PretrainConfig, PretrainRow, SdForm, SkillError, SkillReportConfig, skill_report_for_run,
+};
+
+use crate::args::{CliResult, RunArgs, print_plots};
+use crate::progress::Progress;
+
+#[derive(clap::Args)]
+pub struct PretrainArgs {
+    #[arg(long, default_value = "cheetah")]
+    pub robot: String,
+    #[arg(long, value_enum, default_value_t = Method::CmsPrl)]
+    pub method: Method,
+    /// quick (seconds: a smoke test) | default (5–12 minutes per robot here) | paper (Table Params1: 2e5 episodes)
+    #[arg(long, value_enum, default_value_t = Preset::Default)]
+    pub preset: Preset,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// σ: std of the per-step latent noise z^c = tanh(μ + σε) (the preset's if absent; paper 0.3).
+    #[arg(long)]
+    pub skill_std: Option<f64>,
+    /// Fix the entropy temperature α at this value instead of learning it.
+    #[arg(long)]
+    pub fixed_alpha: Option<f64>,
+    /// SD objective form (the preset's if absent).
+    #[arg(long, value_enum)]
+    pub sd_form: Option<SdForm>,
+    /// N1: pre-training episodes (the preset's if absent). With --resume, the run's new total.
+    #[arg(long)]
+    pub episodes: Option<u64>,
+    #[command(flatten)]
+    pub run: RunArgs,
+}
+
+#[derive(clap::Args)]
+pub struct SkillsArgs {
+    /// The pre-training run folder (runs/<name>).
+    #[arg(long)]
+    pub run: PathBuf,
+    #[arg(long, default_value_t = SkillReportConfig::default().latent_skills)]
+    pub latent_skills: usize,
+    #[arg(long, default_value_t = SkillReportConfig::default().discrete_episodes)]
+    pub episodes_per_skill: usize,
+    #[arg(long, default_value_t = SkillReportConfig::default().seed)]
+    pub seed: u64,
+}
+
+pub fn pretrain(args: PretrainArgs) -> CliResult {
+    let PretrainArgs { robot, method, preset, seed, skill_std, fixed_alpha, sd_form, episodes, run } = args;
+    let mut config = run.layered(PretrainConfig::preset(preset, method))?;
+    config.threads = run.threads;
+    if let Some(sd) = skill_std {
+        config.skill_std = sd;
+    }
+    if let Some(a) = fixed_alpha {
+        config.sac.learn_alpha = false;
+        config.sac.init_alpha = a;
+    }
+    if let Some(form) = sd_form {
+        config.sd_form = form;
+    }
+    if let Some(n) = episodes {
+        config.episodes = n;
+    }
+    config.validate()?;
+    // A changed budget gets its own default folder, so it does not meet the preset's run.
+    let budget = episodes.map_or(String::new(), |n| format!("-{n}ep"));
+    let folder = run.folder(format!("{method}-{robot}-{preset}{budget}-seed{seed}"))?;
+    let mut bar = Progress::new(config.episodes, "episodes")?;
+    let mut on_episode = |row: &PretrainRow| -> Result<(), SkillError> {
+        bar.update(
+            row.episode + 1,
+            format!(
+                "r^f {:.1} r^m {:.1} r^z {:.1} disc acc {:.2}",
+                row.fusion_return, row.motor_return, row.mi_return, row.discriminator_accuracy
+            ),
+        );
+        Ok(())
+    };
+    let summary = cmsprl::skills::pretrain(&robot, &config, seed, &folder, run.resume, &mut on_episode)?;
+    bar.finish();
+    println!(
+        "{} episodes, {} env steps, {} updates; final discriminator accuracy {:.3} (chance {:.2}); env {:.0} s, updates {:.0} s, wall {:.0} s",
+        summary.episodes,
+        summary.env_steps,
+        summary.updates,
+        summary.final_discriminator_accuracy,
+        1.0 / config.num_skills as f64,
+        summary.env_seconds,
+        summary.update_seconds,
+        summary.wall_seconds
+    );
+    print_plots(&folder)?;
+    println!("run folder: {} (motor primitive module in {}/motor_primitives)", folder.display(), folder.display());
+    Ok(())
+}
+
+pub fn skills(args: SkillsArgs) -> CliResult {
+    let config = SkillReportConfig {
+        latent_skills: args.latent_skills,
+        discrete_episodes: args.episodes_per_skill,
+        seed: args.seed,
+        ..SkillReportConfig::default()
+    };
+    let report = skill_report_for_run(&args.run, &config)?;
+    println!("{} skills rolled out; rows in {}", report.rows.len(), args.run.join("skills.csv").display());
+    if let Some(a) = report.discrete_accuracy {
+        println!("discriminator accuracy over the discrete skills: {a:.3}");
+    }
+    if let Some(r) = report.activity_spearman {
+        println!("Spearman correlation between z (h(z)) and mean r^m per discrete skill: {r:.3}");
+    }
+    Ok(())
+}

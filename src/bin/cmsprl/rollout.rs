@@ -1,0 +1,119 @@
+//! `rollout` (a scripted policy's return, falls, distance and physics rate) and `render` (its GIF).
+
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::Instant;
+
+use cmsprl::report::{RecordOptions, record_rollout};
+use cmsprl::robot::RobotModel;
+use cmsprl::task::make_env;
+
+use crate::args::{CliResult, ScriptedPolicy};
+
+#[derive(clap::Args)]
+pub struct RolloutArgs {
+    #[arg(long)]
+    pub robot: String,
+    /// `basic` (flat ground, dense r^m) or a task: hurdles, limbos, gaps, stairs, vtrack, goals, or a task file.
+    #[arg(long, default_value = "basic")]
+    pub task: String,
+    #[arg(long, value_enum, default_value_t = ScriptedPolicy::Random)]
+    pub policy: ScriptedPolicy,
+    /// Control steps in total (episodes restart after a fall).
+    #[arg(long, default_value_t = 1000)]
+    pub steps: usize,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Episode horizon in control steps.
+    #[arg(long, default_value_t = 1000)]
+    pub horizon: usize,
+}
+
+#[derive(clap::Args)]
+pub struct RenderArgs {
+    #[arg(long)]
+    pub robot: String,
+    /// `basic` or a task (see `rollout`).
+    #[arg(long, default_value = "basic")]
+    pub task: String,
+    #[arg(long, value_enum, default_value_t = ScriptedPolicy::Random)]
+    pub policy: ScriptedPolicy,
+    #[arg(long, default_value_t = 200)]
+    pub steps: usize,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Output GIF; a PNG of the last frame is written beside it.
+    #[arg(long, default_value = "runs/render/rollout.gif")]
+    pub out: PathBuf,
+    /// Also write every frame as a PNG into this folder (frame_00000.png, ...).
+    #[arg(long)]
+    pub frames: Option<PathBuf>,
+}
+
+pub fn rollout(args: RolloutArgs) -> CliResult {
+    let RolloutArgs { robot, task, policy, steps, seed, horizon } = args;
+    let model = Arc::new(RobotModel::load(&robot)?);
+    let mut env = make_env(model.clone(), &task, horizon)?;
+    let mut policy = policy.build(seed);
+    let mut action = vec![0.0f32; env.action_dim()];
+    let (mut episodes, mut falls, mut blowups) = (0usize, 0usize, 0usize);
+    let (mut total_return, mut total_score, mut distance, mut start_x) = (0.0, 0u64, 0.0, 0.0);
+    let mut obs = Vec::new();
+    let mut needs_reset = true;
+    let t0 = Instant::now();
+    for _ in 0..steps {
+        if needs_reset {
+            let r = env.reset(seed + episodes as u64)?;
+            obs = [r.obs, r.task_features].concat();
+            policy.reset();
+            start_x = env.sim().world().torso_pose().translation.x;
+            episodes += 1;
+            needs_reset = false;
+        }
+        policy.act(&obs, &mut action)?;
+        let step = env.step(&action)?;
+        total_return += step.reward;
+        if step.terminated || step.truncated {
+            distance += step.info.torso_x - start_x;
+            falls += step.info.fell as usize;
+            blowups += step.info.physics_blowup as usize;
+            total_score += step.info.score as u64;
+            needs_reset = true;
+        }
+        obs = [step.obs, step.task_features].concat();
+    }
+    if !needs_reset {
+        distance += env.sim().world().torso_pose().translation.x - start_x;
+    }
+    let secs = t0.elapsed().as_secs_f64();
+    let physics_steps = steps * model.frame_skip();
+    println!("robot {robot}, task {task}, {steps} control steps in {episodes} episode(s)");
+    println!(
+        "return {total_return:.3} (mean per episode {:.3}), score of finished episodes {total_score}",
+        total_return / episodes.max(1) as f64
+    );
+    println!("falls {falls}, physics blow-ups {blowups}, torso distance {distance:.3} m");
+    println!(
+        "{:.0} control steps/s, {:.0} physics steps/s ({:.1} us per physics step)",
+        steps as f64 / secs,
+        physics_steps as f64 / secs,
+        secs * 1e6 / physics_steps as f64
+    );
+    Ok(())
+}
+
+pub fn render(args: RenderArgs) -> CliResult {
+    let model = Arc::new(RobotModel::load(&args.robot)?);
+    let mut env = make_env(model, &args.task, args.steps.max(1))?;
+    let mut policy = args.policy.build(args.seed);
+    let options = RecordOptions {
+        steps: args.steps,
+        seed: args.seed,
+        out: &args.out,
+        frames: args.frames.as_deref(),
+        label: format!("{} {}", args.robot, args.task),
+    };
+    let recording = record_rollout(env.as_mut(), policy.as_mut(), &options)?;
+    println!("wrote {} and {}", recording.gif.display(), recording.png.display());
+    Ok(())
+}

@@ -1,0 +1,273 @@
+//! `train` (task training: the high-level controller over a pre-trained module, or the SAC baseline
+//! from scratch) and `train-sac` (SAC on the basic environment's dense motor reward).
+
+use std::io::Write;
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use clap::ValueEnum;
+
+use cmsprl::hrl::HrlConfig;
+use cmsprl::rl::{EpisodeRow, TrainConfig, UpdateSchedule};
+use cmsprl::robot::RobotModel;
+use cmsprl::run::{Preset, RunFolder, RunIdentity};
+use cmsprl::skills::PretrainedModule;
+use cmsprl::task::{BasicEnv, BasicEnvConfig, make_env};
+
+use crate::args::{CliResult, RunArgs, print_plots};
+use crate::progress::Progress;
+
+/// What learns the task.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TaskMethod {
+    /// The high-level controller over a pre-trained module (needs --skills).
+    Hrl,
+    /// The SAC baseline on torques, from scratch.
+    Sac,
+}
+
+impl std::fmt::Display for TaskMethod {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            TaskMethod::Hrl => "hrl",
+            TaskMethod::Sac => "sac",
+        })
+    }
+}
+
+#[derive(clap::Args)]
+pub struct TrainArgs {
+    #[arg(long)]
+    pub robot: String,
+    #[arg(long)]
+    pub task: String,
+    /// A pre-training run folder (any method's motor primitive module).
+    #[arg(long)]
+    pub skills: Option<PathBuf>,
+    #[arg(long, value_enum, default_value_t = TaskMethod::Hrl)]
+    pub method: TaskMethod,
+    /// quick | default | paper (Table Params2: 1e4 episodes of 1000 steps)
+    #[arg(long, value_enum, default_value_t = Preset::Default)]
+    pub preset: Preset,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// N2: task episodes (the preset's if absent; the SAC baseline trains N2 · T steps). With
+    /// --resume, extends or shortens the run.
+    #[arg(long)]
+    pub episodes: Option<u64>,
+    #[command(flatten)]
+    pub run: RunArgs,
+}
+
+#[derive(clap::Args)]
+pub struct TrainSacArgs {
+    #[arg(long, default_value = "cheetah")]
+    pub robot: String,
+    /// The environment (only `basic`: flat ground, dense r^m reward; the tasks train with `train`).
+    #[arg(long, alias = "env", default_value = "basic")]
+    pub task: String,
+    /// Episode length in control steps (dm_control's 1000).
+    #[arg(long, default_value_t = 1000)]
+    pub horizon: usize,
+    /// Environment steps in total (TrainConfig's if absent). With --resume, the run's new total.
+    #[arg(long)]
+    pub steps: Option<u64>,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// γ: discount factor (SacConfig's if absent, as every setting below).
+    #[arg(long)]
+    pub gamma: Option<f64>,
+    /// τ: Polyak factor of the target critics.
+    #[arg(long)]
+    pub tau: Option<f64>,
+    /// Learning rate of actor, critics and α.
+    #[arg(long)]
+    pub lr: Option<f64>,
+    /// B: minibatch size.
+    #[arg(long)]
+    pub batch_size: Option<usize>,
+    /// Hidden width of the D2RL networks.
+    #[arg(long)]
+    pub hidden_width: Option<usize>,
+    /// Hidden layers of the D2RL networks.
+    #[arg(long)]
+    pub hidden_depth: Option<usize>,
+    /// Gradient updates after every environment step.
+    #[arg(long)]
+    pub updates_per_step: Option<u64>,
+    /// Uniform-random steps before the policy acts and updates begin.
+    #[arg(long)]
+    pub random_steps: Option<u64>,
+    /// Evaluate the deterministic policy every this many steps (0: never).
+    #[arg(long)]
+    pub eval_every: Option<u64>,
+    #[arg(long)]
+    pub eval_episodes: Option<usize>,
+    #[command(flatten)]
+    pub run: RunArgs,
+}
+
+/// A flag given on the command line replaces the config's value.
+fn set<T>(slot: &mut T, flag: Option<T>) {
+    if let Some(v) = flag {
+        *slot = v;
+    }
+}
+
+pub fn train_sac(args: TrainSacArgs) -> CliResult {
+    if args.task != "basic" {
+        return Err(format!(
+            "--task {}: train-sac trains on `basic`; the tasks train with `train --method sac`",
+            args.task
+        )
+        .into());
+    }
+    let mut config = args.run.layered(TrainConfig::default())?;
+    set(&mut config.sac.gamma, args.gamma);
+    set(&mut config.sac.tau, args.tau);
+    if let Some(lr) = args.lr {
+        (config.sac.critic_lr, config.sac.actor_lr, config.sac.alpha_lr) = (lr, lr, lr);
+    }
+    set(&mut config.sac.batch_size, args.batch_size);
+    set(&mut config.sac.hidden_width, args.hidden_width);
+    set(&mut config.sac.hidden_depth, args.hidden_depth);
+    set(&mut config.total_steps, args.steps);
+    if let Some(n) = args.random_steps {
+        (config.random_steps, config.learning_starts) = (n, n);
+    }
+    if let Some(updates) = args.updates_per_step {
+        config.schedule = UpdateSchedule::EverySteps { every: 1, updates };
+    }
+    set(&mut config.eval_every, args.eval_every);
+    set(&mut config.eval_episodes, args.eval_episodes);
+    (config.seed, config.threads) = (args.seed, args.run.threads);
+    config.validate()?;
+    let model = Arc::new(RobotModel::load(&args.robot)?);
+    let mut env = BasicEnv::new(model, BasicEnvConfig { horizon: args.horizon, ..Default::default() })?;
+    let run = args.run.folder(format!("sac-{}-seed{}", args.robot, args.seed))?;
+    // Everything but the budget and the thread count makes the run the run it is.
+    let identity = RunIdentity::default()
+        .fixed("command", "train-sac")
+        .fixed("robot", &args.robot)
+        .fixed("task", &args.task)
+        .fixed("horizon", args.horizon)
+        .fixed_fields(&config, &["total_steps", "threads"])
+        .free("steps", config.total_steps);
+    let folder = RunFolder::claim(&run, &identity, args.run.resume, "trained run")?;
+    let resolved = serde_json::json!({ "command": "train-sac", "robot": args.robot, "env": args.task, "horizon": args.horizon, "train": config });
+    folder.write_config(&resolved)?;
+    let mut csv = folder.metrics::<EpisodeRow>()?;
+    let mut bar = Progress::new(config.total_steps, "steps")?;
+    let mut on_episode = |row: &EpisodeRow| -> Result<(), cmsprl::rl::TrainError> {
+        csv.write(row)?;
+        let eval = row.eval_forward_velocity.map_or(String::new(), |v| format!(" eval speed {v:.2} m/s"));
+        bar.update(row.step, format!("return {:.1} speed {:.2} m/s{eval}", row.episode_return, row.forward_velocity));
+        Ok(())
+    };
+    let checkpoint = folder.checkpoint_dir();
+    let (_, summary) = cmsprl::rl::train(&mut env, &config, Some(&checkpoint), folder.resuming(), &mut on_episode)?;
+    bar.finish();
+    if let Some(e) = &summary.last_eval {
+        println!(
+            "final evaluation ({} episodes): return {:.2} ± {:.2}, forward speed {:.2} m/s",
+            e.returns.len(),
+            e.mean_return,
+            e.std_return,
+            e.mean_forward_velocity
+        );
+    }
+    print_plots(&run)?;
+    println!("run folder: {}", run.display());
+    std::io::stdout().flush()?;
+    Ok(())
+}
+
+pub fn train(args: TrainArgs) -> CliResult {
+    let TrainArgs { robot, task, skills, method, preset, seed, episodes, run } = args;
+    let mut config = run.layered(HrlConfig::preset(preset))?;
+    if let Some(n) = episodes {
+        config.episodes = n;
+    }
+    (config.seed, config.threads) = (seed, run.threads);
+    config.validate()?;
+    // The module is checked before the run folder is claimed, so a refused command leaves none.
+    let mut primitives = match (method, &skills) {
+        (TaskMethod::Hrl, None) => return Err("--method hrl needs --skills runs/<pre-training run>".into()),
+        (TaskMethod::Hrl, Some(skills)) => {
+            let primitives = PretrainedModule::load(&skills.join("motor_primitives"))?;
+            if primitives.manifest.robot != robot {
+                let found = &primitives.manifest.robot;
+                return Err(format!("{} was pre-trained on {found}, not {robot}", skills.display()).into());
+            }
+            Some(primitives)
+        }
+        (TaskMethod::Sac, Some(skills)) => {
+            return Err(
+                format!("--skills {}: the SAC baseline trains from scratch; drop --skills", skills.display()).into()
+            );
+        }
+        (TaskMethod::Sac, None) => None,
+    };
+    let model = Arc::new(RobotModel::load(&robot)?);
+    let mut env = make_env(model, &task, 1000)?;
+    let folder_path = run.folder(format!("{method}-{robot}-{task}-{preset}-seed{seed}"))?;
+    // The module by its absolute path, so `eval` finds it from any directory.
+    let skills_abs = skills.map(|p| p.canonicalize().unwrap_or(p));
+    let identity = RunIdentity::default()
+        .fixed("method", method)
+        .fixed("robot", &robot)
+        .fixed("task", &task)
+        .fixed("skills", &skills_abs)
+        .fixed("seed", seed)
+        .fixed_fields(&config, &["episodes", "threads", "seed"])
+        .free("preset", preset)
+        .free("episodes", config.episodes);
+    let folder = RunFolder::claim(&folder_path, &identity, run.resume, "trained run")?;
+    let mut csv = folder.metrics::<EpisodeRow>()?;
+    let (checkpoint, resume) = (folder.checkpoint_dir(), folder.resuming());
+    let last_eval = match primitives.as_mut() {
+        None => {
+            let train_config = config.sac_baseline(env.task_features_dim());
+            folder.write_config(&train_config)?;
+            let mut bar = Progress::new(train_config.total_steps, "steps")?;
+            let mut on_episode = |row: &EpisodeRow| -> Result<(), cmsprl::rl::TrainError> {
+                csv.write(row)?;
+                bar.update(row.step, format!("score {} return {:.1}", row.score, row.episode_return));
+                Ok(())
+            };
+            let (_, summary) =
+                cmsprl::hrl::train_sac_baseline(env.as_mut(), &config, Some(&checkpoint), resume, &mut on_episode)?;
+            bar.finish();
+            summary.last_eval
+        }
+        Some(primitives) => {
+            folder.write_config(&config)?;
+            let mut bar = Progress::new(config.episodes, "episodes")?;
+            let mut on_episode = |row: &EpisodeRow| -> Result<(), cmsprl::hrl::HrlError> {
+                csv.write(row).map_err(cmsprl::hrl::HrlError::from)?;
+                bar.update(row.episode + 1, format!("score {} return {:.1}", row.score, row.episode_return));
+                Ok(())
+            };
+            let (_, summary) = cmsprl::hrl::train_controller(
+                env.as_mut(),
+                primitives,
+                &config,
+                Some(&checkpoint),
+                resume,
+                &mut on_episode,
+            )?;
+            bar.finish();
+            summary.last_eval
+        }
+    };
+    if let Some(e) = last_eval {
+        println!(
+            "last evaluation: score {:.2} ± {:.2}, return {:.2} ± {:.2}",
+            e.mean_score, e.std_score, e.mean_return, e.std_return
+        );
+    }
+    print_plots(&folder_path)?;
+    println!("run folder: {}", folder_path.display());
+    Ok(())
+}
