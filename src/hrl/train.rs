@@ -152,7 +152,7 @@ impl<M: MotorPrimitives + ?Sized> Policy for Controller<'_, M> {
         self.step = 0;
     }
     fn act(&mut self, obs: &[f32], action: &mut [f32]) -> Result<(), EnvError> {
-        if self.step % self.k == 0 {
+        if self.step.is_multiple_of(self.k) {
             self.agent.act(obs, true, &mut self.z).map_err(|e| EnvError::Policy(e.to_string()))?;
         }
         self.step += 1;

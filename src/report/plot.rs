@@ -4,6 +4,7 @@
 //! [`read_series`] takes columns out of a `metrics.csv` (empty cells — evaluations that did not run
 //! that episode — are skipped), [`render_chart`] draws them, [`plot_csv`] does both and writes the PNG.
 
+use crate::run::RunKind;
 use std::path::{Path, PathBuf};
 
 use nalgebra::Vector2;
@@ -246,7 +247,15 @@ pub fn plot_run(run: &Path) -> Result<Vec<PathBuf>, PlotError> {
     let header: Vec<&str> = text.lines().next().unwrap_or_default().split(',').collect();
     let has = |c: &str| header.contains(&c);
     let name = run.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let charts: Vec<(&str, &str, Vec<&str>)> = if has("discriminator_accuracy") {
+    // `run.json` says what the run is; a folder from before it did is read by its columns.
+    let kind = RunKind::of_folder(run).unwrap_or(if has("discriminator_accuracy") {
+        RunKind::Pretrain
+    } else if run.join("run.json").exists() {
+        RunKind::Task
+    } else {
+        RunKind::TrainSac
+    });
+    let charts: Vec<(&str, &str, Vec<&str>)> = if kind == RunKind::Pretrain {
         vec![
             ("discriminator_accuracy", "episode", vec!["discriminator_accuracy"]),
             ("returns", "episode", vec!["fusion_return", "motor_return", "mi_return"]),
@@ -256,7 +265,7 @@ pub fn plot_run(run: &Path) -> Result<Vec<PathBuf>, PlotError> {
             ("return", "step", vec!["episode_return", "eval_mean_return"]),
             ("speed", "step", vec!["forward_velocity", "eval_forward_velocity"]),
         ];
-        if run.join("run.json").exists() {
+        if kind == RunKind::Task {
             charts.push(("score", "step", vec!["score", "eval_mean_score"]));
         }
         charts

@@ -21,8 +21,29 @@ pub const CHECKPOINT_DIR: &str = "checkpoint";
 /// The file whose presence makes a checkpoint complete (written last).
 pub const CHECKPOINT_MANIFEST: &str = "manifest.json";
 
+/// Which job a run folder holds (`run.json`'s `kind`), so a reader (a chart, `eval`) need not guess.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RunKind {
+    /// Skill pre-training (`skills::pretrain`).
+    Pretrain,
+    /// SAC on the basic environment's dense reward.
+    TrainSac,
+    /// Task training: the high-level controller or the SAC baseline on a task.
+    Task,
+}
+
+impl RunKind {
+    /// The kind `run.json` in `run` records, if it records one.
+    pub fn of_folder(run: &Path) -> Option<RunKind> {
+        let text = fs::read_to_string(run.join("run.json")).ok()?;
+        let record: Map<String, Value> = serde_json::from_str(&text).ok()?;
+        serde_json::from_value(record.get("kind")?.clone()).ok()
+    }
+}
+
 /// What makes a run the run it is: the fields a resume must match, and what else `run.json` keeps.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct RunIdentity {
     /// Fields a resume must give the same value for (paths compare as the files they name).
     pub fixed: Map<String, Value>,
@@ -31,6 +52,11 @@ pub struct RunIdentity {
 }
 
 impl RunIdentity {
+    /// The identity of a run of `kind`, to which the fields are added.
+    pub fn of(kind: RunKind) -> Self {
+        Self { fixed: Map::new(), free: Map::new() }.fixed("kind", kind)
+    }
+
     /// Adds a field a resume must match.
     pub fn fixed(mut self, field: &str, value: impl Serialize) -> Self {
         self.fixed.insert(field.into(), serde_json::to_value(value).expect("identity values serialise"));
@@ -207,7 +233,7 @@ mod tests {
     #[test]
     fn a_run_folder_is_locked_and_claimed_by_one_run() {
         let dir = scratch("claim");
-        let id = RunIdentity::default().fixed("robot", "cheetah").fixed("seed", 0).free("episodes", 10);
+        let id = RunIdentity::of(RunKind::Task).fixed("robot", "cheetah").fixed("seed", 0).free("episodes", 10);
         // Resume needs a checkpoint; the refused claim leaves no folder behind.
         let err = RunFolder::claim(&dir, &id, true, "trained run").unwrap_err().to_string();
         assert!(err.contains("no checkpoint"), "{err}");
@@ -222,11 +248,11 @@ mod tests {
         fake_checkpoint(&dir);
         let err = RunFolder::claim(&dir, &id, false, "trained run").unwrap_err().to_string();
         assert!(err.contains("already holds a trained run") && err.contains("--resume"), "{err}");
-        let other = RunIdentity::default().fixed("robot", "walker").fixed("seed", 0).free("episodes", 10);
+        let other = RunIdentity::of(RunKind::Task).fixed("robot", "walker").fixed("seed", 0).free("episodes", 10);
         let err = RunFolder::claim(&dir, &other, true, "trained run").unwrap_err().to_string();
         assert!(err.contains("run.json: robot is cheetah, not walker"), "{err}");
         // The free field may change; config.json keeps the first run's.
-        let longer = RunIdentity::default().fixed("robot", "cheetah").fixed("seed", 0).free("episodes", 20);
+        let longer = RunIdentity::of(RunKind::Task).fixed("robot", "cheetah").fixed("seed", 0).free("episodes", 20);
         let resumed = RunFolder::claim(&dir, &longer, true, "trained run").unwrap();
         assert!(resumed.resuming());
         resumed.write_config(&serde_json::json!({"lr": 2})).unwrap();

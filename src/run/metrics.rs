@@ -135,7 +135,7 @@ fn not_flat<T>(what: &str) -> Result<T, CsvError> {
     Err(CsvError(format!("a {what} cannot be a CSV cell")))
 }
 
-impl<'a> ser::Serializer for &'a mut CsvCells {
+impl ser::Serializer for &mut CsvCells {
     type Ok = ();
     type Error = CsvError;
     type SerializeSeq = Impossible<(), CsvError>;
@@ -256,7 +256,7 @@ impl<'a> ser::Serializer for &'a mut CsvCells {
     }
 }
 
-impl<'a> ser::SerializeStruct for &'a mut CsvCells {
+impl ser::SerializeStruct for &mut CsvCells {
     type Ok = ();
     type Error = CsvError;
     fn serialize_field<T: ?Sized + Serialize>(&mut self, key: &'static str, value: &T) -> Result<(), CsvError> {

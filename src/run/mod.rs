@@ -30,7 +30,7 @@ use thiserror::Error;
 
 pub use config::overlay_toml;
 pub use eval::{EvalReport, evaluate};
-pub use folder::{RunFolder, RunIdentity};
+pub use folder::{RunFolder, RunIdentity, RunKind};
 pub use metrics::{MetricsFile, csv_header, csv_row};
 pub use tensor_file::{Tensor, TensorFileError, TensorRef};
 
@@ -248,13 +248,16 @@ pub struct RunSummary {
     pub updates_per_s: f64,
 }
 
+/// What a run hands each episode's row to (metrics file, progress bar); an error stops the run.
+pub type OnRow<'a, J> = dyn FnMut(&<J as Job>::Row) -> Result<(), <J as Job>::Error> + 'a;
+
 /// Runs `job` until its budget is spent: episode, evaluation when due, `on_row`, checkpoint into
 /// `checkpoint_dir` when due (and at the end).
 pub fn drive<J: Job>(
     job: &mut J,
     cadence: Cadence,
     checkpoint_dir: Option<&Path>,
-    on_row: &mut dyn FnMut(&J::Row) -> Result<(), J::Error>,
+    on_row: &mut OnRow<'_, J>,
 ) -> Result<RunSummary, J::Error> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(cadence.threads.max(1))

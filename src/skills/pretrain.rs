@@ -37,7 +37,7 @@ use crate::nn::Matrix;
 use crate::rl::checkpoint::{self, CheckpointError, JobState};
 use crate::rl::{Batch, ReplayBuffer, Sac, Transition, UpdateStats};
 use crate::robot::RobotModel;
-use crate::run::{Cadence, Every, Job, Progress, RngState, RunFolder, RunIdentity, episode_seed};
+use crate::run::{Cadence, Every, Job, Progress, RngState, RunFolder, RunIdentity, RunKind, episode_seed};
 use crate::task::{BasicEnv, BasicEnvConfig, RobotEnv};
 
 /// Extra replay columns before φ(s′): the discrete skill z and the motor reward r^m.
@@ -496,11 +496,11 @@ pub fn pretrain(
     on_episode: &mut dyn FnMut(&PretrainRow) -> Result<(), SkillError>,
 ) -> Result<PretrainSummary, SkillError> {
     config.validate()?;
-    let identity = RunIdentity::default()
-        .fixed("command", "pretrain")
+    let identity = RunIdentity::of(RunKind::Pretrain)
         .fixed("robot", robot)
         .fixed("method", config.method)
         .fixed("seed", seed)
+        .fixed_fields(config, &["episodes", "threads"])
         .free("episodes", config.episodes);
     let folder = RunFolder::claim(run_dir, &identity, resume, "pre-training run")?;
     let mut job = if folder.resuming() {

@@ -38,6 +38,13 @@ struct TaskRun {
 
 pub fn eval(args: EvalArgs) -> CliResult {
     let record_path = args.run.join("run.json");
+    if let Some(kind) = cmsprl::run::RunKind::of_folder(&args.run)
+        && kind != cmsprl::run::RunKind::Task
+    {
+        return Err(
+            format!("{}: a {kind:?} run; eval takes a task-training run (`train`)", record_path.display()).into()
+        );
+    }
     let text = std::fs::read_to_string(&record_path).map_err(|e| format!("{}: {e}", record_path.display()))?;
     let record: TaskRun = serde_json::from_str(&text).map_err(|e| format!("{}: {e}", record_path.display()))?;
     let model = Arc::new(RobotModel::load(&record.robot)?);

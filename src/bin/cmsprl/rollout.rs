@@ -10,8 +10,9 @@ use cmsprl::task::make_env;
 
 use crate::args::{CliResult, ScriptedPolicy};
 
+/// A scripted policy on a robot in an environment.
 #[derive(clap::Args)]
-pub struct RolloutArgs {
+pub struct ScriptedArgs {
     #[arg(long)]
     pub robot: String,
     /// `basic` (flat ground, dense r^m) or a task: hurdles, limbos, gaps, stairs, vtrack, goals, or a task file.
@@ -19,11 +20,17 @@ pub struct RolloutArgs {
     pub task: String,
     #[arg(long, value_enum, default_value_t = ScriptedPolicy::Random)]
     pub policy: ScriptedPolicy,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+}
+
+#[derive(clap::Args)]
+pub struct RolloutArgs {
+    #[command(flatten)]
+    pub scripted: ScriptedArgs,
     /// Control steps in total (episodes restart after a fall).
     #[arg(long, default_value_t = 1000)]
     pub steps: usize,
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
     /// Episode horizon in control steps.
     #[arg(long, default_value_t = 1000)]
     pub horizon: usize,
@@ -31,17 +38,10 @@ pub struct RolloutArgs {
 
 #[derive(clap::Args)]
 pub struct RenderArgs {
-    #[arg(long)]
-    pub robot: String,
-    /// `basic` or a task (see `rollout`).
-    #[arg(long, default_value = "basic")]
-    pub task: String,
-    #[arg(long, value_enum, default_value_t = ScriptedPolicy::Random)]
-    pub policy: ScriptedPolicy,
+    #[command(flatten)]
+    pub scripted: ScriptedArgs,
     #[arg(long, default_value_t = 200)]
     pub steps: usize,
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
     /// Output GIF; a PNG of the last frame is written beside it.
     #[arg(long, default_value = "runs/render/rollout.gif")]
     pub out: PathBuf,
@@ -51,7 +51,7 @@ pub struct RenderArgs {
 }
 
 pub fn rollout(args: RolloutArgs) -> CliResult {
-    let RolloutArgs { robot, task, policy, steps, seed, horizon } = args;
+    let RolloutArgs { scripted: ScriptedArgs { robot, task, policy, seed }, steps, horizon } = args;
     let model = Arc::new(RobotModel::load(&robot)?);
     let mut env = make_env(model.clone(), &task, horizon)?;
     let mut policy = policy.build(seed);
@@ -103,15 +103,16 @@ pub fn rollout(args: RolloutArgs) -> CliResult {
 }
 
 pub fn render(args: RenderArgs) -> CliResult {
-    let model = Arc::new(RobotModel::load(&args.robot)?);
-    let mut env = make_env(model, &args.task, args.steps.max(1))?;
-    let mut policy = args.policy.build(args.seed);
+    let ScriptedArgs { robot, task, policy, seed } = &args.scripted;
+    let model = Arc::new(RobotModel::load(robot)?);
+    let mut env = make_env(model, task, args.steps.max(1))?;
+    let mut policy = policy.build(*seed);
     let options = RecordOptions {
         steps: args.steps,
-        seed: args.seed,
+        seed: *seed,
         out: &args.out,
         frames: args.frames.as_deref(),
-        label: format!("{} {}", args.robot, args.task),
+        label: format!("{robot} {task}"),
     };
     let recording = record_rollout(env.as_mut(), policy.as_mut(), &options)?;
     println!("wrote {} and {}", recording.gif.display(), recording.png.display());

@@ -10,7 +10,7 @@ use clap::ValueEnum;
 use cmsprl::hrl::HrlConfig;
 use cmsprl::rl::{EpisodeRow, TrainConfig, UpdateSchedule};
 use cmsprl::robot::RobotModel;
-use cmsprl::run::{Preset, RunFolder, RunIdentity};
+use cmsprl::run::{Preset, RunFolder, RunIdentity, RunKind};
 use cmsprl::skills::PretrainedModule;
 use cmsprl::task::{BasicEnv, BasicEnvConfig, make_env};
 
@@ -147,8 +147,7 @@ pub fn train_sac(args: TrainSacArgs) -> CliResult {
     let mut env = BasicEnv::new(model, BasicEnvConfig { horizon: args.horizon, ..Default::default() })?;
     let run = args.run.folder(format!("sac-{}-seed{}", args.robot, args.seed))?;
     // Everything but the budget and the thread count makes the run the run it is.
-    let identity = RunIdentity::default()
-        .fixed("command", "train-sac")
+    let identity = RunIdentity::of(RunKind::TrainSac)
         .fixed("robot", &args.robot)
         .fixed("task", &args.task)
         .fixed("horizon", args.horizon)
@@ -214,7 +213,7 @@ pub fn train(args: TrainArgs) -> CliResult {
     let folder_path = run.folder(format!("{method}-{robot}-{task}-{preset}-seed{seed}"))?;
     // The module by its absolute path, so `eval` finds it from any directory.
     let skills_abs = skills.map(|p| p.canonicalize().unwrap_or(p));
-    let identity = RunIdentity::default()
+    let identity = RunIdentity::of(RunKind::Task)
         .fixed("method", method)
         .fixed("robot", &robot)
         .fixed("task", &task)
