@@ -38,9 +38,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     if let Some(f) = arg("--sd-form") {
         config.sd_form = match f.as_str() {
-            "paper" => cmsprl::skills::SdForm::Paper,
+            "printed" | "paper" => cmsprl::skills::SdForm::Printed,
+            "unit" => cmsprl::skills::SdForm::Unit,
             "tanh" => cmsprl::skills::SdForm::Tanh,
-            other => return Err(format!("--sd-form {other}: expected paper or tanh").into()),
+            other => return Err(format!("--sd-form {other}: expected tanh, unit or printed").into()),
         };
     }
     let tag = arg("--sd-form").map_or(String::new(), |f| format!("-sd{f}"))

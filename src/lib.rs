@@ -8,13 +8,15 @@
 //!     → env (the Env trait) ← task (basic environment, obstacle tasks)
 //!       → nn (faer layers) → run (the run loop, run folders, metrics, tensor files)
 //!         → rl (SAC, replay, checkpoints)
-//!           → skills (CMS-PRL pre-training) → hrl (high-level controller)
+//!           → skills (CMS-PRL pre-training) | hrl (high-level controller), siblings
 //!             → report (metrics, plots, rendering)
+//!               → experiment (a task run as a folder, the results grid, the tables)
 //! ```
 //!
 //! No module reaches upward: `physics` knows nothing of learning, `nn` nothing of robots.
 
 pub mod env;
+pub mod experiment;
 pub mod hrl;
 pub mod nn;
 pub mod physics;

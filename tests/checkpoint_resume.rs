@@ -40,7 +40,7 @@ fn scratch(name: &str) -> PathBuf {
 fn run(config: &TrainConfig, dir: &Path, resume: bool) -> (Sac, Vec<EpisodeRow>) {
     let mut rows = Vec::new();
     let (sac, _) = train(&mut PointMass::new(), config, Some(dir), resume, &mut |r| {
-        rows.push(EpisodeRow { updates_per_s: 0.0, ..r.clone() });
+        rows.push(EpisodeRow { updates_per_s: 0.0, episode_seconds: 0.0, ..r.clone() });
         Ok(())
     })
     .unwrap();

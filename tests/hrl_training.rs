@@ -203,7 +203,7 @@ fn bits(v: &[f32]) -> Vec<u32> {
 fn run(config: &HrlConfig, dir: &std::path::Path, resume: bool) -> (HighLevel, Vec<EpisodeRow>) {
     let mut rows = Vec::new();
     let (agent, _) = hrl::train_controller(&mut new_sign(), &mut Fixed, config, Some(dir), resume, &mut |r| {
-        rows.push(EpisodeRow { updates_per_s: 0.0, ..r.clone() });
+        rows.push(EpisodeRow { updates_per_s: 0.0, episode_seconds: 0.0, ..r.clone() });
         Ok(())
     })
     .unwrap();

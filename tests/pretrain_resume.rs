@@ -19,13 +19,8 @@ fn config(method: Method, episodes: u64) -> PretrainConfig {
     PretrainConfig { episodes, checkpoint_every: 2, ..common::tiny_pretrain(method) }
 }
 
-/// metrics.csv without the two wall-clock rate columns.
 fn rows(dir: &Path) -> Vec<String> {
-    std::fs::read_to_string(dir.join("metrics.csv"))
-        .unwrap()
-        .lines()
-        .map(|l| l.rsplitn(3, ',').last().unwrap().to_string())
-        .collect()
+    common::deterministic_metrics(&dir.join("metrics.csv"))
 }
 
 fn file(dir: &Path, name: &str) -> Vec<u8> {

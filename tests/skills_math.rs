@@ -52,7 +52,8 @@ fn activity_is_monotone_under_normal_parameters() {
 #[test]
 fn sd_objective_value_and_gradient_match_hand_and_finite_differences() {
     let mut enc = SkillEncoder::new(C, 7, 0.3, 3e-4, &mut ChaCha8Rng::seed_from_u64(5)).unwrap();
-    // Value: eq8 written out directly from the means.
+    enc.set_sd_form(cmsprl::skills::SdForm::Printed);
+    // Value: eq8 as printed, written out directly from the means.
     let mu = enc.means();
     let hat: Vec<Vec<f64>> = mu
         .iter()
@@ -101,8 +102,15 @@ fn the_tanh_form_of_sd_has_its_gradient_and_spreads_codes_where_the_papers_shrin
     let mut grad = vec![0.0; tanh_form.learner().params().len()];
     tanh_form.sd_objective_and_grad(&mut grad);
     assert_sd_gradient_matches_finite_differences(&mut tanh_form, &grad);
-    // 300 ascent steps: the paper's form shrinks the codes tanh(μ), the tanh form grows them.
+    // The unit form (Algorithm 1's "unit vectors") has its gradient too.
+    let mut unit = SkillEncoder::new(C, 7, 0.3, 1e-2, &mut ChaCha8Rng::seed_from_u64(5)).unwrap();
+    unit.set_sd_form(SdForm::Unit);
+    let mut unit_grad = vec![0.0; unit.learner().params().len()];
+    unit.sd_objective_and_grad(&mut unit_grad);
+    assert_sd_gradient_matches_finite_differences(&mut unit, &unit_grad);
+    // 300 ascent steps: eq8 as printed shrinks the codes tanh(μ), the tanh form grows them.
     let mut paper = SkillEncoder::new(C, 7, 0.3, 1e-2, &mut ChaCha8Rng::seed_from_u64(5)).unwrap();
+    paper.set_sd_form(SdForm::Printed);
     let (paper0, tanh0) = (code_norm(&paper), code_norm(&tanh_form));
     for _ in 0..300 {
         paper.sd_step();

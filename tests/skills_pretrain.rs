@@ -68,14 +68,7 @@ fn every_method_runs_quick_on_the_cheetah_and_leaves_a_loadable_module() {
 #[test]
 fn the_same_seed_gives_the_same_run() {
     let config = tiny(Method::CmsPrl);
-    let strip = |dir: &PathBuf| -> Vec<String> {
-        // Everything but the two wall-clock rate columns.
-        std::fs::read_to_string(dir.join("metrics.csv"))
-            .unwrap()
-            .lines()
-            .map(|l| l.rsplitn(3, ',').last().unwrap().to_string())
-            .collect()
-    };
+    let strip = |dir: &PathBuf| common::deterministic_metrics(&dir.join("metrics.csv"));
     let (a, b) = (run_dir("det-a"), run_dir("det-b"));
     pretrain("cheetah", &config, 7, &a, false, &mut |_| Ok(())).unwrap();
     pretrain("cheetah", &config, 7, &b, false, &mut |_| Ok(())).unwrap();

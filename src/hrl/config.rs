@@ -23,6 +23,10 @@ pub struct HrlConfig {
     pub head_depth: usize,
     /// N₂: training episodes. Params2: 10⁴.
     pub episodes: u64,
+    /// A budget in control steps instead (not the paper's): training ends at the first episode end
+    /// past it, however many episodes that takes, so a task whose episodes end early (a fall into a
+    /// gap after 50 steps) is not starved. `None`: N₂ episodes.
+    pub total_steps: Option<u64>,
     /// T: control steps per episode (at most the environment's own horizon). Params2: 1000.
     pub horizon: usize,
     /// k: control steps per high-level decision. Params2: 3.
@@ -57,6 +61,7 @@ impl Default for HrlConfig {
             task_tower_depth: 2,
             head_depth: 1,
             episodes: 10_000,
+            total_steps: None,
             horizon: 1000,
             k: 3,
             updates_per_episode: 50,
@@ -104,6 +109,9 @@ impl HrlConfig {
         if self.episodes == 0 {
             return bad("episodes", &0, "must be > 0");
         }
+        if self.total_steps == Some(0) {
+            return bad("total_steps", &0, "must be > 0 (or absent: a budget in episodes)");
+        }
         if self.k == 0 {
             return bad("k", &self.k, "must be > 0");
         }
@@ -131,12 +139,11 @@ impl HrlConfig {
     /// The SAC baseline at the same budget: SAC from scratch on torques with s^+ (through
     /// [`super::ConcatObs`]) on the controller's networks (docs/method.md "Baselines and ablations":
     /// "all on the same networks"; the last `task_features` columns of s^+ through the side tower),
-    /// N₂ · T environment steps in
-    /// episodes of T, the same γ, B and learning rates, updated as the reference implementation does
-    /// (Spinning Up: 50 updates every 50 steps after a random warm-up) because Params2's n = 50 per
-    /// episode is a high-level schedule.
+    /// `total_steps` (or N₂ · T) environment steps in episodes of T, the same γ, B and learning
+    /// rates, updated as the reference implementation does (Spinning Up: 50 updates every 50 steps
+    /// after a random warm-up) because Params2's n = 50 per episode is a high-level schedule.
     pub fn sac_baseline(&self, task_features: usize) -> TrainConfig {
-        let total_steps = self.episodes * self.horizon as u64;
+        let total_steps = self.total_steps.unwrap_or(self.episodes * self.horizon as u64);
         let warmup = (total_steps / 10).min(10_000);
         TrainConfig {
             sac: self.sac.clone(),

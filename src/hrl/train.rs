@@ -198,7 +198,7 @@ pub struct HrlJob<'a, E: Env + ?Sized, M: MotorPrimitives + ?Sized> {
 
 impl<'a, E: Env + ?Sized, M: MotorPrimitives + ?Sized> HrlJob<'a, E, M> {
     /// A fresh run of `config`, or the run checkpointed in `resume_from` (its saved config wins over
-    /// `config` except for `episodes` and `threads`).
+    /// `config` except for the budget, `episodes` or `total_steps`, and `threads`).
     pub fn new(
         env: &'a mut E,
         primitives: &'a mut M,
@@ -234,7 +234,8 @@ impl<'a, E: Env + ?Sized, M: MotorPrimitives + ?Sized> HrlJob<'a, E, M> {
                     }
                     .into());
                 }
-                run.config = HrlConfig { episodes: config.episodes, threads: config.threads, ..saved.config };
+                let (episodes, total_steps, threads) = (config.episodes, config.total_steps, config.threads);
+                run.config = HrlConfig { episodes, total_steps, threads, ..saved.config };
                 let replay = match replay {
                     Some(r) => r,
                     None => fresh_replay(&run)?,
@@ -269,7 +270,10 @@ impl<E: Env + ?Sized, M: MotorPrimitives + ?Sized> Job for HrlJob<'_, E, M> {
         self.progress
     }
     fn finished(&self) -> bool {
-        self.progress.episodes >= self.run.config.episodes
+        match self.run.config.total_steps {
+            Some(steps) => self.progress.env_steps >= steps,
+            None => self.progress.episodes >= self.run.config.episodes,
+        }
     }
     fn updates(&self) -> u64 {
         self.agent.updates()
@@ -279,6 +283,7 @@ impl<E: Env + ?Sized, M: MotorPrimitives + ?Sized> Job for HrlJob<'_, E, M> {
     }
 
     fn episode(&mut self, pool: &rayon::ThreadPool) -> Result<EpisodeRow, HrlError> {
+        let episode_started = Instant::now();
         let Self { skill_env, run, agent, replay, progress, z, .. } = self;
         let config = &run.config;
         let (k, gamma) = (config.k, config.sac.gamma);
@@ -329,6 +334,7 @@ impl<E: Env + ?Sized, M: MotorPrimitives + ?Sized> Job for HrlJob<'_, E, M> {
         stats.fill(&mut row);
         let seconds = started.elapsed().as_secs_f64();
         row.updates_per_s = if seconds > 0.0 { stats.n as f64 / seconds } else { 0.0 };
+        row.episode_seconds = episode_started.elapsed().as_secs_f64();
         Ok(row)
     }
 

@@ -212,6 +212,8 @@ pub struct EpisodeRow {
     pub score: f64,
     pub eval_mean_score: Option<f64>,
     pub eval_std_score: Option<f64>,
+    /// Wall-clock seconds of the episode and its updates (not part of the deterministic state).
+    pub episode_seconds: f64,
 }
 
 impl EpisodeRow {
@@ -389,6 +391,7 @@ impl<N: AgentNetworks, E: Env + ?Sized> Job for SacJob<'_, N, E> {
     }
 
     fn episode(&mut self, pool: &rayon::ThreadPool) -> Result<EpisodeRow, TrainError> {
+        let started = Instant::now();
         let Self { env, config, sac, replay, progress, action, .. } = self;
         let mut obs = env.reset(episode_seed(config.seed, progress.episodes))?.obs;
         let mut row = EpisodeRow { episode: progress.episodes, ..EpisodeRow::default() };
@@ -448,6 +451,7 @@ impl<N: AgentNetworks, E: Env + ?Sized> Job for SacJob<'_, N, E> {
         row.forward_velocity /= row.episode_length as f64;
         stats.fill(&mut row);
         row.updates_per_s = if update_time > 0.0 { stats.n as f64 / update_time } else { 0.0 };
+        row.episode_seconds = started.elapsed().as_secs_f64();
         Ok(row)
     }
 

@@ -100,7 +100,8 @@ pub struct PretrainConfig {
     pub skill_dim: usize,
     /// σ_z: standard deviation of the latent skill around μ before the tanh (eq7). Paper: 0.3.
     pub skill_std: f64,
-    /// The form of μ̂ in the SD objective (eq8): `paper` (tanh(μ)/‖μ‖, docs/method.md "SD objective") or `tanh`.
+    /// The form of μ̂ in the SD objective (eq8): `tanh` (every preset), `unit` or `printed`
+    /// (docs/method.md "SD objective").
     pub sd_form: super::encoder::SdForm,
     /// β: share of the motor reward in the fusion reward (eq15). Paper: 0.5.
     pub beta: f64,
@@ -146,7 +147,7 @@ impl Default for PretrainConfig {
             num_skills: 10,
             skill_dim: 7,
             skill_std: 0.3,
-            sd_form: super::encoder::SdForm::Paper,
+            sd_form: super::encoder::SdForm::Tanh,
             beta: 0.5,
             activity: ActivityParams::NORMAL,
             w_v: 1.0,
@@ -175,10 +176,9 @@ impl PretrainConfig {
             Preset::Paper => paper,
             // Smaller networks (D2RL 4 × 128, discriminator 2 × 128) make an update about 3× cheaper;
             // the learning rate is raised to learn in the few updates ten minutes allow. The SD
-            // objective spreads the codes tanh(μ) themselves: the paper's tanh(μ)/‖μ‖ shrinks every
-            // skill's code toward 0 and no skills separate (Cheetah, 600 episodes: discriminator
-            // 0.10 with it, 0.93 with this, Spearman ρ(h(z), r^m) −0.13 vs 0.89). `paper` keeps the
-            // paper's form.
+            // objective spreads the codes tanh(μ) themselves, as in every preset: eq8 as printed,
+            // tanh(μ)/‖μ‖, shrinks every skill's code toward 0 and no skills separate (Cheetah, 600
+            // episodes: discriminator 0.10 with it, 0.93 with this, Spearman ρ(h(z), r^m) −0.13 vs 0.89).
             Preset::Default => Self {
                 episodes: 600,
                 sd_form: super::encoder::SdForm::Tanh,

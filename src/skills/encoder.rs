@@ -26,17 +26,22 @@ pub struct SkillEncoder {
     sd_form: SdForm,
 }
 
-/// The point of each skill whose pairwise distances the SD objective (eq8) maximises.
+/// The point μ̂ of each skill whose pairwise distances the SD objective (eq8) maximises
+/// (docs/method.md "SD objective": eq8 as printed shrinks every code to one point, so `tanh` is the
+/// default of every preset).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
 #[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum SdForm {
-    /// μ̂ = tanh(μ)/‖μ‖₂, as the paper writes it (docs/method.md "SD objective"). Largest for ‖μ‖ → 0, so its ascent
-    /// shrinks every skill's code toward the same point.
-    #[default]
-    Paper,
     /// μ̂ = tanh(μ): the codes' own distances, which grow as the codes spread and saturate.
+    #[default]
     Tanh,
+    /// μ̂ = tanh(μ)/‖tanh(μ)‖₂: unit vectors, Algorithm 1's reading of eq8 (only directions spread).
+    Unit,
+    /// μ̂ = tanh(μ)/‖μ‖₂, eq8 as printed. Largest for ‖μ‖ → 0, so its ascent shrinks every skill's
+    /// code toward the same point. `paper` in configs written before the three forms were named.
+    #[serde(alias = "paper")]
+    Printed,
 }
 
 impl SkillEncoder {
@@ -52,7 +57,7 @@ impl SkillEncoder {
             return Err(NnError::ZeroSize { what: "encoder size" });
         }
         let learner = Learner::new(Mlp::new(num_skills, &[], skill_dim)?, lr, rng)?;
-        Ok(Self { learner, num_skills, skill_dim, std, sd_form: SdForm::Paper })
+        Ok(Self { learner, num_skills, skill_dim, std, sd_form: SdForm::default() })
     }
 
     pub fn num_skills(&self) -> usize {
@@ -100,7 +105,7 @@ impl SkillEncoder {
             .collect()
     }
 
-    /// Chooses the SD objective's form (default: the paper's).
+    /// Chooses the SD objective's form (default: `tanh`).
     pub fn set_sd_form(&mut self, form: SdForm) {
         self.sd_form = form;
     }
@@ -109,19 +114,21 @@ impl SkillEncoder {
     pub fn sd_objective_and_grad(&self, grad: &mut [f32]) -> f64 {
         let (c, dz) = (self.num_skills(), self.skill_dim());
         let mu: Vec<Vec<f64>> = self.means().into_iter().map(|m| m.into_iter().map(f64::from).collect()).collect();
-        // Paper: μ̂_i = tanh(μ_i) / ‖μ_i‖. Tanh: μ̂_i = tanh(μ_i), i.e. the same with r = 1 held fixed.
-        let norms: Vec<f64> = match self.sd_form {
-            SdForm::Paper => mu.iter().map(|m| m.iter().map(|x| x * x).sum::<f64>().sqrt()).collect(),
+        let t: Vec<Vec<f64>> = mu.iter().map(|m| m.iter().map(|x| x.tanh()).collect()).collect();
+        let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        // μ̂_i = tanh(μ_i) / r_i, with r_i = 1 (tanh), ‖tanh(μ_i)‖ (unit) or ‖μ_i‖ (printed).
+        let r: Vec<f64> = match self.sd_form {
             SdForm::Tanh => vec![1.0; c],
+            SdForm::Unit => t.iter().map(|v| norm(v)).collect(),
+            SdForm::Printed => mu.iter().map(|v| norm(v)).collect(),
         };
-        let hat: Vec<Vec<f64>> =
-            mu.iter().zip(&norms).map(|(m, &r)| m.iter().map(|x| x.tanh() / r).collect()).collect();
+        let hat: Vec<Vec<f64>> = t.iter().zip(&r).map(|(v, &r)| v.iter().map(|x| x / r).collect()).collect();
         let mut value = 0.0;
         let mut d_hat = vec![vec![0.0; dz]; c];
         for i in 0..c {
             for j in i + 1..c {
                 let diff: Vec<f64> = hat[i].iter().zip(&hat[j]).map(|(a, b)| a - b).collect();
-                let n = diff.iter().map(|x| x * x).sum::<f64>().sqrt();
+                let n = norm(&diff);
                 value += n;
                 // ‖·‖ has no gradient at 0; two identical skills get none from their pair.
                 if n > 0.0 {
@@ -134,19 +141,21 @@ impl SkillEncoder {
         }
         grad.fill(0.0);
         for z in 0..c {
-            // ∂μ̂_k/∂μ_l = δ_kl (1 − tanh² μ_k) / r − tanh(μ_k) μ_l / r³, with r = ‖μ‖.
-            let r = norms[z];
-            if r == 0.0 {
+            if r[z] == 0.0 {
                 continue;
             }
-            // The second term is the derivative of 1/r, absent when r is held at 1.
-            let g_dot_t: f64 = match self.sd_form {
-                SdForm::Paper => d_hat[z].iter().zip(&mu[z]).map(|(g, m)| g * m.tanh()).sum(),
-                SdForm::Tanh => 0.0,
-            };
+            let (g, t, mu, r) = (&d_hat[z], &t[z], &mu[z], r[z]);
+            // ∂L/∂μ by the chain rule through μ̂ = tanh(μ)/r(μ), dtanh = 1 − tanh².
+            let g_dot_t: f64 = g.iter().zip(t).map(|(g, t)| g * t).sum();
             for d in 0..dz {
-                let t = mu[z][d].tanh();
-                let g_mu = d_hat[z][d] * (1.0 - t * t) / r - mu[z][d] * g_dot_t / (r * r * r);
+                let dtanh = 1.0 - t[d] * t[d];
+                let g_mu = match self.sd_form {
+                    SdForm::Tanh => g[d] * dtanh,
+                    // ∂r/∂t_d = t_d / r: the part along μ̂ drops out.
+                    SdForm::Unit => (g[d] - t[d] * g_dot_t / (r * r)) / r * dtanh,
+                    // ∂r/∂μ_d = μ_d / r.
+                    SdForm::Printed => g[d] * dtanh / r - mu[d] * g_dot_t / (r * r * r),
+                };
                 // μ_z[d] = W[z, d] + b[d].
                 grad[d * c + z] += g_mu as f32;
                 grad[c * dz + d] += g_mu as f32;

@@ -78,6 +78,8 @@ pub struct PretrainRow {
     /// Wall-clock rates (not part of the deterministic state).
     pub env_steps_per_s: f64,
     pub updates_per_s: f64,
+    /// Wall-clock seconds of the episode and its updates.
+    pub episode_seconds: f64,
 }
 
 /// How a run ended.
@@ -275,6 +277,7 @@ impl Pretrainer {
         row.updates = self.sac.updates();
         row.env_steps_per_s = row.episode_length as f64 / env_seconds.max(1e-9);
         row.updates_per_s = if means.n > 0 { means.n as f64 / update_seconds.max(1e-9) } else { 0.0 };
+        row.episode_seconds = t0.elapsed().as_secs_f64();
         Ok(row)
     }
 

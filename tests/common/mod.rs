@@ -140,3 +140,14 @@ pub fn tiny_pretrain(method: cmsprl::skills::Method) -> cmsprl::skills::Pretrain
     c.aps_feature_hidden = vec![16];
     c
 }
+
+/// A metrics.csv's lines without its wall-clock columns (rates and episode seconds), which are not
+/// part of a run's deterministic state.
+pub fn deterministic_metrics(path: &std::path::Path) -> Vec<String> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let keep: Vec<bool> = header.iter().map(|c| !c.ends_with("_per_s") && *c != "episode_seconds").collect();
+    let pick = |l: &str| l.split(',').zip(&keep).filter(|(_, k)| **k).map(|(c, _)| c).collect::<Vec<_>>().join(",");
+    std::iter::once(pick(&header.join(","))).chain(lines.map(pick)).collect()
+}

@@ -5,6 +5,7 @@
 
 mod args;
 mod eval;
+mod grid;
 mod inspect;
 mod plot;
 mod pretrain;
@@ -46,6 +47,11 @@ enum Command {
     /// Evaluate a task-training run: deterministic policy on seeds 0..N-1, mean ± std of score and
     /// return, written to <run>/eval.json; `--render out.gif` renders episode 0.
     Eval(eval::EvalArgs),
+    /// Run a results grid (grids/<name>.toml): pre-training, task runs and evaluations, resuming what
+    /// is partial and skipping what is done; --dry-run plans it, --export slurm DIR writes sbatch arrays.
+    Grid(grid::GridArgs),
+    /// Tables 3 and 4 (Markdown and CSV under results/) from a grid's evaluations.
+    Table(grid::TableArgs),
     /// Plot a run's metrics.csv as PNG line charts: its standard charts into the run folder, or
     /// chosen columns (`--y`, repeatable) against `--x` into `--out`.
     Plot(plot::PlotArgs),
@@ -63,6 +69,8 @@ fn main() -> ExitCode {
         Command::TrainSac(a) => train::train_sac(a),
         Command::Eval(a) => eval::eval(a),
         Command::Plot(a) => plot::plot(a),
+        Command::Grid(a) => grid::grid(a),
+        Command::Table(a) => grid::table(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -5,36 +5,15 @@ use std::io::Write;
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use clap::ValueEnum;
-
+use cmsprl::experiment::{TaskMethod, TaskRunSpec, train_task};
 use cmsprl::hrl::HrlConfig;
 use cmsprl::rl::{EpisodeRow, TrainConfig, UpdateSchedule};
 use cmsprl::robot::RobotModel;
 use cmsprl::run::{Preset, RunFolder, RunIdentity, RunKind};
-use cmsprl::skills::PretrainedModule;
-use cmsprl::task::{BasicEnv, BasicEnvConfig, make_env};
+use cmsprl::task::{BasicEnv, BasicEnvConfig};
 
 use crate::args::{CliResult, RunArgs, print_plots};
 use crate::progress::Progress;
-
-/// What learns the task.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum, serde::Serialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum TaskMethod {
-    /// The high-level controller over a pre-trained module (needs --skills).
-    Hrl,
-    /// The SAC baseline on torques, from scratch.
-    Sac,
-}
-
-impl std::fmt::Display for TaskMethod {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            TaskMethod::Hrl => "hrl",
-            TaskMethod::Sac => "sac",
-        })
-    }
-}
 
 #[derive(clap::Args)]
 pub struct TrainArgs {
@@ -189,84 +168,23 @@ pub fn train(args: TrainArgs) -> CliResult {
         config.episodes = n;
     }
     (config.seed, config.threads) = (seed, run.threads);
-    config.validate()?;
-    // The module is checked before the run folder is claimed, so a refused command leaves none.
-    let mut primitives = match (method, &skills) {
-        (TaskMethod::Hrl, None) => return Err("--method hrl needs --skills runs/<pre-training run>".into()),
-        (TaskMethod::Hrl, Some(skills)) => {
-            let primitives = PretrainedModule::load(&skills.join("motor_primitives"))?;
-            if primitives.manifest.robot != robot {
-                let found = &primitives.manifest.robot;
-                return Err(format!("{} was pre-trained on {found}, not {robot}", skills.display()).into());
-            }
-            Some(primitives)
-        }
-        (TaskMethod::Sac, Some(skills)) => {
-            return Err(
-                format!("--skills {}: the SAC baseline trains from scratch; drop --skills", skills.display()).into()
-            );
-        }
-        (TaskMethod::Sac, None) => None,
+    let folder = run.folder(format!("{method}-{robot}-{task}-{preset}-seed{seed}"))?;
+    let spec = TaskRunSpec { robot, task, method, skills, config, preset: preset.name().into() };
+    let (total, unit) = spec.budget();
+    let mut bar = Progress::new(total, unit)?;
+    let mut on_row = |row: &EpisodeRow| {
+        let at = if unit == "steps" { row.step } else { row.episode + 1 };
+        bar.update(at, format!("score {} return {:.1}", row.score, row.episode_return));
     };
-    let model = Arc::new(RobotModel::load(&robot)?);
-    let mut env = make_env(model, &task, 1000)?;
-    let folder_path = run.folder(format!("{method}-{robot}-{task}-{preset}-seed{seed}"))?;
-    // The module by its absolute path, so `eval` finds it from any directory.
-    let skills_abs = skills.map(|p| p.canonicalize().unwrap_or(p));
-    let identity = RunIdentity::of(RunKind::Task)
-        .fixed("method", method)
-        .fixed("robot", &robot)
-        .fixed("task", &task)
-        .fixed("skills", &skills_abs)
-        .fixed("seed", seed)
-        .fixed_fields(&config, &["episodes", "threads", "seed"])
-        .free("preset", preset)
-        .free("episodes", config.episodes);
-    let folder = RunFolder::claim(&folder_path, &identity, run.resume, "trained run")?;
-    let mut csv = folder.metrics::<EpisodeRow>()?;
-    let (checkpoint, resume) = (folder.checkpoint_dir(), folder.resuming());
-    let last_eval = match primitives.as_mut() {
-        None => {
-            let train_config = config.sac_baseline(env.task_features_dim());
-            folder.write_config(&train_config)?;
-            let mut bar = Progress::new(train_config.total_steps, "steps")?;
-            let mut on_episode = |row: &EpisodeRow| -> Result<(), cmsprl::rl::TrainError> {
-                csv.write(row)?;
-                bar.update(row.step, format!("score {} return {:.1}", row.score, row.episode_return));
-                Ok(())
-            };
-            let (_, summary) =
-                cmsprl::hrl::train_sac_baseline(env.as_mut(), &config, Some(&checkpoint), resume, &mut on_episode)?;
-            bar.finish();
-            summary.last_eval
-        }
-        Some(primitives) => {
-            folder.write_config(&config)?;
-            let mut bar = Progress::new(config.episodes, "episodes")?;
-            let mut on_episode = |row: &EpisodeRow| -> Result<(), cmsprl::hrl::HrlError> {
-                csv.write(row).map_err(cmsprl::hrl::HrlError::from)?;
-                bar.update(row.episode + 1, format!("score {} return {:.1}", row.score, row.episode_return));
-                Ok(())
-            };
-            let (_, summary) = cmsprl::hrl::train_controller(
-                env.as_mut(),
-                primitives,
-                &config,
-                Some(&checkpoint),
-                resume,
-                &mut on_episode,
-            )?;
-            bar.finish();
-            summary.last_eval
-        }
-    };
-    if let Some(e) = last_eval {
+    let summary = train_task(&folder, &spec, run.resume, &mut on_row)?;
+    bar.finish();
+    if let Some(e) = summary.last_eval {
         println!(
             "last evaluation: score {:.2} ± {:.2}, return {:.2} ± {:.2}",
             e.mean_score, e.std_score, e.mean_return, e.std_return
         );
     }
-    print_plots(&folder_path)?;
-    println!("run folder: {}", folder_path.display());
+    print_plots(&folder)?;
+    println!("run folder: {}", folder.display());
     Ok(())
 }

@@ -1,0 +1,618 @@
+//! The results grid: a grid file (`grids/<name>.toml`) names robots, tasks, methods, seeds and the
+//! budget of each stage, and expands into the stages of the paper's protocol:
+//! - `pretrain-<robot>-<method>-p<seed>`: a pre-training run per robot × method × pre-training seed;
+//! - `task-<robot>-<task>-<method>-p<p>-t<t>`: a task run per cell × method × pre-training seed ×
+//!   task seed (the controller over that pre-training run's module; `sac` from scratch), seed
+//!   1000 p + t;
+//! - `eval-<robot>-<task>-<method>-p<p>-t<t>`: its evaluation (`eval.json` in the task run's folder).
+//!
+//! Every stage is a run folder under `runs/grid-<name>/` and every run resumes, so [`Grid::run`] runs
+//! what is missing, resumes what is partial and skips what is done, and can be stopped at any moment
+//! losing at most a checkpoint's work. [`Grid::slurm`] writes the same stages as chained sbatch arrays,
+//! each array task running one stage through `cmsprl grid <file> --only <stage>`.
+
+use std::collections::{BTreeMap, HashSet};
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+use serde::Deserialize;
+
+use super::ExperimentError;
+use super::task_run::{TaskMethod, TaskRunSpec, evaluate_task_run, train_task};
+use crate::hrl::HrlConfig;
+use crate::run::{EvalReport, Preset};
+use crate::skills::{Method, PretrainConfig};
+use crate::task::TaskSpec;
+
+/// A learner of the grid: SAC from scratch, or the controller over a module pre-trained by `Method`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum GridMethod {
+    Sac,
+    Skills(Method),
+}
+
+impl GridMethod {
+    pub fn name(self) -> &'static str {
+        match self {
+            GridMethod::Sac => "sac",
+            GridMethod::Skills(m) => m.name(),
+        }
+    }
+}
+
+impl std::str::FromStr for GridMethod {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        if s == "sac" {
+            return Ok(GridMethod::Sac);
+        }
+        s.parse::<Method>()
+            .map(GridMethod::Skills)
+            .map_err(|_| format!("unknown method {s:?} (sac, {})", Method::ALL.map(|m| m.name()).join(", ")))
+    }
+}
+
+/// Pre-training's budget: a preset, and optionally its episode count (N1).
+#[derive(Clone, Debug, Default, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PretrainBudget {
+    pub preset: Option<Preset>,
+    pub episodes: Option<u64>,
+}
+
+/// Task training's budget: a preset, and optionally its episodes (N2) or control steps.
+#[derive(Clone, Debug, Default, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct TaskBudget {
+    pub preset: Option<Preset>,
+    pub episodes: Option<u64>,
+    /// Control steps (the controller and the SAC baseline alike), instead of episodes.
+    pub steps: Option<u64>,
+}
+
+/// Per-robot changes to the budgets.
+#[derive(Clone, Debug, Default, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct RobotBudget {
+    #[serde(default)]
+    pub pretrain: PretrainBudget,
+    #[serde(default)]
+    pub task: TaskBudget,
+}
+
+/// A grid file, as written.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct GridFile {
+    pub name: String,
+    pub robots: Vec<String>,
+    /// Tasks; each robot runs those that apply to it.
+    pub tasks: Vec<String>,
+    /// `sac`, `cms-prl`, `diayn-c`, `aps`, `no-sd`, `no-activity-reward`.
+    pub methods: Vec<String>,
+    pub pretrain_seeds: Vec<u64>,
+    pub task_seeds: Vec<u64>,
+    /// Evaluation episodes per task run (seeds 0..N−1). Paper: 50.
+    #[serde(default = "default_eval_episodes")]
+    pub eval_episodes: usize,
+    /// Threads per stage's updates.
+    #[serde(default = "default_threads")]
+    pub threads: usize,
+    #[serde(default)]
+    pub pretrain: PretrainBudget,
+    #[serde(default)]
+    pub task: TaskBudget,
+    /// Budgets by robot, over the grid's.
+    #[serde(default)]
+    pub robot: BTreeMap<String, RobotBudget>,
+}
+
+fn default_eval_episodes() -> usize {
+    50
+}
+fn default_threads() -> usize {
+    1
+}
+
+/// What a stage does.
+#[derive(Clone, Debug, PartialEq)]
+pub enum StageKind {
+    Pretrain { robot: String, config: PretrainConfig, seed: u64 },
+    Task { spec: TaskRunSpec, method: GridMethod, pretrain_seed: u64, task_seed: u64 },
+    Eval { episodes: usize },
+}
+
+/// One stage: its id, what it does, the stages it needs, and its run folder.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Stage {
+    pub id: String,
+    pub kind: StageKind,
+    pub deps: Vec<String>,
+    pub folder: PathBuf,
+}
+
+/// Where a stage stands on disk.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StageStatus {
+    /// Complete: skipped.
+    Done,
+    /// A checkpoint short of the budget: resumed.
+    Partial,
+    /// Nothing yet: started.
+    Missing,
+}
+
+/// A grid expanded into its stages, in an order that runs every stage after its dependencies.
+#[derive(Clone, Debug)]
+pub struct Grid {
+    pub file: GridFile,
+    /// Where the file was read from (the Slurm scripts call it again).
+    pub path: PathBuf,
+    /// `runs/grid-<name>`.
+    pub root: PathBuf,
+    pub stages: Vec<Stage>,
+}
+
+impl Grid {
+    /// Reads and expands a grid file; run folders go under `runs_dir/grid-<name>/`.
+    pub fn load(path: &Path, runs_dir: &Path) -> Result<Self, ExperimentError> {
+        let bad = |why: String| ExperimentError::File { path: path.to_path_buf(), why };
+        let text = std::fs::read_to_string(path).map_err(|e| bad(e.to_string()))?;
+        let file: GridFile = toml::from_str(&text).map_err(|e| bad(e.to_string()))?;
+        Self::expand(file, path, runs_dir)
+    }
+
+    /// Expands `file` (read from `path`) into stages.
+    pub fn expand(file: GridFile, path: &Path, runs_dir: &Path) -> Result<Self, ExperimentError> {
+        let bad = |why: String| ExperimentError::File { path: path.to_path_buf(), why };
+        let single = |name: &str| !name.is_empty() && !name.contains(['/', '\\']) && name != "." && name != "..";
+        if !single(&file.name) {
+            return Err(bad(format!("name {:?}: one folder name under runs/", file.name)));
+        }
+        let methods =
+            file.methods.iter().map(|m| m.parse::<GridMethod>()).collect::<Result<Vec<_>, _>>().map_err(bad)?;
+        for (what, empty) in [
+            ("robots", file.robots.is_empty()),
+            ("tasks", file.tasks.is_empty()),
+            ("methods", methods.is_empty()),
+            ("pretrain_seeds", file.pretrain_seeds.is_empty()),
+            ("task_seeds", file.task_seeds.is_empty()),
+        ] {
+            if empty {
+                return Err(bad(format!("{what}: the list is empty")));
+            }
+        }
+        if file.eval_episodes == 0 || file.threads == 0 {
+            return Err(bad("eval_episodes and threads must be > 0".into()));
+        }
+        if let Some(robot) = file.robot.keys().find(|r| !file.robots.contains(r)) {
+            return Err(bad(format!("[robot.{robot}]: {robot} is not in robots")));
+        }
+        let root = runs_dir.join(format!("grid-{}", file.name));
+        let mut stages = Vec::new();
+        for robot in &file.robots {
+            let over = file.robot.get(robot).cloned().unwrap_or_default();
+            let task_config = task_config(&file, &over).map_err(|e| bad(format!("{robot}: {e}")))?;
+            let task_preset = over.task.preset.or(file.task.preset).unwrap_or(Preset::Default);
+            for &method in &methods {
+                let GridMethod::Skills(m) = method else { continue };
+                for &p in &file.pretrain_seeds {
+                    let id = format!("pretrain-{robot}-{}-p{p}", m.name());
+                    let config = pretrain_config(&file, &over, m).map_err(|e| bad(format!("{robot}: {e}")))?;
+                    let kind = StageKind::Pretrain { robot: robot.clone(), config, seed: p };
+                    stages.push(Stage { folder: root.join(&id), id, kind, deps: vec![] });
+                }
+            }
+            for task in &file.tasks {
+                let robots = TaskSpec::robots_of(task).map_err(|e| bad(e.to_string()))?;
+                if !robots.contains(robot) {
+                    continue;
+                }
+                for &method in &methods {
+                    for &p in &file.pretrain_seeds {
+                        for &t in &file.task_seeds {
+                            let cell = format!("{robot}-{task}-{}-p{p}-t{t}", method.name());
+                            let (id, eval_id) = (format!("task-{cell}"), format!("eval-{cell}"));
+                            let pretrain_id = format!("pretrain-{robot}-{}-p{p}", method.name());
+                            let (task_method, skills, deps) = match method {
+                                GridMethod::Sac => (TaskMethod::Sac, None, vec![]),
+                                GridMethod::Skills(_) => {
+                                    (TaskMethod::Hrl, Some(root.join(&pretrain_id)), vec![pretrain_id])
+                                }
+                            };
+                            let config = HrlConfig { seed: 1000 * p + t, threads: file.threads, ..task_config.clone() };
+                            let spec = TaskRunSpec {
+                                robot: robot.clone(),
+                                task: task.clone(),
+                                method: task_method,
+                                skills,
+                                config,
+                                preset: task_preset.name().into(),
+                            };
+                            let folder = root.join(&id);
+                            let kind = StageKind::Task { spec, method, pretrain_seed: p, task_seed: t };
+                            stages.push(Stage { id: id.clone(), kind, deps, folder: folder.clone() });
+                            let kind = StageKind::Eval { episodes: file.eval_episodes };
+                            stages.push(Stage { id: eval_id, kind, deps: vec![id], folder });
+                        }
+                    }
+                }
+            }
+        }
+        // Pre-training stages first, then each task run followed by its evaluation.
+        stages.sort_by_key(|s| !matches!(s.kind, StageKind::Pretrain { .. }));
+        let mut seen = HashSet::new();
+        if let Some(dup) = stages.iter().find(|s| !seen.insert(s.id.clone())) {
+            return Err(bad(format!("stage {} appears twice (a robot, task, method or seed listed twice?)", dup.id)));
+        }
+        Ok(Self { file, path: path.to_path_buf(), root, stages })
+    }
+
+    pub fn stage(&self, id: &str) -> Option<&Stage> {
+        self.stages.iter().find(|s| s.id == id)
+    }
+
+    /// Where `stage` stands: a finished run, a checkpoint short of the budget, or nothing.
+    pub fn status(&self, stage: &Stage) -> StageStatus {
+        let checkpoint = crate::rl::checkpoint::read_manifest(&stage.folder.join("checkpoint")).ok();
+        match &stage.kind {
+            StageKind::Pretrain { config, .. } => {
+                let module = stage.folder.join("motor_primitives/manifest.json");
+                let episodes = std::fs::read_to_string(module)
+                    .ok()
+                    .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+                    .and_then(|v| v.get("episodes").and_then(|e| e.as_u64()));
+                match (episodes, checkpoint) {
+                    (Some(e), _) if e >= config.episodes => StageStatus::Done,
+                    (_, Some(_)) => StageStatus::Partial,
+                    _ => StageStatus::Missing,
+                }
+            }
+            StageKind::Task { spec, .. } => match checkpoint {
+                None => StageStatus::Missing,
+                Some(m) => {
+                    let (budget, unit) = spec.budget();
+                    let at = if unit == "steps" { m.progress.env_steps } else { m.progress.episodes };
+                    if at >= budget { StageStatus::Done } else { StageStatus::Partial }
+                }
+            },
+            StageKind::Eval { episodes } => {
+                let eval = stage.folder.join("eval.json");
+                let report =
+                    std::fs::read_to_string(&eval).ok().and_then(|t| serde_json::from_str::<EvalReport>(&t).ok());
+                let modified = |p: &Path| std::fs::metadata(p).and_then(|m| m.modified()).ok();
+                // An evaluation older than the run's last checkpoint is of an earlier policy.
+                let fresh = modified(&eval) >= modified(&stage.folder.join("checkpoint/manifest.json"));
+                match report {
+                    Some(r) if r.returns.len() == *episodes && fresh => StageStatus::Done,
+                    _ => StageStatus::Missing,
+                }
+            }
+        }
+    }
+
+    /// Runs one stage (its dependencies must be done), resuming it when it has a checkpoint.
+    /// `log` gets a line now and then.
+    pub fn run_stage(&self, stage: &Stage, log: &(dyn Fn(&str) + Sync)) -> Result<(), ExperimentError> {
+        if let Some(dep) = stage.deps.iter().find(|d| self.stage(d).is_none_or(|s| self.status(s) != StageStatus::Done))
+        {
+            return Err(ExperimentError::Spec(format!("stage {}: {dep} is not done yet", stage.id)));
+        }
+        let status = self.status(stage);
+        if status == StageStatus::Done {
+            return Ok(());
+        }
+        let resume = status == StageStatus::Partial;
+        let started = Instant::now();
+        let mut last = Instant::now();
+        let mut tick = |what: String| {
+            if last.elapsed() >= Duration::from_secs(60) {
+                last = Instant::now();
+                log(&format!("{}: {what}", stage.id));
+            }
+        };
+        let result = match &stage.kind {
+            StageKind::Pretrain { robot, config, seed } => {
+                let episodes = config.episodes;
+                let mut on_episode = |row: &crate::skills::PretrainRow| {
+                    tick(format!("episode {}/{episodes}", row.episode + 1));
+                    Ok(())
+                };
+                crate::skills::pretrain(robot, config, *seed, &stage.folder, resume, &mut on_episode).map(|_| ())?;
+                Ok(())
+            }
+            StageKind::Task { spec, .. } => {
+                let (budget, unit) = spec.budget();
+                let mut on_row = |row: &crate::rl::EpisodeRow| {
+                    let at = if unit == "steps" { row.step } else { row.episode + 1 };
+                    tick(format!("{at}/{budget} {unit}, score {}", row.score));
+                };
+                train_task(&stage.folder, spec, resume, &mut on_row).map(|_| ())
+            }
+            StageKind::Eval { episodes } => {
+                let report = evaluate_task_run(&stage.folder, *episodes, None)?;
+                log(&format!("{}: score {:.2} ± {:.2}", stage.id, report.mean_score, report.std_score));
+                Ok(())
+            }
+        };
+        let seconds = started.elapsed().as_secs_f64();
+        match result {
+            Ok(()) => {
+                log(&format!("{}: done in {seconds:.0} s", stage.id));
+                Ok(())
+            }
+            Err(e) => Err(ExperimentError::Stage { stage: stage.id.clone(), source: Box::new(e) }),
+        }
+    }
+
+    /// Runs every stage not done yet, `jobs` side by side, each as soon as its dependencies are done.
+    /// Stops starting stages at the first failure and returns it (the others run to their end).
+    pub fn run(&self, jobs: usize, log: &(dyn Fn(&str) + Sync)) -> Result<(), ExperimentError> {
+        let pending: Vec<&Stage> = self.stages.iter().filter(|s| self.status(s) != StageStatus::Done).collect();
+        let done: HashSet<String> =
+            self.stages.iter().filter(|s| self.status(s) == StageStatus::Done).map(|s| s.id.clone()).collect();
+        struct Board<'g> {
+            pending: Vec<&'g Stage>,
+            done: HashSet<String>,
+            running: usize,
+            error: Option<ExperimentError>,
+        }
+        let board = Mutex::new(Board { pending, done, running: 0, error: None });
+        std::thread::scope(|scope| {
+            for _ in 0..jobs.max(1) {
+                scope.spawn(|| {
+                    loop {
+                        let next = {
+                            let mut b = board.lock().expect("no stage panics holding the board");
+                            if b.error.is_some() || (b.pending.is_empty() && b.running == 0) {
+                                return;
+                            }
+                            let ready = b.pending.iter().position(|s| s.deps.iter().all(|d| b.done.contains(d)));
+                            ready.map(|i| {
+                                b.running += 1;
+                                b.pending.remove(i)
+                            })
+                        };
+                        let Some(stage) = next else {
+                            std::thread::sleep(Duration::from_millis(50));
+                            continue;
+                        };
+                        log(&format!("{}: {}", stage.id, self.describe(stage)));
+                        let result = self.run_stage(stage, log);
+                        let mut b = board.lock().expect("no stage panics holding the board");
+                        b.running -= 1;
+                        match result {
+                            Ok(()) => {
+                                b.done.insert(stage.id.clone());
+                            }
+                            Err(e) => {
+                                b.error.get_or_insert(e);
+                            }
+                        }
+                    }
+                });
+            }
+        });
+        match board.into_inner().expect("no stage panics holding the board").error {
+            Some(e) => Err(e),
+            None => Ok(()),
+        }
+    }
+
+    /// One line on what `stage` runs and its estimated wall time.
+    pub fn describe(&self, stage: &Stage) -> String {
+        let status = match self.status(stage) {
+            StageStatus::Done => "done",
+            StageStatus::Partial => "partial (resumes)",
+            StageStatus::Missing => "to run",
+        };
+        let what = match &stage.kind {
+            StageKind::Pretrain { config, .. } => format!("{} episodes of {} steps", config.episodes, config.horizon),
+            StageKind::Task { spec, .. } => {
+                let (n, unit) = spec.budget();
+                format!("{n} {unit}")
+            }
+            StageKind::Eval { episodes } => format!("{episodes} episodes"),
+        };
+        format!("{status}, {what}, about {}", clock(self.estimate_seconds(stage)))
+    }
+
+    /// The plan: every stage with its status, dependencies and estimated wall time, and the totals.
+    pub fn plan(&self) -> String {
+        let mut out =
+            format!("grid {} ({} stages, runs in {})\n", self.file.name, self.stages.len(), self.root.display());
+        let mut left = 0.0;
+        for s in &self.stages {
+            let deps = if s.deps.is_empty() { String::new() } else { format!(" after {}", s.deps.join(", ")) };
+            out.push_str(&format!("  {:<48} {}{deps}\n", s.id, self.describe(s)));
+            if self.status(s) != StageStatus::Done {
+                left += self.estimate_seconds(s);
+            }
+        }
+        out.push_str(&format!(
+            "left: about {} of machine time at {} thread(s) per stage (one stage at a time; --jobs N divides the wall time by up to N where cores allow)\n",
+            clock(left),
+            self.file.threads
+        ));
+        out
+    }
+
+    /// Estimated wall time of `stage` from its budget and the rates measured on this project's
+    /// 2-core machine ([`RATES`], [`env_rate`]), or from its own metrics when it has run a while.
+    pub fn estimate_seconds(&self, stage: &Stage) -> f64 {
+        let measured = measured_update_rate(&stage.folder.join("metrics.csv"));
+        match &stage.kind {
+            StageKind::Pretrain { robot, config, .. } => {
+                let rate = measured.unwrap_or(RATES.pretrain_updates_per_s);
+                let e = config.episodes as f64;
+                e * config.horizon as f64 / env_rate(robot) + e * config.updates_per_episode as f64 / rate
+            }
+            StageKind::Task { spec, .. } => {
+                let c = &spec.config;
+                let (n, unit) = spec.budget();
+                let steps = if unit == "steps" { n as f64 } else { n as f64 * c.horizon as f64 };
+                let updates = match spec.method {
+                    TaskMethod::Sac => steps,
+                    // n updates per episode; episodes of about T steps (fewer when they end early).
+                    TaskMethod::Hrl => steps / c.horizon as f64 * c.updates_per_episode as f64,
+                };
+                let rate = measured.unwrap_or(match spec.method {
+                    TaskMethod::Sac => RATES.baseline_updates_per_s,
+                    TaskMethod::Hrl => RATES.controller_updates_per_s,
+                });
+                steps / env_rate(&spec.robot) + updates / rate
+            }
+            StageKind::Eval { episodes } => *episodes as f64 * 1000.0 / env_rate(self.robot_of(stage)),
+        }
+    }
+
+    fn robot_of<'a>(&'a self, stage: &'a Stage) -> &'a str {
+        let task = stage.deps.first().and_then(|d| self.stage(d));
+        match task.map(|s| &s.kind) {
+            Some(StageKind::Task { spec, .. }) => &spec.robot,
+            _ => "cheetah",
+        }
+    }
+
+    /// Writes the grid as Slurm batch scripts into `dir`: one sbatch array per stage kind
+    /// (`pretrain.sbatch`, `task.sbatch`, `eval.sbatch`, the stage ids of each in `stages-<kind>.txt`)
+    /// and `submit.sh`, which submits them chained with `--dependency=afterok`. Each array task runs
+    /// `<binary> grid <grid file> --only <stage>` in `workdir`; its time limit is 1.5 × the longest
+    /// estimate of its array plus 10 minutes, its CPUs the grid's threads.
+    pub fn slurm(&self, dir: &Path, binary: &Path, workdir: &Path) -> Result<Vec<PathBuf>, ExperimentError> {
+        let io = |path: &Path| {
+            let path = path.to_path_buf();
+            move |e: std::io::Error| ExperimentError::File { path, why: e.to_string() }
+        };
+        std::fs::create_dir_all(dir.join("logs")).map_err(io(dir))?;
+        let grid_file = self.path.canonicalize().unwrap_or_else(|_| self.path.clone());
+        let dir_abs = dir.canonicalize().unwrap_or_else(|_| dir.to_path_buf());
+        let mut written = Vec::new();
+        let mut arrays = Vec::new();
+        for kind in ["pretrain", "task", "eval"] {
+            let stages: Vec<&Stage> = self.stages.iter().filter(|s| s.id.starts_with(&format!("{kind}-"))).collect();
+            if stages.is_empty() {
+                continue;
+            }
+            let ids: String = stages.iter().map(|s| format!("{}\n", s.id)).collect();
+            let list = dir.join(format!("stages-{kind}.txt"));
+            std::fs::write(&list, ids).map_err(io(&list))?;
+            let longest = stages.iter().map(|s| self.estimate_seconds(s)).fold(0.0, f64::max);
+            let limit = slurm_time(longest * 1.5 + 600.0);
+            let script = format!(
+                "#!/bin/bash\n\
+                 #SBATCH --job-name=cmsprl-{name}-{kind}\n\
+                 #SBATCH --array=1-{n}\n\
+                 #SBATCH --cpus-per-task={threads}\n\
+                 #SBATCH --mem=4G\n\
+                 #SBATCH --time={limit}\n\
+                 #SBATCH --output={logs}/{kind}-%a.out\n\
+                 set -euo pipefail\n\
+                 cd {workdir}\n\
+                 STAGE=$(sed -n \"${{SLURM_ARRAY_TASK_ID}}p\" {list})\n\
+                 exec {binary} grid {grid} --only \"$STAGE\"\n",
+                name = self.file.name,
+                n = stages.len(),
+                threads = self.file.threads,
+                logs = dir_abs.join("logs").display(),
+                workdir = workdir.display(),
+                list = dir_abs.join(format!("stages-{kind}.txt")).display(),
+                binary = binary.display(),
+                grid = grid_file.display(),
+            );
+            let path = dir.join(format!("{kind}.sbatch"));
+            std::fs::write(&path, script).map_err(io(&path))?;
+            written.extend([list, path]);
+            arrays.push(kind);
+        }
+        let mut submit = String::from(
+            "#!/bin/bash\n# Submits the grid's stage arrays, each after the one before has succeeded.\nset -euo pipefail\ncd \"$(dirname \"$0\")\"\n",
+        );
+        let mut previous: Option<&str> = None;
+        for kind in &arrays {
+            let after = previous.map_or(String::new(), |p| format!(" --dependency=afterok:${p}_job"));
+            submit.push_str(&format!("{kind}_job=$(sbatch --parsable{after} {kind}.sbatch)\n"));
+            submit.push_str(&format!("echo \"{kind}: job ${kind}_job\"\n"));
+            previous = Some(kind);
+        }
+        let path = dir.join("submit.sh");
+        std::fs::write(&path, submit).map_err(io(&path))?;
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            let _ = std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o755));
+        }
+        written.push(path);
+        Ok(written)
+    }
+}
+
+fn pretrain_config(file: &GridFile, over: &RobotBudget, method: Method) -> Result<PretrainConfig, String> {
+    let preset = over.pretrain.preset.or(file.pretrain.preset).unwrap_or(Preset::Default);
+    let mut c = PretrainConfig { threads: file.threads, ..PretrainConfig::preset(preset, method) };
+    if let Some(n) = over.pretrain.episodes.or(file.pretrain.episodes) {
+        c.episodes = n;
+    }
+    c.validate().map_err(|e| e.to_string())?;
+    Ok(c)
+}
+
+fn task_config(file: &GridFile, over: &RobotBudget) -> Result<HrlConfig, String> {
+    let preset = over.task.preset.or(file.task.preset).unwrap_or(Preset::Default);
+    let mut c = HrlConfig::preset(preset);
+    if let Some(n) = over.task.episodes.or(file.task.episodes) {
+        c.episodes = n;
+    }
+    c.total_steps = over.task.steps.or(file.task.steps).or(c.total_steps);
+    c.validate().map_err(|e| e.to_string())?;
+    Ok(c)
+}
+
+/// Rates measured on this project's 2-core machine (one stage per core), for estimates before a
+/// stage has metrics of its own.
+struct Rates {
+    /// Pre-training updates (`default` sizes: D2RL 4 × 256, batch 256).
+    pretrain_updates_per_s: f64,
+    /// The SAC baseline's updates on the two-tower networks.
+    baseline_updates_per_s: f64,
+    /// The controller's updates.
+    controller_updates_per_s: f64,
+}
+
+const RATES: Rates =
+    Rates { pretrain_updates_per_s: 90.0, baseline_updates_per_s: 35.0, controller_updates_per_s: 30.0 };
+
+/// Control steps per second of a robot's environment with a policy acting (measured).
+fn env_rate(robot: &str) -> f64 {
+    match robot {
+        "cheetah" => 3000.0,
+        "walker" => 2500.0,
+        "quadruped" => 1200.0,
+        "humanoid" => 500.0,
+        _ => 1000.0,
+    }
+}
+
+/// The mean `updates_per_s` of a run's metrics rows that updated (its own measured rate).
+fn measured_update_rate(csv: &Path) -> Option<f64> {
+    let text = std::fs::read_to_string(csv).ok()?;
+    let mut lines = text.lines();
+    let col = lines.next()?.split(',').position(|c| c == "updates_per_s")?;
+    let rates: Vec<f64> =
+        lines.filter_map(|l| l.split(',').nth(col)?.parse::<f64>().ok()).filter(|&r| r > 0.0).collect();
+    (rates.len() >= 3).then(|| rates.iter().sum::<f64>() / rates.len() as f64)
+}
+
+/// Seconds as Slurm's `--time`: `h:mm:ss`, or `d-hh:mm:ss` from a day on.
+fn slurm_time(seconds: f64) -> String {
+    let s = seconds.max(60.0).ceil() as u64;
+    let (d, h, m, s) = (s / 86_400, s / 3600 % 24, s / 60 % 60, s % 60);
+    if d > 0 { format!("{d}-{h:02}:{m:02}:{s:02}") } else { format!("{h}:{m:02}:{s:02}") }
+}
+
+/// Seconds as `h:mm:ss`.
+fn clock(seconds: f64) -> String {
+    let s = seconds.max(0.0).round() as u64;
+    format!("{}:{:02}:{:02}", s / 3600, s / 60 % 60, s % 60)
+}

@@ -1,0 +1,245 @@
+//! The paper's tables from a grid's evaluations: Table 3 (SAC, APS, DIAYN-C, CMS-PRL per robot ×
+//! task) and Table 4 (No SD, No h(z)r^m, CMS-PRL). A cell is the mean ± std over its runs of each
+//! run's mean evaluation score (population std, as numpy's default), `n` the runs it holds; a cell
+//! with no evaluated run is blank, never zero. The random policy's score (uniform actions, the same
+//! evaluation seeds) stands beside each row as the floor.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use super::ExperimentError;
+use super::grid::{Grid, StageKind};
+use crate::env::RandomPolicy;
+use crate::robot::RobotModel;
+use crate::run::{EvalReport, evaluate};
+use crate::task::make_env;
+
+/// Mean ± std over `n` runs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Cell {
+    pub mean: f64,
+    pub std: f64,
+    pub n: usize,
+}
+
+impl Cell {
+    fn of(scores: &[f64]) -> Option<Cell> {
+        if scores.is_empty() {
+            return None;
+        }
+        let n = scores.len() as f64;
+        let mean = scores.iter().sum::<f64>() / n;
+        let std = (scores.iter().map(|s| (s - mean).powi(2)).sum::<f64>() / n).sqrt();
+        Some(Cell { mean, std, n: scores.len() })
+    }
+    fn text(&self) -> String {
+        format!("{:.2} ± {:.2}", self.mean, self.std)
+    }
+}
+
+/// One robot × task row of a table.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Row {
+    pub robot: String,
+    pub task: String,
+    /// By column name; absent: not run (or not evaluated) yet.
+    pub cells: BTreeMap<&'static str, Cell>,
+    pub random: Option<Cell>,
+}
+
+/// One table: its columns and rows.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Table {
+    pub name: &'static str,
+    pub columns: Vec<&'static str>,
+    pub rows: Vec<Row>,
+}
+
+/// Tables 3 and 4 of a grid, with the caption that says at what budget they were made.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Tables {
+    pub table3: Table,
+    pub table4: Table,
+    pub caption: String,
+}
+
+const TABLE3: [&str; 4] = ["sac", "aps", "diayn-c", "cms-prl"];
+const TABLE4: [&str; 3] = ["no-sd", "no-activity-reward", "cms-prl"];
+
+/// Reads every evaluated task run of `grid` into Tables 3 and 4. With `random_episodes`, each row
+/// also gets the random policy's score over that many evaluation episodes (seeds 0..N−1).
+pub fn tables(grid: &Grid, random_episodes: Option<usize>) -> Result<Tables, ExperimentError> {
+    let mut scores: BTreeMap<(String, String), BTreeMap<&'static str, Vec<f64>>> = BTreeMap::new();
+    let mut task_wall = 0.0;
+    for stage in &grid.stages {
+        let StageKind::Task { spec, method, .. } = &stage.kind else { continue };
+        let row = scores.entry((spec.robot.clone(), spec.task.clone())).or_default();
+        let column = row.entry(method.name()).or_default();
+        task_wall += wall_seconds(&stage.folder.join("metrics.csv"));
+        let path = stage.folder.join("eval.json");
+        if !path.exists() {
+            continue;
+        }
+        column.push(read_eval(&path)?.mean_score);
+    }
+    let pretrain_wall: f64 = grid
+        .stages
+        .iter()
+        .filter(|s| matches!(s.kind, StageKind::Pretrain { .. }))
+        .map(|s| wall_seconds(&s.folder.join("metrics.csv")))
+        .sum();
+    let mut rows = Vec::new();
+    for ((robot, task), by_method) in scores {
+        let random = match random_episodes {
+            Some(n) => Some(random_floor(&robot, &task, n)?),
+            None => None,
+        };
+        let cells = by_method.iter().filter_map(|(m, s)| Cell::of(s).map(|c| (*m, c))).collect();
+        rows.push(Row { robot, task, cells, random });
+    }
+    // A table the grid has none of the methods of stays empty.
+    let keep = |columns: &[&'static str]| -> Vec<Row> {
+        if !columns.iter().any(|c| grid.file.methods.iter().any(|m| m == c)) {
+            return Vec::new();
+        }
+        let only = |r: &Row| r.cells.iter().filter(|(m, _)| columns.contains(m)).map(|(m, c)| (*m, *c)).collect();
+        rows.iter().map(|r| Row { cells: only(r), ..r.clone() }).collect()
+    };
+    let table3 = Table { name: "Table 3", columns: TABLE3.to_vec(), rows: keep(&TABLE3) };
+    let table4 = Table { name: "Table 4", columns: TABLE4.to_vec(), rows: keep(&TABLE4) };
+    Ok(Tables { table3, table4, caption: caption(grid, pretrain_wall, task_wall) })
+}
+
+/// A task run's `eval.json`, checked.
+fn read_eval(path: &Path) -> Result<EvalReport, ExperimentError> {
+    let bad = |why: String| ExperimentError::File { path: path.to_path_buf(), why };
+    let text = std::fs::read_to_string(path).map_err(|e| bad(e.to_string()))?;
+    let report: EvalReport = serde_json::from_str(&text).map_err(|e| bad(format!("not an evaluation report: {e}")))?;
+    if report.scores.is_empty() || report.scores.len() != report.returns.len() {
+        return Err(bad(format!("{} scores for {} episodes", report.scores.len(), report.returns.len())));
+    }
+    let mean = report.scores.iter().sum::<f64>() / report.scores.len() as f64;
+    if !mean.is_finite() || (mean - report.mean_score).abs() > 1e-9 * mean.abs().max(1.0) {
+        return Err(bad(format!("mean_score {} is not the mean of its scores ({mean})", report.mean_score)));
+    }
+    Ok(report)
+}
+
+/// The random policy's mean ± std score over `episodes` episodes (one "run" per episode).
+fn random_floor(robot: &str, task: &str, episodes: usize) -> Result<Cell, ExperimentError> {
+    let model = Arc::new(RobotModel::load(robot)?);
+    let mut env = make_env(model, task, 1000)?;
+    let report = evaluate(env.as_mut(), episodes, |i| i as u64, &mut RandomPolicy::new(0x5eed))?;
+    Ok(Cell { mean: report.mean_score, std: report.std_score, n: episodes })
+}
+
+/// Σ of a metrics file's `episode_seconds` (0 for a run without the column or file).
+fn wall_seconds(csv: &Path) -> f64 {
+    let Ok(text) = std::fs::read_to_string(csv) else { return 0.0 };
+    let mut lines = text.lines();
+    let Some(col) = lines.next().and_then(|h| h.split(',').position(|c| c == "episode_seconds")) else { return 0.0 };
+    lines.filter_map(|l| l.split(',').nth(col)?.parse::<f64>().ok()).sum()
+}
+
+fn caption(grid: &Grid, pretrain_wall: f64, task_wall: f64) -> String {
+    let f = &grid.file;
+    let mut pre = None;
+    let mut budgets: Vec<String> = Vec::new();
+    for s in &grid.stages {
+        match &s.kind {
+            StageKind::Pretrain { config, .. } => {
+                pre.get_or_insert((config.episodes, config.horizon));
+            }
+            StageKind::Task { spec, method, .. } => {
+                let (n, unit) = spec.budget();
+                let b = format!("{n} {unit} ({})", if method.name() == "sac" { "SAC" } else { "controller" });
+                if !budgets.contains(&b) {
+                    budgets.push(b);
+                }
+            }
+            StageKind::Eval { .. } => {}
+        }
+    }
+    let pre = pre.map_or("no pre-training".into(), |(e, t)| format!("pre-training {e} episodes of {t} steps"));
+    let task = if budgets.is_empty() { String::new() } else { format!(", task training {}", budgets.join(", ")) };
+    format!(
+        "Mean ± std of the evaluation score over {} pre-training × {} task seeds per cell ({} evaluation episodes each); {pre}{task}; machine time {:.1} h pre-training, {:.1} h task training (grid {}). Blank: not run yet.",
+        f.pretrain_seeds.len(),
+        f.task_seeds.len(),
+        f.eval_episodes,
+        pretrain_wall / 3600.0,
+        task_wall / 3600.0,
+        f.name
+    )
+}
+
+impl Table {
+    /// Markdown, the best mean of each row in bold, the random floor beside it.
+    pub fn markdown(&self, caption: &str) -> String {
+        let header: Vec<String> = self.columns.iter().map(|c| column_title(c).to_string()).collect();
+        let mut out = format!("**{}.** {caption}\n\n| robot | task | {} | random |\n", self.name, header.join(" | "));
+        out.push_str(&format!("|---|---|{}---|\n", "---|".repeat(self.columns.len())));
+        for r in &self.rows {
+            let best = r.cells.values().map(|c| c.mean).fold(f64::NEG_INFINITY, f64::max);
+            let cells: Vec<String> = self
+                .columns
+                .iter()
+                .map(|c| match r.cells.get(c) {
+                    Some(cell) if cell.mean == best => format!("**{}**", cell.text()),
+                    Some(cell) => cell.text(),
+                    None => String::new(),
+                })
+                .collect();
+            let random = r.random.map_or(String::new(), |c| c.text());
+            out.push_str(&format!("| {} | {} | {} | {random} |\n", r.robot, r.task, cells.join(" | ")));
+        }
+        out
+    }
+
+    /// CSV: `robot,task,<columns…>,random,n_<columns…>`, each cell "mean ± std", blank when not run.
+    pub fn csv(&self) -> String {
+        let n_cols: Vec<String> = self.columns.iter().map(|c| format!("n_{c}")).collect();
+        let mut out = format!("robot,task,{},random,{}\n", self.columns.join(","), n_cols.join(","));
+        for r in &self.rows {
+            let cells: Vec<String> =
+                self.columns.iter().map(|c| r.cells.get(c).map_or(String::new(), Cell::text)).collect();
+            let ns: Vec<String> =
+                self.columns.iter().map(|c| r.cells.get(c).map_or(String::new(), |x| x.n.to_string())).collect();
+            let random = r.random.map_or(String::new(), |c| c.text());
+            out.push_str(&format!("{},{},{},{random},{}\n", r.robot, r.task, cells.join(","), ns.join(",")));
+        }
+        out
+    }
+}
+
+impl Tables {
+    /// Writes `table3.md`, `table3.csv`, `table4.md`, `table4.csv` into `dir`.
+    pub fn write(&self, dir: &Path) -> Result<Vec<PathBuf>, ExperimentError> {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| ExperimentError::File { path: dir.to_path_buf(), why: e.to_string() })?;
+        let mut written = Vec::new();
+        for (stem, table) in [("table3", &self.table3), ("table4", &self.table4)] {
+            for (ext, text) in [("md", table.markdown(&self.caption)), ("csv", table.csv())] {
+                let path = dir.join(format!("{stem}.{ext}"));
+                std::fs::write(&path, text)
+                    .map_err(|e| ExperimentError::File { path: path.clone(), why: e.to_string() })?;
+                written.push(path);
+            }
+        }
+        Ok(written)
+    }
+}
+
+/// The paper's name of a column.
+fn column_title(column: &str) -> &str {
+    match column {
+        "sac" => "SAC",
+        "aps" => "APS",
+        "diayn-c" => "DIAYN-C",
+        "cms-prl" => "CMS-PRL",
+        "no-sd" => "No SD",
+        "no-activity-reward" => "No h(z)r^m",
+        other => other,
+    }
+}

@@ -1,0 +1,201 @@
+//! One task-training run as a folder: train it (the high-level controller over a pre-trained module,
+//! or the SAC baseline from scratch), and evaluate it (`eval.json`, optionally a GIF of episode 0).
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use serde::{Deserialize, Serialize};
+
+use super::ExperimentError;
+use crate::env::Policy;
+use crate::hrl::{self, Controller, HrlConfig};
+use crate::report::{RecordOptions, record_rollout};
+use crate::rl::{EpisodeRow, SacPolicy};
+use crate::robot::RobotModel;
+use crate::run::{EvalReport, RunFolder, RunIdentity, RunKind, RunSummary, write_atomic};
+use crate::skills::PretrainedModule;
+use crate::task::{RobotEnv, make_env};
+
+/// What learns a task.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+pub enum TaskMethod {
+    /// The high-level controller over a pre-trained module.
+    Hrl,
+    /// The SAC baseline on torques, from scratch.
+    Sac,
+}
+
+impl std::fmt::Display for TaskMethod {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            TaskMethod::Hrl => "hrl",
+            TaskMethod::Sac => "sac",
+        })
+    }
+}
+
+/// A task run: which robot, task and learner, with which module, config and seed.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TaskRunSpec {
+    pub robot: String,
+    pub task: String,
+    pub method: TaskMethod,
+    /// The pre-training run folder whose `motor_primitives/` the controller drives (`Hrl` only).
+    pub skills: Option<PathBuf>,
+    /// The run's config; `config.seed` is its seed, and the SAC baseline takes its budget from it.
+    pub config: HrlConfig,
+    /// Recorded in `run.json` (a resume may change it).
+    pub preset: String,
+}
+
+impl TaskRunSpec {
+    /// The progress a bar counts in: (total, unit). The SAC baseline and a step budget count
+    /// environment steps, the controller episodes.
+    pub fn budget(&self) -> (u64, &'static str) {
+        match (self.method, self.config.total_steps) {
+            (TaskMethod::Sac, _) => (self.config.sac_baseline(0).total_steps, "steps"),
+            (TaskMethod::Hrl, Some(steps)) => (steps, "steps"),
+            (TaskMethod::Hrl, None) => (self.config.episodes, "episodes"),
+        }
+    }
+}
+
+/// What `run.json` says of a task run (what `eval` needs to rebuild its environment and policy).
+#[derive(Clone, Debug, Deserialize)]
+pub struct TaskRunRecord {
+    pub method: TaskMethod,
+    pub robot: String,
+    pub task: String,
+    pub skills: Option<PathBuf>,
+}
+
+/// The module a controller run drives, checked against the robot.
+fn load_module(spec: &TaskRunSpec) -> Result<Option<PretrainedModule>, ExperimentError> {
+    let bad = |why: String| Err(ExperimentError::Spec(why));
+    match (spec.method, &spec.skills) {
+        (TaskMethod::Hrl, None) => bad("--method hrl needs --skills runs/<pre-training run>".into()),
+        (TaskMethod::Sac, Some(skills)) => {
+            bad(format!("--skills {}: the SAC baseline trains from scratch; drop --skills", skills.display()))
+        }
+        (TaskMethod::Sac, None) => Ok(None),
+        (TaskMethod::Hrl, Some(skills)) => {
+            let module = PretrainedModule::load(&skills.join("motor_primitives"))?;
+            if module.manifest.robot != spec.robot {
+                let found = &module.manifest.robot;
+                return bad(format!("{} was pre-trained on {found}, not {}", skills.display(), spec.robot));
+            }
+            Ok(Some(module))
+        }
+    }
+}
+
+/// Trains `spec` in the run folder `folder` (claimed as `run::RunFolder` does; with `resume`,
+/// continued from its checkpoint), handing each episode's row to `on_row` after `metrics.csv`.
+pub fn train_task(
+    folder: &Path,
+    spec: &TaskRunSpec,
+    resume: bool,
+    on_row: &mut dyn FnMut(&EpisodeRow),
+) -> Result<RunSummary, ExperimentError> {
+    spec.config.validate()?;
+    // The module is checked before the folder is claimed, so a refused run leaves none.
+    let mut module = load_module(spec)?;
+    let model = Arc::new(RobotModel::load(&spec.robot)?);
+    let mut env = make_env(model, &spec.task, 1000)?;
+    // The module by its absolute path, so `eval` finds it from any directory.
+    let skills = spec.skills.as_ref().map(|p| p.canonicalize().unwrap_or_else(|_| p.clone()));
+    let c = &spec.config;
+    let identity = RunIdentity::of(RunKind::Task)
+        .fixed("method", spec.method)
+        .fixed("robot", &spec.robot)
+        .fixed("task", &spec.task)
+        .fixed("skills", &skills)
+        .fixed("seed", c.seed)
+        .fixed_fields(c, &["episodes", "total_steps", "threads", "seed"])
+        .free("preset", &spec.preset)
+        .free("episodes", c.episodes)
+        .free("total_steps", c.total_steps);
+    let run = RunFolder::claim(folder, &identity, resume, "trained run")?;
+    let mut metrics = run.metrics::<EpisodeRow>()?;
+    let (checkpoint, resume) = (run.checkpoint_dir(), run.resuming());
+    let summary = match module.as_mut() {
+        None => {
+            let train_config = c.sac_baseline(env.task_features_dim());
+            run.write_config(&train_config)?;
+            let mut on_episode = |row: &EpisodeRow| -> Result<(), crate::rl::TrainError> {
+                metrics.write(row)?;
+                on_row(row);
+                Ok(())
+            };
+            hrl::train_sac_baseline(env.as_mut(), c, Some(&checkpoint), resume, &mut on_episode)?.1
+        }
+        Some(module) => {
+            run.write_config(c)?;
+            let mut on_episode = |row: &EpisodeRow| -> Result<(), hrl::HrlError> {
+                metrics.write(row)?;
+                on_row(row);
+                Ok(())
+            };
+            hrl::train_controller(env.as_mut(), module, c, Some(&checkpoint), resume, &mut on_episode)?.1
+        }
+    };
+    Ok(summary)
+}
+
+/// Reads `run.json` of a task run.
+pub fn task_record(run: &Path) -> Result<TaskRunRecord, ExperimentError> {
+    let path = run.join("run.json");
+    if let Some(kind) = RunKind::of_folder(run)
+        && kind != RunKind::Task
+    {
+        return Err(ExperimentError::File { path, why: format!("a {kind:?} run, not a task-training run") });
+    }
+    let text =
+        std::fs::read_to_string(&path).map_err(|e| ExperimentError::File { path: path.clone(), why: e.to_string() })?;
+    serde_json::from_str(&text).map_err(|e| ExperimentError::File { path, why: e.to_string() })
+}
+
+/// Evaluates the task run in `run` on `episodes` episodes (seeds 0..N−1, deterministic policy),
+/// writes `eval.json`, and renders episode 0 to `render` when given.
+pub fn evaluate_task_run(run: &Path, episodes: usize, render: Option<&Path>) -> Result<EvalReport, ExperimentError> {
+    let record = task_record(run)?;
+    let model = Arc::new(RobotModel::load(&record.robot)?);
+    let mut env = make_env(model, &record.task, 1000)?;
+    let checkpoint = run.join("checkpoint");
+    let label = format!("{} {}", record.robot, record.task);
+    // The trained policy over s^+ = (s, s^e), the same for the report and the rendering.
+    let record_gif = |env: &mut dyn RobotEnv, policy: &mut dyn Policy, steps: usize| -> Result<(), ExperimentError> {
+        if let Some(out) = render {
+            record_rollout(env, policy, &RecordOptions { steps, seed: 0, out, frames: None, label: label.clone() })?;
+        }
+        Ok(())
+    };
+    let report = match record.method {
+        TaskMethod::Sac => {
+            let (mut sac, train_config) = hrl::load_sac_baseline(&checkpoint)?;
+            let horizon = train_config.episode_steps.unwrap_or(usize::MAX).min(env.horizon());
+            let report = hrl::evaluate_sac_baseline(env.as_mut(), &mut sac, horizon, episodes)?;
+            record_gif(env.as_mut(), &mut SacPolicy { sac: &mut sac, deterministic: true }, horizon)?;
+            report
+        }
+        TaskMethod::Hrl => {
+            let skills = record.skills.clone().ok_or_else(|| ExperimentError::File {
+                path: run.join("run.json"),
+                why: "a controller run without a skills folder".into(),
+            })?;
+            let mut module = PretrainedModule::load(&skills.join("motor_primitives"))?;
+            let (mut agent, hrl_run, _, _) = hrl::load_controller(&checkpoint)?;
+            let config = &hrl_run.config;
+            let report = hrl::evaluate_controller(env.as_mut(), &mut module, &mut agent, config, episodes)?;
+            let (s_dim, steps) = (env.obs_dim(), config.horizon.min(env.horizon()));
+            record_gif(env.as_mut(), &mut Controller::new(&mut agent, &mut module, config.k, s_dim), steps)?;
+            report
+        }
+    };
+    let path = run.join("eval.json");
+    let text = serde_json::to_vec_pretty(&report).expect("reports serialise");
+    write_atomic(&path, |w| std::io::Write::write_all(w, &text))?;
+    Ok(report)
+}

@@ -1,0 +1,246 @@
+//! The results grid: a small grid file expands into exactly the expected stages and dependencies; a
+//! stage that is done is skipped; a grid stopped part way (a pre-training and a task run short of
+//! their budgets) resumes to the same bits as one that never stopped; the Slurm export matches the
+//! checked-in scripts; `table` gives the hand-computed means, stds and bold cells, blank cells for
+//! what did not run, and an error naming a malformed `eval.json`.
+
+use std::path::{Path, PathBuf};
+
+use cmsprl::experiment::{Grid, StageKind, StageStatus, tables};
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("cmsprl-grid-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn grid(dir: &Path, text: &str) -> Grid {
+    let path = dir.join("g.toml");
+    std::fs::write(&path, text).unwrap();
+    Grid::load(&path, &dir.join("runs")).unwrap()
+}
+
+const SMALL: &str = r#"
+name = "small"
+robots = ["cheetah", "walker"]
+tasks = ["hurdles", "limbos"]
+methods = ["sac", "cms-prl"]
+pretrain_seeds = [0, 1]
+task_seeds = [0]
+eval_episodes = 2
+[pretrain]
+preset = "quick"
+[task]
+preset = "quick"
+[robot.walker.task]
+steps = 500
+"#;
+
+#[test]
+fn a_small_grid_expands_into_the_expected_stages() {
+    let dir = scratch("expand");
+    let g = grid(&dir, SMALL);
+    let ids: Vec<&str> = g.stages.iter().map(|s| s.id.as_str()).collect();
+    // limbos is a Walker and Humanoid task: the Cheetah runs hurdles only.
+    let mut expected = vec![
+        "pretrain-cheetah-cms-prl-p0".to_string(),
+        "pretrain-cheetah-cms-prl-p1".into(),
+        "pretrain-walker-cms-prl-p0".into(),
+        "pretrain-walker-cms-prl-p1".into(),
+    ];
+    for (robot, task) in [("cheetah", "hurdles"), ("walker", "hurdles"), ("walker", "limbos")] {
+        for method in ["sac", "cms-prl"] {
+            for p in [0, 1] {
+                expected.push(format!("task-{robot}-{task}-{method}-p{p}-t0"));
+                expected.push(format!("eval-{robot}-{task}-{method}-p{p}-t0"));
+            }
+        }
+    }
+    assert_eq!(ids, expected);
+    let deps = |id: &str| g.stage(id).unwrap().deps.clone();
+    assert_eq!(deps("task-walker-limbos-cms-prl-p1-t0"), vec!["pretrain-walker-cms-prl-p1"]);
+    assert!(deps("task-walker-limbos-sac-p1-t0").is_empty(), "SAC trains from scratch");
+    assert_eq!(deps("eval-cheetah-hurdles-sac-p0-t0"), vec!["task-cheetah-hurdles-sac-p0-t0"]);
+    // Seeds 1000 p + t; the Walker's step budget; the controller drives its own pre-training run.
+    let StageKind::Task { spec, .. } = &g.stage("task-walker-hurdles-cms-prl-p1-t0").unwrap().kind else { panic!() };
+    assert_eq!((spec.config.seed, spec.config.total_steps), (1000, Some(500)));
+    assert_eq!(spec.skills.as_deref(), Some(g.root.join("pretrain-walker-cms-prl-p1").as_path()));
+    let StageKind::Task { spec, .. } = &g.stage("task-cheetah-hurdles-sac-p0-t0").unwrap().kind else { panic!() };
+    assert_eq!(spec.config.total_steps, None);
+    assert!(g.stages.iter().all(|s| g.status(s) == StageStatus::Missing));
+    // Bad files name the file and what is wrong.
+    for (text, why) in [
+        (SMALL.replace("\"sac\", ", "\"sac\", \"diayn\", "), "unknown method \"diayn\""),
+        (SMALL.replace("task_seeds = [0]", "task_seeds = []"), "task_seeds"),
+        (SMALL.replace("[robot.walker.task]", "[robot.humanoid.task]"), "humanoid is not in robots"),
+        (SMALL.replace("eval_episodes", "eval_episods"), "eval_episods"),
+    ] {
+        let path = dir.join("bad.toml");
+        std::fs::write(&path, text).unwrap();
+        let err = Grid::load(&path, &dir.join("runs")).unwrap_err().to_string();
+        assert!(err.contains("bad.toml") && err.contains(why), "{err}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+const QUICK: &str = r#"
+name = "quick"
+robots = ["cheetah"]
+tasks = ["hurdles"]
+methods = ["cms-prl"]
+pretrain_seeds = [0]
+task_seeds = [0]
+eval_episodes = 2
+[pretrain]
+preset = "quick"
+episodes = 6
+[task]
+preset = "quick"
+"#;
+
+/// Every file of a run folder that holds numbers (tensors, module, evaluation), by relative path.
+fn numbers(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap().flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if p.extension().is_some_and(|x| x == "safetensors") || p.ends_with("eval.json") {
+                out.push((p.strip_prefix(dir).unwrap().display().to_string(), std::fs::read(&p).unwrap()));
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+#[test]
+fn a_stopped_grid_resumes_to_the_same_bits_and_done_stages_are_skipped() {
+    let quiet = |_: &str| {};
+    let whole_dir = scratch("whole");
+    let whole = grid(&whole_dir, QUICK);
+    whole.run(1, &quiet).unwrap();
+    assert!(whole.stages.iter().all(|s| whole.status(s) == StageStatus::Done));
+
+    // A grid stopped part way: its pre-training at 3 of 6 episodes, its task run at 2 of 4.
+    let parts_dir = scratch("parts");
+    let parts = grid(&parts_dir, QUICK);
+    let short = grid(&parts_dir, &QUICK.replace("episodes = 6", "episodes = 3"));
+    short.run_stage(&short.stages[0], &quiet).unwrap();
+    assert_eq!(parts.status(&parts.stages[0]), StageStatus::Partial);
+    parts.run_stage(&parts.stages[0], &quiet).unwrap();
+    let short =
+        grid(&parts_dir, &QUICK.replace("[task]\npreset = \"quick\"", "[task]\npreset = \"quick\"\nepisodes = 2"));
+    short.run_stage(&short.stages[1], &quiet).unwrap();
+    assert_eq!(parts.status(&parts.stages[1]), StageStatus::Partial);
+    assert_eq!(parts.status(&parts.stages[2]), StageStatus::Missing);
+    parts.run(2, &quiet).unwrap();
+    for (a, b) in whole.stages.iter().zip(&parts.stages) {
+        assert_eq!(numbers(&a.folder), numbers(&b.folder), "{}", a.id);
+    }
+
+    // Done stages are skipped: nothing in the folders is written again.
+    let stamp = |g: &Grid| -> Vec<std::time::SystemTime> {
+        g.stages.iter().map(|s| std::fs::metadata(s.folder.join("metrics.csv")).unwrap().modified().unwrap()).collect()
+    };
+    let before = stamp(&parts);
+    parts.run(1, &quiet).unwrap();
+    assert_eq!(stamp(&parts), before);
+    std::fs::remove_dir_all(&whole_dir).unwrap();
+    std::fs::remove_dir_all(&parts_dir).unwrap();
+}
+
+#[test]
+fn the_slurm_export_matches_the_checked_in_scripts() {
+    let dir = scratch("slurm");
+    let g = grid(&dir, SMALL);
+    let out = dir.join("slurm");
+    let written = g.slurm(&out, Path::new("/opt/cmsprl/cmsprl"), Path::new("/work/project")).unwrap();
+    assert_eq!(written.len(), 7, "{written:?}");
+    let (out_abs, grid_abs) = (out.canonicalize().unwrap(), dir.join("g.toml").canonicalize().unwrap());
+    let expected = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/slurm");
+    for name in [
+        "pretrain.sbatch",
+        "task.sbatch",
+        "eval.sbatch",
+        "submit.sh",
+        "stages-pretrain.txt",
+        "stages-task.txt",
+        "stages-eval.txt",
+    ] {
+        let got = std::fs::read_to_string(out.join(name)).unwrap();
+        let got =
+            got.replace(&out_abs.display().to_string(), "<DIR>").replace(&grid_abs.display().to_string(), "<GRID>");
+        if std::env::var_os("CMSPRL_BLESS").is_some() {
+            std::fs::write(expected.join(name), &got).unwrap();
+        }
+        let want = std::fs::read_to_string(expected.join(name)).unwrap();
+        assert_eq!(got, want, "{name}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+fn eval_json(scores: &[f64]) -> String {
+    let n = scores.len() as f64;
+    let mean = scores.iter().sum::<f64>() / n;
+    let std = (scores.iter().map(|s| (s - mean).powi(2)).sum::<f64>() / n).sqrt();
+    serde_json::json!({
+        "returns": scores, "forward_velocities": vec![0.0; scores.len()], "lengths": vec![1000; scores.len()],
+        "mean_return": mean, "std_return": std, "mean_forward_velocity": 0.0,
+        "scores": scores, "mean_score": mean, "std_score": std,
+    })
+    .to_string()
+}
+
+#[test]
+fn tables_give_hand_computed_cells_blanks_and_named_errors() {
+    let dir = scratch("table");
+    let g = grid(
+        &dir,
+        r#"
+name = "t"
+robots = ["cheetah"]
+tasks = ["hurdles", "gaps"]
+methods = ["sac", "aps", "cms-prl"]
+pretrain_seeds = [0, 1]
+task_seeds = [0]
+eval_episodes = 2
+"#,
+    );
+    let put = |id: &str, scores: &[f64]| {
+        let folder = g.stage(id).unwrap().folder.clone();
+        std::fs::create_dir_all(&folder).unwrap();
+        std::fs::write(folder.join("eval.json"), eval_json(scores)).unwrap();
+    };
+    // Hurdles: CMS-PRL runs score 3 and 5 (mean 4 ± 1), SAC 0 and 1 (0.5 ± 0.5); APS not run.
+    put("task-cheetah-hurdles-cms-prl-p0-t0", &[2.0, 4.0]);
+    put("task-cheetah-hurdles-cms-prl-p1-t0", &[5.0, 5.0]);
+    put("task-cheetah-hurdles-sac-p0-t0", &[0.0, 0.0]);
+    put("task-cheetah-hurdles-sac-p1-t0", &[1.0, 1.0]);
+    // Gaps: one APS run only.
+    put("task-cheetah-gaps-aps-p0-t0", &[2.0, 0.0]);
+    let t = tables(&g, None).unwrap();
+    let csv = t.table3.csv();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines[0], "robot,task,sac,aps,diayn-c,cms-prl,random,n_sac,n_aps,n_diayn-c,n_cms-prl");
+    assert_eq!(lines[1], "cheetah,gaps,,1.00 ± 0.00,,,,,1,,");
+    assert_eq!(lines[2], "cheetah,hurdles,0.50 ± 0.50,,,4.00 ± 1.00,,2,,,2");
+    let md = t.table3.markdown(&t.caption);
+    assert!(md.contains("| cheetah | hurdles | 0.50 ± 0.50 |  |  | **4.00 ± 1.00** |  |"), "{md}");
+    assert!(md.contains("| cheetah | gaps |  | **1.00 ± 0.00** |  |  |  |"), "{md}");
+    assert!(t.table4.rows.is_empty() || t.table4.rows.iter().all(|r| r.cells.keys().all(|k| *k == "cms-prl")));
+    let written = t.write(&dir.join("results")).unwrap();
+    assert_eq!(written.len(), 4);
+    // A malformed or foreign eval.json is an error naming the file.
+    for bad in ["{\"steps\": 3}", "not json", &eval_json(&[1.0]).replace("\"mean_score\":1.0", "\"mean_score\":7.0")] {
+        put("task-cheetah-gaps-sac-p0-t0", &[0.0]);
+        let path = g.stage("task-cheetah-gaps-sac-p0-t0").unwrap().folder.join("eval.json");
+        std::fs::write(&path, bad).unwrap();
+        let err = tables(&g, None).unwrap_err().to_string();
+        assert!(err.contains("task-cheetah-gaps-sac-p0-t0/eval.json"), "{bad}: {err}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
