@@ -146,6 +146,12 @@ fn damaged_or_mismatched_checkpoints_give_their_errors() {
     bad[8] = b'[';
     fs::write(&model, &bad).unwrap();
     damaged(|e| matches!(e, TensorFileError::Malformed(_)), "corrupt header");
+    // One flipped bit in the data (here, in the last tensor's last value) fails its checksum.
+    let mut flipped = good.clone();
+    let at = flipped.len() - 3;
+    flipped[at] ^= 0x10;
+    fs::write(&model, &flipped).unwrap();
+    damaged(|e| matches!(e, TensorFileError::Checksum { .. }), "flipped byte");
     fs::write(&model, &good).unwrap();
     load(&dir).unwrap();
 

@@ -134,6 +134,15 @@ fn pretrain_train_and_eval_end_to_end() {
     std::fs::write(dir.join("typo.toml"), "episodez = 2\n").unwrap();
     let err = fails(&dir, &["pretrain", "--preset", "quick", "--config", "typo.toml", "--name", "typo"]);
     assert!(err.contains("typo.toml") && err.contains("episodez"), "{err}");
+    // Sizes a machine cannot hold are errors naming the setting, not aborts.
+    for (flag, value, setting) in
+        [("--batch-size", "1000000000", "batch_size"), ("--hidden-depth", "100000", "hidden_depth")]
+    {
+        let err = fails(&dir, &["train-sac", "--robot", "cheetah", flag, value, "--name", "huge"]);
+        assert!(err.contains(setting), "{flag}: {err}");
+    }
+    let err = fails(&dir, &["eval", "--run", "runs/hrl", "--episodes", "0"]);
+    assert!(err.contains("--episodes 0"), "{err}");
     // A run name is one folder under runs/.
     let err = fails(&dir, &["pretrain", "--preset", "quick", "--name", "../outside"]);
     assert!(err.contains("one folder name under runs/"), "{err}");

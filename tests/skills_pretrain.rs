@@ -113,9 +113,22 @@ fn damaged_modules_and_bad_configs_are_refused_with_typed_errors() {
         "{err}"
     );
 
+    // The manifest's copies of its config's fields must agree with it (a damaged file otherwise).
+    for (field, value) in [("method", serde_json::json!("aps")), ("num_skills", serde_json::json!(3))] {
+        let mut v = original.clone();
+        v[field] = value;
+        write(&v);
+        let err = PretrainedModule::load(&module_dir).unwrap_err();
+        assert!(
+            matches!(&err, SkillError::Checkpoint(CheckpointError::BadManifest(why)) if why.contains(field)),
+            "{field}: {err}"
+        );
+    }
+
     // An APS module expects tensors this file does not hold.
     let mut v = original.clone();
     v["method"] = "aps".into();
+    v["config"]["method"] = "aps".into();
     write(&v);
     let err = PretrainedModule::load(&module_dir).unwrap_err();
     assert!(

@@ -160,6 +160,9 @@ pub fn task_record(run: &Path) -> Result<TaskRunRecord, ExperimentError> {
 /// Evaluates the task run in `run` on `episodes` episodes (seeds 0..N−1, deterministic policy),
 /// writes `eval.json`, and renders episode 0 to `render` when given.
 pub fn evaluate_task_run(run: &Path, episodes: usize, render: Option<&Path>) -> Result<EvalReport, ExperimentError> {
+    if episodes == 0 || episodes > 1_000_000 {
+        return Err(ExperimentError::Spec(format!("--episodes {episodes}: evaluate 1 to 10⁶ episodes")));
+    }
     let record = task_record(run)?;
     let model = Arc::new(RobotModel::load(&record.robot)?);
     let mut env = make_env(model, &record.task, 1000)?;

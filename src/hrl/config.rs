@@ -124,6 +124,20 @@ impl HrlConfig {
         if self.head_depth == 0 {
             return bad("head_depth", &0, "must be > 0 (a linear head cannot mix z^c with s^e)");
         }
+        let bounded = [
+            ("horizon", self.horizon, 1_000_000),
+            ("k", self.k, 1_000_000),
+            ("task_tower_width", self.task_tower_width, crate::rl::sac::MAX_WIDTH),
+            ("task_tower_depth", self.task_tower_depth, crate::rl::sac::MAX_DEPTH),
+            ("head_depth", self.head_depth, crate::rl::sac::MAX_DEPTH),
+            ("replay_capacity", self.replay_capacity, crate::rl::train::MAX_REPLAY),
+            ("threads", self.threads, 256),
+        ];
+        for (name, v, max) in bounded {
+            if v > max {
+                return bad(name, &v, "is larger than this project allows (see HrlConfig::validate)");
+            }
+        }
         if self.replay_capacity < self.sac.batch_size {
             return bad("replay_capacity", &self.replay_capacity, "must hold at least one batch (sac.batch_size)");
         }

@@ -104,14 +104,20 @@ impl SacConfig {
                 return bad(name, &lr, "must be finite and > 0");
             }
         }
-        if self.batch_size == 0 {
-            return bad("batch_size", &self.batch_size, "must be > 0");
+        // Upper bounds keep a typo from asking for more memory than a machine has (an abort, not
+        // an error, once the allocation is attempted).
+        if self.batch_size == 0 || self.batch_size > MAX_BATCH {
+            return bad("batch_size", &self.batch_size, "must be in 1..=65536");
         }
-        if self.hidden_width == 0 || self.hidden_depth == 0 {
+        if self.hidden_width == 0
+            || self.hidden_depth == 0
+            || self.hidden_width > MAX_WIDTH
+            || self.hidden_depth > MAX_DEPTH
+        {
             return bad(
                 "hidden_width/hidden_depth",
                 &format!("{}x{}", self.hidden_depth, self.hidden_width),
-                "must be > 0",
+                "must be in 1..=64 layers of 1..=8192 units",
             );
         }
         if !(self.init_alpha.is_finite() && self.init_alpha > 0.0) {
@@ -123,6 +129,11 @@ impl SacConfig {
         Ok(())
     }
 }
+
+/// Largest batch, hidden width and depth a config may ask for.
+pub const MAX_BATCH: usize = 65_536;
+pub const MAX_WIDTH: usize = 8_192;
+pub const MAX_DEPTH: usize = 64;
 
 /// Losses and statistics of one update (for `metrics.csv`).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]

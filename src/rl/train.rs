@@ -36,6 +36,9 @@ pub enum TrainError {
     Run(#[from] RunError),
 }
 
+/// Largest replay buffer a config may ask for, in transitions.
+pub const MAX_REPLAY: usize = 100_000_000;
+
 /// When updates happen.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -120,8 +123,11 @@ impl TrainConfig {
     pub fn validate(&self) -> Result<(), TrainError> {
         self.sac.validate()?;
         let bad = |name, value: String, why| Err(TrainError::BadConfig { name, value, why });
-        if self.replay_capacity == 0 {
-            return bad("replay_capacity", "0".into(), "must be > 0");
+        if self.replay_capacity == 0 || self.replay_capacity > MAX_REPLAY {
+            return bad("replay_capacity", self.replay_capacity.to_string(), "must be in 1..=100000000");
+        }
+        if self.total_steps == 0 {
+            return bad("total_steps", "0".into(), "must be > 0");
         }
         if self.threads == 0 {
             return bad("threads", "0".into(), "must be > 0");

@@ -114,7 +114,20 @@ fn old_rows(path: &Path, header: &str, text: &str) -> io::Result<Vec<String>> {
         ));
     }
     let pad = ",".repeat(current.len() - old_cols.len());
-    Ok(lines.filter(|l| !l.is_empty()).map(|l| format!("{l}{pad}")).collect())
+    let rows: Vec<&str> = lines.filter(|l| !l.is_empty()).collect();
+    let width = |l: &str| l.split(',').count();
+    for (i, row) in rows.iter().enumerate() {
+        // A crash mid-write can leave the last row torn: it is dropped (the resumed run writes it
+        // again). A short row anywhere else is damage, and is said.
+        if width(row) != old_cols.len() && i + 1 < rows.len() {
+            return Err(io::Error::new(
+                io::ErrorKind::InvalidData,
+                format!("{}: row {} has {} cells, the header {}", path.display(), i + 2, width(row), old_cols.len()),
+            ));
+        }
+    }
+    let whole = rows.iter().filter(|l| width(l) == old_cols.len());
+    Ok(whole.map(|l| format!("{l}{pad}")).collect())
 }
 
 /// A serializer that takes a flat struct apart into field names and cell texts.
@@ -329,6 +342,16 @@ mod tests {
         m.write(&row(40)).unwrap();
         drop(m);
         assert_eq!(steps_in(&path), vec![10, 20, 30, 40]);
+
+        // A torn last row (a crash while writing it) is dropped; a short row before it is an error.
+        fs::write(&path, "step,loss,eval\n10,0.5,\n20,0.5,\n30,0.").unwrap();
+        let mut m = MetricsFile::<Row>::open(&path, true).unwrap();
+        m.write(&row(30)).unwrap();
+        drop(m);
+        assert_eq!(steps_in(&path), vec![10, 20, 30]);
+        fs::write(&path, "step,loss,eval\n10,0.5\n20,0.5,\n").unwrap();
+        let err = MetricsFile::<Row>::open(&path, true).err().expect("a short row");
+        assert!(err.to_string().contains("row 2 has 2 cells"), "{err}");
 
         // A file from an older version whose header is a prefix of today's is padded.
         fs::write(&path, "step,loss\n10,0\n20,0\n").unwrap();

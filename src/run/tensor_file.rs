@@ -5,7 +5,9 @@
 //! the raw little-endian tensor bytes, offsets relative to the end of the header. Only F32 tensors.
 //!
 //! Reading checks everything a damaged file can get wrong: lengths, JSON, dtypes, shapes against
-//! byte ranges, ranges inside the data and tiling it without gaps or overlaps.
+//! byte ranges, ranges inside the data and tiling it without gaps or overlaps; each tensor's CRC-32
+//! (written into the metadata as `crc32:<name>`, so a flipped byte anywhere in the data is found);
+//! and that every value is finite (no checkpoint or module of ours holds a NaN or an infinity).
 
 use std::collections::BTreeMap;
 use std::io::{self, Write};
@@ -21,6 +23,38 @@ pub enum TensorFileError {
     Truncated(String),
     #[error("tensor file is malformed: {0}")]
     Malformed(String),
+    #[error("tensor {tensor} fails its checksum (stored {stored}, data {found}): the file is damaged")]
+    Checksum { tensor: String, stored: String, found: String },
+    #[error("tensor {tensor} holds {value} at index {index}: a damaged or diverged file")]
+    NonFinite { tensor: String, index: usize, value: f32 },
+}
+
+/// The metadata key of a tensor's checksum, and the marker that a file carries them.
+const CRC_PREFIX: &str = "crc32:";
+const CRC_MARKER: &str = "checksums";
+
+/// CRC-32 (IEEE 802.3, as zlib), by table.
+fn crc32(bytes: impl Iterator<Item = u8>) -> u32 {
+    const TABLE: [u32; 256] = {
+        let mut table = [0u32; 256];
+        let mut i = 0;
+        while i < 256 {
+            let mut c = i as u32;
+            let mut k = 0;
+            while k < 8 {
+                c = if c & 1 != 0 { 0xEDB8_8320 ^ (c >> 1) } else { c >> 1 };
+                k += 1;
+            }
+            table[i] = c;
+            i += 1;
+        }
+        table
+    };
+    !bytes.fold(!0u32, |c, b| TABLE[((c ^ b as u32) & 0xFF) as usize] ^ (c >> 8))
+}
+
+fn crc_of(data: &[f32]) -> String {
+    format!("{:08x}", crc32(data.iter().flat_map(|v| v.to_le_bytes())))
 }
 
 /// Headers beyond this are refused before allocating (a corrupt length field).
@@ -43,6 +77,11 @@ pub struct Tensor {
 /// Writes tensors and string metadata in the safetensors format to `w`, streaming the values.
 pub fn write(w: &mut impl Write, tensors: &[TensorRef<'_>], metadata: &BTreeMap<String, String>) -> io::Result<()> {
     let mut header = Map::new();
+    let mut metadata = metadata.clone();
+    metadata.insert(CRC_MARKER.into(), "crc32".into());
+    for t in tensors {
+        metadata.insert(format!("{CRC_PREFIX}{}", t.name), crc_of(t.data));
+    }
     header.insert("__metadata__".into(), json!(metadata));
     let mut at = 0usize;
     for t in tensors {
@@ -137,7 +176,7 @@ pub fn decode(bytes: &[u8]) -> Result<Decoded, TensorFileError> {
                 data.len()
             )));
         }
-        let values =
+        let values: Vec<f32> =
             data[begin..end].chunks_exact(4).map(|b| f32::from_le_bytes(b.try_into().expect("4 bytes"))).collect();
         ranges.push((begin, end, name.clone()));
         tensors.insert(name.clone(), Tensor { shape, data: values });
@@ -153,6 +192,24 @@ pub fn decode(bytes: &[u8]) -> Result<Decoded, TensorFileError> {
     if at != data.len() {
         return Err(bad(format!("{} trailing bytes after the last tensor", data.len() - at)));
     }
+    // Files of this version carry a checksum per tensor; older ones (no marker) are read as they are.
+    let checked = metadata.contains_key(CRC_MARKER);
+    for (name, t) in &tensors {
+        match metadata.get(&format!("{CRC_PREFIX}{name}")) {
+            Some(stored) => {
+                let found = crc_of(&t.data);
+                if *stored != found {
+                    return Err(TensorFileError::Checksum { tensor: name.clone(), stored: stored.clone(), found });
+                }
+            }
+            None if checked => return Err(bad(format!("tensor {name} has no checksum"))),
+            None => {}
+        }
+        if let Some((index, &value)) = t.data.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(TensorFileError::NonFinite { tensor: name.clone(), index, value });
+        }
+    }
+    metadata.retain(|k, _| !k.starts_with(CRC_PREFIX) && k != CRC_MARKER);
     Ok((tensors, metadata))
 }
 
@@ -179,6 +236,27 @@ mod tests {
         assert_eq!(t["a"].shape, vec![2, 2]);
         assert!(t["a"].data.iter().zip(&a).all(|(x, y)| x.to_bits() == y.to_bits()));
         assert_eq!(t["b"].data, vec![7.0]);
+    }
+
+    #[test]
+    fn crc32_is_zlibs() {
+        // The check value of CRC-32/ISO-HDLC.
+        assert_eq!(crc32(b"123456789".iter().copied()), 0xCBF4_3926);
+    }
+
+    #[test]
+    fn a_flipped_byte_or_a_nan_is_an_error_naming_the_tensor() {
+        let d = [1.0f32, 2.0, 3.0];
+        let good = encode(&[TensorRef { name: "w".into(), shape: vec![3], data: &d }], &BTreeMap::new());
+        let mut flipped = good.clone();
+        let last = flipped.len() - 2;
+        flipped[last] ^= 0x01;
+        let err = decode(&flipped).unwrap_err();
+        assert!(matches!(&err, TensorFileError::Checksum { tensor, .. } if tensor == "w"), "{err}");
+        let nan = [1.0f32, f32::NAN, 3.0];
+        let bytes = encode(&[TensorRef { name: "w".into(), shape: vec![3], data: &nan }], &BTreeMap::new());
+        let err = decode(&bytes).unwrap_err();
+        assert!(matches!(&err, TensorFileError::NonFinite { tensor, index: 1, .. } if tensor == "w"), "{err}");
     }
 
     #[test]

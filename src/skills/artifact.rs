@@ -195,6 +195,22 @@ impl PretrainedModule {
         let manifest: ArtifactManifest = serde_json::from_value(value)
             .map_err(|e| CheckpointError::BadManifest(format!("{}: {e}", path.display())))?;
         manifest.config.validate()?;
+        // The manifest repeats what its config says; a copy that disagrees is a damaged file.
+        let c = &manifest.config;
+        let agree = [("num_skills", manifest.num_skills, c.num_skills), ("skill_dim", manifest.skill_dim, c.skill_dim)];
+        for (what, top, config) in agree {
+            if top != config {
+                return Err(CheckpointError::BadManifest(format!(
+                    "{}: {what} is {top}, its config says {config}",
+                    path.display()
+                ))
+                .into());
+            }
+        }
+        if manifest.method != c.method {
+            let why = format!("{}: method is {}, its config says {}", path.display(), manifest.method, c.method);
+            return Err(CheckpointError::BadManifest(why).into());
+        }
         let mut m = Self::build(manifest)?;
         let (mut stored, _) = read_tensor_file(&dir.join(&m.manifest.tensor_file))?;
         // Check every tensor before copying any.

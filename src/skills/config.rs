@@ -238,6 +238,27 @@ impl PretrainConfig {
         if self.num_skills < 2 {
             return bad("num_skills", self.num_skills, "C must be at least 2");
         }
+        // Upper bounds: a typo must be an error, not an allocation that aborts the process.
+        let bounded = [
+            ("horizon", self.horizon, 1_000_000),
+            ("updates_per_episode", self.updates_per_episode, 1_000_000),
+            ("skill_dim", self.skill_dim, 1024),
+            ("num_skills", self.num_skills, 4096),
+            ("replay_capacity", self.replay_capacity, crate::rl::train::MAX_REPLAY),
+            ("threads", self.threads, 256),
+        ];
+        for (field, v, max) in bounded {
+            if v > max {
+                return bad(field, v, "is larger than this project allows (see PretrainConfig::validate)");
+            }
+        }
+        for (field, h) in
+            [("discriminator_hidden", &self.discriminator_hidden), ("aps_feature_hidden", &self.aps_feature_hidden)]
+        {
+            if h.len() > crate::rl::sac::MAX_DEPTH || h.iter().any(|&w| w > crate::rl::sac::MAX_WIDTH) {
+                return bad(field, format!("{h:?}"), "at most 64 hidden layers of 8192 units");
+            }
+        }
         if !(self.skill_std.is_finite() && self.skill_std >= 0.0) {
             return bad("skill_std", self.skill_std, "σ must be finite and ≥ 0");
         }

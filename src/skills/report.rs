@@ -232,6 +232,14 @@ pub fn skill_report(module: &mut PretrainedModule, config: &SkillReportConfig) -
     }
     let c = module.manifest.config.clone();
     let steps = config.steps.unwrap_or(c.horizon);
+    if config.latent_skills == 0 && config.discrete_episodes == 0 {
+        let why = "a report of no skills: give latent_skills or discrete_episodes > 0";
+        return Err(SkillError::BadConfig { field: "latent_skills/discrete_episodes", value: "0/0".into(), why });
+    }
+    if config.latent_skills > 1_000_000 || config.discrete_episodes > 1_000_000 {
+        let value = format!("{}/{}", config.latent_skills, config.discrete_episodes);
+        return Err(SkillError::BadConfig { field: "latent_skills/discrete_episodes", value, why: "at most 10⁶" });
+    }
     if steps == 0 {
         return Err(SkillError::BadConfig { field: "steps", value: "0".into(), why: "must be > 0" });
     }

@@ -146,6 +146,9 @@ pub fn train_sac(args: TrainSacArgs) -> CliResult {
     let checkpoint = folder.checkpoint_dir();
     let (_, summary) = cmsprl::rl::train(&mut env, &config, Some(&checkpoint), folder.resuming(), &mut on_episode)?;
     bar.finish();
+    if !summary.exact {
+        eprintln!("warning: the checkpoint kept no replay buffer, so this resume is not the uninterrupted run");
+    }
     if let Some(e) = &summary.last_eval {
         println!(
             "final evaluation ({} episodes): return {:.2} ± {:.2}, forward speed {:.2} m/s",
@@ -178,6 +181,9 @@ pub fn train(args: TrainArgs) -> CliResult {
     };
     let summary = train_task(&folder, &spec, run.resume, &mut on_row)?;
     bar.finish();
+    if !summary.exact {
+        eprintln!("warning: the checkpoint kept no replay buffer, so this resume is not the uninterrupted run");
+    }
     if let Some(e) = summary.last_eval {
         println!(
             "last evaluation: score {:.2} ± {:.2}, return {:.2} ± {:.2}",
