@@ -8,6 +8,7 @@ pub mod description;
 pub mod model;
 pub mod model_data;
 pub mod urdf;
+mod xml_scan;
 
 use std::path::PathBuf;
 

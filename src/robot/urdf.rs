@@ -1,8 +1,10 @@
 //! URDF → `RobotDescription`: parse with urdf-rs, then check everything urdf-rs does not (tree
 //! shape, finite numbers, positive masses and definite inertias, unit axes, shapes, limits).
 //!
-//! The loader never panics on input: urdf-rs runs behind `catch_unwind` as a last guard, and every
-//! check below returns a `RobotError` naming the file, the element and the value.
+//! The loader never panics on input: a strict first pass (`xml_scan`) bounds the nesting depth
+//! before urdf-rs's recursive parser sees the text and reads every number strictly; urdf-rs runs behind
+//! `catch_unwind` as a last guard; and every check returns a `RobotError` naming the file, the
+//! element and the value.
 
 use std::collections::HashMap;
 use std::path::Path;
@@ -11,9 +13,6 @@ use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
 
 use super::RobotError;
 use super::description::{Collision, Inertial, Joint, JointKind, Link, RobotDescription, Shape};
-
-/// Joint types the loader builds. URDF's `planar` and `spherical` are not supported.
-const KNOWN_JOINT_TYPES: [&str; 5] = ["fixed", "revolute", "continuous", "prismatic", "floating"];
 
 /// Reads and validates a URDF file.
 pub fn load_urdf(path: &Path) -> Result<RobotDescription, RobotError> {
@@ -31,16 +30,8 @@ pub fn parse_urdf(text: &str, path: &Path) -> Result<RobotDescription, RobotErro
         why: why.to_string(),
     };
 
-    // urdf-rs reports an unknown joint type as a generic XML error; name it precisely first.
-    for (joint, ty) in scan_joint_types(text) {
-        if !KNOWN_JOINT_TYPES.contains(&ty.as_str()) {
-            return Err(err(
-                format!("joint[name={joint}].type"),
-                ty,
-                "unknown joint type (expected fixed, revolute, continuous, prismatic or floating)",
-            ));
-        }
-    }
+    // What urdf-rs would overflow on, read leniently or report as a generic XML error, first.
+    super::xml_scan::scan(text).map_err(|e| err(e.element, e.value, &e.why))?;
 
     let owned = text.to_string();
     let parsed = std::panic::catch_unwind(move || urdf_rs::read_from_string(&owned))
@@ -292,52 +283,15 @@ fn is_positive_definite(m: &Matrix3<f64>) -> bool {
 
 /// The `(name, type)` attributes of every `<joint …>` start tag, read with a plain scan (no XML
 /// library) so an unknown type can be named before urdf-rs turns it into a generic error.
-fn scan_joint_types(text: &str) -> Vec<(String, String)> {
-    let mut out = Vec::new();
-    let mut rest = text;
-    while let Some(start) = rest.find("<joint") {
-        let after = &rest[start + "<joint".len()..];
-        // Only real joint tags: `<joint ` or `<joint\n`, not `<joint_state…>`.
-        if !after.starts_with(|c: char| c.is_whitespace()) {
-            rest = after;
-            continue;
-        }
-        let end = after.find('>').unwrap_or(after.len());
-        let tag = &after[..end];
-        if let Some(ty) = attribute(tag, "type") {
-            out.push((attribute(tag, "name").unwrap_or_default(), ty));
-        }
-        rest = &after[end..];
-    }
-    out
-}
-
-fn attribute(tag: &str, name: &str) -> Option<String> {
-    let mut search = tag;
-    while let Some(pos) = search.find(name) {
-        let before_ok = pos == 0 || search[..pos].ends_with(|c: char| c.is_whitespace());
-        let after = search[pos + name.len()..].trim_start();
-        if before_ok && let Some(value) = after.strip_prefix('=') {
-            let value = value.trim_start();
-            let quote = value.chars().next()?;
-            if quote == '"' || quote == '\'' {
-                let body = &value[1..];
-                return body.find(quote).map(|e| body[..e].to_string());
-            }
-        }
-        search = &search[pos + name.len()..];
-    }
-    None
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
-    fn scans_joint_attributes_in_any_order() {
-        let t = r#"<robot><joint type='hinge'  name="a"><x/></joint><joint_state type="x"/></robot>"#;
-        assert_eq!(scan_joint_types(t), vec![("a".to_string(), "hinge".to_string())]);
+    fn joint_types_are_read_in_any_attribute_order() {
+        let t = r#"<robot name="r"><joint type='hinge'  name="a"><x/></joint><joint_state type="x"/></robot>"#;
+        let e = parse_urdf(t, Path::new("r.urdf")).unwrap_err().to_string();
+        assert!(e.contains("joint[name=a].type") && e.contains("hinge"), "{e}");
     }
 
     #[test]
