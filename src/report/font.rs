@@ -171,6 +171,25 @@ pub(crate) fn draw_text(canvas: &mut Canvas, x: i64, y: i64, text: &str, scale: 
     }
 }
 
+/// Draw one line of `text` turned a quarter turn anticlockwise, reading upwards (a y-axis label):
+/// (x, y) is the bottom-left corner of the turned text, which is `text_size(text).1` pixels wide
+/// and `text_size(text).0` pixels tall.
+pub(crate) fn draw_text_up(canvas: &mut Canvas, x: i64, y: i64, text: &str, scale: usize, color: Rgb) {
+    let s = scale as i64;
+    for (ci, ch) in text.chars().enumerate() {
+        // The glyph's column u (rightwards in upright text) runs upwards; its row v runs rightwards.
+        let start = ci as i64 * ((GLYPH_W + SPACING_X) as i64 * s);
+        for (row, bits) in glyph(ch).iter().enumerate() {
+            for col in 0..GLYPH_W {
+                if bits & (1 << (GLYPH_W - 1 - col)) != 0 {
+                    let (u, v) = (start + col as i64 * s, row as i64 * s);
+                    canvas.fill_rect(x + v, y - u - s, x + v + s, y - u, color, 1.0);
+                }
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -196,6 +215,22 @@ mod tests {
     #[test]
     fn unknown_characters_fall_back_to_question_mark() {
         assert_eq!(glyph('é'), glyph('?'));
+    }
+
+    #[test]
+    fn upward_text_is_the_upright_text_turned_a_quarter_turn() {
+        let (w, h) = text_size("Ab", 1);
+        let mut upright = Canvas::new(w, h, [0.0; 3]);
+        draw_text(&mut upright, 0, 0, "Ab", 1, [1.0; 3]);
+        let mut turned = Canvas::new(h, w, [0.0; 3]);
+        draw_text_up(&mut turned, 0, w as i64, "Ab", 1, [1.0; 3]);
+        let (a, b) = (upright.into_rgba(), turned.into_rgba());
+        for y in 0..h {
+            for x in 0..w {
+                // Upright (x, y) lands at column y, row w − 1 − x.
+                assert_eq!(a[(y * w + x) * 4], b[((w - 1 - x) * h + y) * 4], "pixel ({x}, {y})");
+            }
+        }
     }
 
     #[test]

@@ -10,6 +10,10 @@ use std::path::{Path, PathBuf};
 use nalgebra::Vector2;
 use thiserror::Error;
 
+pub use super::axes::nice_step;
+#[cfg(test)]
+use super::axes::tick_label;
+use super::axes::{Frame, Margins, XTicks, axis_range};
 use super::font;
 use super::gif::{WriteError, write_png};
 use super::raster::{Canvas, Shape2, darken, rgb};
@@ -27,6 +31,10 @@ pub enum PlotError {
     Empty { path: PathBuf, column: String },
     #[error("chart size {width}x{height} is too small (at least 160x120)")]
     TooSmall { width: usize, height: usize },
+    #[error("nothing to plot: {0}")]
+    NoData(String),
+    #[error("chart data: {0}")]
+    BadData(String),
     #[error(transparent)]
     Write(#[from] WriteError),
 }
@@ -110,48 +118,6 @@ fn read_columns(path: &Path, x: Option<&str>, ys: &[&str]) -> Result<(String, Ve
     Ok((x.to_string(), series))
 }
 
-/// Tick spacing: 1, 2 or 5 times a power of ten, giving about `target` intervals over `span`.
-pub fn nice_step(span: f64, target: usize) -> f64 {
-    let raw = (span / target.max(1) as f64).abs().max(f64::MIN_POSITIVE);
-    let magnitude = 10f64.powf(raw.log10().floor());
-    let mantissa = raw / magnitude;
-    let nice = if mantissa <= 1.0 {
-        1.0
-    } else if mantissa <= 2.0 {
-        2.0
-    } else if mantissa <= 5.0 {
-        5.0
-    } else {
-        10.0
-    };
-    nice * magnitude
-}
-
-/// A tick label: thousands as `k`, millions as `M`, and only the decimals the step needs.
-fn tick_label(v: f64, step: f64) -> String {
-    let (scaled, suffix, step) = if step >= 1e6 {
-        (v / 1e6, "M", step / 1e6)
-    } else if step >= 1e3 {
-        (v / 1e3, "k", step / 1e3)
-    } else {
-        (v, "", step)
-    };
-    let decimals = if step >= 1.0 { 0 } else { (-step.log10().floor()) as usize };
-    let text = format!("{scaled:.decimals$}{suffix}");
-    if text.starts_with("-0") && scaled.abs() < 0.5 * step { text[1..].to_string() } else { text }
-}
-
-/// The range of `values` with 4 % margins, widened when flat.
-fn axis_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
-    let (lo, hi) =
-        values.filter(|v| v.is_finite()).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
-    if hi - lo <= 1e-12 * hi.abs().max(1.0) {
-        return (lo - 1.0, hi + 1.0);
-    }
-    let pad = 0.04 * (hi - lo);
-    (lo - pad, hi + pad)
-}
-
 /// Draws `chart`: white background, axes with ticks and labels, one anti-aliased line per series,
 /// a legend in the top-right corner.
 pub fn render_chart(chart: &Chart) -> Result<RgbaImage, PlotError> {
@@ -160,42 +126,12 @@ pub fn render_chart(chart: &Chart) -> Result<RgbaImage, PlotError> {
         return Err(PlotError::TooSmall { width: w, height: h });
     }
     let mut canvas = Canvas::new(w, h, [1.0; 3]);
-    let ink = rgb([40, 40, 40]);
-    let grid = rgb([225, 225, 225]);
     let points = || chart.series.iter().flat_map(|s| s.points.iter());
-    let (x0, x1) = axis_range(points().map(|p| p.0));
-    let (y0, y1) = axis_range(points().map(|p| p.1));
-    let (left, right, top, bottom) = (LEFT as f64, (w - RIGHT) as f64, TOP as f64, (h - BOTTOM) as f64);
-    let px = |x: f64| left + (x - x0) / (x1 - x0) * (right - left);
-    let py = |y: f64| bottom - (y - y0) / (y1 - y0) * (bottom - top);
-
-    // Grid lines and tick labels.
-    let x_step = nice_step(x1 - x0, 6);
-    let mut x = (x0 / x_step).ceil() * x_step;
-    while x <= x1 {
-        let p = px(x);
-        canvas.vline(p, 1.0, top as i64, bottom as i64, grid, 1.0);
-        let label = tick_label(x, x_step);
-        let (tw, _) = font::text_size(&label, 1);
-        font::draw_text(&mut canvas, p.round() as i64 - tw as i64 / 2, bottom as i64 + 6, &label, 1, ink);
-        x += x_step;
-    }
-    let y_step = nice_step(y1 - y0, 5);
-    let mut y = (y0 / y_step).ceil() * y_step;
-    while y <= y1 {
-        let p = py(y).round() as i64;
-        canvas.fill_rect(left as i64, p, right as i64, p + 1, grid, 1.0);
-        let label = tick_label(y, y_step);
-        let (tw, th) = font::text_size(&label, 1);
-        font::draw_text(&mut canvas, left as i64 - 6 - tw as i64, p - th as i64 / 2, &label, 1, ink);
-        y += y_step;
-    }
-    // Axes.
-    canvas.fill_rect(left as i64, bottom as i64, right as i64 + 1, bottom as i64 + 1, ink, 1.0);
-    canvas.fill_rect(left as i64, top as i64, left as i64 + 1, bottom as i64 + 1, ink, 1.0);
-    let (tw, _) = font::text_size(&chart.x_label, 1);
-    font::draw_text(&mut canvas, ((left + right) / 2.0) as i64 - tw as i64 / 2, h as i64 - 14, &chart.x_label, 1, ink);
-    font::draw_text(&mut canvas, LEFT as i64, 8, &chart.title, 1, ink);
+    let margins = Margins { left: LEFT, right: RIGHT, top: TOP, bottom: BOTTOM };
+    let frame = Frame::new(w, h, margins, axis_range(points().map(|p| p.0)), axis_range(points().map(|p| p.1)));
+    frame.draw(&mut canvas, &chart.title, &chart.x_label, "", XTicks::Numeric);
+    let (px, py) = (|x: f64| frame.px(x), |y: f64| frame.py(y));
+    let (right, top) = (frame.right, frame.top);
 
     // The lines, then the legend over them.
     for (k, s) in chart.series.iter().enumerate() {
