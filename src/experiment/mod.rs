@@ -1,11 +1,13 @@
 //! `experiment`: the paper's protocol on top of the learners. A task run as a folder (train and
 //! evaluate it, [`task_run`]), the results grid that expands robots × tasks × methods × seeds into
 //! pre-training, task-training and evaluation stages and runs what is missing ([`grid`]), its Slurm
-//! export, and the tables of scores the evaluations add up to ([`table`]).
+//! export, the tables of scores the evaluations add up to ([`table`]), and the figures of
+//! pre-training (Figs. 7–9: [`figures`]).
 //!
 //! It sits above `skills` and `hrl` (it loads a pre-trained module and hands it to the controller)
 //! and below the command line, which only parses flags and calls it.
 
+pub mod figures;
 pub mod grid;
 pub mod table;
 pub mod task_run;
@@ -14,6 +16,10 @@ use std::path::PathBuf;
 
 use thiserror::Error;
 
+pub use figures::{
+    Fig7Config, Fig8Config, Fig8Data, Fig9Config, Fig9Group, FigureError, HiddenPoints, fig7, fig7_band,
+    fig7_grid_runs, fig8, fig8_data, fig9, fig9_groups,
+};
 pub use grid::{Grid, Stage, StageKind, StageStatus};
 pub use table::{Tables, tables};
 pub use task_run::{TaskMethod, TaskRunRecord, TaskRunSpec, evaluate_task_run, task_record, train_task};

@@ -253,21 +253,9 @@ impl PretrainedModule {
         rng: &mut impl rand::Rng,
         action: &mut [f32],
     ) -> Result<(), SkillError> {
-        let check = |what, expected: usize, found: usize| {
-            if expected == found {
-                Ok(())
-            } else {
-                Err(SkillError::Mismatch { what, expected: expected.to_string(), found: found.to_string() })
-            }
-        };
-        check("observation length", self.obs_dim(), obs.len())?;
-        check("skill length", self.skill_dim(), skill.len())?;
-        check("action length", self.action_dim(), action.len())?;
-        self.input.resize(1, obs.len() + skill.len());
-        let d = self.input.data_mut();
-        d[..obs.len()].copy_from_slice(obs);
-        d[obs.len()..].copy_from_slice(skill);
-        let head = self.actor_net.forward(&self.actor_params, &[&self.input], &mut self.cache, Par::Seq);
+        self.forward(obs, skill)?;
+        check_len("action length", self.action_dim(), action.len())?;
+        let head = self.cache.output();
         if deterministic {
             self.head.mean_action(head.view(), action);
         } else {
@@ -277,6 +265,33 @@ impl PretrainedModule {
             action.copy_from_slice(self.gauss.action().data());
         }
         Ok(())
+    }
+
+    /// The actor's last hidden layer at (s, z^c): its post-ReLU activations, `hidden_width` values
+    /// (the hidden vector the paper's Fig. 8 embeds).
+    pub fn hidden(&mut self, obs: &[f32], skill: &[f32]) -> Result<Vec<f32>, SkillError> {
+        self.forward(obs, skill)?;
+        Ok(self.cache.last_hidden().to_vec())
+    }
+
+    /// The actor network's forward pass on one (s, z^c), into the cache.
+    fn forward(&mut self, obs: &[f32], skill: &[f32]) -> Result<(), SkillError> {
+        check_len("observation length", self.obs_dim(), obs.len())?;
+        check_len("skill length", self.skill_dim(), skill.len())?;
+        self.input.resize(1, obs.len() + skill.len());
+        let d = self.input.data_mut();
+        d[..obs.len()].copy_from_slice(obs);
+        d[obs.len()..].copy_from_slice(skill);
+        self.actor_net.forward(&self.actor_params, &[&self.input], &mut self.cache, Par::Seq);
+        Ok(())
+    }
+}
+
+fn check_len(what: &'static str, expected: usize, found: usize) -> Result<(), SkillError> {
+    if expected == found {
+        Ok(())
+    } else {
+        Err(SkillError::Mismatch { what, expected: expected.to_string(), found: found.to_string() })
     }
 }
 

@@ -220,8 +220,9 @@ fn row(
     }
 }
 
-/// Rolls out `module` in the basic environment of its robot (see the module comment).
-pub fn skill_report(module: &mut PretrainedModule, config: &SkillReportConfig) -> Result<SkillReport, SkillError> {
+/// The basic environment `module` was pre-trained in (its robot, its r^m weights), with episodes of
+/// at most `horizon` control steps. Refuses a module whose dimensions are not its robot's.
+pub fn basic_env_for(module: &PretrainedModule, horizon: usize) -> Result<BasicEnv, SkillError> {
     let model = Arc::new(RobotModel::load(&module.manifest.robot)?);
     if model.obs_dim() != module.obs_dim() || model.action_dim() != module.action_dim() {
         return Err(SkillError::Mismatch {
@@ -230,14 +231,20 @@ pub fn skill_report(module: &mut PretrainedModule, config: &SkillReportConfig) -
             found: format!("{}/{}", model.obs_dim(), model.action_dim()),
         });
     }
-    let c = module.manifest.config.clone();
-    let steps = config.steps.unwrap_or(c.horizon);
-    if steps == 0 {
+    if horizon == 0 {
         return Err(SkillError::BadConfig { field: "steps", value: "0".into(), why: "must be > 0" });
     }
-    let features = FeatureFn::for_robot(&model)?;
+    let c = &module.manifest.config;
     let reward = MotorReward { w_v: c.w_v, w_c: c.w_c, w_f: c.w_f };
-    let env = BasicEnv::new(model, BasicEnvConfig { horizon: steps, reward, ..BasicEnvConfig::default() })?;
+    Ok(BasicEnv::new(model, BasicEnvConfig { horizon, reward, ..BasicEnvConfig::default() })?)
+}
+
+/// Rolls out `module` in the basic environment of its robot (see the module comment).
+pub fn skill_report(module: &mut PretrainedModule, config: &SkillReportConfig) -> Result<SkillReport, SkillError> {
+    let c = module.manifest.config.clone();
+    let steps = config.steps.unwrap_or(c.horizon);
+    let env = basic_env_for(module, steps)?;
+    let features = FeatureFn::for_robot(env.sim().model())?;
     let dz = module.skill_dim();
     let mut runner = Runner {
         env,

@@ -5,6 +5,7 @@
 
 mod args;
 mod eval;
+mod figures;
 mod grid;
 mod inspect;
 mod plot;
@@ -52,6 +53,10 @@ enum Command {
     Grid(grid::GridArgs),
     /// Tables 3 and 4 (Markdown and CSV under results/) from a grid's evaluations.
     Table(grid::TableArgs),
+    /// The paper's pre-training figures as PNG under --out: Fig. 7 (r^f return over pre-training,
+    /// mean ± std over seeds, per robot), Fig. 8 (t-SNE of the policy's hidden layer for random
+    /// skills, coloured by r^m), Fig. 9 (r^m distributions under the Table 5 activity parameters).
+    Figures(figures::FiguresArgs),
     /// Plot a run's metrics.csv as PNG line charts: its standard charts into the run folder, or
     /// chosen columns (`--y`, repeatable) against `--x` into `--out`.
     Plot(plot::PlotArgs),
@@ -71,6 +76,7 @@ fn main() -> ExitCode {
         Command::Plot(a) => plot::plot(a),
         Command::Grid(a) => grid::grid(a),
         Command::Table(a) => grid::table(a),
+        Command::Figures(a) => figures::figures(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
