@@ -90,17 +90,16 @@ pub fn scan(text: &str) -> Result<(), ScanError> {
         rest = &rest[gt + 1..];
         if let Some(name) = body.strip_prefix('/') {
             let name = name.trim();
-            if name == "joint" {
-                if let Some((j, ty, had_limit)) = joint.take()
-                    && (ty == "revolute" || ty == "prismatic")
-                    && !had_limit
-                {
-                    return Err(err(
-                        format!("joint[name={j}]"),
-                        ty,
-                        "a revolute or prismatic joint needs a <limit> (lower, upper, effort, velocity)",
-                    ));
-                }
+            if name == "joint"
+                && let Some((j, ty, had_limit)) = joint.take()
+                && (ty == "revolute" || ty == "prismatic")
+                && !had_limit
+            {
+                return Err(err(
+                    format!("joint[name={j}]"),
+                    ty,
+                    "a revolute or prismatic joint needs a <limit> (lower, upper, effort, velocity)",
+                ));
             }
             open.pop();
             children.pop();
