@@ -259,6 +259,33 @@ fn a_fall_ends_with_minus_one_and_is_not_scored() {
 }
 
 #[test]
+fn a_cheetah_resting_on_its_back_has_fallen() {
+    // On its back the torso rests at about 0.126 m (MuJoCo and rapier alike), so the rule's height
+    // must be above that (docs/robots.md "Fall rules").
+    let mut e = env("cheetah", "hurdles");
+    e.reset(0).unwrap();
+    let mut state: State = e.sim().world().state();
+    state.qvel.iter_mut().for_each(|v| *v = 0.0);
+    state.qpos[1] = 0.4;
+    state.qpos[2] = std::f64::consts::PI;
+    e.sim_mut().world_mut().set_state(&state).unwrap();
+    let mut fell = false;
+    for _ in 0..40 {
+        let s = e.step(&[0.0; 6]).unwrap();
+        if s.terminated {
+            fell = s.info.fell && s.reward == -1.0;
+            break;
+        }
+    }
+    let z = e.sim().world().torso_pose().translation.z;
+    assert!(fell, "a cheetah on its back (torso z {z:.3}) must end the episode");
+    // Upright and standing it has not fallen.
+    e.reset(0).unwrap();
+    teleport(&mut e, 0.0, 0.7, 0.0);
+    assert!(!e.step(&[0.0; 6]).unwrap().terminated);
+}
+
+#[test]
 fn malformed_task_files_name_the_file_key_and_value() {
     let dir = std::env::temp_dir().join(format!("cmsprl-task-files-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
