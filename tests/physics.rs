@@ -266,6 +266,38 @@ fn planar_root_keeps_floor_friction() {
 }
 
 #[test]
+fn contact_wrenches_account_for_the_momentum_change() {
+    // A cheetah sliding on its feet: the contact forces World::contact_wrenches reports must be the
+    // ones that change the robot's momentum, friction's sign included (m dv/dt = F_contact + m g).
+    let m = model("cheetah");
+    let mass: f64 = m.description.links.iter().filter_map(|l| l.inertial.as_ref()).map(|i| i.mass).sum();
+    let mut w = World::new(m.clone(), Terrain::flat(), WorldOptions::default());
+    w.set_action(&[0.0; 6]);
+    for _ in 0..200 {
+        w.step_physics();
+    }
+    let mut state = w.state();
+    state.qvel[0] += 2.0;
+    w.set_state(&state).unwrap();
+    let dt = m.data.physics.dt;
+    let mut wrenches = vec![cmsprl::physics::Wrench::default(); m.description.links.len()];
+    let mut worst: f64 = 0.0;
+    let mut peak: f64 = 0.0;
+    for _ in 0..10 {
+        let v0 = w.center_of_mass_velocity();
+        w.step_physics();
+        let v1 = w.center_of_mass_velocity();
+        w.contact_wrenches(&mut wrenches);
+        let f: nalgebra::Vector3<f64> = wrenches.iter().map(|x| x.force).sum();
+        let needed = mass * (v1 - v0) / dt - mass * nalgebra::Vector3::new(0.0, 0.0, -9.81);
+        worst = worst.max((f - needed).norm());
+        peak = peak.max(needed.x.abs());
+    }
+    assert!(peak > 50.0, "the slide should meet friction (peak {peak:.1} N)");
+    assert!(worst < 5.0, "contact forces differ from the momentum change by up to {worst:.1} N");
+}
+
+#[test]
 fn bad_actions_are_errors_and_blowups_end_the_episode() {
     let mut env = BasicEnv::new(model("cheetah"), BasicEnvConfig::default()).unwrap();
     assert!(matches!(env.step(&[0.0; 6]), Err(EnvError::NeedsReset)));

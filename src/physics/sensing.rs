@@ -192,11 +192,17 @@ impl<'a> RobotView<'a> {
             }
             let Some(c1) = colliders.get(pair.collider1) else { continue };
             for m in pair.manifolds() {
-                let n = from_vec(m.data.normal);
-                let t1 = from_vec(rapier3d::utils::OrthonormalBasis::orthonormal_vector(m.data.normal));
+                // The solver's own basis (rapier 0.36, generic contact constraints): collider 1 is
+                // pushed along d = −n by the normal impulse and along t1 = orthonormal_vector(d) and
+                // t2 = d × t1 by the two tangent impulses. (t1 = −orthonormal_vector(n) and
+                // t2 = n × orthonormal_vector(n): negating the whole sum flipped t2, the in-plane
+                // friction of a planar robot.)
+                let d = -m.data.normal;
+                let n = from_vec(d);
+                let t1 = from_vec(rapier3d::utils::OrthonormalBasis::orthonormal_vector(d));
                 let t2 = n.cross(&t1);
                 for p in &m.points {
-                    let f_on_1 = -(n * p.data.impulse as f64
+                    let f_on_1 = (n * p.data.impulse as f64
                         + t1 * p.data.tangent_impulse[0] as f64
                         + t2 * p.data.tangent_impulse[1] as f64)
                         * inv_dt;
