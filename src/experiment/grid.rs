@@ -349,9 +349,10 @@ impl Grid {
     /// Runs every stage not done yet, `jobs` side by side, each as soon as its dependencies are done.
     /// Stops starting stages at the first failure and returns it (the others run to their end).
     pub fn run(&self, jobs: usize, log: &(dyn Fn(&str) + Sync)) -> Result<(), ExperimentError> {
-        let pending: Vec<&Stage> = self.stages.iter().filter(|s| self.status(s) != StageStatus::Done).collect();
-        let done: HashSet<String> =
-            self.stages.iter().filter(|s| self.status(s) == StageStatus::Done).map(|s| s.id.clone()).collect();
+        // Each stage's status read once, so every stage is either pending or done.
+        let (done, pending): (Vec<&Stage>, Vec<&Stage>) =
+            self.stages.iter().partition(|s| self.status(s) == StageStatus::Done);
+        let done: HashSet<String> = done.into_iter().map(|s| s.id.clone()).collect();
         struct Board<'g> {
             pending: Vec<&'g Stage>,
             done: HashSet<String>,
@@ -369,6 +370,14 @@ impl Grid {
                                 return;
                             }
                             let ready = b.pending.iter().position(|s| s.deps.iter().all(|d| b.done.contains(d)));
+                            if ready.is_none() && b.running == 0 {
+                                // Nothing can start and nothing will finish: a dependency is missing.
+                                let stuck = b.pending.iter().map(|s| s.id.as_str()).collect::<Vec<_>>().join(", ");
+                                b.error = Some(ExperimentError::Spec(format!(
+                                    "stages {stuck} wait on stages that are not done"
+                                )));
+                                return;
+                            }
                             ready.map(|i| {
                                 b.running += 1;
                                 b.pending.remove(i)
@@ -509,9 +518,9 @@ impl Grid {
                  #SBATCH --time={limit}\n\
                  #SBATCH --output={logs}/{kind}-%a.out\n\
                  set -euo pipefail\n\
-                 cd {workdir}\n\
-                 STAGE=$(sed -n \"${{SLURM_ARRAY_TASK_ID}}p\" {list})\n\
-                 exec {binary} grid {grid} --only \"$STAGE\"\n",
+                 cd '{workdir}'\n\
+                 STAGE=$(sed -n \"${{SLURM_ARRAY_TASK_ID}}p\" '{list}')\n\
+                 exec '{binary}' grid '{grid}' --only \"$STAGE\"\n",
                 name = self.file.name,
                 n = stages.len(),
                 threads = self.file.threads,
@@ -531,7 +540,9 @@ impl Grid {
         );
         let mut previous: Option<&str> = None;
         for kind in &arrays {
-            let after = previous.map_or(String::new(), |p| format!(" --dependency=afterok:${p}_job"));
+            // A failed stage cancels what waits on it instead of leaving it pending for ever.
+            let after =
+                previous.map_or(String::new(), |p| format!(" --dependency=afterok:${p}_job --kill-on-invalid-dep=yes"));
             submit.push_str(&format!("{kind}_job=$(sbatch --parsable{after} {kind}.sbatch)\n"));
             submit.push_str(&format!("echo \"{kind}: job ${kind}_job\"\n"));
             previous = Some(kind);

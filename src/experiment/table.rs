@@ -78,7 +78,12 @@ pub fn tables(grid: &Grid, random_episodes: Option<usize>) -> Result<Tables, Exp
         let column = row.entry(method.name()).or_default();
         task_wall += wall_seconds(&stage.folder.join("metrics.csv"));
         let path = stage.folder.join("eval.json");
-        if !path.exists() {
+        // Only an evaluation of the run as it stands, at the grid's episode count, fills a cell.
+        let eval_stage = grid.stage(&stage.id.replacen("task-", "eval-", 1));
+        if !path.exists() || eval_stage.is_some_and(|e| grid.status(e) != super::grid::StageStatus::Done) {
+            if path.exists() {
+                read_eval(&path)?;
+            }
             continue;
         }
         column.push(read_eval(&path)?.mean_score);

@@ -57,6 +57,10 @@ pub enum CheckpointError {
     Inconsistent { file: String, expected: String, found: String },
     #[error("checkpoint replay buffer: {0}")]
     Replay(#[from] ReplayError),
+    #[error(
+        "not saved: tensor {tensor} holds {value} at index {index} (the run diverged); the last checkpoint is kept"
+    )]
+    NonFinite { tensor: String, index: usize, value: f32 },
 }
 
 fn io_err(path: &Path) -> impl FnOnce(io::Error) -> CheckpointError + '_ {
@@ -142,6 +146,15 @@ pub fn save_with<N: Network>(
     job: JobState<'_>,
 ) -> Result<Manifest, CheckpointError> {
     fs::create_dir_all(dir).map_err(io_err(dir))?;
+    // A diverged agent is not saved over the last good checkpoint (which the save would delete).
+    let state = sac.state_tensors();
+    let job_values = job.tensors.iter().map(|t| (t.name.clone(), t.data));
+    for (name, data) in state.iter().map(|(n, _, d)| (n.clone(), *d)).chain(job_values) {
+        if let Some(i) = data.iter().position(|v| !v.is_finite()) {
+            return Err(CheckpointError::NonFinite { tensor: name, index: i, value: data[i] });
+        }
+    }
+    drop(state);
     let id = format!("e{:09}-u{:010}", progress.episodes, sac.updates());
     let model_file = format!("model-{id}.safetensors");
     let mut tensors: Vec<TensorRef<'_>> =

@@ -281,8 +281,6 @@ fn is_positive_definite(m: &Matrix3<f64>) -> bool {
     m1 > 0.0 && m2 > 0.0 && m3 > 1e-12
 }
 
-/// The `(name, type)` attributes of every `<joint …>` start tag, read with a plain scan (no XML
-/// library) so an unknown type can be named before urdf-rs turns it into a generic error.
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -73,6 +73,11 @@ pub fn scan(text: &str) -> Result<(), ScanError> {
     let mut rest = text;
     while let Some(lt) = rest.find('<') {
         rest = &rest[lt..];
+        // A document type with an internal subset can declare entities whose expansion nests
+        // elements this pass does not see: URDFs have none, so it is refused.
+        if rest.starts_with("<!DOCTYPE") && rest[..rest.find('>').unwrap_or(rest.len())].contains('[') {
+            return Err(err("document".into(), "<!DOCTYPE … [".into(), "a document type with entity declarations"));
+        }
         // Comments, processing instructions, declarations and CDATA hold no elements.
         let skip = [("<!--", "-->"), ("<?", "?>"), ("<![CDATA[", "]]>"), ("<!", ">")];
         if let Some((_, close)) = skip.iter().find(|(open, _)| rest.starts_with(open)) {
@@ -124,7 +129,11 @@ pub fn scan(text: &str) -> Result<(), ScanError> {
                     };
                     return Err(err(format!("joint[name={name}].type"), ty, why));
                 }
-                joint = Some((name, ty, false));
+                if tag.self_closing && (ty == "revolute" || ty == "prismatic") {
+                    let why = "a revolute or prismatic joint needs a <limit> (lower, upper, effort, velocity)";
+                    return Err(err(format!("joint[name={name}]"), ty, why));
+                }
+                joint = (!tag.self_closing).then_some((name, ty, false));
             }
             "limit" => {
                 if let Some(j) = joint.as_mut() {
@@ -271,6 +280,10 @@ mod tests {
         let no_limit = "<joint name=\"k\" type=\"revolute\"><axis xyz=\"0 1 0\"/></joint>";
         let e = scan(&robot(no_limit)).unwrap_err();
         assert!(e.element == "joint[name=k]" && e.why.contains("<limit>"), "{e:?}");
+        let e = scan(&robot("<joint name=\"s\" type=\"prismatic\"/>")).unwrap_err();
+        assert!(e.element == "joint[name=s]" && e.why.contains("<limit>"), "{e:?}");
+        let entities = "<!DOCTYPE robot [<!ENTITY a \"<x>\">]><robot name=\"r\"/>";
+        assert!(scan(entities).unwrap_err().why.contains("entity"));
         let with_limit =
             "<joint name=\"k\" type=\"revolute\"><limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/></joint>";
         assert!(scan(&robot(with_limit)).is_ok());

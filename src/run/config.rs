@@ -23,6 +23,12 @@ pub fn overlay_toml<T: Serialize + DeserializeOwned>(base: &T, path: &Path) -> R
 fn merge(base: &mut toml::Table, over: toml::Table) {
     for (key, value) in over {
         match (base.get_mut(&key), value) {
+            // An enum with data is a one-key table: naming another variant replaces it.
+            (Some(toml::Value::Table(b)), toml::Value::Table(o))
+                if b.len() == 1 && o.len() == 1 && b.keys().next() != o.keys().next() =>
+            {
+                base.insert(key, toml::Value::Table(o));
+            }
             (Some(toml::Value::Table(b)), toml::Value::Table(o)) => merge(b, o),
             (_, value) => {
                 base.insert(key, value);
@@ -48,6 +54,28 @@ mod tests {
     struct Config {
         episodes: u64,
         net: Inner,
+    }
+
+    #[derive(Serialize, Deserialize, Debug, PartialEq)]
+    #[serde(rename_all = "snake_case")]
+    enum Schedule {
+        EverySteps { every: u64 },
+        PerEpisode { updates: u64 },
+    }
+
+    #[test]
+    fn a_file_can_name_another_variant_of_an_enum() {
+        let dir = std::env::temp_dir().join(format!("cmsprl-config-enum-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("c.toml");
+        #[derive(Serialize, Deserialize, Debug, PartialEq)]
+        struct C {
+            schedule: Schedule,
+        }
+        std::fs::write(&path, "[schedule.per_episode]\nupdates = 50\n").unwrap();
+        let c = overlay_toml(&C { schedule: Schedule::EverySteps { every: 1 } }, &path).unwrap();
+        assert_eq!(c.schedule, Schedule::PerEpisode { updates: 50 });
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

@@ -2,7 +2,8 @@
 //! - one process at a time: the folder is locked (`run.lock`, an OS file lock released when the
 //!   process ends, however it ends) while a [`RunFolder`] owns it;
 //! - nothing trained is lost to a repeated command: a folder holding a checkpoint is continued only
-//!   with `resume`, and `resume` needs a checkpoint to continue;
+//!   with `resume`, and `resume` needs a checkpoint to continue (a checkpoint folder without its
+//!   manifest, a first save cut short, is moved aside for a fresh start, not deleted);
 //! - a run is one thing: `run.json` records the run's identity (robot, task, method, seed, every
 //!   hyperparameter), and a resume that gives another value for any of its fields is refused, naming
 //!   it (a field an older version did not record is not compared);
@@ -111,10 +112,47 @@ impl RunFolder {
     /// refuses a fresh start over a checkpoint and a resume without one, checks a resume against
     /// `run.json`, and writes `run.json`. The folder is created only when the claim succeeds.
     pub fn claim(path: &Path, identity: &RunIdentity, resume: bool, what: &str) -> Result<Self, RunError> {
+        // The lock first, so that no other process changes the folder between the checks and the
+        // start; a folder this claim created is removed again when the claim is refused.
+        let created = !path.exists();
+        fs::create_dir_all(path).map_err(RunError::io(path))?;
+        let lock_path = path.join("run.lock");
+        let lock = OpenOptions::new()
+            .create(true)
+            .truncate(false)
+            .write(true)
+            .open(&lock_path)
+            .map_err(RunError::io(&lock_path))?;
+        let refused = |e: RunError| {
+            if created {
+                let _ = fs::remove_dir_all(path);
+            }
+            e
+        };
+        match lock.try_lock() {
+            Ok(()) => {}
+            Err(TryLockError::WouldBlock) => {
+                let why = "another process is running this run (run.lock is held)".into();
+                return Err(RunError::Folder { path: path.to_path_buf(), why });
+            }
+            Err(TryLockError::Error(e)) => return Err(refused(RunError::io(&lock_path)(e))),
+        }
+        Self::check(path, identity, resume, what).map_err(refused)?;
+        let record_path = path.join("run.json");
+        let text = serde_json::to_vec_pretty(&identity.record()).expect("run record serialises");
+        write_atomic(&record_path, |w| std::io::Write::write_all(w, &text))?;
+        let resuming = resume;
+        Ok(Self { path: path.to_path_buf(), resuming, _lock: lock })
+    }
+
+    /// The claim's rules, under the lock. A `checkpoint/` without its manifest (a first save cut
+    /// short, or a damaged folder) is moved aside to `checkpoint.incomplete-<n>/` for a fresh start,
+    /// so nothing is deleted and nothing blocks the run.
+    fn check(path: &Path, identity: &RunIdentity, resume: bool, what: &str) -> Result<(), RunError> {
         let folder_err = |why: String| RunError::Folder { path: path.to_path_buf(), why };
         let checkpoint = path.join(CHECKPOINT_DIR);
         let has_checkpoint = checkpoint.join(CHECKPOINT_MANIFEST).exists();
-        if checkpoint.exists() && !resume {
+        if has_checkpoint && !resume {
             return Err(folder_err(format!(
                 "already holds a {what}; pass --resume to continue it or --name to start another"
             )));
@@ -124,6 +162,11 @@ impl RunFolder {
                 "--resume: there is no checkpoint here ({} is missing); drop --resume to start afresh",
                 checkpoint.join(CHECKPOINT_MANIFEST).display()
             )));
+        }
+        if !resume && checkpoint.exists() {
+            let aside = (0..).map(|n| path.join(format!("{CHECKPOINT_DIR}.incomplete-{n}"))).find(|p| !p.exists());
+            let aside = aside.expect("some name is free");
+            fs::rename(&checkpoint, &aside).map_err(RunError::io(&checkpoint))?;
         }
         let record_path = path.join("run.json");
         if resume && record_path.exists() {
@@ -143,24 +186,7 @@ impl RunFolder {
                 }
             }
         }
-        fs::create_dir_all(path).map_err(RunError::io(path))?;
-        let lock_path = path.join("run.lock");
-        let lock = OpenOptions::new()
-            .create(true)
-            .truncate(false)
-            .write(true)
-            .open(&lock_path)
-            .map_err(RunError::io(&lock_path))?;
-        match lock.try_lock() {
-            Ok(()) => {}
-            Err(TryLockError::WouldBlock) => {
-                return Err(folder_err("another process is running this run (run.lock is held)".into()));
-            }
-            Err(TryLockError::Error(e)) => return Err(RunError::io(&lock_path)(e)),
-        }
-        let text = serde_json::to_vec_pretty(&identity.record()).expect("run record serialises");
-        write_atomic(&record_path, |w| std::io::Write::write_all(w, &text))?;
-        Ok(Self { path: path.to_path_buf(), resuming: has_checkpoint && resume, _lock: lock })
+        Ok(())
     }
 
     pub fn path(&self) -> &Path {
@@ -251,6 +277,15 @@ mod tests {
         let other = RunIdentity::of(RunKind::Task).fixed("robot", "walker").fixed("seed", 0).free("episodes", 10);
         let err = RunFolder::claim(&dir, &other, true, "trained run").unwrap_err().to_string();
         assert!(err.contains("run.json: robot is cheetah, not walker"), "{err}");
+        // A checkpoint folder without its manifest (a first save cut short) is moved aside.
+        let other_dir = scratch("incomplete");
+        fs::create_dir_all(other_dir.join(CHECKPOINT_DIR)).unwrap();
+        fs::write(other_dir.join(CHECKPOINT_DIR).join("model-e1.safetensors"), "half").unwrap();
+        let fresh = RunFolder::claim(&other_dir, &id, false, "trained run").unwrap();
+        assert!(!fresh.resuming() && !other_dir.join(CHECKPOINT_DIR).exists());
+        assert!(other_dir.join("checkpoint.incomplete-0/model-e1.safetensors").exists());
+        drop(fresh);
+        fs::remove_dir_all(&other_dir).unwrap();
         // The free field may change; config.json keeps the first run's.
         let longer = RunIdentity::of(RunKind::Task).fixed("robot", "cheetah").fixed("seed", 0).free("episodes", 20);
         let resumed = RunFolder::claim(&dir, &longer, true, "trained run").unwrap();

@@ -88,9 +88,7 @@ impl<R: Serialize + Default> MetricsFile<R> {
                 text.push_str(l);
                 text.push('\n');
             }
-            let tmp = self.path.with_extension("csv.tmp");
-            fs::write(&tmp, text)?;
-            fs::rename(&tmp, &self.path)?;
+            super::write_atomic(&self.path, |w| w.write_all(text.as_bytes())).map_err(io::Error::other)?;
             self.out = BufWriter::new(OpenOptions::new().append(true).open(&self.path)?);
         }
         writeln!(self.out, "{line}")?;

@@ -30,7 +30,8 @@ pub struct PretrainArgs {
     /// SD objective form (the preset's if absent).
     #[arg(long, value_enum)]
     pub sd_form: Option<SdForm>,
-    /// N1: pre-training episodes (the preset's if absent). With --resume, the run's new total.
+    /// N1: pre-training episodes (the preset's if absent); the default folder name then says N1. With
+    /// --resume, the run's new total (a run started with --episodes: resume it with its --name).
     #[arg(long)]
     pub episodes: Option<u64>,
     #[command(flatten)]
@@ -68,8 +69,9 @@ pub fn pretrain(args: PretrainArgs) -> CliResult {
         config.episodes = n;
     }
     config.validate()?;
-    // A changed budget gets its own default folder, so it does not meet the preset's run.
-    let budget = episodes.map_or(String::new(), |n| format!("-{n}ep"));
+    // A changed budget gets its own default folder, so it does not meet the preset's run; a resume
+    // (which may change the budget) continues the preset's folder unless --name says otherwise.
+    let budget = episodes.filter(|_| !run.resume).map_or(String::new(), |n| format!("-{n}ep"));
     let folder = run.folder(format!("{method}-{robot}-{preset}{budget}-seed{seed}"))?;
     let mut bar = Progress::new(config.episodes, "episodes")?;
     let mut on_episode = |row: &PretrainRow| -> Result<(), SkillError> {

@@ -6,6 +6,6 @@
 #SBATCH --time=0:10:03
 #SBATCH --output=<DIR>/logs/pretrain-%a.out
 set -euo pipefail
-cd /work/project
-STAGE=$(sed -n "${SLURM_ARRAY_TASK_ID}p" <DIR>/stages-pretrain.txt)
-exec /opt/cmsprl/cmsprl grid <GRID> --only "$STAGE"
+cd '/work/project'
+STAGE=$(sed -n "${SLURM_ARRAY_TASK_ID}p" '<DIR>/stages-pretrain.txt')
+exec '/opt/cmsprl/cmsprl' grid '<GRID>' --only "$STAGE"
