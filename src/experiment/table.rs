@@ -28,9 +28,7 @@ impl Cell {
         if scores.is_empty() {
             return None;
         }
-        let n = scores.len() as f64;
-        let mean = scores.iter().sum::<f64>() / n;
-        let std = (scores.iter().map(|s| (s - mean).powi(2)).sum::<f64>() / n).sqrt();
+        let (mean, std) = crate::run::eval::mean_std(scores);
         Some(Cell { mean, std, n: scores.len() })
     }
     fn text(&self) -> String {
