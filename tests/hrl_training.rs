@@ -293,3 +293,18 @@ fn quick_runs_on_walker_hurdles() {
     std::fs::remove_dir_all(&dir).unwrap();
     std::fs::remove_dir_all(&base_dir).unwrap();
 }
+
+#[test]
+fn a_budget_in_control_steps_ends_exactly_where_it_ends() {
+    // 75 control steps of 30-step episodes: two whole episodes and a last one cut at 15 steps, as the
+    // SAC baseline's budget is cut; the episode count no longer matters.
+    let config = HrlConfig { total_steps: Some(75), ..toy_config(1_000) };
+    let mut lengths = Vec::new();
+    let (_, summary) = hrl::train_controller(&mut new_sign(), &mut Fixed, &config, None, false, &mut |r| {
+        lengths.push(r.episode_length);
+        Ok(())
+    })
+    .unwrap();
+    assert_eq!(lengths, vec![Sign::T, Sign::T, 15]);
+    assert_eq!((summary.progress.env_steps, summary.progress.episodes), (75, 3));
+}

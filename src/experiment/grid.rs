@@ -253,9 +253,19 @@ impl Grid {
         self.stages.iter().find(|s| s.id == id)
     }
 
-    /// Where `stage` stands: a finished run, a checkpoint short of the budget, or nothing.
+    /// Where `stage` stands: a finished run, a checkpoint short of the budget, or nothing. A run whose
+    /// `run.json` says it is another run than the stage's (another config, seed or module) is never
+    /// done: running the stage then stops at the resume's refusal, which names the field.
     pub fn status(&self, stage: &Stage) -> StageStatus {
         let checkpoint = crate::rl::checkpoint::read_manifest(&stage.folder.join("checkpoint")).ok();
+        let identity = match &stage.kind {
+            StageKind::Pretrain { robot, config, seed } => Some(crate::skills::pretrain_identity(robot, config, *seed)),
+            StageKind::Task { spec, .. } => Some(spec.identity()),
+            StageKind::Eval { .. } => None,
+        };
+        if checkpoint.is_some() && identity.is_some_and(|i| i.differs_from_record(&stage.folder).is_some()) {
+            return StageStatus::Partial;
+        }
         match &stage.kind {
             StageKind::Pretrain { config, .. } => {
                 let module = stage.folder.join("motor_primitives/manifest.json");

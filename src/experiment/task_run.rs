@@ -51,6 +51,23 @@ pub struct TaskRunSpec {
 }
 
 impl TaskRunSpec {
+    /// What makes the run the run it is (`run.json`): method, robot, task, module (by its absolute
+    /// path, so `eval` finds it from any directory), seed and every setting but the budget and threads.
+    pub fn identity(&self) -> RunIdentity {
+        let skills = self.skills.as_ref().map(|p| p.canonicalize().unwrap_or_else(|_| p.clone()));
+        let c = &self.config;
+        RunIdentity::of(RunKind::Task)
+            .fixed("method", self.method)
+            .fixed("robot", &self.robot)
+            .fixed("task", &self.task)
+            .fixed("skills", &skills)
+            .fixed("seed", c.seed)
+            .fixed_fields(c, &["episodes", "total_steps", "threads", "seed"])
+            .free("preset", &self.preset)
+            .free("episodes", c.episodes)
+            .free("total_steps", c.total_steps)
+    }
+
     /// The progress a bar counts in: (total, unit). The SAC baseline and a step budget count
     /// environment steps, the controller episodes.
     pub fn budget(&self) -> (u64, &'static str) {
@@ -104,20 +121,8 @@ pub fn train_task(
     let mut module = load_module(spec)?;
     let model = Arc::new(RobotModel::load(&spec.robot)?);
     let mut env = make_env(model, &spec.task, 1000)?;
-    // The module by its absolute path, so `eval` finds it from any directory.
-    let skills = spec.skills.as_ref().map(|p| p.canonicalize().unwrap_or_else(|_| p.clone()));
     let c = &spec.config;
-    let identity = RunIdentity::of(RunKind::Task)
-        .fixed("method", spec.method)
-        .fixed("robot", &spec.robot)
-        .fixed("task", &spec.task)
-        .fixed("skills", &skills)
-        .fixed("seed", c.seed)
-        .fixed_fields(c, &["episodes", "total_steps", "threads", "seed"])
-        .free("preset", &spec.preset)
-        .free("episodes", c.episodes)
-        .free("total_steps", c.total_steps);
-    let run = RunFolder::claim(folder, &identity, resume, "trained run")?;
+    let run = RunFolder::claim(folder, &spec.identity(), resume, "trained run")?;
     let mut metrics = run.metrics::<EpisodeRow>()?;
     let (checkpoint, resume) = (run.checkpoint_dir(), run.resuming());
     let summary = match module.as_mut() {

@@ -88,6 +88,12 @@ impl<'a, E: Env + ?Sized, M: MotorPrimitives + ?Sized> SkillEnv<'a, E, M> {
         self.horizon
     }
 
+    /// Sets T for the episodes that follow (at least 1, at most the wrapped environment's horizon):
+    /// a budget in control steps cuts the last episode where the budget ends.
+    pub fn set_control_horizon(&mut self, horizon: usize) {
+        self.horizon = horizon.min(self.env.horizon()).max(1);
+    }
+
     pub fn k(&self) -> usize {
         self.k
     }

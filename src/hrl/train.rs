@@ -287,6 +287,9 @@ impl<E: Env + ?Sized, M: MotorPrimitives + ?Sized> Job for HrlJob<'_, E, M> {
         let Self { skill_env, run, agent, replay, progress, z, .. } = self;
         let config = &run.config;
         let (k, gamma) = (config.k, config.sac.gamma);
+        // A budget in control steps ends where it ends, as the SAC baseline's does (truncated).
+        let left = config.total_steps.map_or(u64::MAX, |n| n.saturating_sub(progress.env_steps));
+        skill_env.set_control_horizon(config.horizon.min(usize::try_from(left).unwrap_or(usize::MAX)));
         // Rollout (Algorithm 2, lines 6–19): a decision every k steps, the primitives in between.
         let mut obs = skill_env.reset(episode_seed(config.seed, progress.episodes))?.obs;
         let mut row = EpisodeRow { episode: progress.episodes, ..EpisodeRow::default() };

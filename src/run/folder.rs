@@ -86,6 +86,17 @@ impl RunIdentity {
         }
         self
     }
+    /// The first field the run record in `folder` holds with another value than this identity, as
+    /// (field, recorded, given); `None` when it agrees or there is no record.
+    pub fn differs_from_record(&self, folder: &Path) -> Option<(String, String, String)> {
+        let text = fs::read_to_string(folder.join("run.json")).ok()?;
+        let saved: Map<String, Value> = serde_json::from_str(&text).ok()?;
+        self.fixed.iter().find_map(|(field, given)| {
+            let was = saved.get(field)?;
+            (!same(was, given)).then(|| (field.clone(), show(was), show(given)))
+        })
+    }
+
     /// Adds a field a resume may change.
     pub fn free(mut self, field: &str, value: impl Serialize) -> Self {
         self.free.insert(field.into(), serde_json::to_value(value).expect("identity values serialise"));
@@ -171,19 +182,11 @@ impl RunFolder {
         let record_path = path.join("run.json");
         if resume && record_path.exists() {
             let text = fs::read_to_string(&record_path).map_err(RunError::io(&record_path))?;
-            let saved: Map<String, Value> = serde_json::from_str(&text)
+            serde_json::from_str::<Map<String, Value>>(&text)
                 .map_err(|e| RunError::Folder { path: record_path.clone(), why: format!("not a run record: {e}") })?;
             // A field the record lacks was not recorded by the version that started the run.
-            for (field, given) in &identity.fixed {
-                let Some(was) = saved.get(field) else { continue };
-                if !same(was, given) {
-                    return Err(RunError::Identity {
-                        path: record_path,
-                        field: field.clone(),
-                        saved: show(was),
-                        given: show(given),
-                    });
-                }
+            if let Some((field, saved, given)) = identity.differs_from_record(path) {
+                return Err(RunError::Identity { path: record_path, field, saved, given });
             }
         }
         Ok(())

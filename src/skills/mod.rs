@@ -32,7 +32,7 @@ pub use discriminator::Discriminator;
 pub use encoder::{SdForm, SkillEncoder};
 pub use features::{FeatureFn, FeatureKind};
 pub use learner::Learner;
-pub use pretrain::{PretrainRow, PretrainSummary, Pretrainer, pretrain};
+pub use pretrain::{PretrainRow, PretrainSummary, Pretrainer, pretrain, pretrain_identity};
 pub use report::{SkillReport, SkillReportConfig, SkillRow, basic_env_for, skill_report, skill_report_for_run};
 pub use stats::spearman;
 

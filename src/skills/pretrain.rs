@@ -484,6 +484,17 @@ fn row_major_to_matrix(data: &[f32], n: usize) -> Matrix {
     m
 }
 
+/// What makes a pre-training run the run it is (`run.json`): robot, method, seed and every setting
+/// but the budget and the thread count.
+pub fn pretrain_identity(robot: &str, config: &PretrainConfig, seed: u64) -> RunIdentity {
+    RunIdentity::of(RunKind::Pretrain)
+        .fixed("robot", robot)
+        .fixed("method", config.method)
+        .fixed("seed", seed)
+        .fixed_fields(config, &["episodes", "threads"])
+        .free("episodes", config.episodes)
+}
+
 /// Pre-trains a motor primitive module for `robot` with `config` and `seed` in the run folder
 /// `run_dir` (claimed as `run::RunFolder` does: locked, never started over a checkpoint; with
 /// `resume`, continued from its checkpoint for `config.episodes` episodes in all, refused if the robot,
@@ -499,13 +510,7 @@ pub fn pretrain(
     on_episode: &mut dyn FnMut(&PretrainRow) -> Result<(), SkillError>,
 ) -> Result<PretrainSummary, SkillError> {
     config.validate()?;
-    let identity = RunIdentity::of(RunKind::Pretrain)
-        .fixed("robot", robot)
-        .fixed("method", config.method)
-        .fixed("seed", seed)
-        .fixed_fields(config, &["episodes", "threads"])
-        .free("episodes", config.episodes);
-    let folder = RunFolder::claim(run_dir, &identity, resume, "pre-training run")?;
+    let folder = RunFolder::claim(run_dir, &pretrain_identity(robot, config, seed), resume, "pre-training run")?;
     let mut job = if folder.resuming() {
         Pretrainer::resume(&folder.checkpoint_dir(), config.episodes, config.threads)?
     } else {
