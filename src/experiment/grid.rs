@@ -166,8 +166,7 @@ impl Grid {
     /// Expands `file` (read from `path`) into stages.
     pub fn expand(file: GridFile, path: &Path, runs_dir: &Path) -> Result<Self, ExperimentError> {
         let bad = |why: String| ExperimentError::File { path: path.to_path_buf(), why };
-        let single = |name: &str| !name.is_empty() && !name.contains(['/', '\\']) && name != "." && name != "..";
-        if !single(&file.name) {
+        if !crate::run::folder::is_run_name(&file.name) {
             return Err(bad(format!("name {:?}: one folder name under runs/", file.name)));
         }
         let methods =
@@ -617,11 +616,7 @@ fn env_rate(robot: &str) -> f64 {
 
 /// The mean `updates_per_s` of a run's metrics rows that updated (its own measured rate).
 fn measured_update_rate(csv: &Path) -> Option<f64> {
-    let text = std::fs::read_to_string(csv).ok()?;
-    let mut lines = text.lines();
-    let col = lines.next()?.split(',').position(|c| c == "updates_per_s")?;
-    let rates: Vec<f64> =
-        lines.filter_map(|l| l.split(',').nth(col)?.parse::<f64>().ok()).filter(|&r| r > 0.0).collect();
+    let rates: Vec<f64> = crate::run::metrics::column(csv, "updates_per_s").into_iter().filter(|&r| r > 0.0).collect();
     (rates.len() >= 3).then(|| rates.iter().sum::<f64>() / rates.len() as f64)
 }
 

@@ -139,10 +139,7 @@ fn random_floor(robot: &str, task: &str, episodes: usize) -> Result<Cell, Experi
 
 /// Σ of a metrics file's `episode_seconds` (0 for a run without the column or file).
 fn wall_seconds(csv: &Path) -> f64 {
-    let Ok(text) = std::fs::read_to_string(csv) else { return 0.0 };
-    let mut lines = text.lines();
-    let Some(col) = lines.next().and_then(|h| h.split(',').position(|c| c == "episode_seconds")) else { return 0.0 };
-    lines.filter_map(|l| l.split(',').nth(col)?.parse::<f64>().ok()).sum()
+    crate::run::metrics::column(csv, "episode_seconds").iter().sum()
 }
 
 fn caption(grid: &Grid, pretrain_wall: f64, task_wall: f64) -> String {

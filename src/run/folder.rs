@@ -22,6 +22,13 @@ pub const CHECKPOINT_DIR: &str = "checkpoint";
 /// The file whose presence makes a checkpoint complete (written last).
 pub const CHECKPOINT_MANIFEST: &str = "manifest.json";
 
+/// Whether `name` is one plain folder name (no separator, `.`, `..` or root): what a run or grid
+/// name under `runs/` must be.
+pub fn is_run_name(name: &str) -> bool {
+    let mut parts = Path::new(name).components();
+    matches!((parts.next(), parts.next()), (Some(std::path::Component::Normal(_)), None)) && !name.contains('\\')
+}
+
 /// Which job a run folder holds (`run.json`'s `kind`), so a reader (a chart, `eval`) need not guess.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]

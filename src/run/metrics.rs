@@ -128,6 +128,15 @@ fn old_rows(path: &Path, header: &str, text: &str) -> io::Result<Vec<String>> {
     Ok(whole.map(|l| format!("{l}{pad}")).collect())
 }
 
+/// The numbers of column `name` of a metrics file, row by row (empty when the file or the column
+/// is absent; cells that are not numbers, such as an evaluation not run, are skipped).
+pub fn column(csv: &Path, name: &str) -> Vec<f64> {
+    let Ok(text) = fs::read_to_string(csv) else { return Vec::new() };
+    let mut lines = text.lines();
+    let Some(col) = lines.next().and_then(|h| h.split(',').position(|c| c == name)) else { return Vec::new() };
+    lines.filter_map(|l| l.split(',').nth(col)?.parse::<f64>().ok()).collect()
+}
+
 /// A serializer that takes a flat struct apart into field names and cell texts.
 #[derive(Default)]
 struct CsvCells {

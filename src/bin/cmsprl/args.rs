@@ -28,9 +28,7 @@ impl RunArgs {
     /// runs/<name>, or runs/<default> when no --name is given. A name must be one path component.
     pub fn folder(&self, default: String) -> Result<PathBuf, Box<dyn std::error::Error>> {
         let name = self.name.clone().unwrap_or(default);
-        let mut parts = Path::new(&name).components();
-        let single = matches!((parts.next(), parts.next()), (Some(std::path::Component::Normal(_)), None));
-        if !single {
+        if !cmsprl::run::folder::is_run_name(&name) {
             return Err(format!(
                 "--name {name:?}: a run name is one folder name under runs/ (no '/', '..' or absolute path)"
             )
