@@ -165,25 +165,46 @@ fn damaged_or_mismatched_checkpoints_give_their_errors() {
     let mut cfg: TrainConfig = serde_json::from_value(m.config.clone()).unwrap();
     cfg.sac.hidden_width = 8;
     let mut other = Sac::new(m.obs_dim, m.action_dim, cfg.sac.clone(), 0).unwrap();
-    assert!(matches!(checkpoint::restore(&dir, &m, &mut other), Err(CheckpointError::Shape { .. })));
+    let err = checkpoint::restore(&dir, &m, &mut other).unwrap_err();
+    assert!(matches!(err.cause(), CheckpointError::Shape { .. }) && err.to_string().contains(&m.model_file), "{err}");
     let mut wrong_dims = Sac::new(m.obs_dim + 1, m.action_dim, SacConfig::default(), 0).unwrap();
-    assert!(matches!(checkpoint::restore(&dir, &m, &mut wrong_dims), Err(CheckpointError::Mismatch { .. })));
+    let err = checkpoint::restore(&dir, &m, &mut wrong_dims).unwrap_err();
+    assert!(
+        matches!(err.cause(), CheckpointError::Mismatch { .. }) && err.to_string().contains("manifest.json"),
+        "{err}"
+    );
 
     // A file from another checkpoint under this manifest's name.
     let other_dir = scratch("damage-other");
     run(&tiny_config(400), &other_dir, false);
     let om = checkpoint::read_manifest(&other_dir).unwrap();
     fs::copy(other_dir.join(&om.model_file), &model).unwrap();
-    assert!(matches!(load(&dir), Err(CheckpointError::Inconsistent { .. })));
+    let err = load(&dir).unwrap_err();
+    assert!(
+        matches!(err.cause(), CheckpointError::Inconsistent { .. }) && err.to_string().contains(&m.model_file),
+        "{err}"
+    );
     fs::write(&model, &good).unwrap();
 
-    // Manifest: a future schema version, then garbage, then gone.
+    // Manifest: one changed number (its checksum finds it), a future schema version, garbage, gone.
     let manifest_path = dir.join(checkpoint::MANIFEST);
     let text = fs::read_to_string(&manifest_path).unwrap();
+    let updates = format!("\"updates\": {}", m.updates);
+    assert!(text.contains(&updates));
+    fs::write(&manifest_path, text.replace(&updates, &format!("\"updates\": {}", m.updates + 1))).unwrap();
+    let err = load(&dir).unwrap_err();
+    assert!(matches!(err.cause(), CheckpointError::BadManifest(why) if why.contains("checksum")), "{err}");
+    assert!(err.to_string().contains("manifest.json"), "{err}");
     fs::write(&manifest_path, text.replace("\"schema_version\": 1", "\"schema_version\": 99")).unwrap();
-    assert!(matches!(load(&dir), Err(CheckpointError::Version { found: 99, expected: 1 })));
+    let err = load(&dir).unwrap_err();
+    assert!(matches!(err.cause(), CheckpointError::Version { found: 99, expected: 1 }), "{err}");
+    assert!(err.to_string().contains("manifest.json"), "{err}");
     fs::write(&manifest_path, "{ not json").unwrap();
-    assert!(matches!(load(&dir), Err(CheckpointError::BadManifest(_))));
+    let err = load(&dir).unwrap_err();
+    assert!(
+        matches!(err.cause(), CheckpointError::BadManifest(_)) && err.to_string().contains("manifest.json"),
+        "{err}"
+    );
     fs::remove_file(&manifest_path).unwrap();
     assert!(matches!(load(&dir), Err(CheckpointError::Io { .. })));
     fs::remove_dir_all(&dir).unwrap();

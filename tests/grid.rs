@@ -1,12 +1,12 @@
 //! The results grid: a small grid file expands into exactly the expected stages and dependencies; a
 //! stage that is done is skipped; a grid stopped part way (a pre-training and a task run short of
 //! their budgets) resumes to the same bits as one that never stopped; the Slurm export matches the
-//! checked-in scripts; `table` gives the hand-computed means, stds and bold cells, blank cells for
+//! checked-in scripts; a module replaced under its path is noticed (status, resume, eval); `table` gives the hand-computed means, stds and bold cells, blank cells for
 //! what did not run, and an error naming a malformed `eval.json`.
 
 use std::path::{Path, PathBuf};
 
-use cmsprl::experiment::{Grid, StageKind, StageStatus, tables};
+use cmsprl::experiment::{Grid, StageKind, StageStatus, evaluate_task_run, tables};
 
 fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("cmsprl-grid-{}-{name}", std::process::id()));
@@ -158,8 +158,30 @@ fn a_stopped_grid_resumes_to_the_same_bits_and_done_stages_are_skipped() {
     let before = stamp(&parts);
     parts.run(1, &quiet).unwrap();
     assert_eq!(stamp(&parts), before);
+
+    // A module replaced under the same path (here by one pre-trained from another seed) is not the
+    // module the task run was trained over: the task stage is no longer done, resuming it is refused
+    // naming the digest, and evaluating it is refused.
+    let other_dir = scratch("other-seed");
+    let other = grid(&other_dir, &QUICK.replace("pretrain_seeds = [0]", "pretrain_seeds = [1]"));
+    other.run_stage(&other.stages[0], &quiet).unwrap();
+    copy_dir(&other.stages[0].folder.join("motor_primitives"), &whole.stages[0].folder.join("motor_primitives"));
+    assert_eq!(whole.status(&whole.stages[0]), StageStatus::Done);
+    assert_eq!(whole.status(&whole.stages[1]), StageStatus::Partial);
+    let err = whole.run_stage(&whole.stages[1], &quiet).unwrap_err().to_string();
+    assert!(err.contains("skills_digest"), "{err}");
+    let err = evaluate_task_run(&whole.stages[1].folder, 2, None).unwrap_err().to_string();
+    assert!(err.contains("motor_primitives") && err.contains("not the module"), "{err}");
     std::fs::remove_dir_all(&whole_dir).unwrap();
     std::fs::remove_dir_all(&parts_dir).unwrap();
+    std::fs::remove_dir_all(&other_dir).unwrap();
+}
+
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap().flatten() {
+        std::fs::copy(e.path(), to.join(e.file_name())).unwrap();
+    }
 }
 
 #[test]

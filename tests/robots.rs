@@ -175,7 +175,7 @@ fn field_error(e: RobotError) -> (String, String, String) {
 #[test]
 fn malformed_urdfs_give_their_specific_errors() {
     // (file, words the element must contain, the value)
-    let cases: [(&str, &str, &str); 13] = [
+    let cases: [(&str, &str, &str); 15] = [
         ("missing_link", "joint[name=wrist].child", "hand"),
         ("duplicate_link", "link[name=arm]", "arm"),
         ("two_parents", "joint[name=", "tip"),
@@ -189,6 +189,8 @@ fn malformed_urdfs_give_their_specific_errors() {
         ("inf_value", "link[name=arm].collision[0].origin.xyz", "inf"),
         ("limit_lower_above_upper", "joint[name=hinge].limit", "lower=1.5 upper=-1.5"),
         ("capsule_negative_radius", "link[name=arm].collision[0].capsule.radius", "-0.05"),
+        ("massless_arm", "joint[name=hinge].child", "arm"),
+        ("massless_robot", "robot", "ok_robot"),
     ];
     for (file, element, value) in cases {
         let path = data(&format!("malformed/{file}.urdf"));
@@ -243,4 +245,23 @@ fn no_input_makes_the_loader_panic() {
             }
         }
     }
+}
+
+#[test]
+fn physics_steps_a_machine_cannot_run_are_refused_up_front() {
+    let dir = std::env::temp_dir().join(format!("cmsprl-robot-steps-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::copy("models/cheetah.urdf", dir.join("cheetah.urdf")).unwrap();
+    let companion = std::fs::read_to_string("models/cheetah.toml").unwrap();
+    // (replacement, key the error names): a step of 10⁻⁹ s, and a control step of 10⁵ physics steps.
+    for (with, key) in [
+        ("dt = 1e-9\ncontrol_interval = 0.05", "physics.dt"),
+        ("dt = 0.01\ncontrol_interval = 1000.0", "physics.control_interval"),
+    ] {
+        let path = dir.join("cheetah.toml");
+        std::fs::write(&path, companion.replace("dt = 0.01\ncontrol_interval = 0.05", with)).unwrap();
+        let (file, element, _) = field_error(RobotModel::from_toml_file(&path).unwrap_err());
+        assert!(file.ends_with("cheetah.toml") && element == key, "{file}: {element}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
 }

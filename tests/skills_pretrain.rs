@@ -89,19 +89,30 @@ fn damaged_modules_and_bad_configs_are_refused_with_typed_errors() {
     pretrain("cheetah", &tiny(Method::DiaynC), 2, &dir, false, &mut |_| Ok(())).unwrap();
     let module_dir = dir.join("motor_primitives");
     let manifest_path = module_dir.join("manifest.json");
-    let original: serde_json::Value = serde_json::from_slice(&std::fs::read(&manifest_path).unwrap()).unwrap();
+    let sealed: serde_json::Value = serde_json::from_slice(&std::fs::read(&manifest_path).unwrap()).unwrap();
     let write = |v: &serde_json::Value| std::fs::write(&manifest_path, serde_json::to_vec(v).unwrap()).unwrap();
+    // The manifest carries its own checksum: one changed value is found.
+    let mut v = sealed.clone();
+    v["episodes"] = 7.into();
+    write(&v);
+    let err = PretrainedModule::load(&module_dir).unwrap_err().to_string();
+    assert!(err.contains("manifest.json") && err.contains("checksum"), "{err}");
+    // Without it (a manifest from before they were sealed) the cross-checks below still stand guard.
+    let mut original = sealed.clone();
+    original.as_object_mut().unwrap().remove("crc32");
 
     let mut v = original.clone();
     v["schema_version"] = 99.into();
     write(&v);
     let err = PretrainedModule::load(&module_dir).unwrap_err();
-    assert!(matches!(err, SkillError::Checkpoint(CheckpointError::Version { found: 99, expected: 1 })), "{err}");
+    assert!(matches!(cause(&err), Some(CheckpointError::Version { found: 99, expected: 1 })), "{err}");
+    assert!(err.to_string().contains("manifest.json"), "{err}");
 
     let mut v = original.clone();
     v["kind"] = "cmsprl-sac".into();
     write(&v);
-    assert!(matches!(PretrainedModule::load(&module_dir), Err(SkillError::Mismatch { what: "kind", .. })));
+    let err = PretrainedModule::load(&module_dir).unwrap_err();
+    assert!(matches!(cause(&err), Some(CheckpointError::Mismatch { what: "kind", .. })), "{err}");
 
     // A config whose discriminator is wider than the stored one: the shapes disagree.
     let mut v = original.clone();
@@ -109,7 +120,8 @@ fn damaged_modules_and_bad_configs_are_refused_with_typed_errors() {
     write(&v);
     let err = PretrainedModule::load(&module_dir).unwrap_err();
     assert!(
-        matches!(&err, SkillError::Checkpoint(CheckpointError::Shape { name, .. }) if name.starts_with("discriminator")),
+        matches!(cause(&err), Some(CheckpointError::Shape { name, .. }) if name.starts_with("discriminator"))
+            && err.to_string().contains("motor_primitives.safetensors"),
         "{err}"
     );
 
@@ -120,7 +132,8 @@ fn damaged_modules_and_bad_configs_are_refused_with_typed_errors() {
         write(&v);
         let err = PretrainedModule::load(&module_dir).unwrap_err();
         assert!(
-            matches!(&err, SkillError::Checkpoint(CheckpointError::BadManifest(why)) if why.contains(field)),
+            matches!(cause(&err), Some(CheckpointError::BadManifest(why)) if why.contains(field))
+                && err.to_string().contains("manifest.json"),
             "{field}: {err}"
         );
     }
@@ -132,11 +145,11 @@ fn damaged_modules_and_bad_configs_are_refused_with_typed_errors() {
     write(&v);
     let err = PretrainedModule::load(&module_dir).unwrap_err();
     assert!(
-        matches!(&err, SkillError::Checkpoint(CheckpointError::MissingTensor(name)) if name.starts_with("aps_features")),
+        matches!(cause(&err), Some(CheckpointError::MissingTensor(name)) if name.starts_with("aps_features")),
         "{err}"
     );
 
-    write(&original);
+    write(&sealed);
     PretrainedModule::load(&module_dir).unwrap();
     std::fs::remove_dir_all(&dir).unwrap();
 
@@ -209,4 +222,12 @@ fn the_skill_report_rolls_out_latent_and_discrete_skills() {
     assert_eq!(csv.lines().count(), 1 + 4 + c);
     assert!(csv.starts_with("kind,index,skill"));
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// The checkpoint error under a module-loading error, without the file it names.
+fn cause(err: &SkillError) -> Option<&CheckpointError> {
+    match err {
+        SkillError::Checkpoint(e) => Some(e.cause()),
+        _ => None,
+    }
 }

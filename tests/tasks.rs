@@ -311,6 +311,47 @@ fn malformed_task_files_name_the_file_key_and_value() {
     let path = dir.join("low_hurdles.toml");
     std::fs::write(&path, base.replace("height = [0.1, 0.3]", "height = [0.05, 0.1]")).unwrap();
     assert!(TaskSpec::load(path.to_str().unwrap(), "cheetah").is_ok());
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn task_files_asking_for_more_than_the_machine_holds_are_refused_up_front() {
+    let dir = std::env::temp_dir().join(format!("cmsprl-task-sizes-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let hurdles = include_str!("../tasks/hurdles.toml");
+    let stairs = include_str!("../tasks/stairs.toml");
+    let gaps = include_str!("../tasks/gaps.toml");
+    // (file, text, key the error names, words of its limit)
+    let cases: [(&str, String, &str, &str); 6] = [
+        ("dense_hurdles", hurdles.replace("spacing = [3.0, 6.0]", "spacing = [1e-6, 6.0]"), "course_end", "10000"),
+        ("far_hurdles", hurdles.replace("course_end = 192.0", "course_end = 1e12"), "course_end", "10000"),
+        ("many_stairs", stairs.replace("\nsteps = 10\n", "\nsteps = 1000000000\n"), "steps", "5000"),
+        (
+            "dense_gaps",
+            gaps.replace("gap = [0.2, 0.7]", "gap = [1e-9, 0.7]")
+                .replace("platform = [0.5, 2.5]", "platform = [1e-9, 2.5]"),
+            "course_end",
+            "10000",
+        ),
+        (
+            "long_episode",
+            hurdles.replace("episode_steps = 1000", "episode_steps = 1000000000000"),
+            "episode_steps",
+            "1000000",
+        ),
+        ("huge_hurdle", hurdles.replace("half_size_x = 0.05", "half_size_x = 1e300"), "half_size_x", "10000"),
+    ];
+    for (name, text, key, limit) in cases {
+        let path = dir.join(format!("{name}.toml"));
+        std::fs::write(&path, text).unwrap();
+        let err = TaskSpec::load(path.to_str().unwrap(), "cheetah").expect_err(name);
+        let message = err.to_string();
+        assert!(matches!(err, TaskError::Field { .. }), "{name}: {err:?}");
+        assert!(
+            message.contains(&format!("{name}.toml")) && message.contains(key) && message.contains(limit),
+            "{name}: {message}"
+        );
+    }
     assert!(matches!(TaskSpec::load(Path::new("nope").to_str().unwrap(), "cheetah"), Err(TaskError::UnknownTask(_))));
     std::fs::remove_dir_all(&dir).ok();
 }

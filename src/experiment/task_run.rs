@@ -52,15 +52,19 @@ pub struct TaskRunSpec {
 
 impl TaskRunSpec {
     /// What makes the run the run it is (`run.json`): method, robot, task, module (by its absolute
-    /// path, so `eval` finds it from any directory), seed and every setting but the budget and threads.
+    /// path, so `eval` finds it from any directory, and by its content digest, so a module replaced
+    /// under that path is noticed; unset while the module does not exist), seed and every setting but
+    /// the budget and threads.
     pub fn identity(&self) -> RunIdentity {
         let skills = self.skills.as_ref().map(|p| p.canonicalize().unwrap_or_else(|_| p.clone()));
+        let digest = skills.as_ref().and_then(|p| PretrainedModule::digest(&p.join("motor_primitives")).ok());
         let c = &self.config;
         RunIdentity::of(RunKind::Task)
             .fixed("method", self.method)
             .fixed("robot", &self.robot)
             .fixed("task", &self.task)
             .fixed("skills", &skills)
+            .fixed("skills_digest", &digest)
             .fixed("seed", c.seed)
             .fixed_fields(c, &["episodes", "total_steps", "threads", "seed"])
             .free("preset", &self.preset)
@@ -86,6 +90,9 @@ pub struct TaskRunRecord {
     pub robot: String,
     pub task: String,
     pub skills: Option<PathBuf>,
+    /// The module's content digest when the run started (absent in runs from before it was recorded).
+    #[serde(default)]
+    pub skills_digest: Option<String>,
 }
 
 /// The module a controller run drives, checked against the robot.
@@ -193,7 +200,20 @@ pub fn evaluate_task_run(run: &Path, episodes: usize, render: Option<&Path>) -> 
                 path: run.join("run.json"),
                 why: "a controller run without a skills folder".into(),
             })?;
-            let mut module = PretrainedModule::load(&skills.join("motor_primitives"))?;
+            let module_dir = skills.join("motor_primitives");
+            if let Some(recorded) = &record.skills_digest {
+                let now = PretrainedModule::digest(&module_dir)?;
+                if &now != recorded {
+                    return Err(ExperimentError::File {
+                        path: module_dir,
+                        why: format!(
+                            "is not the module this run was trained over (its digest was {recorded}, now {now}): \
+                             it was retrained or replaced"
+                        ),
+                    });
+                }
+            }
+            let mut module = PretrainedModule::load(&module_dir)?;
             let (mut agent, hrl_run, _, _) = hrl::load_controller(&checkpoint)?;
             let config = &hrl_run.config;
             let report = hrl::evaluate_controller(env.as_mut(), &mut module, &mut agent, config, episodes)?;

@@ -182,3 +182,9 @@ impl HrlConfig {
         }
     }
 }
+
+impl crate::run::Validate for HrlConfig {
+    fn check(&self) -> Result<(), String> {
+        self.validate().map_err(|e| e.to_string())
+    }
+}

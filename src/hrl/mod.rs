@@ -52,8 +52,6 @@ pub enum HrlError {
     BadConfig { name: &'static str, value: String, why: &'static str },
     #[error("the motor primitives' {what} dimension is {primitives}, the environment's is {env}")]
     PrimitivesMismatch { what: &'static str, env: usize, primitives: usize },
-    #[error("writing metrics: {0}")]
-    Metrics(#[from] std::io::Error),
     #[error(transparent)]
     Run(#[from] crate::run::RunError),
     #[error("SAC baseline: {0}")]

@@ -89,7 +89,8 @@ pub fn load_controller(
 ) -> Result<(HighLevel, HrlRun, checkpoint::Manifest, Option<ReplayBuffer>), HrlError> {
     let manifest = checkpoint::read_manifest(dir)?;
     let run: HrlRun = serde_json::from_value(manifest.config.clone())
-        .map_err(|e| CheckpointError::BadManifest(format!("task-training config: {e}")))?;
+        .map_err(|e| CheckpointError::BadManifest(format!("task-training config: {e}")))
+        .map_err(checkpoint::within(&dir.join(checkpoint::MANIFEST)))?;
     let mut agent = high_level_agent(&run)?;
     let replay = checkpoint::restore(dir, &manifest, &mut agent)?;
     Ok((agent, run, manifest, replay))

@@ -61,6 +61,31 @@ pub enum CheckpointError {
         "not saved: tensor {tensor} holds {value} at index {index} (the run diverged); the last checkpoint is kept"
     )]
     NonFinite { tensor: String, index: usize, value: f32 },
+    /// Any of the above found in a file: the error with the file's path.
+    #[error("{path}: {source}")]
+    In { path: PathBuf, source: Box<CheckpointError> },
+}
+
+impl CheckpointError {
+    /// What is wrong, without the file it was found in.
+    pub fn cause(&self) -> &CheckpointError {
+        match self {
+            CheckpointError::In { source, .. } => source.cause(),
+            e => e,
+        }
+    }
+}
+
+/// Names `path` in an error that does not name a file yet (a checkpoint's every load error names
+/// the file it found wrong).
+pub(crate) fn within(path: &Path) -> impl FnOnce(CheckpointError) -> CheckpointError + '_ {
+    move |e| match e {
+        e @ (CheckpointError::Io { .. }
+        | CheckpointError::TensorFile { .. }
+        | CheckpointError::In { .. }
+        | CheckpointError::Run(_)) => e,
+        other => CheckpointError::In { path: path.to_path_buf(), source: Box::new(other) },
+    }
 }
 
 fn io_err(path: &Path) -> impl FnOnce(io::Error) -> CheckpointError + '_ {
@@ -202,7 +227,7 @@ pub fn save_with<N: Network>(
         replay: replay_manifest,
         job: job.state,
     };
-    let text = serde_json::to_vec_pretty(&manifest).expect("manifest serialises");
+    let text = crate::run::seal_json(serde_json::to_value(&manifest).expect("manifest serialises"));
     write_atomic(&dir.join(MANIFEST), |w| w.write_all(&text))?;
     File::open(dir).and_then(|d| d.sync_all()).map_err(io_err(dir))?;
     remove_stale(dir, &manifest);
@@ -226,18 +251,22 @@ fn remove_stale(dir: &Path, keep: &Manifest) {
 pub fn read_manifest(dir: &Path) -> Result<Manifest, CheckpointError> {
     let path = dir.join(MANIFEST);
     let text = fs::read(&path).map_err(io_err(&path))?;
-    let value: serde_json::Value =
-        serde_json::from_slice(&text).map_err(|e| CheckpointError::BadManifest(format!("{}: {e}", path.display())))?;
-    // The version first, so a future manifest gives a version error rather than a field error.
-    let found = value.get("schema_version").and_then(|v| v.as_u64()).unwrap_or(0) as u32;
-    if found != SCHEMA_VERSION {
-        return Err(CheckpointError::Version { found, expected: SCHEMA_VERSION });
-    }
-    let m: Manifest = serde_json::from_value(value).map_err(|e| CheckpointError::BadManifest(e.to_string()))?;
-    if m.kind != KIND {
-        return Err(CheckpointError::Mismatch { what: "kind", expected: KIND.into(), found: m.kind });
-    }
-    Ok(m)
+    let read = || {
+        let mut value: serde_json::Value =
+            serde_json::from_slice(&text).map_err(|e| CheckpointError::BadManifest(e.to_string()))?;
+        // The version first, so a future manifest gives a version error rather than a field error.
+        let found = value.get("schema_version").and_then(|v| v.as_u64()).unwrap_or(0) as u32;
+        if found != SCHEMA_VERSION {
+            return Err(CheckpointError::Version { found, expected: SCHEMA_VERSION });
+        }
+        crate::run::unseal_json(&mut value).map_err(CheckpointError::BadManifest)?;
+        let m: Manifest = serde_json::from_value(value).map_err(|e| CheckpointError::BadManifest(e.to_string()))?;
+        if m.kind != KIND {
+            return Err(CheckpointError::Mismatch { what: "kind", expected: KIND.into(), found: m.kind });
+        }
+        Ok(m)
+    };
+    read().map_err(within(&path))
 }
 
 /// Reads a tensor file and checks it belongs to checkpoint `id`.
@@ -245,7 +274,11 @@ fn read_tensors(dir: &Path, file: &str, id: &str) -> Result<BTreeMap<String, Ten
     let (tensors, meta) = read_tensor_file(&dir.join(file))?;
     let found = meta.get("checkpoint").cloned().unwrap_or_default();
     if found != id {
-        return Err(CheckpointError::Inconsistent { file: file.into(), expected: id.into(), found });
+        return Err(within(&dir.join(file))(CheckpointError::Inconsistent {
+            file: file.into(),
+            expected: id.into(),
+            found,
+        }));
     }
     Ok(tensors)
 }
@@ -276,24 +309,17 @@ pub fn restore_with<N: Network>(
             Err(CheckpointError::Mismatch { what, expected: expected.to_string(), found: found.to_string() })
         }
     };
-    dims("observation dimension", sac.obs_dim(), manifest.obs_dim)?;
-    dims("action dimension", sac.action_dim(), manifest.action_dim)?;
+    let manifest_path = dir.join(MANIFEST);
+    dims("observation dimension", sac.obs_dim(), manifest.obs_dim).map_err(within(&manifest_path))?;
+    dims("action dimension", sac.action_dim(), manifest.action_dim).map_err(within(&manifest_path))?;
     let mut tensors = read_tensors(dir, &manifest.model_file, &manifest.id)?;
     // Check everything before writing anything, so a failed load leaves the agent untouched.
     let mut expected: Vec<(String, Vec<usize>)> = sac.state_tensors().into_iter().map(|(n, s, _)| (n, s)).collect();
     expected.extend(job_tensors.iter().map(|(n, s, _)| (n.clone(), s.clone())));
-    for (name, shape) in &expected {
-        let t = tensors.get(name).ok_or_else(|| CheckpointError::MissingTensor(name.clone()))?;
-        if &t.shape != shape {
-            return Err(CheckpointError::Shape { name: name.clone(), expected: shape.clone(), found: t.shape.clone() });
-        }
-    }
-    if let Some(extra) = tensors.keys().find(|k| !expected.iter().any(|(n, _)| n == *k)) {
-        return Err(CheckpointError::UnexpectedTensor(extra.clone()));
-    }
-    let rng = manifest.rng.restore(&dir.join(MANIFEST))?;
+    check_tensors(&tensors, &expected).map_err(within(&dir.join(&manifest.model_file)))?;
+    let rng = manifest.rng.restore(&manifest_path)?;
     let replay = match &manifest.replay {
-        Some(r) => Some(restore_replay(dir, r, &manifest.id)?),
+        Some(r) => Some(restore_replay(dir, r, &manifest.id).map_err(within(&dir.join(&r.file)))?),
         None => None,
     };
     for (name, _, dst) in sac.state_tensors_mut().into_iter().chain(job_tensors) {
@@ -303,6 +329,24 @@ pub fn restore_with<N: Network>(
     sac.set_adam_steps(manifest.adam_steps);
     sac.set_updates(manifest.updates);
     Ok(replay)
+}
+
+/// Every expected tensor present with its shape, and no other: the one check of a loaded tensor file
+/// against the networks it is for (checkpoints and motor primitive modules).
+pub(crate) fn check_tensors(
+    tensors: &BTreeMap<String, Tensor>,
+    expected: &[(String, Vec<usize>)],
+) -> Result<(), CheckpointError> {
+    for (name, shape) in expected {
+        let t = tensors.get(name).ok_or_else(|| CheckpointError::MissingTensor(name.clone()))?;
+        if &t.shape != shape {
+            return Err(CheckpointError::Shape { name: name.clone(), expected: shape.clone(), found: t.shape.clone() });
+        }
+    }
+    if let Some(extra) = tensors.keys().find(|k| !expected.iter().any(|(n, _)| n == *k)) {
+        return Err(CheckpointError::UnexpectedTensor(extra.clone()));
+    }
+    Ok(())
 }
 
 fn restore_replay(dir: &Path, r: &ReplayManifest, id: &str) -> Result<ReplayBuffer, CheckpointError> {

@@ -184,8 +184,8 @@ impl ReplayBuffer {
         Ok(())
     }
 
-    /// The stored columns by name, each `len × width` row-major, for checkpoints.
-    pub(crate) fn columns(&self) -> [(&'static str, usize, &[f32]); 6] {
+    /// The stored columns by name, each `len × width` row-major (what a checkpoint saves).
+    pub fn columns(&self) -> [(&'static str, usize, &[f32]); 6] {
         [
             ("obs", self.obs_dim, &self.obs),
             ("action", self.action_dim, &self.action),

@@ -30,8 +30,6 @@ pub enum TrainError {
     Checkpoint(#[from] CheckpointError),
     #[error("training setting {name} = {value} is invalid: {why}")]
     BadConfig { name: &'static str, value: String, why: &'static str },
-    #[error("writing metrics: {0}")]
-    Metrics(#[from] std::io::Error),
     #[error(transparent)]
     Run(#[from] RunError),
 }
@@ -271,9 +269,13 @@ pub fn load_with<N: AgentNetworks>(
     dir: &Path,
 ) -> Result<(Sac<N>, TrainConfig, checkpoint::Manifest, Option<ReplayBuffer>), TrainError> {
     let manifest = checkpoint::read_manifest(dir)?;
+    let manifest_path = dir.join(checkpoint::MANIFEST);
     let config: TrainConfig = serde_json::from_value(manifest.config.clone())
-        .map_err(|e| CheckpointError::BadManifest(format!("config: {e}")))?;
-    config.validate()?;
+        .map_err(|e| CheckpointError::BadManifest(format!("config: {e}")))
+        .and_then(|c: TrainConfig| {
+            c.validate().map(|_| c).map_err(|e| CheckpointError::BadManifest(format!("config: {e}")))
+        })
+        .map_err(checkpoint::within(&manifest_path))?;
     let mut sac = N::agent(manifest.obs_dim, manifest.action_dim, &config)?;
     let replay = checkpoint::restore(dir, &manifest, &mut sac)?;
     Ok((sac, config, manifest, replay))
@@ -473,5 +475,11 @@ impl<N: AgentNetworks, E: Env + ?Sized> Job for SacJob<'_, N, E> {
         let kept = self.config.checkpoint_replay.then_some(&self.replay);
         checkpoint::save(dir, &self.sac, kept, self.progress, self.config_json.clone())?;
         Ok(())
+    }
+}
+
+impl crate::run::Validate for TrainConfig {
+    fn check(&self) -> Result<(), String> {
+        self.validate().map_err(|e| e.to_string())
     }
 }

@@ -179,7 +179,15 @@ impl ModelData {
         let p = &self.physics;
         positive(p.dt, "physics.dt").map_err(|(k, v, w)| bad(k, v, w))?;
         positive(p.control_interval, "physics.control_interval").map_err(|(k, v, w)| bad(k, v, w))?;
+        if !(MIN_DT..=MAX_DT).contains(&p.dt) {
+            let why = format!("must be between {MIN_DT} and {MAX_DT} s");
+            return Err(bad("physics.dt", p.dt.to_string(), &why));
+        }
         let ratio = p.control_interval / p.dt;
+        if ratio.round() > MAX_FRAME_SKIP as f64 {
+            let why = format!("is more than {MAX_FRAME_SKIP} physics steps of dt = {} per control step", p.dt);
+            return Err(bad("physics.control_interval", p.control_interval.to_string(), &why));
+        }
         if (ratio - ratio.round()).abs() > 1e-9 * ratio.max(1.0) || ratio.round() < 1.0 {
             return Err(bad(
                 "physics.control_interval",
@@ -245,6 +253,13 @@ impl ModelData {
         Ok(())
     }
 }
+
+/// The physics step's range, s: below it a second of simulation takes hours, above it rapier's
+/// contacts are no longer resolved.
+const MIN_DT: f64 = 1e-5;
+const MAX_DT: f64 = 0.1;
+/// The most physics steps one control step may take.
+const MAX_FRAME_SKIP: usize = 1000;
 
 type FieldProblem<K> = (K, String, &'static str);
 

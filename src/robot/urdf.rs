@@ -95,20 +95,61 @@ pub fn parse_urdf(text: &str, path: &Path) -> Result<RobotDescription, RobotErro
             ));
         }
     };
+    // Walk up from each link until a link already known to reach the root; each link is walked
+    // once, so this is linear in the link count (a chain of 100k links included).
+    let mut reaches_root = vec![false; links.len()];
+    reaches_root[root] = true;
+    let mut path = Vec::new();
     for start in 0..links.len() {
         let mut link = start;
-        let mut steps = 0;
-        while let Some(j) = parent_joint[link] {
-            link = joints[j].parent;
-            steps += 1;
-            if steps > links.len() {
+        path.clear();
+        while !reaches_root[link] {
+            path.push(link);
+            if path.len() > links.len() {
                 return Err(err(
                     format!("link[name={}]", links[start].name),
                     links[start].name.clone(),
                     "is part of a joint cycle",
                 ));
             }
+            match parent_joint[link] {
+                Some(j) => link = joints[j].parent,
+                None => break,
+            }
         }
+        for &l in &path {
+            reaches_root[l] = true;
+        }
+    }
+
+    // A joint that moves only massless links has nothing to integrate: the simulation drifts or
+    // blows up. Subtree masses are summed leaves-first, in breadth-first order from the root.
+    let mut children = vec![Vec::new(); links.len()];
+    for j in &joints {
+        children[j.parent].push(j.child);
+    }
+    let mut order = vec![root];
+    let mut next = 0;
+    while next < order.len() {
+        let link = order[next];
+        order.extend_from_slice(&children[link]);
+        next += 1;
+    }
+    let mut subtree_mass: Vec<f64> = links.iter().map(|l| l.inertial.as_ref().map_or(0.0, |i| i.mass)).collect();
+    for &link in order.iter().rev() {
+        if let Some(j) = parent_joint[link] {
+            subtree_mass[joints[j].parent] += subtree_mass[link];
+        }
+    }
+    if subtree_mass[root] == 0.0 {
+        return Err(err("robot".into(), parsed.name.clone(), "has no mass (no link has an <inertial>)"));
+    }
+    if let Some(j) = joints.iter().find(|j| j.kind != JointKind::Fixed && subtree_mass[j.child] == 0.0) {
+        return Err(err(
+            format!("joint[name={}].child", j.name),
+            links[j.child].name.clone(),
+            "the joint moves only massless links (give one of them an <inertial>)",
+        ));
     }
 
     Ok(RobotDescription { name: parsed.name, links, joints, root, parent_joint })

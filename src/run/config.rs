@@ -20,6 +20,19 @@ pub fn overlay_toml<T: Serialize + DeserializeOwned>(base: &T, path: &Path) -> R
     toml::Value::Table(merged).try_into().map_err(|e: toml::de::Error| bad(e.to_string()))
 }
 
+/// A config struct that checks its own values (each config's `validate`, its error as text).
+pub trait Validate {
+    fn check(&self) -> Result<(), String>;
+}
+
+/// [`overlay_toml`], then the result checked: a value out of range is an error naming the file as
+/// well as the field. (A file is checked as laid over the preset; command-line flags come after.)
+pub fn config_file<T: Serialize + DeserializeOwned + Validate>(base: &T, path: &Path) -> Result<T, RunError> {
+    let config = overlay_toml(base, path)?;
+    config.check().map_err(|why| RunError::Config { path: path.to_path_buf(), why })?;
+    Ok(config)
+}
+
 fn merge(base: &mut toml::Table, over: toml::Table) {
     for (key, value) in over {
         match (base.get_mut(&key), value) {

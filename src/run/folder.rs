@@ -225,7 +225,7 @@ impl RunFolder {
     /// This run's `metrics.csv` for rows of type `R`, continued when resuming.
     pub fn metrics<R: Serialize + Default>(&self) -> Result<super::MetricsFile<R>, RunError> {
         let path = self.path.join("metrics.csv");
-        super::MetricsFile::open(&path, self.resuming).map_err(RunError::io(&path))
+        super::MetricsFile::open(&path, self.resuming)
     }
 }
 
@@ -302,6 +302,25 @@ mod tests {
         assert!(resumed.resuming());
         resumed.write_config(&serde_json::json!({"lr": 2})).unwrap();
         assert_eq!(fs::read_to_string(dir.join("config.json")).unwrap(), "{\n  \"lr\": 1\n}");
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn file_system_errors_name_the_path() {
+        let dir = scratch("io-errors");
+        fs::create_dir_all(&dir).unwrap();
+        // A run folder under a plain file: "Not a directory" alone would not say which.
+        let file = dir.join("plain-file");
+        fs::write(&file, "x").unwrap();
+        let id = RunIdentity::of(RunKind::Task).fixed("seed", 0);
+        let under_file = file.join("run");
+        let err = RunFolder::claim(&under_file, &id, false, "trained run").unwrap_err().to_string();
+        assert!(err.contains(&under_file.display().to_string()), "{err}");
+        // An atomic write into a folder that does not exist names the file it was writing.
+        let target = dir.join("missing").join("config.json");
+        let err = write_atomic(&target, |w| std::io::Write::write_all(w, b"{}")).unwrap_err().to_string();
+        assert!(err.contains(&target.display().to_string()), "{err}");
+        assert!(!dir.join("missing").exists());
         fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -12,12 +12,14 @@
 
 use std::fmt::Display;
 use std::fs::{self, File, OpenOptions};
-use std::io::{self, BufWriter, Write};
+use std::io::{BufWriter, Write};
 use std::marker::PhantomData;
 use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 use serde::ser::{self, Impossible};
+
+use super::RunError;
 
 /// The header line of row type `R` (its field names, comma-separated).
 pub fn csv_header<R: Serialize + Default>() -> String {
@@ -57,18 +59,19 @@ pub struct MetricsFile<R> {
 impl<R: Serialize + Default> MetricsFile<R> {
     /// Opens `path`: anew, or (with `resume`) keeping the rows of an existing file of this schema.
     /// A file of another schema is refused, naming it, and left as it was.
-    pub fn open(path: &Path, resume: bool) -> io::Result<Self> {
+    pub fn open(path: &Path, resume: bool) -> Result<Self, RunError> {
+        let io = RunError::io;
         let header = csv_header::<R>();
-        let existing = if resume && path.exists() { fs::read_to_string(path)? } else { String::new() };
+        let existing =
+            if resume && path.exists() { fs::read_to_string(path).map_err(io(path))? } else { String::new() };
         // An empty file (a run stopped before its first row) resumes like a fresh one.
         let resumed = if existing.trim().is_empty() { None } else { Some(old_rows(path, &header, &existing)?) };
         let mut out = match resumed {
-            Some(_) => BufWriter::new(OpenOptions::new().append(true).open(path)?),
-            None => BufWriter::new(File::create(path)?),
+            Some(_) => BufWriter::new(OpenOptions::new().append(true).open(path).map_err(io(path))?),
+            None => BufWriter::new(File::create(path).map_err(io(path))?),
         };
         if resumed.is_none() {
-            writeln!(out, "{header}")?;
-            out.flush()?;
+            writeln!(out, "{header}").and_then(|_| out.flush()).map_err(io(path))?;
         }
         Ok(Self { path: path.to_path_buf(), header, resumed, out, row: PhantomData })
     }
@@ -77,9 +80,11 @@ impl<R: Serialize + Default> MetricsFile<R> {
         &self.path
     }
 
-    /// Appends `row` (after reconciling a resumed file with it, the first time).
-    pub fn write(&mut self, row: &R) -> io::Result<()> {
-        let line = csv_row(row).map_err(io::Error::other)?;
+    /// Appends `row` (after reconciling a resumed file with it, the first time) and syncs it to disk
+    /// (fdatasync, ≈ 0.2 ms here), so that a checkpoint saved after it never outlives its rows.
+    pub fn write(&mut self, row: &R) -> Result<(), RunError> {
+        let path = self.path.clone();
+        let line = csv_row(row).map_err(|e| RunError::Metrics { path: path.clone(), why: e.to_string() })?;
         if let Some(old) = self.resumed.take() {
             let first = |l: &str| l.split(',').next().and_then(|s| s.parse::<f64>().ok());
             let key = first(&line);
@@ -88,28 +93,27 @@ impl<R: Serialize + Default> MetricsFile<R> {
                 text.push_str(l);
                 text.push('\n');
             }
-            super::write_atomic(&self.path, |w| w.write_all(text.as_bytes())).map_err(io::Error::other)?;
-            self.out = BufWriter::new(OpenOptions::new().append(true).open(&self.path)?);
+            super::write_atomic(&self.path, |w| w.write_all(text.as_bytes()))?;
+            self.out = BufWriter::new(OpenOptions::new().append(true).open(&path).map_err(RunError::io(&path))?);
         }
-        writeln!(self.out, "{line}")?;
-        self.out.flush()
+        writeln!(self.out, "{line}")
+            .and_then(|_| self.out.flush())
+            .and_then(|_| self.out.get_ref().sync_data())
+            .map_err(RunError::io(&path))
     }
 }
 
 /// The rows of an existing file whose header is `header` or a prefix of it, padded to its width.
-fn old_rows(path: &Path, header: &str, text: &str) -> io::Result<Vec<String>> {
+fn old_rows(path: &Path, header: &str, text: &str) -> Result<Vec<String>, RunError> {
+    let damaged = |why: String| RunError::Metrics { path: path.to_path_buf(), why };
     let mut lines = text.lines();
     let old = lines.next().unwrap_or_default();
     let current: Vec<&str> = header.split(',').collect();
     let old_cols: Vec<&str> = old.split(',').collect();
     if old_cols.len() > current.len() || current[..old_cols.len()] != old_cols[..] {
-        return Err(io::Error::new(
-            io::ErrorKind::InvalidData,
-            format!(
-                "{}: header `{old}` is not this version's metrics schema; move the file aside to resume",
-                path.display()
-            ),
-        ));
+        return Err(damaged(format!(
+            "header `{old}` is not this version's metrics schema; move the file aside to resume"
+        )));
     }
     let pad = ",".repeat(current.len() - old_cols.len());
     let rows: Vec<&str> = lines.filter(|l| !l.is_empty()).collect();
@@ -118,10 +122,7 @@ fn old_rows(path: &Path, header: &str, text: &str) -> io::Result<Vec<String>> {
         // A crash mid-write can leave the last row torn: it is dropped (the resumed run writes it
         // again). A short row anywhere else is damage, and is said.
         if width(row) != old_cols.len() && i + 1 < rows.len() {
-            return Err(io::Error::new(
-                io::ErrorKind::InvalidData,
-                format!("{}: row {} has {} cells, the header {}", path.display(), i + 2, width(row), old_cols.len()),
-            ));
+            return Err(damaged(format!("row {} has {} cells, the header {}", i + 2, width(row), old_cols.len())));
         }
     }
     let whole = rows.iter().filter(|l| width(l) == old_cols.len());
@@ -323,6 +324,20 @@ mod tests {
                 l.split(',').next().unwrap().parse().unwrap()
             })
             .collect()
+    }
+
+    #[test]
+    fn a_metrics_file_that_cannot_be_opened_names_its_path() {
+        let dir = std::env::temp_dir().join(format!("cmsprl-run-metrics-io-{}", std::process::id()));
+        fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("plain-file");
+        fs::write(&file, "x").unwrap();
+        let path = file.join("metrics.csv");
+        for resume in [false, true] {
+            let err = MetricsFile::<Row>::open(&path, resume).err().expect("a file under a plain file").to_string();
+            assert!(err.contains(&path.display().to_string()), "{err}");
+        }
+        fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

@@ -28,7 +28,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-pub use config::overlay_toml;
+pub use config::{Validate, config_file, overlay_toml};
 pub use eval::{EvalReport, evaluate};
 pub use folder::{RunFolder, RunIdentity, RunKind};
 pub use metrics::{MetricsFile, csv_header, csv_row};
@@ -49,6 +49,8 @@ pub enum RunError {
     UnknownPreset(String),
     #[error("{path}: {why}")]
     Folder { path: PathBuf, why: String },
+    #[error("{path}: {why}")]
+    Metrics { path: PathBuf, why: String },
     #[error(
         "{path}: {field} is {saved}, not {given}; --resume continues the same run (pass another --name for a new one)"
     )]
@@ -118,6 +120,37 @@ pub fn write_atomic(path: &Path, write: impl FnOnce(&mut BufWriter<File>) -> io:
         let _ = fs::remove_file(&tmp);
     }
     result.map_err(RunError::io(path))
+}
+
+/// The key of a JSON file's own checksum ([`seal_json`]).
+const SEAL_KEY: &str = "crc32";
+
+/// `value` (a JSON object) as pretty text carrying its own checksum: CRC-32 of the compact text of
+/// the object without it (serde_json's maps are sorted, so the text is canonical). Manifests are
+/// sealed, so a changed digit in a step count or a learning rate is found like a flipped tensor byte.
+pub fn seal_json(mut value: serde_json::Value) -> Vec<u8> {
+    if let serde_json::Value::Object(map) = &mut value {
+        let compact = serde_json::to_vec(map).expect("JSON values serialise");
+        let crc = tensor_file::crc32(compact.iter().copied());
+        map.insert(SEAL_KEY.into(), format!("{crc:08x}").into());
+    }
+    serde_json::to_vec_pretty(&value).expect("JSON values serialise")
+}
+
+/// Checks and removes the checksum [`seal_json`] wrote; an object without one (written before
+/// manifests were sealed) is taken as it is. The error says what differs.
+pub fn unseal_json(value: &mut serde_json::Value) -> Result<(), String> {
+    let serde_json::Value::Object(map) = value else { return Ok(()) };
+    let Some(stored) = map.remove(SEAL_KEY) else { return Ok(()) };
+    let compact = serde_json::to_vec(map).expect("JSON values serialise");
+    let found = format!("{:08x}", tensor_file::crc32(compact.iter().copied()));
+    match stored.as_str() {
+        Some(s) if s == found => Ok(()),
+        _ => {
+            let stored = stored.as_str().map_or_else(|| stored.to_string(), str::to_string);
+            Err(format!("its checksum is {stored}, its content's is {found}: the file was changed or damaged"))
+        }
+    }
 }
 
 /// SplitMix64: decorrelates the per-episode seeds derived from one run seed.

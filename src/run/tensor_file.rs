@@ -34,7 +34,7 @@ const CRC_PREFIX: &str = "crc32:";
 const CRC_MARKER: &str = "checksums";
 
 /// CRC-32 (IEEE 802.3, as zlib), by table.
-fn crc32(bytes: impl Iterator<Item = u8>) -> u32 {
+pub(crate) fn crc32(bytes: impl Iterator<Item = u8>) -> u32 {
     const TABLE: [u32; 256] = {
         let mut table = [0u32; 256];
         let mut i = 0;

@@ -28,7 +28,7 @@ use super::encoder::SkillEncoder;
 use super::features::FeatureKind;
 use crate::env::{EnvError, MotorPrimitives};
 use crate::nn::{GaussianCache, Matrix, Mlp, MlpCache, TanhGaussian, TensorSpec};
-use crate::rl::checkpoint::read_tensor_file;
+use crate::rl::checkpoint::{check_tensors, read_tensor_file, within};
 use crate::rl::{CheckpointError, Sac};
 use crate::run::tensor_file::{self, TensorRef};
 use crate::run::write_atomic;
@@ -173,62 +173,64 @@ impl PretrainedModule {
         ]);
         write_atomic(&dir.join(&self.manifest.tensor_file), |w| tensor_file::write(w, &tensors, &meta))
             .map_err(CheckpointError::from)?;
-        let text = serde_json::to_vec_pretty(&self.manifest).expect("manifest serialises");
+        let text = crate::run::seal_json(serde_json::to_value(&self.manifest).expect("manifest serialises"));
         write_atomic(&dir.join(ARTIFACT_MANIFEST), |w| w.write_all(&text)).map_err(CheckpointError::from)?;
         Ok(())
+    }
+
+    /// The module's content as a short digest: CRC-32 of its manifest and of its tensor file, with
+    /// the tensor file's length. A task run records it, so that a module retrained or replaced in
+    /// place under the same path is not taken for the one the run was trained over.
+    pub fn digest(dir: &Path) -> Result<String, SkillError> {
+        let path = dir.join(ARTIFACT_MANIFEST);
+        let manifest_bytes = fs::read(&path).map_err(SkillError::io(&path))?;
+        let manifest = Self::read_manifest(&manifest_bytes).map_err(within(&path))?;
+        let tensors_path = dir.join(&manifest.tensor_file);
+        let tensors = fs::read(&tensors_path).map_err(SkillError::io(&tensors_path))?;
+        let crc = |bytes: &[u8]| crate::run::tensor_file::crc32(bytes.iter().copied());
+        Ok(format!("crc32 {:08x} {:08x} {}", crc(&manifest_bytes), crc(&tensors), tensors.len()))
+    }
+
+    /// The manifest in `text`, checked: version, kind, its config, and the fields that repeat the config.
+    fn read_manifest(text: &[u8]) -> Result<ArtifactManifest, CheckpointError> {
+        let bad = CheckpointError::BadManifest;
+        let mut value: serde_json::Value = serde_json::from_slice(text).map_err(|e| bad(e.to_string()))?;
+        let found = value.get("schema_version").and_then(|v| v.as_u64()).unwrap_or(0) as u32;
+        if found != ARTIFACT_VERSION {
+            return Err(CheckpointError::Version { found, expected: ARTIFACT_VERSION });
+        }
+        crate::run::unseal_json(&mut value).map_err(bad)?;
+        let kind = value.get("kind").and_then(|v| v.as_str()).unwrap_or("");
+        if kind != ARTIFACT_KIND {
+            return Err(CheckpointError::Mismatch { what: "kind", expected: ARTIFACT_KIND.into(), found: kind.into() });
+        }
+        let manifest: ArtifactManifest = serde_json::from_value(value).map_err(|e| bad(e.to_string()))?;
+        manifest.config.validate().map_err(|e| bad(format!("config: {e}")))?;
+        // The manifest repeats what its config says; a copy that disagrees is a damaged file.
+        let c = &manifest.config;
+        let agree = [("num_skills", manifest.num_skills, c.num_skills), ("skill_dim", manifest.skill_dim, c.skill_dim)];
+        for (what, top, config) in agree {
+            if top != config {
+                return Err(bad(format!("{what} is {top}, its config says {config}")));
+            }
+        }
+        if manifest.method != c.method {
+            return Err(bad(format!("method is {}, its config says {}", manifest.method, c.method)));
+        }
+        Ok(manifest)
     }
 
     /// Loads a module saved by [`Self::save`], checking version, kind, config, names and shapes.
     pub fn load(dir: &Path) -> Result<Self, SkillError> {
         let path = dir.join(ARTIFACT_MANIFEST);
         let text = fs::read(&path).map_err(SkillError::io(&path))?;
-        let value: serde_json::Value = serde_json::from_slice(&text)
-            .map_err(|e| CheckpointError::BadManifest(format!("{}: {e}", path.display())))?;
-        let found = value.get("schema_version").and_then(|v| v.as_u64()).unwrap_or(0) as u32;
-        if found != ARTIFACT_VERSION {
-            return Err(CheckpointError::Version { found, expected: ARTIFACT_VERSION }.into());
-        }
-        let kind = value.get("kind").and_then(|v| v.as_str()).unwrap_or("");
-        if kind != ARTIFACT_KIND {
-            return Err(SkillError::Mismatch { what: "kind", expected: ARTIFACT_KIND.into(), found: kind.into() });
-        }
-        let manifest: ArtifactManifest = serde_json::from_value(value)
-            .map_err(|e| CheckpointError::BadManifest(format!("{}: {e}", path.display())))?;
-        manifest.config.validate()?;
-        // The manifest repeats what its config says; a copy that disagrees is a damaged file.
-        let c = &manifest.config;
-        let agree = [("num_skills", manifest.num_skills, c.num_skills), ("skill_dim", manifest.skill_dim, c.skill_dim)];
-        for (what, top, config) in agree {
-            if top != config {
-                return Err(CheckpointError::BadManifest(format!(
-                    "{}: {what} is {top}, its config says {config}",
-                    path.display()
-                ))
-                .into());
-            }
-        }
-        if manifest.method != c.method {
-            let why = format!("{}: method is {}, its config says {}", path.display(), manifest.method, c.method);
-            return Err(CheckpointError::BadManifest(why).into());
-        }
+        let manifest = Self::read_manifest(&text).map_err(within(&path))?;
         let mut m = Self::build(manifest)?;
-        let (mut stored, _) = read_tensor_file(&dir.join(&m.manifest.tensor_file))?;
+        let tensor_path = dir.join(&m.manifest.tensor_file);
+        let (mut stored, _) = read_tensor_file(&tensor_path)?;
         // Check every tensor before copying any.
         let expected: Vec<(String, Vec<usize>)> = m.tensors().into_iter().map(|(s, _)| (s.name, s.shape)).collect();
-        for (name, shape) in &expected {
-            let t = stored.get(name).ok_or_else(|| CheckpointError::MissingTensor(name.clone()))?;
-            if &t.shape != shape {
-                return Err(CheckpointError::Shape {
-                    name: name.clone(),
-                    expected: shape.clone(),
-                    found: t.shape.clone(),
-                }
-                .into());
-            }
-        }
-        if let Some(extra) = stored.keys().find(|k| !expected.iter().any(|(n, _)| n == *k)) {
-            return Err(CheckpointError::UnexpectedTensor(extra.clone()).into());
-        }
+        check_tensors(&stored, &expected).map_err(within(&tensor_path))?;
         let mut take = |specs: Vec<TensorSpec>, flat: &mut [f32]| {
             for s in specs {
                 flat[s.range].copy_from_slice(&stored.remove(&s.name).expect("checked above").data);

@@ -298,6 +298,12 @@ impl PretrainConfig {
     }
 }
 
+impl crate::run::Validate for PretrainConfig {
+    fn check(&self) -> Result<(), String> {
+        self.validate().map_err(|e| e.to_string())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -525,7 +525,7 @@ pub fn pretrain(
     let (mut env_seconds, mut update_seconds) = (0.0, 0.0);
     let updates_per_episode = job.config().updates_per_episode as f64;
     let mut on_row = |row: &PretrainRow| -> Result<(), SkillError> {
-        metrics.write(row).map_err(SkillError::io(metrics.path()))?;
+        metrics.write(row)?;
         if row.episode + tail >= episodes {
             acc_sum += row.discriminator_accuracy;
             acc_n += 1;

@@ -40,6 +40,15 @@ const BUILTIN: [(&str, &str); 6] = [
 
 pub const BUILTIN_TASKS: [&str; 6] = ["hurdles", "limbos", "gaps", "stairs", "vtrack", "goals"];
 
+/// The most obstacles (hurdles, bars, gaps, steps) one course may hold: each is a collider, and a
+/// file whose spacing and extent ask for millions would take the machine's memory.
+pub const MAX_OBSTACLES: usize = 10_000;
+/// The longest episode a task file may ask for, in control steps.
+pub const MAX_EPISODE_STEPS: usize = 1_000_000;
+/// The largest magnitude of any length, position or speed in a task file (m, m/s, rad): beyond it
+/// f32 observations lose the centimetre.
+pub const MAX_MAGNITUDE: f64 = 1.0e4;
+
 /// Obstacles spaced along x: the first at `first_base + U(spacing)`, each next `U(spacing)` further,
 /// up to `course_end`.
 #[derive(Clone, Debug, Deserialize, PartialEq)]
@@ -269,8 +278,9 @@ impl TaskSpec {
 
     fn validate(&self) -> Result<(), TaskError> {
         let p = &self.source;
-        if self.episode_steps == 0 {
-            return Err(field(p, "episode_steps", "0", "must be at least 1"));
+        if !(1..=MAX_EPISODE_STEPS).contains(&self.episode_steps) {
+            let why = format!("must be between 1 and {MAX_EPISODE_STEPS}");
+            return Err(field(p, "episode_steps", &self.episode_steps.to_string(), &why));
         }
         positive(p, "wall_y", self.wall_y)?;
         finite(p, "wall_x_back", self.wall_x_back)?;
@@ -292,6 +302,8 @@ impl TaskSpec {
                 range(p, "gap", g.gap, true)?;
                 range(p, "platform", g.platform, true)?;
                 finite(p, "course_end", g.course_end)?;
+                let per_gap = g.gap[0] + g.platform[0];
+                obstacle_count(p, "course_end", g.course_end, (g.course_end - g.start_platform[1]) / per_gap)?;
                 if g.lava_top >= 0.0 || !g.lava_top.is_finite() {
                     return Err(field(
                         p,
@@ -304,8 +316,9 @@ impl TaskSpec {
             }
             TaskKind::Stairs(s) => {
                 finite(p, "start", s.start)?;
-                if s.steps == 0 {
-                    return Err(field(p, "steps", "0", "must be at least 1"));
+                if !(1..=MAX_OBSTACLES / 2).contains(&s.steps) {
+                    let why = format!("must be between 1 and {} (as many steps down follow)", MAX_OBSTACLES / 2);
+                    return Err(field(p, "steps", &s.steps.to_string(), &why));
                 }
                 positive(p, "rise", s.rise)?;
                 range(p, "step_length", s.step_length, true)?;
@@ -315,6 +328,14 @@ impl TaskSpec {
                 range(p, "speed", v.speed, false)?;
                 if v.change_every == 0 {
                     return Err(field(p, "change_every", "0", "must be at least 1"));
+                }
+                if v.speed[0].abs().max(v.speed[1].abs()) > MAX_MAGNITUDE {
+                    return Err(field(
+                        p,
+                        "speed",
+                        &format!("{:?}", v.speed),
+                        &format!("must be within ±{MAX_MAGNITUDE}"),
+                    ));
                 }
                 positive(p, "tolerance", v.tolerance)?;
             }
@@ -351,17 +372,25 @@ fn field(path: &Path, key: &str, value: &str, why: &str) -> TaskError {
 }
 
 fn finite(path: &Path, key: &str, v: f64) -> Result<(), TaskError> {
-    if v.is_finite() { Ok(()) } else { Err(field(path, key, &v.to_string(), "must be finite")) }
+    if v.is_finite() && v.abs() <= MAX_MAGNITUDE {
+        Ok(())
+    } else {
+        Err(field(path, key, &v.to_string(), &format!("must be a finite number within ±{MAX_MAGNITUDE}")))
+    }
 }
 
 fn positive(path: &Path, key: &str, v: f64) -> Result<(), TaskError> {
-    if v.is_finite() && v > 0.0 { Ok(()) } else { Err(field(path, key, &v.to_string(), "must be a finite number > 0")) }
+    if v.is_finite() && v > 0.0 && v <= MAX_MAGNITUDE {
+        Ok(())
+    } else {
+        Err(field(path, key, &v.to_string(), &format!("must be a number > 0 and at most {MAX_MAGNITUDE}")))
+    }
 }
 
 fn range(path: &Path, key: &str, r: Range, positive_sizes: bool) -> Result<(), TaskError> {
     let shown = format!("[{}, {}]", r[0], r[1]);
-    if !(r[0].is_finite() && r[1].is_finite()) {
-        return Err(field(path, key, &shown, "must be finite"));
+    if !r.iter().all(|v| v.is_finite() && v.abs() <= MAX_MAGNITUDE) {
+        return Err(field(path, key, &shown, &format!("must be finite numbers within ±{MAX_MAGNITUDE}")));
     }
     if r[0] > r[1] {
         return Err(field(path, key, &shown, "is an empty range (lower > upper)"));
@@ -372,13 +401,26 @@ fn range(path: &Path, key: &str, r: Range, positive_sizes: bool) -> Result<(), T
     Ok(())
 }
 
+/// Refuses a course of more than `MAX_OBSTACLES` obstacles (at most `count`, from the extent over
+/// the smallest spacing), naming `key`.
+fn obstacle_count(path: &Path, key: &str, value: f64, count: f64) -> Result<(), TaskError> {
+    if count > MAX_OBSTACLES as f64 {
+        let why = format!(
+            "asks for up to {count:.0} obstacles at the smallest spacing; a course holds at most {MAX_OBSTACLES}"
+        );
+        return Err(field(path, key, &value.to_string(), &why));
+    }
+    Ok(())
+}
+
 fn spacing(path: &Path, s: &Spacing) -> Result<(), TaskError> {
     finite(path, "first_base", s.first_base)?;
     range(path, "spacing", s.spacing, true)?;
-    if !(s.course_end.is_finite() && s.course_end > s.first_base) {
-        return Err(field(path, "course_end", &s.course_end.to_string(), "must be finite and beyond first_base"));
+    if !(s.course_end.is_finite() && s.course_end > s.first_base && s.course_end <= MAX_MAGNITUDE) {
+        let why = format!("must be beyond first_base and at most {MAX_MAGNITUDE}");
+        return Err(field(path, "course_end", &s.course_end.to_string(), &why));
     }
-    Ok(())
+    obstacle_count(path, "course_end", s.course_end, (s.course_end - s.first_base) / s.spacing[0])
 }
 
 /// Robots per task, for listings.

@@ -37,13 +37,13 @@ impl RunArgs {
         Ok(Path::new("runs").join(name))
     }
 
-    /// `base` with the --config file laid over it.
-    pub fn layered<T: serde::Serialize + serde::de::DeserializeOwned>(
+    /// `base` with the --config file laid over it, checked.
+    pub fn layered<T: serde::Serialize + serde::de::DeserializeOwned + cmsprl::run::Validate>(
         &self,
         base: T,
     ) -> Result<T, cmsprl::run::RunError> {
         match &self.config {
-            Some(path) => cmsprl::run::overlay_toml(&base, path),
+            Some(path) => cmsprl::run::config_file(&base, path),
             None => Ok(base),
         }
     }
