@@ -16,7 +16,7 @@ use std::sync::Arc;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use cmsprl::experiment::Grid;
+use cmsprl::experiment::{Grid, StageKind};
 use cmsprl::hrl::HrlConfig;
 use cmsprl::physics::Terrain;
 use cmsprl::rl::{Sac, TrainConfig, UpdateSchedule};
@@ -255,13 +255,17 @@ fn mutated_config_and_grid_files_load_or_name_the_file() {
     failures.extend(fuzz("sac.toml", 42, &s, 150, &mut || {
         config_file(&sac, &s).map(|_| ()).or_else(|e| names_file(&e, "sac.toml"))
     }));
-    // Grid files: a grid that loads plans stages whose configs validate.
+    // Grid files: a grid that loads plans stages, each with a config that validates.
     for (i, name) in ["quick", "cheetah", "paper"].into_iter().enumerate() {
         let path = dir.join(format!("{name}.toml"));
         fs::copy(format!("grids/{name}.toml"), &path).unwrap();
         failures.extend(fuzz(name, 43 + i as u64, &path, 80, &mut || match Grid::load(&path, &dir.join("runs")) {
             Ok(grid) if grid.stages.is_empty() => Err("a grid of no stages loaded".into()),
-            Ok(_) => Ok(()),
+            Ok(grid) => grid.stages.iter().try_for_each(|stage| match &stage.kind {
+                StageKind::Pretrain { config, .. } => config.validate().map_err(|e| format!("{}: {e}", stage.id)),
+                StageKind::Task { spec, .. } => spec.config.validate().map_err(|e| format!("{}: {e}", stage.id)),
+                StageKind::Eval { .. } => Ok(()),
+            }),
             Err(e) => names_file(&e, &format!("{name}.toml")),
         }));
     }
@@ -273,23 +277,22 @@ fn bits(v: &[f32]) -> Vec<u32> {
     v.iter().map(|x| x.to_bits()).collect()
 }
 
-/// Everything a checkpoint restores, as bits: weights and targets, counters, replay.
-fn checkpoint_content(dir: &Path) -> Result<Vec<u32>, cmsprl::rl::TrainError> {
+/// Everything a checkpoint restores: every state tensor of the agent (weights, targets, Adam
+/// moments, log α) as bits, the whole manifest (counters, Adam steps, RNG state, config, replay
+/// layout), the agent's counters and the replay buffer's columns.
+#[derive(PartialEq)]
+struct CheckpointContent {
+    tensors: Vec<(String, Vec<usize>, Vec<u32>)>,
+    manifest: cmsprl::rl::checkpoint::Manifest,
+    agent: (u64, [u64; 4]),
+    replay: Option<(usize, usize, Vec<Vec<u32>>)>,
+}
+
+fn checkpoint_content(dir: &Path) -> Result<CheckpointContent, cmsprl::rl::TrainError> {
     let (sac, _, manifest, replay): (Sac, _, _, _) = cmsprl::rl::load(dir)?;
-    let mut out = bits(sac.actor_params());
-    for i in 0..2 {
-        out.extend(bits(sac.critic_params(i)));
-        out.extend(bits(sac.critic_target_params(i)));
-    }
-    out.push(sac.log_alpha().to_bits());
-    let counters = [manifest.progress.env_steps, manifest.progress.episodes, manifest.updates, sac.updates()];
-    out.extend(counters.iter().flat_map(|c| [*c as u32, (*c >> 32) as u32]));
-    if let Some(r) = replay {
-        for (_, _, data) in r.columns() {
-            out.extend(bits(data));
-        }
-    }
-    Ok(out)
+    let tensors = sac.state_tensors().into_iter().map(|(n, s, d)| (n, s, bits(d))).collect();
+    let replay = replay.map(|r| (r.capacity(), r.len(), r.columns().iter().map(|(_, _, d)| bits(d)).collect()));
+    Ok(CheckpointContent { tensors, manifest, agent: (sac.updates(), sac.adam_steps()), replay })
 }
 
 #[test]
@@ -317,6 +320,7 @@ fn mutated_checkpoints_and_modules_are_refused_or_identical() {
     let dir = run.join("checkpoint");
     cmsprl::rl::train(&mut common::PointMass::new(), &config, Some(&dir), false, &mut |_| Ok(())).unwrap();
     let clean = checkpoint_content(&dir).unwrap();
+    assert!(clean.replay.is_some(), "the checkpoint holds its replay buffer");
     let manifest = cmsprl::rl::checkpoint::read_manifest(&dir).unwrap();
     let files =
         ["manifest.json".to_string(), manifest.model_file.clone(), manifest.replay.as_ref().unwrap().file.clone()];
@@ -324,7 +328,7 @@ fn mutated_checkpoints_and_modules_are_refused_or_identical() {
         failures.extend(fuzz(file, 50 + i as u64, &dir.join(file), 150, &mut || match checkpoint_content(&dir) {
             Ok(content) if content == clean => Ok(()),
             Ok(_) => Err("loaded a checkpoint other than the one saved".into()),
-            Err(e) => names_file(&e, &dir.display().to_string()),
+            Err(e) => names_file(&e, &dir.join(file).display().to_string()),
         }));
         cases += 150;
     }
@@ -337,6 +341,7 @@ fn mutated_checkpoints_and_modules_are_refused_or_identical() {
         let mut out = bits(m.actor_params());
         out.extend(m.encoder.as_ref().map(|e| bits(e.learner().params())).unwrap_or_default());
         out.extend(m.discriminator.as_ref().map(|d| bits(d.learner().params())).unwrap_or_default());
+        out.extend(m.aps_features.as_ref().map(|a| bits(a.learner().params())).unwrap_or_default());
         (out, serde_json::to_string(&m.manifest).unwrap())
     };
     let clean = module_content(&PretrainedModule::load(&module_dir).unwrap());
@@ -346,7 +351,7 @@ fn mutated_checkpoints_and_modules_are_refused_or_identical() {
         ) {
             Ok(m) if module_content(&m) == clean => Ok(()),
             Ok(_) => Err("loaded a module other than the one saved".into()),
-            Err(e) => names_file(&e, &module_dir.display().to_string()),
+            Err(e) => names_file(&e, &module_dir.join(file).display().to_string()),
         }));
         cases += 150;
     }

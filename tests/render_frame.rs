@@ -201,7 +201,7 @@ fn depth_shading_tells_a_far_leg_from_a_near_one() {
     let cam = Camera { grid_spacing: None, outline_px: 0.0, ..Camera::default() };
     let leg = Primitive::Capsule { half_length: 0.2, radius: 0.04 };
     let mut scene = Scene::new();
-    scene.push(robot(leg, at(-0.3, 0.1, 0.6), RED));
+    scene.push(robot(leg.clone(), at(-0.3, 0.1, 0.6), RED));
     scene.push(robot(leg, at(0.3, -0.1, 0.6), RED));
     let img = render(&scene, &cam);
     let far = pixel_at(&img, &cam, -0.3, 0.6);

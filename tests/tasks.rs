@@ -322,14 +322,14 @@ fn task_files_asking_for_more_than_the_machine_holds_are_refused_up_front() {
     let stairs = include_str!("../tasks/stairs.toml");
     let gaps = include_str!("../tasks/gaps.toml");
     // (file, text, key the error names, words of its limit)
-    let cases: [(&str, String, &str, &str); 6] = [
-        ("dense_hurdles", hurdles.replace("spacing = [3.0, 6.0]", "spacing = [1e-6, 6.0]"), "course_end", "10000"),
+    let cases: [(&str, String, &str, &str); 8] = [
+        ("dense_hurdles", hurdles.replace("spacing = [3.0, 6.0]", "spacing = [0.01, 6.0]"), "course_end", "10000"),
         ("far_hurdles", hurdles.replace("course_end = 192.0", "course_end = 1e12"), "course_end", "10000"),
         ("many_stairs", stairs.replace("\nsteps = 10\n", "\nsteps = 1000000000\n"), "steps", "5000"),
         (
             "dense_gaps",
-            gaps.replace("gap = [0.2, 0.7]", "gap = [1e-9, 0.7]")
-                .replace("platform = [0.5, 2.5]", "platform = [1e-9, 2.5]"),
+            gaps.replace("gap = [0.2, 0.7]", "gap = [0.005, 0.7]")
+                .replace("platform = [0.5, 2.5]", "platform = [0.005, 2.5]"),
             "course_end",
             "10000",
         ),
@@ -340,6 +340,9 @@ fn task_files_asking_for_more_than_the_machine_holds_are_refused_up_front() {
             "1000000",
         ),
         ("huge_hurdle", hurdles.replace("half_size_x = 0.05", "half_size_x = 1e300"), "half_size_x", "10000"),
+        // A spacing below the rounding step of the positions it is added to would never advance.
+        ("stuck_hurdles", hurdles.replace("spacing = [3.0, 6.0]", "spacing = [5e-13, 5e-13]"), "spacing", "0.001"),
+        ("tall_stairs", stairs.replace("step_length = [0.5, 1.0]", "step_length = [0.5, 9000.0]"), "steps", "10000"),
     ];
     for (name, text, key, limit) in cases {
         let path = dir.join(format!("{name}.toml"));

@@ -91,7 +91,6 @@ pub struct TaskRunRecord {
     pub task: String,
     pub skills: Option<PathBuf>,
     /// The module's content digest when the run started (absent in runs from before it was recorded).
-    #[serde(default)]
     pub skills_digest: Option<String>,
 }
 

@@ -91,7 +91,9 @@ pub fn load_controller(
     let run: HrlRun = serde_json::from_value(manifest.config.clone())
         .map_err(|e| CheckpointError::BadManifest(format!("task-training config: {e}")))
         .map_err(checkpoint::within(&dir.join(checkpoint::MANIFEST)))?;
-    let mut agent = high_level_agent(&run)?;
+    let mut agent = high_level_agent(&run)
+        .map_err(|e| CheckpointError::BadManifest(format!("its agent cannot be built: {e}")))
+        .map_err(checkpoint::within(&dir.join(checkpoint::MANIFEST)))?;
     let replay = checkpoint::restore(dir, &manifest, &mut agent)?;
     Ok((agent, run, manifest, replay))
 }

@@ -11,6 +11,11 @@ use crate::robot::Shape;
 /// A URDF shape as a rapier shape, in the same local frame.
 pub(crate) fn shared_shape(s: &Shape) -> SharedShape {
     match *s {
+        // The loader checked that the points span a volume, so the hull exists.
+        Shape::ConvexHull { ref points } => {
+            let points: Vec<Vec3> = points.iter().map(|p| Vec3::new(p.x as f32, p.y as f32, p.z as f32)).collect();
+            SharedShape::convex_hull(&points).expect("mesh points span a volume (checked at load)")
+        }
         Shape::Box { half_extents: h } => SharedShape::cuboid(h.x as f32, h.y as f32, h.z as f32),
         Shape::Cylinder { radius, half_length } => {
             // rapier cylinders are along y; URDF's along z.

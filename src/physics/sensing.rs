@@ -152,7 +152,7 @@ impl<'a> RobotView<'a> {
         for (l, link) in d.links.iter().enumerate() {
             if let Some(pose) = self.link_pose(l) {
                 for c in &link.collisions {
-                    out.push((l, c.shape, pose * c.origin));
+                    out.push((l, c.shape.clone(), pose * c.origin));
                 }
             }
         }
@@ -303,6 +303,7 @@ fn lowest_z(shape: &Shape, pose: &Isometry3<f64>) -> f64 {
     let c = pose.translation.vector.z;
     let axis_z = (pose.rotation * Vector3::z()).z;
     match *shape {
+        Shape::ConvexHull { ref points } => points.iter().map(|p| (pose * p).z).fold(f64::INFINITY, f64::min),
         Shape::Sphere { radius } => c - radius,
         Shape::Capsule { radius, half_length } => c - axis_z.abs() * half_length - radius,
         Shape::Cylinder { radius, half_length } => {

@@ -33,7 +33,7 @@ pub struct TerrainPiece {
     pub tag: TerrainTag,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub enum TerrainShape {
     /// The plane z = 0 of `pose`, solid below.
     HalfSpace,
@@ -78,9 +78,9 @@ pub const TERRAIN_GROUPS: InteractionGroups =
 /// The collider of one terrain piece with the model's ground friction. Friction combines by `Max`
 /// (MuJoCo takes the larger of two geoms' friction).
 pub fn terrain_collider(piece: &TerrainPiece, friction: f64) -> Collider {
-    let shape = match piece.shape {
+    let shape = match &piece.shape {
         TerrainShape::HalfSpace => SharedShape::halfspace(Vec3::Z),
-        TerrainShape::Primitive(s) => shared_shape(&s),
+        TerrainShape::Primitive(s) => shared_shape(s),
     };
     ColliderBuilder::new(shape)
         .position(to_pose(&piece.pose))

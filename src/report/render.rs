@@ -62,7 +62,7 @@ impl Layer {
 }
 
 /// A 3D shape in its own frame. Lengths are metres and must be finite and ≥ 0.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub enum Primitive {
     /// The points within `radius` of the segment from (0, 0, −half_length) to (0, 0, +half_length):
     /// the axis is local **z**. Projects exactly to a 2D stadium of the same radius.
@@ -74,6 +74,8 @@ pub enum Primitive {
     Ball { radius: f64 },
     /// A box centred at the origin. Projects to the convex hull of its eight corners.
     Cuboid { half_extents: [f64; 3] },
+    /// The convex hull of these points (a mesh). Projects to the 2D hull of their projections.
+    ConvexHull { points: std::sync::Arc<[Point3<f64>]> },
     /// The solid on the side of the plane through the origin opposite the local outward `normal`
     /// (rapier's `HalfSpace`): a floor is `normal = [0, 0, 1]` with the pose at the floor height.
     /// Drawn as the ground below its surface line, with metre ticks along that line. A plane that
@@ -335,6 +337,12 @@ fn validate_shape(s: &SceneShape) -> Result<(), String> {
         return Err(format!("pose is not finite (translation {t:?}, rotation {q:?})"));
     }
     let lengths: Vec<(&str, f64)> = match s.shape {
+        Primitive::ConvexHull { ref points } => {
+            if let Some(p) = points.iter().find(|p| !p.iter().all(|v| v.is_finite())) {
+                return Err(format!("hull point {p:?} is not finite"));
+            }
+            vec![]
+        }
         Primitive::Capsule { half_length, radius } | Primitive::Cylinder { half_length, radius } => {
             vec![("half_length", half_length), ("radius", radius)]
         }
@@ -363,6 +371,10 @@ fn project(s: &SceneShape, camera: &Camera) -> Option<Shape2> {
     let ppm = camera.pixels_per_metre;
     let world = |x: f64, y: f64, z: f64| camera.to_pixel(&(s.pose * Point3::new(x, y, z)));
     let shape = match s.shape {
+        Primitive::ConvexHull { ref points } => {
+            let projected: Vec<_> = points.iter().map(|p| world(p.x, p.y, p.z)).collect();
+            Shape2::convex_hull(&projected)
+        }
         Primitive::Ball { radius } => {
             let c = world(0.0, 0.0, 0.0);
             Shape2::Stadium { a: c, b: c, radius: radius * ppm }

@@ -15,6 +15,7 @@ const TORSO_COLOR: [u8; 4] = [176, 78, 36, 255];
 
 fn primitive(shape: &Shape) -> Primitive {
     match *shape {
+        Shape::ConvexHull { ref points } => Primitive::ConvexHull { points: points.clone() },
         Shape::Box { half_extents: h } => Primitive::Cuboid { half_extents: [h.x, h.y, h.z] },
         Shape::Cylinder { radius, half_length } => Primitive::Cylinder { half_length, radius },
         Shape::Capsule { radius, half_length } => Primitive::Capsule { half_length, radius },
@@ -26,17 +27,17 @@ fn primitive(shape: &Shape) -> Primitive {
 pub fn world_scene(world: &World) -> Scene {
     let mut scene = Scene::new();
     for piece in &world.terrain().pieces {
-        let (layer, shape) = match (TerrainKind::of(piece), piece.shape) {
+        let (layer, shape) = match (TerrainKind::of(piece), &piece.shape) {
             // Walls bound the course but would hide the side view.
             (TerrainKind::Wall, _) => continue,
-            (TerrainKind::Lava, TerrainShape::Primitive(s)) => (Layer::Lava, primitive(&s)),
+            (TerrainKind::Lava, TerrainShape::Primitive(s)) => (Layer::Lava, primitive(s)),
             (TerrainKind::Lava, TerrainShape::HalfSpace) => {
                 (Layer::Lava, Primitive::HalfSpace { normal: [0.0, 0.0, 1.0] })
             }
             (TerrainKind::Solid, TerrainShape::HalfSpace) => {
                 (Layer::Floor, Primitive::HalfSpace { normal: [0.0, 0.0, 1.0] })
             }
-            (TerrainKind::Solid, TerrainShape::Primitive(s)) => (Layer::Obstacle, primitive(&s)),
+            (TerrainKind::Solid, TerrainShape::Primitive(s)) => (Layer::Obstacle, primitive(s)),
         };
         scene.push(SceneShape::new(shape, piece.pose, layer.default_color(), layer));
     }

@@ -742,7 +742,7 @@ fn split_specs<'a>(mut flat: &'a mut [f32], specs: &[TensorSpec]) -> Vec<&'a mut
 }
 
 /// A named tensor of the agent's state: name, shape (PyTorch convention), values.
-pub(crate) type StateTensor<'a, S> = (String, Vec<usize>, S);
+pub type StateTensor<'a, S> = (String, Vec<usize>, S);
 
 impl<N: Network> Sac<N> {
     /// The groups of flat buffers that make up the agent's state, each shaped like a network.
@@ -762,8 +762,9 @@ impl<N: Network> Sac<N> {
         g
     }
 
-    /// Every tensor of the agent's state (weights, targets, Adam moments, log α), for checkpoints.
-    pub(crate) fn state_tensors(&self) -> Vec<StateTensor<'_, &[f32]>> {
+    /// Every tensor of the agent's state (weights, targets, Adam moments, log α) as (name, shape,
+    /// data): what a checkpoint saves.
+    pub fn state_tensors(&self) -> Vec<StateTensor<'_, &[f32]>> {
         let mut out = Vec::new();
         for (prefix, net, flat) in self.state_groups() {
             for s in net.tensors(&prefix) {
@@ -797,7 +798,7 @@ impl<N: Network> Sac<N> {
     }
 
     /// Adam step counts: actor, critic 1, critic 2, α.
-    pub(crate) fn adam_steps(&self) -> [u64; 4] {
+    pub fn adam_steps(&self) -> [u64; 4] {
         [self.actor.adam.t, self.critics[0].adam.t, self.critics[1].adam.t, self.alpha_adam.t]
     }
 

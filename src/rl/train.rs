@@ -276,7 +276,9 @@ pub fn load_with<N: AgentNetworks>(
             c.validate().map(|_| c).map_err(|e| CheckpointError::BadManifest(format!("config: {e}")))
         })
         .map_err(checkpoint::within(&manifest_path))?;
-    let mut sac = N::agent(manifest.obs_dim, manifest.action_dim, &config)?;
+    let mut sac = N::agent(manifest.obs_dim, manifest.action_dim, &config)
+        .map_err(|e| CheckpointError::BadManifest(format!("its agent cannot be built: {e}")))
+        .map_err(checkpoint::within(&manifest_path))?;
     let replay = checkpoint::restore(dir, &manifest, &mut sac)?;
     Ok((sac, config, manifest, replay))
 }

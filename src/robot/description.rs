@@ -1,7 +1,9 @@
 //! The engine-independent robot description a URDF is validated into: a tree of links joined by
 //! joints, every number finite and checked. All quantities are SI, f64, in URDF frames.
 
-use nalgebra::{Isometry3, Matrix3, Unit, Vector3};
+use std::sync::Arc;
+
+use nalgebra::{Isometry3, Matrix3, Point3, Unit, Vector3};
 
 /// Mass properties of a link, about its centre of mass.
 #[derive(Clone, Debug, PartialEq)]
@@ -14,14 +16,28 @@ pub struct Inertial {
     pub inertia: Matrix3<f64>,
 }
 
-/// A collision primitive. Cylinders and capsules are along the local z axis (URDF convention); a
+/// A collision shape. Cylinders and capsules are along the local z axis (URDF convention); a
 /// capsule's `half_length` is half its cylindrical part, excluding the caps.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub enum Shape {
-    Box { half_extents: Vector3<f64> },
-    Cylinder { radius: f64, half_length: f64 },
-    Capsule { radius: f64, half_length: f64 },
-    Sphere { radius: f64 },
+    Box {
+        half_extents: Vector3<f64>,
+    },
+    Cylinder {
+        radius: f64,
+        half_length: f64,
+    },
+    Capsule {
+        radius: f64,
+        half_length: f64,
+    },
+    Sphere {
+        radius: f64,
+    },
+    /// The convex hull of these points (a mesh's vertices, scaled; they span a volume).
+    ConvexHull {
+        points: Arc<[Point3<f64>]>,
+    },
 }
 
 #[derive(Clone, Debug, PartialEq)]

@@ -5,6 +5,7 @@
 //! builds the simulation from these types.
 
 pub mod description;
+pub mod mesh;
 pub mod model;
 pub mod model_data;
 pub mod urdf;
@@ -15,9 +16,10 @@ use std::path::PathBuf;
 use thiserror::Error;
 
 pub use description::{Collision, Inertial, Joint, JointKind, Link, RobotDescription, Shape};
+pub use mesh::PackagePath;
 pub use model::{Actuator, RobotModel, Root};
 pub use model_data::ModelData;
-pub use urdf::{load_urdf, parse_urdf};
+pub use urdf::{load_urdf, load_urdf_with, parse_urdf, parse_urdf_with};
 
 /// Everything that can be wrong with a robot's files. Each variant names the file; `Field` also
 /// names the element or key and the offending value.

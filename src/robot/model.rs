@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use nalgebra::{Isometry3, Vector3};
 
 use super::description::{JointKind, RobotDescription};
+use super::mesh::PackagePath;
 use super::model_data::{ActuatorData, ModelData, RootKind};
 use super::{RobotError, urdf};
 
@@ -118,9 +119,14 @@ impl RobotModel {
 
     /// Loads a companion file and the URDF it names.
     pub fn from_toml_file(path: &Path) -> Result<Self, RobotError> {
+        Self::from_toml_file_with(path, &PackagePath::from_env())
+    }
+
+    /// [`Self::from_toml_file`] with the URDF's `package://` meshes looked for through `packages`.
+    pub fn from_toml_file_with(path: &Path, packages: &PackagePath) -> Result<Self, RobotError> {
         let data = ModelData::from_file(path)?;
         let urdf_path = data.urdf_path(path);
-        let description = urdf::load_urdf(&urdf_path)?;
+        let description = urdf::load_urdf_with(&urdf_path, packages)?;
         let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
         Self::resolve(name, description, data, path.to_path_buf())
     }

@@ -13,16 +13,28 @@ use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
 
 use super::RobotError;
 use super::description::{Collision, Inertial, Joint, JointKind, Link, RobotDescription, Shape};
+use super::mesh::{self, PackagePath};
 
-/// Reads and validates a URDF file.
+/// Reads and validates a URDF file; `package://` meshes are looked for through `ROS_PACKAGE_PATH`.
 pub fn load_urdf(path: &Path) -> Result<RobotDescription, RobotError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| RobotError::Io { path: path.to_path_buf(), message: e.to_string() })?;
-    parse_urdf(&text, path)
+    load_urdf_with(path, &PackagePath::from_env())
 }
 
-/// Parses and validates URDF text; `path` names the source in errors.
+/// [`load_urdf`] with `package://` meshes looked for through `packages`.
+pub fn load_urdf_with(path: &Path, packages: &PackagePath) -> Result<RobotDescription, RobotError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| RobotError::Io { path: path.to_path_buf(), message: e.to_string() })?;
+    parse_urdf_with(&text, path, packages)
+}
+
+/// Parses and validates URDF text; `path` names the source in errors (and relative mesh files are
+/// looked for beside it); `package://` meshes through `ROS_PACKAGE_PATH`.
 pub fn parse_urdf(text: &str, path: &Path) -> Result<RobotDescription, RobotError> {
+    parse_urdf_with(text, path, &PackagePath::from_env())
+}
+
+/// [`parse_urdf`] with `package://` meshes looked for through `packages`.
+pub fn parse_urdf_with(text: &str, path: &Path, packages: &PackagePath) -> Result<RobotDescription, RobotError> {
     let err = |element: String, value: String, why: &str| RobotError::Field {
         path: path.to_path_buf(),
         element,
@@ -44,7 +56,9 @@ pub fn parse_urdf(text: &str, path: &Path) -> Result<RobotDescription, RobotErro
         if link_index.insert(l.name.clone(), links.len()).is_some() {
             return Err(err(format!("link[name={}]", l.name), l.name.clone(), "duplicate link name"));
         }
-        links.push(convert_link(l).map_err(|(e, v, w)| err(format!("link[name={}].{e}", l.name), v, w))?);
+        let base = path.parent().unwrap_or(Path::new("."));
+        let meshes = MeshFiles { packages, base };
+        links.push(convert_link(l, &meshes).map_err(|(e, v, w)| err(format!("link[name={}].{e}", l.name), v, w))?);
     }
     if links.is_empty() {
         return Err(err("robot".into(), parsed.name.clone(), "has no links"));
@@ -95,35 +109,9 @@ pub fn parse_urdf(text: &str, path: &Path) -> Result<RobotDescription, RobotErro
             ));
         }
     };
-    // Walk up from each link until a link already known to reach the root; each link is walked
-    // once, so this is linear in the link count (a chain of 100k links included).
-    let mut reaches_root = vec![false; links.len()];
-    reaches_root[root] = true;
-    let mut path = Vec::new();
-    for start in 0..links.len() {
-        let mut link = start;
-        path.clear();
-        while !reaches_root[link] {
-            path.push(link);
-            if path.len() > links.len() {
-                return Err(err(
-                    format!("link[name={}]", links[start].name),
-                    links[start].name.clone(),
-                    "is part of a joint cycle",
-                ));
-            }
-            match parent_joint[link] {
-                Some(j) => link = joints[j].parent,
-                None => break,
-            }
-        }
-        for &l in &path {
-            reaches_root[l] = true;
-        }
-    }
-
-    // A joint that moves only massless links has nothing to integrate: the simulation drifts or
-    // blows up. Subtree masses are summed leaves-first, in breadth-first order from the root.
+    // Breadth-first order from the root: every link reached (else a cycle), each visited once, so
+    // the checks are linear in the link count. A joint that moves only massless links has nothing
+    // to integrate (the simulation drifts or blows up): subtree masses are summed leaves-first.
     let mut children = vec![Vec::new(); links.len()];
     for j in &joints {
         children[j.parent].push(j.child);
@@ -134,6 +122,17 @@ pub fn parse_urdf(text: &str, path: &Path) -> Result<RobotDescription, RobotErro
         let link = order[next];
         order.extend_from_slice(&children[link]);
         next += 1;
+    }
+    // Links the root does not reach hang in a cycle (each has one parent, and only the root has none).
+    if order.len() < links.len() {
+        let mut reached = vec![false; links.len()];
+        order.iter().for_each(|&l| reached[l] = true);
+        let stray = (0..links.len()).find(|&l| !reached[l]).expect("some link is not reached");
+        return Err(err(
+            format!("link[name={}]", links[stray].name),
+            links[stray].name.clone(),
+            "is part of a joint cycle",
+        ));
     }
     let mut subtree_mass: Vec<f64> = links.iter().map(|l| l.inertial.as_ref().map_or(0.0, |i| i.mass)).collect();
     for &link in order.iter().rev() {
@@ -181,7 +180,13 @@ fn positive(v: f64, element: &str) -> Result<f64, Problem> {
     }
 }
 
-fn convert_link(l: &urdf_rs::Link) -> Result<Link, Problem> {
+/// Where a link's mesh files are found: through the package path, or beside the URDF.
+struct MeshFiles<'a> {
+    packages: &'a PackagePath,
+    base: &'a Path,
+}
+
+fn convert_link(l: &urdf_rs::Link, meshes: &MeshFiles<'_>) -> Result<Link, Problem> {
     let i = &l.inertial;
     let t = &i.inertia;
     let tensor = [t.ixx, t.ixy, t.ixz, t.iyy, t.iyz, t.izz];
@@ -236,8 +241,22 @@ fn convert_link(l: &urdf_rs::Link) -> Result<Link, Problem> {
             urdf_rs::Geometry::Sphere { radius } => {
                 Shape::Sphere { radius: positive(*radius, &format!("{at}.sphere.radius"))? }
             }
-            urdf_rs::Geometry::Mesh { filename, .. } => {
-                return Err((format!("{at}.mesh"), filename.clone(), "mesh collision shapes are not supported"));
+            urdf_rs::Geometry::Mesh { filename, scale } => {
+                let scale = match scale {
+                    Some(s) => finite3(s, &format!("{at}.mesh.scale"))?,
+                    None => Vector3::repeat(1.0),
+                };
+                if scale.iter().any(|v| *v == 0.0) {
+                    let shown = format!("{} {} {}", scale.x, scale.y, scale.z);
+                    return Err((format!("{at}.mesh.scale"), shown, "must be non-zero"));
+                }
+                let file = meshes.packages.resolve(filename, meshes.base).map_err(|why| {
+                    (format!("{at}.mesh.filename"), format!("{filename} ({why})"), "names no mesh file found")
+                })?;
+                let points = mesh::read_mesh_vertices(&file, scale).map_err(|why| {
+                    (format!("{at}.mesh.filename"), format!("{} ({why})", file.display()), "is not a usable mesh")
+                })?;
+                Shape::ConvexHull { points: points.into() }
             }
         };
         collisions.push(Collision { name, origin, shape });

@@ -340,6 +340,34 @@ mod tests {
     }
 
     #[test]
+    fn a_sealed_json_file_finds_any_changed_value_and_old_files_pass() {
+        let value = serde_json::json!({"updates": 400, "config": {"lr": 0.0003, "name": "a"}, "list": [1, 2]});
+        let text = seal_json(value.clone());
+        let mut back: serde_json::Value = serde_json::from_slice(&text).unwrap();
+        assert!(back.get(SEAL_KEY).is_some());
+        unseal_json(&mut back).unwrap();
+        assert_eq!(back, value, "the seal comes off and leaves the content as it was");
+        // Reformatted (compact, another key order) it is the same content.
+        let mut compact: serde_json::Value = serde_json::from_slice(&text).unwrap();
+        let compact_text = serde_json::to_string(&compact).unwrap();
+        compact = serde_json::from_str(&compact_text).unwrap();
+        unseal_json(&mut compact).unwrap();
+        // One changed number, one changed string, a seal that is not a string: each is found.
+        let sealed: serde_json::Value = serde_json::from_slice(&text).unwrap();
+        for (pointer, new) in [("/updates", serde_json::json!(401)), ("/config/name", "b".into()), ("/crc32", 7.into())]
+        {
+            let mut changed = sealed.clone();
+            *changed.pointer_mut(pointer).unwrap() = new;
+            let err = unseal_json(&mut changed).unwrap_err();
+            assert!(err.contains("checksum"), "{pointer}: {err}");
+        }
+        // A file from before seals: taken as it is.
+        let mut old = value.clone();
+        unseal_json(&mut old).unwrap();
+        assert_eq!(old, value);
+    }
+
+    #[test]
     fn rng_state_round_trips_and_bad_state_names_the_file() {
         use rand::RngExt;
         let mut rng = ChaCha8Rng::seed_from_u64(3);

@@ -187,8 +187,15 @@ impl PretrainedModule {
         let manifest = Self::read_manifest(&manifest_bytes).map_err(within(&path))?;
         let tensors_path = dir.join(&manifest.tensor_file);
         let tensors = fs::read(&tensors_path).map_err(SkillError::io(&tensors_path))?;
+        // The manifest as content, not bytes: without its seal and its thread count (which a resume
+        // may change without changing a bit of the module).
+        let mut content = serde_json::to_value(&manifest).expect("manifest serialises");
+        if let Some(config) = content.get_mut("config").and_then(|c| c.as_object_mut()) {
+            config.remove("threads");
+        }
+        let content = serde_json::to_vec(&content).expect("manifest serialises");
         let crc = |bytes: &[u8]| crate::run::tensor_file::crc32(bytes.iter().copied());
-        Ok(format!("crc32 {:08x} {:08x} {}", crc(&manifest_bytes), crc(&tensors), tensors.len()))
+        Ok(format!("crc32 {:08x} {:08x} {}", crc(&content), crc(&tensors), tensors.len()))
     }
 
     /// The manifest in `text`, checked: version, kind, its config, and the fields that repeat the config.

@@ -45,9 +45,12 @@ pub const BUILTIN_TASKS: [&str; 6] = ["hurdles", "limbos", "gaps", "stairs", "vt
 pub const MAX_OBSTACLES: usize = 10_000;
 /// The longest episode a task file may ask for, in control steps.
 pub const MAX_EPISODE_STEPS: usize = 1_000_000;
-/// The largest magnitude of any length, position or speed in a task file (m, m/s, rad): beyond it
-/// f32 observations lose the centimetre.
+/// The largest magnitude of any length, position or speed in a task file (m, m/s, rad), and of a
+/// course's extent: beyond it f32 observations lose the centimetre.
 pub const MAX_MAGNITUDE: f64 = 1.0e4;
+/// The smallest size a range of sizes may draw (m): a spacing below the rounding step of the
+/// positions it is added to would never advance a course.
+pub const MIN_SIZE: f64 = 1.0e-3;
 
 /// Obstacles spaced along x: the first at `first_base + U(spacing)`, each next `U(spacing)` further,
 /// up to `course_end`.
@@ -304,12 +307,12 @@ impl TaskSpec {
                 finite(p, "course_end", g.course_end)?;
                 let per_gap = g.gap[0] + g.platform[0];
                 obstacle_count(p, "course_end", g.course_end, (g.course_end - g.start_platform[1]) / per_gap)?;
-                if g.lava_top >= 0.0 || !g.lava_top.is_finite() {
+                if g.lava_top >= 0.0 || !g.lava_top.is_finite() || g.lava_top < -MAX_MAGNITUDE {
                     return Err(field(
                         p,
                         "lava_top",
                         &g.lava_top.to_string(),
-                        "must be below the platforms' top (z = 0)",
+                        &format!("must be below the platforms' top (z = 0), and above -{MAX_MAGNITUDE}"),
                     ));
                 }
                 positive(p, "thickness", g.thickness)?;
@@ -323,27 +326,28 @@ impl TaskSpec {
                 positive(p, "rise", s.rise)?;
                 range(p, "step_length", s.step_length, true)?;
                 positive(p, "landing_length", s.landing_length)?;
+                let extent = s.start + 2.0 * s.steps as f64 * s.step_length[1] + s.landing_length;
+                let height = s.rise * s.steps as f64;
+                if extent > MAX_MAGNITUDE || height > MAX_MAGNITUDE {
+                    let why = format!(
+                        "make a flight reaching x = {extent:.0} m and z = {height:.0} m; a course stays within {MAX_MAGNITUDE} m"
+                    );
+                    return Err(field(p, "steps", &s.steps.to_string(), &why));
+                }
             }
             TaskKind::VTrack(v) => {
                 range(p, "speed", v.speed, false)?;
                 if v.change_every == 0 {
                     return Err(field(p, "change_every", "0", "must be at least 1"));
                 }
-                if v.speed[0].abs().max(v.speed[1].abs()) > MAX_MAGNITUDE {
-                    return Err(field(
-                        p,
-                        "speed",
-                        &format!("{:?}", v.speed),
-                        &format!("must be within ±{MAX_MAGNITUDE}"),
-                    ));
-                }
                 positive(p, "tolerance", v.tolerance)?;
             }
             TaskKind::Goals(g) => {
                 range(p, "distance", g.distance, true)?;
                 positive(p, "heading_half_angle", g.heading_half_angle)?;
-                if !(g.drift_speed.is_finite() && g.drift_speed >= 0.0) {
-                    return Err(field(p, "drift_speed", &g.drift_speed.to_string(), "must be a finite number >= 0"));
+                if !(g.drift_speed.is_finite() && (0.0..=MAX_MAGNITUDE).contains(&g.drift_speed)) {
+                    let why = format!("must be a number from 0 to {MAX_MAGNITUDE}");
+                    return Err(field(p, "drift_speed", &g.drift_speed.to_string(), &why));
                 }
                 positive(p, "reach", g.reach)?;
             }
@@ -395,8 +399,8 @@ fn range(path: &Path, key: &str, r: Range, positive_sizes: bool) -> Result<(), T
     if r[0] > r[1] {
         return Err(field(path, key, &shown, "is an empty range (lower > upper)"));
     }
-    if positive_sizes && r[0] <= 0.0 {
-        return Err(field(path, key, &shown, "sizes must be > 0"));
+    if positive_sizes && r[0] < MIN_SIZE {
+        return Err(field(path, key, &shown, &format!("sizes must be at least {MIN_SIZE} m")));
     }
     Ok(())
 }

@@ -8,7 +8,7 @@ use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
 
-use super::config::{Range, Spacing, TaskKind, TaskSpec};
+use super::config::{MAX_OBSTACLES, Range, Spacing, TaskKind, TaskSpec};
 use crate::physics::{Terrain, TerrainPiece, TerrainShape, TerrainTag};
 use crate::robot::Shape;
 
@@ -96,7 +96,8 @@ fn uniform(rng: &mut ChaCha8Rng, r: Range) -> f64 {
 fn spaced_marks(rng: &mut ChaCha8Rng, s: &Spacing) -> Vec<f64> {
     let mut xs = Vec::new();
     let mut x = s.first_base + uniform(rng, s.spacing);
-    while x <= s.course_end {
+    // The file's check bounds the count; the loop's own bound keeps that promise by construction.
+    while x <= s.course_end && xs.len() < MAX_OBSTACLES {
         xs.push(x);
         x += uniform(rng, s.spacing);
     }
@@ -156,7 +157,7 @@ impl Course {
                 pieces.push(slab(s0, s1, 0.0, g.thickness, half_y, TerrainKind::Solid));
                 let (mut gap_starts, mut platform_starts) = (Vec::new(), Vec::new());
                 let mut x = s1;
-                while x < g.course_end {
+                while x < g.course_end && gap_starts.len() < MAX_OBSTACLES {
                     let gap = uniform(rng, g.gap);
                     let platform = uniform(rng, g.platform);
                     pieces.push(slab(x, x + gap, g.lava_top, g.thickness, half_y, TerrainKind::Lava));
@@ -201,7 +202,7 @@ impl Course {
             let centre_x = (FLOOR_START + FLOOR_END) / 2.0;
             let side = Shape::Box { half_extents: Vector3::new(length / 2.0, WALL_HALF_THICKNESS, WALL_HEIGHT / 2.0) };
             let y = spec.wall_y + WALL_HALF_THICKNESS;
-            pieces.push(piece(side, centre_x, y, WALL_HEIGHT / 2.0, TerrainKind::Wall));
+            pieces.push(piece(side.clone(), centre_x, y, WALL_HEIGHT / 2.0, TerrainKind::Wall));
             pieces.push(piece(side, centre_x, -y, WALL_HEIGHT / 2.0, TerrainKind::Wall));
             let back = Shape::Box { half_extents: Vector3::new(WALL_HALF_THICKNESS, spec.wall_y, WALL_HEIGHT / 2.0) };
             pieces.push(piece(back, spec.wall_x_back - WALL_HALF_THICKNESS, 0.0, WALL_HEIGHT / 2.0, TerrainKind::Wall));

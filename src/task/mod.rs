@@ -10,7 +10,9 @@ pub mod sim;
 pub mod task_env;
 
 pub use basic::{BasicEnv, BasicEnvConfig, MotorReward};
-pub use config::{BUILTIN_TASKS, MAX_EPISODE_STEPS, MAX_MAGNITUDE, MAX_OBSTACLES, TaskError, TaskKind, TaskSpec};
+pub use config::{
+    BUILTIN_TASKS, MAX_EPISODE_STEPS, MAX_MAGNITUDE, MAX_OBSTACLES, MIN_SIZE, TaskError, TaskKind, TaskSpec,
+};
 pub use course::{Course, Layout, TerrainKind};
 pub use sim::{ControlOutcome, Episode, RobotSim, SimConfig};
 pub use task_env::{Target, TaskEnv, make_env};

@@ -19,7 +19,8 @@ pub struct RunArgs {
     /// Threads per update (the numbers do not depend on it; 2 uses both cores of a 2-core machine).
     #[arg(long, default_value_t = 2)]
     pub threads: usize,
-    /// A TOML file of config fields laid over the preset (any hyperparameter; flags win over it).
+    /// A TOML file of config fields laid over the preset (any hyperparameter; flags win over it). The
+    /// file is checked as laid over the preset, before the flags: each value must be valid on its own.
     #[arg(long)]
     pub config: Option<PathBuf>,
 }

@@ -2,7 +2,7 @@
 
 use std::sync::Arc;
 
-use cmsprl::robot::{JointKind, RobotModel, load_urdf};
+use cmsprl::robot::{JointKind, PackagePath, RobotModel, load_urdf_with};
 use cmsprl::task::{BUILTIN_TASKS, TaskSpec, make_env};
 
 use crate::args::CliResult;
@@ -15,6 +15,9 @@ pub struct InspectArgs {
     /// Also describe a task for this robot (its s^e dims and geometry).
     #[arg(long)]
     pub task: Option<String>,
+    /// A folder where `package://` meshes are looked for (repeatable), after those of ROS_PACKAGE_PATH.
+    #[arg(long)]
+    pub package_path: Vec<std::path::PathBuf>,
 }
 
 pub fn list_tasks() -> CliResult {
@@ -46,14 +49,19 @@ pub fn inspect(args: InspectArgs) -> CliResult {
         println!("{:#?}", spec.kind);
         return Ok(());
     }
+    let packages = PackagePath::from_env().with(args.package_path.iter().cloned());
     if robot.ends_with(".urdf") {
-        let d = load_urdf(std::path::Path::new(robot))?;
+        let d = load_urdf_with(std::path::Path::new(robot), &packages)?;
         println!("robot {} ({robot})", d.name);
         print_description(&d);
         println!("degrees of freedom: {}", d.dofs());
         return Ok(());
     }
-    let m = RobotModel::load(robot)?;
+    let m = if robot.ends_with(".toml") {
+        RobotModel::from_toml_file_with(std::path::Path::new(robot), &packages)?
+    } else {
+        RobotModel::load(robot)?
+    };
     println!("robot {} ({})", m.name, m.source.display());
     print_description(&m.description);
     println!("root: {:?}", m.data.root.kind);

@@ -1,0 +1,335 @@
+//! Collision meshes: the files a URDF's `<mesh filename=…>` names, found through ROS's `package://`
+//! convention or relative to the URDF, and read by small pure-Rust readers (STL binary and ASCII,
+//! Wavefront OBJ, COLLADA's triangle and polygon lists). A mesh collides as the convex hull of its
+//! vertices, as MuJoCo's meshes do (docs/robots.md "Meshes"), so only the vertices are kept here;
+//! `physics` builds the hull.
+
+use std::path::{Path, PathBuf};
+
+use nalgebra::{Point3, Vector3};
+
+/// The most vertices one mesh may bring (a hull of more is slow to build and no more accurate).
+pub const MAX_MESH_VERTICES: usize = 1_000_000;
+
+/// Where `package://<name>/…` URIs are looked for: each folder either is the package (its last
+/// component is `<name>`) or holds it (`<folder>/<name>`), as `ROS_PACKAGE_PATH` entries do.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PackagePath {
+    pub folders: Vec<PathBuf>,
+}
+
+impl PackagePath {
+    /// The environment variable read by [`Self::from_env`] (ROS's own).
+    pub const ENV: &'static str = "ROS_PACKAGE_PATH";
+
+    /// The folders of `ROS_PACKAGE_PATH` (`:`-separated), if set.
+    pub fn from_env() -> Self {
+        let folders = std::env::var_os(Self::ENV)
+            .map(|v| std::env::split_paths(&v).filter(|p| !p.as_os_str().is_empty()).collect())
+            .unwrap_or_default();
+        Self { folders }
+    }
+
+    /// These folders, then `more`.
+    pub fn with(mut self, more: impl IntoIterator<Item = PathBuf>) -> Self {
+        self.folders.extend(more);
+        self
+    }
+
+    /// The file `uri` names: `package://name/rest` through the search path, `file:///abs` as it
+    /// says, anything else relative to `base` (the URDF's folder). The error says where it looked.
+    pub fn resolve(&self, uri: &str, base: &Path) -> Result<PathBuf, String> {
+        if let Some(rest) = uri.strip_prefix("package://") {
+            let (package, inner) = rest.split_once('/').unwrap_or((rest, ""));
+            if package.is_empty() || inner.is_empty() {
+                return Err("a package URI is package://<package>/<path>".into());
+            }
+            let candidates = self.folders.iter().flat_map(|f| {
+                let is_package = f.file_name().is_some_and(|n| n == package);
+                [is_package.then(|| f.join(inner)), Some(f.join(package).join(inner))].into_iter().flatten()
+            });
+            for candidate in candidates {
+                if candidate.is_file() {
+                    return Ok(candidate);
+                }
+            }
+            return Err(if self.folders.is_empty() {
+                format!(
+                    "package {package:?} cannot be found: no package path is set (set {} or pass --package-path)",
+                    Self::ENV
+                )
+            } else {
+                let looked: Vec<String> = self.folders.iter().map(|f| f.display().to_string()).collect();
+                format!("package {package:?} has no {inner} under any of {}", looked.join(", "))
+            });
+        }
+        let path = match uri.strip_prefix("file://") {
+            Some(abs) => PathBuf::from(abs),
+            None => base.join(uri),
+        };
+        if path.is_file() { Ok(path) } else { Err(format!("{} does not exist", path.display())) }
+    }
+}
+
+/// The vertices of the mesh file at `path`, scaled by `scale`, checked: finite, at most
+/// [`MAX_MESH_VERTICES`], and spanning a volume (a flat or degenerate mesh has no hull to collide
+/// with). The file's extension picks the reader (`.stl`, `.obj`, `.dae`; any case).
+pub fn read_mesh_vertices(path: &Path, scale: Vector3<f64>) -> Result<Vec<Point3<f64>>, String> {
+    let bytes = std::fs::read(path).map_err(|e| format!("cannot read: {e}"))?;
+    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).unwrap_or_default();
+    let vertices = match ext.as_str() {
+        "stl" => stl_vertices(&bytes)?,
+        "obj" => obj_vertices(&text(&bytes)?)?,
+        "dae" => collada_vertices(&text(&bytes)?)?,
+        other => return Err(format!("mesh format {other:?} is not read (STL, OBJ, COLLADA .dae are)")),
+    };
+    if vertices.len() > MAX_MESH_VERTICES {
+        return Err(format!("{} vertices, more than {MAX_MESH_VERTICES}", vertices.len()));
+    }
+    if let Some(v) = vertices.iter().find(|v| !v.iter().all(|x| x.is_finite())) {
+        return Err(format!("vertex ({}, {}, {}) is not finite", v.x, v.y, v.z));
+    }
+    let scaled: Vec<Point3<f64>> = vertices.iter().map(|v| Point3::from(v.coords.component_mul(&scale))).collect();
+    if !spans_volume(&scaled) {
+        return Err(format!("its {} vertices (scaled) span no volume: no hull to collide with", scaled.len()));
+    }
+    Ok(scaled)
+}
+
+fn text(bytes: &[u8]) -> Result<String, String> {
+    String::from_utf8(bytes.to_vec()).map_err(|e| format!("not UTF-8 text: {e}"))
+}
+
+/// Whether four of `points` are not coplanar (relative to the points' extent).
+fn spans_volume(points: &[Point3<f64>]) -> bool {
+    let Some(&p0) = points.first() else { return false };
+    let farthest = |score: &dyn Fn(&Point3<f64>) -> f64| {
+        points.iter().copied().map(|p| (score(&p), p)).fold((0.0, p0), |a, b| if b.0 > a.0 { b } else { a })
+    };
+    let (d1, p1) = farthest(&|p| (p - p0).norm());
+    if d1 <= 0.0 {
+        return false;
+    }
+    let axis = (p1 - p0) / d1;
+    let (d2, p2) = farthest(&|p| (p - p0).cross(&axis).norm());
+    if d2 <= 1e-9 * d1 {
+        return false;
+    }
+    let normal = (p1 - p0).cross(&(p2 - p0)).normalize();
+    let (d3, _) = farthest(&|p| (p - p0).dot(&normal).abs());
+    d3 > 1e-9 * d1
+}
+
+fn stl_vertices(bytes: &[u8]) -> Result<Vec<Point3<f64>>, String> {
+    // A binary STL is an 80-byte header, a triangle count and 50 bytes per triangle; an ASCII one
+    // starts with "solid" (and some binary files do too, so the size decides).
+    if bytes.len() >= 84 {
+        let count = u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as usize;
+        if bytes.len() == 84 + 50 * count {
+            let mut out = Vec::with_capacity(3 * count);
+            for t in 0..count {
+                let at = 84 + 50 * t + 12; // after the facet normal
+                for v in 0..3 {
+                    let f = |k: usize| {
+                        let o = at + 12 * v + 4 * k;
+                        f32::from_le_bytes([bytes[o], bytes[o + 1], bytes[o + 2], bytes[o + 3]]) as f64
+                    };
+                    out.push(Point3::new(f(0), f(1), f(2)));
+                }
+            }
+            return Ok(out);
+        }
+    }
+    let text = std::str::from_utf8(bytes).map_err(|_| {
+        "neither a binary STL (its size disagrees with its triangle count) nor ASCII STL text".to_string()
+    })?;
+    if !text.trim_start().starts_with("solid") {
+        return Err("not an STL file (no binary triangle count matches its size, and no `solid` line)".into());
+    }
+    let mut out = Vec::new();
+    for (n, line) in text.lines().enumerate() {
+        let mut words = line.split_whitespace();
+        if words.next() == Some("vertex") {
+            out.push(point(&mut words).map_err(|why| format!("line {}: {why}", n + 1))?);
+        }
+    }
+    if out.is_empty() {
+        return Err("an ASCII STL without a vertex".into());
+    }
+    Ok(out)
+}
+
+/// Three numbers from `words`, strictly (no fewer, no more, nothing that is not a number).
+fn point<'a>(words: &mut impl Iterator<Item = &'a str>) -> Result<Point3<f64>, String> {
+    let mut xyz = [0.0; 3];
+    for v in &mut xyz {
+        let w = words.next().ok_or("a vertex needs three numbers")?;
+        *v = w.parse().map_err(|_| format!("{w:?} is not a number"))?;
+    }
+    if let Some(extra) = words.next() {
+        return Err(format!("unexpected {extra:?} after a vertex's three numbers"));
+    }
+    Ok(Point3::from(xyz))
+}
+
+fn obj_vertices(text: &str) -> Result<Vec<Point3<f64>>, String> {
+    let mut out = Vec::new();
+    for (n, line) in text.lines().enumerate() {
+        let mut words = line.split_whitespace();
+        if words.next() == Some("v") {
+            // `v x y z [w]`: the optional weight (and some exporters' vertex colours) follow.
+            let words: Vec<&str> = words.collect();
+            let take = words.len().min(3);
+            out.push(point(&mut words[..take].iter().copied()).map_err(|why| format!("line {}: {why}", n + 1))?);
+        }
+    }
+    if out.is_empty() {
+        return Err("an OBJ file without a `v` line".into());
+    }
+    Ok(out)
+}
+
+/// The vertex positions of every `<float_array>` a COLLADA `<source>` of positions holds (the
+/// arrays whose id says position, or every array when none does). Scene-graph transforms and
+/// units are not applied: the URDF's `scale` is the way to size a mesh.
+fn collada_vertices(text: &str) -> Result<Vec<Point3<f64>>, String> {
+    let mut arrays: Vec<(String, Vec<f64>)> = Vec::new();
+    let mut rest = text;
+    while let Some(start) = rest.find("<float_array") {
+        let after = &rest[start..];
+        let open_end = after.find('>').ok_or("an unclosed <float_array> tag")?;
+        let tag = &after[..open_end];
+        let close = after.find("</float_array>").ok_or("a <float_array> without its end tag")?;
+        let id = tag.split("id=\"").nth(1).and_then(|s| s.split('"').next()).unwrap_or("").to_string();
+        let numbers: Result<Vec<f64>, String> = after[open_end + 1..close]
+            .split_whitespace()
+            .map(|w| w.parse().map_err(|_| format!("<float_array id={id:?}>: {w:?} is not a number")))
+            .collect();
+        arrays.push((id, numbers?));
+        rest = &after[close..];
+    }
+    let is_position = |id: &str| id.to_ascii_lowercase().contains("position");
+    let any_position = arrays.iter().any(|(id, _)| is_position(id));
+    let mut out = Vec::new();
+    for (id, numbers) in arrays.iter().filter(|(id, _)| !any_position || is_position(id)) {
+        if numbers.len() % 3 != 0 {
+            return Err(format!("<float_array id={id:?}> of {} numbers is not a list of 3D points", numbers.len()));
+        }
+        out.extend(numbers.chunks(3).map(|c| Point3::new(c[0], c[1], c[2])));
+    }
+    if out.is_empty() {
+        return Err("a COLLADA file without vertex positions (<float_array>)".into());
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const CUBE: [[f64; 3]; 8] = [
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [0.0, 0.0, 1.0],
+        [1.0, 0.0, 1.0],
+        [0.0, 1.0, 1.0],
+        [1.0, 1.0, 1.0],
+    ];
+
+    fn scratch(name: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("cmsprl-mesh-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
+    /// A binary STL of triangles over the cube's corners (a fan: enough to carry every vertex).
+    fn binary_stl() -> Vec<u8> {
+        let tris = [[0, 1, 3], [0, 3, 2], [4, 5, 7], [4, 7, 6]];
+        let mut b = vec![0u8; 80];
+        b.extend((tris.len() as u32).to_le_bytes());
+        for t in tris {
+            b.extend([0u8; 12]);
+            for i in t {
+                for x in CUBE[i] {
+                    b.extend((x as f32).to_le_bytes());
+                }
+            }
+            b.extend([0u8; 2]);
+        }
+        b
+    }
+
+    #[test]
+    fn stl_obj_and_collada_give_the_same_scaled_vertices() {
+        let dir = scratch("formats");
+        let scale = Vector3::new(2.0, 1.0, 0.5);
+        std::fs::write(dir.join("a.stl"), binary_stl()).unwrap();
+        let mut ascii = String::from("solid cube\n");
+        for [x, y, z] in CUBE {
+            ascii.push_str(&format!("facet normal 0 0 0\nouter loop\nvertex {x} {y} {z}\nendloop\nendfacet\n"));
+        }
+        std::fs::write(dir.join("b.STL"), ascii + "endsolid cube\n").unwrap();
+        let obj: String = CUBE.iter().map(|[x, y, z]| format!("v {x} {y} {z}\n")).collect::<String>() + "f 1 2 3\n";
+        std::fs::write(dir.join("c.obj"), obj).unwrap();
+        let numbers: Vec<String> = CUBE.iter().flatten().map(|x| x.to_string()).collect();
+        let dae = format!(
+            "<COLLADA><library_geometries><geometry><mesh><source id=\"cube-positions\">\
+             <float_array id=\"cube-positions-array\" count=\"24\">{}</float_array></source>\
+             <source id=\"cube-normals\"><float_array id=\"cube-normals-array\" count=\"3\">0 0 1</float_array>\
+             </source></mesh></geometry></library_geometries></COLLADA>",
+            numbers.join(" ")
+        );
+        std::fs::write(dir.join("d.dae"), dae).unwrap();
+        let expect: Vec<Point3<f64>> = CUBE.iter().map(|c| Point3::new(c[0] * 2.0, c[1], c[2] * 0.5)).collect();
+        for file in ["b.STL", "c.obj", "d.dae"] {
+            assert_eq!(read_mesh_vertices(&dir.join(file), scale).unwrap(), expect, "{file}");
+        }
+        let stl = read_mesh_vertices(&dir.join("a.stl"), scale).unwrap();
+        assert!(expect.iter().all(|e| stl.contains(e)) && stl.iter().all(|v| expect.contains(v)));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn bad_meshes_say_what_is_wrong() {
+        let dir = scratch("bad");
+        let cases: [(&str, &[u8], &str); 6] = [
+            ("flat.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\n", "span no volume"),
+            ("junk.obj", b"v 0 0 zero\n", "\"zero\" is not a number"),
+            ("short.stl", b"solid x\nvertex 1 2\n", "three numbers"),
+            ("torn.stl", &[1u8; 90], "not"),
+            ("nan.obj", b"v NaN 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\n", "not finite"),
+            ("cube.ply", b"ply\n", "not read"),
+        ];
+        for (file, bytes, why) in cases {
+            std::fs::write(dir.join(file), bytes).unwrap();
+            let err = read_mesh_vertices(&dir.join(file), Vector3::repeat(1.0)).unwrap_err();
+            assert!(err.contains(why), "{file}: {err}");
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn package_uris_resolve_through_the_search_path_or_say_where_they_looked() {
+        let dir = scratch("packages");
+        let mesh = dir.join("share/my_robot/meshes/leg.stl");
+        std::fs::create_dir_all(mesh.parent().unwrap()).unwrap();
+        std::fs::write(&mesh, binary_stl()).unwrap();
+        let uri = "package://my_robot/meshes/leg.stl";
+        let empty = PackagePath::default();
+        assert!(empty.resolve(uri, &dir).unwrap_err().contains(PackagePath::ENV));
+        // A folder holding the package, or the package folder itself.
+        let holding = PackagePath { folders: vec![dir.join("elsewhere"), dir.join("share")] };
+        assert_eq!(holding.resolve(uri, &dir).unwrap(), mesh);
+        let itself = PackagePath { folders: vec![dir.join("share/my_robot")] };
+        assert_eq!(itself.resolve(uri, &dir).unwrap(), mesh);
+        let err = holding.resolve("package://my_robot/meshes/arm.stl", &dir).unwrap_err();
+        assert!(err.contains("meshes/arm.stl") && err.contains("share"), "{err}");
+        // Relative to the URDF's folder, and file:// URIs.
+        assert_eq!(empty.resolve("share/my_robot/meshes/leg.stl", &dir).unwrap(), mesh);
+        assert_eq!(empty.resolve(&format!("file://{}", mesh.display()), &dir).unwrap(), mesh);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

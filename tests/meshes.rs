@@ -1,0 +1,151 @@
+//! Collision meshes: a robot whose body is a mesh file (a binary STL and an OBJ, written here) loads
+//! through a `package://` URI and a relative path, falls onto the floor and comes to rest on its
+//! hull; without the package path the URI fails, naming the link, the element and the variable.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use cmsprl::physics::{Terrain, World, WorldOptions};
+use cmsprl::robot::{PackagePath, RobotModel, Shape};
+
+/// A wedge: a 0.4 × 0.2 m base at z = −0.05 and a ridge along x at z = +0.05 (not a box, so a
+/// bounding box or sphere would rest at another height than its hull).
+const WEDGE: [[f32; 3]; 6] = [
+    [-0.2, -0.1, -0.05],
+    [0.2, -0.1, -0.05],
+    [0.2, 0.1, -0.05],
+    [-0.2, 0.1, -0.05],
+    [-0.2, 0.0, 0.05],
+    [0.2, 0.0, 0.05],
+];
+const WEDGE_TRIANGLES: [[usize; 3]; 8] =
+    [[0, 1, 2], [0, 2, 3], [0, 1, 5], [0, 5, 4], [3, 2, 5], [3, 5, 4], [0, 3, 4], [1, 2, 5]];
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("cmsprl-meshes-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn write_stl(path: &Path) {
+    let mut b = vec![0u8; 80];
+    b.extend((WEDGE_TRIANGLES.len() as u32).to_le_bytes());
+    for t in WEDGE_TRIANGLES {
+        b.extend([0u8; 12]);
+        for i in t {
+            WEDGE[i].iter().for_each(|x| b.extend(x.to_le_bytes()));
+        }
+        b.extend([0u8; 2]);
+    }
+    std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+    std::fs::write(path, b).unwrap();
+}
+
+fn write_obj(path: &Path) {
+    let mut text: String = WEDGE.iter().map(|[x, y, z]| format!("v {x} {y} {z}\n")).collect();
+    for [a, b, c] in WEDGE_TRIANGLES {
+        text.push_str(&format!("f {} {} {}\n", a + 1, b + 1, c + 1));
+    }
+    std::fs::write(path, text).unwrap();
+}
+
+/// A free `block` dropped from 0.5 m, its collision the mesh at `uri`, with a small flap hinged on
+/// top (rapier makes a multibody only of a robot with a joint that moves; the flap's sphere stays
+/// clear of the floor).
+fn write_robot(dir: &Path, name: &str, uri: &str) -> PathBuf {
+    let urdf = format!(
+        r#"<robot name="{name}">
+  <link name="world"/>
+  <link name="block">
+    <inertial><mass value="2"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.03" iyz="0" izz="0.03"/></inertial>
+    <collision><geometry><mesh filename="{uri}" scale="1 1 1"/></geometry></collision>
+  </link>
+  <link name="flap">
+    <inertial><mass value="0.01"/><inertia ixx="1e-5" ixy="0" ixz="0" iyy="1e-5" iyz="0" izz="1e-5"/></inertial>
+  </link>
+  <joint name="root" type="floating"><origin xyz="0 0 0.5"/><parent link="world"/><child link="block"/></joint>
+  <joint name="hinge" type="revolute"><origin xyz="0 0 0.05"/><parent link="block"/><child link="flap"/>
+    <axis xyz="1 0 0"/><limit lower="-0.1" upper="0.1" effort="1" velocity="1"/></joint>
+</robot>
+"#
+    );
+    std::fs::write(dir.join(format!("{name}.urdf")), urdf).unwrap();
+    let companion = format!(
+        r#"urdf = "{name}.urdf"
+torso = "block"
+[physics]
+dt = 0.005
+control_interval = 0.02
+solver_iterations = 1
+note = "test robot"
+[root]
+kind = "free"
+[contact]
+friction = 1.0
+self_collision = false
+[fall]
+combine = "any"
+torso_z_below = -1.0
+[[actuator]]
+kind = "motor"
+name = "hinge_motor"
+joint = "hinge"
+gear = 1.0
+"#
+    );
+    let path = dir.join(format!("{name}.toml"));
+    std::fs::write(&path, companion).unwrap();
+    path
+}
+
+#[test]
+fn a_mesh_robot_falls_onto_the_floor_and_rests_on_its_hull() {
+    let dir = scratch("fall");
+    write_stl(&dir.join("share/blocks/meshes/wedge.stl"));
+    write_obj(&dir.join("wedge.obj"));
+    let packages = PackagePath { folders: vec![dir.join("share")] };
+    let robots = [
+        write_robot(&dir, "stl_block", "package://blocks/meshes/wedge.stl"),
+        write_robot(&dir, "obj_block", "wedge.obj"),
+    ];
+    for companion in robots {
+        let model = RobotModel::from_toml_file_with(&companion, &packages).unwrap();
+        let Shape::ConvexHull { points } = &model.description.links[model.torso].collisions[0].shape else {
+            panic!("the mesh is a convex hull")
+        };
+        assert!(points.len() >= 6);
+        let mut world = World::new(Arc::new(model), Terrain::flat(), WorldOptions::default());
+        for _ in 0..400 {
+            world.step_physics();
+        }
+        // Two seconds later it lies on its flat base: the centre 5 cm up (its bounding sphere would
+        // hold it 21 cm up), level, and still.
+        let pose = world.torso_pose();
+        let z = pose.translation.z;
+        let level = (pose.rotation * nalgebra::Vector3::z()).z;
+        assert!((z - 0.05).abs() < 0.01, "{}: rests at z = {z}", companion.display());
+        assert!(level > 0.999, "{}: tilted ({level})", companion.display());
+        assert!(world.max_speed() < 0.05, "{}: still moving", companion.display());
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_package_uri_without_a_package_path_names_the_link_and_the_variable() {
+    let dir = scratch("unresolved");
+    let companion = write_robot(&dir, "lost_block", "package://blocks/meshes/wedge.stl");
+    let err = RobotModel::from_toml_file_with(&companion, &PackagePath::default()).unwrap_err().to_string();
+    assert!(err.contains("lost_block.urdf") && err.contains("link[name=block].collision[0].mesh.filename"), "{err}");
+    assert!(err.contains(PackagePath::ENV), "{err}");
+    // A path that exists but holds no such package says where it looked.
+    let elsewhere = PackagePath { folders: vec![dir.clone()] };
+    let err = RobotModel::from_toml_file_with(&companion, &elsewhere).unwrap_err().to_string();
+    assert!(err.contains("meshes/wedge.stl") && err.contains(&dir.display().to_string()), "{err}");
+    // A mesh file that is not one: the file and what is wrong with it.
+    std::fs::write(dir.join("flat.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\n").unwrap();
+    let companion = write_robot(&dir, "flat_block", "flat.obj");
+    let err = RobotModel::from_toml_file_with(&companion, &elsewhere).unwrap_err().to_string();
+    assert!(err.contains("flat.obj") && err.contains("span no volume"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
