@@ -201,6 +201,9 @@ impl Robot {
                 }
             }
         }
+        // The root's origin may differ from the URDF's zero pose (a companion's `spawn_z`): the whole
+        // robot moves with it.
+        let spawn = model.root.origin() * zero[model.torso].inverse();
         let mut link_body: Vec<Option<RigidBodyHandle>> = vec![None; n_links];
         let mut host_com = vec![Vector3::zeros(); n_links];
         for l in 0..n_links {
@@ -212,7 +215,7 @@ impl Robot {
             } else {
                 RigidBodyType::Dynamic
             };
-            let body_pose = zero[l] * offset[l].inverse();
+            let body_pose = spawn * zero[l] * offset[l].inverse();
             let mut rb = RigidBodyBuilder::new(body_type).pose(to_pose(&body_pose)).can_sleep(false);
             if let Some((mass, com, inertia)) = hosted_mass(d, &host, &offset, l) {
                 host_com[l] = com;

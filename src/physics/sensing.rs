@@ -162,7 +162,7 @@ impl<'a> RobotView<'a> {
     /// Lowest point of the robot's collision shapes, m, from the multibody's current poses (collider
     /// copies only move at the next step).
     pub fn lowest_point(&self) -> f64 {
-        self.robot_shapes().iter().map(|(_, shape, pose)| lowest_z(shape, pose)).fold(f64::INFINITY, f64::min)
+        self.robot_shapes().iter().map(|(_, shape, pose)| shape.lowest_z(pose)).fold(f64::INFINITY, f64::min)
     }
 
     /// The largest |generalized velocity| entry, for blow-up detection.
@@ -295,23 +295,5 @@ impl<'a> RobotView<'a> {
             }
         }
         best
-    }
-}
-
-/// Lowest world z of a shape at `pose` (cylinders and capsules along local z).
-fn lowest_z(shape: &Shape, pose: &Isometry3<f64>) -> f64 {
-    let c = pose.translation.vector.z;
-    let axis_z = (pose.rotation * Vector3::z()).z;
-    match *shape {
-        Shape::ConvexHull { ref points } => points.iter().map(|p| (pose * p).z).fold(f64::INFINITY, f64::min),
-        Shape::Sphere { radius } => c - radius,
-        Shape::Capsule { radius, half_length } => c - axis_z.abs() * half_length - radius,
-        Shape::Cylinder { radius, half_length } => {
-            c - axis_z.abs() * half_length - radius * (1.0 - axis_z * axis_z).max(0.0).sqrt()
-        }
-        Shape::Box { half_extents: h } => {
-            let r = pose.rotation.to_rotation_matrix();
-            c - (0..3).map(|k| (r[(2, k)] * h[k]).abs()).sum::<f64>()
-        }
     }
 }

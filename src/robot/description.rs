@@ -40,6 +40,26 @@ pub enum Shape {
     },
 }
 
+impl Shape {
+    /// The lowest world z of the shape placed at `pose` (cylinders and capsules along local z).
+    pub fn lowest_z(&self, pose: &Isometry3<f64>) -> f64 {
+        let c = pose.translation.vector.z;
+        let axis_z = (pose.rotation * Vector3::z()).z;
+        match *self {
+            Shape::ConvexHull { ref points } => points.iter().map(|p| (pose * p).z).fold(f64::INFINITY, f64::min),
+            Shape::Sphere { radius } => c - radius,
+            Shape::Capsule { radius, half_length } => c - axis_z.abs() * half_length - radius,
+            Shape::Cylinder { radius, half_length } => {
+                c - axis_z.abs() * half_length - radius * (1.0 - axis_z * axis_z).max(0.0).sqrt()
+            }
+            Shape::Box { half_extents: h } => {
+                let r = pose.rotation.to_rotation_matrix();
+                c - (0..3).map(|k| (r[(2, k)] * h[k]).abs()).sum::<f64>()
+            }
+        }
+    }
+}
+
 #[derive(Clone, Debug, PartialEq)]
 pub struct Collision {
     pub name: String,

@@ -43,6 +43,16 @@ impl Root {
         }
     }
 
+    /// The same root with the torso's zero-pose origin at height `z` (`[root] spawn_z`).
+    fn lifted_to(mut self, z: f64) -> Self {
+        match &mut self {
+            Root::Planar { origin, .. } | Root::Free { origin, .. } | Root::Fixed { origin, .. } => {
+                origin.translation.z = z;
+            }
+        }
+        self
+    }
+
     /// URDF joints that make up the root (they are not part of `RobotModel::joints`).
     pub fn urdf_joints(&self) -> Vec<usize> {
         match self {
@@ -114,7 +124,21 @@ impl RobotModel {
         if path.extension().is_some_and(|e| e == "toml") && path.exists() {
             return Self::from_toml_file(path);
         }
+        if path.extension().is_some_and(|e| e == "urdf") && path.exists() {
+            return Self::from_urdf(path, None, &PackagePath::from_env());
+        }
         Err(RobotError::UnknownRobot(name_or_path.to_string()))
+    }
+
+    /// A bare URDF with its derived companion ([`ModelData::derived`]); `root` overrides the root's
+    /// kind (free, fixed, planar).
+    pub fn from_urdf(path: &Path, root: Option<RootKind>, packages: &PackagePath) -> Result<Self, RobotError> {
+        let description = urdf::load_urdf_with(path, packages)?;
+        let file = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        let data = ModelData::derived(&description, &file, root);
+        data.validate(path)?;
+        let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+        Self::resolve(name, description, data, path.to_path_buf())
     }
 
     /// Loads a companion file and the URDF it names.
@@ -214,6 +238,10 @@ impl RobotModel {
                 }
             }
             RootKind::Fixed => Root::Fixed { chain: root_chain.clone(), origin: zero[torso] },
+        };
+        let root = match data.root.spawn_z {
+            Some(z) => root.lifted_to(z),
+            None => root,
         };
         let root_joints = root.urdf_joints();
         for (j, joint) in d.joints.iter().enumerate() {

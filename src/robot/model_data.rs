@@ -6,12 +6,13 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use super::RobotError;
+use super::description::{JointKind, RobotDescription};
 
 /// The parsed companion file.
-#[derive(Clone, Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ModelData {
     /// The URDF this file completes, relative to this file.
@@ -33,7 +34,7 @@ pub struct ModelData {
     pub couplings: Vec<CouplingData>,
 }
 
-#[derive(Clone, Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct PhysicsData {
     /// Physics timestep, s.
@@ -47,7 +48,7 @@ pub struct PhysicsData {
     pub note: String,
 }
 
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
 pub enum RootKind {
     /// The URDF's root chain `world -slide x-> -slide z-> -hinge y-> torso` (any order of the two
@@ -59,13 +60,17 @@ pub enum RootKind {
     Fixed,
 }
 
-#[derive(Clone, Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct RootData {
     pub kind: RootKind,
+    /// Height of the torso's origin at the zero pose, m, where it differs from the URDF's (a bare
+    /// URDF's derived companion lifts the robot until its lowest collision point is on the floor).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub spawn_z: Option<f64>,
 }
 
-#[derive(Clone, Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ContactData {
     /// Friction coefficient of robot–floor contacts (MuJoCo's max rule already applied).
@@ -78,29 +83,36 @@ pub struct ContactData {
 }
 
 /// The fall rule: the episode ends when the conditions hold (`all` of them, or `any`).
-#[derive(Clone, Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct FallRule {
     pub combine: FallCombine,
     /// Torso height (m) below which the condition holds.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub torso_z_below: Option<f64>,
     /// Torso up-axis z component (R_zz) below which the condition holds.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub upright_below: Option<f64>,
     /// |torso pitch| (rad) above which the condition holds.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub pitch_abs_above: Option<f64>,
 }
 
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+impl FallRule {
+    /// No condition (a base for the derived rules; a rule needs at least one to validate).
+    fn never() -> Self {
+        FallRule { combine: FallCombine::Any, torso_z_below: None, upright_below: None, pitch_abs_above: None }
+    }
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
 pub enum FallCombine {
     All,
     Any,
 }
 
-#[derive(Clone, Debug, Default, Deserialize)]
+#[derive(Clone, Debug, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct JointData {
     /// Spring stiffness toward q = 0, N·m/rad (applied explicitly, as MuJoCo's passive force).
@@ -111,7 +123,7 @@ pub struct JointData {
     pub armature: f64,
 }
 
-#[derive(Clone, Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, tag = "kind", rename_all = "snake_case")]
 pub enum ActuatorData {
     /// Torque motor τ = gear · clamp(a, −1, 1) on one joint.
@@ -131,7 +143,7 @@ impl ActuatorData {
     }
 }
 
-#[derive(Clone, Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct CouplingData {
     /// Coefficients c_i of the constraint Σ c_i q_i = 0.
@@ -159,6 +171,68 @@ impl ModelData {
         Ok(data)
     }
 
+    /// The companion a bare URDF gets (docs/robots.md "A bare URDF"): the torso is the child of a
+    /// floating joint from the root link when there is one (held `free` unless `root` says
+    /// otherwise), else the root link (held `fixed` unless asked); one motor per moving joint with
+    /// the URDF's `<limit effort>` as its gear (1 where none is given); the robot lifted until its
+    /// lowest collision point at the zero pose is 1 mm above the floor; a free robot has fallen when
+    /// its torso is below half its standing height; 200 Hz physics, 50 Hz control.
+    pub fn derived(d: &RobotDescription, urdf_file: &str, root: Option<RootKind>) -> ModelData {
+        let root_link = d.root;
+        let floating = d.joints.iter().find(|j| j.parent == root_link && j.kind == JointKind::Floating);
+        let (torso, default_root) = match floating {
+            Some(j) => (j.child, RootKind::Free),
+            None => (root_link, RootKind::Fixed),
+        };
+        let kind = root.unwrap_or(default_root);
+        let zero = d.zero_pose();
+        let lowest = d
+            .links
+            .iter()
+            .enumerate()
+            .flat_map(|(l, link)| link.collisions.iter().map(move |c| (l, c)))
+            .map(|(l, c)| c.shape.lowest_z(&(zero[l] * c.origin)))
+            .fold(f64::INFINITY, f64::min);
+        let lift = if lowest.is_finite() { 0.001 - lowest } else { 0.0 };
+        // To the micrometre, so that the written companion reads as the number it is.
+        let spawn_z = ((zero[torso].translation.z + lift) * 1e6).round() / 1e6;
+        let fall = match kind {
+            RootKind::Fixed => FallRule { combine: FallCombine::Any, torso_z_below: Some(-1e3), ..FallRule::never() },
+            _ => FallRule { combine: FallCombine::Any, torso_z_below: Some(0.5 * spawn_z), ..FallRule::never() },
+        };
+        let actuators = d
+            .joints
+            .iter()
+            .filter(|j| j.kind.dofs() == 1)
+            .map(|j| ActuatorData::Motor {
+                name: format!("{}_motor", j.name),
+                joint: j.name.clone(),
+                gear: j.effort.unwrap_or(1.0),
+            })
+            .collect();
+        ModelData {
+            urdf: urdf_file.to_string(),
+            torso: d.links[torso].name.clone(),
+            physics: PhysicsData {
+                dt: 0.005,
+                control_interval: 0.02,
+                solver_iterations: 4,
+                note: "derived from a bare URDF: 200 Hz physics, 50 Hz control, 4 solver iterations".into(),
+            },
+            root: RootData { kind, spawn_z: Some(spawn_z) },
+            contact: ContactData { friction: 1.0, friction_overrides: BTreeMap::new(), self_collision: false },
+            fall,
+            joints: BTreeMap::new(),
+            actuators,
+            couplings: Vec::new(),
+        }
+    }
+
+    /// The companion as TOML text (`inspect --write-companion`), a starting point to edit.
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("companion data serialises")
+    }
+
     /// Path of the URDF this file names, resolved against the file's folder.
     pub fn urdf_path(&self, toml_path: &Path) -> PathBuf {
         toml_path.parent().unwrap_or(Path::new(".")).join(&self.urdf)
@@ -169,7 +243,7 @@ impl ModelData {
         (self.physics.control_interval / self.physics.dt).round() as usize
     }
 
-    fn validate(&self, path: &Path) -> Result<(), RobotError> {
+    pub(crate) fn validate(&self, path: &Path) -> Result<(), RobotError> {
         let bad = |key: &str, value: String, why: &str| RobotError::Field {
             path: path.to_path_buf(),
             element: key.to_string(),
@@ -194,6 +268,11 @@ impl ModelData {
                 p.control_interval.to_string(),
                 &format!("must be a whole multiple of physics.dt = {}", p.dt),
             ));
+        }
+        if let Some(z) = self.root.spawn_z
+            && !(z.is_finite() && z.abs() <= 1e4)
+        {
+            return Err(bad("root.spawn_z", z.to_string(), "must be a finite height within ±10000 m"));
         }
         if p.solver_iterations == 0 || p.solver_iterations > 64 {
             return Err(bad("physics.solver_iterations", p.solver_iterations.to_string(), "must be in 1..=64"));

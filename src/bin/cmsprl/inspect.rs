@@ -2,7 +2,7 @@
 
 use std::sync::Arc;
 
-use cmsprl::robot::{JointKind, PackagePath, RobotModel, load_urdf_with};
+use cmsprl::robot::{JointKind, PackagePath, RobotModel, RootKind};
 use cmsprl::task::{BUILTIN_TASKS, TaskSpec, make_env};
 
 use crate::args::CliResult;
@@ -18,6 +18,29 @@ pub struct InspectArgs {
     /// A folder where `package://` meshes are looked for (repeatable), after those of ROS_PACKAGE_PATH.
     #[arg(long)]
     pub package_path: Vec<std::path::PathBuf>,
+    /// A bare .urdf's root: free, fixed or planar (default: free on a floating joint, else fixed).
+    #[arg(long, value_enum)]
+    pub root: Option<RootArg>,
+    /// Write the companion derived from a bare .urdf to this file, a starting point to edit.
+    #[arg(long)]
+    pub write_companion: Option<std::path::PathBuf>,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+pub enum RootArg {
+    Free,
+    Fixed,
+    Planar,
+}
+
+impl From<RootArg> for RootKind {
+    fn from(r: RootArg) -> Self {
+        match r {
+            RootArg::Free => RootKind::Free,
+            RootArg::Fixed => RootKind::Fixed,
+            RootArg::Planar => RootKind::Planar,
+        }
+    }
 }
 
 pub fn list_tasks() -> CliResult {
@@ -50,14 +73,14 @@ pub fn inspect(args: InspectArgs) -> CliResult {
         return Ok(());
     }
     let packages = PackagePath::from_env().with(args.package_path.iter().cloned());
-    if robot.ends_with(".urdf") {
-        let d = load_urdf_with(std::path::Path::new(robot), &packages)?;
-        println!("robot {} ({robot})", d.name);
-        print_description(&d);
-        println!("degrees of freedom: {}", d.dofs());
-        return Ok(());
-    }
-    let m = if robot.ends_with(".toml") {
+    let m = if robot.ends_with(".urdf") {
+        let m = RobotModel::from_urdf(std::path::Path::new(robot), args.root.map(RootKind::from), &packages)?;
+        if let Some(out) = &args.write_companion {
+            std::fs::write(out, m.data.to_toml()).map_err(|e| format!("{}: {e}", out.display()))?;
+            println!("wrote the derived companion to {}", out.display());
+        }
+        m
+    } else if robot.ends_with(".toml") {
         RobotModel::from_toml_file_with(std::path::Path::new(robot), &packages)?
     } else {
         RobotModel::load(robot)?

@@ -1,0 +1,129 @@
+//! A bare URDF simulates with no companion file: an arm on a fixed base and a four-legged robot on a
+//! floating base, each with the companion derived from the URDF (motors from `<limit effort>`, the
+//! root from the floating joint, spawned on the floor), run 1,000 control steps and come to rest where
+//! they should; the derived companion written out loads back to the same model.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use cmsprl::physics::{Terrain, World, WorldOptions};
+use cmsprl::robot::{ModelData, PackagePath, RobotModel, Root};
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("cmsprl-bare-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+const INERTIA: &str = r#"<inertia ixx="0.002" ixy="0" ixz="0" iyy="0.002" iyz="0" izz="0.002"/>"#;
+
+/// An arm: a base block, a shoulder turning about z (limits ±1 rad, effort 2 N·m), a 0.3 m link.
+fn arm() -> String {
+    format!(
+        r#"<robot name="arm">
+  <link name="base"><inertial><mass value="5"/>{INERTIA}</inertial>
+    <collision><geometry><box size="0.2 0.2 0.1"/></geometry></collision></link>
+  <link name="upper"><inertial><origin xyz="0.15 0 0"/><mass value="0.5"/>{INERTIA}</inertial>
+    <collision><origin xyz="0.15 0 0" rpy="0 1.5707963 0"/><geometry><cylinder radius="0.02" length="0.3"/></geometry></collision></link>
+  <joint name="shoulder" type="revolute"><origin xyz="0 0 0.1"/><parent link="base"/><child link="upper"/>
+    <axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="2" velocity="3"/><dynamics damping="0.2"/></joint>
+</robot>"#
+    )
+}
+
+/// A four-legged robot: a 0.4 × 0.2 × 0.1 m torso on a floating joint, four 0.2 m legs on hips
+/// about y (limits ±0.05 rad, effort 10 N·m), sphere feet.
+fn quadruped() -> String {
+    let mut legs = String::new();
+    for (name, x, y) in [("fl", 0.15, 0.1), ("fr", 0.15, -0.1), ("hl", -0.15, 0.1), ("hr", -0.15, -0.1)] {
+        legs.push_str(&format!(
+            r#"<link name="{name}_leg"><inertial><origin xyz="0 0 -0.1"/><mass value="0.2"/>{INERTIA}</inertial>
+    <collision><origin xyz="0 0 -0.1"/><geometry><capsule radius="0.02" length="0.2"/></geometry></collision>
+    <collision><origin xyz="0 0 -0.2"/><geometry><sphere radius="0.03"/></geometry></collision></link>
+  <joint name="{name}_hip" type="revolute"><origin xyz="{x} {y} -0.05"/><parent link="torso"/><child link="{name}_leg"/>
+    <axis xyz="0 1 0"/><limit lower="-0.05" upper="0.05" effort="10" velocity="5"/><dynamics damping="0.5"/></joint>
+"#
+        ));
+    }
+    format!(
+        r#"<robot name="quad">
+  <link name="world"/>
+  <link name="torso"><inertial><mass value="4"/>{INERTIA}</inertial>
+    <collision><geometry><box size="0.4 0.2 0.1"/></geometry></collision></link>
+  <joint name="root" type="floating"><origin xyz="0 0 0"/><parent link="world"/><child link="torso"/></joint>
+  {legs}
+</robot>"#
+    )
+}
+
+fn load(dir: &Path, name: &str, text: &str) -> RobotModel {
+    let path = dir.join(format!("{name}.urdf"));
+    std::fs::write(&path, text).unwrap();
+    RobotModel::load(path.to_str().unwrap()).unwrap()
+}
+
+/// Runs `control_steps` control steps of `action`; returns the world after them.
+fn run(model: RobotModel, action: &[f32], control_steps: usize) -> World {
+    let frame_skip = model.frame_skip();
+    let mut world = World::new(Arc::new(model), Terrain::flat(), WorldOptions::default());
+    for _ in 0..control_steps {
+        world.set_action(action);
+        for _ in 0..frame_skip {
+            world.step_physics();
+        }
+        assert!(world.is_finite(), "the state stays finite");
+    }
+    world
+}
+
+#[test]
+fn a_bare_urdf_arm_turns_to_its_limit_and_stays_on_its_base() {
+    let dir = scratch("arm");
+    let model = load(&dir, "arm", &arm());
+    assert!(matches!(model.root, Root::Fixed { .. }), "no floating joint: a fixed base");
+    assert_eq!(model.action_dim(), 1);
+    // Spawned with the base's bottom on the floor (1 mm above it).
+    assert!((model.root.origin().translation.z - 0.051).abs() < 1e-9, "{:?}", model.root.origin());
+    let world = run(model, &[1.0], 1000);
+    let q = world.qpos();
+    let shoulder = *q.last().unwrap();
+    assert!((shoulder - 1.0).abs() < 0.05, "full torque turns the shoulder to its upper limit, at {shoulder}");
+    assert!(world.max_speed() < 0.05, "and it rests there");
+    let base = world.torso_pose().translation.z;
+    assert!((base - 0.051).abs() < 1e-6, "the base stays welded, at {base}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_bare_urdf_quadruped_lands_on_its_feet_and_stands() {
+    let dir = scratch("quad");
+    let model = load(&dir, "quad", &quadruped());
+    assert!(matches!(model.root, Root::Free { joint: Some(_), .. }), "the floating joint is the root");
+    assert_eq!(model.action_dim(), 4);
+    // Feet (sphere bottoms 0.28 m below the torso's centre) 1 mm above the floor.
+    let spawn = model.root.origin().translation.z;
+    assert!((spawn - 0.281).abs() < 1e-9, "spawned at {spawn}");
+    let world = run(model, &[0.0; 4], 1000);
+    let pose = world.torso_pose();
+    let up = (pose.rotation * nalgebra::Vector3::z()).z;
+    assert!((pose.translation.z - 0.28).abs() < 0.02, "stands on its legs, torso at {}", pose.translation.z);
+    assert!(up > 0.99, "upright ({up})");
+    assert!(world.max_speed() < 0.05, "at rest (max speed {}, qvel {:?})", world.max_speed(), world.qvel());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn the_derived_companion_written_out_loads_back_to_the_same_model() {
+    let dir = scratch("companion");
+    let model = load(&dir, "quad", &quadruped());
+    let text = model.data.to_toml();
+    let path = dir.join("quad.toml");
+    std::fs::write(&path, &text).unwrap();
+    let back = RobotModel::from_toml_file_with(&path, &PackagePath::default()).unwrap();
+    assert_eq!(back.root.origin(), model.root.origin());
+    assert_eq!(back.action_dim(), model.action_dim());
+    assert_eq!(back.frame_skip(), model.frame_skip());
+    assert_eq!(ModelData::from_str(&text, &path).unwrap().to_toml(), text, "the text round-trips");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
