@@ -40,7 +40,7 @@ impl Env for Pendulum {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         (self.theta, self.omega, self.t) =
             (rng.random_range(-1.0..1.0) * std::f64::consts::PI, rng.random_range(-1.0..1.0), 0);
-        Ok(Reset { obs: self.obs(), task_features: Vec::new() })
+        Ok(Reset { obs: self.obs(), ..Reset::default() })
     }
     fn step(&mut self, action: &[f32]) -> Result<Step, EnvError> {
         check_action(action, 1)?;
@@ -55,7 +55,7 @@ impl Env for Pendulum {
         self.t += 1;
         let info = StepInfo { episode_step: self.t, ..StepInfo::default() };
         let truncated = self.t >= self.horizon();
-        Ok(Step { obs: self.obs(), task_features: Vec::new(), reward, terminated: false, truncated, info })
+        Ok(Step { obs: self.obs(), reward, truncated, info, ..Step::default() })
     }
 }
 
@@ -64,7 +64,8 @@ impl Env for Pendulum {
 pub fn train_pendulum(steps: u64, seed: u64) -> Result<(EvalReport, EvalReport, u64), Box<dyn std::error::Error>> {
     let mut env = Pendulum { theta: 0.0, omega: 0.0, t: 0 };
     let config = TrainConfig {
-        sac: SacConfig { hidden_width: 64, hidden_depth: 2, batch_size: 128, ..SacConfig::default() },
+        // A plain MLP suffices here (`d2rl: true`, the paper's networks, is the default).
+        sac: SacConfig { hidden_width: 64, hidden_depth: 2, d2rl: false, batch_size: 128, ..SacConfig::default() },
         total_steps: steps,
         random_steps: 1_000,
         learning_starts: 1_000,

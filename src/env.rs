@@ -27,7 +27,7 @@ pub struct StepInfo {
 }
 
 /// The result of one control step.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Step {
     /// Proprioceptive observation `s` after the step.
     pub obs: Vec<f32>,
@@ -42,7 +42,7 @@ pub struct Step {
 }
 
 /// The observation an episode starts from.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Reset {
     pub obs: Vec<f32>,
     pub task_features: Vec<f32>,

@@ -15,6 +15,11 @@
 //!
 //! No module reaches upward: `physics` knows nothing of learning, `nn` nothing of robots.
 
+/// The crates our public traits and functions name (`faer::Par` for thread counts, `rand::Rng`
+/// for seeded sampling), at the versions we build with: use these rather than adding them at
+/// another version.
+pub use {faer, rand};
+
 pub mod env;
 pub mod experiment;
 pub mod hrl;

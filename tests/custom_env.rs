@@ -1,5 +1,5 @@
 //! The user-written environment of `examples/custom_env.rs` (Pendulum-v1 against the public API)
-//! trains to a return no random policy reaches: −126 to −120 over seeds 0–3 at 10k steps, where a
+//! trains to a return no random policy reaches: −186 to −124 over seeds 0–3 at 10k steps, where a
 //! random policy scores about −1,100 to −1,200.
 
 #[path = "../examples/custom_env.rs"]

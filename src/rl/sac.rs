@@ -63,6 +63,9 @@ pub struct SacConfig {
     pub hidden_width: usize,
     /// D2RL hidden layers (actor and critics). Paper: 4.
     pub hidden_depth: usize,
+    /// D2RL networks (the input joined to every hidden layer; the paper's) or, when false, a plain
+    /// MLP of the same depth and width. Paper: true.
+    pub d2rl: bool,
     /// α at the start, the entropy weight of eq16. SAC reference code: 1.0.
     pub init_alpha: f64,
     /// Learn α so that the policy's entropy tracks H̄ (automatic temperature). Default: true.
@@ -82,6 +85,7 @@ impl Default for SacConfig {
             batch_size: 256,
             hidden_width: 256,
             hidden_depth: 4,
+            d2rl: true,
             init_alpha: 1.0,
             learn_alpha: true,
             target_entropy: None,
@@ -90,6 +94,12 @@ impl Default for SacConfig {
 }
 
 impl SacConfig {
+    /// A hidden network of this config's shape (D2RL or plain) from `in_dim` inputs to `out_dim`.
+    pub fn network(&self, in_dim: usize, out_dim: usize) -> Result<Mlp, crate::nn::NnError> {
+        let (w, d) = (self.hidden_width, self.hidden_depth);
+        if self.d2rl { Mlp::d2rl(in_dim, w, d, out_dim) } else { Mlp::new(in_dim, &vec![w; d], out_dim) }
+    }
+
     pub fn validate(&self) -> Result<(), SacError> {
         let bad =
             |name, value: &dyn std::fmt::Display, why| Err(SacError::BadConfig { name, value: value.to_string(), why });
@@ -289,14 +299,13 @@ fn check_dims(obs_dim: usize, action_dim: usize) -> Result<(), SacError> {
 }
 
 impl Sac<Mlp> {
-    /// A fresh agent with D2RL networks of `config.hidden_depth × config.hidden_width`: networks
-    /// initialised PyTorch-style from `seed`, targets equal to the critics.
+    /// A fresh agent with networks of `config.hidden_depth × config.hidden_width` (D2RL, or plain
+    /// with `config.d2rl = false`): initialised PyTorch-style from `seed`, targets equal to the critics.
     pub fn new(obs_dim: usize, action_dim: usize, config: SacConfig, seed: u64) -> Result<Self, SacError> {
         config.validate()?;
         check_dims(obs_dim, action_dim)?;
-        let (w, d) = (config.hidden_width, config.hidden_depth);
-        let actor_net = Mlp::d2rl(obs_dim, w, d, 2 * action_dim)?;
-        let critic_net = Mlp::d2rl(obs_dim + action_dim, w, d, 1)?;
+        let actor_net = config.network(obs_dim, 2 * action_dim)?;
+        let critic_net = config.network(obs_dim + action_dim, 1)?;
         Self::with_networks(obs_dim, action_dim, actor_net, critic_net, None, config, seed)
     }
 }
@@ -811,5 +820,21 @@ impl<N: Network> Sac<N> {
 
     pub(crate) fn set_updates(&mut self, n: u64) {
         self.updates = n;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_config_chooses_a_plain_mlp_or_d2rl() {
+        let config = |d2rl| SacConfig { hidden_width: 4, hidden_depth: 2, d2rl, ..SacConfig::default() };
+        // Actor 3 → 4 → 4 → 2 (mean and log-std of one action): (3·4 + 4) + (4·4 + 4) + (4·2 + 2).
+        let plain = Sac::new(3, 1, config(false), 0).unwrap();
+        assert_eq!(plain.actor_params().len(), 16 + 20 + 10);
+        // D2RL joins the 3 inputs to the second hidden layer: 3 · 4 more weights there.
+        let d2rl = Sac::new(3, 1, config(true), 0).unwrap();
+        assert_eq!(d2rl.actor_params().len(), 16 + 20 + 10 + 12);
     }
 }

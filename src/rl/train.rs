@@ -34,6 +34,13 @@ pub enum TrainError {
     Run(#[from] RunError),
 }
 
+/// A network error in a training function is the agent's (so `?` works on `nn` results).
+impl From<crate::nn::NnError> for TrainError {
+    fn from(e: crate::nn::NnError) -> Self {
+        TrainError::Sac(SacError::Nn(e))
+    }
+}
+
 /// Largest replay buffer a config may ask for, in transitions.
 pub const MAX_REPLAY: usize = 100_000_000;
 

@@ -85,8 +85,7 @@ impl PretrainedModule {
     fn build(manifest: ArtifactManifest) -> Result<Self, SkillError> {
         let c = &manifest.config;
         let head = TanhGaussian::new(manifest.action_dim);
-        let actor_net =
-            Mlp::d2rl(manifest.obs_dim + manifest.skill_dim, c.sac.hidden_width, c.sac.hidden_depth, head.input_dim())?;
+        let actor_net = c.sac.network(manifest.obs_dim + manifest.skill_dim, head.input_dim())?;
         let mut rng = ChaCha8Rng::seed_from_u64(0);
         let (mut encoder, mut discriminator, mut aps_features) = (None, None, None);
         if manifest.method.uses_discriminator() {
