@@ -265,3 +265,19 @@ fn physics_steps_a_machine_cannot_run_are_refused_up_front() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_massive_link_with_a_zero_inertia_gets_a_floor_and_a_warning() {
+    let text = std::fs::read_to_string(data("malformed/ok_robot.urdf")).unwrap().replace(
+        r#"<inertia ixx="0.0208" ixy="0" ixz="0" iyy="0.0208" iyz="0" izz="0.0012"/>"#,
+        r#"<inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>"#,
+    );
+    let d = cmsprl::robot::parse_urdf(&text, Path::new("tiny.urdf")).unwrap();
+    let arm = &d.links[d.link_index("arm").unwrap()];
+    let inertia = arm.inertial.as_ref().unwrap().inertia;
+    // A solid sphere of 1 kg and 1 cm: 2/5 · 1 · 0.01² on the diagonal.
+    assert!((inertia - nalgebra::Matrix3::from_diagonal_element(4e-5)).norm() < 1e-12, "{inertia}");
+    assert_eq!(d.warnings.len(), 1);
+    assert!(d.warnings[0].contains("link[name=arm].inertial.inertia"), "{:?}", d.warnings);
+    assert!(load_urdf(Path::new(&data("malformed/ok_robot.urdf"))).unwrap().warnings.is_empty());
+}

@@ -128,6 +128,9 @@ pub struct RobotDescription {
     pub root: usize,
     /// For each link, the index of the joint whose child it is (`None` for the root).
     pub parent_joint: Vec<Option<usize>>,
+    /// What the loader changed to make the file simulate, one sentence each naming the element
+    /// (a zero inertia given its floor); `inspect` prints them.
+    pub warnings: Vec<String>,
 }
 
 impl RobotDescription {

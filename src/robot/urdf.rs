@@ -51,6 +51,7 @@ pub fn parse_urdf_with(text: &str, path: &Path, packages: &PackagePath) -> Resul
         .map_err(|e| RobotError::Xml { path: path.to_path_buf(), message: e.to_string() })?;
 
     let mut links = Vec::with_capacity(parsed.links.len());
+    let mut warnings = Vec::new();
     let mut link_index: HashMap<String, usize> = HashMap::new();
     for l in &parsed.links {
         if link_index.insert(l.name.clone(), links.len()).is_some() {
@@ -58,7 +59,14 @@ pub fn parse_urdf_with(text: &str, path: &Path, packages: &PackagePath) -> Resul
         }
         let base = path.parent().unwrap_or(Path::new("."));
         let meshes = MeshFiles { packages, base };
-        links.push(convert_link(l, &meshes).map_err(|(e, v, w)| err(format!("link[name={}].{e}", l.name), v, w))?);
+        let link = convert_link(l, &meshes).map_err(|(e, v, w)| err(format!("link[name={}].{e}", l.name), v, w))?;
+        if link.inertial.is_some() && zero_inertia(&l.inertial.inertia) {
+            warnings.push(format!(
+                "link[name={}].inertial.inertia: zero; given the floor {MIN_INERTIA_RADIUS} m-sphere inertia of its mass",
+                l.name
+            ));
+        }
+        links.push(link);
     }
     if links.is_empty() {
         return Err(err("robot".into(), parsed.name.clone(), "has no links"));
@@ -151,10 +159,17 @@ pub fn parse_urdf_with(text: &str, path: &Path, packages: &PackagePath) -> Resul
         ));
     }
 
-    Ok(RobotDescription { name: parsed.name, links, joints, root, parent_joint })
+    Ok(RobotDescription { name: parsed.name, links, joints, root, parent_joint, warnings })
 }
 
 type Problem = (String, String, &'static str);
+
+fn zero_inertia(t: &urdf_rs::Inertia) -> bool {
+    [t.ixx, t.ixy, t.ixz, t.iyy, t.iyz, t.izz].iter().all(|&x| x == 0.0)
+}
+
+/// The radius (m) of the solid sphere whose inertia a massive link with a zero inertia gets.
+const MIN_INERTIA_RADIUS: f64 = 0.01;
 
 fn finite3(v: &[f64; 3], element: &str) -> Result<Vector3<f64>, Problem> {
     if v.iter().all(|x| x.is_finite()) {
@@ -203,7 +218,12 @@ fn convert_link(l: &urdf_rs::Link, meshes: &MeshFiles<'_>) -> Result<Link, Probl
             return Err(("inertial.inertia".into(), format!("{tensor:?}"), "must be finite numbers"));
         }
         let origin = pose(&i.origin, "inertial.origin")?;
-        let local = Matrix3::new(t.ixx, t.ixy, t.ixz, t.ixy, t.iyy, t.iyz, t.ixz, t.iyz, t.izz);
+        let mut local = Matrix3::new(t.ixx, t.ixy, t.ixz, t.ixy, t.iyy, t.iyz, t.ixz, t.iyz, t.izz);
+        // A mass with a zero inertia (some exporters write tiny sensor links so) is a point the
+        // solver cannot turn: it gets the inertia of a solid sphere of its mass (a warning says so).
+        if zero_inertia(t) {
+            local = Matrix3::from_diagonal_element(0.4 * mass * MIN_INERTIA_RADIUS * MIN_INERTIA_RADIUS);
+        }
         if !is_positive_definite(&local) {
             return Err((
                 "inertial.inertia".into(),

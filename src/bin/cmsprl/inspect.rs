@@ -86,6 +86,9 @@ pub fn inspect(args: InspectArgs) -> CliResult {
         RobotModel::load(robot)?
     };
     println!("robot {} ({})", m.name, m.source.display());
+    for w in &m.description.warnings {
+        println!("warning: {w}");
+    }
     print_description(&m.description);
     println!("root: {:?}", m.data.root.kind);
     println!(
