@@ -127,3 +127,41 @@ fn the_derived_companion_written_out_loads_back_to_the_same_model() {
     assert_eq!(ModelData::from_str(&text, &path).unwrap().to_toml(), text, "the text round-trips");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A hand: a fixed palm, a finger turning about z (limits ±1 rad) and a second finger whose
+/// `<mimic>` makes it follow −0.5 q + 0.2.
+fn hand() -> String {
+    let finger = |name: &str, y: f64, mimic: &str| {
+        format!(
+            r#"<link name="{name}"><inertial><origin xyz="0.05 0 0"/><mass value="0.05"/>{INERTIA}</inertial>
+    <collision><origin xyz="0.05 0 0" rpy="0 1.5707963 0"/><geometry><capsule radius="0.01" length="0.08"/></geometry></collision></link>
+  <joint name="{name}_joint" type="revolute"><origin xyz="0.05 {y} 0.05"/><parent link="palm"/><child link="{name}"/>
+    <axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="0.5" velocity="3"/><dynamics damping="0.01"/>{mimic}</joint>
+"#
+        )
+    };
+    format!(
+        r#"<robot name="hand">
+  <link name="palm"><inertial><mass value="1"/>{INERTIA}</inertial>
+    <collision><geometry><box size="0.1 0.1 0.1"/></geometry></collision></link>
+  {}{}
+</robot>"#,
+        finger("index", 0.03, ""),
+        finger("thumb", -0.03, r#"<mimic joint="index_joint" multiplier="-0.5" offset="0.2"/>"#)
+    )
+}
+
+#[test]
+fn a_mimic_joint_follows_its_leader() {
+    let dir = scratch("mimic");
+    let model = load(&dir, "hand", &hand());
+    assert_eq!(model.action_dim(), 1, "the mimicking finger is driven by its leader, not by an action");
+    for action in [0.6f32, -1.0] {
+        let world = run(model.clone(), &[action], 150);
+        let q = world.qpos();
+        let (index, thumb) = (q[q.len() - 2], q[q.len() - 1]);
+        assert!((thumb - (-0.5 * index + 0.2)).abs() < 0.01, "thumb {thumb} for index {index}");
+        assert!(index.abs() > 0.5, "the index finger moved ({index})");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

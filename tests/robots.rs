@@ -281,3 +281,17 @@ fn a_massive_link_with_a_zero_inertia_gets_a_floor_and_a_warning() {
     assert!(d.warnings[0].contains("link[name=arm].inertial.inertia"), "{:?}", d.warnings);
     assert!(load_urdf(Path::new(&data("malformed/ok_robot.urdf"))).unwrap().warnings.is_empty());
 }
+
+#[test]
+fn a_mimic_naming_no_joint_or_itself_is_refused_naming_it() {
+    let ok = std::fs::read_to_string(data("malformed/ok_robot.urdf")).unwrap();
+    for (mimic, why) in [
+        (r#"<mimic joint="nope"/>"#, "does not exist"),
+        (r#"<mimic joint="hinge"/>"#, "two one-degree-of-freedom joints"),
+        (r#"<mimic joint="hinge" multiplier="1e9"/>"#, "within ±1000"),
+    ] {
+        let text = ok.replace(r#"<dynamics damping="0.1"/>"#, &format!(r#"<dynamics damping="0.1"/>{mimic}"#));
+        let err = cmsprl::robot::parse_urdf(&text, Path::new("mimic.urdf")).unwrap_err().to_string();
+        assert!(err.contains("mimic.urdf") && err.contains("joint[name=hinge].mimic") && err.contains(why), "{err}");
+    }
+}

@@ -93,7 +93,7 @@ impl Robot {
                 violation += coef * view.joint_position(j).unwrap_or(0.0);
                 rate += coef * view.joint_velocity(j).unwrap_or(0.0);
             }
-            let force = -(c.stiffness * violation + c.damping * rate);
+            let force = -(c.stiffness * (violation - c.offset) + c.damping * rate);
             for &(j, coef) in &c.joints {
                 joint_force[j] += coef * force;
             }

@@ -116,6 +116,17 @@ pub struct Joint {
     pub damping: f64,
     /// Dry friction from `<dynamics friction>`.
     pub friction: f64,
+    /// `<mimic>`: this joint follows `q = multiplier · q_leader + offset`.
+    pub mimic: Option<Mimic>,
+}
+
+/// A URDF `<mimic>`: the joint follows another's position.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mimic {
+    /// Index of the leading joint in `RobotDescription::joints`.
+    pub leader: usize,
+    pub multiplier: f64,
+    pub offset: f64,
 }
 
 /// A validated kinematic tree. Links are in file order; `root` has no parent joint; every other link

@@ -84,6 +84,8 @@ impl Actuator {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Coupling {
     pub joints: Vec<(usize, f64)>,
+    /// The spring holds Σ c_i q_i at this value (0 for the companion's couplings; a mimic's offset).
+    pub offset: f64,
     pub stiffness: f64,
     pub damping: f64,
 }
@@ -322,7 +324,23 @@ impl RobotModel {
                 resolved.push((moving(format!("coupling[{i}].joints.{joint}"), joint)?, *coef));
             }
             resolved.sort_by_key(|(j, _)| *j);
-            couplings.push(Coupling { joints: resolved, stiffness: c.stiffness, damping: c.damping });
+            couplings.push(Coupling { joints: resolved, offset: 0.0, stiffness: c.stiffness, damping: c.damping });
+        }
+        // A URDF mimic, q_f = m q_l + b, as the coupling q_f − m q_l = b: a critically damped spring
+        // whose frequency, 0.3 / dt, the explicit integration keeps stable (docs/robots.md "Mimic").
+        for (f, joint) in d.joints.iter().enumerate() {
+            let Some(m) = &joint.mimic else { continue };
+            let key = format!("joint[name={}].mimic", joint.name);
+            moving(key.clone(), &joint.name)?;
+            moving(key, &d.joints[m.leader].name)?;
+            let inertia = axis_inertia(d, f, &zero);
+            let omega = 0.3 / data.physics.dt;
+            couplings.push(Coupling {
+                joints: vec![(f, 1.0), (m.leader, -m.multiplier)],
+                offset: m.offset,
+                stiffness: inertia * omega * omega,
+                damping: 2.0 * inertia * omega,
+            });
         }
         for link in data.contact.friction_overrides.keys() {
             if d.link_index(link).is_none() {
@@ -349,6 +367,40 @@ impl RobotModel {
             data,
         })
     }
+}
+
+/// The inertia (kg·m², or kg for a prismatic joint) that joint `j` moves at the zero pose: its
+/// child's subtree about (or along) its axis.
+fn axis_inertia(d: &RobotDescription, j: usize, zero: &[Isometry3<f64>]) -> f64 {
+    let joint = &d.joints[j];
+    let frame = zero[joint.child];
+    let axis = frame.rotation * joint.axis.into_inner();
+    let in_subtree = |mut l: usize| loop {
+        if l == joint.child {
+            return true;
+        }
+        match d.parent_joint[l] {
+            Some(pj) => l = d.joints[pj].parent,
+            None => return false,
+        }
+    };
+    let mut total = 0.0;
+    for (l, link) in d.links.iter().enumerate() {
+        let Some(i) = &link.inertial else { continue };
+        if !in_subtree(l) {
+            continue;
+        }
+        if joint.kind == JointKind::Prismatic {
+            total += i.mass;
+            continue;
+        }
+        let rotation = zero[l].rotation.to_rotation_matrix();
+        let about_com = axis.dot(&(rotation.matrix() * i.inertia * rotation.matrix().transpose() * axis));
+        let r = zero[l] * nalgebra::Point3::from(i.com) - frame.translation.vector;
+        let r_perp = r.coords - axis * r.coords.dot(&axis);
+        total += about_com + i.mass * r_perp.norm_squared();
+    }
+    total
 }
 
 /// The joints from the URDF's root link down to `link`, root first.

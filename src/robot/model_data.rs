@@ -203,7 +203,7 @@ impl ModelData {
         let actuators = d
             .joints
             .iter()
-            .filter(|j| j.kind.dofs() == 1)
+            .filter(|j| j.kind.dofs() == 1 && j.mimic.is_none())
             .map(|j| ActuatorData::Motor {
                 name: format!("{}_motor", j.name),
                 joint: j.name.clone(),

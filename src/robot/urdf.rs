@@ -12,7 +12,7 @@ use std::path::Path;
 use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
 
 use super::RobotError;
-use super::description::{Collision, Inertial, Joint, JointKind, Link, RobotDescription, Shape};
+use super::description::{Collision, Inertial, Joint, JointKind, Link, Mimic, RobotDescription, Shape};
 use super::mesh::{self, PackagePath};
 
 /// Reads and validates a URDF file; `package://` meshes are looked for through `ROS_PACKAGE_PATH`.
@@ -100,6 +100,32 @@ pub fn parse_urdf_with(text: &str, path: &Path, packages: &PackagePath) -> Resul
         let joint = convert_joint(j, parent, child).map_err(|(e, v, w)| err(at(&e), v, w))?;
         parent_joint[child] = Some(joints.len());
         joints.push(joint);
+    }
+
+    // Mimics name their leader by name: resolved once every joint is known.
+    for (k, j) in parsed.joints.iter().enumerate() {
+        let Some(m) = &j.mimic else { continue };
+        let at = |e: &str| format!("joint[name={}].mimic.{e}", j.name);
+        let leader = joints
+            .iter()
+            .position(|l| l.name == m.joint)
+            .ok_or_else(|| err(at("joint"), m.joint.clone(), "names a joint that does not exist"))?;
+        let (multiplier, offset) = (m.multiplier.unwrap_or(1.0), m.offset.unwrap_or(0.0));
+        for (name, v) in [("multiplier", multiplier), ("offset", offset)] {
+            if !(v.is_finite() && v.abs() <= 1e3) {
+                return Err(err(at(name), v.to_string(), "must be a finite number within ±1000"));
+            }
+        }
+        let one_dof = |joint: &Joint| joint.kind.dofs() == 1;
+        let leader_mimics = parsed.joints.iter().find(|l| l.name == m.joint).is_some_and(|l| l.mimic.is_some());
+        if leader == k || !one_dof(&joints[k]) || !one_dof(&joints[leader]) || leader_mimics {
+            return Err(err(
+                at("joint"),
+                m.joint.clone(),
+                "a mimic joint and its leader must be two one-degree-of-freedom joints, the leader no mimic itself",
+            ));
+        }
+        joints[k].mimic = Some(Mimic { leader, multiplier, offset });
     }
 
     // Exactly one root, and every link reachable from it (which also rules out cycles: with one
@@ -348,6 +374,7 @@ fn convert_joint(j: &urdf_rs::Joint, parent: usize, child: usize) -> Result<Join
         effort: (lim.effort > 0.0).then_some(lim.effort),
         damping,
         friction,
+        mimic: None,
     })
 }
 
