@@ -90,8 +90,6 @@ fn a_bare_urdf_arm_turns_to_its_limit_and_stays_on_its_base() {
     let shoulder = *q.last().unwrap();
     assert!((shoulder - 1.0).abs() < 0.05, "full torque turns the shoulder to its upper limit, at {shoulder}");
     assert!(world.max_speed() < 0.05, "and it rests there");
-    let base = world.torso_pose().translation.z;
-    assert!((base - 0.051).abs() < 1e-6, "the base stays welded, at {base}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -54,6 +54,11 @@ fn write_obj(path: &Path) {
 /// top (rapier makes a multibody only of a robot with a joint that moves; the flap's sphere stays
 /// clear of the floor).
 fn write_robot(dir: &Path, name: &str, uri: &str) -> PathBuf {
+    write_robot_rolled(dir, name, uri, 0.0)
+}
+
+/// [`write_robot`] dropped rolled by `roll` rad about x.
+fn write_robot_rolled(dir: &Path, name: &str, uri: &str, roll: f64) -> PathBuf {
     let urdf = format!(
         r#"<robot name="{name}">
   <link name="world"/>
@@ -64,7 +69,7 @@ fn write_robot(dir: &Path, name: &str, uri: &str) -> PathBuf {
   <link name="flap">
     <inertial><mass value="0.01"/><inertia ixx="1e-5" ixy="0" ixz="0" iyy="1e-5" iyz="0" izz="1e-5"/></inertial>
   </link>
-  <joint name="root" type="floating"><origin xyz="0 0 0.5"/><parent link="world"/><child link="block"/></joint>
+  <joint name="root" type="floating"><origin xyz="0 0 0.5" rpy="{roll} 0 0"/><parent link="world"/><child link="block"/></joint>
   <joint name="hinge" type="revolute"><origin xyz="0 0 0.05"/><parent link="block"/><child link="flap"/>
     <axis xyz="1 0 0"/><limit lower="-0.1" upper="0.1" effort="1" velocity="1"/></joint>
 </robot>
@@ -119,8 +124,7 @@ fn a_mesh_robot_falls_onto_the_floor_and_rests_on_its_hull() {
         for _ in 0..400 {
             world.step_physics();
         }
-        // Two seconds later it lies on its flat base: the centre 5 cm up (its bounding sphere would
-        // hold it 21 cm up), level, and still.
+        // Two seconds later it lies on its flat base: the centre 5 cm up, level, and still.
         let pose = world.torso_pose();
         let z = pose.translation.z;
         let level = (pose.rotation * nalgebra::Vector3::z()).z;
@@ -128,6 +132,27 @@ fn a_mesh_robot_falls_onto_the_floor_and_rests_on_its_hull() {
         assert!(level > 0.999, "{}: tilted ({level})", companion.display());
         assert!(world.max_speed() < 0.05, "{}: still moving", companion.display());
     }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_rolled_wedge_settles_on_a_sloped_face_as_a_hull_does() {
+    // Dropped rolled by 2.2 rad, it comes to rest on its 45° face, local z at 135° from the vertical, its centre
+    // 0.05/√2 m up. A box around it (or a sphere) would come to rest level or on its side.
+    let dir = scratch("rolled");
+    write_obj(&dir.join("wedge.obj"));
+    let companion = write_robot_rolled(&dir, "rolled", "wedge.obj", 2.2);
+    let model = RobotModel::from_toml_file_with(&companion, &PackagePath::default()).unwrap();
+    let mut world = World::new(Arc::new(model), Terrain::flat(), WorldOptions::default());
+    for _ in 0..600 {
+        world.step_physics();
+    }
+    let pose = world.torso_pose();
+    let level = (pose.rotation * nalgebra::Vector3::z()).z;
+    let z = pose.translation.z;
+    assert!((level + std::f64::consts::FRAC_1_SQRT_2).abs() < 0.02, "tilt cos {level}");
+    assert!((z - 0.05 * std::f64::consts::FRAC_1_SQRT_2).abs() < 0.005, "centre at {z}");
+    assert!(world.max_speed() < 0.05, "still moving");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -106,6 +106,13 @@ impl HrlConfig {
         self.sac.validate()?;
         let bad =
             |name, value: &dyn std::fmt::Display, why| Err(HrlError::BadConfig { name, value: value.to_string(), why });
+        if !self.sac.d2rl {
+            return bad(
+                "sac.d2rl",
+                &false,
+                "the controller's two-tower networks are D2RL (a plain MLP is for SAC alone)",
+            );
+        }
         if self.episodes == 0 {
             return bad("episodes", &0, "must be > 0");
         }

@@ -203,7 +203,8 @@ impl Robot {
         }
         // The root's origin may differ from the URDF's zero pose (a companion's `spawn_z`): the whole
         // robot moves with it.
-        let spawn = model.root.origin() * zero[model.torso].inverse();
+        let rise = model.root.origin().translation.z - zero[model.torso].translation.z;
+        let spawn = Isometry3::translation(0.0, 0.0, rise);
         let mut link_body: Vec<Option<RigidBodyHandle>> = vec![None; n_links];
         let mut host_com = vec![Vector3::zeros(); n_links];
         for l in 0..n_links {

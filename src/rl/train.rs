@@ -143,6 +143,9 @@ impl TrainConfig {
         if self.eval_every > 0 && self.eval_episodes == 0 {
             return bad("eval_episodes", "0".into(), "must be > 0 when evaluating");
         }
+        if self.towers.is_some() && !self.sac.d2rl {
+            return bad("sac.d2rl", "false".into(), "two-tower networks are D2RL (a plain MLP needs towers unset)");
+        }
         if let Some(t) = &self.towers
             && (t.task_features == 0 || t.side_width == 0 || t.side_depth == 0 || t.head_depth == 0)
         {

@@ -1,8 +1,9 @@
 //! Collision meshes: the files a URDF's `<mesh filename=…>` names, found through ROS's `package://`
-//! convention or relative to the URDF, and read by small pure-Rust readers (STL binary and ASCII,
-//! Wavefront OBJ, COLLADA's triangle and polygon lists). A mesh collides as the convex hull of its
-//! vertices, as MuJoCo's meshes do (docs/robots.md "Meshes"), so only the vertices are kept here;
-//! `physics` builds the hull.
+//! convention or relative to the URDF, and read by small pure-Rust readers of their vertices (STL
+//! binary and ASCII, Wavefront OBJ, COLLADA's position arrays). A mesh collides as the convex hull of
+//! its vertices, as MuJoCo's meshes do (docs/robots.md "Meshes"). The hull is built here, with parry
+//! (rapier's geometry crate, the one place this layer uses it), so that a mesh the physics could not
+//! hull is an error at load naming the file, and only the hull's vertices are kept.
 
 use std::path::{Path, PathBuf};
 
@@ -90,10 +91,27 @@ pub fn read_mesh_vertices(path: &Path, scale: Vector3<f64>) -> Result<Vec<Point3
         return Err(format!("vertex ({}, {}, {}) is not finite", v.x, v.y, v.z));
     }
     let scaled: Vec<Point3<f64>> = vertices.iter().map(|v| Point3::from(v.coords.component_mul(&scale))).collect();
+    if let Some(v) = scaled.iter().find(|v| v.iter().any(|x| x.abs() > MAX_MESH_EXTENT)) {
+        return Err(format!("vertex ({}, {}, {}) (scaled) lies beyond {MAX_MESH_EXTENT} m", v.x, v.y, v.z));
+    }
     if !spans_volume(&scaled) {
         return Err(format!("its {} vertices (scaled) span no volume: no hull to collide with", scaled.len()));
     }
-    Ok(scaled)
+    hull_vertices(&scaled)
+        .ok_or_else(|| format!("its {} vertices (scaled) are too flat or thin for a hull (in f32)", scaled.len()))
+}
+
+/// The farthest a mesh vertex may lie from its link's frame, m.
+const MAX_MESH_EXTENT: f64 = 1e3;
+
+/// The vertices of the convex hull of `points`, built as the physics builds it (f32), or `None`
+/// when it has none.
+pub fn hull_vertices(points: &[Point3<f64>]) -> Option<Vec<Point3<f64>>> {
+    use rapier3d::parry::math::Vector;
+    let points: Vec<Vector> = points.iter().map(|p| Vector::new(p.x as f32, p.y as f32, p.z as f32)).collect();
+    let hull = rapier3d::parry::shape::SharedShape::convex_hull(&points)?;
+    let polyhedron = hull.as_convex_polyhedron()?;
+    Some(polyhedron.points().iter().map(|p| Point3::new(p.x as f64, p.y as f64, p.z as f64)).collect())
 }
 
 fn text(bytes: &[u8]) -> Result<String, String> {
@@ -125,7 +143,8 @@ fn stl_vertices(bytes: &[u8]) -> Result<Vec<Point3<f64>>, String> {
     // starts with "solid" (and some binary files do too, so the size decides).
     if bytes.len() >= 84 {
         let count = u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as usize;
-        if bytes.len() == 84 + 50 * count {
+        // Some exporters pad the file: trailing bytes after the triangles are allowed.
+        if count > 0 && bytes.len() >= 84 + 50 * count && bytes.len() < 84 + 50 * count + 50 {
             let mut out = Vec::with_capacity(3 * count);
             for t in 0..count {
                 let at = 84 + 50 * t + 12; // after the facet normal
@@ -189,38 +208,75 @@ fn obj_vertices(text: &str) -> Result<Vec<Point3<f64>>, String> {
     Ok(out)
 }
 
-/// The vertex positions of every `<float_array>` a COLLADA `<source>` of positions holds (the
-/// arrays whose id says position, or every array when none does). Scene-graph transforms and
-/// units are not applied: the URDF's `scale` is the way to size a mesh.
+/// The vertex positions of a COLLADA file: the `<float_array>`s whose id names positions (the
+/// arrays a `<source>` of positions holds, as exporters name them), scaled by the file's
+/// `<unit meter="…">`. Scene-graph transforms are not applied; comments are skipped.
 fn collada_vertices(text: &str) -> Result<Vec<Point3<f64>>, String> {
-    let mut arrays: Vec<(String, Vec<f64>)> = Vec::new();
-    let mut rest = text;
+    let text = without_comments(text);
+    let meter = match text.find("<unit") {
+        Some(at) => {
+            let tag = &text[at..at + text[at..].find('>').ok_or("an unclosed <unit> tag")?];
+            match attribute(tag, "meter") {
+                Some(m) => m
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|m| m.is_finite() && *m > 0.0)
+                    .ok_or_else(|| format!("<unit meter={m:?}> is not a positive number"))?,
+                None => 1.0,
+            }
+        }
+        None => 1.0,
+    };
+    let mut out = Vec::new();
+    let mut rest = text.as_str();
     while let Some(start) = rest.find("<float_array") {
         let after = &rest[start..];
         let open_end = after.find('>').ok_or("an unclosed <float_array> tag")?;
         let tag = &after[..open_end];
-        let close = after.find("</float_array>").ok_or("a <float_array> without its end tag")?;
-        let id = tag.split("id=\"").nth(1).and_then(|s| s.split('"').next()).unwrap_or("").to_string();
-        let numbers: Result<Vec<f64>, String> = after[open_end + 1..close]
-            .split_whitespace()
-            .map(|w| w.parse().map_err(|_| format!("<float_array id={id:?}>: {w:?} is not a number")))
-            .collect();
-        arrays.push((id, numbers?));
-        rest = &after[close..];
-    }
-    let is_position = |id: &str| id.to_ascii_lowercase().contains("position");
-    let any_position = arrays.iter().any(|(id, _)| is_position(id));
-    let mut out = Vec::new();
-    for (id, numbers) in arrays.iter().filter(|(id, _)| !any_position || is_position(id)) {
-        if numbers.len() % 3 != 0 {
-            return Err(format!("<float_array id={id:?}> of {} numbers is not a list of 3D points", numbers.len()));
+        if tag.ends_with('/') {
+            rest = &after[open_end..];
+            continue;
         }
-        out.extend(numbers.chunks(3).map(|c| Point3::new(c[0], c[1], c[2])));
+        let body = &after[open_end + 1..];
+        let close = body.find("</float_array>").ok_or("a <float_array> without its end tag")?;
+        let id = attribute(tag, "id").unwrap_or_default();
+        if id.to_ascii_lowercase().contains("position") {
+            let numbers: Vec<f64> = body[..close]
+                .split_whitespace()
+                .map(|w| w.parse().map_err(|_| format!("<float_array id={id:?}>: {w:?} is not a number")))
+                .collect::<Result<_, _>>()?;
+            if !numbers.len().is_multiple_of(3) {
+                return Err(format!("<float_array id={id:?}> of {} numbers is not a list of 3D points", numbers.len()));
+            }
+            out.extend(numbers.chunks(3).map(|c| Point3::new(c[0] * meter, c[1] * meter, c[2] * meter)));
+        }
+        rest = &body[close..];
     }
     if out.is_empty() {
-        return Err("a COLLADA file without vertex positions (<float_array>)".into());
+        return Err("a COLLADA file without a position array (<float_array id=\"…positions…\">)".into());
     }
     Ok(out)
+}
+
+/// `text` without its `<!-- … -->` comments.
+fn without_comments(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    while let Some(start) = rest.find("<!--") {
+        out.push_str(&rest[..start]);
+        rest = match rest[start..].find("-->") {
+            Some(end) => &rest[start + end + 3..],
+            None => "",
+        };
+    }
+    out.push_str(rest);
+    out
+}
+
+/// The value of `name="…"` in a tag's text.
+fn attribute<'a>(tag: &'a str, name: &str) -> Option<&'a str> {
+    let at = tag.find(&format!(" {name}=\""))? + name.len() + 3;
+    tag[at..].split('"').next()
 }
 
 #[cfg(test)]
@@ -295,13 +351,16 @@ mod tests {
     #[test]
     fn bad_meshes_say_what_is_wrong() {
         let dir = scratch("bad");
-        let cases: [(&str, &[u8], &str); 6] = [
+        let cases: [(&str, &[u8], &str); 9] = [
             ("flat.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\n", "span no volume"),
             ("junk.obj", b"v 0 0 zero\n", "\"zero\" is not a number"),
             ("short.stl", b"solid x\nvertex 1 2\n", "three numbers"),
             ("torn.stl", &[1u8; 90], "not"),
             ("nan.obj", b"v NaN 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\n", "not finite"),
             ("cube.ply", b"ply\n", "not read"),
+            ("backwards.dae", b"<float_array</float_array>", "without its end tag"),
+            ("normals.dae", b"<float_array id=\"n-normals\">0 0 1</float_array>", "without a position array"),
+            ("needle.obj", b"v 0 0 0\nv 1 0 0\nv 1 0.0000001 0\nv 1 0 0.0000001\n", "too flat or thin"),
         ];
         for (file, bytes, why) in cases {
             std::fs::write(dir.join(file), bytes).unwrap();

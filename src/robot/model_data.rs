@@ -176,7 +176,8 @@ impl ModelData {
     /// otherwise), else the root link (held `fixed` unless asked); one motor per moving joint with
     /// the URDF's `<limit effort>` as its gear (1 where none is given); the robot lifted until its
     /// lowest collision point at the zero pose is 1 mm above the floor; a free robot has fallen when
-    /// its torso is below half its standing height; 200 Hz physics, 50 Hz control.
+    /// its torso is below half its standing height (or upside down, for a torso frame under 2 cm);
+    /// 200 Hz physics, 50 Hz control. Planar roots need a companion (their three root joints).
     pub fn derived(d: &RobotDescription, urdf_file: &str, root: Option<RootKind>) -> ModelData {
         let root_link = d.root;
         let floating = d.joints.iter().find(|j| j.parent == root_link && j.kind == JointKind::Floating);
@@ -198,7 +199,11 @@ impl ModelData {
         let spawn_z = ((zero[torso].translation.z + lift) * 1e6).round() / 1e6;
         let fall = match kind {
             RootKind::Fixed => FallRule { combine: FallCombine::Any, torso_z_below: Some(-1e3), ..FallRule::never() },
-            _ => FallRule { combine: FallCombine::Any, torso_z_below: Some(0.5 * spawn_z), ..FallRule::never() },
+            // Half its standing height; a torso whose frame stands that low has fallen when upside down.
+            _ if spawn_z > 0.02 => {
+                FallRule { combine: FallCombine::Any, torso_z_below: Some(0.5 * spawn_z), ..FallRule::never() }
+            }
+            _ => FallRule { combine: FallCombine::Any, upright_below: Some(0.0), ..FallRule::never() },
         };
         let actuators = d
             .joints

@@ -18,7 +18,8 @@ pub struct InspectArgs {
     /// A folder where `package://` meshes are looked for (repeatable), after those of ROS_PACKAGE_PATH.
     #[arg(long)]
     pub package_path: Vec<std::path::PathBuf>,
-    /// A bare .urdf's root: free, fixed or planar (default: free on a floating joint, else fixed).
+    /// A bare .urdf's root: free or fixed (default: free on a floating joint, else fixed; a planar
+    /// root needs a companion file naming its three root joints).
     #[arg(long, value_enum)]
     pub root: Option<RootArg>,
     /// Write the companion derived from a bare .urdf to this file, a starting point to edit.
@@ -30,7 +31,6 @@ pub struct InspectArgs {
 pub enum RootArg {
     Free,
     Fixed,
-    Planar,
 }
 
 impl From<RootArg> for RootKind {
@@ -38,7 +38,6 @@ impl From<RootArg> for RootKind {
         match r {
             RootArg::Free => RootKind::Free,
             RootArg::Fixed => RootKind::Fixed,
-            RootArg::Planar => RootKind::Planar,
         }
     }
 }
@@ -74,12 +73,22 @@ pub fn inspect(args: InspectArgs) -> CliResult {
     }
     let packages = PackagePath::from_env().with(args.package_path.iter().cloned());
     let m = if robot.ends_with(".urdf") {
-        let m = RobotModel::from_urdf(std::path::Path::new(robot), args.root.map(RootKind::from), &packages)?;
+        let urdf = std::path::Path::new(robot);
         if let Some(out) = &args.write_companion {
-            std::fs::write(out, m.data.to_toml()).map_err(|e| format!("{}: {e}", out.display()))?;
+            // Written before the model is checked, so a robot that does not load yet has a file to edit;
+            // its `urdf` is absolute unless the companion sits beside the URDF.
+            let description = cmsprl::robot::load_urdf_with(urdf, &packages)?;
+            let beside = out.parent().map(|p| p.canonicalize().ok()) == urdf.parent().map(|p| p.canonicalize().ok());
+            let named = if beside {
+                urdf.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default()
+            } else {
+                urdf.canonicalize().map_err(|e| format!("{robot}: {e}"))?.display().to_string()
+            };
+            let data = cmsprl::robot::ModelData::derived(&description, &named, args.root.map(RootKind::from));
+            std::fs::write(out, data.to_toml()).map_err(|e| format!("{}: {e}", out.display()))?;
             println!("wrote the derived companion to {}", out.display());
         }
-        m
+        RobotModel::from_urdf(urdf, args.root.map(RootKind::from), &packages)?
     } else if robot.ends_with(".toml") {
         RobotModel::from_toml_file_with(std::path::Path::new(robot), &packages)?
     } else {
