@@ -295,3 +295,35 @@ fn a_mimic_naming_no_joint_or_itself_is_refused_naming_it() {
         assert!(err.contains("mimic.urdf") && err.contains("joint[name=hinge].mimic") && err.contains(why), "{err}");
     }
 }
+
+#[test]
+fn an_exporters_placeholder_inertia_is_raised_and_an_indefinite_one_refused() {
+    let ok = std::fs::read_to_string(data("malformed/ok_robot.urdf")).unwrap();
+    let arm = r#"<inertia ixx="0.0208" ixy="0" ixz="0" iyy="0.0208" iyz="0" izz="0.0012"/>"#;
+    // All six entries equal (rank one: semi-definite): raised, with a warning.
+    let placeholder = ok.replace(arm, r#"<inertia ixx="1e-6" ixy="1e-6" ixz="1e-6" iyy="1e-6" iyz="1e-6" izz="1e-6"/>"#);
+    let d = cmsprl::robot::parse_urdf(&placeholder, Path::new("p.urdf")).unwrap();
+    let inertia = d.links[d.link_index("arm").unwrap()].inertial.as_ref().unwrap().inertia;
+    let eigen = inertia.symmetric_eigen().eigenvalues;
+    assert!(eigen.iter().all(|&l| l >= 4e-5 * (1.0 - 1e-9)), "every principal moment at the floor: {eigen}");
+    assert!(d.warnings.iter().any(|w| w.contains("link[name=arm]") && w.contains("singular")), "{:?}", d.warnings);
+    // A negative principal moment is a mistake, not a placeholder.
+    let indefinite = ok.replace(arm, r#"<inertia ixx="0.01" ixy="0.05" ixz="0" iyy="0.01" iyz="0" izz="0.01"/>"#);
+    let err = cmsprl::robot::parse_urdf(&indefinite, Path::new("i.urdf")).unwrap_err().to_string();
+    assert!(err.contains("link[name=arm].inertial.inertia") && err.contains("negative"), "{err}");
+}
+
+#[test]
+fn visuals_are_not_read_so_their_oddities_do_not_matter() {
+    // A texture without a file (urdf-rs refuses it) in a visual and in a robot-level material.
+    let ok = std::fs::read_to_string(data("malformed/ok_robot.urdf")).unwrap();
+    let odd = ok
+        .replace(
+            r#"<collision name="arm_capsule">"#,
+            r#"<visual><geometry><mesh filename="package://nowhere/arm.dae"/></geometry><material name="m"><texture/></material></visual>
+    <collision name="arm_capsule">"#,
+        )
+        .replace("<link name=\"base\">", "<material name=\"grey\"><texture/></material>\n  <link name=\"base\">");
+    let d = cmsprl::robot::parse_urdf(&odd, Path::new("odd.urdf")).unwrap();
+    assert_eq!(d, cmsprl::robot::parse_urdf(&ok, Path::new("odd.urdf")).unwrap());
+}

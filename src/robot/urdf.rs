@@ -43,9 +43,17 @@ pub fn parse_urdf_with(text: &str, path: &Path, packages: &PackagePath) -> Resul
     };
 
     // What urdf-rs would overflow on, read leniently or report as a generic XML error, first.
-    super::xml_scan::scan(text).map_err(|e| err(e.element, e.value, &e.why))?;
+    let unread = super::xml_scan::scan(text).map_err(|e| err(e.element, e.value, &e.why))?;
+    // Visuals and the robot's materials go before urdf-rs reads the text: the simulation never uses
+    // them, and exporters put things there urdf-rs refuses (a `<texture/>` without a file).
+    let mut owned = String::with_capacity(text.len());
+    let mut kept = 0;
+    for r in unread {
+        owned.push_str(&text[kept..r.start]);
+        kept = r.end;
+    }
+    owned.push_str(&text[kept..]);
 
-    let owned = text.to_string();
     let parsed = std::panic::catch_unwind(move || urdf_rs::read_from_string(&owned))
         .map_err(|_| RobotError::Xml { path: path.to_path_buf(), message: "the XML parser panicked".into() })?
         .map_err(|e| RobotError::Xml { path: path.to_path_buf(), message: e.to_string() })?;
@@ -59,11 +67,14 @@ pub fn parse_urdf_with(text: &str, path: &Path, packages: &PackagePath) -> Resul
         }
         let base = path.parent().unwrap_or(Path::new("."));
         let meshes = MeshFiles { packages, base };
-        let link = convert_link(l, &meshes).map_err(|(e, v, w)| err(format!("link[name={}].{e}", l.name), v, w))?;
-        if link.inertial.is_some() && zero_inertia(&l.inertial.inertia) {
+        let (link, floored) =
+            convert_link(l, &meshes).map_err(|(e, v, w)| err(format!("link[name={}].{e}", l.name), v, w))?;
+        if floored {
+            let t = &l.inertial.inertia;
             warnings.push(format!(
-                "link[name={}].inertial.inertia: zero; given the floor {MIN_INERTIA_RADIUS} m-sphere inertia of its mass",
-                l.name
+                "link[name={}].inertial.inertia (ixx={} ixy={} ixz={} iyy={} iyz={} izz={}) is singular: its \
+                 principal moments were raised to at least those of a {MIN_INERTIA_RADIUS} m solid sphere of its mass",
+                l.name, t.ixx, t.ixy, t.ixz, t.iyy, t.iyz, t.izz
             ));
         }
         links.push(link);
@@ -190,12 +201,29 @@ pub fn parse_urdf_with(text: &str, path: &Path, packages: &PackagePath) -> Resul
 
 type Problem = (String, String, &'static str);
 
-fn zero_inertia(t: &urdf_rs::Inertia) -> bool {
-    [t.ixx, t.ixy, t.ixz, t.iyy, t.iyz, t.izz].iter().all(|&x| x == 0.0)
-}
-
-/// The radius (m) of the solid sphere whose inertia a massive link with a zero inertia gets.
+/// The radius (m) of the solid sphere whose principal moments a massive link's singular inertia is
+/// raised to.
 const MIN_INERTIA_RADIUS: f64 = 0.01;
+
+/// `local` as the solver can take it: a positive definite tensor as it is; a positive semi-definite
+/// one (zero, a thin rod's, or the all-equal placeholder some exporters write) with its principal
+/// moments raised to those of a solid sphere of `mass` and radius [`MIN_INERTIA_RADIUS`], and `true`;
+/// an indefinite one is `None` (a mistake, not a placeholder).
+fn usable_inertia(local: &Matrix3<f64>, mass: f64) -> Option<(Matrix3<f64>, bool)> {
+    if is_positive_definite(local) {
+        return Some((*local, false));
+    }
+    let eigen = local.symmetric_eigen();
+    let floor = 0.4 * mass * MIN_INERTIA_RADIUS * MIN_INERTIA_RADIUS;
+    // Negative beyond rounding of the tensor's own scale, or of the floor's (an exporter's 1e-38):
+    let scale = eigen.eigenvalues.abs().max().max(floor);
+    if eigen.eigenvalues.iter().any(|&l| l < -1e-9 * scale) {
+        return None;
+    }
+    let raised = eigen.eigenvalues.map(|l| l.max(floor));
+    let v = eigen.eigenvectors;
+    Some((v * Matrix3::from_diagonal(&raised) * v.transpose(), true))
+}
 
 fn finite3(v: &[f64; 3], element: &str) -> Result<Vector3<f64>, Problem> {
     if v.iter().all(|x| x.is_finite()) {
@@ -227,7 +255,9 @@ struct MeshFiles<'a> {
     base: &'a Path,
 }
 
-fn convert_link(l: &urdf_rs::Link, meshes: &MeshFiles<'_>) -> Result<Link, Problem> {
+/// The link, and whether its inertia had to be raised to the floor.
+fn convert_link(l: &urdf_rs::Link, meshes: &MeshFiles<'_>) -> Result<(Link, bool), Problem> {
+    let mut floored = false;
     let i = &l.inertial;
     let t = &i.inertia;
     let tensor = [t.ixx, t.ixy, t.ixz, t.iyy, t.iyz, t.izz];
@@ -244,19 +274,17 @@ fn convert_link(l: &urdf_rs::Link, meshes: &MeshFiles<'_>) -> Result<Link, Probl
             return Err(("inertial.inertia".into(), format!("{tensor:?}"), "must be finite numbers"));
         }
         let origin = pose(&i.origin, "inertial.origin")?;
-        let mut local = Matrix3::new(t.ixx, t.ixy, t.ixz, t.ixy, t.iyy, t.iyz, t.ixz, t.iyz, t.izz);
-        // A mass with a zero inertia (some exporters write tiny sensor links so) is a point the
-        // solver cannot turn: it gets the inertia of a solid sphere of its mass (a warning says so).
-        if zero_inertia(t) {
-            local = Matrix3::from_diagonal_element(0.4 * mass * MIN_INERTIA_RADIUS * MIN_INERTIA_RADIUS);
-        }
-        if !is_positive_definite(&local) {
+        let given = Matrix3::new(t.ixx, t.ixy, t.ixz, t.ixy, t.iyy, t.iyz, t.ixz, t.iyz, t.izz);
+        // A singular tensor (zero, a rod's, an exporter's placeholder) is a body the solver cannot
+        // turn about some axis: it is raised to a floor, and a warning says so.
+        let Some((local, was_floored)) = usable_inertia(&given, mass) else {
             return Err((
                 "inertial.inertia".into(),
                 format!("ixx={} ixy={} ixz={} iyy={} iyz={} izz={}", t.ixx, t.ixy, t.ixz, t.iyy, t.iyz, t.izz),
-                "is not positive definite",
+                "is not positive semi-definite (a principal moment is negative)",
             ));
-        }
+        };
+        floored = was_floored;
         let r = origin.rotation.to_rotation_matrix();
         Some(Inertial { mass, com: origin.translation.vector, inertia: r.matrix() * local * r.matrix().transpose() })
     };
@@ -307,7 +335,7 @@ fn convert_link(l: &urdf_rs::Link, meshes: &MeshFiles<'_>) -> Result<Link, Probl
         };
         collisions.push(Collision { name, origin, shape });
     }
-    Ok(Link { name: l.name.clone(), inertial, collisions })
+    Ok((Link { name: l.name.clone(), inertial, collisions }, floored))
 }
 
 fn convert_joint(j: &urdf_rs::Joint, parent: usize, child: usize) -> Result<Joint, Problem> {

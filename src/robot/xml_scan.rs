@@ -61,8 +61,13 @@ struct Tag<'a> {
     self_closing: bool,
 }
 
-/// Checks `text`; the first problem found is returned.
-pub fn scan(text: &str) -> Result<(), ScanError> {
+/// Checks `text`; the first problem found is returned. On success, the byte ranges of what the
+/// simulation never reads and urdf-rs need not see: every `<visual>` and every `<material>` of the
+/// robot (exporters write visual-only oddities there, such as a `<texture/>` without a file).
+pub fn scan(text: &str) -> Result<Vec<std::ops::Range<usize>>, ScanError> {
+    let mut unread: Vec<std::ops::Range<usize>> = Vec::new();
+    // Where the open `<visual>` or top-level `<material>` began, with its depth.
+    let mut unread_open: Option<(usize, usize)> = None;
     let err = |element: String, value: String, why: &str| ScanError { element, value, why: why.to_string() };
     // The open elements, each with its name and how the path shows it (`link[name=arm]`,
     // `collision[0]`), and per open element the count of `collision` and `visual` children so far.
@@ -87,14 +92,22 @@ pub fn scan(text: &str) -> Result<(), ScanError> {
                     continue;
                 }
                 // Broken XML is urdf-rs's to report (it stops where this pass stops).
-                None => return Ok(()),
+                None => return Ok(unread),
             }
         }
-        let Some(gt) = find_tag_end(rest) else { return Ok(()) };
+        let Some(gt) = find_tag_end(rest) else { return Ok(unread) };
+        let start = text.len() - rest.len();
         let body = &rest[1..gt];
         rest = &rest[gt + 1..];
+        let end = text.len() - rest.len();
         if let Some(name) = body.strip_prefix('/') {
             let name = name.trim();
+            if let Some((from, depth)) = unread_open
+                && depth == open.len()
+            {
+                unread.push(from..end);
+                unread_open = None;
+            }
             if name == "joint"
                 && let Some((j, ty, had_limit)) = joint.take()
                 && (ty == "revolute" || ty == "prismatic")
@@ -110,7 +123,15 @@ pub fn scan(text: &str) -> Result<(), ScanError> {
             children.pop();
             continue;
         }
-        let Ok(tag) = parse_tag(body) else { return Ok(()) };
+        let Ok(tag) = parse_tag(body) else { return Ok(unread) };
+        let top_material = tag.name == "material" && open.last().is_some_and(|(n, _)| n == "robot");
+        if unread_open.is_none() && (tag.name == "visual" || top_material) {
+            if tag.self_closing {
+                unread.push(start..end);
+            } else {
+                unread_open = Some((start, open.len() + 1));
+            }
+        }
         let here = |open: &[(String, Option<String>)]| {
             let p = path(open);
             if p.is_empty() { tag.name.to_string() } else { format!("{p}.{}", tag.name) }
@@ -167,7 +188,7 @@ pub fn scan(text: &str) -> Result<(), ScanError> {
             }
         }
     }
-    Ok(())
+    Ok(unread)
 }
 
 /// Where the open elements are, as `joint[name=knee].origin` or `link[name=arm].collision[0]`.
