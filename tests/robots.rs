@@ -301,7 +301,8 @@ fn an_exporters_placeholder_inertia_is_raised_and_an_indefinite_one_refused() {
     let ok = std::fs::read_to_string(data("malformed/ok_robot.urdf")).unwrap();
     let arm = r#"<inertia ixx="0.0208" ixy="0" ixz="0" iyy="0.0208" iyz="0" izz="0.0012"/>"#;
     // All six entries equal (rank one: semi-definite): raised, with a warning.
-    let placeholder = ok.replace(arm, r#"<inertia ixx="1e-6" ixy="1e-6" ixz="1e-6" iyy="1e-6" iyz="1e-6" izz="1e-6"/>"#);
+    let placeholder =
+        ok.replace(arm, r#"<inertia ixx="1e-6" ixy="1e-6" ixz="1e-6" iyy="1e-6" iyz="1e-6" izz="1e-6"/>"#);
     let d = cmsprl::robot::parse_urdf(&placeholder, Path::new("p.urdf")).unwrap();
     let inertia = d.links[d.link_index("arm").unwrap()].inertial.as_ref().unwrap().inertia;
     let eigen = inertia.symmetric_eigen().eigenvalues;

@@ -73,3 +73,47 @@ pub fn print_plots(run: &Path) -> CliResult {
     }
     Ok(())
 }
+
+/// How a bare `.urdf` given as `--robot` is read (a built-in robot or a companion `.toml` ignores these).
+#[derive(clap::Args)]
+pub struct BareUrdfArgs {
+    /// A folder where `package://` meshes are looked for (repeatable), after those of ROS_PACKAGE_PATH.
+    #[arg(long)]
+    pub package_path: Vec<PathBuf>,
+    /// A bare .urdf's root: free or fixed (default: free on a floating joint, else fixed; a planar
+    /// root needs a companion file naming its three root joints).
+    #[arg(long, value_enum)]
+    pub root: Option<RootArg>,
+}
+
+impl BareUrdfArgs {
+    pub fn packages(&self) -> cmsprl::robot::PackagePath {
+        cmsprl::robot::PackagePath::from_env().with(self.package_path.iter().cloned())
+    }
+
+    /// `robot` (built-in, companion `.toml` or bare `.urdf`), loaded with these settings.
+    pub fn load(&self, robot: &str) -> Result<cmsprl::robot::RobotModel, cmsprl::robot::RobotError> {
+        use cmsprl::robot::{RobotModel, RootKind};
+        let path = Path::new(robot);
+        match path.extension().and_then(|e| e.to_str()) {
+            Some("urdf") => RobotModel::from_urdf(path, self.root.map(RootKind::from), &self.packages()),
+            Some("toml") => RobotModel::from_toml_file_with(path, &self.packages()),
+            _ => RobotModel::load(robot),
+        }
+    }
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+pub enum RootArg {
+    Free,
+    Fixed,
+}
+
+impl From<RootArg> for cmsprl::robot::RootKind {
+    fn from(r: RootArg) -> Self {
+        match r {
+            RootArg::Free => cmsprl::robot::RootKind::Free,
+            RootArg::Fixed => cmsprl::robot::RootKind::Fixed,
+        }
+    }
+}

@@ -2,10 +2,10 @@
 
 use std::sync::Arc;
 
-use cmsprl::robot::{JointKind, PackagePath, RobotModel, RootKind};
+use cmsprl::robot::{JointKind, RobotModel, RootKind};
 use cmsprl::task::{BUILTIN_TASKS, TaskSpec, make_env};
 
-use crate::args::CliResult;
+use crate::args::{BareUrdfArgs, CliResult};
 
 #[derive(clap::Args)]
 pub struct InspectArgs {
@@ -15,31 +15,11 @@ pub struct InspectArgs {
     /// Also describe a task for this robot (its s^e dims and geometry).
     #[arg(long)]
     pub task: Option<String>,
-    /// A folder where `package://` meshes are looked for (repeatable), after those of ROS_PACKAGE_PATH.
-    #[arg(long)]
-    pub package_path: Vec<std::path::PathBuf>,
-    /// A bare .urdf's root: free or fixed (default: free on a floating joint, else fixed; a planar
-    /// root needs a companion file naming its three root joints).
-    #[arg(long, value_enum)]
-    pub root: Option<RootArg>,
+    #[command(flatten)]
+    pub bare: BareUrdfArgs,
     /// Write the companion derived from a bare .urdf to this file, a starting point to edit.
     #[arg(long)]
     pub write_companion: Option<std::path::PathBuf>,
-}
-
-#[derive(Clone, Copy, clap::ValueEnum)]
-pub enum RootArg {
-    Free,
-    Fixed,
-}
-
-impl From<RootArg> for RootKind {
-    fn from(r: RootArg) -> Self {
-        match r {
-            RootArg::Free => RootKind::Free,
-            RootArg::Fixed => RootKind::Fixed,
-        }
-    }
 }
 
 pub fn list_tasks() -> CliResult {
@@ -71,29 +51,24 @@ pub fn inspect(args: InspectArgs) -> CliResult {
         println!("{:#?}", spec.kind);
         return Ok(());
     }
-    let packages = PackagePath::from_env().with(args.package_path.iter().cloned());
-    let m = if robot.ends_with(".urdf") {
+    if robot.ends_with(".urdf")
+        && let Some(out) = &args.write_companion
+    {
+        // Written before the model is checked, so a robot that does not load yet has a file to edit;
+        // its `urdf` is absolute unless the companion sits beside the URDF.
         let urdf = std::path::Path::new(robot);
-        if let Some(out) = &args.write_companion {
-            // Written before the model is checked, so a robot that does not load yet has a file to edit;
-            // its `urdf` is absolute unless the companion sits beside the URDF.
-            let description = cmsprl::robot::load_urdf_with(urdf, &packages)?;
-            let beside = out.parent().map(|p| p.canonicalize().ok()) == urdf.parent().map(|p| p.canonicalize().ok());
-            let named = if beside {
-                urdf.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default()
-            } else {
-                urdf.canonicalize().map_err(|e| format!("{robot}: {e}"))?.display().to_string()
-            };
-            let data = cmsprl::robot::ModelData::derived(&description, &named, args.root.map(RootKind::from));
-            std::fs::write(out, data.to_toml()).map_err(|e| format!("{}: {e}", out.display()))?;
-            println!("wrote the derived companion to {}", out.display());
-        }
-        RobotModel::from_urdf(urdf, args.root.map(RootKind::from), &packages)?
-    } else if robot.ends_with(".toml") {
-        RobotModel::from_toml_file_with(std::path::Path::new(robot), &packages)?
-    } else {
-        RobotModel::load(robot)?
-    };
+        let description = cmsprl::robot::load_urdf_with(urdf, &args.bare.packages())?;
+        let beside = out.parent().map(|p| p.canonicalize().ok()) == urdf.parent().map(|p| p.canonicalize().ok());
+        let named = if beside {
+            urdf.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default()
+        } else {
+            urdf.canonicalize().map_err(|e| format!("{robot}: {e}"))?.display().to_string()
+        };
+        let data = cmsprl::robot::ModelData::derived(&description, &named, args.bare.root.map(RootKind::from));
+        std::fs::write(out, data.to_toml()).map_err(|e| format!("{}: {e}", out.display()))?;
+        println!("wrote the derived companion to {}", out.display());
+    }
+    let m = args.bare.load(robot)?;
     println!("robot {} ({})", m.name, m.source.display());
     for w in &m.description.warnings {
         println!("warning: {w}");

@@ -5,7 +5,6 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use cmsprl::report::{RecordOptions, record_rollout};
-use cmsprl::robot::RobotModel;
 use cmsprl::task::make_env;
 
 use crate::args::{CliResult, ScriptedPolicy};
@@ -22,6 +21,8 @@ pub struct ScriptedArgs {
     pub policy: ScriptedPolicy,
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    #[command(flatten)]
+    pub bare: crate::args::BareUrdfArgs,
 }
 
 #[derive(clap::Args)]
@@ -51,8 +52,8 @@ pub struct RenderArgs {
 }
 
 pub fn rollout(args: RolloutArgs) -> CliResult {
-    let RolloutArgs { scripted: ScriptedArgs { robot, task, policy, seed }, steps, horizon } = args;
-    let model = Arc::new(RobotModel::load(&robot)?);
+    let RolloutArgs { scripted: ScriptedArgs { robot, task, policy, seed, bare }, steps, horizon } = args;
+    let model = Arc::new(bare.load(&robot)?);
     let mut env = make_env(model.clone(), &task, horizon)?;
     let mut policy = policy.build(seed);
     let mut action = vec![0.0f32; env.action_dim()];
@@ -103,8 +104,8 @@ pub fn rollout(args: RolloutArgs) -> CliResult {
 }
 
 pub fn render(args: RenderArgs) -> CliResult {
-    let ScriptedArgs { robot, task, policy, seed } = &args.scripted;
-    let model = Arc::new(RobotModel::load(robot)?);
+    let ScriptedArgs { robot, task, policy, seed, bare } = &args.scripted;
+    let model = Arc::new(bare.load(robot)?);
     let mut env = make_env(model, task, args.steps.max(1))?;
     let mut policy = policy.build(*seed);
     let options = RecordOptions {
