@@ -186,11 +186,17 @@ impl PretrainedModule {
         let manifest = Self::read_manifest(&manifest_bytes).map_err(within(&path))?;
         let tensors_path = dir.join(&manifest.tensor_file);
         let tensors = fs::read(&tensors_path).map_err(SkillError::io(&tensors_path))?;
-        // The manifest as content, not bytes: without its seal and its thread count (which a resume
-        // may change without changing a bit of the module).
-        let mut content = serde_json::to_value(&manifest).expect("manifest serialises");
-        if let Some(config) = content.get_mut("config").and_then(|c| c.as_object_mut()) {
-            config.remove("threads");
+        // The manifest as the file's content, not its bytes or this build's reading of it: the JSON
+        // value as written, without its seal and its thread count (which a resume may change without
+        // changing a bit of the module). A field a later build adds to the config does not change it.
+        let mut content: serde_json::Value = serde_json::from_slice(&manifest_bytes)
+            .map_err(|e| CheckpointError::BadManifest(e.to_string()))
+            .map_err(within(&path))?;
+        if let Some(map) = content.as_object_mut() {
+            map.remove("crc32");
+            if let Some(config) = map.get_mut("config").and_then(|c| c.as_object_mut()) {
+                config.remove("threads");
+            }
         }
         let content = serde_json::to_vec(&content).expect("manifest serialises");
         let crc = |bytes: &[u8]| crate::run::tensor_file::crc32(bytes.iter().copied());
