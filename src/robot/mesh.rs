@@ -72,10 +72,11 @@ impl PackagePath {
     }
 }
 
-/// The vertices of the mesh file at `path`, scaled by `scale`, checked: finite, at most
-/// [`MAX_MESH_VERTICES`], and spanning a volume (a flat or degenerate mesh has no hull to collide
-/// with). The file's extension picks the reader (`.stl`, `.obj`, `.dae`; any case).
-pub fn read_mesh_vertices(path: &Path, scale: Vector3<f64>) -> Result<Vec<Point3<f64>>, String> {
+/// The vertices of the convex hull of the mesh file at `path`, scaled by `scale`, checked: finite,
+/// at most [`MAX_MESH_VERTICES`], within [`MAX_MESH_EXTENT`], and with a hull (a flat or degenerate
+/// mesh has none to collide with). The file's extension picks the reader (`.stl`, `.obj`, `.dae`;
+/// any case).
+pub fn read_mesh_hull(path: &Path, scale: Vector3<f64>) -> Result<Vec<Point3<f64>>, String> {
     let bytes = std::fs::read(path).map_err(|e| format!("cannot read: {e}"))?;
     let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).unwrap_or_default();
     let vertices = match ext.as_str() {
@@ -118,7 +119,8 @@ fn text(bytes: &[u8]) -> Result<String, String> {
     String::from_utf8(bytes.to_vec()).map_err(|e| format!("not UTF-8 text: {e}"))
 }
 
-/// Whether four of `points` are not coplanar (relative to the points' extent).
+/// Whether four of `points` are not coplanar (relative to the points' extent): the plain-words
+/// check before parry's, which also refuses meshes too thin for f32.
 fn spans_volume(points: &[Point3<f64>]) -> bool {
     let Some(&p0) = points.first() else { return false };
     let farthest = |score: &dyn Fn(&Point3<f64>) -> f64| {
@@ -341,9 +343,9 @@ mod tests {
         std::fs::write(dir.join("d.dae"), dae).unwrap();
         let expect: Vec<Point3<f64>> = CUBE.iter().map(|c| Point3::new(c[0] * 2.0, c[1], c[2] * 0.5)).collect();
         for file in ["b.STL", "c.obj", "d.dae"] {
-            assert_eq!(read_mesh_vertices(&dir.join(file), scale).unwrap(), expect, "{file}");
+            assert_eq!(read_mesh_hull(&dir.join(file), scale).unwrap(), expect, "{file}");
         }
-        let stl = read_mesh_vertices(&dir.join("a.stl"), scale).unwrap();
+        let stl = read_mesh_hull(&dir.join("a.stl"), scale).unwrap();
         assert!(expect.iter().all(|e| stl.contains(e)) && stl.iter().all(|v| expect.contains(v)));
         std::fs::remove_dir_all(&dir).unwrap();
     }
@@ -364,7 +366,7 @@ mod tests {
         ];
         for (file, bytes, why) in cases {
             std::fs::write(dir.join(file), bytes).unwrap();
-            let err = read_mesh_vertices(&dir.join(file), Vector3::repeat(1.0)).unwrap_err();
+            let err = read_mesh_hull(&dir.join(file), Vector3::repeat(1.0)).unwrap_err();
             assert!(err.contains(why), "{file}: {err}");
         }
         std::fs::remove_dir_all(&dir).unwrap();

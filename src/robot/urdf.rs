@@ -327,7 +327,7 @@ fn convert_link(l: &urdf_rs::Link, meshes: &MeshFiles<'_>) -> Result<(Link, bool
                 let file = meshes.packages.resolve(filename, meshes.base).map_err(|why| {
                     (format!("{at}.mesh.filename"), format!("{filename} ({why})"), "names no mesh file found")
                 })?;
-                let points = mesh::read_mesh_vertices(&file, scale).map_err(|why| {
+                let points = mesh::read_mesh_hull(&file, scale).map_err(|why| {
                     (format!("{at}.mesh.filename"), format!("{} ({why})", file.display()), "is not a usable mesh")
                 })?;
                 Shape::ConvexHull { points: points.into() }
