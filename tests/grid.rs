@@ -35,6 +35,7 @@ preset = "quick"
 preset = "quick"
 [robot.walker.task]
 steps = 500
+updates_per = "horizon"
 "#;
 
 #[test]
@@ -65,9 +66,10 @@ fn a_small_grid_expands_into_the_expected_stages() {
     // Seeds 1000 p + t; the Walker's step budget; the controller drives its own pre-training run.
     let StageKind::Task { spec, .. } = &g.stage("task-walker-hurdles-cms-prl-p1-t0").unwrap().kind else { panic!() };
     assert_eq!((spec.config.seed, spec.config.total_steps), (1000, Some(500)));
+    assert_eq!(spec.config.updates_per, cmsprl::hrl::UpdatesPer::Horizon);
     assert_eq!(spec.skills.as_deref(), Some(g.root.join("pretrain-walker-cms-prl-p1").as_path()));
     let StageKind::Task { spec, .. } = &g.stage("task-cheetah-hurdles-sac-p0-t0").unwrap().kind else { panic!() };
-    assert_eq!(spec.config.total_steps, None);
+    assert_eq!((spec.config.total_steps, spec.config.updates_per), (None, cmsprl::hrl::UpdatesPer::Episode));
     assert!(g.stages.iter().all(|s| g.status(s) == StageStatus::Missing));
     // Bad files name the file and what is wrong.
     for (text, why) in [
@@ -75,6 +77,7 @@ fn a_small_grid_expands_into_the_expected_stages() {
         (SMALL.replace("task_seeds = [0]", "task_seeds = []"), "task_seeds"),
         (SMALL.replace("[robot.walker.task]", "[robot.humanoid.task]"), "humanoid is not in robots"),
         (SMALL.replace("eval_episodes", "eval_episods"), "eval_episods"),
+        (SMALL.replace("\"horizon\"", "\"step\""), "unknown variant `step`"),
     ] {
         let path = dir.join("bad.toml");
         std::fs::write(&path, text).unwrap();

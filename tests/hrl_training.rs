@@ -308,3 +308,27 @@ fn a_budget_in_control_steps_ends_exactly_where_it_ends() {
     assert_eq!(lengths, vec![Sign::T, Sign::T, 15]);
     assert_eq!((summary.progress.env_steps, summary.progress.episodes), (75, 3));
 }
+
+#[test]
+fn updates_per_horizon_are_earned_by_the_steps_an_episode_ran() {
+    // 165 steps of 30-step episodes (T = 30, n = 20): five whole episodes and one cut at 15. The buffer
+    // first holds a batch of 64 after the third episode (3 × 28 step-conditioned samples).
+    let per_episode = |updates_per| {
+        let config = HrlConfig { total_steps: Some(165), updates_per, ..toy_config(1_000) };
+        let mut updates = Vec::new();
+        hrl::train_controller(&mut new_sign(), &mut Fixed, &config, None, false, &mut |r| {
+            updates.push(r.updates);
+            Ok(())
+        })
+        .unwrap();
+        updates
+    };
+    // The paper's n after every episode, the cut one included.
+    assert_eq!(per_episode(hrl::UpdatesPer::Episode), vec![0, 0, 20, 20, 20, 20]);
+    // n per T steps: the third episode makes up the two before it (3 × 20), the cut one earns 10.
+    assert_eq!(per_episode(hrl::UpdatesPer::Horizon), vec![0, 0, 60, 20, 20, 10]);
+    // What each schedule owes, by hand: 20 · 165 / 30 = 110 in all, less what was done.
+    assert_eq!(hrl::UpdatesPer::Horizon.due(20, 30, 165, 100), 10);
+    assert_eq!(hrl::UpdatesPer::Horizon.due(20, 30, 40, 30), 0);
+    assert_eq!(hrl::UpdatesPer::Episode.due(20, 30, 165, 100), 20);
+}

@@ -20,7 +20,7 @@ use serde::Deserialize;
 
 use super::ExperimentError;
 use super::task_run::{TaskMethod, TaskRunSpec, evaluate_task_run, train_task};
-use crate::hrl::HrlConfig;
+use crate::hrl::{HrlConfig, UpdatesPer};
 use crate::run::{EvalReport, Preset};
 use crate::skills::{Method, PretrainConfig};
 use crate::task::TaskSpec;
@@ -69,6 +69,10 @@ pub struct TaskBudget {
     pub episodes: Option<u64>,
     /// Control steps (the controller and the SAC baseline alike), instead of episodes.
     pub steps: Option<u64>,
+    /// What the controller's n updates count against (`HrlConfig::updates_per`): `episode` (the
+    /// paper) or `horizon` (n per T steps, which a budget in steps wants). The SAC baseline keeps its
+    /// own schedule.
+    pub updates_per: Option<UpdatesPer>,
 }
 
 /// Per-robot changes to the budgets.
@@ -470,10 +474,16 @@ impl Grid {
                 let c = &spec.config;
                 let (n, unit) = spec.budget();
                 let steps = if unit == "steps" { n as f64 } else { n as f64 * c.horizon as f64 };
-                let updates = match spec.method {
-                    TaskMethod::Sac => steps,
-                    // n updates per episode; episodes of about T steps (fewer when they end early).
-                    TaskMethod::Hrl => steps / c.horizon as f64 * c.updates_per_episode as f64,
+                let per_step = c.updates_per_episode as f64 / c.horizon as f64;
+                let updates = match (spec.method, c.updates_per) {
+                    (TaskMethod::Sac, _) => steps,
+                    (TaskMethod::Hrl, UpdatesPer::Horizon) => steps * per_step,
+                    // n per episode: as many episodes as the measured episode length makes of the
+                    // steps (before the run has metrics, episodes of T steps: a lower bound).
+                    (TaskMethod::Hrl, UpdatesPer::Episode) => {
+                        let length = mean_episode_length(&stage.folder.join("metrics.csv")).unwrap_or(c.horizon as f64);
+                        steps / length.max(1.0) * c.updates_per_episode as f64
+                    }
                 };
                 let rate = measured.unwrap_or(match spec.method {
                     TaskMethod::Sac => RATES.baseline_updates_per_s,
@@ -585,6 +595,7 @@ fn task_config(file: &GridFile, over: &RobotBudget) -> Result<HrlConfig, String>
         c.episodes = n;
     }
     c.total_steps = over.task.steps.or(file.task.steps).or(c.total_steps);
+    c.updates_per = over.task.updates_per.or(file.task.updates_per).unwrap_or(c.updates_per);
     c.validate().map_err(|e| e.to_string())?;
     Ok(c)
 }
@@ -618,6 +629,12 @@ fn env_rate(robot: &str) -> f64 {
 fn measured_update_rate(csv: &Path) -> Option<f64> {
     let rates: Vec<f64> = crate::run::metrics::column(csv, "updates_per_s").into_iter().filter(|&r| r > 0.0).collect();
     (rates.len() >= 3).then(|| rates.iter().sum::<f64>() / rates.len() as f64)
+}
+
+/// The mean `episode_length` of a run's metrics rows, once it has a few.
+fn mean_episode_length(csv: &Path) -> Option<f64> {
+    let lengths = crate::run::metrics::column(csv, "episode_length");
+    (lengths.len() >= 3).then(|| lengths.iter().sum::<f64>() / lengths.len() as f64)
 }
 
 /// Seconds as Slurm's `--time`: `h:mm:ss`, or `d-hh:mm:ss` from a day on.

@@ -66,7 +66,11 @@ impl TaskRunSpec {
             .fixed("skills", &skills)
             .fixed("skills_digest", &digest)
             .fixed("seed", c.seed)
-            .fixed_fields(c, &["episodes", "total_steps", "threads", "seed"])
+            // The SAC baseline keeps its own update schedule (`HrlConfig::sac_baseline`).
+            .fixed_fields(c, match self.method {
+                TaskMethod::Hrl => &["episodes", "total_steps", "threads", "seed"],
+                TaskMethod::Sac => &["episodes", "total_steps", "threads", "seed", "updates_per"],
+            })
             .free("preset", &self.preset)
             .free("episodes", c.episodes)
             .free("total_steps", c.total_steps)

@@ -33,6 +33,12 @@ pub struct HrlConfig {
     pub k: usize,
     /// n: updates after each episode. Params2: 50.
     pub updates_per_episode: u64,
+    /// What n is counted against: `episode` (Algorithm 2: n after every episode, however long), or
+    /// `horizon` (not the paper's): n per T control steps, so an episode that ends after t steps earns
+    /// n · t / T updates (the fraction carried over). With a budget in control steps, `horizon` buys
+    /// every task the same updates per step; `episode` makes a task whose episodes end after 50 steps
+    /// twenty times as costly per step as one that runs its 1000 (docs/method.md "Update schedule").
+    pub updates_per: UpdatesPer,
     /// Episodes whose skills are drawn uniformly from [−1, 1]^{d_z} instead of from ψ (exploration
     /// warm-up; not in the paper, 0 there).
     pub random_episodes: u64,
@@ -65,6 +71,7 @@ impl Default for HrlConfig {
             horizon: 1000,
             k: 3,
             updates_per_episode: 50,
+            updates_per: UpdatesPer::Episode,
             random_episodes: 0,
             replay_capacity: 1_000_000,
             eval_every: 100,
@@ -73,6 +80,31 @@ impl Default for HrlConfig {
             checkpoint_replay: true,
             seed: 0,
             threads: 1,
+        }
+    }
+}
+
+/// What the controller's n updates are counted against ([`HrlConfig::updates_per`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum UpdatesPer {
+    /// n after every episode (the paper).
+    #[default]
+    Episode,
+    /// n per T control steps, earned by the steps each episode ran.
+    Horizon,
+}
+
+impl UpdatesPer {
+    /// The updates due after an episode that brought the run to `env_steps` steps, for a learner that
+    /// has made `done` updates so far: n, or what n · env_steps / T leaves owed.
+    pub fn due(self, n: u64, horizon: usize, env_steps: u64, done: u64) -> u64 {
+        match self {
+            Self::Episode => n,
+            Self::Horizon => {
+                let earned = u128::from(n) * u128::from(env_steps) / horizon.max(1) as u128;
+                u64::try_from(earned).unwrap_or(u64::MAX).saturating_sub(done)
+            }
         }
     }
 }

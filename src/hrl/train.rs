@@ -326,12 +326,14 @@ impl<E: Env + ?Sized, M: MotorPrimitives + ?Sized> Job for HrlJob<'_, E, M> {
         progress.episodes += 1;
         row.step = progress.env_steps;
 
-        // n updates (lines 20–24), once the buffer holds a batch.
+        // n updates (lines 20–24), once the buffer holds a batch; with `updates_per = horizon`, the ones
+        // this episode's steps earned (and any owed from episodes before the buffer held a batch).
         let mut stats = StatsMean::default();
         let started = Instant::now();
         if replay.len() >= config.sac.batch_size {
+            let due = config.updates_per.due(config.updates_per_episode, config.horizon, progress.env_steps, agent.updates());
             pool.install(|| -> Result<(), SacError> {
-                for _ in 0..config.updates_per_episode {
+                for _ in 0..due {
                     stats.add(&agent.update(replay)?);
                 }
                 Ok(())

@@ -57,12 +57,16 @@ pub struct RunIdentity {
     pub fixed: Map<String, Value>,
     /// Recorded too, but a resume may change them (a budget, a preset).
     pub free: Map<String, Value>,
+    /// For config fields: the value a record that lacks the field stands for (the config's default,
+    /// which is how the version that started the run behaved before the field existed). A field
+    /// without one here (a digest recorded since some version) matches any record that lacks it.
+    pub unrecorded: Map<String, Value>,
 }
 
 impl RunIdentity {
     /// The identity of a run of `kind`, to which the fields are added.
     pub fn of(kind: RunKind) -> Self {
-        Self { fixed: Map::new(), free: Map::new() }.fixed("kind", kind)
+        Self { fixed: Map::new(), free: Map::new(), unrecorded: Map::new() }.fixed("kind", kind)
     }
 
     /// Adds a field a resume must match.
@@ -71,8 +75,10 @@ impl RunIdentity {
         self
     }
     /// Adds every field of `config` (nested tables as `a.b`) as a field a resume must match, except
-    /// the top-level fields named in `except` (a budget, a thread count).
-    pub fn fixed_fields(mut self, config: &impl Serialize, except: &[&str]) -> Self {
+    /// the top-level fields named in `except` (a budget, a thread count). A field added to the config
+    /// after a run started is missing from its record; the run behaved as the field's default, so the
+    /// record matches only a config that keeps the default (`unrecorded`).
+    pub fn fixed_fields<C: Serialize + Default>(mut self, config: &C, except: &[&str]) -> Self {
         fn flatten(prefix: &str, v: Value, out: &mut Map<String, Value>) {
             match v {
                 Value::Object(m) => {
@@ -85,11 +91,17 @@ impl RunIdentity {
                 }
             }
         }
-        let Value::Object(fields) = serde_json::to_value(config).expect("configs serialise") else {
+        let (Value::Object(fields), Value::Object(defaults)) = (
+            serde_json::to_value(config).expect("configs serialise"),
+            serde_json::to_value(C::default()).expect("configs serialise"),
+        ) else {
             return self.fixed("config", config);
         };
         for (k, v) in fields.into_iter().filter(|(k, _)| !except.contains(&k.as_str())) {
             flatten(&k, v, &mut self.fixed);
+        }
+        for (k, v) in defaults.into_iter().filter(|(k, _)| !except.contains(&k.as_str())) {
+            flatten(&k, v, &mut self.unrecorded);
         }
         self
     }
@@ -98,9 +110,12 @@ impl RunIdentity {
     pub fn differs_from_record(&self, folder: &Path) -> Option<(String, String, String)> {
         let text = fs::read_to_string(folder.join("run.json")).ok()?;
         let saved: Map<String, Value> = serde_json::from_str(&text).ok()?;
-        self.fixed.iter().find_map(|(field, given)| {
-            let was = saved.get(field)?;
-            (!same(was, given)).then(|| (field.clone(), show(was), show(given)))
+        self.fixed.iter().find_map(|(field, given)| match (saved.get(field), self.unrecorded.get(field)) {
+            (Some(was), _) => (!same(was, given)).then(|| (field.clone(), show(was), show(given))),
+            (None, Some(default)) => {
+                (!same(default, given)).then(|| (field.clone(), format!("unrecorded (so {})", show(default)), show(given)))
+            }
+            (None, None) => None,
         })
     }
 
@@ -191,7 +206,8 @@ impl RunFolder {
             let text = fs::read_to_string(&record_path).map_err(RunError::io(&record_path))?;
             serde_json::from_str::<Map<String, Value>>(&text)
                 .map_err(|e| RunError::Folder { path: record_path.clone(), why: format!("not a run record: {e}") })?;
-            // A field the record lacks was not recorded by the version that started the run.
+            // A field the record lacks was not recorded by the version that started the run: it
+            // matches the config field's default (`unrecorded`), or anything where there is none.
             if let Some((field, saved, given)) = identity.differs_from_record(path) {
                 return Err(RunError::Identity { path: record_path, field, saved, given });
             }
@@ -302,6 +318,33 @@ mod tests {
         assert!(resumed.resuming());
         resumed.write_config(&serde_json::json!({"lr": 2})).unwrap();
         assert_eq!(fs::read_to_string(dir.join("config.json")).unwrap(), "{\n  \"lr\": 1\n}");
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_config_field_a_record_lacks_stands_for_its_default() {
+        #[derive(Serialize)]
+        struct Config {
+            lr: f64,
+            schedule: &'static str,
+        }
+        impl Default for Config {
+            fn default() -> Self {
+                Self { lr: 1.0, schedule: "episode" }
+            }
+        }
+        let dir = scratch("unrecorded");
+        fs::create_dir_all(&dir).unwrap();
+        // Recorded by a version before `schedule` existed.
+        fs::write(dir.join("run.json"), r#"{"kind": "task", "lr": 2.0}"#).unwrap();
+        let id = |schedule| RunIdentity::of(RunKind::Task).fixed_fields(&Config { lr: 2.0, schedule }, &[]);
+        assert_eq!(id("episode").differs_from_record(&dir), None);
+        let (field, saved, given) = id("horizon").differs_from_record(&dir).expect("another schedule");
+        assert_eq!((field.as_str(), saved.as_str(), given.as_str()), ("schedule", "unrecorded (so episode)", "horizon"));
+        // A recorded value is compared as it stands; a field with no default (a digest) matches.
+        let other = RunIdentity::of(RunKind::Task).fixed_fields(&Config { lr: 3.0, schedule: "episode" }, &[]);
+        assert_eq!(other.differs_from_record(&dir).map(|d| d.0), Some("lr".to_string()));
+        assert_eq!(id("episode").fixed("skills_digest", "abc").differs_from_record(&dir), None);
         fs::remove_dir_all(&dir).unwrap();
     }
 
