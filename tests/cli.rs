@@ -131,6 +131,13 @@ fn pretrain_train_and_eval_end_to_end() {
     let config: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("runs/cfg/config.json")).unwrap()).unwrap();
     assert_eq!(config["pretrain"]["horizon"], 10);
+    // A Table 5 activity set by name, in the config and the default folder name; a wrong name lists them.
+    run(&dir, &["pretrain", "--preset", "quick", "--episodes", "2", "--activity", "severe-pd"]);
+    let path = dir.join("runs/cms-prl-cheetah-quick-2ep-severe-pd-seed0/config.json");
+    let config: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    assert_eq!(config["pretrain"]["activity"], serde_json::json!({"dopamine": 0.0, "k1": 1.0, "k2": 1.0}));
+    let err = fails(&dir, &["pretrain", "--preset", "quick", "--activity", "parkinson"]);
+    assert!(err.contains("--activity") && err.contains("severe-hd, mild-hd, normal, mild-pd, severe-pd"), "{err}");
     std::fs::write(dir.join("typo.toml"), "episodez = 2\n").unwrap();
     let err = fails(&dir, &["pretrain", "--preset", "quick", "--config", "typo.toml", "--name", "typo"]);
     assert!(err.contains("typo.toml") && err.contains("episodez"), "{err}");

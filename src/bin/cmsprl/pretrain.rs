@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use cmsprl::run::Preset;
 use cmsprl::skills::{
-    Method, PretrainConfig, PretrainRow, SdForm, SkillError, SkillReportConfig, skill_report_for_run,
+    ActivityParams, Method, PretrainConfig, PretrainRow, SdForm, SkillError, SkillReportConfig, skill_report_for_run,
 };
 
 use crate::args::{CliResult, RunArgs, print_plots};
@@ -30,6 +30,10 @@ pub struct PretrainArgs {
     /// SD objective form (the preset's if absent).
     #[arg(long, value_enum)]
     pub sd_form: Option<SdForm>,
+    /// (D, k1, k2) of h(z) (eq11) by Table 5's name: severe-hd | mild-hd | normal | mild-pd | severe-pd
+    /// (the preset's if absent: normal). The default folder name then says the set.
+    #[arg(long, value_parser = parse_activity)]
+    pub activity: Option<String>,
     /// N1: pre-training episodes (the preset's if absent); the default folder name then says N1. With
     /// --resume, the run's new total (a run started with --episodes: resume it with its --name).
     #[arg(long)]
@@ -51,8 +55,16 @@ pub struct SkillsArgs {
     pub seed: u64,
 }
 
+/// A Table 5 set's name, checked.
+fn parse_activity(name: &str) -> Result<String, String> {
+    match ActivityParams::preset(name) {
+        Some(_) => Ok(name.to_string()),
+        None => Err(format!("not a Table 5 set ({})", ActivityParams::TABLE5.map(|(n, _)| n).join(", "))),
+    }
+}
+
 pub fn pretrain(args: PretrainArgs) -> CliResult {
-    let PretrainArgs { robot, method, preset, seed, skill_std, fixed_alpha, sd_form, episodes, run } = args;
+    let PretrainArgs { robot, method, preset, seed, skill_std, fixed_alpha, sd_form, activity, episodes, run } = args;
     let mut config = run.layered(PretrainConfig::preset(preset, method))?;
     config.threads = run.threads;
     if let Some(sd) = skill_std {
@@ -65,6 +77,9 @@ pub fn pretrain(args: PretrainArgs) -> CliResult {
     if let Some(form) = sd_form {
         config.sd_form = form;
     }
+    if let Some(set) = &activity {
+        config.activity = ActivityParams::preset(set).expect("checked by parse_activity");
+    }
     if let Some(n) = episodes {
         config.episodes = n;
     }
@@ -72,7 +87,8 @@ pub fn pretrain(args: PretrainArgs) -> CliResult {
     // A changed budget gets its own default folder, so it does not meet the preset's run; a resume
     // (which may change the budget) continues the preset's folder unless --name says otherwise.
     let budget = episodes.filter(|_| !run.resume).map_or(String::new(), |n| format!("-{n}ep"));
-    let folder = run.folder(format!("{method}-{robot}-{preset}{budget}-seed{seed}"))?;
+    let set = activity.map_or(String::new(), |a| format!("-{a}"));
+    let folder = run.folder(format!("{method}-{robot}-{preset}{budget}{set}-seed{seed}"))?;
     let mut bar = Progress::new(config.episodes, "episodes")?;
     let mut on_episode = |row: &PretrainRow| -> Result<(), SkillError> {
         bar.update(
