@@ -163,3 +163,38 @@ fn a_mimic_joint_follows_its_leader() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A rod spinning about z on a fixed base (a continuous joint, effort 2 N·m, `<limit velocity>`
+/// given or 0 for none), with a sensor frame of mass 0 and a non-zero inertia fixed to its end.
+fn spinner(velocity: f64) -> String {
+    format!(
+        r#"<robot name="spinner">
+  <link name="base"><inertial><mass value="5"/>{INERTIA}</inertial>
+    <collision><geometry><box size="0.2 0.2 0.1"/></geometry></collision></link>
+  <link name="rod"><inertial><origin xyz="0.15 0 0"/><mass value="0.5"/>{INERTIA}</inertial></link>
+  <joint name="spin" type="continuous"><origin xyz="0 0 0.1"/><parent link="base"/><child link="rod"/>
+    <axis xyz="0 0 1"/><limit effort="2" velocity="{velocity}"/></joint>
+  <link name="sensor"><inertial><mass value="0"/>{INERTIA}</inertial></link>
+  <joint name="mount" type="fixed"><origin xyz="0.3 0 0"/><parent link="rod"/><child link="sensor"/></joint>
+</robot>"#
+    )
+}
+
+#[test]
+fn a_motor_gives_no_torque_past_its_urdf_velocity_limit() {
+    let dir = scratch("spinner");
+    let speed = |velocity: f64| {
+        let model = load(&dir, &format!("spinner-{velocity}"), &spinner(velocity));
+        // The mass-0 frame is massless, said in a warning; the joint still moves the rod.
+        assert!(model.description.warnings.iter().any(|w| w.contains("link[name=sensor]") && w.contains("massless")));
+        let world = run(model, &[1.0], 50);
+        world.joint_velocity(0).unwrap()
+    };
+    // Full torque for 1 s: the torque-speed line (τ (1 − |q̇| / 1.5)) holds it just under 1.5 rad/s.
+    let limited = speed(1.5);
+    assert!(limited > 1.45 && limited <= 1.5, "{limited} rad/s");
+    // Without a limit the same torque spins it far faster (2 N·m on ≈ 0.014 kg·m² for 1 s).
+    let free = speed(0.0);
+    assert!(free > 50.0, "{free} rad/s");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -183,7 +183,8 @@ fn malformed_urdfs_give_their_specific_errors() {
         ("unknown_joint_type", "joint[name=hinge].type", "hinge"),
         ("zero_axis", "joint[name=hinge].axis.xyz", "0 0 0"),
         ("negative_mass", "link[name=arm].inertial.mass", "-1"),
-        ("zero_mass_with_inertia", "link[name=arm].inertial.mass", "0"),
+        // Mass 0 is a massless link whatever its inertia; a joint moving only it is refused.
+        ("zero_mass_with_inertia", "joint[name=hinge].child", "arm"),
         ("inertia_not_pd", "link[name=arm].inertial.inertia", "ixy=0.03"),
         ("nan_value", "joint[name=hinge].origin.xyz", "NaN"),
         ("inf_value", "link[name=arm].collision[0].origin.xyz", "inf"),

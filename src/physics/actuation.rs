@@ -71,7 +71,16 @@ impl Robot {
         joint_force.fill(0.0);
         for (i, a) in model.actuators.iter().enumerate() {
             match a {
-                Actuator::Motor { joint, gear, .. } => joint_force[*joint] += gear * self.ctrl[i],
+                Actuator::Motor { joint, gear, velocity_limit, .. } => {
+                    let mut torque = gear * self.ctrl[i];
+                    if let Some(limit) = velocity_limit {
+                        let speed = view.joint_velocity(*joint).unwrap_or(0.0);
+                        if torque * speed > 0.0 {
+                            torque *= (1.0 - speed.abs() / limit).max(0.0);
+                        }
+                    }
+                    joint_force[*joint] += torque;
+                }
                 Actuator::Servo { joints, gain, .. } => {
                     let length: f64 = joints.iter().map(|&(j, c)| c * view.joint_position(j).unwrap_or(0.0)).sum();
                     let force = gain * (self.activation[i] - length);

@@ -112,6 +112,8 @@ pub struct Joint {
     pub limits: Option<[f64; 2]>,
     /// Maximum effort (N·m or N) when the URDF gives one > 0.
     pub effort: Option<f64>,
+    /// Maximum speed (rad/s or m/s) when the URDF's `<limit velocity>` gives one > 0.
+    pub velocity: Option<f64>,
     /// Viscous damping (N·m·s/rad or N·s/m), from `<dynamics damping>`.
     pub damping: f64,
     /// Dry friction from `<dynamics friction>`.

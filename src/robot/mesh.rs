@@ -7,7 +7,7 @@
 
 use std::path::{Path, PathBuf};
 
-use nalgebra::{Point3, Vector3};
+use nalgebra::{Matrix4, Point3, Vector3};
 
 /// The most vertices one mesh may bring (a hull of more is slow to build and no more accurate).
 pub const MAX_MESH_VERTICES: usize = 1_000_000;
@@ -210,75 +210,146 @@ fn obj_vertices(text: &str) -> Result<Vec<Point3<f64>>, String> {
     Ok(out)
 }
 
-/// The vertex positions of a COLLADA file: the `<float_array>`s whose id names positions (the
-/// arrays a `<source>` of positions holds, as exporters name them), scaled by the file's
-/// `<unit meter="…">`. Scene-graph transforms are not applied; comments are skipped.
+/// The vertex positions of a COLLADA file, in metres: each `<geometry>`'s position arrays (the
+/// `<float_array>`s whose id names positions, as exporters name them), placed by the `<visual_scene>`
+/// nodes that instance it (their `<matrix>`, `<translate>`, `<rotate>` and `<scale>`, parent to child,
+/// as a viewer places them: exporters often keep a mesh in millimetres under a node scaled by 10⁻³),
+/// and scaled by the file's `<unit meter="…">`. A file whose scene instances no geometry gives every
+/// geometry as it stands. `<up_axis>` is not applied (ROS tools disagree on it; docs/robots.md "Meshes").
 fn collada_vertices(text: &str) -> Result<Vec<Point3<f64>>, String> {
-    let text = without_comments(text);
-    let meter = match text.find("<unit") {
-        Some(at) => {
-            let tag = &text[at..at + text[at..].find('>').ok_or("an unclosed <unit> tag")?];
-            match attribute(tag, "meter") {
-                Some(m) => m
-                    .parse::<f64>()
-                    .ok()
-                    .filter(|m| m.is_finite() && *m > 0.0)
-                    .ok_or_else(|| format!("<unit meter={m:?}> is not a positive number"))?,
-                None => 1.0,
-            }
-        }
-        None => 1.0,
+    use quick_xml::events::{BytesStart, Event};
+    let attr = |e: &BytesStart<'_>, name: &str| -> Option<String> {
+        e.try_get_attribute(name).ok().flatten().and_then(|a| a.unescape_value().ok()).map(|v| v.into_owned())
     };
-    let mut out = Vec::new();
-    let mut rest = text.as_str();
-    while let Some(start) = rest.find("<float_array") {
-        let after = &rest[start..];
-        let open_end = after.find('>').ok_or("an unclosed <float_array> tag")?;
-        let tag = &after[..open_end];
-        if tag.ends_with('/') {
-            rest = &after[open_end..];
+    let numbers = |what: &str, body: &str| -> Result<Vec<f64>, String> {
+        body.split_whitespace().map(|w| w.parse().map_err(|_| format!("{what}: {w:?} is not a number"))).collect()
+    };
+    let mut reader = quick_xml::Reader::from_str(text);
+    let mut meter = 1.0;
+    // Element names from the root down to the current one; the text of the element being read.
+    let mut path: Vec<String> = Vec::new();
+    let mut body = String::new();
+    let mut geometry: Option<String> = None;
+    let mut positions: Option<String> = None;
+    let mut geometries: Vec<(String, Vec<Point3<f64>>)> = Vec::new();
+    // The transform of each open <node> (a scene graph's parent first), and the instances placed.
+    let mut nodes: Vec<Matrix4<f64>> = Vec::new();
+    let mut instances: Vec<(String, Matrix4<f64>)> = Vec::new();
+    loop {
+        let event = reader.read_event().map_err(|e| format!("not readable XML at byte {}: {e}", reader.error_position()))?;
+        let (start, empty) = match &event {
+            Event::Start(e) => (Some(e), false),
+            Event::Empty(e) => (Some(e), true),
+            _ => (None, false),
+        };
+        if let Some(e) = start {
+            let name = String::from_utf8_lossy(e.local_name().as_ref()).into_owned();
+            match name.as_str() {
+                "unit" => {
+                    if let Some(m) = attr(e, "meter") {
+                        meter = m
+                            .parse::<f64>()
+                            .ok()
+                            .filter(|m| m.is_finite() && *m > 0.0)
+                            .ok_or_else(|| format!("<unit meter={m:?}> is not a positive number"))?;
+                    }
+                }
+                "geometry" => {
+                    let id = attr(e, "id").unwrap_or_default();
+                    geometries.push((id.clone(), Vec::new()));
+                    geometry = Some(id);
+                }
+                "float_array" if geometry.is_some() => {
+                    positions = attr(e, "id").filter(|id| id.to_ascii_lowercase().contains("position"));
+                }
+                "node" if !empty => nodes.push(nodes.last().copied().unwrap_or_else(Matrix4::identity)),
+                "instance_geometry" if !nodes.is_empty() => {
+                    let url = attr(e, "url").unwrap_or_default();
+                    instances.push((url.trim_start_matches('#').to_string(), *nodes.last().expect("inside a node")));
+                }
+                _ => {}
+            }
+            if !empty {
+                path.push(name);
+                body.clear();
+            }
             continue;
         }
-        let body = &after[open_end + 1..];
-        let close = body.find("</float_array>").ok_or("a <float_array> without its end tag")?;
-        let id = attribute(tag, "id").unwrap_or_default();
-        if id.to_ascii_lowercase().contains("position") {
-            let numbers: Vec<f64> = body[..close]
-                .split_whitespace()
-                .map(|w| w.parse().map_err(|_| format!("<float_array id={id:?}>: {w:?} is not a number")))
-                .collect::<Result<_, _>>()?;
-            if !numbers.len().is_multiple_of(3) {
-                return Err(format!("<float_array id={id:?}> of {} numbers is not a list of 3D points", numbers.len()));
+        match event {
+            Event::Text(t) => body.push_str(&t.decode().map_err(|e| format!("text not readable: {e}"))?),
+            Event::End(_) => {
+                let name = path.pop().unwrap_or_default();
+                let in_node = path.last().is_some_and(|p| p == "node");
+                match name.as_str() {
+                    "geometry" => geometry = None,
+                    "float_array" => {
+                        if let (Some(id), Some((_, points))) = (positions.take(), geometries.last_mut()) {
+                            let values = numbers(&format!("<float_array id={id:?}>"), &body)?;
+                            if !values.len().is_multiple_of(3) {
+                                return Err(format!(
+                                    "<float_array id={id:?}> of {} numbers is not a list of 3D points",
+                                    values.len()
+                                ));
+                            }
+                            points.extend(values.chunks(3).map(|c| Point3::new(c[0], c[1], c[2])));
+                        }
+                    }
+                    "node" => {
+                        nodes.pop();
+                    }
+                    "matrix" | "translate" | "rotate" | "scale" if in_node => {
+                        let v = numbers(&format!("<{name}>"), &body)?;
+                        let wanted = match name.as_str() {
+                            "matrix" => 16,
+                            "rotate" => 4,
+                            _ => 3,
+                        };
+                        if v.len() != wanted || v.iter().any(|x| !x.is_finite()) {
+                            return Err(format!("<{name}> needs {wanted} finite numbers, not {:?}", body.trim()));
+                        }
+                        let local = match name.as_str() {
+                            "matrix" => Matrix4::from_row_slice(&v),
+                            "translate" => Matrix4::new_translation(&Vector3::new(v[0], v[1], v[2])),
+                            "rotate" => {
+                                let axis = Vector3::new(v[0], v[1], v[2]);
+                                let axis = nalgebra::Unit::try_new(axis, 1e-12)
+                                    .ok_or_else(|| format!("<rotate> about a zero axis: {:?}", body.trim()))?;
+                                nalgebra::Rotation3::from_axis_angle(&axis, v[3].to_radians()).to_homogeneous()
+                            }
+                            _ => Matrix4::new_nonuniform_scaling(&Vector3::new(v[0], v[1], v[2])),
+                        };
+                        if let Some(top) = nodes.last_mut() {
+                            *top *= local;
+                        }
+                    }
+                    _ => {}
+                }
+                body.clear();
             }
-            out.extend(numbers.chunks(3).map(|c| Point3::new(c[0] * meter, c[1] * meter, c[2] * meter)));
+            Event::Eof => match path.last() {
+                Some(open) => return Err(format!("the file ends inside <{open}> (a tag without its end tag)")),
+                None => break,
+            },
+            _ => {}
         }
-        rest = &body[close..];
     }
-    if out.is_empty() {
+    let placed: Vec<Point3<f64>> = if instances.is_empty() {
+        geometries.into_iter().flat_map(|(_, points)| points).collect()
+    } else {
+        let mut out = Vec::new();
+        for (id, at) in &instances {
+            let (_, points) = geometries
+                .iter()
+                .find(|(g, _)| g == id)
+                .ok_or_else(|| format!("<instance_geometry url=\"#{id}\"> names no <geometry>"))?;
+            out.extend(points.iter().map(|p| at.transform_point(p)));
+        }
+        out
+    };
+    if placed.is_empty() {
         return Err("a COLLADA file without a position array (<float_array id=\"…positions…\">)".into());
     }
-    Ok(out)
-}
-
-/// `text` without its `<!-- … -->` comments.
-fn without_comments(text: &str) -> String {
-    let mut out = String::with_capacity(text.len());
-    let mut rest = text;
-    while let Some(start) = rest.find("<!--") {
-        out.push_str(&rest[..start]);
-        rest = match rest[start..].find("-->") {
-            Some(end) => &rest[start + end + 3..],
-            None => "",
-        };
-    }
-    out.push_str(rest);
-    out
-}
-
-/// The value of `name="…"` in a tag's text.
-fn attribute<'a>(tag: &'a str, name: &str) -> Option<&'a str> {
-    let at = tag.find(&format!(" {name}=\""))? + name.len() + 3;
-    tag[at..].split('"').next()
+    Ok(placed.into_iter().map(|p| Point3::from(p.coords * meter)).collect())
 }
 
 #[cfg(test)]
@@ -351,9 +422,45 @@ mod tests {
     }
 
     #[test]
+    fn collada_scene_nodes_place_their_geometry_in_metres() {
+        // The cube in millimetres in a file whose unit is 1 cm (numbers × 1000, unit 10⁻²), instanced
+        // twice: under a node scaled by 10⁻¹ (metres again) and shifted 300 units (3 m) in x, and under
+        // a parent turning it 90° about z with a child of the same scale as a matrix; a geometry no
+        // node instances adds nothing.
+        let dir = scratch("scene");
+        let numbers: Vec<String> = CUBE.iter().flatten().map(|x| (x * 1000.0).to_string()).collect();
+        let geometry = |id: &str| {
+            format!(
+                "<geometry id=\"{id}\"><mesh><source><float_array id=\"{id}-positions-array\">{}</float_array>\
+                 </source></mesh></geometry>",
+                numbers.join(" ")
+            )
+        };
+        let dae = format!(
+            "<COLLADA><asset><unit meter=\"0.01\"/></asset><library_geometries>{}{}</library_geometries>\
+             <library_visual_scenes><visual_scene>\
+             <node><translate>300 0 0</translate><scale>0.1 0.1 0.1</scale><instance_geometry url=\"#cube\"/></node>\
+             <node><rotate>0 0 1 90</rotate><node><matrix>0.1 0 0 0 0 0.1 0 0 0 0 0.1 0 0 0 0 1</matrix>\
+             <instance_geometry url=\"#cube\"></instance_geometry></node></node>\
+             </visual_scene></library_visual_scenes></COLLADA>",
+            geometry("cube"),
+            geometry("unused"),
+        );
+        std::fs::write(dir.join("scene.dae"), dae).unwrap();
+        let got = collada_vertices(&std::fs::read_to_string(dir.join("scene.dae")).unwrap()).unwrap();
+        assert_eq!(got.len(), 16, "two instances of 8 corners");
+        let shifted = CUBE.iter().map(|c| Point3::new(c[0] + 3.0, c[1], c[2]));
+        let turned = CUBE.iter().map(|c| Point3::new(-c[1], c[0], c[2]));
+        for (g, e) in got.iter().zip(shifted.chain(turned)) {
+            assert!((g - e).norm() < 1e-12, "{g} != {e}");
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
     fn bad_meshes_say_what_is_wrong() {
         let dir = scratch("bad");
-        let cases: [(&str, &[u8], &str); 9] = [
+        let cases: [(&str, &[u8], &str); 11] = [
             ("flat.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\n", "span no volume"),
             ("junk.obj", b"v 0 0 zero\n", "\"zero\" is not a number"),
             ("short.stl", b"solid x\nvertex 1 2\n", "three numbers"),
@@ -361,6 +468,9 @@ mod tests {
             ("nan.obj", b"v NaN 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\n", "not finite"),
             ("cube.ply", b"ply\n", "not read"),
             ("backwards.dae", b"<float_array</float_array>", "without its end tag"),
+            ("lost.dae", b"<COLLADA><library_visual_scenes><node><instance_geometry url=\"#gone\"/></node>\
+              </library_visual_scenes></COLLADA>", "url=\"#gone\"> names no <geometry>"),
+            ("twisted.dae", b"<COLLADA><node><rotate>0 0 0 90</rotate></node></COLLADA>", "zero axis"),
             ("normals.dae", b"<float_array id=\"n-normals\">0 0 1</float_array>", "without a position array"),
             ("needle.obj", b"v 0 0 0\nv 1 0 0\nv 1 0.0000001 0\nv 1 0 0.0000001\n", "too flat or thin"),
         ];

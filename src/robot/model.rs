@@ -66,8 +66,9 @@ impl Root {
 /// An actuator, resolved to joint indices (into `RobotDescription::joints`).
 #[derive(Clone, Debug, PartialEq)]
 pub enum Actuator {
-    /// τ = gear · clamp(a, −1, 1).
-    Motor { name: String, joint: usize, gear: f64 },
+    /// τ = gear · clamp(a, −1, 1), along the motion scaled by (1 − |q̇| / velocity_limit)⁺
+    /// (`model_data::ActuatorData::Motor`).
+    Motor { name: String, joint: usize, gear: f64, velocity_limit: Option<f64> },
     /// Filtered position servo along `length = Σ coef · q` (see `model_data::ActuatorData::Servo`).
     Servo { name: String, joints: Vec<(usize, f64)>, gain: f64, filter_time_constant: f64, ctrl_range: [f64; 2] },
 }
@@ -296,10 +297,11 @@ impl RobotModel {
         let mut actuators = Vec::with_capacity(data.actuators.len());
         for (i, a) in data.actuators.iter().enumerate() {
             actuators.push(match a {
-                ActuatorData::Motor { name, joint, gear } => Actuator::Motor {
+                ActuatorData::Motor { name, joint, gear, velocity_limit } => Actuator::Motor {
                     name: name.clone(),
                     joint: moving(format!("actuator[{i}].joint"), joint)?,
                     gear: *gear,
+                    velocity_limit: *velocity_limit,
                 },
                 ActuatorData::Servo { name, joints: coefs, gain, filter_time_constant, ctrl_range } => {
                     let mut resolved = Vec::new();

@@ -127,7 +127,17 @@ pub struct JointData {
 #[serde(deny_unknown_fields, tag = "kind", rename_all = "snake_case")]
 pub enum ActuatorData {
     /// Torque motor τ = gear · clamp(a, −1, 1) on one joint.
-    Motor { name: String, joint: String, gear: f64 },
+    Motor {
+        name: String,
+        joint: String,
+        gear: f64,
+        /// The motor's no-load speed (rad/s or m/s): the torque it gives along the joint's motion
+        /// falls linearly from the full τ at rest to 0 at this speed, a DC motor's torque-speed line
+        /// (braking against the motion is not limited). Absent: no limit, as dm_control's motors. A
+        /// bare URDF's motors take it from `<limit velocity>` (docs/robots.md "A bare URDF").
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        velocity_limit: Option<f64>,
+    },
     /// Filtered position servo (dm_control's quadruped): the action a ∈ [−1, 1] is mapped linearly
     /// onto `ctrl_range`, filtered (time constant `filter_time_constant`) into an activation, and the
     /// force `gain · (activation − length)` acts along `length = Σ coef_i q_i`, i.e. joint i gets
@@ -213,6 +223,7 @@ impl ModelData {
                 name: format!("{}_motor", j.name),
                 joint: j.name.clone(),
                 gear: j.effort.unwrap_or(1.0),
+                velocity_limit: j.velocity,
             })
             .collect();
         ModelData {
@@ -311,8 +322,11 @@ impl ModelData {
                 return Err(bad(&format!("actuator[{i}].name"), a.name().into(), "duplicate name"));
             }
             match a {
-                ActuatorData::Motor { gear, .. } => {
-                    positive(*gear, &format!("actuator[{i}].gear")).map_err(|(k, v, w)| bad(k, v, w))?
+                ActuatorData::Motor { gear, velocity_limit, .. } => {
+                    positive(*gear, &format!("actuator[{i}].gear")).map_err(|(k, v, w)| bad(k, v, w))?;
+                    if let Some(v) = velocity_limit {
+                        positive(*v, &format!("actuator[{i}].velocity_limit")).map_err(|(k, v, w)| bad(k, v, w))?;
+                    }
                 }
                 ActuatorData::Servo { joints, gain, filter_time_constant, ctrl_range, .. } => {
                     positive(*gain, &format!("actuator[{i}].gain")).map_err(|(k, v, w)| bad(k, v, w))?;

@@ -77,6 +77,15 @@ pub fn parse_urdf_with(text: &str, path: &Path, packages: &PackagePath) -> Resul
                 l.name, t.ixx, t.ixy, t.ixz, t.iyy, t.iyz, t.izz
             ));
         }
+        let t = &l.inertial.inertia;
+        let inertia_given = [t.ixx, t.ixy, t.ixz, t.iyy, t.iyz, t.izz].iter().any(|&x| x != 0.0);
+        if l.inertial.mass.value == 0.0 && inertia_given {
+            warnings.push(format!(
+                "link[name={}].inertial.mass is 0: the link is taken as massless, its inertia ignored (as a \
+                 link without <inertial>)",
+                l.name
+            ));
+        }
         links.push(link);
     }
     if links.is_empty() {
@@ -262,8 +271,9 @@ fn convert_link(l: &urdf_rs::Link, meshes: &MeshFiles<'_>) -> Result<(Link, bool
     let t = &i.inertia;
     let tensor = [t.ixx, t.ixy, t.ixz, t.iyy, t.iyz, t.izz];
     // urdf-rs fills a missing <inertial> with zeros: that is a massless link. A zero mass with a
-    // non-zero inertia is a mistake, not a dummy link.
-    let inertial = if i.mass.value == 0.0 && tensor.iter().all(|&x| x == 0.0) {
+    // non-zero inertia is a frame some exporters write for a foot or a sensor: massless too (the
+    // caller warns), and refused later if a joint moves nothing but massless links.
+    let inertial = if i.mass.value == 0.0 {
         None
     } else {
         let mass = i.mass.value;
@@ -361,7 +371,13 @@ fn convert_joint(j: &urdf_rs::Joint, parent: usize, child: usize) -> Result<Join
         Vector3::x_axis()
     };
     let lim = &j.limit;
-    for (name, v) in [("limit.lower", lim.lower), ("limit.upper", lim.upper), ("limit.effort", lim.effort)] {
+    let bounds = [
+        ("limit.lower", lim.lower),
+        ("limit.upper", lim.upper),
+        ("limit.effort", lim.effort),
+        ("limit.velocity", lim.velocity),
+    ];
+    for (name, v) in bounds {
         if !v.is_finite() {
             return Err((name.into(), v.to_string(), "must be a finite number"));
         }
@@ -382,6 +398,9 @@ fn convert_joint(j: &urdf_rs::Joint, parent: usize, child: usize) -> Result<Join
     if lim.effort < 0.0 {
         return Err(("limit.effort".into(), lim.effort.to_string(), "must be >= 0"));
     }
+    if lim.velocity < 0.0 {
+        return Err(("limit.velocity".into(), lim.velocity.to_string(), "must be >= 0"));
+    }
     let (damping, friction) = match &j.dynamics {
         Some(d) => (d.damping, d.friction),
         None => (0.0, 0.0),
@@ -400,6 +419,7 @@ fn convert_joint(j: &urdf_rs::Joint, parent: usize, child: usize) -> Result<Join
         axis,
         limits,
         effort: (lim.effort > 0.0).then_some(lim.effort),
+        velocity: (lim.velocity > 0.0).then_some(lim.velocity),
         damping,
         friction,
         mimic: None,

@@ -84,8 +84,9 @@ pub fn inspect(args: InspectArgs) -> CliResult {
     println!("actuators ({}):", m.action_dim());
     for a in &m.actuators {
         match a {
-            cmsprl::robot::Actuator::Motor { name, joint, gear } => {
-                println!("  {name:<22} motor  joint {:<18} gear {gear}", m.joint_name(*joint))
+            cmsprl::robot::Actuator::Motor { name, joint, gear, velocity_limit } => {
+                let limit = velocity_limit.map_or(String::new(), |v| format!(" no-load speed {v}"));
+                println!("  {name:<22} motor  joint {:<18} gear {gear}{limit}", m.joint_name(*joint))
             }
             cmsprl::robot::Actuator::Servo { name, joints, gain, ctrl_range, .. } => {
                 let js: Vec<String> = joints.iter().map(|(j, c)| format!("{c}*{}", m.joint_name(*j))).collect();
