@@ -10,6 +10,28 @@ use thiserror::Error;
 /// What an environment reports about one step beyond the reward.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct StepInfo {
+    /// Control steps taken in this episode, this one included.
+    pub episode_step: usize,
+    /// Count of +1 events so far in the episode (sparse tasks; 0 for the basic environment and for
+    /// an environment without such events).
+    pub score: u32,
+    /// Undiscounted return so far in the episode.
+    pub episode_return: f64,
+    /// What a simulated robot reports; `None` for an environment without one (a pendulum).
+    pub robot: Option<RobotStep>,
+}
+
+impl StepInfo {
+    /// The robot's forward velocity over the step, m/s (0 without a robot): what the speed columns
+    /// of metrics and evaluations average.
+    pub fn forward_velocity(&self) -> f64 {
+        self.robot.map_or(0.0, |r| r.forward_velocity)
+    }
+}
+
+/// A simulated robot's part of [`StepInfo`].
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RobotStep {
     /// The robot met its fall rule on this step (see `models/<robot>.toml`, `[fall]`).
     pub fell: bool,
     /// The physics produced a non-finite state or an implausible speed; the episode was ended.
@@ -18,12 +40,6 @@ pub struct StepInfo {
     pub forward_velocity: f64,
     /// Torso x position, m.
     pub torso_x: f64,
-    /// Control steps taken in this episode, this one included.
-    pub episode_step: usize,
-    /// Count of +1 events so far in the episode (sparse tasks; 0 for the basic environment).
-    pub score: u32,
-    /// Undiscounted return so far in the episode.
-    pub episode_return: f64,
 }
 
 /// The result of one control step.

@@ -8,7 +8,7 @@ mod common;
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use cmsprl::env::{Env, EnvError, FnPolicy, Reset, Step, StepInfo, check_action};
+use cmsprl::env::{Env, EnvError, FnPolicy, Reset, RobotStep, Step, StepInfo, check_action};
 use cmsprl::hrl::{self, HighLevel, HrlConfig, HrlError, MotorPrimitives, Preset, RandomPrimitives, SkillEnv};
 use cmsprl::rl::{self, EpisodeRow, SacConfig};
 use cmsprl::robot::RobotModel;
@@ -57,7 +57,7 @@ impl Env for Sign {
         let info = StepInfo {
             episode_step: self.t,
             score: self.score,
-            forward_velocity: self.t as f64,
+            robot: Some(RobotStep { forward_velocity: self.t as f64, ..RobotStep::default() }),
             ..StepInfo::default()
         };
         Ok(Step {

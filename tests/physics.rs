@@ -311,7 +311,7 @@ fn bad_actions_are_errors_and_blowups_end_the_episode() {
     state.qvel[3] = 1e6;
     env.sim_mut().world_mut().set_state(&state).unwrap();
     let step = env.step(&[0.0; 6]).unwrap();
-    assert!(step.terminated && step.info.physics_blowup);
+    assert!(step.terminated && step.info.robot.unwrap().physics_blowup);
     assert!(step.obs.iter().all(|x| x.is_finite()));
     assert!(matches!(env.step(&[0.0; 6]), Err(EnvError::NeedsReset)));
 }
@@ -324,7 +324,7 @@ fn basic_env_pays_the_motor_reward_and_truncates_at_the_horizon() {
     for t in 1..=5 {
         let x0 = env.sim().world().torso_pose().translation.x;
         let step = env.step(&action).unwrap();
-        let vx = (step.info.torso_x - x0) / 0.05;
+        let vx = (step.info.robot.unwrap().torso_x - x0) / 0.05;
         let expected = 1.0 * vx - 0.1 * 6.0 * 0.25 + 0.1;
         assert!((step.reward - expected).abs() < 1e-9, "reward {} vs {expected}", step.reward);
         assert_eq!(step.truncated, t == 5);

@@ -170,7 +170,7 @@ fn crossing_a_hurdle_pays_once() {
     assert_eq!((s.reward, s.info.score), (0.0, 1), "re-crossing paid");
     // Features point at the next hurdle.
     let f = s.task_features;
-    assert!((f[0] as f64 - (xs[1] - s.info.torso_x)).abs() < 1e-4 && f[2] == 1.0, "{f:?}");
+    assert!((f[0] as f64 - (xs[1] - s.info.robot.unwrap().torso_x)).abs() < 1e-4 && f[2] == 1.0, "{f:?}");
 }
 
 #[test]
@@ -222,7 +222,7 @@ fn vtrack_pays_steps_within_a_tenth_of_the_target_speed() {
     // In the air at exactly the target speed: ballistic, so the torso keeps it.
     teleport(&mut e, 0.0, 3.0, target);
     let s = e.step(&[0.0; 6]).unwrap();
-    assert_eq!(s.reward, 1.0, "speed {} vs target {target}", s.info.forward_velocity);
+    assert_eq!(s.reward, 1.0, "speed {} vs target {target}", s.info.forward_velocity());
     teleport(&mut e, 0.0, 3.0, target + 0.5);
     assert_eq!(e.step(&[0.0; 6]).unwrap().reward, 0.0);
 }
@@ -255,7 +255,7 @@ fn a_fall_ends_with_minus_one_and_is_not_scored() {
     // Torso low: below the walker's fall height of 0.9 m.
     teleport(&mut e, 0.0, 0.6, 0.0);
     let s = e.step(&[0.0; 6]).unwrap();
-    assert!(s.terminated && s.info.fell && s.reward == -1.0 && s.info.score == 0 && s.info.episode_return == -1.0);
+    assert!(s.terminated && s.info.robot.unwrap().fell && s.reward == -1.0 && s.info.score == 0 && s.info.episode_return == -1.0);
 }
 
 #[test]
@@ -273,7 +273,7 @@ fn a_cheetah_resting_on_its_back_has_fallen() {
     for _ in 0..40 {
         let s = e.step(&[0.0; 6]).unwrap();
         if s.terminated {
-            fell = s.info.fell && s.reward == -1.0;
+            fell = s.info.robot.unwrap().fell && s.reward == -1.0;
             break;
         }
     }

@@ -140,12 +140,14 @@ impl<E: Env + ?Sized, M: MotorPrimitives + ?Sized> Env for SkillEnv<'_, E, M> {
             self.window.push(ControlStep { obs: concat(&self.s, &self.se), reward: step.reward });
             self.t += 1;
             reward += step.reward;
-            velocity += step.info.forward_velocity;
+            velocity += step.info.forward_velocity();
             (self.s, self.se) = (step.obs, step.task_features);
             let truncated = step.truncated || (self.t >= self.horizon && !step.terminated);
             if step.terminated || truncated || self.window.len() == self.k {
                 let mut info = step.info;
-                info.forward_velocity = velocity / self.window.len() as f64;
+                if let Some(robot) = &mut info.robot {
+                    robot.forward_velocity = velocity / self.window.len() as f64;
+                }
                 info.episode_step = self.t;
                 return Ok(Step {
                     obs: concat(&self.s, &self.se),

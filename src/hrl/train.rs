@@ -308,7 +308,7 @@ impl<E: Env + ?Sized, M: MotorPrimitives + ?Sized> Job for HrlJob<'_, E, M> {
             log.steps.extend_from_slice(skill_env.window());
             log.skills.push(z.clone());
             row.episode_return += step.reward;
-            row.forward_velocity += step.info.forward_velocity * skill_env.window().len() as f64;
+            row.forward_velocity += step.info.forward_velocity() * skill_env.window().len() as f64;
             row.score = step.info.score as f64;
             obs = step.obs;
             if step.terminated {

@@ -84,7 +84,7 @@ pub fn record_rollout(
         policy.act(&obs, &mut action)?;
         let step = env.step(&action)?;
         (steps, score) = (t, step.info.score);
-        last = frame(env, t, step.info.score, step.info.forward_velocity)?;
+        last = frame(env, t, step.info.score, step.info.forward_velocity())?;
         gif.add_frame(&last)?;
         save_frame(t, &last)?;
         if step.terminated || step.truncated {

@@ -447,7 +447,7 @@ impl<N: AgentNetworks, E: Env + ?Sized> Job for SacJob<'_, N, E> {
             progress.env_steps += 1;
             row.episode_length += 1;
             row.episode_return += step.reward;
-            row.forward_velocity += step.info.forward_velocity;
+            row.forward_velocity += step.info.forward_velocity();
             row.score = step.info.score as f64;
             if let UpdateSchedule::EverySteps { every, updates } = config.schedule
                 && progress.env_steps >= config.learning_starts

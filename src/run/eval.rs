@@ -60,7 +60,7 @@ pub fn evaluate<E: Env + ?Sized, P: Policy + ?Sized>(
             let spanned = step.info.episode_step.saturating_sub(control_steps).max(1);
             control_steps += spanned;
             ret += step.reward;
-            vel += step.info.forward_velocity * spanned as f64;
+            vel += step.info.forward_velocity() * spanned as f64;
             steps += 1;
             obs = step.obs;
             if step.terminated || step.truncated || steps >= env.horizon() {

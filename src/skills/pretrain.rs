@@ -329,7 +329,7 @@ impl Pretrainer {
             episode_next.extend_from_slice(&step.obs);
             row.episode_length += 1;
             row.motor_return += step.reward;
-            row.forward_velocity += step.info.forward_velocity;
+            row.forward_velocity += step.info.forward_velocity();
             obs = step.obs;
             if step.terminated || step.truncated || row.episode_length >= self.config.horizon {
                 break;

@@ -158,7 +158,7 @@ impl Runner<'_> {
             self.features.compute(self.env.sim().world(), &step.obs, &mut phi);
             phis.extend_from_slice(&phi);
             out.motor += step.reward;
-            out.speed += step.info.forward_velocity;
+            out.speed += step.info.forward_velocity();
             len += 1;
             obs = step.obs;
             if step.terminated || step.truncated || len >= self.env.horizon() {

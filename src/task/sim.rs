@@ -10,7 +10,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
 use super::course::TerrainKind;
-use crate::env::{EnvError, Step, StepInfo};
+use crate::env::{EnvError, RobotStep, Step, StepInfo};
 use crate::physics::{ObservationBuffers, State, StateError, Terrain, World, WorldOptions};
 use crate::robot::{RobotModel, Root};
 
@@ -224,7 +224,7 @@ impl Episode {
         obs.iter_mut().for_each(|o| *o = 0.0);
         task_features.iter_mut().for_each(|f| *f = 0.0);
         let info = StepInfo {
-            physics_blowup: true,
+            robot: Some(RobotStep { physics_blowup: true, ..RobotStep::default() }),
             episode_step: self.step,
             score: self.score,
             episode_return: self.episode_return,
@@ -267,10 +267,12 @@ impl Episode {
             terminated: fell,
             truncated,
             info: StepInfo {
-                fell,
-                physics_blowup: false,
-                forward_velocity: outcome.forward_velocity,
-                torso_x,
+                robot: Some(RobotStep {
+                    fell,
+                    physics_blowup: false,
+                    forward_velocity: outcome.forward_velocity,
+                    torso_x,
+                }),
                 episode_step: self.step,
                 score: self.score,
                 episode_return: self.episode_return,

@@ -56,7 +56,7 @@ pub fn check_gradient(
     x.len()
 }
 
-use cmsprl::env::{Env, EnvError, Reset, Step, StepInfo, check_action};
+use cmsprl::env::{Env, EnvError, Reset, RobotStep, Step, StepInfo, check_action};
 
 /// A 1-D point mass to be brought to rest at the origin: observation `(x, v)`, action = force.
 /// `v ← v + 2a·dt`, `x ← x + v·dt` (dt = 0.1), reward `−|x|` after the step, 40 steps an episode,
@@ -117,8 +117,7 @@ impl Env for PointMass {
         let truncated = self.t >= Self::HORIZON;
         self.live = !truncated;
         let info = StepInfo {
-            forward_velocity: self.v,
-            torso_x: self.x,
+            robot: Some(RobotStep { forward_velocity: self.v, torso_x: self.x, ..RobotStep::default() }),
             episode_step: self.t,
             episode_return: self.ret,
             ..StepInfo::default()

@@ -75,9 +75,10 @@ pub fn rollout(args: RolloutArgs) -> CliResult {
         let step = env.step(&action)?;
         total_return += step.reward;
         if step.terminated || step.truncated {
-            distance += step.info.torso_x - start_x;
-            falls += step.info.fell as usize;
-            blowups += step.info.physics_blowup as usize;
+            let robot = step.info.robot.unwrap_or_default();
+            distance += robot.torso_x - start_x;
+            falls += robot.fell as usize;
+            blowups += robot.physics_blowup as usize;
             total_score += step.info.score as u64;
             needs_reset = true;
         }
