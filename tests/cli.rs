@@ -169,3 +169,48 @@ fn inspection_commands_describe_robots_and_tasks() {
     let bad = Command::new(env!("CARGO_BIN_EXE_cmsprl")).args(["inspect", "--robot", "nosuchrobot"]).output().unwrap();
     assert!(!bad.status.success() && String::from_utf8_lossy(&bad.stderr).contains("unknown robot"));
 }
+
+/// A two-legged walker-to-be with no floating joint in its URDF (as many published legged robots):
+/// a box torso and two legs on hips about y.
+const BIPED: &str = r#"<robot name="biped">
+  <link name="torso"><inertial><mass value="3"/><inertia ixx="0.02" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.02"/></inertial>
+    <collision><geometry><box size="0.3 0.2 0.1"/></geometry></collision></link>
+  <link name="left"><inertial><origin xyz="0 0 -0.1"/><mass value="0.3"/><inertia ixx="0.002" ixy="0" ixz="0" iyy="0.002" iyz="0" izz="0.002"/></inertial>
+    <collision><origin xyz="0 0 -0.1"/><geometry><capsule radius="0.02" length="0.2"/></geometry></collision></link>
+  <link name="right"><inertial><origin xyz="0 0 -0.1"/><mass value="0.3"/><inertia ixx="0.002" ixy="0" ixz="0" iyy="0.002" iyz="0" izz="0.002"/></inertial>
+    <collision><origin xyz="0 0 -0.1"/><geometry><capsule radius="0.02" length="0.2"/></geometry></collision></link>
+  <joint name="left_hip" type="revolute"><origin xyz="0 0.08 -0.05"/><parent link="torso"/><child link="left"/>
+    <axis xyz="0 1 0"/><limit lower="-0.8" upper="0.8" effort="8" velocity="10"/></joint>
+  <joint name="right_hip" type="revolute"><origin xyz="0 -0.08 -0.05"/><parent link="torso"/><child link="right"/>
+    <axis xyz="0 1 0"/><limit lower="-0.8" upper="0.8" effort="8" velocity="10"/></joint>
+</robot>"#;
+
+#[test]
+fn pretrain_takes_a_bare_urdf_with_the_root_it_is_told() {
+    let dir = std::env::temp_dir().join(format!("cmsprl-cli-bare-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("biped.urdf"), BIPED).unwrap();
+    let args = ["pretrain", "--robot", "biped.urdf", "--root", "free", "--preset", "quick", "--episodes", "2"];
+    run(&dir, &args);
+    // The run is named by the file's stem; its derived companion, written beside the module, holds the
+    // root free and names the URDF by its absolute path, and the module names the companion.
+    let folder = dir.join("runs/cms-prl-biped-quick-2ep-seed0");
+    let companion = std::fs::read_to_string(folder.join("robot.toml")).unwrap();
+    assert!(companion.contains("kind = \"free\""), "{companion}");
+    let urdf = dir.join("biped.urdf").canonicalize().unwrap();
+    assert!(companion.contains(&format!("urdf = \"{}\"", urdf.display())), "{companion}");
+    let manifest = std::fs::read_to_string(folder.join("motor_primitives/manifest.json")).unwrap();
+    assert!(manifest.contains("runs/cms-prl-biped-quick-2ep-seed0/robot.toml"), "{manifest}");
+    // Later stages load the same robot from the module's record.
+    run(&dir, &["skills", "--run", "runs/cms-prl-biped-quick-2ep-seed0", "--latent-skills", "2", "--episodes-per-skill", "1"]);
+    // Resuming with another root would be another robot; --root is for a bare URDF only.
+    let mut other = args.to_vec();
+    other[4] = "fixed";
+    other.extend(["--resume", "--name", "cms-prl-biped-quick-2ep-seed0"]);
+    let err = fails(&dir, &other);
+    assert!(err.contains("robot.toml holds another robot's companion"), "{err}");
+    let err = fails(&dir, &["pretrain", "--robot", "cheetah", "--root", "free", "--preset", "quick"]);
+    assert!(err.contains("--root is for a bare .urdf"), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}

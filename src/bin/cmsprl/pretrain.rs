@@ -7,13 +7,20 @@ use cmsprl::skills::{
     ActivityParams, Method, PretrainConfig, PretrainRow, SdForm, SkillError, SkillReportConfig, skill_report_for_run,
 };
 
-use crate::args::{CliResult, RunArgs, print_plots};
+use crate::args::{CliResult, RootArg, RunArgs, print_plots};
 use crate::progress::Progress;
 
 #[derive(clap::Args)]
 pub struct PretrainArgs {
+    /// A built-in robot (cheetah, walker, quadruped, humanoid), a companion `.toml`, or a bare `.urdf`
+    /// (its companion derived; meshes' `package://` through ROS_PACKAGE_PATH).
     #[arg(long, default_value = "cheetah")]
     pub robot: String,
+    /// A bare .urdf's root, free or fixed (default: free on a floating joint, else fixed). The derived
+    /// companion is then written to the run folder as `robot.toml`, which the module names, so every
+    /// later stage (skills, train, eval) loads the same robot.
+    #[arg(long, value_enum)]
+    pub root: Option<RootArg>,
     #[arg(long, value_enum, default_value_t = Method::CmsPrl)]
     pub method: Method,
     /// quick (seconds: a smoke test) | default (5–12 minutes per robot here) | paper (Table Params1: 2e5 episodes)
@@ -64,7 +71,8 @@ fn parse_activity(name: &str) -> Result<String, String> {
 }
 
 pub fn pretrain(args: PretrainArgs) -> CliResult {
-    let PretrainArgs { robot, method, preset, seed, skill_std, fixed_alpha, sd_form, activity, episodes, run } = args;
+    let PretrainArgs { robot, root, method, preset, seed, skill_std, fixed_alpha, sd_form, activity, episodes, run } =
+        args;
     let mut config = run.layered(PretrainConfig::preset(preset, method))?;
     config.threads = run.threads;
     if let Some(sd) = skill_std {
@@ -88,7 +96,13 @@ pub fn pretrain(args: PretrainArgs) -> CliResult {
     // (which may change the budget) continues the preset's folder unless --name says otherwise.
     let budget = episodes.filter(|_| !run.resume).map_or(String::new(), |n| format!("-{n}ep"));
     let set = activity.map_or(String::new(), |a| format!("-{a}"));
-    let folder = run.folder(format!("{method}-{robot}-{preset}{budget}{set}-seed{seed}"))?;
+    // A robot file is named by its stem (runs/cms-prl-quad-default-seed0 for --robot path/to/quad.urdf).
+    let label = std::path::Path::new(&robot).file_stem().map_or(robot.clone(), |s| s.to_string_lossy().into_owned());
+    let folder = run.folder(format!("{method}-{label}-{preset}{budget}{set}-seed{seed}"))?;
+    let robot = match root {
+        Some(root) => write_companion(&robot, root, &folder)?,
+        None => robot,
+    };
     let mut bar = Progress::new(config.episodes, "episodes")?;
     let mut on_episode = |row: &PretrainRow| -> Result<(), SkillError> {
         bar.update(
@@ -116,6 +130,37 @@ pub fn pretrain(args: PretrainArgs) -> CliResult {
     print_plots(&folder)?;
     println!("run folder: {} (motor primitive module in {}/motor_primitives)", folder.display(), folder.display());
     Ok(())
+}
+
+/// The derived companion of the bare URDF `robot` with its root held as `root`, written to
+/// `folder/robot.toml` (naming the URDF by its absolute path); its path. A resume finds the same file
+/// there, or is refused: another root would be another robot.
+fn write_companion(robot: &str, root: RootArg, folder: &std::path::Path) -> Result<String, Box<dyn std::error::Error>> {
+    let urdf = std::path::Path::new(robot);
+    if urdf.extension().is_none_or(|e| e != "urdf") {
+        return Err(format!("--root is for a bare .urdf; {robot} is not one (a companion file sets [root] kind)").into());
+    }
+    let packages = cmsprl::robot::PackagePath::from_env();
+    let model = cmsprl::robot::RobotModel::from_urdf(urdf, Some(root.into()), &packages)?;
+    let mut data = model.data.clone();
+    data.urdf = urdf.canonicalize().map_err(|e| format!("{robot}: {e}"))?.display().to_string();
+    let text = data.to_toml();
+    let path = folder.join("robot.toml");
+    match std::fs::read_to_string(&path) {
+        Ok(existing) if existing == text => {}
+        Ok(_) => {
+            return Err(format!(
+                "{} holds another robot's companion (another URDF or --root); use another --name",
+                path.display()
+            )
+            .into());
+        }
+        Err(_) => {
+            std::fs::create_dir_all(folder).map_err(|e| format!("{}: {e}", folder.display()))?;
+            std::fs::write(&path, &text).map_err(|e| format!("{}: {e}", path.display()))?;
+        }
+    }
+    Ok(path.display().to_string())
 }
 
 pub fn skills(args: SkillsArgs) -> CliResult {

@@ -171,7 +171,9 @@ pub fn train(args: TrainArgs) -> CliResult {
         config.episodes = n;
     }
     (config.seed, config.threads) = (seed, run.threads);
-    let folder = run.folder(format!("{method}-{robot}-{task}-{preset}-seed{seed}"))?;
+    // Robot and task files are named by their stems.
+    let stem = |s: &str| std::path::Path::new(s).file_stem().map_or(s.to_string(), |f| f.to_string_lossy().into_owned());
+    let folder = run.folder(format!("{method}-{}-{}-{preset}-seed{seed}", stem(&robot), stem(&task)))?;
     let spec = TaskRunSpec { robot, task, method, skills, config, preset: preset.name().into() };
     let (total, unit) = spec.budget();
     let mut bar = Progress::new(total, unit)?;
