@@ -198,3 +198,24 @@ fn a_motor_gives_no_torque_past_its_urdf_velocity_limit() {
     assert!(free > 50.0, "{free} rad/s");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_joint_whose_range_excludes_zero_starts_at_its_nearer_limit() {
+    // The arm with a shoulder that cannot reach 0: its range is [0.3, 1] rad.
+    let dir = scratch("bent");
+    let text = arm().replace(r#"lower="-1" upper="1""#, r#"lower="0.3" upper="1""#);
+    let model = Arc::new(load(&dir, "bent", &text));
+    assert_eq!(model.home_joint_positions().collect::<Vec<_>>(), vec![0.3]);
+    // A reset starts there (± the reset noise of 0.1 rad), inside the range, not against the limit's push.
+    let mut sim = cmsprl::task::RobotSim::new(model, Terrain::flat(), cmsprl::task::SimConfig::default());
+    for seed in 0..5 {
+        sim.reset(seed).unwrap();
+        let q = sim.world().joint_position(0).unwrap();
+        assert!((0.19..=0.41).contains(&q), "seed {seed}: shoulder at {q}");
+    }
+    // The built-in robots start at 0, as dm_control's do.
+    for name in ["cheetah", "walker", "quadruped", "humanoid"] {
+        assert!(RobotModel::load(name).unwrap().home_joint_positions().all(|q| q == 0.0), "{name}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

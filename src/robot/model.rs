@@ -167,6 +167,13 @@ impl RobotModel {
         self
     }
 
+    /// The moving joints' positions an episode starts from (before reset noise), in `joints` order:
+    /// 0, or the nearer limit where 0 lies outside a joint's range (a knee that cannot straighten), so a
+    /// robot never starts with a limit violated. 0 for every joint of the four built-in robots.
+    pub fn home_joint_positions(&self) -> impl Iterator<Item = f64> + '_ {
+        self.joints.iter().map(|&j| self.description.joints[j].limits.map_or(0.0, |[lo, hi]| 0.0_f64.clamp(lo, hi)))
+    }
+
     /// Physics steps per control step.
     pub fn frame_skip(&self) -> usize {
         self.data.frame_skip()

@@ -151,7 +151,8 @@ impl RobotSim {
     }
 }
 
-/// Generalized positions of the zero pose (root at its model origin, identity rotation).
+/// Generalized positions of the zero pose (root at its model origin, identity rotation; joints at
+/// `RobotModel::home_joint_positions`).
 fn zero_qpos(world: &World) -> Vec<f64> {
     let model = world.model();
     let mut q = Vec::with_capacity(world.nq());
@@ -175,7 +176,7 @@ fn zero_qpos(world: &World) -> Vec<f64> {
         }
         Root::Fixed { .. } => {}
     }
-    q.extend(std::iter::repeat_n(0.0, model.joints.len()));
+    q.extend(model.home_joint_positions());
     q
 }
 
