@@ -215,15 +215,18 @@ type Problem = (String, String, &'static str);
 const MIN_INERTIA_RADIUS: f64 = 0.01;
 
 /// `local` as the solver can take it: a positive definite tensor as it is; a positive semi-definite
-/// one (zero, a thin rod's, or the all-equal placeholder some exporters write) with its principal
+/// one, or one whose smallest principal moment is below a millionth of the floor's (zero, a thin
+/// rod's, the all-equal placeholder some exporters write, rounding noise of 10⁻²⁰) with its principal
 /// moments raised to those of a solid sphere of `mass` and radius [`MIN_INERTIA_RADIUS`], and `true`;
 /// an indefinite one is `None` (a mistake, not a placeholder).
 fn usable_inertia(local: &Matrix3<f64>, mass: f64) -> Option<(Matrix3<f64>, bool)> {
-    if is_positive_definite(local) {
-        return Some((*local, false));
-    }
     let eigen = local.symmetric_eigen();
     let floor = 0.4 * mass * MIN_INERTIA_RADIUS * MIN_INERTIA_RADIUS;
+    // Positive definite by a margin a solver can use: a tensor of 10⁻²⁰ kg·m² (iCub's right ankle) is
+    // positive definite in exact arithmetic and zero to the solver, which turned every velocity NaN.
+    if is_positive_definite(local) && eigen.eigenvalues.min() > 1e-6 * floor {
+        return Some((*local, false));
+    }
     // Negative beyond rounding of the tensor's own scale, or of the floor's (an exporter's 1e-38):
     let scale = eigen.eigenvalues.abs().max().max(floor);
     if eigen.eigenvalues.iter().any(|&l| l < -1e-9 * scale) {
@@ -452,5 +455,20 @@ mod tests {
         assert!(is_positive_definite(&Matrix3::identity()));
         assert!(!is_positive_definite(&Matrix3::from_diagonal(&Vector3::new(1.0, -1.0, 1.0))));
         assert!(!is_positive_definite(&Matrix3::new(1.0, 2.0, 0.0, 2.0, 1.0, 0.0, 0.0, 0.0, 1.0)));
+    }
+
+    #[test]
+    fn inertia_the_solver_cannot_use_is_raised_to_the_floor() {
+        let floor = 0.4 * 0.746 * MIN_INERTIA_RADIUS * MIN_INERTIA_RADIUS;
+        // iCub's right ankle: positive definite, moments of 10⁻²⁰ kg·m².
+        let noise = Matrix3::new(2.71e-20, -1.69e-21, 1.36e-20, -1.69e-21, 5.42e-20, 3.39e-21, 1.36e-20, 3.39e-21, 1.36e-20);
+        assert!(is_positive_definite(&noise));
+        let (raised, floored) = usable_inertia(&noise, 0.746).unwrap();
+        assert!(floored && raised.symmetric_eigen().eigenvalues.min() >= floor * (1.0 - 1e-12), "{raised}");
+        // Its left ankle, a real tensor, stands as given.
+        let real = Matrix3::new(6.33e-4, -7.08e-6, 4.14e-5, -7.08e-6, 6.88e-4, 2.08e-5, 4.14e-5, 2.08e-5, 3.14e-4);
+        assert_eq!(usable_inertia(&real, 0.746), Some((real, false)));
+        // A negative moment beyond rounding is a mistake.
+        assert_eq!(usable_inertia(&Matrix3::from_diagonal(&Vector3::new(1e-3, 1e-3, -1e-4)), 0.746), None);
     }
 }
