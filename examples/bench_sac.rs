@@ -1,5 +1,5 @@
 //! Benchmark: milliseconds per full SAC update (critic + targets + actor + α) at the paper's sizes,
-//! with 1 and 2 threads, and the GFLOP/s achieved beside a raw faer GEMM at 256 × 322 × 256.
+//! with 1 and 2 threads, in f32 and (where the CPU has AMX tiles) bf16, and the GFLOP/s achieved beside a raw faer GEMM at 256 × 322 × 256.
 //!
 //! Run with `cargo run --release --example bench_sac [-- updates [cheetah|humanoid [threads]]]`.
 //!
@@ -9,7 +9,7 @@
 
 use std::time::Instant;
 
-use cmsprl::nn::{Matrix, Mlp, gemm};
+use cmsprl::nn::{Matrix, Mlp, Precision, gemm, tile};
 use cmsprl::rl::{ReplayBuffer, Sac, SacConfig, Transition};
 use faer::Par;
 use rand::{RngExt, SeedableRng};
@@ -33,8 +33,8 @@ fn macs_per_sample(actor: &Mlp, critic: &Mlp, action_dim: usize) -> f64 {
     actor_side + critic_side
 }
 
-fn bench_update(obs_dim: usize, action_dim: usize, threads: usize, updates: usize) -> (f64, f64) {
-    let config = SacConfig::default();
+fn bench_update(obs_dim: usize, action_dim: usize, threads: usize, updates: usize, precision: Precision) -> (f64, f64) {
+    let config = SacConfig { precision, ..SacConfig::default() };
     let mut sac = Sac::new(obs_dim, action_dim, config.clone(), 0).expect("config");
     sac.set_threads(threads);
     let mut rng = ChaCha8Rng::seed_from_u64(1);
@@ -155,8 +155,10 @@ fn main() {
     println!(
         "SAC update, D2RL 4 x 256 actor and twin critics, batch 256, {updates} updates per cell (median of 5 blocks)"
     );
-    println!("| case | threads | ms/update | GFLOP/s |");
-    println!("|---|---|---|---|");
+    println!("| case | threads | arithmetic | ms/update | GFLOP/s |");
+    println!("|---|---|---|---|---|");
+    // bf16 where the CPU has matrix tiles (nn::tile), beside f32.
+    let precisions: &[Precision] = if tile::available() { &[Precision::F32, Precision::Bf16] } else { &[Precision::F32] };
     for (name, obs, act) in [("Cheetah+skill (59+7, |A|=6)", 66, 6), ("Humanoid+skill (149+7, |A|=21)", 156, 21)] {
         if only_case.as_ref().is_some_and(|c| !name.to_lowercase().starts_with(c.as_str())) {
             continue;
@@ -165,8 +167,10 @@ fn main() {
             if only_threads.is_some_and(|t| t != threads) {
                 continue;
             }
-            let (ms, gflops) = bench_update(obs, act, threads, updates);
-            println!("| {name} | {threads} | {ms:.2} | {gflops:.1} |");
+            for &precision in precisions {
+                let (ms, gflops) = bench_update(obs, act, threads, updates, precision);
+                println!("| {name} | {threads} | {} | {ms:.2} | {gflops:.1} |", precision.name());
+            }
         }
     }
     for threads in [1, 2] {

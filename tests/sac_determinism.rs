@@ -51,3 +51,24 @@ fn two_tower_networks_give_the_same_bits_on_one_thread_and_two() {
     let one = bits(&run_two_tower(1));
     assert_eq!(one, bits(&run_two_tower(2)));
 }
+
+#[test]
+fn the_bf16_tile_path_is_deterministic_and_is_the_path_taken() {
+    let bf16 = |threads| {
+        let mut c = config(threads);
+        c.sac.precision = cmsprl::nn::Precision::Bf16;
+        c
+    };
+    if !cmsprl::nn::tile::available() {
+        // A CPU without tiles refuses the setting by name instead of computing in f32 under its name.
+        let err = train(&mut PointMass::new(), &bf16(1), None, false, &mut |_| Ok(())).err().expect("refused");
+        assert!(err.to_string().contains("precision"), "{err}");
+        return;
+    }
+    let run = |threads| train(&mut PointMass::new(), &bf16(threads), None, false, &mut |_| Ok(())).unwrap().0;
+    let one = bits(&run(1));
+    assert_eq!(one, bits(&run(1)));
+    assert_eq!(one, bits(&run(2)), "one thread and two give the same bits in bf16 too");
+    assert_ne!(one, bits(&self::run(1)), "bf16 products are not f32's: the tile path ran");
+    assert!(run(1).actor_params().iter().all(|p| p.is_finite()));
+}

@@ -4,10 +4,12 @@
 //! (`in × out`, column-major, which is byte-for-byte PyTorch's row-major `[out, in]` weight) then the
 //! bias `b` (`out`).
 
-use faer::{MatRef, Par};
+use faer::MatRef;
+#[cfg(test)]
+use faer::Par;
 use rand::RngExt;
 
-use super::matrix::gemm;
+use super::matrix::{Compute, gemm};
 
 /// A sum the compiler can vectorise: 16 independent partial sums (a plain `iter().sum()` of f32 is
 /// one serial dependency chain, since float addition may not be reordered).
@@ -61,7 +63,7 @@ impl Linear {
     }
 
     /// `y = x W + b` for a batch `x` (`batch × in`) into `y` (`batch × out`, contiguous columns).
-    pub fn forward(&self, p: &[f32], x: MatRef<'_, f32>, y: &mut [f32], par: Par) {
+    pub fn forward(&self, p: &[f32], x: MatRef<'_, f32>, y: &mut [f32], compute: impl Into<Compute>) {
         let batch = x.nrows();
         debug_assert_eq!(x.ncols(), self.in_dim);
         // Start from the bias, then accumulate the product: one pass, no temporary.
@@ -69,17 +71,17 @@ impl Linear {
             col.fill(b);
         }
         let y = faer::MatMut::from_column_major_slice_mut(y, batch, self.out_dim);
-        gemm(y, true, x, self.weight(p), par);
+        gemm(y, true, x, self.weight(p), compute);
     }
 
     /// Adds the parameter gradients for upstream `dy` (`batch × out`) at input `x` into `grad`
     /// (laid out like `p`): `dW += xᵀ dy`, `db += Σ_rows dy`.
-    pub fn backward_params(&self, x: MatRef<'_, f32>, dy: &[f32], grad: &mut [f32], par: Par) {
+    pub fn backward_params(&self, x: MatRef<'_, f32>, dy: &[f32], grad: &mut [f32], compute: impl Into<Compute>) {
         let batch = x.nrows();
         let (gw, gb) = grad[..self.param_count()].split_at_mut(self.weight_len());
         let dy_m = MatRef::from_column_major_slice(dy, batch, self.out_dim);
         let gw = faer::MatMut::from_column_major_slice_mut(gw, self.in_dim, self.out_dim);
-        gemm(gw, true, x.transpose(), dy_m, par);
+        gemm(gw, true, x.transpose(), dy_m, compute);
         for (g, col) in gb.iter_mut().zip(dy.chunks_exact(batch)) {
             *g += sum(col);
         }
@@ -88,13 +90,21 @@ impl Linear {
     /// The gradient with respect to input columns `first..first + n` only: `dx = dy W[first.., :]ᵀ`
     /// into `dx` (`batch × n`, contiguous), replacing or adding. Restricting the columns skips the
     /// work for inputs nobody needs a gradient of (D2RL's repeated input, a critic's observation).
-    pub fn backward_input(&self, p: &[f32], dy: &[f32], first: usize, dx: &mut [f32], accumulate: bool, par: Par) {
+    pub fn backward_input(
+        &self,
+        p: &[f32],
+        dy: &[f32],
+        first: usize,
+        dx: &mut [f32],
+        accumulate: bool,
+        compute: impl Into<Compute>,
+    ) {
         let batch = dy.len() / self.out_dim;
         let n = dx.len() / batch;
         let w_rows = self.weight(p).subrows(first, n);
         let dy_m = MatRef::from_column_major_slice(dy, batch, self.out_dim);
         let dx = faer::MatMut::from_column_major_slice_mut(dx, batch, n);
-        gemm(dx, accumulate, dy_m, w_rows.transpose(), par);
+        gemm(dx, accumulate, dy_m, w_rows.transpose(), compute);
     }
 }
 

@@ -1,4 +1,5 @@
-//! [`Matrix`]: an owned, contiguous, column-major f32 matrix, and the one GEMM call everything uses.
+//! [`Matrix`]: an owned, contiguous, column-major f32 matrix, and the one GEMM call everything uses,
+//! in the arithmetic a [`Compute`] asks for.
 //!
 //! Owning the storage (instead of `faer::Mat`, whose columns may be padded) keeps every column a
 //! plain slice: element-wise work is a loop over `data`, and safetensors bytes are `data` itself.
@@ -75,8 +76,64 @@ impl Matrix {
     }
 }
 
-/// `dst = lhs · rhs`, or `dst += lhs · rhs` when `accumulate`.
-pub fn gemm(dst: MatMut<'_, f32>, accumulate: bool, lhs: MatRef<'_, f32>, rhs: MatRef<'_, f32>, par: Par) {
+/// The arithmetic of the networks' products.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Precision {
+    /// f32 products (faer): the reference, and every CPU's.
+    #[default]
+    F32,
+    /// bf16 operands, f32 sums, on the CPU's matrix tiles ([`super::tile`]); f32 weights, gradients
+    /// and optimiser state all the same. Needs a CPU with AMX ([`super::tile::available`]).
+    Bf16,
+}
+
+impl Precision {
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::F32 => "f32",
+            Self::Bf16 => "bf16",
+        }
+    }
+}
+
+/// How a pass's products run: faer's parallelism and the arithmetic. A bare `Par` means f32.
+#[derive(Clone, Copy, Debug)]
+pub struct Compute {
+    pub par: Par,
+    pub precision: Precision,
+}
+
+impl Compute {
+    /// One thread in `precision`.
+    pub fn seq(precision: Precision) -> Self {
+        Self { par: Par::Seq, precision }
+    }
+    /// The same arithmetic on one thread (a product inside a pass that parallelises around it).
+    pub fn sequential(self) -> Self {
+        Self { par: Par::Seq, ..self }
+    }
+}
+
+impl From<Par> for Compute {
+    fn from(par: Par) -> Self {
+        Self { par, precision: Precision::F32 }
+    }
+}
+
+/// `dst = lhs · rhs`, or `dst += lhs · rhs` when `accumulate`. In bf16 on the tiles when asked and
+/// the destination is a contiguous matrix (always, for this crate's own); in f32 otherwise.
+pub fn gemm(
+    mut dst: MatMut<'_, f32>,
+    accumulate: bool,
+    lhs: MatRef<'_, f32>,
+    rhs: MatRef<'_, f32>,
+    compute: impl Into<Compute>,
+) {
+    let Compute { par, precision } = compute.into();
+    if precision == Precision::Bf16 && super::tile::gemm_bf16(dst.as_mut(), accumulate, lhs, rhs, par.degree()) {
+        return;
+    }
     let beta = if accumulate { Accum::Add } else { Accum::Replace };
     matmul(dst, beta, lhs, rhs, 1.0f32, par);
 }

@@ -6,12 +6,13 @@
 
 use std::ops::Range;
 
+#[cfg(test)]
 use faer::Par;
 
 use super::NnError;
 use super::activation::{relu_backward, relu_forward};
 use super::linear::Linear;
-use super::matrix::Matrix;
+use super::matrix::{Compute, Matrix};
 
 /// Where one named tensor lives in a network's flat parameter slice, for checkpoints.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -172,7 +173,8 @@ impl Mlp {
 
     /// Forward pass on the input given as column blocks `parts` (concatenated along features, e.g.
     /// `[obs, action]` for a critic; all with the same number of rows). Returns the output.
-    pub fn forward<'c>(&self, p: &[f32], parts: &[&Matrix], cache: &'c mut MlpCache, par: Par) -> &'c Matrix {
+    pub fn forward<'c>(&self, p: &[f32], parts: &[&Matrix], cache: &'c mut MlpCache, compute: impl Into<Compute>) -> &'c Matrix {
+        let compute = compute.into();
         let batch = parts[0].rows();
         debug_assert_eq!(parts.iter().map(|m| m.cols()).sum::<usize>(), self.in_dim, "input width");
         self.ensure_cache(cache, batch);
@@ -190,7 +192,7 @@ impl Mlp {
         for (l, layer) in self.layers.iter().enumerate() {
             let (done, rest) = cache.inputs.split_at_mut(l + 1);
             let y = if l < last { rest[0].cols_slice_mut(0, layer.out_dim) } else { cache.output.data_mut() };
-            layer.forward(self.layer_params(p, l), done[l].view(), y, par);
+            layer.forward(self.layer_params(p, l), done[l].view(), y, compute);
             if l < last {
                 relu_forward(y);
             }
@@ -202,10 +204,10 @@ impl Mlp {
     /// Adds `∂L/∂p` into `grad` when given (a critic seen from the actor needs none). When `d_input`
     /// is `(first, dst)`, writes `∂L/∂x` for input columns `first..first + dst.cols()` into `dst`.
     ///
-    /// With `par` of two or more threads, each layer's weight gradient runs beside the gradient it
+    /// With `compute.par` of two or more threads, each layer's weight gradient runs beside the gradient it
     /// sends down (both read only that layer's upstream gradient): two products of about the same
     /// size, so two cores halve the time where faer alone gains little at these sizes. Every
-    /// product itself stays sequential, so the result is the same for every `par`.
+    /// product itself stays sequential, so the result is the same for every thread count.
     pub fn backward(
         &self,
         p: &[f32],
@@ -213,9 +215,10 @@ impl Mlp {
         d_out: &[f32],
         mut grad: Option<&mut [f32]>,
         mut d_input: Option<(usize, &mut Matrix)>,
-        par: Par,
+        compute: impl Into<Compute>,
     ) {
-        let parallel = par.degree() > 1;
+        let compute = compute.into();
+        let parallel = compute.par.degree() > 1;
         let last = self.layers.len() - 1;
         let mut input_written = false;
         for l in (0..=last).rev() {
@@ -228,7 +231,7 @@ impl Mlp {
             let has_weight_grad = weights.is_some();
             let weight_grad = move || {
                 if let Some(g) = weights {
-                    layer.backward_params(x.view(), dy, g, Par::Seq);
+                    layer.backward_params(x.view(), dy, g, compute.sequential());
                 }
             };
             let to_input = self.input_offset(l).zip(d_input.as_mut()).map(|(off, (first, dst))| (off + *first, dst));
@@ -238,10 +241,10 @@ impl Mlp {
             input_written |= to_input.is_some();
             let data_grad = move || {
                 if let Some((first, dst)) = to_input {
-                    layer.backward_input(pl, dy, first, dst.data_mut(), accumulate_input, Par::Seq);
+                    layer.backward_input(pl, dy, first, dst.data_mut(), accumulate_input, compute.sequential());
                 }
                 if let Some((dh, width)) = below {
-                    layer.backward_input(pl, dy, 0, dh, false, Par::Seq);
+                    layer.backward_input(pl, dy, 0, dh, false, compute.sequential());
                     relu_backward(dh, x.cols_slice(0, width));
                 }
             };
@@ -306,8 +309,8 @@ mod tests {
             pool.install(|| net.backward(&p, &mut cache, &d_out, Some(&mut grad), Some((2, &mut dx)), par));
             (grad, dx.data().to_vec())
         };
-        let (seq, par) = (run(Par::Seq), run(Par::rayon(2)));
+        let (seq, compute) = (run(Par::Seq), run(Par::rayon(2)));
         assert!(seq.0.iter().any(|&g| g != 0.0) && seq.1.iter().any(|&g| g != 0.0));
-        assert_eq!(seq, par);
+        assert_eq!(seq, compute);
     }
 }

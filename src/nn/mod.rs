@@ -22,12 +22,13 @@ mod linear;
 mod matrix;
 mod mlp;
 mod network;
+pub mod tile;
 
 pub use activation::{relu_backward, relu_forward};
 pub use adam::{Adam, AdamConfig};
 pub use gaussian::{GaussianCache, LOG_STD_MAX, LOG_STD_MIN, TanhGaussian};
 pub use linear::Linear;
-pub use matrix::{Matrix, gemm};
+pub use matrix::{Compute, Matrix, Precision, gemm};
 pub use mlp::{Mlp, MlpCache, TensorSpec};
 pub use network::{Network, NetworkCache, TowerShape, TwoTower, TwoTowerCache};
 

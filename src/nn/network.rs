@@ -10,11 +10,10 @@
 
 use std::ops::Range;
 
-use faer::Par;
 
 use super::NnError;
 use super::activation::{relu_backward, relu_forward};
-use super::matrix::Matrix;
+use super::matrix::{Compute, Matrix};
 use super::mlp::{Mlp, MlpCache, TensorSpec};
 
 /// What a forward pass keeps for its backward pass, and its output.
@@ -34,7 +33,7 @@ pub trait Network: Clone + std::fmt::Debug + Send + Sync {
     /// Names, shapes and ranges of the tensors in the flat slice, for checkpoints.
     fn tensors(&self, prefix: &str) -> Vec<TensorSpec>;
     /// Forward pass on the input given as column blocks `parts`; returns the output.
-    fn forward<'c>(&self, p: &[f32], parts: &[&Matrix], cache: &'c mut Self::Cache, par: Par) -> &'c Matrix;
+    fn forward<'c>(&self, p: &[f32], parts: &[&Matrix], cache: &'c mut Self::Cache, compute: impl Into<Compute>) -> &'c Matrix;
     /// Backward pass for the last forward through `cache` (same contract as [`Mlp::backward`]).
     fn backward(
         &self,
@@ -43,7 +42,7 @@ pub trait Network: Clone + std::fmt::Debug + Send + Sync {
         d_out: &[f32],
         grad: Option<&mut [f32]>,
         d_input: Option<(usize, &mut Matrix)>,
-        par: Par,
+        compute: impl Into<Compute>,
     );
 }
 
@@ -76,8 +75,9 @@ impl Network for Mlp {
     fn tensors(&self, prefix: &str) -> Vec<TensorSpec> {
         Mlp::tensors(self, prefix)
     }
-    fn forward<'c>(&self, p: &[f32], parts: &[&Matrix], cache: &'c mut MlpCache, par: Par) -> &'c Matrix {
-        Mlp::forward(self, p, parts, cache, par)
+    fn forward<'c>(&self, p: &[f32], parts: &[&Matrix], cache: &'c mut MlpCache, compute: impl Into<Compute>) -> &'c Matrix {
+        let compute = compute.into();
+        Mlp::forward(self, p, parts, cache, compute)
     }
     fn backward(
         &self,
@@ -86,9 +86,10 @@ impl Network for Mlp {
         d_out: &[f32],
         grad: Option<&mut [f32]>,
         d_input: Option<(usize, &mut Matrix)>,
-        par: Par,
+        compute: impl Into<Compute>,
     ) {
-        Mlp::backward(self, p, cache, d_out, grad, d_input, par)
+        let compute = compute.into();
+        Mlp::backward(self, p, cache, d_out, grad, d_input, compute)
     }
 }
 
@@ -217,7 +218,8 @@ impl Network for TwoTower {
         out
     }
 
-    fn forward<'c>(&self, p: &[f32], parts: &[&Matrix], cache: &'c mut TwoTowerCache, par: Par) -> &'c Matrix {
+    fn forward<'c>(&self, p: &[f32], parts: &[&Matrix], cache: &'c mut TwoTowerCache, compute: impl Into<Compute>) -> &'c Matrix {
+        let compute = compute.into();
         let batch = parts[0].rows();
         debug_assert_eq!(parts.iter().map(|m| m.cols()).sum::<usize>(), self.in_dim, "input width");
         let side_dim = self.side_cols.len();
@@ -240,14 +242,14 @@ impl Network for TwoTower {
         let mw = self.main.out_dim();
         let sw = self.side.as_ref().map_or(0, Mlp::out_dim);
         cache.head_in.resize(batch, mw + sw);
-        let main_out = self.main.forward(pm, &[&cache.main_in], &mut cache.main, par);
+        let main_out = self.main.forward(pm, &[&cache.main_in], &mut cache.main, compute);
         cache.head_in.cols_slice_mut(0, mw).copy_from_slice(main_out.data());
         if let Some(s) = &self.side {
-            let side_out = s.forward(ps, &[&cache.side_in], &mut cache.side, par);
+            let side_out = s.forward(ps, &[&cache.side_in], &mut cache.side, compute);
             cache.head_in.cols_slice_mut(mw, sw).copy_from_slice(side_out.data());
         }
         relu_forward(cache.head_in.data_mut());
-        self.head.forward(ph, &[&cache.head_in], &mut cache.head, par)
+        self.head.forward(ph, &[&cache.head_in], &mut cache.head, compute)
     }
 
     fn backward(
@@ -257,8 +259,9 @@ impl Network for TwoTower {
         d_out: &[f32],
         grad: Option<&mut [f32]>,
         d_input: Option<(usize, &mut Matrix)>,
-        par: Par,
+        compute: impl Into<Compute>,
     ) {
+        let compute = compute.into();
         let (pm, ps, ph) = self.split(p);
         let (mut gm, mut gs, mut gh) = match grad {
             Some(g) => {
@@ -269,7 +272,7 @@ impl Network for TwoTower {
         };
         let batch = cache.head_in.rows();
         cache.d_head_in.resize(batch, cache.head_in.cols());
-        self.head.backward(ph, &mut cache.head, d_out, gh.take(), Some((0, &mut cache.d_head_in)), par);
+        self.head.backward(ph, &mut cache.head, d_out, gh.take(), Some((0, &mut cache.d_head_in)), compute);
         relu_backward(cache.d_head_in.data_mut(), cache.head_in.data());
         // Which tower holds the requested input columns (a range may not straddle the towers).
         let side = self.side_cols.clone();
@@ -300,12 +303,12 @@ impl Network for TwoTower {
         let mw = self.main.out_dim();
         let mut d_input = d_input;
         let main_d_input = if in_side { None } else { d_input.as_mut().map(|(_, dst)| (first, &mut **dst)) };
-        self.main.backward(pm, &mut cache.main, cache.d_head_in.cols_slice(0, mw), gm.take(), main_d_input, par);
+        self.main.backward(pm, &mut cache.main, cache.d_head_in.cols_slice(0, mw), gm.take(), main_d_input, compute);
         if let Some(s) = &self.side {
             let side_d_input = if in_side { d_input.as_mut().map(|(_, dst)| (first, &mut **dst)) } else { None };
             if gs.is_some() || side_d_input.is_some() {
                 let sw = s.out_dim();
-                s.backward(ps, &mut cache.side, cache.d_head_in.cols_slice(mw, sw), gs.take(), side_d_input, par);
+                s.backward(ps, &mut cache.side, cache.d_head_in.cols_slice(mw, sw), gs.take(), side_d_input, compute);
             }
         }
     }

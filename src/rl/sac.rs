@@ -26,7 +26,8 @@ use thiserror::Error;
 
 use super::replay::{Batch, ReplayBuffer, ReplayError};
 use crate::nn::{
-    Adam, AdamConfig, GaussianCache, Matrix, Mlp, Network, NetworkCache, NnError, TanhGaussian, TensorSpec,
+    Adam, AdamConfig, Compute, GaussianCache, Matrix, Mlp, Network, NetworkCache, NnError, Precision, TanhGaussian,
+    TensorSpec,
 };
 
 #[derive(Debug, Error)]
@@ -72,6 +73,10 @@ pub struct SacConfig {
     pub learn_alpha: bool,
     /// H̄: target entropy; `None` means −|A|.
     pub target_entropy: Option<f64>,
+    /// The arithmetic of the networks' products: `f32`, or `bf16` on the CPU's matrix tiles (bf16
+    /// operands, f32 sums; weights, gradients and Adam stay f32). Not the paper's concern; `f32`
+    /// until the two are compared on learning (docs/method.md "Arithmetic").
+    pub precision: Precision,
 }
 
 impl Default for SacConfig {
@@ -89,6 +94,7 @@ impl Default for SacConfig {
             init_alpha: 1.0,
             learn_alpha: true,
             target_entropy: None,
+            precision: Precision::F32,
         }
     }
 }
@@ -103,6 +109,9 @@ impl SacConfig {
     pub fn validate(&self) -> Result<(), SacError> {
         let bad =
             |name, value: &dyn std::fmt::Display, why| Err(SacError::BadConfig { name, value: value.to_string(), why });
+        if self.precision == Precision::Bf16 && !crate::nn::tile::available() {
+            return bad("precision", &"bf16", "needs a CPU with AMX matrix tiles, which this one lacks (use f32)");
+        }
         if !(0.0..=1.0).contains(&self.gamma) {
             return bad("gamma", &self.gamma, "must be in [0, 1]");
         }
@@ -261,8 +270,9 @@ fn sample_policy<N: Network>(
     eps: &[f32],
     cache: &mut N::Cache,
     gauss: &mut GaussianCache,
+    compute: Compute,
 ) {
-    let out = net.forward(params, &[obs], cache, Par::Seq);
+    let out = net.forward(params, &[obs], cache, compute);
     head.sample(out.view(), eps, gauss);
 }
 
@@ -429,6 +439,16 @@ impl<N: Network> Sac<N> {
         if self.threads > 1 { Par::rayon(self.threads) } else { Par::Seq }
     }
 
+    /// The whole pass's threads, in the config's arithmetic.
+    fn compute(&self) -> Compute {
+        Compute { par: self.par(), precision: self.config.precision }
+    }
+
+    /// One thread, in the config's arithmetic (a pass the update runs beside another).
+    fn seq(&self) -> Compute {
+        Compute::seq(self.config.precision)
+    }
+
     /// The actor's parameters (flat, see [`Mlp::tensors`]); `_mut` for tests and tools.
     pub fn actor_params(&self) -> &[f32] {
         &self.actor.params
@@ -463,10 +483,11 @@ impl<N: Network> Sac<N> {
     pub fn act(&mut self, obs: &[f32], deterministic: bool, action: &mut [f32]) -> Result<(), SacError> {
         self.check_dim("observation", self.obs_dim, obs.len())?;
         self.check_dim("action buffer", self.action_dim, action.len())?;
+        let seq = self.seq();
         let ws = &mut self.ws;
         ws.act_obs.resize(1, self.obs_dim);
         ws.act_obs.data_mut().copy_from_slice(obs);
-        let head = self.actor_net.forward(&self.actor.params, &[&ws.act_obs], &mut ws.act_cache, Par::Seq);
+        let head = self.actor_net.forward(&self.actor.params, &[&ws.act_obs], &mut ws.act_cache, seq);
         if deterministic {
             self.head.mean_action(head.view(), action);
         } else {
@@ -561,6 +582,7 @@ impl<N: Network> Sac<N> {
     /// With step conditioning γ is the sample's own discount δ and the critics read `at_decision`:
     /// G′ = r + δ (1 − d) V(s′) with V of eq22 (eq21, eq2344).
     pub fn compute_critic_target(&mut self) {
+        let seq = self.seq();
         let ws = &mut self.ws;
         let obs = &ws.batch.next_obs;
         sample_policy(
@@ -571,32 +593,34 @@ impl<N: Network> Sac<N> {
             &ws.next_eps,
             &mut ws.next_cache,
             &mut ws.next_gauss,
+            seq,
         );
         self.critic_target_from_sample();
     }
 
     /// The policy's samples a′ at s′ and ã at s, side by side with two threads.
     fn sample_policy_at_next_and_current(&mut self) {
+        let seq = self.seq();
         let (net, params, head, ws) = (&self.actor_net, &self.actor.params, &self.head, &mut self.ws);
         let (batch, next_eps, eps) = (&ws.batch, &ws.next_eps, &ws.eps);
         let (next_cache, next_gauss) = (&mut ws.next_cache, &mut ws.next_gauss);
         let (cache, gauss) = (&mut ws.actor_cache, &mut ws.gauss);
         join(
             self.threads > 1,
-            || sample_policy(net, params, head, &batch.next_obs, next_eps, next_cache, next_gauss),
-            || sample_policy(net, params, head, &batch.obs, eps, cache, gauss),
+            || sample_policy(net, params, head, &batch.next_obs, next_eps, next_cache, next_gauss, seq),
+            || sample_policy(net, params, head, &batch.obs, eps, cache, gauss, seq),
         );
     }
 
     /// The critic target G from the current sample a′ at s′.
     fn critic_target_from_sample(&mut self) {
-        let (parallel, alpha) = (self.threads > 1, self.alpha() as f32);
+        let (parallel, alpha, seq) = (self.threads > 1, self.alpha() as f32, self.seq());
         let cond_dim = self.cond_dim();
         let ws = &mut self.ws;
         let (net, batch, next_action) = (&self.critic_net, &ws.batch, ws.next_gauss.action());
         let parts = critic_input(&batch.next_obs, next_action, self.conditioning.is_some().then_some(&ws.at_decision));
         both(&mut self.critics, parallel, |c| {
-            net.forward(&c.target, parts.as_slice(), &mut c.cache, Par::Seq);
+            net.forward(&c.target, parts.as_slice(), &mut c.cache, seq);
         });
         let (q0, q1) = (self.critics[0].cache.output().data(), self.critics[1].cache.output().data());
         let gamma = self.config.gamma as f32;
@@ -611,17 +635,18 @@ impl<N: Network> Sac<N> {
     /// Critic loss J(ρ₁) + J(ρ₂) with J(ρᵢ) = E[½ (Q_ρᵢ(s, a) − G)²] (eq19) on the current batch and
     /// targets; leaves ∂J/∂ρᵢ in each critic's gradient. Returns the loss and the mean of Q₁.
     pub fn critic_loss_and_grad(&mut self) -> (f64, f64) {
+        let seq = self.seq();
         let (net, ws) = (&self.critic_net, &self.ws);
         let parts = critic_input(&ws.batch.obs, &ws.batch.action, self.conditioning.is_some().then_some(&ws.condition));
         let losses = both(&mut self.critics, self.threads > 1, |c| {
-            let q = net.forward(&c.params, parts.as_slice(), &mut c.cache, Par::Seq);
+            let q = net.forward(&c.params, parts.as_slice(), &mut c.cache, seq);
             let b = q.rows() as f32;
             c.d_q.clear();
             c.d_q.extend(q.data().iter().zip(&ws.target).map(|(q, g)| (q - g) / b));
             let loss: f64 = q.data().iter().zip(&ws.target).map(|(&q, &g)| 0.5 * ((q - g) as f64).powi(2)).sum();
             let q_mean = q.data().iter().map(|&q| q as f64).sum::<f64>() / b as f64;
             c.grad.fill(0.0);
-            net.backward(&c.params, &mut c.cache, &c.d_q, Some(&mut c.grad), None, Par::Seq);
+            net.backward(&c.params, &mut c.cache, &c.d_q, Some(&mut c.grad), None, seq);
             (loss / b as f64, q_mean)
         });
         (losses[0].0 + losses[1].0, losses[0].1)
@@ -641,6 +666,7 @@ impl<N: Network> Sac<N> {
     /// Actor loss J(θ) = E[α log π_θ(ã|s) − min_i Q_ρᵢ(s, ã)] (eq20) with the current noise; leaves
     /// ∂J/∂θ in the actor's gradient. Returns the loss and E[log π_θ(ã|s)].
     pub fn actor_loss_and_grad(&mut self) -> (f64, f64) {
+        let seq = self.seq();
         let ws = &mut self.ws;
         sample_policy(
             &self.actor_net,
@@ -650,18 +676,19 @@ impl<N: Network> Sac<N> {
             &ws.eps,
             &mut ws.actor_cache,
             &mut ws.gauss,
+            seq,
         );
         self.actor_loss_and_grad_from_sample()
     }
 
     /// The actor loss and gradient from the current sample ã at s (its forward pass in the cache).
     fn actor_loss_and_grad_from_sample(&mut self) -> (f64, f64) {
-        let (par, parallel, alpha) = (self.par(), self.threads > 1, self.alpha() as f32);
+        let (compute, seq, parallel, alpha) = (self.compute(), self.seq(), self.threads > 1, self.alpha() as f32);
         let ws = &mut self.ws;
         let (net, obs, action) = (&self.critic_net, &ws.batch.obs, ws.gauss.action());
         let parts = critic_input(obs, action, self.conditioning.is_some().then_some(&ws.at_decision));
         both(&mut self.critics, parallel, |c| {
-            net.forward(&c.params, parts.as_slice(), &mut c.cache, Par::Seq);
+            net.forward(&c.params, parts.as_slice(), &mut c.cache, seq);
         });
         // The min routes each sample's gradient to the critic that gave the smaller value.
         let b = obs.rows();
@@ -681,7 +708,7 @@ impl<N: Network> Sac<N> {
         let obs_dim = self.obs_dim;
         both(&mut self.critics, parallel, |c| {
             c.d_action.resize(b, action.cols());
-            net.backward(&c.params, &mut c.cache, &c.d_q, None, Some((obs_dim, &mut c.d_action)), Par::Seq);
+            net.backward(&c.params, &mut c.cache, &c.d_q, None, Some((obs_dim, &mut c.d_action)), seq);
         });
         ws.d_action.clear();
         ws.d_action
@@ -697,7 +724,7 @@ impl<N: Network> Sac<N> {
             &ws.d_head,
             Some(&mut self.actor.grad),
             None,
-            par,
+            compute,
         );
         (loss / b as f64, mean_log_prob)
     }

@@ -1,0 +1,570 @@
+//! bf16 matrix tiles: the networks' products on Intel AMX, where the CPU has it.
+//!
+//! [`gemm_bf16`] computes `dst = A · B` (or `dst += A · B`) with A and B rounded to bf16 (round to
+//! nearest even) as they are packed, and the products summed in f32 by the tile unit's `tdpbf16ps`.
+//! [`available`] says whether this process may use the tiles: the CPU reports AMX-TILE and AMX-BF16,
+//! the OS saves their state (XCR0), and Linux granted the permission a process has to ask for.
+//! Everywhere else the caller keeps faer's f32 product (`nn::gemm` chooses).
+//!
+//! Each element of `dst` is one fixed sequence of tile instructions over K, whichever thread runs
+//! its block, so the bits do not depend on the thread count (docs/method.md "Arithmetic").
+//!
+//! # Layout
+//!
+//! The kernel computes `Cᵀ = Bᵀ · Aᵀ`, whose rows are `dst`'s columns: a tile row is then 16
+//! consecutive floats of one column of the column-major `dst`, so tiles load and store in place.
+//! - `bt`: Bᵀ, `n_pad × k_pad` row-major bf16 (row n is column n of B), the tiles' left operand.
+//! - `av`: Aᵀ in the pair-interleaved ("VNNI") layout the right operand needs: row r holds, for
+//!   every m, the pair `(A[m, 2r], A[m, 2r + 1])`; `k_pad / 2` rows of `2 · m_pad` bf16.
+//!
+//! Both are zero-padded to multiples of 32 (rows and K), so every tile read stays inside them, and
+//! 64-byte aligned (a tile row is 64 bytes; unaligned rows measured 2–3× slower).
+//!
+//! # Safety
+//!
+//! This is the crate's only `unsafe` code. What each block relies on:
+//! - The tile instructions run only after [`available`] returned true, which checked CPUID and XCR0
+//!   and obtained the XTILEDATA permission (`arch_prctl`); without it a tile instruction faults.
+//! - `ldtilecfg` is given a 64-byte configuration (palette 1, eight 16 × 64-byte tiles), and every
+//!   `tileloadd`/`tilestored` reads or writes 16 rows of 64 bytes from a base and stride that lie
+//!   inside the buffers: packed operands are padded to whole tiles; `dst` is written in place only
+//!   for blocks wholly inside it, and through a scratch block otherwise.
+//! - Tiles are configured and released within one call on one thread (`tilerelease` at the end), so
+//!   no tile state outlives the call or crosses threads.
+//! - Threads write disjoint column ranges of `dst` (split with `split_at_mut`).
+
+use std::sync::OnceLock;
+
+use faer::{MatMut, MatRef};
+
+/// Block of `dst` one step of the kernel computes: 32 × 32 floats (four 16 × 16 tiles).
+const BLOCK: usize = 32;
+
+/// Whether this process can run the tile kernel (checked once, then cached).
+pub fn available() -> bool {
+    static AVAILABLE: OnceLock<bool> = OnceLock::new();
+    *AVAILABLE.get_or_init(detect)
+}
+
+#[cfg(target_arch = "x86_64")]
+fn detect() -> bool {
+    use std::arch::x86_64::{__cpuid, __cpuid_count, _xgetbv};
+    // SAFETY: CPUID exists on every x86-64 CPU; XGETBV is only executed when CPUID says OSXSAVE.
+    unsafe {
+        if __cpuid(0).eax < 7 {
+            return false;
+        }
+        let leaf7 = __cpuid_count(7, 0);
+        let (amx_bf16, amx_tile) = (leaf7.edx >> 22 & 1 == 1, leaf7.edx >> 24 & 1 == 1);
+        let osxsave = __cpuid(1).ecx >> 27 & 1 == 1;
+        if !(amx_bf16 && amx_tile && osxsave) {
+            return false;
+        }
+        // XCR0 bits 17 (TILECFG) and 18 (TILEDATA): the OS saves tile state across switches.
+        if _xgetbv(0) >> 17 & 3 != 3 {
+            return false;
+        }
+    }
+    request_tile_permission()
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+fn detect() -> bool {
+    false
+}
+
+/// Linux grants the tile data state only to a process that asks: `arch_prctl(ARCH_REQ_XCOMP_PERM,
+/// XFEATURE_XTILEDATA)`. Returns whether it was granted.
+#[cfg(all(target_arch = "x86_64", target_os = "linux"))]
+fn request_tile_permission() -> bool {
+    const SYS_ARCH_PRCTL: i64 = 158;
+    const ARCH_REQ_XCOMP_PERM: i64 = 0x1023;
+    const XFEATURE_XTILEDATA: i64 = 18;
+    let ret: i64;
+    // SAFETY: the arch_prctl system call with these arguments only changes this process's permitted
+    // XSAVE features; it reads and writes no memory. rcx and r11 are clobbered by `syscall`.
+    unsafe {
+        std::arch::asm!(
+            "syscall",
+            inlateout("rax") SYS_ARCH_PRCTL => ret,
+            in("rdi") ARCH_REQ_XCOMP_PERM,
+            in("rsi") XFEATURE_XTILEDATA,
+            lateout("rcx") _,
+            lateout("r11") _,
+            options(nostack),
+        );
+    }
+    ret == 0
+}
+
+#[cfg(all(target_arch = "x86_64", not(target_os = "linux")))]
+fn request_tile_permission() -> bool {
+    false
+}
+
+/// `x` rounded to bf16 as the CPU's `vcvtne2ps2bf16` rounds it, which packs most operands: round to
+/// nearest even, a subnormal flushed to a zero of its sign, a NaN kept a quiet NaN. Runs the vector
+/// unit does not cover (column tails) go through this, so every operand is rounded one way.
+pub fn to_bf16(x: f32) -> u16 {
+    let bits = x.to_bits();
+    if x.is_nan() {
+        return ((bits >> 16) | 0x40) as u16;
+    }
+    if x.is_subnormal() {
+        return ((bits >> 16) & 0x8000) as u16;
+    }
+    ((bits + 0x7fff + ((bits >> 16) & 1)) >> 16) as u16
+}
+
+/// Whether the vector unit can round 32 floats at a time (AVX-512 BF16, and BW for the interleave).
+fn vector_rounding() -> bool {
+    static VECTOR: OnceLock<bool> = OnceLock::new();
+    #[cfg(target_arch = "x86_64")]
+    {
+        *VECTOR.get_or_init(|| {
+            std::arch::is_x86_feature_detected!("avx512bf16") && std::arch::is_x86_feature_detected!("avx512bw")
+        })
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        *VECTOR.get_or_init(|| false)
+    }
+}
+
+/// `out[i] = to_bf16(src[i])`, 32 at a time on the vector unit where it can.
+fn round_run(src: &[f32], out: &mut [u16]) {
+    let mut done = 0;
+    #[cfg(target_arch = "x86_64")]
+    if vector_rounding() {
+        // SAFETY: the CPU has AVX-512 BF16 and BW (checked above).
+        done = unsafe { round_run_avx512(src, out) };
+    }
+    out[done..src.len()].iter_mut().zip(&src[done..]).for_each(|(o, &x)| *o = to_bf16(x));
+}
+
+/// The whole chunks of 32 of [`round_run`]; returns how many values it rounded.
+///
+/// # Safety
+/// The CPU must have AVX-512 F, BW and BF16; `out` at least as long as `src`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512bw,avx512bf16")]
+unsafe fn round_run_avx512(src: &[f32], out: &mut [u16]) -> usize {
+    use std::arch::x86_64::{__m512i, _mm512_cvtne2ps_pbh, _mm512_loadu_ps, _mm512_storeu_si512};
+    let chunks = src.len() / 32;
+    assert!(out.len() >= chunks * 32);
+    for c in 0..chunks {
+        // SAFETY: 32 floats from 32 · c and 32 u16 to 32 · c lie inside `src` and `out`.
+        unsafe {
+            let lo = _mm512_loadu_ps(src.as_ptr().add(32 * c));
+            let hi = _mm512_loadu_ps(src.as_ptr().add(32 * c + 16));
+            let packed: __m512i = std::mem::transmute(_mm512_cvtne2ps_pbh(hi, lo));
+            _mm512_storeu_si512(out.as_mut_ptr().add(32 * c).cast(), packed);
+        }
+    }
+    chunks * 32
+}
+
+/// `out[2i + slot] = to_bf16(src[i])` for the pair-interleaved layout, 16 at a time on the vector unit
+/// where it can (reading the other slot's values back from `out` to merge them).
+fn round_interleaved(src: &[f32], out: &mut [u16], slot: usize) {
+    let mut done = 0;
+    #[cfg(target_arch = "x86_64")]
+    if vector_rounding() {
+        // SAFETY: the CPU has AVX-512 BF16 and BW (checked above).
+        done = unsafe { round_interleaved_avx512(src, out, slot) };
+    }
+    for (i, &x) in src.iter().enumerate().skip(done) {
+        out[2 * i + slot] = to_bf16(x);
+    }
+}
+
+/// The whole chunks of 16 of [`round_interleaved`]; returns how many values it rounded.
+///
+/// # Safety
+/// The CPU must have AVX-512 F, BW and BF16; `out` at least twice as long as `src`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512bw,avx512bf16")]
+unsafe fn round_interleaved_avx512(src: &[f32], out: &mut [u16], slot: usize) -> usize {
+    use std::arch::x86_64::{
+        __m512i, _mm512_cvtne2ps_pbh, _mm512_loadu_ps, _mm512_loadu_si512, _mm512_mask_blend_epi16,
+        _mm512_permutexvar_epi16, _mm512_storeu_si512,
+    };
+    let chunks = src.len() / 16;
+    assert!(out.len() >= chunks * 32);
+    // Lane 2i takes value i of the low half, lane 2i + 1 value i of the high half, so a vector of
+    // (x, x) pairs rounded as (lo = x, hi = x) lands each x in both slots; the mask keeps `slot`'s.
+    let index: [u16; 32] = std::array::from_fn(|l| (l / 2 + 16 * (l % 2)) as u16);
+    let keep: u32 = if slot == 0 { 0x5555_5555 } else { 0xaaaa_aaaa };
+    for c in 0..chunks {
+        // SAFETY: 16 floats from 16 · c and 32 u16 from 32 · c lie inside `src` and `out`.
+        unsafe {
+            let x = _mm512_loadu_ps(src.as_ptr().add(16 * c));
+            let rounded: __m512i = std::mem::transmute(_mm512_cvtne2ps_pbh(x, x));
+            let spread = _mm512_permutexvar_epi16(_mm512_loadu_si512(index.as_ptr().cast()), rounded);
+            let at = out.as_mut_ptr().add(32 * c);
+            let merged = _mm512_mask_blend_epi16(keep, _mm512_loadu_si512(at.cast()), spread);
+            _mm512_storeu_si512(at.cast(), merged);
+        }
+    }
+    chunks * 16
+}
+
+/// The f32 a bf16 stands for.
+pub fn from_bf16(h: u16) -> f32 {
+    f32::from_bits(u32::from(h) << 16)
+}
+
+/// A 64-byte-aligned line of 32 bf16 values: the unit packed operands are allocated in.
+#[derive(Clone, Copy)]
+#[repr(C, align(64))]
+struct Line([u16; 32]);
+
+/// A zeroed, 64-byte-aligned buffer of `len` bf16 values (`len` a multiple of 32).
+struct Packed {
+    lines: Vec<Line>,
+}
+
+impl Packed {
+    fn zeroed(len: usize) -> Self {
+        debug_assert_eq!(len % 32, 0);
+        Self { lines: vec![Line([0; 32]); len / 32] }
+    }
+    fn as_mut_slice(&mut self) -> &mut [u16] {
+        let len = self.lines.len() * 32;
+        // SAFETY: `Line` is `repr(C)` around `[u16; 32]` with no padding (64 bytes, align 64), so the
+        // lines are `len` contiguous, initialised u16 values.
+        unsafe { std::slice::from_raw_parts_mut(self.lines.as_mut_ptr().cast::<u16>(), len) }
+    }
+    fn as_ptr(&self) -> *const u16 {
+        self.lines.as_ptr().cast::<u16>()
+    }
+}
+
+fn round_up(n: usize, to: usize) -> usize {
+    n.div_ceil(to) * to
+}
+
+/// Bᵀ packed: row n (of `n_pad`) holds column n of `b` (`k × n`), K padded to `k_pad`.
+fn pack_transposed(b: MatRef<'_, f32>, n_pad: usize, k_pad: usize) -> Packed {
+    let mut out = Packed::zeroed(n_pad * k_pad);
+    let o = out.as_mut_slice();
+    for n in 0..b.ncols() {
+        let row = &mut o[n * k_pad..n * k_pad + b.nrows()];
+        let col = b.col(n);
+        match col.try_as_col_major() {
+            Some(c) => round_run(c.as_slice(), row),
+            None => row.iter_mut().zip(col.iter()).for_each(|(r, &x)| *r = to_bf16(x)),
+        }
+    }
+    out
+}
+
+/// Aᵀ packed pair-interleaved: row r holds `(a[m, 2r], a[m, 2r + 1])` for m in `0..m_pad`.
+fn pack_interleaved(a: MatRef<'_, f32>, m_pad: usize, k_pad: usize) -> Packed {
+    let mut out = Packed::zeroed(k_pad / 2 * 2 * m_pad);
+    let o = out.as_mut_slice();
+    if a.ncols() > 1 && a.col_stride() == 1 {
+        // Rows contiguous (a backward pass's xᵀ): round each row at once, then lay its pairs out.
+        let mut rounded = vec![0u16; a.ncols() + 1];
+        for m in 0..a.nrows() {
+            let row = a.row(m).transpose();
+            let row = row.try_as_col_major().expect("unit stride").as_slice();
+            round_run(row, &mut rounded[..row.len()]);
+            for (r, pair) in rounded[..row.len() + row.len() % 2].chunks_exact(2).enumerate() {
+                let at = r * 2 * m_pad + 2 * m;
+                o[at] = pair[0];
+                o[at + 1] = pair[1];
+            }
+        }
+        return out;
+    }
+    for k in 0..a.ncols() {
+        let row = &mut o[(k / 2) * 2 * m_pad..(k / 2 + 1) * 2 * m_pad];
+        let col = a.col(k);
+        match col.try_as_col_major() {
+            Some(c) => round_interleaved(c.as_slice(), row, k % 2),
+            None => row.iter_mut().skip(k % 2).step_by(2).zip(col.iter()).for_each(|(r, &x)| *r = to_bf16(x)),
+        }
+    }
+    out
+}
+
+/// `dst = lhs · rhs`, or `dst += lhs · rhs` when `accumulate`, on the tiles, with `threads` threads of
+/// the current rayon pool. Returns false (and leaves `dst` alone) where the tiles are not
+/// [`available`] or `dst` is not a contiguous column-major matrix; the caller then takes faer's path.
+pub fn gemm_bf16(
+    dst: MatMut<'_, f32>,
+    accumulate: bool,
+    lhs: MatRef<'_, f32>,
+    rhs: MatRef<'_, f32>,
+    threads: usize,
+) -> bool {
+    let (m, n, k) = (dst.nrows(), dst.ncols(), lhs.ncols());
+    assert!(lhs.nrows() == m && rhs.nrows() == k && rhs.ncols() == n, "gemm_bf16: shapes do not agree");
+    if !available() || (m > 1 && dst.row_stride() != 1) || (n > 1 && dst.col_stride() != m as isize) {
+        return false;
+    }
+    if m == 0 || n == 0 {
+        return true;
+    }
+    // SAFETY: rows are contiguous (row stride 1) and columns follow each other (stride m), so the
+    // matrix is the m · n floats from its first element, borrowed mutably through `dst`.
+    let dst = unsafe { std::slice::from_raw_parts_mut(dst.as_ptr_mut(), m * n) };
+    let (m_pad, n_pad, k_pad) = (round_up(m, BLOCK), round_up(n, BLOCK), round_up(k.max(1), BLOCK));
+    let bt = pack_transposed(rhs, n_pad, k_pad);
+    let av = pack_interleaved(lhs, m_pad, k_pad);
+    let kernel = Kernel { bt: &bt, av: &av, m, m_pad, k_pad, accumulate };
+    let blocks = n_pad / BLOCK;
+    let threads = threads.clamp(1, blocks);
+    if threads == 1 {
+        kernel.columns(dst, 0, n);
+        return true;
+    }
+    // Whole blocks of columns per thread, in order: which thread computes a column does not change it.
+    let per = blocks.div_ceil(threads) * BLOCK;
+    rayon::scope(|s| {
+        let mut rest = dst;
+        let mut start = 0;
+        while start < n {
+            let cols = per.min(n - start);
+            let (mine, others) = rest.split_at_mut(cols * m);
+            rest = others;
+            let kernel = &kernel;
+            s.spawn(move |_| kernel.columns(mine, start, cols));
+            start += cols;
+        }
+    });
+    true
+}
+
+/// One product's packed operands and shape.
+struct Kernel<'a> {
+    bt: &'a Packed,
+    av: &'a Packed,
+    m: usize,
+    m_pad: usize,
+    k_pad: usize,
+    accumulate: bool,
+}
+
+/// The tile configuration: palette 1, tiles 0–7 each 16 rows × 64 bytes.
+#[repr(C, align(64))]
+struct TileConfig([u8; 64]);
+
+impl TileConfig {
+    fn sixteen_by_sixty_four() -> Self {
+        let mut c = [0u8; 64];
+        c[0] = 1;
+        for t in 0..8 {
+            c[16 + 2 * t] = 64; // bytes per row (u16, little endian)
+            c[48 + t] = 16; // rows
+        }
+        Self(c)
+    }
+}
+
+impl Kernel<'_> {
+    /// Columns `first..first + cols` of the product into `dst` (those columns, `m` floats each).
+    fn columns(&self, dst: &mut [f32], first: usize, cols: usize) {
+        let m = self.m;
+        let config = TileConfig::sixteen_by_sixty_four();
+        let mut scratch = [0.0f32; BLOCK * BLOCK];
+        // SAFETY: tiles are available (checked by the caller) and the configuration is 64 bytes.
+        unsafe { std::arch::asm!("ldtilecfg [{0}]", in(reg) config.0.as_ptr(), options(nostack)) };
+        for n0 in (0..cols).step_by(BLOCK) {
+            for m0 in (0..m).step_by(BLOCK) {
+                let whole = n0 + BLOCK <= cols && m0 + BLOCK <= m;
+                if whole {
+                    // SAFETY: the block's 32 columns × 32 rows lie inside `dst` (whole).
+                    unsafe { self.block(dst.as_mut_ptr().add(n0 * m + m0), m, first + n0, m0) };
+                } else {
+                    let (nn, mm) = ((cols - n0).min(BLOCK), (m - m0).min(BLOCK));
+                    for j in 0..nn {
+                        let out = &mut scratch[j * BLOCK..(j + 1) * BLOCK];
+                        if self.accumulate {
+                            out[..mm].copy_from_slice(&dst[(n0 + j) * m + m0..(n0 + j) * m + m0 + mm]);
+                        }
+                    }
+                    // SAFETY: the scratch block is 32 × 32 floats with row stride 32.
+                    unsafe { self.block(scratch.as_mut_ptr(), BLOCK, first + n0, m0) };
+                    for j in 0..nn {
+                        dst[(n0 + j) * m + m0..(n0 + j) * m + m0 + mm].copy_from_slice(&scratch[j * BLOCK..j * BLOCK + mm]);
+                    }
+                }
+            }
+        }
+        // SAFETY: releases this thread's tile configuration.
+        unsafe { std::arch::asm!("tilerelease", options(nostack)) };
+    }
+
+    /// The 32 × 32 block of Cᵀ at (rows `n0`, columns `m0`) into `out` (row stride `stride` floats):
+    /// four accumulator tiles over K, loaded from `out` first when accumulating.
+    ///
+    /// # Safety
+    /// Tiles configured as [`TileConfig::sixteen_by_sixty_four`]; `out` valid for 32 rows of 32 floats
+    /// at `stride`; `n0 + 32 <= n_pad`, `m0 + 32 <= m_pad`.
+    unsafe fn block(&self, out: *mut f32, stride: usize, n0: usize, m0: usize) {
+        let c_stride = stride * 4;
+        let (c00, c01) = (out, unsafe { out.add(16) });
+        let (c10, c11) = unsafe { (out.add(16 * stride), out.add(16 * stride + 16)) };
+        unsafe {
+            if self.accumulate {
+                std::arch::asm!(
+                    "tileloadd tmm0, [{c00} + {s}*1]",
+                    "tileloadd tmm1, [{c01} + {s}*1]",
+                    "tileloadd tmm2, [{c10} + {s}*1]",
+                    "tileloadd tmm3, [{c11} + {s}*1]",
+                    c00 = in(reg) c00, c01 = in(reg) c01, c10 = in(reg) c10, c11 = in(reg) c11, s = in(reg) c_stride,
+                    options(nostack, readonly),
+                );
+            } else {
+                std::arch::asm!("tilezero tmm0", "tilezero tmm1", "tilezero tmm2", "tilezero tmm3", options(nostack, nomem));
+            }
+        }
+        let a_stride = self.k_pad * 2;
+        let b_stride = self.m_pad * 4;
+        for kb in 0..self.k_pad / BLOCK {
+            // SAFETY: rows n0..n0 + 32 of bt from column kb · 32 (64 bytes each), and rows
+            // kb · 16..+16 of av from pair column m0 (64 bytes each for m0 and m0 + 16), inside the
+            // padded buffers.
+            unsafe {
+                let a0 = self.bt.as_ptr().add(n0 * self.k_pad + kb * BLOCK);
+                let a1 = a0.add(16 * self.k_pad);
+                let b0 = self.av.as_ptr().add(kb * 16 * 2 * self.m_pad + 2 * m0);
+                let b1 = b0.add(32);
+                std::arch::asm!(
+                    "tileloadd tmm4, [{a0} + {sa}*1]",
+                    "tileloadd tmm5, [{a1} + {sa}*1]",
+                    "tileloadd tmm6, [{b0} + {sb}*1]",
+                    "tileloadd tmm7, [{b1} + {sb}*1]",
+                    "tdpbf16ps tmm0, tmm4, tmm6",
+                    "tdpbf16ps tmm1, tmm4, tmm7",
+                    "tdpbf16ps tmm2, tmm5, tmm6",
+                    "tdpbf16ps tmm3, tmm5, tmm7",
+                    a0 = in(reg) a0, a1 = in(reg) a1, b0 = in(reg) b0, b1 = in(reg) b1,
+                    sa = in(reg) a_stride, sb = in(reg) b_stride,
+                    options(nostack, readonly),
+                );
+            }
+        }
+        // SAFETY: `out` holds 32 rows of 32 floats at `stride` (the caller's contract).
+        unsafe {
+            std::arch::asm!(
+                "tilestored [{c00} + {s}*1], tmm0",
+                "tilestored [{c01} + {s}*1], tmm1",
+                "tilestored [{c10} + {s}*1], tmm2",
+                "tilestored [{c11} + {s}*1], tmm3",
+                c00 = in(reg) c00, c01 = in(reg) c01, c10 = in(reg) c10, c11 = in(reg) c11, s = in(reg) c_stride,
+                options(nostack),
+            );
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::nn::Matrix;
+    use faer::Mat;
+    use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// `m` as this crate's contiguous column-major matrix.
+    fn contiguous(m: &Mat<f32>) -> Matrix {
+        Matrix::from_col_major(m.nrows(), m.ncols(), (0..m.ncols()).flat_map(|j| (0..m.nrows()).map(move |i| m[(i, j)])).collect())
+    }
+
+    fn random(rows: usize, cols: usize, seed: u64) -> Mat<f32> {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        Mat::from_fn(rows, cols, |_, _| rng.random::<f32>() * 2.0 - 1.0)
+    }
+
+    /// Σ_k bf16(a[i, k]) · bf16(b[k, j]) in f64, and Σ_k |a| |b| (the scale of its rounding).
+    fn reference(a: MatRef<'_, f32>, b: MatRef<'_, f32>) -> (Mat<f64>, Mat<f64>) {
+        let r = |x: f32| f64::from(from_bf16(to_bf16(x)));
+        let exact = Mat::from_fn(a.nrows(), b.ncols(), |i, j| (0..a.ncols()).map(|k| r(a[(i, k)]) * r(b[(k, j)])).sum());
+        let scale =
+            Mat::from_fn(a.nrows(), b.ncols(), |i, j| (0..a.ncols()).map(|k| (r(a[(i, k)]) * r(b[(k, j)])).abs()).sum());
+        (exact, scale)
+    }
+
+    #[test]
+    fn bf16_rounds_to_nearest_even() {
+        assert_eq!(to_bf16(1.0), 0x3f80);
+        // 1 + 2⁻⁸ is halfway between 1 and 1 + 2⁻⁷: to the even one, 1.
+        assert_eq!(from_bf16(to_bf16(1.0 + 2f32.powi(-8))), 1.0);
+        // 1 + 3 · 2⁻⁸ is halfway between 1 + 2⁻⁷ and 1 + 2⁻⁶: to the even one, 1 + 2⁻⁶.
+        assert_eq!(from_bf16(to_bf16(1.0 + 3.0 * 2f32.powi(-8))), 1.0 + 2f32.powi(-6));
+        assert_eq!(from_bf16(to_bf16(-3.0)), -3.0);
+        assert!(from_bf16(to_bf16(f32::NAN)).is_nan());
+        assert_eq!(from_bf16(to_bf16(f32::INFINITY)), f32::INFINITY);
+        assert_eq!(to_bf16(-1e-40), 0x8000, "a subnormal is flushed, as the vector unit does");
+    }
+
+    #[test]
+    fn the_vector_rounding_equals_the_scalar_one() {
+        // Values around every rounding case: ties, subnormals, infinities, NaN, large and small.
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let mut src: Vec<f32> = (0..997).map(|_| f32::from_bits(rng.random::<u32>())).collect();
+        src.extend([1.0 + 2f32.powi(-8), 1.0 + 3.0 * 2f32.powi(-8), 1e-40, -1e-40, f32::INFINITY, f32::MAX, 0.0, -0.0]);
+        let scalar: Vec<u16> = src.iter().map(|&x| to_bf16(x)).collect();
+        let mut run = vec![0u16; src.len()];
+        round_run(&src, &mut run);
+        let same = |a: u16, b: u16| a == b || (from_bf16(a).is_nan() && from_bf16(b).is_nan());
+        assert!(scalar.iter().zip(&run).all(|(&a, &b)| same(a, b)));
+        let mut pairs = vec![0u16; 2 * src.len()];
+        round_interleaved(&src, &mut pairs, 1);
+        round_interleaved(&src, &mut pairs, 0);
+        assert!(src.iter().enumerate().all(|(i, _)| same(pairs[2 * i], scalar[i]) && same(pairs[2 * i + 1], scalar[i])));
+    }
+
+    #[test]
+    fn the_tile_product_equals_the_bf16_reference_at_every_shape_and_thread_count() {
+        if !available() {
+            eprintln!("no AMX tiles on this CPU: the f32 path is the one in use, nothing to check here");
+            return;
+        }
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+        // Whole blocks, ragged edges on every side, K of 1, and the SAC layer's 256 × 322 × 256.
+        for (m, k, n) in [(32, 32, 32), (37, 45, 70), (1, 1, 1), (5, 300, 3), (256, 322, 256)] {
+            let (a, b) = (random(m, k, 1), random(k, n, 2));
+            let (exact, scale) = reference(a.as_ref(), b.as_ref());
+            for accumulate in [false, true] {
+                let start = contiguous(&random(m, n, 3));
+                let mut one = start.clone();
+                assert!(gemm_bf16(one.view_mut(), accumulate, a.as_ref(), b.as_ref(), 1));
+                let mut two = start.clone();
+                pool.install(|| assert!(gemm_bf16(two.view_mut(), accumulate, a.as_ref(), b.as_ref(), 2)));
+                for j in 0..n {
+                    for i in 0..m {
+                        let want = exact[(i, j)] + if accumulate { f64::from(start.get(i, j)) } else { 0.0 };
+                        let err = (f64::from(one.get(i, j)) - want).abs();
+                        assert!(err <= 1e-6 * (scale[(i, j)] + 1.0), "{m}×{k}×{n} ({i}, {j}): {} vs {want}", one.get(i, j));
+                        assert_eq!(one.get(i, j).to_bits(), two.get(i, j).to_bits(), "1 and 2 threads differ");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn transposed_and_strided_operands_are_read_as_the_views_say() {
+        if !available() {
+            return;
+        }
+        // lhs as the transpose of a stored 41 × 33 matrix (a backward pass's xᵀ, K odd), rhs a column range.
+        let (at, wide) = (random(41, 33, 4), random(41, 50, 5));
+        let (a, b) = (at.as_ref().transpose(), wide.as_ref().subcols(7, 20));
+        let (exact, scale) = reference(a, b);
+        let mut c = Matrix::zeros(33, 20);
+        assert!(gemm_bf16(c.view_mut(), false, a, b, 1));
+        for j in 0..20 {
+            for i in 0..33 {
+                assert!((f64::from(c.get(i, j)) - exact[(i, j)]).abs() <= 1e-6 * (scale[(i, j)] + 1.0));
+            }
+        }
+        // A destination that is not contiguous is left to the f32 path.
+        let mut big = Matrix::zeros(41, 20);
+        assert!(!gemm_bf16(big.view_mut().subrows_mut(0, 33), false, a, b, 1));
+    }
+}
