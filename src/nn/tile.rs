@@ -33,6 +33,9 @@
 //!   no tile state outlives the call or crosses threads.
 //! - Threads write disjoint column ranges of `dst` (split with `split_at_mut`).
 
+// Off x86-64 the packing code has no kernel to feed (and `available` is false).
+#![cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
+
 use std::sync::OnceLock;
 
 use faer::{MatMut, MatRef};
@@ -307,6 +310,19 @@ pub fn gemm_bf16(
     if m == 0 || n == 0 {
         return true;
     }
+    run_tiles(dst, accumulate, lhs, rhs, threads)
+}
+
+/// Elsewhere than x86-64 there are no tiles ([`available`] is false), so this is never reached.
+#[cfg(not(target_arch = "x86_64"))]
+fn run_tiles(_: MatMut<'_, f32>, _: bool, _: MatRef<'_, f32>, _: MatRef<'_, f32>, _: usize) -> bool {
+    false
+}
+
+/// [`gemm_bf16`] past its checks: tiles available, `dst` contiguous and not empty.
+#[cfg(target_arch = "x86_64")]
+fn run_tiles(dst: MatMut<'_, f32>, accumulate: bool, lhs: MatRef<'_, f32>, rhs: MatRef<'_, f32>, threads: usize) -> bool {
+    let (m, n, k) = (dst.nrows(), dst.ncols(), lhs.ncols());
     // SAFETY: rows are contiguous (row stride 1) and columns follow each other (stride m), so the
     // matrix is the m · n floats from its first element, borrowed mutably through `dst`.
     let dst = unsafe { std::slice::from_raw_parts_mut(dst.as_ptr_mut(), m * n) };
@@ -338,6 +354,7 @@ pub fn gemm_bf16(
 }
 
 /// One product's packed operands and shape.
+#[cfg(target_arch = "x86_64")]
 struct Kernel<'a> {
     bt: &'a Packed,
     av: &'a Packed,
@@ -348,9 +365,11 @@ struct Kernel<'a> {
 }
 
 /// The tile configuration: palette 1, tiles 0–7 each 16 rows × 64 bytes.
+#[cfg(target_arch = "x86_64")]
 #[repr(C, align(64))]
 struct TileConfig([u8; 64]);
 
+#[cfg(target_arch = "x86_64")]
 impl TileConfig {
     fn sixteen_by_sixty_four() -> Self {
         let mut c = [0u8; 64];
@@ -363,6 +382,7 @@ impl TileConfig {
     }
 }
 
+#[cfg(target_arch = "x86_64")]
 impl Kernel<'_> {
     /// Columns `first..first + cols` of the product into `dst` (those columns, `m` floats each).
     fn columns(&self, dst: &mut [f32], first: usize, cols: usize) {
