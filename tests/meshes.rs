@@ -174,3 +174,66 @@ fn a_package_uri_without_a_package_path_names_the_link_and_the_variable() {
     assert!(err.contains("flat.obj") && err.contains("span no volume"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// An L-shaped block, 1 m thick: [0, 2] × [0, 1] joined with [0, 1] × [0, 2] in x-y, as an OBJ with
+/// polygon faces (the L-shaped top and bottom are six-cornered faces).
+fn write_l_block(path: &Path) {
+    let outline = [(0.0, 0.0), (2.0, 0.0), (2.0, 1.0), (1.0, 1.0), (1.0, 2.0), (0.0, 2.0)];
+    let mut obj = String::new();
+    for z in [0.0, 1.0] {
+        for (x, y) in outline {
+            obj.push_str(&format!("v {x} {y} {z}\n"));
+        }
+    }
+    obj.push_str("f 6 5 4 3 2 1\nf 7 8 9 10 11 12\n");
+    for i in 0..6 {
+        let j = (i + 1) % 6;
+        obj.push_str(&format!("f {} {} {} {}\n", i + 1, j + 1, j + 7, i + 7));
+    }
+    std::fs::write(path, obj).unwrap();
+}
+
+#[test]
+fn a_concave_mesh_collides_as_its_parts_on_request() {
+    use rapier3d::parry::math::{Pose, Vector};
+    use rapier3d::parry::query::PointQuery;
+    use rapier3d::parry::shape::ConvexPolyhedron;
+    let dir = scratch("concave");
+    write_l_block(&dir.join("l.obj"));
+    let companion = write_robot(&dir, "ell", "l.obj");
+    let hull = RobotModel::from_toml_file_with(&companion, &PackagePath::default()).unwrap();
+    let block = hull.description.link_index("block").unwrap();
+    assert_eq!(hull.description.links[block].collisions.len(), 1, "one hull by default");
+    // The notch's corner region (x, y > 1) is inside the hull but outside the L.
+    let notch = Vector::new(1.4, 1.4, 0.5);
+    let contains = |points: &[nalgebra::Point3<f64>], p: Vector| {
+        let v: Vec<Vector> = points.iter().map(|q| Vector::new(q.x as f32, q.y as f32, q.z as f32)).collect();
+        ConvexPolyhedron::from_convex_hull(&v).unwrap().contains_point(&Pose::IDENTITY, p)
+    };
+    let Shape::ConvexHull { points } = &hull.description.links[block].collisions[0].shape else { panic!() };
+    assert!(contains(points, notch));
+    let parts = hull.clone().with_mesh_collision(cmsprl::robot::MeshCollision::Decomposition).unwrap();
+    let pieces = &parts.description.links[block].collisions;
+    assert!(pieces.len() >= 2, "an L is two boxes at least, got {} part(s)", pieces.len());
+    assert!(pieces.iter().all(|c| c.name.starts_with("block_0_part")), "{:?}", pieces.iter().map(|c| &c.name).collect::<Vec<_>>());
+    for c in pieces {
+        let Shape::ConvexHull { points } = &c.shape else { panic!() };
+        assert!(!contains(points, notch), "{} covers the notch", c.name);
+    }
+    // Both arms are still covered by some part.
+    for inside in [Vector::new(1.8, 0.5, 0.5), Vector::new(0.5, 1.8, 0.5)] {
+        assert!(pieces.iter().any(|c| matches!(&c.shape, Shape::ConvexHull { points } if contains(points, inside))));
+    }
+    // The companion's [contact] mesh_collision says the same, and back to hulls gives the hull again.
+    let text = std::fs::read_to_string(&companion).unwrap().replace("self_collision = false", "self_collision = false\nmesh_collision = \"decomposition\"");
+    std::fs::write(&companion, text).unwrap();
+    let from_file = RobotModel::from_toml_file_with(&companion, &PackagePath::default()).unwrap();
+    assert_eq!(from_file.description.links[block].collisions.len(), pieces.len());
+    let back = from_file.with_mesh_collision(cmsprl::robot::MeshCollision::Hull).unwrap();
+    assert_eq!(back.description.links[block].collisions, hull.description.links[block].collisions);
+    // A mesh without faces cannot be decomposed, and the error names the link's collision.
+    std::fs::write(dir.join("l.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\n").unwrap();
+    let err = RobotModel::from_toml_file_with(&companion, &PackagePath::default()).unwrap_err().to_string();
+    assert!(err.contains("link[name=block].collision[0].mesh.filename") && err.contains("no faces"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -66,6 +66,16 @@ pub struct Collision {
     /// Pose of the shape in the link frame.
     pub origin: Isometry3<f64>,
     pub shape: Shape,
+    /// The mesh file a `ConvexHull` was read from, kept so the companion's `mesh_collision =
+    /// "decomposition"` can read it again into parts.
+    pub mesh: Option<MeshSource>,
+}
+
+/// A collision mesh's file and `scale`, as the URDF gives them (the file resolved).
+#[derive(Clone, Debug, PartialEq)]
+pub struct MeshSource {
+    pub file: std::path::PathBuf,
+    pub scale: Vector3<f64>,
 }
 
 #[derive(Clone, Debug, PartialEq)]

@@ -72,34 +72,87 @@ impl PackagePath {
     }
 }
 
-/// The vertices of the convex hull of the mesh file at `path`, scaled by `scale`, checked: finite,
-/// at most [`MAX_MESH_VERTICES`], within [`MAX_MESH_EXTENT`], and with a hull (a flat or degenerate
-/// mesh has none to collide with). The file's extension picks the reader (`.stl`, `.obj`, `.dae`;
-/// any case).
-pub fn read_mesh_hull(path: &Path, scale: Vector3<f64>) -> Result<Vec<Point3<f64>>, String> {
+/// A mesh as read from a file: vertex positions and the triangles over them (empty where a format
+/// or file gives only points).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Mesh {
+    pub points: Vec<Point3<f64>>,
+    pub triangles: Vec<[u32; 3]>,
+}
+
+/// The mesh file at `path` scaled by `scale`, checked: finite, at most [`MAX_MESH_VERTICES`]
+/// vertices within [`MAX_MESH_EXTENT`], spanning a volume, triangles naming vertices that exist. The
+/// file's extension picks the reader (`.stl`, `.obj`, `.dae`; any case).
+pub fn read_mesh(path: &Path, scale: Vector3<f64>) -> Result<Mesh, String> {
     let bytes = std::fs::read(path).map_err(|e| format!("cannot read: {e}"))?;
     let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).unwrap_or_default();
-    let vertices = match ext.as_str() {
-        "stl" => stl_vertices(&bytes)?,
-        "obj" => obj_vertices(&text(&bytes)?)?,
-        "dae" => collada_vertices(&text(&bytes)?)?,
+    let mesh = match ext.as_str() {
+        "stl" => {
+            let points = stl_vertices(&bytes)?;
+            // Every three vertices are a facet.
+            let triangles = (0..points.len() as u32 / 3).map(|t| [3 * t, 3 * t + 1, 3 * t + 2]).collect();
+            Mesh { points, triangles }
+        }
+        "obj" => obj_mesh(&text(&bytes)?)?,
+        "dae" => collada_mesh(&text(&bytes)?)?,
         other => return Err(format!("mesh format {other:?} is not read (STL, OBJ, COLLADA .dae are)")),
     };
-    if vertices.len() > MAX_MESH_VERTICES {
-        return Err(format!("{} vertices, more than {MAX_MESH_VERTICES}", vertices.len()));
+    if mesh.points.len() > MAX_MESH_VERTICES {
+        return Err(format!("{} vertices, more than {MAX_MESH_VERTICES}", mesh.points.len()));
     }
-    if let Some(v) = vertices.iter().find(|v| !v.iter().all(|x| x.is_finite())) {
+    if let Some(v) = mesh.points.iter().find(|v| !v.iter().all(|x| x.is_finite())) {
         return Err(format!("vertex ({}, {}, {}) is not finite", v.x, v.y, v.z));
     }
-    let scaled: Vec<Point3<f64>> = vertices.iter().map(|v| Point3::from(v.coords.component_mul(&scale))).collect();
-    if let Some(v) = scaled.iter().find(|v| v.iter().any(|x| x.abs() > MAX_MESH_EXTENT)) {
+    if let Some(t) = mesh.triangles.iter().find(|t| t.iter().any(|&i| i as usize >= mesh.points.len())) {
+        return Err(format!("a face names vertex {} of {}", t.iter().max().unwrap_or(&0) + 1, mesh.points.len()));
+    }
+    let points: Vec<Point3<f64>> = mesh.points.iter().map(|v| Point3::from(v.coords.component_mul(&scale))).collect();
+    if let Some(v) = points.iter().find(|v| v.iter().any(|x| x.abs() > MAX_MESH_EXTENT)) {
         return Err(format!("vertex ({}, {}, {}) (scaled) lies beyond {MAX_MESH_EXTENT} m", v.x, v.y, v.z));
     }
-    if !spans_volume(&scaled) {
-        return Err(format!("its {} vertices (scaled) span no volume: no hull to collide with", scaled.len()));
+    if !spans_volume(&points) {
+        return Err(format!("its {} vertices (scaled) span no volume: no hull to collide with", points.len()));
     }
-    hull_vertices(&scaled)
-        .ok_or_else(|| format!("its {} vertices (scaled) are too flat or thin for a hull (in f32)", scaled.len()))
+    Ok(Mesh { points, triangles: mesh.triangles })
+}
+
+/// The vertices of the convex hull of the mesh file at `path`, scaled by `scale` ([`read_mesh`]'s
+/// checks, and a hull that exists: a flat or degenerate mesh has none to collide with).
+pub fn read_mesh_hull(path: &Path, scale: Vector3<f64>) -> Result<Vec<Point3<f64>>, String> {
+    let mesh = read_mesh(path, scale)?;
+    hull_vertices(&mesh.points)
+        .ok_or_else(|| format!("its {} vertices (scaled) are too flat or thin for a hull (in f32)", mesh.points.len()))
+}
+
+/// The most convex parts a decomposition may make of one mesh.
+pub const MAX_DECOMPOSITION_PARTS: u32 = 32;
+
+/// The mesh file at `path` (scaled) as convex parts, for a concave body: parry's V-HACD (voxels at
+/// resolution 64, concavity 0.01, at most [`MAX_DECOMPOSITION_PARTS`] parts), each part the hull of the
+/// mesh vertices it holds. Needs the file's faces (an STL, an OBJ with `f` lines, a COLLADA file with
+/// `<triangles>`, `<polylist>` or `<polygons>`).
+pub fn read_mesh_parts(path: &Path, scale: Vector3<f64>) -> Result<Vec<Vec<Point3<f64>>>, String> {
+    use rapier3d::parry::math::Vector;
+    use rapier3d::parry::transformation::vhacd::{VHACD, VHACDParameters};
+    let mesh = read_mesh(path, scale)?;
+    if mesh.triangles.is_empty() {
+        return Err("has no faces to decompose (only vertices); a hull needs none".into());
+    }
+    let points: Vec<Vector> = mesh.points.iter().map(|p| Vector::new(p.x as f32, p.y as f32, p.z as f32)).collect();
+    let params = VHACDParameters { max_convex_hulls: MAX_DECOMPOSITION_PARTS, ..VHACDParameters::default() };
+    let vhacd = VHACD::decompose(&params, &points, &mesh.triangles, true);
+    let parts: Vec<Vec<Point3<f64>>> = vhacd
+        .compute_exact_convex_hulls(&points, &mesh.triangles)
+        .into_iter()
+        .filter_map(|(part, _)| {
+            let part: Vec<Point3<f64>> = part.iter().map(|p| Point3::new(p.x as f64, p.y as f64, p.z as f64)).collect();
+            hull_vertices(&part)
+        })
+        .collect();
+    if parts.is_empty() {
+        return Err("decomposes into no part with a volume".into());
+    }
+    Ok(parts)
 }
 
 /// The farthest a mesh vertex may lie from its link's frame, m.
@@ -193,21 +246,48 @@ fn point<'a>(words: &mut impl Iterator<Item = &'a str>) -> Result<Point3<f64>, S
     Ok(Point3::from(xyz))
 }
 
-fn obj_vertices(text: &str) -> Result<Vec<Point3<f64>>, String> {
-    let mut out = Vec::new();
+/// An OBJ file's `v` lines and its `f` faces (polygons split into fans of triangles; `f 1/2/3 …`
+/// takes the vertex index, negative indices count back from the last vertex).
+fn obj_mesh(text: &str) -> Result<Mesh, String> {
+    let mut mesh = Mesh::default();
     for (n, line) in text.lines().enumerate() {
         let mut words = line.split_whitespace();
-        if words.next() == Some("v") {
-            // `v x y z [w]`: the optional weight (and some exporters' vertex colours) follow.
-            let words: Vec<&str> = words.collect();
-            let take = words.len().min(3);
-            out.push(point(&mut words[..take].iter().copied()).map_err(|why| format!("line {}: {why}", n + 1))?);
+        match words.next() {
+            Some("v") => {
+                // `v x y z [w]`: the optional weight (and some exporters' vertex colours) follow.
+                let words: Vec<&str> = words.collect();
+                let take = words.len().min(3);
+                let p = point(&mut words[..take].iter().copied()).map_err(|why| format!("line {}: {why}", n + 1))?;
+                mesh.points.push(p);
+            }
+            Some("f") => {
+                let count = mesh.points.len() as i64;
+                let corners: Vec<u32> = words
+                    .map(|w| {
+                        let index: i64 = w.split('/').next().unwrap_or("").parse().map_err(|_| {
+                            format!("line {}: face corner {w:?} does not start with a vertex number", n + 1)
+                        })?;
+                        let zero_based = if index < 0 { count + index } else { index - 1 };
+                        if !(0..count).contains(&zero_based) {
+                            return Err(format!("line {}: face corner {w:?} names no vertex read so far", n + 1));
+                        }
+                        Ok(zero_based as u32)
+                    })
+                    .collect::<Result<_, String>>()?;
+                mesh.triangles.extend(fan(&corners));
+            }
+            _ => {}
         }
     }
-    if out.is_empty() {
+    if mesh.points.is_empty() {
         return Err("an OBJ file without a `v` line".into());
     }
-    Ok(out)
+    Ok(mesh)
+}
+
+/// A polygon's corners as a fan of triangles from its first corner.
+fn fan(corners: &[u32]) -> impl Iterator<Item = [u32; 3]> + '_ {
+    (2..corners.len()).map(move |i| [corners[0], corners[i - 1], corners[i]])
 }
 
 /// The vertex positions of a COLLADA file, in metres: each `<geometry>`'s position arrays (the
@@ -216,7 +296,8 @@ fn obj_vertices(text: &str) -> Result<Vec<Point3<f64>>, String> {
 /// as a viewer places them: exporters often keep a mesh in millimetres under a node scaled by 10⁻³),
 /// and scaled by the file's `<unit meter="…">`. A file whose scene instances no geometry gives every
 /// geometry as it stands. `<up_axis>` is not applied (ROS tools disagree on it; docs/robots.md "Meshes").
-fn collada_vertices(text: &str) -> Result<Vec<Point3<f64>>, String> {
+/// Faces come from `<triangles>`, `<polylist>` and `<polygons>` (their `VERTEX` input's indices).
+fn collada_mesh(text: &str) -> Result<Mesh, String> {
     use quick_xml::events::{BytesStart, Event};
     let attr = |e: &BytesStart<'_>, name: &str| -> Option<String> {
         e.try_get_attribute(name).ok().flatten().and_then(|a| a.unescape_value().ok()).map(|v| v.into_owned())
@@ -231,7 +312,10 @@ fn collada_vertices(text: &str) -> Result<Vec<Point3<f64>>, String> {
     let mut body = String::new();
     let mut geometry: Option<String> = None;
     let mut positions: Option<String> = None;
-    let mut geometries: Vec<(String, Vec<Point3<f64>>)> = Vec::new();
+    let mut geometries: Vec<(String, Mesh)> = Vec::new();
+    // The face list being read: its element, the stride of its index tuples, the VERTEX index's
+    // place in them, and a polylist's corner counts.
+    let mut faces: Option<(String, usize, Option<usize>, Vec<usize>)> = None;
     // The transform of each open <node> (a scene graph's parent first), and the instances placed.
     let mut nodes: Vec<Matrix4<f64>> = Vec::new();
     let mut instances: Vec<(String, Matrix4<f64>)> = Vec::new();
@@ -256,8 +340,19 @@ fn collada_vertices(text: &str) -> Result<Vec<Point3<f64>>, String> {
                 }
                 "geometry" => {
                     let id = attr(e, "id").unwrap_or_default();
-                    geometries.push((id.clone(), Vec::new()));
+                    geometries.push((id.clone(), Mesh::default()));
                     geometry = Some(id);
+                }
+                "triangles" | "polylist" | "polygons" if geometry.is_some() => {
+                    faces = Some((name.clone(), 1, None, Vec::new()));
+                }
+                "input" if faces.is_some() && path.last() == faces.as_ref().map(|f| &f.0) => {
+                    let offset: usize = attr(e, "offset").and_then(|o| o.parse().ok()).unwrap_or(0);
+                    let f = faces.as_mut().expect("checked");
+                    f.1 = f.1.max(offset + 1);
+                    if attr(e, "semantic").as_deref() == Some("VERTEX") {
+                        f.2 = Some(offset);
+                    }
                 }
                 "float_array" if geometry.is_some() => {
                     positions = attr(e, "id").filter(|id| id.to_ascii_lowercase().contains("position"));
@@ -283,7 +378,7 @@ fn collada_vertices(text: &str) -> Result<Vec<Point3<f64>>, String> {
                 match name.as_str() {
                     "geometry" => geometry = None,
                     "float_array" => {
-                        if let (Some(id), Some((_, points))) = (positions.take(), geometries.last_mut()) {
+                        if let (Some(id), Some((_, mesh))) = (positions.take(), geometries.last_mut()) {
                             let values = numbers(&format!("<float_array id={id:?}>"), &body)?;
                             if !values.len().is_multiple_of(3) {
                                 return Err(format!(
@@ -291,11 +386,37 @@ fn collada_vertices(text: &str) -> Result<Vec<Point3<f64>>, String> {
                                     values.len()
                                 ));
                             }
-                            points.extend(values.chunks(3).map(|c| Point3::new(c[0], c[1], c[2])));
+                            mesh.points.extend(values.chunks(3).map(|c| Point3::new(c[0], c[1], c[2])));
                         }
                     }
                     "node" => {
                         nodes.pop();
+                    }
+                    "triangles" | "polylist" | "polygons" => faces = None,
+                    "vcount" => {
+                        if let Some(f) = faces.as_mut() {
+                            f.3 = numbers("<vcount>", &body)?.iter().map(|&c| c as usize).collect();
+                        }
+                    }
+                    "p" => {
+                        if let (Some((kind, stride, Some(at))), Some((_, mesh))) =
+                            (faces.as_ref().map(|f| (&f.0, f.1, f.2)), geometries.last_mut())
+                        {
+                            let all = numbers("<p>", &body)?;
+                            let corners: Vec<u32> = all.iter().skip(at).step_by(stride).map(|&i| i as u32).collect();
+                            match kind.as_str() {
+                                "triangles" => mesh.triangles.extend(corners.chunks_exact(3).map(|c| [c[0], c[1], c[2]])),
+                                "polygons" => mesh.triangles.extend(fan(&corners)),
+                                _ => {
+                                    let mut start = 0;
+                                    for &n in &faces.as_ref().expect("inside").3 {
+                                        let polygon = corners.get(start..start + n).ok_or("<vcount> counts more corners than <p> holds")?;
+                                        mesh.triangles.extend(fan(polygon));
+                                        start += n;
+                                    }
+                                }
+                            }
+                        }
                     }
                     "matrix" | "translate" | "rotate" | "scale" if in_node => {
                         let v = numbers(&format!("<{name}>"), &body)?;
@@ -333,23 +454,28 @@ fn collada_vertices(text: &str) -> Result<Vec<Point3<f64>>, String> {
             _ => {}
         }
     }
-    let placed: Vec<Point3<f64>> = if instances.is_empty() {
-        geometries.into_iter().flat_map(|(_, points)| points).collect()
+    // Each instance's points placed, its faces renumbered after the points before it.
+    let mut out = Mesh::default();
+    let mut add = |mesh: &Mesh, at: &Matrix4<f64>| {
+        let base = out.points.len() as u32;
+        out.points.extend(mesh.points.iter().map(|p| Point3::from(at.transform_point(p).coords * meter)));
+        out.triangles.extend(mesh.triangles.iter().map(|t| t.map(|i| i + base)));
+    };
+    if instances.is_empty() {
+        geometries.iter().for_each(|(_, mesh)| add(mesh, &Matrix4::identity()));
     } else {
-        let mut out = Vec::new();
         for (id, at) in &instances {
-            let (_, points) = geometries
+            let (_, mesh) = geometries
                 .iter()
                 .find(|(g, _)| g == id)
                 .ok_or_else(|| format!("<instance_geometry url=\"#{id}\"> names no <geometry>"))?;
-            out.extend(points.iter().map(|p| at.transform_point(p)));
+            add(mesh, at);
         }
-        out
-    };
-    if placed.is_empty() {
+    }
+    if out.points.is_empty() {
         return Err("a COLLADA file without a position array (<float_array id=\"…positions…\">)".into());
     }
-    Ok(placed.into_iter().map(|p| Point3::from(p.coords * meter)).collect())
+    Ok(out)
 }
 
 #[cfg(test)]
@@ -447,7 +573,7 @@ mod tests {
             geometry("unused"),
         );
         std::fs::write(dir.join("scene.dae"), dae).unwrap();
-        let got = collada_vertices(&std::fs::read_to_string(dir.join("scene.dae")).unwrap()).unwrap();
+        let got = collada_mesh(&std::fs::read_to_string(dir.join("scene.dae")).unwrap()).unwrap().points;
         assert_eq!(got.len(), 16, "two instances of 8 corners");
         let shifted = CUBE.iter().map(|c| Point3::new(c[0] + 3.0, c[1], c[2]));
         let turned = CUBE.iter().map(|c| Point3::new(-c[1], c[0], c[2]));
@@ -455,6 +581,30 @@ mod tests {
             assert!((g - e).norm() < 1e-12, "{g} != {e}");
         }
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn collada_and_obj_faces_are_read_as_triangles() {
+        // Four corners of the cube; a <triangles> with a second (normal) input interleaved, and a
+        // <polylist> quad split into a fan; the second instance's faces renumbered after the first's.
+        let positions: Vec<String> = CUBE[..4].iter().flatten().map(|x| x.to_string()).collect();
+        let dae = format!(
+            "<COLLADA><library_geometries><geometry id=\"g\"><mesh><source><float_array id=\"g-positions\">{}</float_array>\
+             </source><triangles count=\"1\"><input semantic=\"VERTEX\" source=\"#v\" offset=\"0\"/>\
+             <input semantic=\"NORMAL\" source=\"#n\" offset=\"1\"/><p>0 9 1 9 2 9</p></triangles>\
+             <polylist count=\"1\"><input semantic=\"VERTEX\" source=\"#v\" offset=\"0\"/><vcount>4</vcount>\
+             <p>0 1 3 2</p></polylist></mesh></geometry></library_geometries><library_visual_scenes><visual_scene>\
+             <node><instance_geometry url=\"#g\"/></node><node><instance_geometry url=\"#g\"/></node>\
+             </visual_scene></library_visual_scenes></COLLADA>",
+            positions.join(" ")
+        );
+        let mesh = collada_mesh(&dae).unwrap();
+        assert_eq!(mesh.points.len(), 8);
+        assert_eq!(mesh.triangles, vec![[0, 1, 2], [0, 1, 3], [0, 3, 2], [4, 5, 6], [4, 5, 7], [4, 7, 6]]);
+        // OBJ: `f v/vt/vn` corners, a negative index, a quad fanned.
+        let obj = obj_mesh("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1/1/1 2/2/2 3/3/3 -1\n").unwrap();
+        assert_eq!(obj.triangles, vec![[0, 1, 2], [0, 2, 3]]);
+        assert!(obj_mesh("v 0 0 0\nf 1 2 3\n").unwrap_err().contains("names no vertex"));
     }
 
     #[test]

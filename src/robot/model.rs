@@ -6,9 +6,9 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::{Isometry3, Vector3};
 
-use super::description::{JointKind, RobotDescription};
+use super::description::{Collision, JointKind, RobotDescription, Shape};
 use super::mesh::PackagePath;
-use super::model_data::{ActuatorData, ModelData, RootKind};
+use super::model_data::{ActuatorData, MeshCollision, ModelData, RootKind};
 use super::{RobotError, urdf};
 
 /// The built-in robots: (name, companion TOML, URDF), embedded at compile time.
@@ -158,6 +158,20 @@ impl RobotModel {
         Self::resolve(name, description, data, path.to_path_buf())
     }
 
+    /// The same robot with its collision meshes as `mode` says (`[contact] mesh_collision`): convex
+    /// hulls, or the convex parts of a decomposition.
+    pub fn with_mesh_collision(mut self, mode: MeshCollision) -> Result<Self, RobotError> {
+        if mode == self.data.contact.mesh_collision {
+            return Ok(self);
+        }
+        self.data.contact.mesh_collision = mode;
+        if mode == MeshCollision::Hull {
+            hull_meshes(&mut self.description)
+                .map_err(|(element, value, why)| RobotError::Field { path: self.source.clone(), element, value, why })?;
+        }
+        Self::resolve(self.name, self.description, self.data, self.source)
+    }
+
     /// The same robot with its torso welded where it stands at q = 0 (for fixed-base replays).
     pub fn with_fixed_root(mut self) -> Self {
         let origin = *self.root.origin();
@@ -211,7 +225,7 @@ impl RobotModel {
 
     fn resolve(
         name: String,
-        description: RobotDescription,
+        mut description: RobotDescription,
         data: ModelData,
         source: PathBuf,
     ) -> Result<Self, RobotError> {
@@ -221,6 +235,10 @@ impl RobotModel {
             value,
             why: why.to_string(),
         };
+        if data.contact.mesh_collision == MeshCollision::Decomposition {
+            decompose_meshes(&mut description)
+                .map_err(|(element, value, why)| err(element, value, &format!("cannot be decomposed: {why}")))?;
+        }
         let d = &description;
         let torso = d
             .link_index(&data.torso)
@@ -463,4 +481,51 @@ fn planar_root(d: &RobotDescription, chain: &[usize], torso_origin: Isometry3<f6
         }
         _ => Err("needs one slide along +x, one along +z and one hinge about +y".into()),
     }
+}
+
+/// Replaces every collision read from a mesh by its convex parts (`mesh::read_mesh_parts`), each a
+/// collision of its own named `<name>_part<k>`; a problem as (element, value, why).
+fn decompose_meshes(d: &mut RobotDescription) -> Result<(), (String, String, String)> {
+    for link in &mut d.links {
+        let mut parts = Vec::with_capacity(link.collisions.len());
+        for (k, c) in link.collisions.drain(..).enumerate() {
+            let Some(source) = &c.mesh else {
+                parts.push(c);
+                continue;
+            };
+            let hulls = super::mesh::read_mesh_parts(&source.file, source.scale).map_err(|why| {
+                (format!("link[name={}].collision[{k}].mesh.filename", link.name), source.file.display().to_string(), why)
+            })?;
+            for (p, points) in hulls.into_iter().enumerate() {
+                let shape = Shape::ConvexHull { points: points.into() };
+                parts.push(Collision { name: format!("{}_part{p}", c.name), shape, ..c.clone() });
+            }
+        }
+        link.collisions = parts;
+    }
+    Ok(())
+}
+
+/// Undoes [`decompose_meshes`]: each run of parts `<name>_part0, _part1, …` read from one mesh becomes
+/// one collision `<name>` again, the mesh's hull.
+fn hull_meshes(d: &mut RobotDescription) -> Result<(), (String, String, String)> {
+    for link in &mut d.links {
+        let mut merged: Vec<Collision> = Vec::with_capacity(link.collisions.len());
+        for c in link.collisions.drain(..) {
+            let part_of = c.name.rsplit_once("_part").filter(|(_, k)| !k.is_empty() && k.bytes().all(|b| b.is_ascii_digit()));
+            let (Some(source), Some(base)) = (&c.mesh, part_of.map(|(b, _)| b.to_string())) else {
+                merged.push(c);
+                continue;
+            };
+            if merged.last().is_some_and(|m| m.name == base && m.mesh.as_ref() == Some(source)) {
+                continue;
+            }
+            let points = super::mesh::read_mesh_hull(&source.file, source.scale).map_err(|why| {
+                (format!("link[name={}].collision[{base}].mesh.filename", link.name), source.file.display().to_string(), why)
+            })?;
+            merged.push(Collision { name: base, shape: Shape::ConvexHull { points: points.into() }, ..c });
+        }
+        link.collisions = merged;
+    }
+    Ok(())
 }

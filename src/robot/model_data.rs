@@ -80,6 +80,19 @@ pub struct ContactData {
     pub friction_overrides: BTreeMap<String, f64>,
     /// Whether the robot's bodies collide with each other (never parent with child).
     pub self_collision: bool,
+    /// How a collision mesh collides: as its convex hull (MuJoCo's choice, the default) or as the
+    /// convex parts of a decomposition, for concave bodies (`robot::mesh::read_mesh_parts`).
+    #[serde(default)]
+    pub mesh_collision: MeshCollision,
+}
+
+/// [`ContactData::mesh_collision`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MeshCollision {
+    #[default]
+    Hull,
+    Decomposition,
 }
 
 /// The fall rule: the episode ends when the conditions hold (`all` of them, or `any`).
@@ -236,7 +249,12 @@ impl ModelData {
                 note: "derived from a bare URDF: 200 Hz physics, 50 Hz control, 4 solver iterations".into(),
             },
             root: RootData { kind, spawn_z: Some(spawn_z) },
-            contact: ContactData { friction: 1.0, friction_overrides: BTreeMap::new(), self_collision: false },
+            contact: ContactData {
+                friction: 1.0,
+                friction_overrides: BTreeMap::new(),
+                self_collision: false,
+                mesh_collision: MeshCollision::Hull,
+            },
             fall,
             joints: BTreeMap::new(),
             actuators,

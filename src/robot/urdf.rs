@@ -12,7 +12,7 @@ use std::path::Path;
 use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
 
 use super::RobotError;
-use super::description::{Collision, Inertial, Joint, JointKind, Link, Mimic, RobotDescription, Shape};
+use super::description::{Collision, Inertial, Joint, JointKind, Link, MeshSource, Mimic, RobotDescription, Shape};
 use super::mesh::{self, PackagePath};
 
 /// Reads and validates a URDF file; `package://` meshes are looked for through `ROS_PACKAGE_PATH`.
@@ -306,6 +306,7 @@ fn convert_link(l: &urdf_rs::Link, meshes: &MeshFiles<'_>) -> Result<(Link, bool
         let name = c.name.clone().unwrap_or_else(|| format!("{}_{k}", l.name));
         let at = format!("collision[{k}]");
         let origin = pose(&c.origin, &format!("{at}.origin"))?;
+        let mut mesh_source = None;
         let shape = match &c.geometry {
             urdf_rs::Geometry::Box { size } => {
                 let s = finite3(size, &format!("{at}.box.size"))?;
@@ -343,10 +344,11 @@ fn convert_link(l: &urdf_rs::Link, meshes: &MeshFiles<'_>) -> Result<(Link, bool
                 let points = mesh::read_mesh_hull(&file, scale).map_err(|why| {
                     (format!("{at}.mesh.filename"), format!("{} ({why})", file.display()), "is not a usable mesh")
                 })?;
+                mesh_source = Some(MeshSource { file, scale });
                 Shape::ConvexHull { points: points.into() }
             }
         };
-        collisions.push(Collision { name, origin, shape });
+        collisions.push(Collision { name, origin, shape, mesh: mesh_source });
     }
     Ok((Link { name: l.name.clone(), inertial, collisions }, floored))
 }

@@ -84,6 +84,17 @@ pub struct BareUrdfArgs {
     /// root needs a companion file naming its three root joints).
     #[arg(long, value_enum)]
     pub root: Option<RootArg>,
+    /// How collision meshes collide: `hull` (each mesh's convex hull, as MuJoCo; the default) or
+    /// `decomposition` (convex parts, for concave bodies; slower to load). Overrides a companion's
+    /// `[contact] mesh_collision`.
+    #[arg(long, value_enum)]
+    pub mesh_collision: Option<MeshCollisionArg>,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+pub enum MeshCollisionArg {
+    Hull,
+    Decomposition,
 }
 
 impl BareUrdfArgs {
@@ -94,11 +105,17 @@ impl BareUrdfArgs {
     /// `robot` (built-in, companion `.toml` or bare `.urdf`), loaded with these settings.
     pub fn load(&self, robot: &str) -> Result<cmsprl::robot::RobotModel, cmsprl::robot::RobotError> {
         use cmsprl::robot::{RobotModel, RootKind};
+        use cmsprl::robot::MeshCollision;
         let path = Path::new(robot);
-        match path.extension().and_then(|e| e.to_str()) {
+        let model = match path.extension().and_then(|e| e.to_str()) {
             Some("urdf") => RobotModel::from_urdf(path, self.root.map(RootKind::from), &self.packages()),
             Some("toml") => RobotModel::from_toml_file_with(path, &self.packages()),
             _ => RobotModel::load(robot),
+        }?;
+        match self.mesh_collision {
+            Some(MeshCollisionArg::Hull) => model.with_mesh_collision(MeshCollision::Hull),
+            Some(MeshCollisionArg::Decomposition) => model.with_mesh_collision(MeshCollision::Decomposition),
+            None => Ok(model),
         }
     }
 }
