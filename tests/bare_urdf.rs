@@ -219,3 +219,84 @@ fn a_joint_whose_range_excludes_zero_starts_at_its_nearer_limit() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A rod on a ball joint (`spherical`) under a fixed base, its mass 0.3 m out along x, so gravity
+/// swings it down about the joint's y axis; and a puck on a `planar` joint normal to z, pushed by its
+/// motors (effort 5 N).
+fn ball_and_puck() -> String {
+    format!(
+        r#"<robot name="joints">
+  <link name="base"><inertial><mass value="5"/>{INERTIA}</inertial>
+    <collision><origin xyz="0 0 0.05"/><geometry><box size="0.2 0.2 0.1"/></geometry></collision></link>
+  <link name="rod"><inertial><origin xyz="0.3 0 0"/><mass value="0.5"/>{INERTIA}</inertial></link>
+  <joint name="ball" type="spherical"><origin xyz="0 0 1.5"/><parent link="base"/><child link="rod"/>
+    <dynamics damping="0.05"/></joint>
+  <link name="puck"><inertial><mass value="1"/>{INERTIA}</inertial></link>
+  <joint name="slide" type="planar"><origin xyz="2 0 1"/><parent link="base"/><child link="puck"/>
+    <axis xyz="0 0 1"/><limit effort="5" velocity="10"/></joint>
+</robot>"#
+    )
+}
+
+#[test]
+fn spherical_and_planar_joints_move_as_their_hinges_and_sliders() {
+    let dir = scratch("multi-dof");
+    let model = load(&dir, "joints", &ball_and_puck());
+    let names: Vec<&str> = model.joints.iter().map(|&j| model.description.joints[j].name.as_str()).collect();
+    assert_eq!(names, ["ball_x", "ball_y", "ball_z", "slide_x", "slide_y", "slide_rot"]);
+    // The ball is passive (no effort given); the planar joint's three parts get its effort.
+    let actuated: Vec<&str> = model.actuators.iter().map(|a| a.name()).collect();
+    assert_eq!(actuated, ["slide_x_motor", "slide_y_motor", "slide_rot_motor"]);
+    // Pushing the puck along the plane's first slider (+x here), with gravity normal to the plane.
+    let world = run(model, &[1.0, 0.0, 0.0], 50);
+    let q = world.qpos();
+    let (ball, puck) = (&q[..3], &q[3..]);
+    // The rod swung down about y (positive pitch lowers +x), not about x or z.
+    assert!(ball[1] > 0.5, "the rod swings down: {ball:?}");
+    assert!(ball[0].abs() < 0.05 && ball[2].abs() < 0.05, "and only about y: {ball:?}");
+    // 5 N on 1 kg for 1 s: about 2.5 m along x; nothing along y, no turning, no falling.
+    assert!(puck[0] > 1.5 && puck[1].abs() < 1e-3 && puck[2].abs() < 1e-3, "{puck:?}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn joint_friction_holds_below_its_torque_and_brakes_above() {
+    // The spinner's rod under full effort (2 N·m): a friction of 3 N·m holds it still; one of 1 N·m
+    // lets it go, at the speed of the 1 N·m left (velocity limit off, so no other brake).
+    let dir = scratch("friction");
+    let speed = |friction: f64| {
+        let text = spinner(0.0).replace(r#"velocity="0"/></joint>"#, &format!(r#"velocity="0"/><dynamics friction="{friction}"/></joint>"#));
+        let model = load(&dir, &format!("friction-{friction}"), &text);
+        assert_eq!(model.description.joints[model.joints[0]].friction, friction);
+        run(model, &[1.0], 25).joint_velocity(0).unwrap()
+    };
+    let free = speed(0.0);
+    let held = speed(3.0);
+    let braked = speed(1.0);
+    assert!(held.abs() < 1e-3, "friction above the torque holds it: {held} rad/s");
+    // 0.5 s of 2 N·m vs 1 N·m net: half the speed.
+    assert!((braked / free - 0.5).abs() < 0.05, "{braked} vs {free} rad/s");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_planar_root_is_the_urdfs_own_chain_of_two_slides_and_a_hinge() {
+    // The Cheetah's URDF alone: rootx, rootz, rooty from its root link, then the torso.
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("models/cheetah.urdf");
+    let bare = RobotModel::from_urdf(&path, Some(cmsprl::robot::RootKind::Planar), &PackagePath::default()).unwrap();
+    assert!(matches!(bare.root, Root::Planar { .. }), "{:?}", bare.root);
+    assert_eq!(bare.data.torso, "torso");
+    // Motors on the six leg joints, none on the root's three.
+    assert_eq!(bare.action_dim(), 6);
+    let z = run(bare, &[0.0; 6], 100).torso_pose().translation.z;
+    // It lands on its legs; without the companion's joint springs they fold lower than the built-in's.
+    let sprung = run(RobotModel::load("cheetah").unwrap(), &[0.0; 6], 100).torso_pose().translation.z;
+    assert!(z > 0.1 && z < sprung, "bare torso at {z} m, built-in at {sprung} m");
+    // A robot without such a chain is told what a planar root needs.
+    let dir = scratch("planar");
+    let arm_file = dir.join("arm.urdf");
+    std::fs::write(&arm_file, arm()).unwrap();
+    let err = RobotModel::from_urdf(&arm_file, Some(cmsprl::robot::RootKind::Planar), &PackagePath::default()).unwrap_err();
+    assert!(err.to_string().contains("three joints"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

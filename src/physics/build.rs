@@ -22,6 +22,10 @@ use rapier3d::glamx::{Mat3, Pose3, Quat, Vec3};
 use rapier3d::prelude::*;
 
 use super::convert::{shared_shape, to_pose};
+
+/// Velocity gain of the motor that models a joint's dry friction (N·m·s/rad): large, so the force it
+/// asks for reaches the friction cap at any speed worth the name, and the cap decides.
+const FRICTION_MOTOR_GAIN: f32 = 1e6;
 use super::terrain::TERRAIN_GROUP;
 use crate::robot::{JointKind, RobotDescription, RobotModel, Root};
 
@@ -309,6 +313,15 @@ impl Robot {
                 GenericJointBuilder::new(locked).local_frame1(frame1).local_frame2(frame2).contacts_enabled(false);
             if let (Some(axis), Some([lo, hi]), true) = (limit_axis, joint.limits, options.joint_limits) {
                 builder = builder.limits(axis, [lo as f32, hi as f32]);
+            }
+            // Dry friction (`<dynamics friction>`, MuJoCo's frictionloss): a velocity motor toward rest
+            // whose force is capped at the friction, solved with the contacts, so it holds the joint
+            // still below that torque and brakes it by exactly that much above (docs/robots.md).
+            if let (Some(axis), true) = (limit_axis, joint.friction > 0.0) {
+                builder = builder
+                    .motor_model(axis, MotorModel::ForceBased)
+                    .motor_velocity(axis, 0.0, FRICTION_MOTOR_GAIN)
+                    .motor_max_force(axis, joint.friction as f32);
             }
             joints.push(
                 multibody_joints.insert(parent, child, builder.build(), true).ok_or_else(|| refused(&joint.name))?,

@@ -130,6 +130,8 @@ pub struct Joint {
     pub friction: f64,
     /// `<mimic>`: this joint follows `q = multiplier · q_leader + offset`.
     pub mimic: Option<Mimic>,
+    /// The spherical or planar URDF joint this one is a part of (`urdf::one_dof_parts`).
+    pub expanded_from: Option<String>,
 }
 
 /// A URDF `<mimic>`: the joint follows another's position.

@@ -204,11 +204,31 @@ impl ModelData {
     pub fn derived(d: &RobotDescription, urdf_file: &str, root: Option<RootKind>) -> ModelData {
         let root_link = d.root;
         let floating = d.joints.iter().find(|j| j.parent == root_link && j.kind == JointKind::Floating);
-        let (torso, default_root) = match floating {
+        let (mut torso, default_root) = match floating {
             Some(j) => (j.child, RootKind::Free),
             None => (root_link, RootKind::Fixed),
         };
         let kind = root.unwrap_or(default_root);
+        // A planar root is the URDF's own chain of three joints from its root link (two slides and a
+        // hinge, as dm_control's rootx, rootz, rooty): the torso is the link after them, and they get
+        // no motors.
+        let mut root_chain = Vec::new();
+        if kind == RootKind::Planar && floating.is_none() {
+            let mut link = root_link;
+            while root_chain.len() < 3 {
+                let mut below = d.joints.iter().enumerate().filter(|(_, j)| j.parent == link);
+                match (below.next(), below.next()) {
+                    (Some((k, j)), None) => {
+                        if j.kind != JointKind::Fixed {
+                            root_chain.push(k);
+                        }
+                        link = j.child;
+                    }
+                    _ => break,
+                }
+            }
+            torso = link;
+        }
         let zero = d.zero_pose();
         let lowest = d
             .links
@@ -231,7 +251,15 @@ impl ModelData {
         let actuators = d
             .joints
             .iter()
-            .filter(|j| j.kind.dofs() == 1 && j.mimic.is_none())
+            // A spherical or planar joint's parts are passive unless the URDF gives it an effort.
+            .enumerate()
+            .filter(|(k, j)| {
+                j.kind.dofs() == 1
+                    && j.mimic.is_none()
+                    && (j.expanded_from.is_none() || j.effort.is_some())
+                    && !root_chain.contains(k)
+            })
+            .map(|(_, j)| j)
             .map(|j| ActuatorData::Motor {
                 name: format!("{}_motor", j.name),
                 joint: j.name.clone(),

@@ -94,6 +94,8 @@ pub fn parse_urdf_with(text: &str, path: &Path, packages: &PackagePath) -> Resul
 
     let mut joints = Vec::with_capacity(parsed.joints.len());
     let mut parent_joint: Vec<Option<usize>> = vec![None; links.len()];
+    // The joint each URDF joint became (the last of an expansion's parts).
+    let mut parsed_joint: Vec<usize> = Vec::with_capacity(parsed.joints.len());
     let mut joint_names = HashMap::new();
     for j in &parsed.joints {
         let at = |e: &str| format!("joint[name={}].{e}", j.name);
@@ -117,13 +119,42 @@ pub fn parse_urdf_with(text: &str, path: &Path, packages: &PackagePath) -> Resul
                 &format!("link has two parents (also the child of joint {})", prev_name.name),
             ));
         }
+        if matches!(j.joint_type, urdf_rs::JointType::Spherical | urdf_rs::JointType::Planar) {
+            // One hinge or slider per degree of freedom, joined by massless links (see
+            // `one_dof_parts`); the last one moves the URDF's child.
+            let parts = one_dof_parts(j).map_err(|(e, v, w)| err(at(&e), v, w))?;
+            let mut from = parent;
+            for (i, part) in parts.iter().enumerate() {
+                let to = if i + 1 == parts.len() {
+                    child
+                } else {
+                    let name = format!("{}_link", part.name);
+                    if link_index.insert(name.clone(), links.len()).is_some() {
+                        return Err(err(at("type"), name, "the link this joint's expansion needs exists already"));
+                    }
+                    links.push(Link { name, inertial: None, collisions: Vec::new() });
+                    parent_joint.push(None);
+                    links.len() - 1
+                };
+                let mut joint = convert_joint(part, from, to).map_err(|(e, v, w)| err(at(&e), v, w))?;
+                // The URDF's limits are of the whole joint, not of one axis.
+                joint.limits = None;
+                joint.expanded_from = Some(j.name.clone());
+                parent_joint[to] = Some(joints.len());
+                joints.push(joint);
+                from = to;
+            }
+            parsed_joint.push(joints.len() - 1);
+            continue;
+        }
         let joint = convert_joint(j, parent, child).map_err(|(e, v, w)| err(at(&e), v, w))?;
         parent_joint[child] = Some(joints.len());
+        parsed_joint.push(joints.len());
         joints.push(joint);
     }
 
     // Mimics name their leader by name: resolved once every joint is known.
-    for (k, j) in parsed.joints.iter().enumerate() {
+    for (&k, j) in parsed_joint.iter().zip(&parsed.joints) {
         let Some(m) = &j.mimic else { continue };
         let at = |e: &str| format!("joint[name={}].mimic.{e}", j.name);
         let leader = joints
@@ -361,8 +392,8 @@ fn convert_joint(j: &urdf_rs::Joint, parent: usize, child: usize) -> Result<Join
         T::Continuous => JointKind::Continuous,
         T::Prismatic => JointKind::Prismatic,
         T::Floating => JointKind::Floating,
-        T::Planar => return Err(("type".into(), "planar".into(), "planar joints are not supported")),
-        T::Spherical => return Err(("type".into(), "spherical".into(), "spherical joints are not supported")),
+        // Expanded into one-degree-of-freedom parts before they get here (`one_dof_parts`).
+        T::Planar | T::Spherical => return Err(("type".into(), format!("{:?}", j.joint_type), "is expanded, not converted")),
     };
     let origin = pose(&j.origin, "origin")?;
     let axis_v = finite3(&j.axis.xyz, "axis.xyz")?;
@@ -428,7 +459,44 @@ fn convert_joint(j: &urdf_rs::Joint, parent: usize, child: usize) -> Result<Join
         damping,
         friction,
         mimic: None,
+        expanded_from: None,
     })
+}
+
+/// A spherical or planar URDF joint as one-degree-of-freedom joints in a chain (docs/robots.md "A bare
+/// URDF"): spherical, three hinges about the joint frame's x, y and z (`<name>_x`, `_y`, `_z`; the
+/// gimbal of the middle one at ±90° is the price, as in dm_control's humanoid); planar, two sliders
+/// spanning the plane normal to the axis and a hinge about it (`<name>_x`, `_y`, `_rot`). The first
+/// part sits at the joint's origin, the others at the part before; all keep its dynamics and effort.
+fn one_dof_parts(j: &urdf_rs::Joint) -> Result<Vec<urdf_rs::Joint>, Problem> {
+    use urdf_rs::JointType as T;
+    let axes: Vec<(&str, T, Vector3<f64>)> = if j.joint_type == T::Spherical {
+        vec![("x", T::Continuous, Vector3::x()), ("y", T::Continuous, Vector3::y()), ("z", T::Continuous, Vector3::z())]
+    } else {
+        let n = finite3(&j.axis.xyz, "axis.xyz")?;
+        if n.norm() < 1e-9 {
+            return Err(("axis.xyz".into(), format!("{} {} {}", n.x, n.y, n.z), "must be non-zero"));
+        }
+        let n = n.normalize();
+        let e = if n.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
+        let u = (e - n * e.dot(&n)).normalize();
+        vec![("x", T::Prismatic, u), ("y", T::Prismatic, n.cross(&u)), ("rot", T::Continuous, n)]
+    };
+    Ok(axes
+        .into_iter()
+        .enumerate()
+        .map(|(i, (suffix, joint_type, axis))| {
+            let mut part = j.clone();
+            part.name = format!("{}_{suffix}", j.name);
+            part.joint_type = joint_type;
+            part.axis.xyz = urdf_rs::Vec3([axis.x, axis.y, axis.z]);
+            part.mimic = None;
+            if i > 0 {
+                part.origin = urdf_rs::Pose::default();
+            }
+            part
+        })
+        .collect())
 }
 
 /// A symmetric 3×3 matrix is positive definite iff its leading principal minors are positive.

@@ -52,7 +52,7 @@ enum Bound {
     Mass,
 }
 
-const JOINT_TYPES: [&str; 5] = ["fixed", "revolute", "continuous", "prismatic", "floating"];
+const JOINT_TYPES: [&str; 7] = ["fixed", "revolute", "continuous", "prismatic", "floating", "planar", "spherical"];
 
 /// One start tag: name, attributes, whether it closes itself.
 struct Tag<'a> {
@@ -142,12 +142,7 @@ pub fn scan(text: &str) -> Result<Vec<std::ops::Range<usize>>, ScanError> {
                 let name = attr("name").unwrap_or_default().to_string();
                 let ty = attr("type").unwrap_or_default().to_string();
                 if !JOINT_TYPES.contains(&ty.as_str()) {
-                    let why = match ty.as_str() {
-                        "planar" | "spherical" => {
-                            "valid URDF, but this loader does not build planar or spherical joints yet"
-                        }
-                        _ => "unknown joint type (expected fixed, revolute, continuous, prismatic or floating)",
-                    };
+                    let why = "unknown joint type (expected fixed, revolute, continuous, prismatic, floating, planar or spherical)";
                     return Err(err(format!("joint[name={name}].type"), ty, why));
                 }
                 if tag.self_closing && (ty == "revolute" || ty == "prismatic") {
@@ -295,9 +290,12 @@ mod tests {
         // A commented-out joint of an unknown type is no joint.
         let commented = "<link name=\"a\"/><!-- <joint name=\"j\" type=\"weird\"> --><link name=\"b\"/>";
         assert!(scan(&robot(commented)).is_ok());
+        // Planar and spherical joints pass (the loader expands them); an unknown type is named.
         let planar = "<link name=\"a\"/><joint name=\"p\" type=\"planar\"><parent link=\"a\"/></joint>";
-        let e = scan(&robot(planar)).unwrap_err();
-        assert!(e.element == "joint[name=p].type" && e.why.contains("valid URDF"), "{e:?}");
+        assert!(scan(&robot(planar)).is_ok());
+        let hinge = "<link name=\"a\"/><joint name=\"p\" type=\"hinge\"><parent link=\"a\"/></joint>";
+        let e = scan(&robot(hinge)).unwrap_err();
+        assert!(e.element == "joint[name=p].type" && e.why.contains("unknown joint type"), "{e:?}");
         let no_limit = "<joint name=\"k\" type=\"revolute\"><axis xyz=\"0 1 0\"/></joint>";
         let e = scan(&robot(no_limit)).unwrap_err();
         assert!(e.element == "joint[name=k]" && e.why.contains("<limit>"), "{e:?}");

@@ -80,8 +80,8 @@ pub struct BareUrdfArgs {
     /// A folder where `package://` meshes are looked for (repeatable), after those of ROS_PACKAGE_PATH.
     #[arg(long)]
     pub package_path: Vec<PathBuf>,
-    /// A bare .urdf's root: free or fixed (default: free on a floating joint, else fixed; a planar
-    /// root needs a companion file naming its three root joints).
+    /// A bare .urdf's root: free, fixed or planar (default: free on a floating joint, else fixed;
+    /// planar: the URDF's chain of two slides and a hinge from its root link).
     #[arg(long, value_enum)]
     pub root: Option<RootArg>,
     /// How collision meshes collide: `hull` (each mesh's convex hull, as MuJoCo; the default) or
@@ -124,6 +124,9 @@ impl BareUrdfArgs {
 pub enum RootArg {
     Free,
     Fixed,
+    /// The URDF's own chain of two slides and a hinge from its root link (dm_control's rootx, rootz,
+    /// rooty) held in the x-z plane.
+    Planar,
 }
 
 impl From<RootArg> for cmsprl::robot::RootKind {
@@ -131,6 +134,7 @@ impl From<RootArg> for cmsprl::robot::RootKind {
         match r {
             RootArg::Free => cmsprl::robot::RootKind::Free,
             RootArg::Fixed => cmsprl::robot::RootKind::Fixed,
+            RootArg::Planar => cmsprl::robot::RootKind::Planar,
         }
     }
 }

@@ -16,7 +16,7 @@ pub struct PretrainArgs {
     /// (its companion derived; meshes' `package://` through ROS_PACKAGE_PATH).
     #[arg(long, default_value = "cheetah")]
     pub robot: String,
-    /// A bare .urdf's root, free or fixed (default: free on a floating joint, else fixed). The derived
+    /// A bare .urdf's root, free, fixed or planar (default: free on a floating joint, else fixed). The derived
     /// companion is then written to the run folder as `robot.toml`, which the module names, so every
     /// later stage (skills, train, eval) loads the same robot.
     #[arg(long, value_enum)]
