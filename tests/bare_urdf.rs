@@ -256,6 +256,11 @@ fn spherical_and_planar_joints_move_as_their_hinges_and_sliders() {
     assert!(ball[0].abs() < 0.05 && ball[2].abs() < 0.05, "and only about y: {ball:?}");
     // 5 N on 1 kg for 1 s: about 2.5 m along x; nothing along y, no turning, no falling.
     assert!(puck[0] > 1.5 && puck[1].abs() < 1e-3 && puck[2].abs() < 1e-3, "{puck:?}");
+    // A joint already named as one of the expansion's parts is refused by name.
+    let clash = ball_and_puck().replace(r#"<joint name="slide" type="planar""#, r#"<joint name="ball_y" type="planar""#);
+    std::fs::write(dir.join("clash.urdf"), clash).unwrap();
+    let err = RobotModel::load(dir.join("clash.urdf").to_str().unwrap()).unwrap_err().to_string();
+    assert!(err.contains("ball_y") && (err.contains("duplicate joint name") || err.contains("exists already")), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -478,8 +478,12 @@ impl Grid {
                 let updates = match (spec.method, c.updates_per) {
                     (TaskMethod::Sac, _) => steps,
                     (TaskMethod::Hrl, UpdatesPer::Horizon) => steps * per_step,
-                    // n per episode: as many episodes as the measured episode length makes of the
-                    // steps (before the run has metrics, episodes of T steps: a lower bound).
+                    // n per episode: a budget in episodes says how many; a budget in steps makes as
+                    // many episodes as the measured episode length cuts it into (before the run has
+                    // metrics, episodes of T steps: a lower bound).
+                    (TaskMethod::Hrl, UpdatesPer::Episode) if unit == "episodes" => {
+                        n as f64 * c.updates_per_episode as f64
+                    }
                     (TaskMethod::Hrl, UpdatesPer::Episode) => {
                         let length = mean_episode_length(&stage.folder.join("metrics.csv")).unwrap_or(c.horizon as f64);
                         steps / length.max(1.0) * c.updates_per_episode as f64

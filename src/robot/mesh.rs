@@ -78,6 +78,9 @@ impl PackagePath {
 pub struct Mesh {
     pub points: Vec<Point3<f64>>,
     pub triangles: Vec<[u32; 3]>,
+    /// The first face the reader could not use (faces matter only to a decomposition: a hull reads
+    /// the vertices alone, so a stray face never stops a mesh that loaded before faces were read).
+    pub face_problem: Option<String>,
 }
 
 /// The mesh file at `path` scaled by `scale`, checked: finite, at most [`MAX_MESH_VERTICES`]
@@ -91,7 +94,7 @@ pub fn read_mesh(path: &Path, scale: Vector3<f64>) -> Result<Mesh, String> {
             let points = stl_vertices(&bytes)?;
             // Every three vertices are a facet.
             let triangles = (0..points.len() as u32 / 3).map(|t| [3 * t, 3 * t + 1, 3 * t + 2]).collect();
-            Mesh { points, triangles }
+            Mesh { points, triangles, face_problem: None }
         }
         "obj" => obj_mesh(&text(&bytes)?)?,
         "dae" => collada_mesh(&text(&bytes)?)?,
@@ -103,9 +106,6 @@ pub fn read_mesh(path: &Path, scale: Vector3<f64>) -> Result<Mesh, String> {
     if let Some(v) = mesh.points.iter().find(|v| !v.iter().all(|x| x.is_finite())) {
         return Err(format!("vertex ({}, {}, {}) is not finite", v.x, v.y, v.z));
     }
-    if let Some(t) = mesh.triangles.iter().find(|t| t.iter().any(|&i| i as usize >= mesh.points.len())) {
-        return Err(format!("a face names vertex {} of {}", t.iter().max().unwrap_or(&0) + 1, mesh.points.len()));
-    }
     let points: Vec<Point3<f64>> = mesh.points.iter().map(|v| Point3::from(v.coords.component_mul(&scale))).collect();
     if let Some(v) = points.iter().find(|v| v.iter().any(|x| x.abs() > MAX_MESH_EXTENT)) {
         return Err(format!("vertex ({}, {}, {}) (scaled) lies beyond {MAX_MESH_EXTENT} m", v.x, v.y, v.z));
@@ -113,7 +113,7 @@ pub fn read_mesh(path: &Path, scale: Vector3<f64>) -> Result<Mesh, String> {
     if !spans_volume(&points) {
         return Err(format!("its {} vertices (scaled) span no volume: no hull to collide with", points.len()));
     }
-    Ok(Mesh { points, triangles: mesh.triangles })
+    Ok(Mesh { points, ..mesh })
 }
 
 /// The vertices of the convex hull of the mesh file at `path`, scaled by `scale` ([`read_mesh`]'s
@@ -135,6 +135,13 @@ pub fn read_mesh_parts(path: &Path, scale: Vector3<f64>) -> Result<Vec<Vec<Point
     use rapier3d::parry::math::Vector;
     use rapier3d::parry::transformation::vhacd::{VHACD, VHACDParameters};
     let mesh = read_mesh(path, scale)?;
+    if let Some(problem) = &mesh.face_problem {
+        return Err(format!("its faces cannot be decomposed: {problem}"));
+    }
+    if let Some(t) = mesh.triangles.iter().find(|t| t.iter().any(|&i| i as usize >= mesh.points.len())) {
+        let worst = t.iter().map(|&i| u64::from(i) + 1).max().unwrap_or(0);
+        return Err(format!("a face names vertex {worst} of {}", mesh.points.len()));
+    }
     if mesh.triangles.is_empty() {
         return Err("has no faces to decompose (only vertices); a hull needs none".into());
     }
@@ -262,7 +269,7 @@ fn obj_mesh(text: &str) -> Result<Mesh, String> {
             }
             Some("f") => {
                 let count = mesh.points.len() as i64;
-                let corners: Vec<u32> = words
+                let corners = words
                     .map(|w| {
                         let index: i64 = w.split('/').next().unwrap_or("").parse().map_err(|_| {
                             format!("line {}: face corner {w:?} does not start with a vertex number", n + 1)
@@ -273,8 +280,13 @@ fn obj_mesh(text: &str) -> Result<Mesh, String> {
                         }
                         Ok(zero_based as u32)
                     })
-                    .collect::<Result<_, String>>()?;
-                mesh.triangles.extend(fan(&corners));
+                    .collect::<Result<Vec<u32>, String>>();
+                match corners {
+                    Ok(corners) => mesh.triangles.extend(fan(&corners)),
+                    Err(why) => {
+                        mesh.face_problem.get_or_insert(why);
+                    }
+                }
             }
             _ => {}
         }
@@ -283,6 +295,11 @@ fn obj_mesh(text: &str) -> Result<Mesh, String> {
         return Err("an OBJ file without a `v` line".into());
     }
     Ok(mesh)
+}
+
+/// The whole numbers a COLLADA `<p>` or `<vcount>` lists.
+fn indices(body: &str) -> Result<Vec<u32>, String> {
+    body.split_whitespace().map(|w| w.parse::<u32>().map_err(|_| format!("{w:?} is not a whole number"))).collect()
 }
 
 /// A polygon's corners as a fan of triangles from its first corner.
@@ -313,12 +330,14 @@ fn collada_mesh(text: &str) -> Result<Mesh, String> {
     let mut geometry: Option<String> = None;
     let mut positions: Option<String> = None;
     let mut geometries: Vec<(String, Mesh)> = Vec::new();
+    let mut face_problem: Option<String> = None;
     // The face list being read: its element, the stride of its index tuples, the VERTEX index's
     // place in them, and a polylist's corner counts.
     let mut faces: Option<(String, usize, Option<usize>, Vec<usize>)> = None;
     // The transform of each open <node> (a scene graph's parent first), and the instances placed.
     let mut nodes: Vec<Matrix4<f64>> = Vec::new();
     let mut instances: Vec<(String, Matrix4<f64>)> = Vec::new();
+    let mut indirect = false;
     loop {
         let event = reader.read_event().map_err(|e| format!("not readable XML at byte {}: {e}", reader.error_position()))?;
         let (start, empty) = match &event {
@@ -349,7 +368,7 @@ fn collada_mesh(text: &str) -> Result<Mesh, String> {
                 "input" if faces.is_some() && path.last() == faces.as_ref().map(|f| &f.0) => {
                     let offset: usize = attr(e, "offset").and_then(|o| o.parse().ok()).unwrap_or(0);
                     let f = faces.as_mut().expect("checked");
-                    f.1 = f.1.max(offset + 1);
+                    f.1 = f.1.max(offset.saturating_add(1));
                     if attr(e, "semantic").as_deref() == Some("VERTEX") {
                         f.2 = Some(offset);
                     }
@@ -358,6 +377,7 @@ fn collada_mesh(text: &str) -> Result<Mesh, String> {
                     positions = attr(e, "id").filter(|id| id.to_ascii_lowercase().contains("position"));
                 }
                 "node" if !empty => nodes.push(nodes.last().copied().unwrap_or_else(Matrix4::identity)),
+                "instance_node" | "instance_controller" => indirect = true,
                 "instance_geometry" if !nodes.is_empty() => {
                     let url = attr(e, "url").unwrap_or_default();
                     instances.push((url.trim_start_matches('#').to_string(), *nodes.last().expect("inside a node")));
@@ -395,25 +415,48 @@ fn collada_mesh(text: &str) -> Result<Mesh, String> {
                     "triangles" | "polylist" | "polygons" => faces = None,
                     "vcount" => {
                         if let Some(f) = faces.as_mut() {
-                            f.3 = numbers("<vcount>", &body)?.iter().map(|&c| c as usize).collect();
+                            match indices(&body) {
+                                Ok(counts) => f.3 = counts.into_iter().map(|c| c as usize).collect(),
+                                Err(why) => {
+                                    face_problem.get_or_insert(format!("<vcount>: {why}"));
+                                    f.3.clear();
+                                }
+                            }
                         }
                     }
                     "p" => {
                         if let (Some((kind, stride, Some(at))), Some((_, mesh))) =
                             (faces.as_ref().map(|f| (&f.0, f.1, f.2)), geometries.last_mut())
                         {
-                            let all = numbers("<p>", &body)?;
-                            let corners: Vec<u32> = all.iter().skip(at).step_by(stride).map(|&i| i as u32).collect();
-                            match kind.as_str() {
-                                "triangles" => mesh.triangles.extend(corners.chunks_exact(3).map(|c| [c[0], c[1], c[2]])),
-                                "polygons" => mesh.triangles.extend(fan(&corners)),
+                            // Indices into this geometry's own positions, whole numbers within them.
+                            let count = mesh.points.len();
+                            let corners = indices(&body).and_then(|all| {
+                                let corners: Vec<u32> = all.into_iter().skip(at).step_by(stride).collect();
+                                match corners.iter().find(|&&i| i as usize >= count) {
+                                    Some(i) => Err(format!("index {i} names no vertex of the {count} its geometry has")),
+                                    None => Ok(corners),
+                                }
+                            });
+                            let counts = &faces.as_ref().expect("inside").3;
+                            let faces_read = corners.and_then(|corners| match kind.as_str() {
+                                "triangles" => Ok(corners.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect()),
+                                "polygons" => Ok(fan(&corners).collect()),
                                 _ => {
-                                    let mut start = 0;
-                                    for &n in &faces.as_ref().expect("inside").3 {
-                                        let polygon = corners.get(start..start + n).ok_or("<vcount> counts more corners than <p> holds")?;
-                                        mesh.triangles.extend(fan(polygon));
-                                        start += n;
+                                    let mut out = Vec::new();
+                                    let mut start = 0usize;
+                                    for &n in counts {
+                                        let end = start.checked_add(n).filter(|&e| e <= corners.len());
+                                        let end = end.ok_or("<vcount> counts more corners than <p> holds")?;
+                                        out.extend(fan(&corners[start..end]));
+                                        start = end;
                                     }
+                                    Ok(out)
+                                }
+                            });
+                            match faces_read {
+                                Ok(t) => mesh.triangles.extend(t),
+                                Err(why) => {
+                                    face_problem.get_or_insert(format!("<p>: {why}"));
                                 }
                             }
                         }
@@ -455,21 +498,27 @@ fn collada_mesh(text: &str) -> Result<Mesh, String> {
         }
     }
     // Each instance's points placed, its faces renumbered after the points before it.
-    let mut out = Mesh::default();
-    let mut add = |mesh: &Mesh, at: &Matrix4<f64>| {
-        let base = out.points.len() as u32;
+    let mut out = Mesh { face_problem, ..Mesh::default() };
+    let mut add = |mesh: &Mesh, at: &Matrix4<f64>| -> Result<(), String> {
+        let base = u32::try_from(out.points.len()).ok().filter(|&b| (b as usize) <= MAX_MESH_VERTICES);
+        let base = base.ok_or_else(|| format!("its instances place more than {MAX_MESH_VERTICES} vertices"))?;
         out.points.extend(mesh.points.iter().map(|p| Point3::from(at.transform_point(p).coords * meter)));
         out.triangles.extend(mesh.triangles.iter().map(|t| t.map(|i| i + base)));
+        Ok(())
     };
-    if instances.is_empty() {
-        geometries.iter().for_each(|(_, mesh)| add(mesh, &Matrix4::identity()));
+    // A node or controller instance (library nodes, skins) is not followed: such a file keeps every
+    // geometry as it stands, as if it had no scene.
+    if instances.is_empty() || indirect {
+        for (_, mesh) in &geometries {
+            add(mesh, &Matrix4::identity())?;
+        }
     } else {
         for (id, at) in &instances {
             let (_, mesh) = geometries
                 .iter()
                 .find(|(g, _)| g == id)
                 .ok_or_else(|| format!("<instance_geometry url=\"#{id}\"> names no <geometry>"))?;
-            add(mesh, at);
+            add(mesh, at)?;
         }
     }
     if out.points.is_empty() {
@@ -604,7 +653,13 @@ mod tests {
         // OBJ: `f v/vt/vn` corners, a negative index, a quad fanned.
         let obj = obj_mesh("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1/1/1 2/2/2 3/3/3 -1\n").unwrap();
         assert_eq!(obj.triangles, vec![[0, 1, 2], [0, 2, 3]]);
-        assert!(obj_mesh("v 0 0 0\nf 1 2 3\n").unwrap_err().contains("names no vertex"));
+        // A face naming no vertex is kept as the mesh's face problem: its hull still loads.
+        let stray = obj_mesh("v 0 0 0\nf 1 2 3\n").unwrap();
+        assert!(stray.triangles.is_empty() && stray.face_problem.unwrap().contains("names no vertex"));
+        let bad_p = collada_mesh(&dae.replace("<p>0 1 3 2</p>", "<p>0 1 3 -2</p>")).unwrap();
+        assert!(bad_p.face_problem.unwrap().contains("\"-2\" is not a whole number"));
+        let far = collada_mesh(&dae.replace("<p>0 1 3 2</p>", "<p>0 1 3 9</p>")).unwrap();
+        assert!(far.face_problem.unwrap().contains("index 9 names no vertex of the 4"));
     }
 
     #[test]

@@ -517,7 +517,7 @@ fn hull_meshes(d: &mut RobotDescription) -> Result<(), (String, String, String)>
                 merged.push(c);
                 continue;
             };
-            if merged.last().is_some_and(|m| m.name == base && m.mesh.as_ref() == Some(source)) {
+            if merged.last().is_some_and(|m| m.name == base && m.mesh.as_ref() == Some(source) && m.origin == c.origin) {
                 continue;
             }
             let points = super::mesh::read_mesh_hull(&source.file, source.scale).map_err(|why| {

@@ -267,6 +267,21 @@ impl ModelData {
                 velocity_limit: j.velocity,
             })
             .collect();
+        // A spherical or planar joint's parts get 1 % of what they move as armature (of the moved link's
+        // smallest principal moment for a hinge, of its mass for a slider): the three hinges of a ball
+        // joint lose a direction when the middle one nears ±90°, and the armature keeps the joint-space
+        // mass matrix invertible there.
+        let mut joint_data = BTreeMap::new();
+        for (k, j) in d.joints.iter().enumerate() {
+            let Some(whole) = &j.expanded_from else { continue };
+            let last = d.joints[k..].iter().take_while(|p| p.expanded_from.as_ref() == Some(whole)).last().unwrap_or(j);
+            let moved = d.links[last.child].inertial.as_ref();
+            let scale = match j.kind {
+                JointKind::Prismatic => moved.map_or(0.0, |i| i.mass),
+                _ => moved.map_or(0.0, |i| i.inertia.symmetric_eigenvalues().min()),
+            };
+            joint_data.insert(j.name.clone(), JointData { stiffness: 0.0, armature: (0.01 * scale).max(1e-6) });
+        }
         ModelData {
             urdf: urdf_file.to_string(),
             torso: d.links[torso].name.clone(),
@@ -284,7 +299,7 @@ impl ModelData {
                 mesh_collision: MeshCollision::Hull,
             },
             fall,
-            joints: BTreeMap::new(),
+            joints: joint_data,
             actuators,
             couplings: Vec::new(),
         }

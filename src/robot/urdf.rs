@@ -122,7 +122,15 @@ pub fn parse_urdf_with(text: &str, path: &Path, packages: &PackagePath) -> Resul
         if matches!(j.joint_type, urdf_rs::JointType::Spherical | urdf_rs::JointType::Planar) {
             // One hinge or slider per degree of freedom, joined by massless links (see
             // `one_dof_parts`); the last one moves the URDF's child.
+            if j.mimic.is_some() {
+                return Err(err(at("mimic"), j.name.clone(), "a mimic joint must have one degree of freedom"));
+            }
             let parts = one_dof_parts(j).map_err(|(e, v, w)| err(at(&e), v, w))?;
+            for part in &parts {
+                if joint_names.insert(part.name.clone(), ()).is_some() {
+                    return Err(err(at("type"), part.name.clone(), "the joint this joint's expansion needs exists already"));
+                }
+            }
             let mut from = parent;
             for (i, part) in parts.iter().enumerate() {
                 let to = if i + 1 == parts.len() {
@@ -480,7 +488,8 @@ fn one_dof_parts(j: &urdf_rs::Joint) -> Result<Vec<urdf_rs::Joint>, Problem> {
         let n = n.normalize();
         let e = if n.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
         let u = (e - n * e.dot(&n)).normalize();
-        vec![("x", T::Prismatic, u), ("y", T::Prismatic, n.cross(&u)), ("rot", T::Continuous, n)]
+        // (u, u × n): for a plane normal to y, the x and z slides of dm_control's planar root.
+        vec![("x", T::Prismatic, u), ("y", T::Prismatic, u.cross(&n)), ("rot", T::Continuous, n)]
     };
     Ok(axes
         .into_iter()

@@ -112,6 +112,11 @@ impl RunIdentity {
         let saved: Map<String, Value> = serde_json::from_str(&text).ok()?;
         self.fixed.iter().find_map(|(field, given)| match (saved.get(field), self.unrecorded.get(field)) {
             (Some(was), _) => (!same(was, given)).then(|| (field.clone(), show(was), show(given))),
+            // The record has the table this field sits in, or holds a value where it sits: the field
+            // is not new but another choice (an enum's other variant, `null` for a `Some`).
+            (None, _) if another_shape(&saved, field) => {
+                Some((field.clone(), "another variant or none".into(), show(given)))
+            }
             (None, Some(default)) => {
                 (!same(default, given)).then(|| (field.clone(), format!("unrecorded (so {})", show(default)), show(given)))
             }
@@ -246,6 +251,24 @@ impl RunFolder {
 }
 
 /// Equal values, or two strings naming the same file.
+/// Whether the record `saved` (flattened `a.b.c` keys) lacks `field` because it recorded another shape
+/// there rather than an older config: some ancestor `a.b` is itself a recorded value (`null`, a
+/// string), or the record has keys beside that ancestor but none under it (`a.x.*`, not `a.b.*`).
+fn another_shape(saved: &Map<String, Value>, field: &str) -> bool {
+    let parts: Vec<&str> = field.split('.').collect();
+    let has_under = |prefix: &str| saved.keys().any(|k| k.starts_with(&format!("{prefix}.")));
+    for depth in 1..parts.len() {
+        let ancestor = parts[..depth].join(".");
+        if saved.contains_key(&ancestor) {
+            return true;
+        }
+        if has_under(&ancestor) && !has_under(&parts[..depth + 1].join(".")) && depth + 1 < parts.len() {
+            return true;
+        }
+    }
+    false
+}
+
 fn same(a: &Value, b: &Value) -> bool {
     if a == b {
         return true;
@@ -345,6 +368,37 @@ mod tests {
         let other = RunIdentity::of(RunKind::Task).fixed_fields(&Config { lr: 3.0, schedule: "episode" }, &[]);
         assert_eq!(other.differs_from_record(&dir).map(|d| d.0), Some("lr".to_string()));
         assert_eq!(id("episode").fixed("skills_digest", "abc").differs_from_record(&dir), None);
+        // Another enum variant is not a field added later: the record's table holds the other one.
+        #[derive(Serialize)]
+        #[serde(rename_all = "snake_case")]
+        enum Schedule {
+            PerEpisode { updates: u64 },
+            EverySteps { every: u64 },
+        }
+        #[derive(Serialize)]
+        struct Run {
+            schedule: Schedule,
+            towers: Option<Schedule>,
+        }
+        impl Default for Run {
+            fn default() -> Self {
+                Self { schedule: Schedule::EverySteps { every: 1 }, towers: None }
+            }
+        }
+        let record = |run: &Run| {
+            let mut r = RunIdentity::of(RunKind::Task).fixed_fields(run, &[]).fixed;
+            r.insert("kind".into(), serde_json::json!("task"));
+            fs::write(dir.join("run.json"), serde_json::to_string(&r).unwrap()).unwrap();
+        };
+        record(&Run { schedule: Schedule::PerEpisode { updates: 5 }, towers: None });
+        let resumed = RunIdentity::of(RunKind::Task).fixed_fields(&Run::default(), &[]);
+        assert_eq!(resumed.differs_from_record(&dir).map(|d| d.0), Some("schedule.every_steps.every".to_string()));
+        // `None` recorded, `Some` given: also another shape, not a new field.
+        record(&Run::default());
+        let with_towers = Run { towers: Some(Schedule::EverySteps { every: 1 }), ..Run::default() };
+        let given = RunIdentity::of(RunKind::Task).fixed_fields(&with_towers, &[]);
+        assert_eq!(given.differs_from_record(&dir).map(|d| d.0), Some("towers.every_steps.every".to_string()));
+        assert_eq!(RunIdentity::of(RunKind::Task).fixed_fields(&Run::default(), &[]).differs_from_record(&dir), None);
         fs::remove_dir_all(&dir).unwrap();
     }
 
