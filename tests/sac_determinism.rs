@@ -61,7 +61,9 @@ fn the_bf16_tile_path_is_deterministic_and_is_the_path_taken() {
     };
     if !cmsprl::nn::tile::available() {
         // A CPU without tiles refuses the setting by name instead of computing in f32 under its name.
-        let err = train(&mut PointMass::new(), &bf16(1), None, false, &mut |_| Ok(())).err().expect("refused");
+        let Err(err) = train(&mut PointMass::new(), &bf16(1), None, false, &mut |_| Ok(())) else {
+            panic!("bf16 without tiles must be refused")
+        };
         assert!(err.to_string().contains("precision"), "{err}");
         return;
     }

@@ -262,6 +262,7 @@ fn join<A: Send, B: Send>(parallel: bool, a: impl FnOnce() -> A + Send, b: impl 
 }
 
 /// One forward pass of the policy on `obs` and a tanh-Gaussian sample with noise `eps`.
+#[allow(clippy::too_many_arguments)] // the pieces of `Sac` a pass borrows apart, so two can run side by side
 fn sample_policy<N: Network>(
     net: &N,
     params: &[f32],

@@ -229,7 +229,6 @@ impl Episode {
             episode_step: self.step,
             score: self.score,
             episode_return: self.episode_return,
-            ..StepInfo::default()
         };
         Step {
             obs: obs.to_vec(),
