@@ -3,7 +3,9 @@
 //! Owns the building blocks every learner in the crate uses: [`Matrix`] (a batch of rows),
 //! [`Linear`], ReLU, [`Mlp`] (plain or D2RL), the tanh-squashed Gaussian policy head
 //! [`TanhGaussian`], [`Adam`], and the [`Network`] trait with the two-tower network [`TwoTower`] of
-//! task training. Knows nothing of robots or of reinforcement learning.
+//! task training. Every product goes through [`gemm`], in the arithmetic a [`Compute`] names: f32,
+//! or bf16 on the CPU's matrix tiles ([`tile`]). Knows nothing of robots or of reinforcement
+//! learning.
 //!
 //! Conventions, shared by every piece:
 //! - A batch is a column-major `batch × features` matrix: one sample per row. Concatenating
