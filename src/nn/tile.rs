@@ -119,18 +119,16 @@ pub fn to_bf16(x: f32) -> u16 {
     ((bits + 0x7fff + ((bits >> 16) & 1)) >> 16) as u16
 }
 
-/// Whether the vector unit can round 32 floats at a time (AVX-512 BF16, and BW for the interleave).
+/// Whether the vector unit can round 32 floats at a time (AVX-512 BF16, and BW for the interleave;
+/// std caches the detection).
 fn vector_rounding() -> bool {
-    static VECTOR: OnceLock<bool> = OnceLock::new();
     #[cfg(target_arch = "x86_64")]
     {
-        *VECTOR.get_or_init(|| {
-            std::arch::is_x86_feature_detected!("avx512bf16") && std::arch::is_x86_feature_detected!("avx512bw")
-        })
+        std::arch::is_x86_feature_detected!("avx512bf16") && std::arch::is_x86_feature_detected!("avx512bw")
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
-        *VECTOR.get_or_init(|| false)
+        false
     }
 }
 

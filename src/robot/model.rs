@@ -511,7 +511,7 @@ fn decompose_meshes(d: &mut RobotDescription) -> Result<(), (String, String, Str
 fn hull_meshes(d: &mut RobotDescription) -> Result<(), (String, String, String)> {
     for link in &mut d.links {
         let mut merged: Vec<Collision> = Vec::with_capacity(link.collisions.len());
-        for c in link.collisions.drain(..) {
+        for (k, c) in link.collisions.drain(..).enumerate() {
             let part_of = c.name.rsplit_once("_part").filter(|(_, k)| !k.is_empty() && k.bytes().all(|b| b.is_ascii_digit()));
             let (Some(source), Some(base)) = (&c.mesh, part_of.map(|(b, _)| b.to_string())) else {
                 merged.push(c);
@@ -521,7 +521,7 @@ fn hull_meshes(d: &mut RobotDescription) -> Result<(), (String, String, String)>
                 continue;
             }
             let points = super::mesh::read_mesh_hull(&source.file, source.scale).map_err(|why| {
-                (format!("link[name={}].collision[{base}].mesh.filename", link.name), source.file.display().to_string(), why)
+                (format!("link[name={}].collision[{k}].mesh.filename", link.name), source.file.display().to_string(), why)
             })?;
             merged.push(Collision { name: base, shape: Shape::ConvexHull { points: points.into() }, ..c });
         }
