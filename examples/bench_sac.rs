@@ -1,7 +1,7 @@
 //! Benchmark: milliseconds per full SAC update (critic + targets + actor + α) at the paper's sizes,
 //! with 1 and 2 threads, in f32 and (where the CPU has AMX tiles) bf16, and the GFLOP/s achieved beside a raw faer GEMM at 256 × 322 × 256.
 //!
-//! Run with `cargo run --release --example bench_sac [-- updates [cheetah|humanoid [threads]]]`.
+//! Run with `cargo run --release --example bench_sac [-- updates [cheetah|humanoid [threads [f32|bf16]]]]`.
 //!
 //! `bench_sac -- --checkpoint DIR [updates [threads]]` times updates on a saved SAC agent and its
 //! replay buffer instead (a `train-sac` run's or a task baseline's `checkpoint/`): deep into a run
@@ -152,6 +152,7 @@ fn main() {
     // Optional filters, for profiling one cell: a case name prefix and a thread count.
     let only_case = std::env::args().nth(2).map(|s| s.to_lowercase());
     let only_threads: Option<usize> = std::env::args().nth(3).and_then(|s| s.parse().ok());
+    let only_precision = std::env::args().nth(4).map(|s| s.to_lowercase());
     println!(
         "SAC update, D2RL 4 x 256 actor and twin critics, batch 256, {updates} updates per cell (median of 5 blocks)"
     );
@@ -168,6 +169,9 @@ fn main() {
                 continue;
             }
             for &precision in precisions {
+                if only_precision.as_ref().is_some_and(|p| p != precision.name()) {
+                    continue;
+                }
                 let (ms, gflops) = bench_update(obs, act, threads, updates, precision);
                 println!("| {name} | {threads} | {} | {ms:.2} | {gflops:.1} |", precision.name());
             }

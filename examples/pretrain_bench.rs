@@ -4,6 +4,7 @@
 //!
 //! cargo run --release --example pretrain_bench -- [--robot cheetah] [--method cms-prl]
 //!     [--preset default] [--seed 0] [--episodes N] [--threads T] [--fixed-alpha A] [--skill-std S] [--sd-form paper|tanh]
+//!     [--precision f32|bf16]
 //!
 //! Writes `runs/bench-<robot>-<method>-<preset>-seed<S>/` (config, metrics.csv, checkpoint,
 //! motor_primitives, skills.csv).
@@ -27,6 +28,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if let Some(t) = arg("--threads") {
         config.threads = t.parse()?;
     }
+    // The networks' arithmetic (bf16 needs a CPU with matrix tiles).
+    if let Some(p) = arg("--precision") {
+        config.sac.precision = match p.as_str() {
+            "f32" => cmsprl::nn::Precision::F32,
+            "bf16" => cmsprl::nn::Precision::Bf16,
+            other => return Err(format!("--precision {other}: expected f32 or bf16").into()),
+        };
+    }
     // DIAYN-style runs usually fix α (≈ 0.1) instead of learning it toward −|A| entropy.
     if let Some(a) = arg("--fixed-alpha") {
         config.sac.learn_alpha = false;
@@ -46,7 +55,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     let tag = arg("--sd-form").map_or(String::new(), |f| format!("-sd{f}"))
         + &arg("--fixed-alpha").map_or(String::new(), |a| format!("-alpha{a}"))
-        + &arg("--skill-std").map_or(String::new(), |s| format!("-sigma{s}"));
+        + &arg("--skill-std").map_or(String::new(), |s| format!("-sigma{s}"))
+        + &arg("--precision").map_or(String::new(), |p| format!("-{p}"));
     let run = PathBuf::from("runs").join(format!("bench-{robot}-{method}-{}-seed{seed}{tag}", preset.name()));
     println!(
         "pre-training {robot} / {method} / {} ({} episodes) into {}",

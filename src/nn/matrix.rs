@@ -136,4 +136,11 @@ pub fn gemm(
     }
     let beta = if accumulate { Accum::Add } else { Accum::Replace };
     matmul(dst, beta, lhs, rhs, 1.0f32, par);
+    // faer's kernels leave the vector registers' upper halves in use, which slows every SSE
+    // instruction after them on the thread that ran them (see `tile::clear_upper_state`); with
+    // several threads, each of them may have run one.
+    if par.degree() > 1 {
+        rayon::broadcast(|_| super::tile::clear_upper_state());
+    }
+    super::tile::clear_upper_state();
 }

@@ -105,6 +105,23 @@ fn request_tile_permission() -> bool {
     false
 }
 
+/// Marks the upper halves of the vector registers unused (`vzeroupper`), where the CPU has AVX.
+///
+/// faer's AVX-512 f32 kernels return without doing so, and until something does, every SSE
+/// instruction on that thread (most of this crate's element-wise code and libm's callers are
+/// compiled for baseline x86-64) pays a state-transition penalty: an `exp` loop measured 3.6 ns per
+/// call before a faer product and 128 ns after one on this project's machine (docs/method.md
+/// "Arithmetic"). Compiled code clears the state itself at the end of its AVX functions; this is for
+/// the hand-written kernels that do not.
+pub fn clear_upper_state() {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx") {
+        // SAFETY: the CPU has AVX (checked above). vzeroupper zeroes bits 128 and up of the vector
+        // registers, which no Rust code holds live across this call (they are caller-saved).
+        unsafe { std::arch::x86_64::_mm256_zeroupper() };
+    }
+}
+
 /// `x` rounded to bf16 as the CPU's `vcvtne2ps2bf16` rounds it, which packs most operands: round to
 /// nearest even, a subnormal flushed to a zero of its sign, a NaN kept a quiet NaN. Runs the vector
 /// unit does not cover (column tails) go through this, so every operand is rounded one way.
@@ -165,46 +182,47 @@ unsafe fn round_run_avx512(src: &[f32], out: &mut [u16]) -> usize {
     chunks * 32
 }
 
-/// `out[2i + slot] = to_bf16(src[i])` for the pair-interleaved layout, 16 at a time on the vector unit
-/// where it can (reading the other slot's values back from `out` to merge them).
-fn round_interleaved(src: &[f32], out: &mut [u16], slot: usize) {
+/// `out[2i] = to_bf16(first[i])`, `out[2i + 1] = to_bf16(second[i])` (0 without a second): two
+/// columns into the pair-interleaved layout, 16 pairs at a time on the vector unit where it can.
+fn round_pairs(first: &[f32], second: Option<&[f32]>, out: &mut [u16]) {
     let mut done = 0;
     #[cfg(target_arch = "x86_64")]
     if vector_rounding() {
         // SAFETY: the CPU has AVX-512 BF16 and BW (checked above).
-        done = unsafe { round_interleaved_avx512(src, out, slot) };
+        done = unsafe { round_pairs_avx512(first, second, out) };
     }
-    for (i, &x) in src.iter().enumerate().skip(done) {
-        out[2 * i + slot] = to_bf16(x);
+    for (i, &x) in first.iter().enumerate().skip(done) {
+        out[2 * i] = to_bf16(x);
+        out[2 * i + 1] = second.map_or(0, |s| to_bf16(s[i]));
     }
 }
 
-/// The whole chunks of 16 of [`round_interleaved`]; returns how many values it rounded.
+/// The whole chunks of 16 of [`round_pairs`]; returns how many pairs it wrote.
 ///
 /// # Safety
-/// The CPU must have AVX-512 F, BW and BF16; `out` at least twice as long as `src`.
+/// The CPU must have AVX-512 F, BW and BF16; `second` (if any) as long as `first`, `out` at least
+/// twice as long.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512bw,avx512bf16")]
-unsafe fn round_interleaved_avx512(src: &[f32], out: &mut [u16], slot: usize) -> usize {
+unsafe fn round_pairs_avx512(first: &[f32], second: Option<&[f32]>, out: &mut [u16]) -> usize {
     use std::arch::x86_64::{
-        __m512i, _mm512_cvtne2ps_pbh, _mm512_loadu_ps, _mm512_loadu_si512, _mm512_mask_blend_epi16,
-        _mm512_permutexvar_epi16, _mm512_storeu_si512,
+        __m512i, _mm512_cvtne2ps_pbh, _mm512_loadu_ps, _mm512_loadu_si512, _mm512_permutexvar_epi16, _mm512_setzero_ps,
+        _mm512_storeu_si512,
     };
-    let chunks = src.len() / 16;
-    assert!(out.len() >= chunks * 32);
-    // Lane 2i takes value i of the low half, lane 2i + 1 value i of the high half, so a vector of
-    // (x, x) pairs rounded as (lo = x, hi = x) lands each x in both slots; the mask keeps `slot`'s.
+    let chunks = first.len() / 16;
+    assert!(out.len() >= chunks * 32 && second.is_none_or(|s| s.len() >= chunks * 16));
+    // Rounded as (low half = first, high half = second), lane 2i takes value i of the low half and
+    // lane 2i + 1 value i of the high half.
     let index: [u16; 32] = std::array::from_fn(|l| (l / 2 + 16 * (l % 2)) as u16);
-    let keep: u32 = if slot == 0 { 0x5555_5555 } else { 0xaaaa_aaaa };
     for c in 0..chunks {
-        // SAFETY: 16 floats from 16 · c and 32 u16 from 32 · c lie inside `src` and `out`.
+        // SAFETY: 16 floats from 16 · c of `first` and `second`, and 32 u16 from 32 · c of `out`, lie
+        // inside them.
         unsafe {
-            let x = _mm512_loadu_ps(src.as_ptr().add(16 * c));
-            let rounded: __m512i = std::mem::transmute(_mm512_cvtne2ps_pbh(x, x));
-            let spread = _mm512_permutexvar_epi16(_mm512_loadu_si512(index.as_ptr().cast()), rounded);
-            let at = out.as_mut_ptr().add(32 * c);
-            let merged = _mm512_mask_blend_epi16(keep, _mm512_loadu_si512(at.cast()), spread);
-            _mm512_storeu_si512(at.cast(), merged);
+            let lo = _mm512_loadu_ps(first.as_ptr().add(16 * c));
+            let hi = second.map_or(_mm512_setzero_ps(), |s| _mm512_loadu_ps(s.as_ptr().add(16 * c)));
+            let rounded: __m512i = std::mem::transmute(_mm512_cvtne2ps_pbh(hi, lo));
+            let pairs = _mm512_permutexvar_epi16(_mm512_loadu_si512(index.as_ptr().cast()), rounded);
+            _mm512_storeu_si512(out.as_mut_ptr().add(32 * c).cast(), pairs);
         }
     }
     chunks * 16
@@ -220,21 +238,39 @@ pub fn from_bf16(h: u16) -> f32 {
 #[repr(C, align(64))]
 struct Line([u16; 32]);
 
-/// A zeroed, 64-byte-aligned buffer of `len` bf16 values (`len` a multiple of 32).
+/// A 64-byte-aligned buffer of bf16 values (a multiple of 32). The packers write every value of it,
+/// padding included, so a buffer can be reused from one product to the next without zeroing it:
+/// allocating and zeroing fresh buffers (page faults, memset) had cost as much as the rounding.
 struct Packed {
     lines: Vec<Line>,
 }
 
+thread_local! {
+    /// The last product's two buffers on this thread, for the next product to reuse. Taken out while
+    /// in use, so a product started on this thread meanwhile (rayon runs stolen work while a thread
+    /// waits) finds none and allocates its own.
+    static SPARE: std::cell::Cell<(Vec<Line>, Vec<Line>)> = const { std::cell::Cell::new((Vec::new(), Vec::new())) };
+}
+
 impl Packed {
-    fn zeroed(len: usize) -> Self {
+    /// `len` values in `lines`'s allocation (grown if needed); contents unspecified.
+    fn reuse(mut lines: Vec<Line>, len: usize) -> Self {
         debug_assert_eq!(len % 32, 0);
-        Self { lines: vec![Line([0; 32]); len / 32] }
+        lines.resize(len / 32, Line([0; 32]));
+        Self { lines }
     }
     fn as_mut_slice(&mut self) -> &mut [u16] {
         let len = self.lines.len() * 32;
         // SAFETY: `Line` is `repr(C)` around `[u16; 32]` with no padding (64 bytes, align 64), so the
         // lines are `len` contiguous, initialised u16 values.
         unsafe { std::slice::from_raw_parts_mut(self.lines.as_mut_ptr().cast::<u16>(), len) }
+    }
+    /// The same values as pairs: element `i` is values `2i` (low half) and `2i + 1` (high half).
+    fn as_mut_pairs(&mut self) -> &mut [u32] {
+        let len = self.lines.len() * 16;
+        // SAFETY: as above, and each 64-byte line is 16 initialised u32 (align 64 ≥ 4); x86-64 and
+        // every target with tiles is little endian, so the low half is the first u16.
+        unsafe { std::slice::from_raw_parts_mut(self.lines.as_mut_ptr().cast::<u32>(), len) }
     }
     fn as_ptr(&self) -> *const u16 {
         self.lines.as_ptr().cast::<u16>()
@@ -245,48 +281,111 @@ fn round_up(n: usize, to: usize) -> usize {
     n.div_ceil(to) * to
 }
 
-/// Bᵀ packed: row n (of `n_pad`) holds column n of `b` (`k × n`), K padded to `k_pad`.
-fn pack_transposed(b: MatRef<'_, f32>, n_pad: usize, k_pad: usize) -> Packed {
-    let mut out = Packed::zeroed(n_pad * k_pad);
-    let o = out.as_mut_slice();
-    for n in 0..b.ncols() {
-        let row = &mut o[n * k_pad..n * k_pad + b.nrows()];
-        let col = b.col(n);
-        match col.try_as_col_major() {
-            Some(c) => round_run(c.as_slice(), row),
-            None => row.iter_mut().zip(col.iter()).for_each(|(r, &x)| *r = to_bf16(x)),
+/// Two bf16 values as one pair, `lo` first.
+fn pair(lo: u16, hi: u16) -> u32 {
+    u32::from(lo) | u32::from(hi) << 16
+}
+
+/// Source rows a transposing packer gathers before writing: 16 pairs are one 64-byte line.
+const GROUP: usize = 16;
+
+/// `dst[r · stride + base + t] = group[t · len + r]` for the first `count` (≤ 16) rows of `group`:
+/// each r writes `count` neighbouring pairs, a whole line when `count` is 16, where transposing one
+/// source row at a time touches a line per value (those stores had cost more than the rounding; a
+/// row at a time within the group, its lines in L1, measured 15 % slower than this).
+fn transpose_group(group: &[u32], count: usize, len: usize, dst: &mut [u32], stride: usize, base: usize) {
+    for r in 0..len {
+        let line = &mut dst[r * stride + base..r * stride + base + count];
+        line.iter_mut().enumerate().for_each(|(t, d)| *d = group[t * len + r]);
+    }
+}
+
+/// Bᵀ packed: row n (of `n_pad`) holds column n of `b` (`k × n`), K padded to `k_pad` with zeros.
+fn pack_transposed(b: MatRef<'_, f32>, n_pad: usize, k_pad: usize, lines: Vec<Line>) -> Packed {
+    let (k, n) = (b.nrows(), b.ncols());
+    let mut out = Packed::reuse(lines, n_pad * k_pad);
+    if n > 1 && k > 0 && b.col_stride() == 1 {
+        // Rows contiguous (a backward pass's Wᵀ): round rows of b on the vector unit, pair rows 2p
+        // and 2p + 1 (K neighbours in Bᵀ), and transpose 16 pairs at a time into whole lines of Bᵀ.
+        let row = |i: usize| b.row(i).transpose().try_as_col_major().map(|c| c.as_slice()).expect("unit stride");
+        let (mut lo, mut hi) = (vec![0u16; n], vec![0u16; n]);
+        let mut group = vec![0u32; GROUP * n];
+        for p0 in (0..k.div_ceil(2)).step_by(GROUP) {
+            let count = GROUP.min(k.div_ceil(2) - p0);
+            for (t, pairs) in group.chunks_exact_mut(n).take(count).enumerate() {
+                let r = 2 * (p0 + t);
+                round_run(row(r), &mut lo);
+                if r + 1 < k {
+                    round_run(row(r + 1), &mut hi);
+                } else {
+                    hi.fill(0);
+                }
+                pairs.iter_mut().zip(lo.iter().zip(&hi)).for_each(|(p, (&l, &h))| *p = pair(l, h));
+            }
+            transpose_group(&group, count, n, out.as_mut_pairs(), k_pad / 2, p0);
+        }
+    } else {
+        let o = out.as_mut_slice();
+        for j in 0..n {
+            let row = &mut o[j * k_pad..j * k_pad + k];
+            let col = b.col(j);
+            match col.try_as_col_major() {
+                Some(c) => round_run(c.as_slice(), row),
+                None => row.iter_mut().zip(col.iter()).for_each(|(r, &x)| *r = to_bf16(x)),
+            }
         }
     }
+    let o = out.as_mut_slice();
+    for j in 0..n {
+        o[j * k_pad + k..(j + 1) * k_pad].fill(0);
+    }
+    o[n * k_pad..].fill(0);
     out
 }
 
-/// Aᵀ packed pair-interleaved: row r holds `(a[m, 2r], a[m, 2r + 1])` for m in `0..m_pad`.
-fn pack_interleaved(a: MatRef<'_, f32>, m_pad: usize, k_pad: usize) -> Packed {
-    let mut out = Packed::zeroed(k_pad / 2 * 2 * m_pad);
-    let o = out.as_mut_slice();
-    if a.ncols() > 1 && a.col_stride() == 1 {
-        // Rows contiguous (a backward pass's xᵀ): round each row at once, then lay its pairs out.
-        let mut rounded = vec![0u16; a.ncols() + 1];
-        for m in 0..a.nrows() {
-            let row = a.row(m).transpose();
-            let row = row.try_as_col_major().expect("unit stride").as_slice();
-            round_run(row, &mut rounded[..row.len()]);
-            for (r, pair) in rounded[..row.len() + row.len() % 2].chunks_exact(2).enumerate() {
-                let at = r * 2 * m_pad + 2 * m;
-                o[at] = pair[0];
-                o[at + 1] = pair[1];
+/// Aᵀ packed pair-interleaved: row r holds `(a[m, 2r], a[m, 2r + 1])` for m in `0..m_pad`, zeros
+/// past `a`'s rows and columns.
+fn pack_interleaved(a: MatRef<'_, f32>, m_pad: usize, k_pad: usize, lines: Vec<Line>) -> Packed {
+    let (m, k) = (a.nrows(), a.ncols());
+    let pairs = k.div_ceil(2);
+    let mut out = Packed::reuse(lines, k_pad / 2 * 2 * m_pad);
+    if k > 1 && a.col_stride() == 1 {
+        // Rows contiguous (a backward pass's xᵀ): round each row at once, and transpose 16 rows'
+        // pairs at a time into whole lines of Aᵀ.
+        let mut rounded = vec![0u16; 2 * pairs];
+        let mut group = vec![0u32; GROUP * pairs];
+        for i0 in (0..m).step_by(GROUP) {
+            let count = GROUP.min(m - i0);
+            for (t, row_pairs) in group.chunks_exact_mut(pairs).take(count).enumerate() {
+                let row = a.row(i0 + t).transpose();
+                round_run(row.try_as_col_major().expect("unit stride").as_slice(), &mut rounded[..k]);
+                row_pairs.iter_mut().zip(rounded.chunks_exact(2)).for_each(|(q, v)| *q = pair(v[0], v[1]));
+            }
+            transpose_group(&group, count, pairs, out.as_mut_pairs(), m_pad, i0);
+        }
+    } else {
+        let o = out.as_mut_slice();
+        for r in 0..pairs {
+            let row = &mut o[r * 2 * m_pad..r * 2 * m_pad + 2 * m];
+            let (c0, c1) = (a.col(2 * r), (2 * r + 1 < k).then(|| a.col(2 * r + 1)));
+            match (c0.try_as_col_major(), c1.map(|c| c.try_as_col_major())) {
+                (Some(v0), None) => round_pairs(v0.as_slice(), None, row),
+                (Some(v0), Some(Some(v1))) => round_pairs(v0.as_slice(), Some(v1.as_slice()), row),
+                _ => {
+                    // A strided column (not this crate's own matrices): one value at a time.
+                    for (i, p) in row.chunks_exact_mut(2).enumerate() {
+                        p[0] = to_bf16(c0[i]);
+                        p[1] = c1.map_or(0, |c| to_bf16(c[i]));
+                    }
+                }
             }
         }
-        return out;
     }
-    for k in 0..a.ncols() {
-        let row = &mut o[(k / 2) * 2 * m_pad..(k / 2 + 1) * 2 * m_pad];
-        let col = a.col(k);
-        match col.try_as_col_major() {
-            Some(c) => round_interleaved(c.as_slice(), row, k % 2),
-            None => row.iter_mut().skip(k % 2).step_by(2).zip(col.iter()).for_each(|(r, &x)| *r = to_bf16(x)),
-        }
+    let o = out.as_mut_pairs();
+    for r in 0..pairs {
+        o[r * m_pad + m..(r + 1) * m_pad].fill(0);
     }
+    o[pairs * m_pad..].fill(0);
     out
 }
 
@@ -325,14 +424,22 @@ fn run_tiles(dst: MatMut<'_, f32>, accumulate: bool, lhs: MatRef<'_, f32>, rhs: 
     // matrix is the m · n floats from its first element, borrowed mutably through `dst`.
     let dst = unsafe { std::slice::from_raw_parts_mut(dst.as_ptr_mut(), m * n) };
     let (m_pad, n_pad, k_pad) = (round_up(m, BLOCK), round_up(n, BLOCK), round_up(k.max(1), BLOCK));
-    let bt = pack_transposed(rhs, n_pad, k_pad);
-    let av = pack_interleaved(lhs, m_pad, k_pad);
-    let kernel = Kernel { bt: &bt, av: &av, m, m_pad, k_pad, accumulate };
-    let blocks = n_pad / BLOCK;
+    let (spare_bt, spare_av) = SPARE.take();
+    let bt = pack_transposed(rhs, n_pad, k_pad, spare_bt);
+    let av = pack_interleaved(lhs, m_pad, k_pad, spare_av);
+    multiply(&Kernel { bt: &bt, av: &av, m, m_pad, k_pad, accumulate }, dst, n, threads);
+    SPARE.set((bt.lines, av.lines));
+    true
+}
+
+/// The packed product into `dst` (`n` columns), on `threads` threads.
+#[cfg(target_arch = "x86_64")]
+fn multiply(kernel: &Kernel<'_>, dst: &mut [f32], n: usize, threads: usize) {
+    let (m, blocks) = (kernel.m, n.div_ceil(BLOCK));
     let threads = threads.clamp(1, blocks);
     if threads == 1 {
         kernel.columns(dst, 0, n);
-        return true;
+        return;
     }
     // Whole blocks of columns per thread, in order: which thread computes a column does not change it.
     let per = blocks.div_ceil(threads) * BLOCK;
@@ -343,12 +450,10 @@ fn run_tiles(dst: MatMut<'_, f32>, accumulate: bool, lhs: MatRef<'_, f32>, rhs: 
             let cols = per.min(n - start);
             let (mine, others) = rest.split_at_mut(cols * m);
             rest = others;
-            let kernel = &kernel;
             s.spawn(move |_| kernel.columns(mine, start, cols));
             start += cols;
         }
     });
-    true
 }
 
 /// One product's packed operands and shape.
@@ -530,10 +635,13 @@ mod tests {
         round_run(&src, &mut run);
         let same = |a: u16, b: u16| a == b || (from_bf16(a).is_nan() && from_bf16(b).is_nan());
         assert!(scalar.iter().zip(&run).all(|(&a, &b)| same(a, b)));
+        let reversed: Vec<f32> = src.iter().rev().copied().collect();
         let mut pairs = vec![0u16; 2 * src.len()];
-        round_interleaved(&src, &mut pairs, 1);
-        round_interleaved(&src, &mut pairs, 0);
-        assert!(src.iter().enumerate().all(|(i, _)| same(pairs[2 * i], scalar[i]) && same(pairs[2 * i + 1], scalar[i])));
+        round_pairs(&src, Some(&reversed), &mut pairs);
+        let n = src.len();
+        assert!((0..n).all(|i| same(pairs[2 * i], scalar[i]) && same(pairs[2 * i + 1], scalar[n - 1 - i])));
+        round_pairs(&src, None, &mut pairs);
+        assert!((0..n).all(|i| same(pairs[2 * i], scalar[i]) && pairs[2 * i + 1] == 0));
     }
 
     #[test]
@@ -578,6 +686,30 @@ mod tests {
         assert!(gemm_bf16(c.view_mut(), false, a, b, 1));
         for j in 0..20 {
             for i in 0..33 {
+                assert!((f64::from(c.get(i, j)) - exact[(i, j)]).abs() <= 1e-6 * (scale[(i, j)] + 1.0));
+            }
+        }
+        // rhs as the transpose of a stored matrix (a backward pass's Wᵀ: rows contiguous), K odd, on
+        // buffers a larger product left full of other values, which must not leak into the padding.
+        let mut dirty = Matrix::zeros(64, 64);
+        assert!(gemm_bf16(dirty.view_mut(), false, random(64, 80, 8).as_ref(), random(80, 64, 9).as_ref(), 1));
+        let (bt, lhs) = (random(19, 13, 6), random(21, 13, 7));
+        let (exact, scale) = reference(lhs.as_ref(), bt.as_ref().transpose());
+        let mut c = Matrix::zeros(21, 19);
+        assert!(gemm_bf16(c.view_mut(), false, lhs.as_ref(), bt.as_ref().transpose(), 1));
+        for j in 0..19 {
+            for i in 0..21 {
+                assert!((f64::from(c.get(i, j)) - exact[(i, j)]).abs() <= 1e-6 * (scale[(i, j)] + 1.0));
+            }
+        }
+        // Columns with a stride other than 1 (rows reversed): read one value at a time, K odd.
+        let (wide_a, wide_b) = (random(9, 7, 10), random(7, 11, 11));
+        let (ra, rb) = (wide_a.as_ref().reverse_rows(), wide_b.as_ref().reverse_rows());
+        let (exact, scale) = reference(ra, rb);
+        let mut c = Matrix::zeros(9, 11);
+        assert!(gemm_bf16(c.view_mut(), false, ra, rb, 1));
+        for j in 0..11 {
+            for i in 0..9 {
                 assert!((f64::from(c.get(i, j)) - exact[(i, j)]).abs() <= 1e-6 * (scale[(i, j)] + 1.0));
             }
         }
