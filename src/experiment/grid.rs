@@ -466,7 +466,10 @@ impl Grid {
         let measured = measured_update_rate(&stage.folder.join("metrics.csv"));
         match &stage.kind {
             StageKind::Pretrain { robot, config, .. } => {
-                let rate = measured.unwrap_or(RATES.pretrain_updates_per_s);
+                let rate = measured.unwrap_or(match config.sac.precision {
+                    crate::nn::Precision::F32 => RATES.pretrain_updates_per_s,
+                    crate::nn::Precision::Bf16 => RATES.pretrain_bf16_updates_per_s,
+                });
                 let e = config.episodes as f64;
                 e * config.horizon as f64 / env_rate(robot) + e * config.updates_per_episode as f64 / rate
             }
@@ -607,16 +610,21 @@ fn task_config(file: &GridFile, over: &RobotBudget) -> Result<HrlConfig, String>
 /// Rates measured on this project's 2-core machine (one stage per core), for estimates before a
 /// stage has metrics of its own.
 struct Rates {
-    /// Pre-training updates (`default` sizes: D2RL 4 × 256, batch 256).
+    /// Pre-training updates (`default` sizes: D2RL 4 × 128, batch 256), in f32 and in bf16.
     pretrain_updates_per_s: f64,
+    pretrain_bf16_updates_per_s: f64,
     /// The SAC baseline's updates on the two-tower networks.
     baseline_updates_per_s: f64,
     /// The controller's updates.
     controller_updates_per_s: f64,
 }
 
-const RATES: Rates =
-    Rates { pretrain_updates_per_s: 90.0, baseline_updates_per_s: 35.0, controller_updates_per_s: 30.0 };
+const RATES: Rates = Rates {
+    pretrain_updates_per_s: 180.0,
+    pretrain_bf16_updates_per_s: 330.0,
+    baseline_updates_per_s: 35.0,
+    controller_updates_per_s: 45.0,
+};
 
 /// Control steps per second of a robot's environment with a policy acting (measured).
 fn env_rate(robot: &str) -> f64 {

@@ -678,41 +678,32 @@ mod tests {
         if !available() {
             return;
         }
+        // The tile product of `a` and `b` (from the packers' buffers as the last product left them)
+        // against the bf16 reference.
+        let check = |a: MatRef<'_, f32>, b: MatRef<'_, f32>, what: &str| {
+            let (exact, scale) = reference(a, b);
+            let mut c = Matrix::zeros(a.nrows(), b.ncols());
+            assert!(gemm_bf16(c.view_mut(), false, a, b, 1));
+            for j in 0..b.ncols() {
+                for i in 0..a.nrows() {
+                    let err = (f64::from(c.get(i, j)) - exact[(i, j)]).abs();
+                    assert!(err <= 1e-6 * (scale[(i, j)] + 1.0), "{what} ({i}, {j}): {} vs {}", c.get(i, j), exact[(i, j)]);
+                }
+            }
+        };
         // lhs as the transpose of a stored 41 × 33 matrix (a backward pass's xᵀ, K odd), rhs a column range.
         let (at, wide) = (random(41, 33, 4), random(41, 50, 5));
         let (a, b) = (at.as_ref().transpose(), wide.as_ref().subcols(7, 20));
-        let (exact, scale) = reference(a, b);
-        let mut c = Matrix::zeros(33, 20);
-        assert!(gemm_bf16(c.view_mut(), false, a, b, 1));
-        for j in 0..20 {
-            for i in 0..33 {
-                assert!((f64::from(c.get(i, j)) - exact[(i, j)]).abs() <= 1e-6 * (scale[(i, j)] + 1.0));
-            }
-        }
+        check(a, b, "lhs transposed");
         // rhs as the transpose of a stored matrix (a backward pass's Wᵀ: rows contiguous), K odd, on
         // buffers a larger product left full of other values, which must not leak into the padding.
         let mut dirty = Matrix::zeros(64, 64);
         assert!(gemm_bf16(dirty.view_mut(), false, random(64, 80, 8).as_ref(), random(80, 64, 9).as_ref(), 1));
         let (bt, lhs) = (random(19, 13, 6), random(21, 13, 7));
-        let (exact, scale) = reference(lhs.as_ref(), bt.as_ref().transpose());
-        let mut c = Matrix::zeros(21, 19);
-        assert!(gemm_bf16(c.view_mut(), false, lhs.as_ref(), bt.as_ref().transpose(), 1));
-        for j in 0..19 {
-            for i in 0..21 {
-                assert!((f64::from(c.get(i, j)) - exact[(i, j)]).abs() <= 1e-6 * (scale[(i, j)] + 1.0));
-            }
-        }
+        check(lhs.as_ref(), bt.as_ref().transpose(), "rhs transposed");
         // Columns with a stride other than 1 (rows reversed): read one value at a time, K odd.
         let (wide_a, wide_b) = (random(9, 7, 10), random(7, 11, 11));
-        let (ra, rb) = (wide_a.as_ref().reverse_rows(), wide_b.as_ref().reverse_rows());
-        let (exact, scale) = reference(ra, rb);
-        let mut c = Matrix::zeros(9, 11);
-        assert!(gemm_bf16(c.view_mut(), false, ra, rb, 1));
-        for j in 0..11 {
-            for i in 0..9 {
-                assert!((f64::from(c.get(i, j)) - exact[(i, j)]).abs() <= 1e-6 * (scale[(i, j)] + 1.0));
-            }
-        }
+        check(wide_a.as_ref().reverse_rows(), wide_b.as_ref().reverse_rows(), "strided columns");
         // A destination that is not contiguous is left to the f32 path.
         let mut big = Matrix::zeros(41, 20);
         assert!(!gemm_bf16(big.view_mut().subrows_mut(0, 33), false, a, b, 1));

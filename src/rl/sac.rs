@@ -427,6 +427,14 @@ impl<N: Network> Sac<N> {
         &mut self.rng
     }
 
+    /// Makes this agent act as `other` does now: copies the actor's parameters, the only state
+    /// [`Self::act`] reads besides the agent's own random stream, which stays this agent's. For a
+    /// copy that rolls out episodes elsewhere while `other` learns. The two must have the same shape.
+    pub fn copy_policy_from(&mut self, other: &Self) {
+        assert_eq!(self.actor.params.len(), other.actor.params.len(), "copy_policy_from: another actor shape");
+        self.actor.params.copy_from_slice(&other.actor.params);
+    }
+
     /// Threads one update may use: 1 runs everything on the calling thread; 2 or more puts the
     /// critics side by side, the actor's two forward passes side by side, each actor layer's two
     /// backward products side by side and Adam's halves side by side (`rayon::join` on the current

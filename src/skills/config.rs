@@ -135,6 +135,11 @@ pub struct PretrainConfig {
     pub checkpoint_every: u64,
     /// Threads per update (1 or 2 on this project's machines).
     pub threads: usize,
+    /// Roll out the next episode on a second thread while this episode's updates run, with the
+    /// policy and skill encoder as they were before those updates: one episode stale, and the
+    /// environment's time hidden behind the learner's. Off (the default): Algorithm 1's order.
+    /// Deterministic either way (docs/method.md "Collecting ahead").
+    pub collect_ahead: bool,
 }
 
 impl Default for PretrainConfig {
@@ -164,6 +169,7 @@ impl Default for PretrainConfig {
             learning_starts: 256,
             checkpoint_every: 1_000,
             threads: 1,
+            collect_ahead: false,
         }
     }
 }

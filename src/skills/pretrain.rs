@@ -37,7 +37,7 @@ use crate::nn::Matrix;
 use crate::rl::checkpoint::{self, CheckpointError, JobState};
 use crate::rl::{Batch, ReplayBuffer, Sac, Transition, UpdateStats};
 use crate::robot::RobotModel;
-use crate::run::{Cadence, Every, Job, Progress, RngState, RunFolder, RunIdentity, RunKind, episode_seed};
+use crate::run::{Cadence, Every, Job, Progress, RngState, RunFolder, RunIdentity, RunKind, TensorRef, episode_seed};
 use crate::task::{BasicEnv, BasicEnvConfig, RobotEnv};
 
 /// Extra replay columns before φ(s′): the discrete skill z and the motor reward r^m.
@@ -106,6 +106,135 @@ struct PretrainState {
     encoder_adam_steps: u64,
     discriminator_adam_steps: Option<u64>,
     aps_adam_steps: Option<u64>,
+    /// Collecting ahead: the collector's streams and the episode it has rolled out.
+    #[serde(default)]
+    collector: Option<CollectorState>,
+}
+
+/// A [`Collector`] in a checkpoint. The pending episode's transitions are the `pending.*` tensors.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CollectorState {
+    rng: RngState,
+    policy_rng: RngState,
+    pending: Option<PendingState>,
+}
+
+/// What a checkpoint keeps of a pending [`Rollout`] besides its transitions.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PendingState {
+    z: usize,
+    skill: Vec<f32>,
+    steps: usize,
+    motor_return: f64,
+    forward_velocity: f64,
+}
+
+/// An episode rolled out and not yet stored: its transitions row by row (row-major), and the sums
+/// its metrics row needs.
+#[derive(Clone, Debug, Default, PartialEq)]
+struct Rollout {
+    /// The discrete skill z (APS: unused).
+    z: usize,
+    /// The latent skill of the last step (APS: the episode's w).
+    skill: Vec<f32>,
+    obs: Vec<f32>,
+    action: Vec<f32>,
+    next_obs: Vec<f32>,
+    extra: Vec<f32>,
+    terminated: Vec<bool>,
+    /// Σ r^m and Σ of the forward velocity over the steps.
+    motor_return: f64,
+    forward_velocity: f64,
+    /// Wall-clock seconds the rollout took.
+    seconds: f64,
+}
+
+impl Rollout {
+    fn len(&self) -> usize {
+        self.terminated.len()
+    }
+}
+
+/// Collecting ahead (`PretrainConfig::collect_ahead`): what the next episode is rolled out with on
+/// a second thread while the learner updates. It owns its environment, a copy of the agent whose
+/// actor is refreshed before each rollout (its own stream gives the action noise) and a copy of E_ξ;
+/// its own stream draws z and the latent-skill noise. No stream is shared with the learner, so
+/// neither thread's timing can change a number.
+struct Collector {
+    env: BasicEnv,
+    features: FeatureFn,
+    policy: Sac,
+    encoder: SkillEncoder,
+    rng: ChaCha8Rng,
+    /// The next episode, rolled out during the last episode's updates.
+    pending: Option<Rollout>,
+}
+
+impl Collector {
+    /// The policy and E_ξ as `sac` and `encoder` are now.
+    fn refresh(&mut self, sac: &Sac, encoder: &SkillEncoder) {
+        self.policy.copy_policy_from(sac);
+        self.encoder.clone_from(encoder);
+    }
+
+    fn roll_out(&mut self, config: &PretrainConfig, seed: u64, episode: u64) -> Result<Rollout, SkillError> {
+        roll_out(&mut self.env, &self.features, &mut self.policy, &self.encoder, &mut self.rng, config, seed, episode)
+    }
+}
+
+/// Rolls out episode `episode` (Algorithm 1, lines 5–19): z from `rng` (APS: w on the unit sphere),
+/// a fresh z^c from E_ξ each step, actions from `policy`.
+#[allow(clippy::too_many_arguments)] // the pieces of a pre-training run a rollout borrows apart from the learner
+fn roll_out(
+    env: &mut BasicEnv,
+    features: &FeatureFn,
+    policy: &mut Sac,
+    encoder: &SkillEncoder,
+    rng: &mut ChaCha8Rng,
+    config: &PretrainConfig,
+    seed: u64,
+    episode: u64,
+) -> Result<Rollout, SkillError> {
+    let started = Instant::now();
+    let aps = config.method == Method::Aps;
+    let z = rng.random_range(0..config.num_skills);
+    let mut skill = vec![0.0f32; config.skill_dim];
+    if aps {
+        sample_unit_sphere(rng, &mut skill);
+    }
+    let mut obs = env.reset(episode_seed(seed, episode))?.obs;
+    let mut action = vec![0.0f32; env.action_dim()];
+    let mut phi = Vec::new();
+    let mut out = Rollout { z, ..Rollout::default() };
+    loop {
+        if !aps {
+            // A fresh latent skill every step (Algorithm 1, lines 9–10).
+            encoder.sample(z, rng, &mut skill);
+        }
+        let start = out.obs.len();
+        out.obs.extend_from_slice(&obs);
+        out.obs.extend_from_slice(&skill);
+        policy.act(&out.obs[start..], false, &mut action)?;
+        let step = env.step(&action)?;
+        features.compute(env.sim().world(), &step.obs, &mut phi);
+        out.action.extend_from_slice(&action);
+        out.next_obs.extend_from_slice(&step.obs);
+        out.next_obs.extend_from_slice(&skill);
+        out.extra.extend_from_slice(&[z as f32, step.reward as f32]);
+        out.extra.extend_from_slice(&phi);
+        out.terminated.push(step.terminated);
+        out.motor_return += step.reward;
+        out.forward_velocity += step.info.forward_velocity();
+        obs = step.obs;
+        if step.terminated || step.truncated || out.len() >= config.horizon {
+            break;
+        }
+    }
+    out.skill = skill;
+    out.seconds = started.elapsed().as_secs_f64();
+    Ok(out)
 }
 
 /// What a pre-training checkpoint's manifest records as its config.
@@ -129,10 +258,13 @@ pub struct Pretrainer {
     discriminator: Option<Discriminator>,
     aps: Option<ApsFeatures>,
     replay: ReplayBuffer,
-    /// Skills, latent noise and replay sampling (the agent's own stream drives policy noise).
+    /// Skills, latent noise and replay sampling (the agent's own stream drives policy noise);
+    /// collecting ahead, replay sampling only.
     rng: ChaCha8Rng,
     progress: Progress,
     batch: Batch,
+    /// Collecting ahead: what rolls out the episodes (`None`: the learner's own pieces do).
+    collector: Option<Collector>,
 }
 
 /// Accumulates per-update statistics of one episode.
@@ -151,7 +283,7 @@ impl Pretrainer {
         let features = FeatureFn::for_robot(&model)?;
         let env_config =
             BasicEnvConfig { horizon: config.horizon, reward: config.motor_reward(), ..BasicEnvConfig::default() };
-        let env = BasicEnv::new(model, env_config)?;
+        let env = BasicEnv::new(model.clone(), env_config.clone())?;
         let (obs_dim, action_dim, dz) = (env.obs_dim(), env.action_dim(), config.skill_dim);
         // One seed, split into independent streams: the agent's, the skill modules' and the loop's.
         let mut sac = Sac::new(obs_dim + dz, action_dim, config.sac.clone(), episode_seed(seed, u64::MAX))?;
@@ -174,6 +306,21 @@ impl Pretrainer {
             aps = Some(ApsFeatures::new(obs_dim, &config.aps_feature_hidden, dz, config.aps_lr, &mut init_rng)?);
         }
         let replay = ReplayBuffer::new(config.replay_capacity, obs_dim + dz, action_dim, EXTRA_PHI + features.dim())?;
+        let collector = match config.collect_ahead {
+            true => {
+                let mut policy = sac.clone();
+                *policy.rng_mut() = ChaCha8Rng::seed_from_u64(episode_seed(seed, u64::MAX - 3));
+                Some(Collector {
+                    env: BasicEnv::new(model, env_config)?,
+                    features: features.clone(),
+                    policy,
+                    encoder: encoder.clone(),
+                    rng: ChaCha8Rng::seed_from_u64(episode_seed(seed, u64::MAX - 4)),
+                    pending: None,
+                })
+            }
+            false => None,
+        };
         Ok(Self {
             config: config.clone(),
             robot: robot.to_string(),
@@ -188,6 +335,7 @@ impl Pretrainer {
             rng: ChaCha8Rng::seed_from_u64(episode_seed(seed, u64::MAX - 2)),
             progress: Progress::default(),
             batch: Batch::default(),
+            collector,
         })
     }
 
@@ -220,7 +368,40 @@ impl Pretrainer {
         let state: PretrainState = serde_json::from_value(manifest.job.clone()).map_err(|e| bad("job", e))?;
         let config = PretrainConfig { episodes, threads, ..run.pretrain };
         let mut job = Self::new(&run.robot, &config, run.seed)?;
+        if state.collector.is_some() != job.collector.is_some() {
+            return Err(CheckpointError::BadManifest(format!(
+                "{}: job.collector {} while the config's collect_ahead is {}",
+                manifest_path.display(),
+                if state.collector.is_some() { "given" } else { "missing" },
+                config.collect_ahead
+            ))
+            .into());
+        }
+        // The pending episode's transitions come back as tensors of the sizes its state gives.
+        let pending = state.collector.as_ref().and_then(|c| c.pending.as_ref());
+        let mut terminated = vec![0.0f32; pending.map_or(0, |p| p.steps)];
+        let widths = (job.env.obs_dim() + config.skill_dim, job.env.action_dim(), EXTRA_PHI + job.features.dim());
         let mut slots = job.encoder.learner_mut().checkpoint_slots("encoder");
+        if let (Some(p), Some(c)) = (pending, job.collector.as_mut()) {
+            let n = p.steps;
+            let r = c.pending.insert(Rollout {
+                z: p.z,
+                skill: p.skill.clone(),
+                obs: vec![0.0; n * widths.0],
+                action: vec![0.0; n * widths.1],
+                next_obs: vec![0.0; n * widths.0],
+                extra: vec![0.0; n * widths.2],
+                terminated: Vec::new(),
+                motor_return: p.motor_return,
+                forward_velocity: p.forward_velocity,
+                seconds: 0.0,
+            });
+            for (what, data) in [("obs", &mut r.obs), ("action", &mut r.action), ("next_obs", &mut r.next_obs), ("extra", &mut r.extra)] {
+                let width = data.len() / n.max(1);
+                slots.push((format!("pending.{what}"), vec![n, width], &mut data[..]));
+            }
+            slots.push(("pending.terminated".into(), vec![n], &mut terminated[..]));
+        }
         if let Some(d) = job.discriminator.as_mut() {
             slots.extend(d.learner_mut().checkpoint_slots("discriminator"));
         }
@@ -245,27 +426,66 @@ impl Pretrainer {
             a.learner_mut().set_adam_steps(steps("aps_adam_steps", state.aps_adam_steps)?);
         }
         job.rng = state.rng.restore(&manifest_path)?;
+        if let (Some(saved), Some(c)) = (&state.collector, job.collector.as_mut()) {
+            c.rng = saved.rng.restore(&manifest_path)?;
+            *c.policy.rng_mut() = saved.policy_rng.restore(&manifest_path)?;
+            if let Some(r) = c.pending.as_mut() {
+                r.terminated = terminated.iter().map(|&t| t != 0.0).collect();
+            }
+        }
         job.progress = manifest.progress;
         Ok(job)
     }
 
     /// One episode: the rollout (Algorithm 1, lines 5–19), then n update steps (lines 20–28), the
     /// updates inside `pool` so the critics' `rayon::join` and faer use exactly `threads` threads.
+    /// Collecting ahead, the episode stored is the one rolled out during the last episode's updates,
+    /// and the next one is rolled out during this one's.
     pub fn run_episode(&mut self, pool: &rayon::ThreadPool) -> Result<PretrainRow, SkillError> {
-        let t0 = Instant::now();
-        let mut row = self.collect()?;
-        let env_seconds = t0.elapsed().as_secs_f64();
-        let t1 = Instant::now();
-        let mut means = UpdateMeans::default();
-        if self.replay.len() >= self.config.learning_starts {
-            pool.install(|| -> Result<(), SkillError> {
-                for _ in 0..self.config.updates_per_episode {
-                    self.update_step(&mut means)?;
+        let started = Instant::now();
+        let episode = self.progress.episodes;
+        let rollout = match self.collector.as_mut() {
+            None => roll_out(
+                &mut self.env,
+                &self.features,
+                &mut self.sac,
+                &self.encoder,
+                &mut self.rng,
+                &self.config,
+                self.seed,
+                episode,
+            )?,
+            Some(c) => match c.pending.take() {
+                Some(r) => r,
+                None => {
+                    c.refresh(&self.sac, &self.encoder);
+                    c.roll_out(&self.config, self.seed, episode)?
                 }
-                Ok(())
-            })?;
+            },
+        };
+        let mut row = self.store(&rollout)?;
+        let updating = Instant::now();
+        let mut means = UpdateMeans::default();
+        match self.collector.take() {
+            None => self.updates(pool, &mut means)?,
+            Some(mut c) => {
+                c.refresh(&self.sac, &self.encoder);
+                let (config, seed, next) = (self.config.clone(), self.seed, self.progress.episodes);
+                let (c, ahead, updated) = std::thread::scope(|scope| {
+                    let collecting = scope.spawn(move || {
+                        let r = c.roll_out(&config, seed, next);
+                        (c, r)
+                    });
+                    let updated = self.updates(pool, &mut means);
+                    let (c, ahead) = collecting.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+                    (c, ahead, updated)
+                });
+                let c = self.collector.insert(c);
+                updated?;
+                c.pending = Some(ahead?);
+            }
         }
-        let update_seconds = t1.elapsed().as_secs_f64();
+        let update_seconds = updating.elapsed().as_secs_f64();
         let n = means.n.max(1) as f64;
         row.discriminator_accuracy = means.disc_accuracy / n;
         row.discriminator_loss = means.disc_loss / n;
@@ -275,71 +495,58 @@ impl Pretrainer {
         row.entropy = means.sac.entropy / n;
         row.sd_objective = self.encoder.sd_objective();
         row.updates = self.sac.updates();
-        row.env_steps_per_s = row.episode_length as f64 / env_seconds.max(1e-9);
+        row.env_steps_per_s = row.episode_length as f64 / rollout.seconds.max(1e-9);
         row.updates_per_s = if means.n > 0 { means.n as f64 / update_seconds.max(1e-9) } else { 0.0 };
-        row.episode_seconds = t0.elapsed().as_secs_f64();
+        row.episode_seconds = started.elapsed().as_secs_f64();
         Ok(row)
     }
 
-    /// Rolls out one episode into the replay buffer and returns its row (returns filled in).
-    fn collect(&mut self) -> Result<PretrainRow, SkillError> {
-        let (dz, aps) = (self.config.skill_dim, self.method() == Method::Aps);
-        let z = self.rng.random_range(0..self.config.num_skills);
-        let mut skill = vec![0.0f32; dz];
-        if aps {
-            sample_unit_sphere(&mut self.rng, &mut skill);
+    /// The episode's n update steps, once the replay buffer holds `learning_starts` transitions.
+    fn updates(&mut self, pool: &rayon::ThreadPool, means: &mut UpdateMeans) -> Result<(), SkillError> {
+        if self.replay.len() < self.config.learning_starts {
+            return Ok(());
         }
-        let mut obs = self.env.reset(episode_seed(self.seed, self.progress.episodes))?.obs;
-        let mut action = vec![0.0f32; self.env.action_dim()];
-        let (mut obs_aug, mut next_aug, mut extra, mut phi) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        pool.install(|| {
+            for _ in 0..self.config.updates_per_episode {
+                self.update_step(means)?;
+            }
+            Ok(())
+        })
+    }
+
+    /// Stores `r` as the next episode: its transitions into the replay buffer (the reward column is
+    /// rewritten at every update; 0 here), the counters on, and its row with the returns under the
+    /// current discriminator.
+    fn store(&mut self, r: &Rollout) -> Result<PretrainRow, SkillError> {
+        let n = r.len();
+        let (obs_w, action_w, extra_w) = (r.obs.len() / n, r.action.len() / n, r.extra.len() / n);
+        for k in 0..n {
+            self.replay.push(&Transition {
+                obs: &r.obs[k * obs_w..(k + 1) * obs_w],
+                action: &r.action[k * action_w..(k + 1) * action_w],
+                reward: 0.0,
+                next_obs: &r.next_obs[k * obs_w..(k + 1) * obs_w],
+                terminated: r.terminated[k],
+                extra: &r.extra[k * extra_w..(k + 1) * extra_w],
+            })?;
+        }
+        let aps = self.method() == Method::Aps;
         let mut row = PretrainRow {
             episode: self.progress.episodes,
-            skill: if aps { -1 } else { z as i64 },
+            skill: if aps { -1 } else { r.z as i64 },
+            episode_length: n,
+            motor_return: r.motor_return,
+            forward_velocity: r.forward_velocity / n as f64,
             ..PretrainRow::default()
         };
-        let (mut episode_phi, mut episode_next) = (Vec::new(), Vec::new());
-        loop {
-            if !aps {
-                // A fresh latent skill every step (Algorithm 1, lines 9–10).
-                self.encoder.sample(z, &mut self.rng, &mut skill);
-            }
-            obs_aug.clear();
-            obs_aug.extend_from_slice(&obs);
-            obs_aug.extend_from_slice(&skill);
-            self.sac.act(&obs_aug, false, &mut action)?;
-            let step = self.env.step(&action)?;
-            self.features.compute(self.env.sim().world(), &step.obs, &mut phi);
-            next_aug.clear();
-            next_aug.extend_from_slice(&step.obs);
-            next_aug.extend_from_slice(&skill);
-            extra.clear();
-            extra.extend_from_slice(&[z as f32, step.reward as f32]);
-            extra.extend_from_slice(&phi);
-            // The reward column is rewritten at every update; 0 here.
-            let t = Transition {
-                obs: &obs_aug,
-                action: &action,
-                reward: 0.0,
-                next_obs: &next_aug,
-                terminated: step.terminated,
-                extra: &extra,
-            };
-            self.replay.push(&t)?;
-            episode_phi.extend_from_slice(&phi);
-            episode_next.extend_from_slice(&step.obs);
-            row.episode_length += 1;
-            row.motor_return += step.reward;
-            row.forward_velocity += step.info.forward_velocity();
-            obs = step.obs;
-            if step.terminated || step.truncated || row.episode_length >= self.config.horizon {
-                break;
-            }
-        }
         self.progress.episodes += 1;
-        self.progress.env_steps += row.episode_length as u64;
+        self.progress.env_steps += n as u64;
         row.env_steps = self.progress.env_steps;
-        row.forward_velocity /= row.episode_length as f64;
-        self.episode_rewards(z, &skill, &episode_phi, &episode_next, &mut row);
+        // φ(s′) and s′ of each step, row-major.
+        let obs_dim = self.env.obs_dim();
+        let phi: Vec<f32> = r.extra.chunks_exact(extra_w).flat_map(|e| e[EXTRA_PHI..].iter().copied()).collect();
+        let next: Vec<f32> = r.next_obs.chunks_exact(obs_w).flat_map(|o| o[..obs_dim].iter().copied()).collect();
+        self.episode_rewards(r.z, &r.skill, &phi, &next, &mut row);
         Ok(row)
     }
 
@@ -451,7 +658,8 @@ impl Job for Pretrainer {
         self.run_episode(pool)
     }
 
-    /// SAC (with its replay), the skill learners and the loop's RNG into `dir`.
+    /// SAC (with its replay), the skill learners, the loop's RNG and (collecting ahead) the collector's
+    /// streams and pending episode into `dir`.
     fn save(&self, dir: &Path) -> Result<(), SkillError> {
         let run = PretrainRun { robot: self.robot.clone(), seed: self.seed, pretrain: self.config.clone() };
         let mut tensors = self.encoder.learner().checkpoint_tensors("encoder");
@@ -459,11 +667,31 @@ impl Job for Pretrainer {
         let a = self.aps.as_ref().map(ApsFeatures::learner);
         tensors.extend(d.map(|l| l.checkpoint_tensors("discriminator")).unwrap_or_default());
         tensors.extend(a.map(|l| l.checkpoint_tensors("aps_features")).unwrap_or_default());
+        let pending = self.collector.as_ref().and_then(|c| c.pending.as_ref());
+        let terminated: Vec<f32> = pending.map_or(Vec::new(), |r| r.terminated.iter().map(|&t| f32::from(u8::from(t))).collect());
+        if let Some(r) = pending {
+            let n = r.len();
+            for (what, data) in [("obs", &r.obs), ("action", &r.action), ("next_obs", &r.next_obs), ("extra", &r.extra)] {
+                tensors.push(TensorRef { name: format!("pending.{what}"), shape: vec![n, data.len() / n], data });
+            }
+            tensors.push(TensorRef { name: "pending.terminated".into(), shape: vec![n], data: &terminated });
+        }
         let state = PretrainState {
             rng: RngState::of(&self.rng),
             encoder_adam_steps: self.encoder.learner().adam_steps(),
             discriminator_adam_steps: d.map(|l| l.adam_steps()),
             aps_adam_steps: a.map(|l| l.adam_steps()),
+            collector: self.collector.as_ref().map(|c| CollectorState {
+                rng: RngState::of(&c.rng),
+                policy_rng: RngState::of(&c.policy.rng),
+                pending: c.pending.as_ref().map(|r| PendingState {
+                    z: r.z,
+                    skill: r.skill.clone(),
+                    steps: r.len(),
+                    motor_return: r.motor_return,
+                    forward_velocity: r.forward_velocity,
+                }),
+            }),
         };
         let job = JobState { tensors, state: serde_json::to_value(state).expect("state serialises") };
         let config = serde_json::to_value(run).expect("config serialises");

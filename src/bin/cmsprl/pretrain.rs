@@ -45,6 +45,10 @@ pub struct PretrainArgs {
     /// --resume, the run's new total (a run started with --episodes: resume it with its --name).
     #[arg(long)]
     pub episodes: Option<u64>,
+    /// Roll out the next episode on a second thread while this one's updates run, its policy one
+    /// episode stale (off: Algorithm 1's order). Deterministic either way; a resume keeps the run's.
+    #[arg(long)]
+    pub collect_ahead: bool,
     #[command(flatten)]
     pub run: RunArgs,
 }
@@ -71,8 +75,20 @@ fn parse_activity(name: &str) -> Result<String, String> {
 }
 
 pub fn pretrain(args: PretrainArgs) -> CliResult {
-    let PretrainArgs { robot, root, method, preset, seed, skill_std, fixed_alpha, sd_form, activity, episodes, run } =
-        args;
+    let PretrainArgs {
+        robot,
+        root,
+        method,
+        preset,
+        seed,
+        skill_std,
+        fixed_alpha,
+        sd_form,
+        activity,
+        episodes,
+        collect_ahead,
+        run,
+    } = args;
     let mut config = run.layered(PretrainConfig::preset(preset, method))?;
     config.threads = run.threads;
     if let Some(sd) = skill_std {
@@ -91,6 +107,7 @@ pub fn pretrain(args: PretrainArgs) -> CliResult {
     if let Some(n) = episodes {
         config.episodes = n;
     }
+    config.collect_ahead |= collect_ahead;
     config.validate()?;
     // A changed budget gets its own default folder, so it does not meet the preset's run; a resume
     // (which may change the budget) continues the preset's folder unless --name says otherwise.

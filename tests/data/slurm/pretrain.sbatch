@@ -3,7 +3,7 @@
 #SBATCH --array=1-4
 #SBATCH --cpus-per-task=1
 #SBATCH --mem=4G
-#SBATCH --time=0:10:03
+#SBATCH --time=0:10:02
 #SBATCH --output=<DIR>/logs/pretrain-%a.out
 set -euo pipefail
 cd '/work/project'
