@@ -28,14 +28,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if let Some(t) = arg("--threads") {
         config.threads = t.parse()?;
     }
-    // The networks' arithmetic (bf16 needs a CPU with matrix tiles).
+    // The networks' arithmetic (default: the fastest this CPU has; bf16 needs matrix tiles).
     if let Some(p) = arg("--precision") {
-        config.sac.precision = match p.as_str() {
-            "f32" => cmsprl::nn::Precision::F32,
-            "bf16" => cmsprl::nn::Precision::Bf16,
-            other => return Err(format!("--precision {other}: expected f32 or bf16").into()),
-        };
+        config.sac.precision = p.parse().map_err(|e| format!("--precision: {e}"))?;
     }
+    println!("arithmetic: {}", config.sac.precision);
     // DIAYN-style runs usually fix α (≈ 0.1) instead of learning it toward −|A| entropy.
     if let Some(a) = arg("--fixed-alpha") {
         config.sac.learn_alpha = false;

@@ -131,6 +131,16 @@ fn pretrain_train_and_eval_end_to_end() {
     let config: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("runs/cfg/config.json")).unwrap()).unwrap();
     assert_eq!(config["pretrain"]["horizon"], 10);
+    // A run records its arithmetic: the fastest this CPU has unless --precision says otherwise.
+    let fastest = cmsprl::nn::Precision::fastest().name();
+    assert_eq!(config["pretrain"]["sac"]["precision"], fastest);
+    let said = run(&dir, &["pretrain", "--preset", "quick", "--episodes", "2", "--precision", "f32", "--name", "f32"]);
+    assert!(said.contains("arithmetic: f32"), "{said}");
+    let config: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("runs/f32/config.json")).unwrap()).unwrap();
+    assert_eq!(config["pretrain"]["sac"]["precision"], "f32");
+    let err = fails(&dir, &["train-sac", "--precision", "f16", "--name", "f16"]);
+    assert!(err.contains("--precision") && err.contains("(f32, bf16)"), "{err}");
     // A Table 5 activity set by name, in the config and the default folder name; a wrong name lists them.
     run(&dir, &["pretrain", "--preset", "quick", "--episodes", "2", "--activity", "severe-pd"]);
     let path = dir.join("runs/cms-prl-cheetah-quick-2ep-severe-pd-seed0/config.json");

@@ -29,6 +29,7 @@ methods = ["sac", "cms-prl"]
 pretrain_seeds = [0, 1]
 task_seeds = [0]
 eval_episodes = 2
+precision = "f32"
 [pretrain]
 preset = "quick"
 [task]

@@ -5,7 +5,7 @@ mod common;
 
 use cmsprl::hrl::target::sample_extra;
 use cmsprl::hrl::{HrlConfig, HrlRun, high_level_agent};
-use cmsprl::nn::{Matrix, Network, TowerShape, TwoTower, TwoTowerCache};
+use cmsprl::nn::{Matrix, Network, Precision, TowerShape, TwoTower, TwoTowerCache};
 use cmsprl::rl::{Batch, SacConfig};
 use common::{check_gradient, random_matrix, random_vec, rng, weighted_sum};
 use faer::Par;
@@ -54,7 +54,15 @@ fn two_tower_backward_matches_finite_differences() {
 #[test]
 fn step_conditioned_losses_match_finite_differences() {
     let config = HrlConfig {
-        sac: SacConfig { hidden_width: 8, hidden_depth: 2, batch_size: 6, init_alpha: 0.3, ..SacConfig::default() },
+        // Finite differences resolve f32 products; bf16's rounding would swamp them.
+        sac: SacConfig {
+            hidden_width: 8,
+            hidden_depth: 2,
+            batch_size: 6,
+            init_alpha: 0.3,
+            precision: Precision::F32,
+            ..SacConfig::default()
+        },
         task_tower_width: 4,
         ..HrlConfig::default()
     };

@@ -8,7 +8,7 @@ use cmsprl::hrl::target::{push_episode, sample_extra};
 use cmsprl::hrl::{
     ControlStep, CriticSample, EpisodeEnd, EpisodeLog, HrlConfig, HrlRun, high_level_agent, step_conditioned_samples,
 };
-use cmsprl::nn::{GaussianCache, Matrix, Network, TanhGaussian, TwoTowerCache};
+use cmsprl::nn::{GaussianCache, Matrix, Network, Precision, TanhGaussian, TwoTowerCache};
 use cmsprl::rl::{Batch, ReplayBuffer, SacConfig};
 use common::{random_vec, rng};
 use faer::Par;
@@ -93,6 +93,8 @@ fn the_learner_regresses_the_step_conditioned_target() {
             hidden_depth: 2,
             batch_size: 7,
             init_alpha: 0.3,
+            // The hand computation below runs f32 products.
+            precision: Precision::F32,
             ..SacConfig::default()
         },
         task_tower_width: 4,

@@ -2,13 +2,20 @@
 
 mod common;
 
-use cmsprl::nn::{Network, TwoTower};
+use cmsprl::nn::{Network, Precision, TwoTower};
 use cmsprl::rl::{Sac, SacConfig, TaskTowers, TrainConfig, UpdateSchedule, train, train_with};
 use common::PointMass;
 
 fn config(threads: usize) -> TrainConfig {
     TrainConfig {
-        sac: SacConfig { hidden_width: 32, hidden_depth: 2, batch_size: 64, ..SacConfig::default() },
+        // The f32 path on every CPU; the bf16 test below sets its own.
+        sac: SacConfig {
+            hidden_width: 32,
+            hidden_depth: 2,
+            batch_size: 64,
+            precision: Precision::F32,
+            ..SacConfig::default()
+        },
         total_steps: 400,
         random_steps: 100,
         learning_starts: 100,
@@ -56,7 +63,7 @@ fn two_tower_networks_give_the_same_bits_on_one_thread_and_two() {
 fn the_bf16_tile_path_is_deterministic_and_is_the_path_taken() {
     let bf16 = |threads| {
         let mut c = config(threads);
-        c.sac.precision = cmsprl::nn::Precision::Bf16;
+        c.sac.precision = Precision::Bf16;
         c
     };
     if !cmsprl::nn::tile::available() {

@@ -3,7 +3,7 @@
 
 mod common;
 
-use cmsprl::nn::{GaussianCache, Matrix, MlpCache, TanhGaussian};
+use cmsprl::nn::{GaussianCache, Matrix, MlpCache, Precision, TanhGaussian};
 use cmsprl::rl::{Batch, Sac, SacConfig};
 use common::{check_gradient, random_matrix, random_vec, rng};
 use faer::Par;
@@ -16,7 +16,15 @@ const ACT: usize = 2;
 const B: usize = 6;
 
 fn small_agent() -> (Sac, Batch, Vec<f32>) {
-    let config = SacConfig { hidden_width: 8, hidden_depth: 2, batch_size: B, init_alpha: 0.3, ..SacConfig::default() };
+    // Finite differences resolve f32 products; bf16's rounding would swamp them.
+    let config = SacConfig {
+        hidden_width: 8,
+        hidden_depth: 2,
+        batch_size: B,
+        init_alpha: 0.3,
+        precision: Precision::F32,
+        ..SacConfig::default()
+    };
     let mut sac = Sac::new(OBS, ACT, config, 11).unwrap();
     let mut r = rng(12);
     let batch = Batch {

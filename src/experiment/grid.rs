@@ -110,6 +110,10 @@ pub struct GridFile {
     /// Budgets by robot, over the grid's.
     #[serde(default)]
     pub robot: BTreeMap<String, RobotBudget>,
+    /// The networks' arithmetic in every stage, `f32` or `bf16`; absent, the fastest of the machine
+    /// that reads the file ([`crate::nn::Precision::fastest`]). Name it when stages run on machines
+    /// other than the one that plans (Slurm), so a stage is the same run wherever it lands.
+    pub precision: Option<crate::nn::Precision>,
 }
 
 fn default_eval_episodes() -> usize {
@@ -591,6 +595,7 @@ fn pretrain_config(file: &GridFile, over: &RobotBudget, method: Method) -> Resul
     if let Some(n) = over.pretrain.episodes.or(file.pretrain.episodes) {
         c.episodes = n;
     }
+    c.sac.precision = file.precision.unwrap_or(c.sac.precision);
     c.validate().map_err(|e| e.to_string())?;
     Ok(c)
 }
@@ -603,6 +608,7 @@ fn task_config(file: &GridFile, over: &RobotBudget) -> Result<HrlConfig, String>
     }
     c.total_steps = over.task.steps.or(file.task.steps).or(c.total_steps);
     c.updates_per = over.task.updates_per.or(file.task.updates_per).unwrap_or(c.updates_per);
+    c.sac.precision = file.precision.unwrap_or(c.sac.precision);
     c.validate().map_err(|e| e.to_string())?;
     Ok(c)
 }

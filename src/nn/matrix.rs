@@ -76,7 +76,8 @@ impl Matrix {
     }
 }
 
-/// The arithmetic of the networks' products.
+/// The arithmetic of the networks' products. `Default` is f32, the arithmetic of a record that
+/// names none (one written before bf16 existed); a new run starts from [`Precision::fastest`].
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Precision {
@@ -94,6 +95,29 @@ impl Precision {
             Self::F32 => "f32",
             Self::Bf16 => "bf16",
         }
+    }
+
+    /// The fastest arithmetic this CPU runs: bf16 where it has matrix tiles, f32 elsewhere. A new
+    /// run's default; a run records the one it used, so a resume never depends on the machine.
+    pub fn fastest() -> Self {
+        if super::tile::available() { Self::Bf16 } else { Self::F32 }
+    }
+}
+
+impl std::str::FromStr for Precision {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "f32" => Ok(Self::F32),
+            "bf16" => Ok(Self::Bf16),
+            _ => Err(format!("unknown precision {s:?} (f32, bf16)")),
+        }
+    }
+}
+
+impl std::fmt::Display for Precision {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
     }
 }
 

@@ -74,8 +74,10 @@ pub struct SacConfig {
     /// H̄: target entropy; `None` means −|A|.
     pub target_entropy: Option<f64>,
     /// The arithmetic of the networks' products: `f32`, or `bf16` on the CPU's matrix tiles (bf16
-    /// operands, f32 sums; weights, gradients and Adam stay f32). Not the paper's concern; `f32`
-    /// until the two are compared on learning (docs/method.md "Arithmetic").
+    /// operands, f32 sums; weights, gradients and Adam stay f32). Not the paper's concern. Default:
+    /// the fastest this CPU has ([`Precision::fastest`]); the two learn alike (docs/method.md
+    /// "Arithmetic"). A record that names none was written before bf16 existed, so it reads as f32.
+    #[serde(default)]
     pub precision: Precision,
 }
 
@@ -94,7 +96,7 @@ impl Default for SacConfig {
             init_alpha: 1.0,
             learn_alpha: true,
             target_entropy: None,
-            precision: Precision::F32,
+            precision: Precision::fastest(),
         }
     }
 }
@@ -872,5 +874,22 @@ mod tests {
         // D2RL joins the 3 inputs to the second hidden layer: 3 · 4 more weights there.
         let d2rl = Sac::new(3, 1, config(true), 0).unwrap();
         assert_eq!(d2rl.actor_params().len(), 16 + 20 + 10 + 12);
+    }
+
+    #[test]
+    fn a_new_config_takes_the_fastest_arithmetic_and_an_old_record_reads_as_f32() {
+        let config = SacConfig::default();
+        assert_eq!(config.precision, Precision::fastest());
+        assert_eq!(Precision::fastest() == Precision::Bf16, crate::nn::tile::available());
+        // A record from before bf16 existed: every field but `precision`.
+        let mut record = serde_json::to_value(&config).unwrap();
+        record.as_object_mut().unwrap().remove("precision");
+        let read: SacConfig = serde_json::from_value(record).unwrap();
+        assert_eq!(read, SacConfig { precision: Precision::F32, ..config.clone() });
+        // A record that names its arithmetic keeps it.
+        for p in [Precision::F32, Precision::Bf16] {
+            let named = SacConfig { precision: p, ..config.clone() };
+            assert_eq!(serde_json::from_value::<SacConfig>(serde_json::to_value(&named).unwrap()).unwrap(), named);
+        }
     }
 }

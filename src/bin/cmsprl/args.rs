@@ -3,6 +3,8 @@
 use std::path::{Path, PathBuf};
 
 use clap::ValueEnum;
+use cmsprl::nn::Precision;
+use cmsprl::rl::SacConfig;
 
 pub type CliResult = Result<(), Box<dyn std::error::Error>>;
 
@@ -23,6 +25,10 @@ pub struct RunArgs {
     /// file is checked as laid over the preset, before the flags: each value must be valid on its own.
     #[arg(long)]
     pub config: Option<PathBuf>,
+    /// The networks' arithmetic: f32, or bf16 on the CPU's matrix tiles (f32 sums, f32 weights).
+    /// Default: bf16 where the CPU has tiles, f32 elsewhere; the run's config records which.
+    #[arg(long)]
+    pub precision: Option<Precision>,
 }
 
 impl RunArgs {
@@ -36,6 +42,14 @@ impl RunArgs {
             .into());
         }
         Ok(Path::new("runs").join(name))
+    }
+
+    /// Sets `sac`'s arithmetic to --precision's, if given, and says which the run uses.
+    pub fn set_precision(&self, sac: &mut SacConfig) {
+        if let Some(p) = self.precision {
+            sac.precision = p;
+        }
+        println!("arithmetic: {}", sac.precision);
     }
 
     /// `base` with the --config file laid over it, checked.

@@ -108,6 +108,7 @@ pub fn pretrain(args: PretrainArgs) -> CliResult {
         config.episodes = n;
     }
     config.collect_ahead |= collect_ahead;
+    run.set_precision(&mut config.sac);
     config.validate()?;
     // A changed budget gets its own default folder, so it does not meet the preset's run; a resume
     // (which may change the budget) continues the preset's folder unless --name says otherwise.

@@ -121,6 +121,7 @@ pub fn train_sac(args: TrainSacArgs) -> CliResult {
     set(&mut config.eval_every, args.eval_every);
     set(&mut config.eval_episodes, args.eval_episodes);
     (config.seed, config.threads) = (args.seed, args.run.threads);
+    args.run.set_precision(&mut config.sac);
     config.validate()?;
     let model = Arc::new(RobotModel::load(&args.robot)?);
     let mut env = BasicEnv::new(model, BasicEnvConfig { horizon: args.horizon, ..Default::default() })?;
@@ -171,6 +172,7 @@ pub fn train(args: TrainArgs) -> CliResult {
         config.episodes = n;
     }
     (config.seed, config.threads) = (seed, run.threads);
+    run.set_precision(&mut config.sac);
     // Robot and task files are named by their stems.
     let stem = |s: &str| std::path::Path::new(s).file_stem().map_or(s.to_string(), |f| f.to_string_lossy().into_owned());
     let folder = run.folder(format!("{method}-{}-{}-{preset}-seed{seed}", stem(&robot), stem(&task)))?;
