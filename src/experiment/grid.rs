@@ -21,6 +21,7 @@ use serde::Deserialize;
 use super::ExperimentError;
 use super::task_run::{TaskMethod, TaskRunSpec, evaluate_task_run, train_task};
 use crate::hrl::{HrlConfig, UpdatesPer};
+use crate::nn::Precision;
 use crate::run::{EvalReport, Preset};
 use crate::skills::{Method, PretrainConfig};
 use crate::task::TaskSpec;
@@ -113,7 +114,7 @@ pub struct GridFile {
     /// The networks' arithmetic in every stage, `f32` or `bf16`; absent, the fastest of the machine
     /// that reads the file ([`crate::nn::Precision::fastest`]). Name it when stages run on machines
     /// other than the one that plans (Slurm), so a stage is the same run wherever it lands.
-    pub precision: Option<crate::nn::Precision>,
+    pub precision: Option<Precision>,
 }
 
 fn default_eval_episodes() -> usize {
@@ -471,8 +472,8 @@ impl Grid {
         match &stage.kind {
             StageKind::Pretrain { robot, config, .. } => {
                 let rate = measured.unwrap_or(match config.sac.precision {
-                    crate::nn::Precision::F32 => RATES.pretrain_updates_per_s,
-                    crate::nn::Precision::Bf16 => RATES.pretrain_bf16_updates_per_s,
+                    Precision::F32 => RATES.pretrain_updates_per_s,
+                    Precision::Bf16 => RATES.pretrain_bf16_updates_per_s,
                 });
                 let e = config.episodes as f64;
                 e * config.horizon as f64 / env_rate(robot) + e * config.updates_per_episode as f64 / rate
@@ -496,9 +497,11 @@ impl Grid {
                         steps / length.max(1.0) * c.updates_per_episode as f64
                     }
                 };
-                let rate = measured.unwrap_or(match spec.method {
-                    TaskMethod::Sac => RATES.baseline_updates_per_s,
-                    TaskMethod::Hrl => RATES.controller_updates_per_s,
+                let rate = measured.unwrap_or(match (spec.method, c.sac.precision) {
+                    (TaskMethod::Sac, Precision::F32) => RATES.baseline_updates_per_s,
+                    (TaskMethod::Sac, Precision::Bf16) => RATES.baseline_bf16_updates_per_s,
+                    (TaskMethod::Hrl, Precision::F32) => RATES.controller_updates_per_s,
+                    (TaskMethod::Hrl, Precision::Bf16) => RATES.controller_bf16_updates_per_s,
                 });
                 steps / env_rate(&spec.robot) + updates / rate
             }
@@ -619,17 +622,21 @@ struct Rates {
     /// Pre-training updates (`default` sizes: D2RL 4 × 128, batch 256), in f32 and in bf16.
     pretrain_updates_per_s: f64,
     pretrain_bf16_updates_per_s: f64,
-    /// The SAC baseline's updates on the two-tower networks.
+    /// The SAC baseline's updates on the two-tower networks, in f32 and in bf16.
     baseline_updates_per_s: f64,
-    /// The controller's updates.
+    baseline_bf16_updates_per_s: f64,
+    /// The controller's updates, in f32 and in bf16.
     controller_updates_per_s: f64,
+    controller_bf16_updates_per_s: f64,
 }
 
 const RATES: Rates = Rates {
     pretrain_updates_per_s: 180.0,
     pretrain_bf16_updates_per_s: 330.0,
     baseline_updates_per_s: 35.0,
+    baseline_bf16_updates_per_s: 84.0,
     controller_updates_per_s: 45.0,
+    controller_bf16_updates_per_s: 87.0,
 };
 
 /// Control steps per second of a robot's environment with a policy acting (measured).
