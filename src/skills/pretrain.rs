@@ -396,8 +396,13 @@ impl Pretrainer {
                 forward_velocity: p.forward_velocity,
                 seconds: 0.0,
             });
-            for (what, data) in [("obs", &mut r.obs), ("action", &mut r.action), ("next_obs", &mut r.next_obs), ("extra", &mut r.extra)] {
-                let width = data.len() / n.max(1);
+            let columns = [
+                ("obs", &mut r.obs, widths.0),
+                ("action", &mut r.action, widths.1),
+                ("next_obs", &mut r.next_obs, widths.0),
+                ("extra", &mut r.extra, widths.2),
+            ];
+            for (what, data, width) in columns {
                 slots.push((format!("pending.{what}"), vec![n, width], &mut data[..]));
             }
             slots.push(("pending.terminated".into(), vec![n], &mut terminated[..]));
