@@ -243,6 +243,7 @@ methods = ["sac", "aps", "cms-prl"]
 pretrain_seeds = [0, 1]
 task_seeds = [0]
 eval_episodes = 2
+precision = "f32"
 "#,
     );
     let put = |id: &str, scores: &[f64]| {
@@ -264,6 +265,7 @@ eval_episodes = 2
     assert_eq!(lines[1], "cheetah,gaps,,1.00 ± 0.00,,,,,1,,");
     assert_eq!(lines[2], "cheetah,hurdles,0.50 ± 0.50,,,4.00 ± 1.00,,2,,,2");
     let md = t.table3.markdown(&t.caption);
+    assert!(t.caption.contains("; f32 arithmetic;"), "{}", t.caption);
     assert!(md.contains("| cheetah | hurdles | 0.50 ± 0.50 |  |  | **4.00 ± 1.00** |  |"), "{md}");
     assert!(md.contains("| cheetah | gaps |  | **1.00 ± 0.00** |  |  |  |"), "{md}");
     assert!(t.table4.rows.is_empty() || t.table4.rows.iter().all(|r| r.cells.keys().all(|k| *k == "cms-prl")));

@@ -163,8 +163,13 @@ fn caption(grid: &Grid, pretrain_wall: f64, task_wall: f64) -> String {
     }
     let pre = pre.map_or("no pre-training".into(), |(e, t)| format!("pre-training {e} episodes of {t} steps"));
     let task = if budgets.is_empty() { String::new() } else { format!(", task training {}", budgets.join(", ")) };
+    // The arithmetic changes the bits of every run (docs/method.md "Arithmetic"), so the table says it.
+    let arithmetic = match f.precision {
+        Some(p) => format!("{p} arithmetic"),
+        None => "each run's default arithmetic (bf16 on matrix tiles, else f32)".into(),
+    };
     format!(
-        "Mean ± std of the evaluation score over {} pre-training × {} task seeds per cell ({} evaluation episodes each); {pre}{task}; machine time {:.1} h pre-training, {:.1} h task training (grid {}). Blank: not run yet.",
+        "Mean ± std of the evaluation score over {} pre-training × {} task seeds per cell ({} evaluation episodes each); {pre}{task}; {arithmetic}; machine time {:.1} h pre-training, {:.1} h task training (grid {}). Blank: not run yet.",
         f.pretrain_seeds.len(),
         f.task_seeds.len(),
         f.eval_episodes,
