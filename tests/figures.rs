@@ -232,7 +232,7 @@ fn a_grid_gives_its_cms_prl_pretraining_runs_with_metrics_by_robot() {
         "name = \"figs\"\nrobots = [\"cheetah\"]\ntasks = [\"hurdles\"]\nmethods = [\"sac\", \"aps\", \"cms-prl\"]\npretrain_seeds = [0, 1, 2]\ntask_seeds = [0]\n",
     )
     .unwrap();
-    let grid = cmsprl::experiment::Grid::load(&file, &dir.join("runs")).unwrap();
+    let grid = cmsprl::experiment::Grid::load(&file, &dir.join("runs"), &dir.join("results")).unwrap();
     let root = dir.join("runs/grid-figs");
     // Seeds 0 and 1 have run (their metrics are there), seed 2 not yet; APS runs are not Fig. 7's.
     for (seed, run) in runs().iter().enumerate() {

@@ -259,7 +259,7 @@ fn mutated_config_and_grid_files_load_or_name_the_file() {
     for (i, name) in ["quick", "cheetah", "paper"].into_iter().enumerate() {
         let path = dir.join(format!("{name}.toml"));
         fs::copy(format!("grids/{name}.toml"), &path).unwrap();
-        failures.extend(fuzz(name, 43 + i as u64, &path, 80, &mut || match Grid::load(&path, &dir.join("runs")) {
+        failures.extend(fuzz(name, 43 + i as u64, &path, 80, &mut || match Grid::load(&path, &dir.join("runs"), &dir.join("results")) {
             Ok(grid) if grid.stages.is_empty() => Err("a grid of no stages loaded".into()),
             Ok(grid) => grid.stages.iter().try_for_each(|stage| match &stage.kind {
                 StageKind::Pretrain { config, .. } => config.validate().map_err(|e| format!("{}: {e}", stage.id)),

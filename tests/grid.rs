@@ -18,7 +18,7 @@ fn scratch(name: &str) -> PathBuf {
 fn grid(dir: &Path, text: &str) -> Grid {
     let path = dir.join("g.toml");
     std::fs::write(&path, text).unwrap();
-    Grid::load(&path, &dir.join("runs")).unwrap()
+    Grid::load(&path, &dir.join("runs"), &dir.join("results")).unwrap()
 }
 
 const SMALL: &str = r#"
@@ -82,7 +82,7 @@ fn a_small_grid_expands_into_the_expected_stages() {
     ] {
         let path = dir.join("bad.toml");
         std::fs::write(&path, text).unwrap();
-        let err = Grid::load(&path, &dir.join("runs")).unwrap_err().to_string();
+        let err = Grid::load(&path, &dir.join("runs"), &dir.join("results")).unwrap_err().to_string();
         assert!(err.contains("bad.toml") && err.contains(why), "{err}");
     }
     std::fs::remove_dir_all(&dir).unwrap();
@@ -233,9 +233,7 @@ fn eval_json(scores: &[f64]) -> String {
 #[test]
 fn tables_give_hand_computed_cells_blanks_and_named_errors() {
     let dir = scratch("table");
-    let g = grid(
-        &dir,
-        r#"
+    let g_text = r#"
 name = "t"
 robots = ["cheetah"]
 tasks = ["hurdles", "gaps"]
@@ -244,8 +242,8 @@ pretrain_seeds = [0, 1]
 task_seeds = [0]
 eval_episodes = 2
 precision = "f32"
-"#,
-    );
+"#;
+    let g = grid(&dir, g_text);
     let put = |id: &str, scores: &[f64]| {
         let folder = g.stage(id).unwrap().folder.clone();
         std::fs::create_dir_all(&folder).unwrap();
@@ -258,7 +256,7 @@ precision = "f32"
     put("task-cheetah-hurdles-sac-p1-t0", &[1.0, 1.0]);
     // Gaps: one APS run only.
     put("task-cheetah-gaps-aps-p0-t0", &[2.0, 0.0]);
-    let t = tables(&g, None).unwrap();
+    let t = tables(std::slice::from_ref(&g), None).unwrap();
     let csv = t.table3.csv();
     let lines: Vec<&str> = csv.lines().collect();
     assert_eq!(lines[0], "robot,task,sac,aps,diayn-c,cms-prl,random,n_sac,n_aps,n_diayn-c,n_cms-prl");
@@ -269,15 +267,112 @@ precision = "f32"
     assert!(md.contains("| cheetah | hurdles | 0.50 ± 0.50 |  |  | **4.00 ± 1.00** |  |"), "{md}");
     assert!(md.contains("| cheetah | gaps |  | **1.00 ± 0.00** |  |  |  |"), "{md}");
     assert!(t.table4.rows.is_empty() || t.table4.rows.iter().all(|r| r.cells.keys().all(|k| *k == "cms-prl")));
-    let written = t.write(&dir.join("results")).unwrap();
+    let written = t.write(&dir.join("results"), false).unwrap();
     assert_eq!(written.len(), 4);
+    // A table with fewer filled cells does not overwrite one with more unless forced.
+    let fewer = tables(std::slice::from_ref(&grid(&dir, &g_text.replace("\"gaps\"", "\"stairs\""))), None).unwrap();
+    let err = fewer.write(&dir.join("results"), false).unwrap_err().to_string();
+    assert!(err.contains("table3.csv") && err.contains("holds 3 filled cells and this table 2"), "{err}");
+    assert_eq!(std::fs::read_to_string(dir.join("results/table3.csv")).unwrap(), csv);
+    fewer.write(&dir.join("results"), true).unwrap();
+    assert_eq!(std::fs::read_to_string(dir.join("results/table3.csv")).unwrap(), fewer.table3.csv());
     // A malformed or foreign eval.json is an error naming the file.
     for bad in ["{\"steps\": 3}", "not json", &eval_json(&[1.0]).replace("\"mean_score\":1.0", "\"mean_score\":7.0")] {
         put("task-cheetah-gaps-sac-p0-t0", &[0.0]);
         let path = g.stage("task-cheetah-gaps-sac-p0-t0").unwrap().folder.join("eval.json");
         std::fs::write(&path, bad).unwrap();
-        let err = tables(&g, None).unwrap_err().to_string();
+        let err = tables(std::slice::from_ref(&g), None).unwrap_err().to_string();
         assert!(err.contains("task-cheetah-gaps-sac-p0-t0/eval.json"), "{bad}: {err}");
     }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// The cells of a grid's Table 3, as its CSV.
+fn cells(g: &Grid) -> String {
+    tables(std::slice::from_ref(g), None).unwrap().table3.csv()
+}
+
+#[test]
+fn records_outlive_the_run_folders_and_only_a_matching_record_counts() {
+    let quiet = |_: &str| {};
+    let dir = scratch("records");
+    let g = grid(&dir, QUICK);
+    g.run(1, &quiet).unwrap();
+    let before = cells(&g);
+    assert!(before.contains("cheetah,hurdles,"), "{before}");
+    // Each record holds the small part of its run, closed by stage.json; no checkpoint.
+    for (stage, files) in [
+        ("pretrain-cheetah-cms-prl-p0", &["run.json", "config.json", "metrics.csv", "stage.json", "motor_primitives"][..]),
+        ("task-cheetah-hurdles-cms-prl-p0-t0", &["run.json", "config.json", "metrics.csv", "stage.json", "eval.json"][..]),
+    ] {
+        let record = g.records.join(stage);
+        for f in files {
+            assert!(record.join(f).exists(), "{stage}: {f}");
+        }
+        assert!(!record.join("checkpoint").exists(), "{stage}");
+    }
+    let t = tables(std::slice::from_ref(&g), None).unwrap();
+    assert!(t.caption.contains(&format!("f32 on {}: cheetah hurdles", cmsprl::experiment::record::cpu_name())), "{}", t.caption);
+
+    // The machine is gone: every stage is done from its record alone, and the tables are the same.
+    std::fs::remove_dir_all(dir.join("runs")).unwrap();
+    let g = grid(&dir, QUICK);
+    assert!(g.stages.iter().all(|s| g.status(s) == StageStatus::Done), "{}", g.plan(1));
+    assert_eq!(cells(&g), before);
+    let StageKind::Task { spec, .. } = &g.stages[1].kind else { panic!() };
+    assert_eq!(spec.skills.as_deref(), Some(g.records.join("pretrain-cheetah-cms-prl-p0").as_path()));
+
+    // A task stage whose module is committed runs on a machine without its pre-training run.
+    let more = grid(&dir, &QUICK.replace("task_seeds = [0]", "task_seeds = [0, 1]"));
+    assert_eq!(more.status(more.stage("task-cheetah-hurdles-cms-prl-p0-t1").unwrap()), StageStatus::Missing);
+    more.run(1, &quiet).unwrap();
+    assert!(more.stages.iter().all(|s| more.status(s) == StageStatus::Done));
+    assert!(!dir.join("runs/grid-quick/pretrain-cheetah-cms-prl-p0").exists(), "the pre-training did not run again");
+    assert!(more.records.join("task-cheetah-hurdles-cms-prl-p0-t1/eval.json").is_file());
+
+    // A record of another run is not counted: another task config, or a record whose identity was
+    // changed (here the pre-training's seed), or one that does not close with its stage.json.
+    std::fs::remove_dir_all(dir.join("runs")).unwrap();
+    let changed = grid(&dir, &QUICK.replace("[task]\npreset = \"quick\"", "[task]\npreset = \"default\"\nepisodes = 4"));
+    assert_eq!(changed.status(&changed.stages[0]), StageStatus::Done);
+    assert_eq!(changed.status(&changed.stages[1]), StageStatus::Missing);
+    assert_eq!(changed.status(&changed.stages[2]), StageStatus::Missing);
+    assert_eq!(cells(&changed), "robot,task,sac,aps,diayn-c,cms-prl,random,n_sac,n_aps,n_diayn-c,n_cms-prl\ncheetah,hurdles,,,,,,,,,\n");
+    let run_json = g.records.join("pretrain-cheetah-cms-prl-p0/run.json");
+    let text = std::fs::read_to_string(&run_json).unwrap();
+    std::fs::write(&run_json, text.replace("\"seed\": 0", "\"seed\": 7")).unwrap();
+    assert_eq!(g.status(&g.stages[0]), StageStatus::Missing);
+    std::fs::write(&run_json, text).unwrap();
+    assert_eq!(g.status(&g.stages[0]), StageStatus::Done);
+    std::fs::remove_file(g.records.join("task-cheetah-hurdles-cms-prl-p0-t0/stage.json")).unwrap();
+    assert_eq!(g.status(&g.stages[1]), StageStatus::Missing);
+    assert_eq!(g.status(&g.stages[2]), StageStatus::Missing, "an evaluation counts with its task run");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_selection_keeps_the_named_part_of_the_grid() {
+    let dir = scratch("select");
+    let g = grid(&dir, SMALL);
+    let names = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+    let s = g.select(Some(&names(&["walker"])), Some(&names(&["limbos"])), Some(&names(&["cms-prl"]))).unwrap();
+    let ids: Vec<&str> = s.stages.iter().map(|s| s.id.as_str()).collect();
+    assert_eq!(
+        ids,
+        [
+            "pretrain-walker-cms-prl-p0",
+            "pretrain-walker-cms-prl-p1",
+            "task-walker-limbos-cms-prl-p0-t0",
+            "eval-walker-limbos-cms-prl-p0-t0",
+            "task-walker-limbos-cms-prl-p1-t0",
+            "eval-walker-limbos-cms-prl-p1-t0",
+        ]
+    );
+    // The same stages as the whole grid's: same folders, records and settings (the Walker's budget).
+    for stage in &s.stages {
+        assert_eq!(Some(stage), g.stage(&stage.id), "{}", stage.id);
+    }
+    let err = g.select(None, Some(&names(&["stairs"])), None).unwrap_err().to_string();
+    assert!(err.contains("g.toml") && err.contains("--tasks stairs") && err.contains("hurdles, limbos"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -168,8 +168,10 @@ pub fn fig7_grid_runs(grid: &Grid) -> Fig7Runs {
             if config.method != Method::CmsPrl {
                 continue;
             }
-            if stage.folder.join("metrics.csv").is_file() {
-                out.by_robot.entry(robot.clone()).or_default().push(stage.folder.clone());
+            // A finished run on this machine or its committed record; else a run part-way here.
+            let folder = grid.finished_folder(stage).unwrap_or(&stage.folder);
+            if folder.join("metrics.csv").is_file() {
+                out.by_robot.entry(robot.clone()).or_default().push(folder.to_path_buf());
             } else {
                 out.missing.push(stage.folder.clone());
             }

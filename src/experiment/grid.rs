@@ -8,7 +8,11 @@
 //!
 //! Every stage is a run folder under `runs/grid-<name>/` and every run resumes, so [`Grid::run`] runs
 //! what is missing, resumes what is partial and skips what is done, and can be stopped at any moment
-//! losing at most a checkpoint's work. [`Grid::slurm`] writes the same stages as chained sbatch arrays,
+//! losing at most a checkpoint's work. A run folder dies with its machine, so each finished stage
+//! also writes its record, the small part of it, under `results/<name>/<stage>/` (committed to git;
+//! docs/results.md): a stage whose record matches its identity is done on any machine, a task stage
+//! drives the committed module when its pre-training run is not on this machine, and the tables read
+//! the records. [`Grid::slurm`] writes the same stages as chained sbatch arrays,
 //! each array task running one stage through `cmsprl grid <file> --only <stage>`.
 
 use std::collections::{BTreeMap, HashSet};
@@ -19,6 +23,7 @@ use std::time::{Duration, Instant};
 use serde::Deserialize;
 
 use super::ExperimentError;
+use super::record::{self, StageRecord};
 use super::task_run::{TaskMethod, TaskRunSpec, evaluate_task_run, train_task};
 use crate::hrl::{HrlConfig, UpdatesPer};
 use crate::nn::Precision;
@@ -132,13 +137,16 @@ pub enum StageKind {
     Eval { episodes: usize },
 }
 
-/// One stage: its id, what it does, the stages it needs, and its run folder.
+/// One stage: its id, what it does, the stages it needs, its run folder and its record.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Stage {
     pub id: String,
     pub kind: StageKind,
     pub deps: Vec<String>,
     pub folder: PathBuf,
+    /// `results/<grid>/<run>`: where the finished stage's record is written (an evaluation's goes
+    /// into its task run's, as its `eval.json` goes into the task run's folder).
+    pub record: PathBuf,
 }
 
 /// Where a stage stands on disk.
@@ -160,20 +168,27 @@ pub struct Grid {
     pub path: PathBuf,
     /// `runs/grid-<name>`.
     pub root: PathBuf,
+    /// `results/<name>`: the finished stages' records.
+    pub records: PathBuf,
     pub stages: Vec<Stage>,
 }
 
 impl Grid {
-    /// Reads and expands a grid file; run folders go under `runs_dir/grid-<name>/`.
-    pub fn load(path: &Path, runs_dir: &Path) -> Result<Self, ExperimentError> {
+    /// Reads and expands a grid file; run folders go under `runs_dir/grid-<name>/`, records under
+    /// `results_dir/<name>/`.
+    pub fn load(path: &Path, runs_dir: &Path, results_dir: &Path) -> Result<Self, ExperimentError> {
+        Self::expand(Self::read(path)?, path, runs_dir, results_dir)
+    }
+
+    /// A grid file as written.
+    pub fn read(path: &Path) -> Result<GridFile, ExperimentError> {
         let bad = |why: String| ExperimentError::File { path: path.to_path_buf(), why };
         let text = std::fs::read_to_string(path).map_err(|e| bad(e.to_string()))?;
-        let file: GridFile = toml::from_str(&text).map_err(|e| bad(e.to_string()))?;
-        Self::expand(file, path, runs_dir)
+        toml::from_str(&text).map_err(|e| bad(e.to_string()))
     }
 
     /// Expands `file` (read from `path`) into stages.
-    pub fn expand(file: GridFile, path: &Path, runs_dir: &Path) -> Result<Self, ExperimentError> {
+    pub fn expand(file: GridFile, path: &Path, runs_dir: &Path, results_dir: &Path) -> Result<Self, ExperimentError> {
         let bad = |why: String| ExperimentError::File { path: path.to_path_buf(), why };
         if !crate::run::folder::is_run_name(&file.name) {
             return Err(bad(format!("name {:?}: one folder name under runs/", file.name)));
@@ -198,6 +213,7 @@ impl Grid {
             return Err(bad(format!("[robot.{robot}]: {robot} is not in robots")));
         }
         let root = runs_dir.join(format!("grid-{}", file.name));
+        let records = results_dir.join(&file.name);
         let mut stages = Vec::new();
         for robot in &file.robots {
             let over = file.robot.get(robot).cloned().unwrap_or_default();
@@ -209,7 +225,8 @@ impl Grid {
                     let id = format!("pretrain-{robot}-{}-p{p}", m.name());
                     let config = pretrain_config(&file, &over, m).map_err(|e| bad(format!("{robot}: {e}")))?;
                     let kind = StageKind::Pretrain { robot: robot.clone(), config, seed: p };
-                    stages.push(Stage { folder: root.join(&id), id, kind, deps: vec![] });
+                    let (folder, record) = (root.join(&id), records.join(&id));
+                    stages.push(Stage { folder, record, id, kind, deps: vec![] });
                 }
             }
             for task in &file.tasks {
@@ -226,7 +243,8 @@ impl Grid {
                             let (task_method, skills, deps) = match method {
                                 GridMethod::Sac => (TaskMethod::Sac, None, vec![]),
                                 GridMethod::Skills(_) => {
-                                    (TaskMethod::Hrl, Some(root.join(&pretrain_id)), vec![pretrain_id])
+                                    let skills = module_folder(&root.join(&pretrain_id), &records.join(&pretrain_id));
+                                    (TaskMethod::Hrl, Some(skills), vec![pretrain_id])
                                 }
                             };
                             let config = HrlConfig { seed: 1000 * p + t, threads: file.threads, ..task_config.clone() };
@@ -238,11 +256,12 @@ impl Grid {
                                 config,
                                 preset: task_preset.name().into(),
                             };
-                            let folder = root.join(&id);
+                            let (folder, record) = (root.join(&id), records.join(&id));
                             let kind = StageKind::Task { spec, method, pretrain_seed: p, task_seed: t };
-                            stages.push(Stage { id: id.clone(), kind, deps, folder: folder.clone() });
+                            let task = Stage { id: id.clone(), kind, deps, folder, record };
                             let kind = StageKind::Eval { episodes: file.eval_episodes };
-                            stages.push(Stage { id: eval_id, kind, deps: vec![id], folder });
+                            let eval = Stage { id: eval_id, kind, deps: vec![id], ..task.clone() };
+                            stages.extend([task, eval]);
                         }
                     }
                 }
@@ -254,17 +273,118 @@ impl Grid {
         if let Some(dup) = stages.iter().find(|s| !seen.insert(s.id.clone())) {
             return Err(bad(format!("stage {} appears twice (a robot, task, method or seed listed twice?)", dup.id)));
         }
-        Ok(Self { file, path: path.to_path_buf(), root, stages })
+        Ok(Self { file, path: path.to_path_buf(), root, records, stages })
+    }
+
+    /// The grid restricted to the robots, tasks and methods named (`None`: all of the file's), each
+    /// of which must be in the file. Stage ids, folders and records are the whole grid's.
+    pub fn select(
+        &self,
+        robots: Option<&[String]>,
+        tasks: Option<&[String]>,
+        methods: Option<&[String]>,
+    ) -> Result<Grid, ExperimentError> {
+        let mut file = self.file.clone();
+        for (what, list, keep) in
+            [("robots", &mut file.robots, robots), ("tasks", &mut file.tasks, tasks), ("methods", &mut file.methods, methods)]
+        {
+            let Some(keep) = keep else { continue };
+            if let Some(unknown) = keep.iter().find(|k| !list.contains(k)) {
+                let why = format!("--{what} {unknown}: not in the file's {what} ({})", list.join(", "));
+                return Err(ExperimentError::File { path: self.path.clone(), why });
+            }
+            list.retain(|x| keep.contains(x));
+        }
+        file.robot.retain(|r, _| file.robots.contains(r));
+        let runs = self.root.parent().unwrap_or(Path::new("."));
+        let results = self.records.parent().unwrap_or(Path::new("."));
+        Self::expand(file, &self.path, runs, results)
     }
 
     pub fn stage(&self, id: &str) -> Option<&Stage> {
         self.stages.iter().find(|s| s.id == id)
     }
 
-    /// Where `stage` stands: a finished run, a checkpoint short of the budget, or nothing. A run whose
-    /// `run.json` says it is another run than the stage's (another config, seed or module) is never
-    /// done: running the stage then stops at the resume's refusal, which names the field.
+    /// Where `stage` stands: done (its run folder holds the finished run, or its committed record
+    /// matches the stage: [`Grid::committed`]), a checkpoint short of the budget, or nothing.
     pub fn status(&self, stage: &Stage) -> StageStatus {
+        match self.local_status(stage) {
+            StageStatus::Done => StageStatus::Done,
+            _ if self.committed(stage) => StageStatus::Done,
+            local => local,
+        }
+    }
+
+    /// The folder holding `stage`'s finished files (`run.json`, `metrics.csv`, `eval.json`, the
+    /// module): its run folder when the run is done there, else its record when that is committed.
+    pub fn finished_folder<'s>(&self, stage: &'s Stage) -> Option<&'s Path> {
+        if self.local_status(stage) == StageStatus::Done {
+            Some(&stage.folder)
+        } else if self.committed(stage) {
+            Some(&stage.record)
+        } else {
+            None
+        }
+    }
+
+    /// Whether `stage`'s record under `results/` is whole and is this stage's: its `stage.json` (the
+    /// last file a record gets) says it reached the budget, and its `run.json` matches the stage's
+    /// identity field for field (a record of another config, seed or module is not counted). A task
+    /// run's record counts once its evaluation is in it (a task run without one must run again where
+    /// its checkpoint is not at hand), and an evaluation is committed with its task run.
+    pub fn committed(&self, stage: &Stage) -> bool {
+        match &stage.kind {
+            StageKind::Pretrain { .. } => self.committed_run(stage),
+            StageKind::Task { .. } => {
+                let episodes = self.eval_episodes_of(stage);
+                self.committed_run(stage)
+                    && read_eval(&stage.record.join("eval.json")).is_some_and(|r| r.returns.len() == episodes)
+            }
+            StageKind::Eval { .. } => {
+                let task = stage.deps.first().and_then(|d| self.stage(d));
+                task.is_some_and(|t| matches!(t.kind, StageKind::Task { .. }) && self.committed(t))
+            }
+        }
+    }
+
+    /// Whether the run part of `stage`'s record (all but an evaluation) is whole and is this stage's.
+    fn committed_run(&self, stage: &Stage) -> bool {
+        let Some(done) = StageRecord::read(&stage.record) else { return false };
+        let identity = match &stage.kind {
+            StageKind::Pretrain { robot, config, seed } => crate::skills::pretrain_identity(robot, config, *seed),
+            StageKind::Task { spec, .. } => spec.identity(),
+            StageKind::Eval { .. } => return false,
+        };
+        if done.stage != stage.id
+            || !stage.record.join("run.json").is_file()
+            || identity.differs_from_record(&stage.record).is_some()
+        {
+            return false;
+        }
+        match &stage.kind {
+            StageKind::Pretrain { config, .. } => {
+                done.episodes >= config.episodes && module_episodes(&stage.record).is_some_and(|e| e >= config.episodes)
+            }
+            StageKind::Task { spec, .. } => {
+                let (budget, unit) = spec.budget();
+                (if unit == "steps" { done.env_steps } else { done.episodes }) >= budget
+            }
+            StageKind::Eval { .. } => false,
+        }
+    }
+
+    /// The evaluation episodes of `task`'s evaluation stage.
+    fn eval_episodes_of(&self, task: &Stage) -> usize {
+        match self.stage(&task.id.replacen("task-", "eval-", 1)).map(|s| &s.kind) {
+            Some(StageKind::Eval { episodes }) => *episodes,
+            _ => self.file.eval_episodes,
+        }
+    }
+
+    /// Where `stage` stands in its run folder on this machine alone. A run whose `run.json` says it is
+    /// another run than the stage's (another config, seed or module) is never done: running the stage
+    /// then stops at the resume's refusal, which names the field.
+    fn local_status(&self, stage: &Stage) -> StageStatus {
         let checkpoint = crate::rl::checkpoint::read_manifest(&stage.folder.join("checkpoint")).ok();
         let identity = match &stage.kind {
             StageKind::Pretrain { robot, config, seed } => Some(crate::skills::pretrain_identity(robot, config, *seed)),
@@ -276,12 +396,7 @@ impl Grid {
         }
         match &stage.kind {
             StageKind::Pretrain { config, .. } => {
-                let module = stage.folder.join("motor_primitives/manifest.json");
-                let episodes = std::fs::read_to_string(module)
-                    .ok()
-                    .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-                    .and_then(|v| v.get("episodes").and_then(|e| e.as_u64()));
-                match (episodes, checkpoint) {
+                match (module_episodes(&stage.folder), checkpoint) {
                     (Some(e), _) if e >= config.episodes => StageStatus::Done,
                     (_, Some(_)) => StageStatus::Partial,
                     _ => StageStatus::Missing,
@@ -297,8 +412,7 @@ impl Grid {
             },
             StageKind::Eval { episodes } => {
                 let eval = stage.folder.join("eval.json");
-                let report =
-                    std::fs::read_to_string(&eval).ok().and_then(|t| serde_json::from_str::<EvalReport>(&t).ok());
+                let report = read_eval(&eval);
                 let modified = |p: &Path| std::fs::metadata(p).and_then(|m| m.modified()).ok();
                 // An evaluation older than the run's last checkpoint is of an earlier policy.
                 let fresh = modified(&eval) >= modified(&stage.folder.join("checkpoint/manifest.json"));
@@ -310,8 +424,8 @@ impl Grid {
         }
     }
 
-    /// Runs one stage (its dependencies must be done), resuming it when it has a checkpoint.
-    /// `log` gets a line now and then.
+    /// Runs one stage (its dependencies must be done), resuming it when it has a checkpoint, and
+    /// writes its record. `log` gets a line now and then.
     pub fn run_stage(&self, stage: &Stage, log: &(dyn Fn(&str) + Sync)) -> Result<(), ExperimentError> {
         if let Some(dep) = stage.deps.iter().find(|d| self.stage(d).is_none_or(|s| self.status(s) != StageStatus::Done))
         {
@@ -355,18 +469,74 @@ impl Grid {
             }
         };
         let seconds = started.elapsed().as_secs_f64();
+        let result = result.and_then(|()| self.publish(stage));
         match result {
             Ok(()) => {
-                log(&format!("{}: done in {seconds:.0} s", stage.id));
+                log(&format!("{}: done in {seconds:.0} s, record in {}", stage.id, stage.record.display()));
                 Ok(())
             }
             Err(e) => Err(ExperimentError::Stage { stage: stage.id.clone(), source: Box::new(e) }),
         }
     }
 
+    /// Writes the record of `stage`, done in its run folder, under `results/` ([`record`]): a whole
+    /// new record for a pre-training or task run (replacing an older one, so a retrained task run's
+    /// old evaluation goes with it), the evaluation into its task run's record.
+    pub fn publish(&self, stage: &Stage) -> Result<(), ExperimentError> {
+        let precision = |c: &crate::rl::SacConfig| c.precision;
+        match &stage.kind {
+            StageKind::Pretrain { config, .. } => {
+                let episodes = module_episodes(&stage.folder).unwrap_or(config.episodes);
+                let env_steps = crate::run::metrics::column(&stage.folder.join("metrics.csv"), "episode_length")
+                    .iter()
+                    .sum::<f64>() as u64;
+                let done = StageRecord::new(&stage.id, episodes, env_steps, precision(&config.sac), config.threads);
+                record::write_run(&stage.folder, &stage.record, &done, true)
+            }
+            StageKind::Task { spec, .. } => {
+                let progress = crate::rl::checkpoint::read_manifest(&stage.folder.join("checkpoint"))
+                    .map_err(|e| ExperimentError::Spec(format!("{}: {e}", stage.folder.display())))?
+                    .progress;
+                let c = &spec.config;
+                let done = StageRecord::new(&stage.id, progress.episodes, progress.env_steps, c.sac.precision, c.threads);
+                record::write_run(&stage.folder, &stage.record, &done, false)
+            }
+            StageKind::Eval { .. } => {
+                if let Some(task) = stage.deps.first().and_then(|d| self.stage(d))
+                    && !self.committed_run(task)
+                {
+                    self.publish(task)?;
+                }
+                record::write_eval(&stage.folder, &stage.record)
+            }
+        }
+    }
+
+    /// Writes the record of every stage done in its run folder that has none yet (a grid run before
+    /// records existed, or stopped between a stage's end and its record).
+    pub fn publish_finished(&self) -> Result<usize, ExperimentError> {
+        let mut written = 0;
+        for stage in &self.stages {
+            // A task run's record waits for its evaluation's to be committed.
+            let recorded = match stage.kind {
+                StageKind::Task { .. } => self.committed_run(stage),
+                _ => self.committed(stage),
+            };
+            if self.local_status(stage) == StageStatus::Done && !recorded {
+                self.publish(stage)?;
+                written += 1;
+            }
+        }
+        Ok(written)
+    }
+
     /// Runs every stage not done yet, `jobs` side by side, each as soon as its dependencies are done.
     /// Stops starting stages at the first failure and returns it (the others run to their end).
     pub fn run(&self, jobs: usize, log: &(dyn Fn(&str) + Sync)) -> Result<(), ExperimentError> {
+        let published = self.publish_finished()?;
+        if published > 0 {
+            log(&format!("wrote the records of {published} finished stages under {}", self.records.display()));
+        }
         // Each stage's status read once, so every stage is either pending or done.
         let (done, pending): (Vec<&Stage>, Vec<&Stage>) =
             self.stages.iter().partition(|s| self.status(s) == StageStatus::Done);
@@ -445,8 +615,10 @@ impl Grid {
         format!("{status}, {what}, about {}", clock(self.estimate_seconds(stage)))
     }
 
-    /// The plan: every stage with its status, dependencies and estimated wall time, and the totals.
-    pub fn plan(&self) -> String {
+    /// The plan: every stage with its status, dependencies and estimated wall time, and the totals:
+    /// machine time at the grid's threads per stage, and wall time with `jobs` stages side by side
+    /// ([`side_by_side_slowdown`]).
+    pub fn plan(&self, jobs: usize) -> String {
         let mut out =
             format!("grid {} ({} stages, runs in {})\n", self.file.name, self.stages.len(), self.root.display());
         let mut left = 0.0;
@@ -457,10 +629,14 @@ impl Grid {
                 left += self.estimate_seconds(s);
             }
         }
+        let jobs = jobs.max(1);
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let slowdown = side_by_side_slowdown(jobs, self.file.threads, cores);
         out.push_str(&format!(
-            "left: about {} of machine time at {} thread(s) per stage (one stage at a time; --jobs N divides the wall time by up to N where cores allow)\n",
+            "left: about {} of machine time at {} thread(s) per stage; about {} of wall time with --jobs {jobs} on {cores} cores (each stage {slowdown:.2}× slower side by side)\n",
             clock(left),
-            self.file.threads
+            self.file.threads,
+            clock(left * slowdown / jobs as f64),
         ));
         out
     }
@@ -476,6 +652,7 @@ impl Grid {
                     Precision::Bf16 => RATES.pretrain_bf16_updates_per_s,
                 });
                 let e = config.episodes as f64;
+                let rate = if measured.is_some() { rate } else { rate * thread_speedup(config.threads) };
                 e * config.horizon as f64 / env_rate(robot) + e * config.updates_per_episode as f64 / rate
             }
             StageKind::Task { spec, .. } => {
@@ -497,12 +674,15 @@ impl Grid {
                         steps / length.max(1.0) * c.updates_per_episode as f64
                     }
                 };
-                let rate = measured.unwrap_or(match (spec.method, c.sac.precision) {
-                    (TaskMethod::Sac, Precision::F32) => RATES.baseline_updates_per_s,
-                    (TaskMethod::Sac, Precision::Bf16) => RATES.baseline_bf16_updates_per_s,
-                    (TaskMethod::Hrl, Precision::F32) => RATES.controller_updates_per_s,
-                    (TaskMethod::Hrl, Precision::Bf16) => RATES.controller_bf16_updates_per_s,
-                });
+                let rate = measured.unwrap_or(
+                    thread_speedup(c.threads)
+                        * match (spec.method, c.sac.precision) {
+                            (TaskMethod::Sac, Precision::F32) => RATES.baseline_updates_per_s,
+                            (TaskMethod::Sac, Precision::Bf16) => RATES.baseline_bf16_updates_per_s,
+                            (TaskMethod::Hrl, Precision::F32) => RATES.controller_updates_per_s,
+                            (TaskMethod::Hrl, Precision::Bf16) => RATES.controller_bf16_updates_per_s,
+                        },
+                );
                 steps / env_rate(&spec.robot) + updates / rate
             }
             StageKind::Eval { episodes } => *episodes as f64 * 1000.0 / env_rate(self.robot_of(stage)),
@@ -639,6 +819,26 @@ const RATES: Rates = Rates {
     controller_bf16_updates_per_s: 87.0,
 };
 
+/// How many times faster a stage's updates run on `threads` threads than on one (the rates above
+/// are one thread's). Measured on 2 cores: the SAC baseline's updates 84 → 157 per s (bf16, Xeon),
+/// the paper-size SAC update 31.8 → 15.2 ms (f32, AMD EPYC): about 1.9×. More threads than that are
+/// not measured here and count as two.
+fn thread_speedup(threads: usize) -> f64 {
+    if threads >= 2 { 1.9 } else { 1.0 }
+}
+
+/// How many times slower each stage runs with `jobs` side by side, `threads` each, on `cores`
+/// cores, than alone: two one-thread stages on this project's 2-core machine take 1.6× as long each
+/// (pre-training 178–185 s against 111 s alone, the Cheetah row's grid); stages wanting more threads
+/// than there are cores share them besides.
+pub fn side_by_side_slowdown(jobs: usize, threads: usize, cores: usize) -> f64 {
+    if jobs <= 1 {
+        return 1.0;
+    }
+    let oversubscribed = (jobs * threads) as f64 / cores.max(1) as f64;
+    1.6 * oversubscribed.max(1.0)
+}
+
 /// Control steps per second of a robot's environment with a policy acting (measured).
 fn env_rate(robot: &str) -> f64 {
     match robot {
@@ -660,6 +860,24 @@ fn measured_update_rate(csv: &Path) -> Option<f64> {
 fn mean_episode_length(csv: &Path) -> Option<f64> {
     let lengths = crate::run::metrics::column(csv, "episode_length");
     (lengths.len() >= 3).then(|| lengths.iter().sum::<f64>() / lengths.len() as f64)
+}
+
+/// The pre-training run folder whose module a task stage drives: the run on this machine when its
+/// module is here, else the committed record when its module is there, else the run (still to come).
+fn module_folder(run: &Path, record: &Path) -> PathBuf {
+    let has_module = |dir: &Path| dir.join("motor_primitives/manifest.json").is_file();
+    if !has_module(run) && has_module(record) { record.to_path_buf() } else { run.to_path_buf() }
+}
+
+/// The episodes the module in `folder/motor_primitives` was trained for.
+fn module_episodes(folder: &Path) -> Option<u64> {
+    let text = std::fs::read_to_string(folder.join("motor_primitives/manifest.json")).ok()?;
+    serde_json::from_str::<serde_json::Value>(&text).ok()?.get("episodes")?.as_u64()
+}
+
+/// An evaluation report, when `path` holds one.
+fn read_eval(path: &Path) -> Option<EvalReport> {
+    serde_json::from_str(&std::fs::read_to_string(path).ok()?).ok()
 }
 
 /// Seconds as Slurm's `--time`: `h:mm:ss`, or `d-hh:mm:ss` from a day on.

@@ -9,6 +9,7 @@
 
 pub mod figures;
 pub mod grid;
+pub mod record;
 pub mod table;
 pub mod task_run;
 
@@ -20,7 +21,8 @@ pub use figures::{
     Fig7Config, Fig8Config, Fig8Data, Fig9Config, Fig9Group, FigureError, HiddenPoints, fig7, fig7_band,
     fig7_grid_runs, fig8, fig8_data, fig9, fig9_groups,
 };
-pub use grid::{Grid, Stage, StageKind, StageStatus};
+pub use grid::{Grid, GridFile, Stage, StageKind, StageStatus};
+pub use record::StageRecord;
 pub use table::{Tables, tables};
 pub use task_run::{TaskMethod, TaskRunRecord, TaskRunSpec, evaluate_task_run, task_record, train_task};
 

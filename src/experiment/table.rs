@@ -2,7 +2,9 @@
 //! task) and Table 4 (No SD, No h(z)r^m, CMS-PRL). A cell is the mean ± std over its runs of each
 //! run's mean evaluation score (population std, as numpy's default), `n` the runs it holds; a cell
 //! with no evaluated run is blank, never zero. The random policy's score (uniform actions, the same
-//! evaluation seeds) stands beside each row as the floor.
+//! evaluation seeds) stands beside each row as the floor. A cell reads each run's finished folder:
+//! the run on this machine, or its committed record under `results/` (so a cell survives the
+//! machine), and the caption says which arithmetic and CPU each row's cells came from.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -10,6 +12,7 @@ use std::sync::Arc;
 
 use super::ExperimentError;
 use super::grid::{Grid, StageKind};
+use super::record::StageRecord;
 use crate::env::RandomPolicy;
 use crate::robot::RobotModel;
 use crate::run::{EvalReport, evaluate};
@@ -65,33 +68,50 @@ pub struct Tables {
 const TABLE3: [&str; 4] = ["sac", "aps", "diayn-c", "cms-prl"];
 const TABLE4: [&str; 3] = ["no-sd", "no-activity-reward", "cms-prl"];
 
-/// Reads every evaluated task run of `grid` into Tables 3 and 4. With `random_episodes`, each row
-/// also gets the random policy's score over that many evaluation episodes (seeds 0..N−1).
-pub fn tables(grid: &Grid, random_episodes: Option<usize>) -> Result<Tables, ExperimentError> {
+/// Reads every evaluated task run of `grids` (one grid a row, as a row's grid file says) into Tables 3
+/// and 4. With `random_episodes`, each row also gets the random policy's score over that many
+/// evaluation episodes (seeds 0..N−1).
+pub fn tables(grids: &[Grid], random_episodes: Option<usize>) -> Result<Tables, ExperimentError> {
     let mut scores: BTreeMap<(String, String), BTreeMap<&'static str, Vec<f64>>> = BTreeMap::new();
-    let mut task_wall = 0.0;
-    for stage in &grid.stages {
-        let StageKind::Task { spec, method, .. } = &stage.kind else { continue };
-        let row = scores.entry((spec.robot.clone(), spec.task.clone())).or_default();
-        let column = row.entry(method.name()).or_default();
-        task_wall += wall_seconds(&stage.folder.join("metrics.csv"));
-        let path = stage.folder.join("eval.json");
-        // Only an evaluation of the run as it stands, at the grid's episode count, fills a cell.
-        let eval_stage = grid.stage(&stage.id.replacen("task-", "eval-", 1));
-        if !path.exists() || eval_stage.is_some_and(|e| grid.status(e) != super::grid::StageStatus::Done) {
-            if path.exists() {
-                read_eval(&path)?;
+    // The arithmetic and CPU of each evaluated cell's runs: "f32 on AMD EPYC" → the rows.
+    let mut sources: BTreeMap<String, Vec<String>> = BTreeMap::new();
+    let mut captions = Vec::new();
+    for grid in grids {
+        let mut task_wall = 0.0;
+        for stage in &grid.stages {
+            let StageKind::Task { spec, method, .. } = &stage.kind else { continue };
+            let row = scores.entry((spec.robot.clone(), spec.task.clone())).or_default();
+            let column = row.entry(method.name()).or_default();
+            // Only an evaluation of the run as it stands, at the grid's episode count, fills a cell.
+            let eval_stage = grid.stage(&stage.id.replacen("task-", "eval-", 1));
+            let finished = eval_stage.and_then(|e| grid.finished_folder(e));
+            let Some(folder) = finished else {
+                // An evaluation there is of an older run or another count: checked, not counted.
+                if stage.folder.join("eval.json").exists() {
+                    read_eval(&stage.folder.join("eval.json"))?;
+                }
+                continue;
+            };
+            task_wall += wall_seconds(&folder.join("metrics.csv"));
+            column.push(read_eval(&folder.join("eval.json"))?.mean_score);
+            let source = StageRecord::read(folder).map_or_else(
+                || format!("{} on {}", spec.config.sac.precision, super::record::cpu_name()),
+                |r| r.arithmetic(),
+            );
+            let rows = sources.entry(source).or_default();
+            let name = format!("{} {}", spec.robot, spec.task);
+            if !rows.contains(&name) {
+                rows.push(name);
             }
-            continue;
         }
-        column.push(read_eval(&path)?.mean_score);
+        let pretrain_wall: f64 = grid
+            .stages
+            .iter()
+            .filter(|s| matches!(s.kind, StageKind::Pretrain { .. }))
+            .filter_map(|s| grid.finished_folder(s).map(|f| wall_seconds(&f.join("metrics.csv"))))
+            .sum();
+        captions.push(caption(grid, pretrain_wall, task_wall));
     }
-    let pretrain_wall: f64 = grid
-        .stages
-        .iter()
-        .filter(|s| matches!(s.kind, StageKind::Pretrain { .. }))
-        .map(|s| wall_seconds(&s.folder.join("metrics.csv")))
-        .sum();
     let mut rows = Vec::new();
     for ((robot, task), by_method) in scores {
         let random = match random_episodes {
@@ -101,9 +121,9 @@ pub fn tables(grid: &Grid, random_episodes: Option<usize>) -> Result<Tables, Exp
         let cells = by_method.iter().filter_map(|(m, s)| Cell::of(s).map(|c| (*m, c))).collect();
         rows.push(Row { robot, task, cells, random });
     }
-    // A table the grid has none of the methods of stays empty.
+    // A table none of the grids has a method of stays empty.
     let keep = |columns: &[&'static str]| -> Vec<Row> {
-        if !columns.iter().any(|c| grid.file.methods.iter().any(|m| m == c)) {
+        if !columns.iter().any(|c| grids.iter().any(|g| g.file.methods.iter().any(|m| m == c))) {
             return Vec::new();
         }
         let only = |r: &Row| r.cells.iter().filter(|(m, _)| columns.contains(m)).map(|(m, c)| (*m, *c)).collect();
@@ -111,7 +131,12 @@ pub fn tables(grid: &Grid, random_episodes: Option<usize>) -> Result<Tables, Exp
     };
     let table3 = Table { name: "Table 3", columns: TABLE3.to_vec(), rows: keep(&TABLE3) };
     let table4 = Table { name: "Table 4", columns: TABLE4.to_vec(), rows: keep(&TABLE4) };
-    Ok(Tables { table3, table4, caption: caption(grid, pretrain_wall, task_wall) })
+    let mut caption = captions.join(" ");
+    if !sources.is_empty() {
+        let by: Vec<String> = sources.iter().map(|(source, rows)| format!("{source}: {}", rows.join(", "))).collect();
+        caption.push_str(&format!(" Runs by arithmetic and CPU: {}.", by.join("; ")));
+    }
+    Ok(Tables { table3, table4, caption })
 }
 
 /// A task run's `eval.json`, checked.
@@ -169,13 +194,13 @@ fn caption(grid: &Grid, pretrain_wall: f64, task_wall: f64) -> String {
         None => "each run's default arithmetic (bf16 on matrix tiles, else f32)".into(),
     };
     format!(
-        "Mean ± std of the evaluation score over {} pre-training × {} task seeds per cell ({} evaluation episodes each); {pre}{task}; {arithmetic}; machine time {:.1} h pre-training, {:.1} h task training (grid {}). Blank: not run yet.",
+        "Grid {}: mean ± std of the evaluation score over {} pre-training × {} task seeds per cell ({} evaluation episodes each); {pre}{task}; {arithmetic}; machine time {:.1} h pre-training, {:.1} h task training. Blank: not run yet.",
+        f.name,
         f.pretrain_seeds.len(),
         f.task_seeds.len(),
         f.eval_episodes,
         pretrain_wall / 3600.0,
         task_wall / 3600.0,
-        f.name
     )
 }
 
@@ -219,21 +244,49 @@ impl Table {
 }
 
 impl Tables {
-    /// Writes `table3.md`, `table3.csv`, `table4.md`, `table4.csv` into `dir`.
-    pub fn write(&self, dir: &Path) -> Result<Vec<PathBuf>, ExperimentError> {
+    /// Writes `table3.md`, `table3.csv`, `table4.md`, `table4.csv` into `dir`. Unless `force`, a
+    /// table already there with more filled cells than this one is kept and the write refused: its
+    /// cells came from runs or records that are not here, and a blank is not a result.
+    pub fn write(&self, dir: &Path, force: bool) -> Result<Vec<PathBuf>, ExperimentError> {
         std::fs::create_dir_all(dir)
             .map_err(|e| ExperimentError::File { path: dir.to_path_buf(), why: e.to_string() })?;
+        for (stem, table) in [("table3", &self.table3), ("table4", &self.table4)] {
+            let path = dir.join(format!("{stem}.csv"));
+            let Ok(old) = std::fs::read_to_string(&path) else { continue };
+            let (had, has) = (filled_cells(&old), filled_cells(&table.csv()));
+            if had > has && !force {
+                return Err(ExperimentError::File {
+                    path,
+                    why: format!(
+                        "holds {had} filled cells and this table {has}: the runs or records of the others are not here \
+                         (results/<grid>/); pass --force to overwrite, or --out elsewhere"
+                    ),
+                });
+            }
+        }
         let mut written = Vec::new();
         for (stem, table) in [("table3", &self.table3), ("table4", &self.table4)] {
             for (ext, text) in [("md", table.markdown(&self.caption)), ("csv", table.csv())] {
                 let path = dir.join(format!("{stem}.{ext}"));
-                std::fs::write(&path, text)
-                    .map_err(|e| ExperimentError::File { path: path.clone(), why: e.to_string() })?;
+                crate::run::write_atomic(&path, |w| std::io::Write::write_all(w, text.as_bytes()))?;
                 written.push(path);
             }
         }
         Ok(written)
     }
+}
+
+/// The method cells of a table's CSV that hold a score.
+fn filled_cells(csv: &str) -> usize {
+    let mut lines = csv.lines();
+    let Some(header) = lines.next() else { return 0 };
+    let methods: Vec<usize> = header
+        .split(',')
+        .enumerate()
+        .filter(|(i, name)| *i >= 2 && *name != "random" && !name.starts_with("n_"))
+        .map(|(i, _)| i)
+        .collect();
+    lines.map(|l| l.split(',').enumerate().filter(|(i, c)| methods.contains(i) && !c.is_empty()).count()).sum()
 }
 
 /// The paper's name of a column.

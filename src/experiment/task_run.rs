@@ -51,10 +51,11 @@ pub struct TaskRunSpec {
 }
 
 impl TaskRunSpec {
-    /// What makes the run the run it is (`run.json`): method, robot, task, module (by its absolute
-    /// path, so `eval` finds it from any directory, and by its content digest, so a module replaced
-    /// under that path is noticed; unset while the module does not exist), seed and every setting but
-    /// the budget and threads.
+    /// What makes the run the run it is (`run.json`): method, robot, task, module (by its content
+    /// digest, so a module replaced under its path is noticed; unset while the module does not
+    /// exist), seed and every setting but the budget and threads. The module's absolute path is
+    /// recorded too, so `eval` finds it from any directory, but a resume may change it: the same
+    /// module committed under `results/` and read from there is the same run (docs/results.md).
     pub fn identity(&self) -> RunIdentity {
         let skills = self.skills.as_ref().map(|p| p.canonicalize().unwrap_or_else(|_| p.clone()));
         let digest = skills.as_ref().and_then(|p| PretrainedModule::digest(&p.join("motor_primitives")).ok());
@@ -63,7 +64,6 @@ impl TaskRunSpec {
             .fixed("method", self.method)
             .fixed("robot", &self.robot)
             .fixed("task", &self.task)
-            .fixed("skills", &skills)
             .fixed("skills_digest", &digest)
             .fixed("seed", c.seed)
             // The SAC baseline keeps its own update schedule (`HrlConfig::sac_baseline`).
@@ -71,6 +71,7 @@ impl TaskRunSpec {
                 TaskMethod::Hrl => &["episodes", "total_steps", "threads", "seed"],
                 TaskMethod::Sac => &["episodes", "total_steps", "threads", "seed", "updates_per"],
             })
+            .free("skills", &skills)
             .free("preset", &self.preset)
             .free("episodes", c.episodes)
             .free("total_steps", c.total_steps)

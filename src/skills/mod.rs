@@ -33,7 +33,7 @@ pub use encoder::{SdForm, SkillEncoder};
 pub use features::{FeatureFn, FeatureKind};
 pub use learner::Learner;
 pub use pretrain::{PretrainRow, PretrainSummary, Pretrainer, pretrain, pretrain_identity};
-pub use report::{SkillReport, SkillReportConfig, SkillRow, basic_env_for, skill_report, skill_report_for_run};
+pub use report::{SkillReport, SkillReportConfig, SkillRow, SkillSummary, basic_env_for, skill_report, skill_report_for_run};
 pub use stats::spearman;
 
 /// Everything pre-training and its artifacts can get wrong, each naming what was given.

@@ -40,11 +40,14 @@ pub struct SkillReportConfig {
     pub seed: u64,
     /// Deterministic (mean) actions.
     pub deterministic: bool,
+    /// A latent skill "moves" when its mean forward speed is above this, m/s (the summary's
+    /// `moving` fractions; docs/budget.md).
+    pub moving_speed: f64,
 }
 
 impl Default for SkillReportConfig {
     fn default() -> Self {
-        Self { latent_skills: 200, discrete_episodes: 5, steps: None, seed: 0, deterministic: true }
+        Self { latent_skills: 200, discrete_episodes: 5, steps: None, seed: 0, deterministic: true, moving_speed: 0.5 }
     }
 }
 
@@ -83,6 +86,74 @@ pub struct SkillReport {
     pub discrete_accuracy: Option<f64>,
     /// Spearman ρ between h(z) and the mean r^m of each discrete skill.
     pub activity_spearman: Option<f64>,
+    /// What the latent skills do, in a few numbers.
+    pub summary: SkillSummary,
+}
+
+/// The latent skills of a report in a few numbers: how many stay up for the whole episode, how many
+/// move forward, how many do both (what a controller needs of them; docs/budget.md), and the two
+/// discriminator measures. Written as `skills.json` beside `skills.csv`.
+#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
+pub struct SkillSummary {
+    /// Latent skills rolled out.
+    pub latent_skills: usize,
+    /// Control steps of a whole episode (the report's horizon).
+    pub horizon: usize,
+    /// The speed above which a skill counts as moving, m/s.
+    pub moving_speed: f64,
+    /// Fraction of latent skills whose episode ran the whole horizon (no fall).
+    pub standing: f64,
+    /// Fraction whose mean forward speed is above `moving_speed`.
+    pub moving: f64,
+    /// Fraction that do both.
+    pub standing_and_moving: f64,
+    /// Median over latent skills of the mean forward speed, m/s.
+    pub median_speed: f64,
+    /// Median episode length of the latent skills, control steps.
+    pub median_steps: f64,
+    /// Mean discriminator accuracy over the discrete skills (absent for APS).
+    pub discrete_accuracy: Option<f64>,
+    /// Spearman ρ between h(z) and mean r^m per discrete skill (absent for APS).
+    pub activity_spearman: Option<f64>,
+}
+
+impl SkillSummary {
+    /// The summary of `rows` (only the latent ones count) for episodes of `horizon` steps.
+    pub fn of(
+        rows: &[SkillRow],
+        horizon: usize,
+        moving_speed: f64,
+        discrete_accuracy: Option<f64>,
+        activity_spearman: Option<f64>,
+    ) -> Self {
+        let latent: Vec<&SkillRow> = rows.iter().filter(|r| r.kind == "latent").collect();
+        let n = latent.len().max(1) as f64;
+        let share = |keep: &dyn Fn(&SkillRow) -> bool| latent.iter().filter(|r| keep(r)).count() as f64 / n;
+        let stands = |r: &SkillRow| r.steps >= horizon;
+        let moves = |r: &SkillRow| r.forward_speed > moving_speed;
+        Self {
+            latent_skills: latent.len(),
+            horizon,
+            moving_speed,
+            standing: share(&stands),
+            moving: share(&moves),
+            standing_and_moving: share(&|r| stands(r) && moves(r)),
+            median_speed: median(latent.iter().map(|r| r.forward_speed).collect()),
+            median_steps: median(latent.iter().map(|r| r.steps as f64).collect()),
+            discrete_accuracy,
+            activity_spearman,
+        }
+    }
+}
+
+/// The median of `values` (the mean of the middle two for an even count; 0 for none).
+fn median(mut values: Vec<f64>) -> f64 {
+    if values.is_empty() {
+        return 0.0;
+    }
+    values.sort_by(f64::total_cmp);
+    let mid = values.len() / 2;
+    if values.len() % 2 == 1 { values[mid] } else { (values[mid - 1] + values[mid]) / 2.0 }
 }
 
 impl SkillReport {
@@ -286,13 +357,60 @@ pub fn skill_report(module: &mut PretrainedModule, config: &SkillReportConfig) -
         }
     }
     let discrete_accuracy = (!accuracy.is_empty()).then(|| accuracy.iter().sum::<f64>() / accuracy.len() as f64);
-    Ok(SkillReport { rows, discrete_accuracy, activity_spearman: spearman(&activity, &motor) })
+    let activity_spearman = spearman(&activity, &motor);
+    let summary = SkillSummary::of(&rows, steps, config.moving_speed, discrete_accuracy, activity_spearman);
+    Ok(SkillReport { rows, discrete_accuracy, activity_spearman, summary })
 }
 
-/// The report of the run in `run_dir` (its `motor_primitives/`), also written to `run_dir/skills.csv`.
+/// The report of the run in `run_dir` (its `motor_primitives/`), also written to `run_dir/skills.csv`
+/// (every row) and `run_dir/skills.json` (the summary).
 pub fn skill_report_for_run(run_dir: &Path, config: &SkillReportConfig) -> Result<SkillReport, SkillError> {
     let mut module = PretrainedModule::load(&run_dir.join("motor_primitives"))?;
     let report = skill_report(&mut module, config)?;
     report.write_csv(&run_dir.join("skills.csv"))?;
+    let json = run_dir.join("skills.json");
+    let text = serde_json::to_string_pretty(&report.summary).expect("a summary of numbers serialises");
+    crate::run::write_atomic(&json, |w| w.write_all(text.as_bytes()))?;
     Ok(report)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn latent(steps: usize, speed: f64) -> SkillRow {
+        SkillRow {
+            kind: "latent",
+            index: 0,
+            skill: -1,
+            activity: f64::NAN,
+            steps,
+            motor_return: 0.0,
+            mean_motor_reward: 0.0,
+            forward_speed: speed,
+            discriminator_accuracy: 0.0,
+            predicted_skill: -1,
+            latent: vec![],
+        }
+    }
+
+    #[test]
+    fn the_summary_counts_latent_skills_that_stand_move_or_both() {
+        let mut discrete = latent(100, 9.0);
+        discrete.kind = "discrete";
+        // Standing and fast, standing and slow, fallen and fast, fallen and slow; the discrete row
+        // (fast and standing) must not count.
+        let rows = vec![latent(100, 0.8), latent(100, 0.2), latent(40, 1.5), latent(10, -0.3), discrete];
+        let s = SkillSummary::of(&rows, 100, 0.5, Some(0.7), None);
+        assert_eq!(s.latent_skills, 4);
+        assert_eq!(s.standing, 0.5);
+        assert_eq!(s.moving, 0.5);
+        assert_eq!(s.standing_and_moving, 0.25);
+        // Speeds −0.3, 0.2, 0.8, 1.5: median (0.2 + 0.8) / 2; lengths 10, 40, 100, 100: 70.
+        assert!((s.median_speed - 0.5).abs() < 1e-12);
+        assert_eq!(s.median_steps, 70.0);
+        assert_eq!(s.discrete_accuracy, Some(0.7));
+        // A skill exactly at the threshold does not move.
+        assert_eq!(SkillSummary::of(&[latent(100, 0.5)], 100, 0.5, None, None).moving, 0.0);
+    }
 }

@@ -59,7 +59,7 @@ pub struct FiguresArgs {
 pub fn figures(args: FiguresArgs) -> CliResult {
     let mut runs: BTreeMap<String, Vec<PathBuf>> = BTreeMap::new();
     if let Some(file) = &args.fig7 {
-        let grid = Grid::load(file, Path::new("runs"))?;
+        let grid = Grid::load(file, Path::new("runs"), Path::new("results"))?;
         let found = fig7_grid_runs(&grid);
         for missing in &found.missing {
             eprintln!("fig7: skipping {} (no metrics.csv yet)", missing.display());

@@ -23,25 +23,41 @@ pub struct GridArgs {
     /// Write the grid as chained sbatch arrays into DIR instead of running it (`--export slurm DIR`).
     #[arg(long, num_args = 2, value_names = ["KIND", "DIR"])]
     pub export: Option<Vec<String>>,
+    /// Only these of the file's robots (comma-separated); stage ids and records are the whole grid's.
+    #[arg(long, value_delimiter = ',')]
+    pub robots: Option<Vec<String>>,
+    /// Only these of the file's tasks.
+    #[arg(long, value_delimiter = ',')]
+    pub tasks: Option<Vec<String>>,
+    /// Only these of the file's methods (sac, aps, diayn-c, cms-prl, no-sd, no-activity-reward).
+    #[arg(long, value_delimiter = ',')]
+    pub methods: Option<Vec<String>>,
 }
 
 #[derive(clap::Args)]
 pub struct TableArgs {
-    /// The grid file whose evaluations fill the tables.
-    pub file: PathBuf,
-    /// Where table3.{md,csv} and table4.{md,csv} go.
-    #[arg(long, default_value = "results")]
-    pub out: PathBuf,
+    /// The grid files whose evaluations fill the tables (one row per robot × task of each), read
+    /// from their runs on this machine or their committed records under results/.
+    #[arg(required = true)]
+    pub files: Vec<PathBuf>,
+    /// Where table3.{md,csv} and table4.{md,csv} go (default: results/<grid> for one grid file,
+    /// results for several).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Overwrite tables there that have more filled cells than these.
+    #[arg(long)]
+    pub force: bool,
     /// Leave out the random-policy floor (it rolls out each row's task).
     #[arg(long)]
     pub no_random: bool,
 }
 
 pub fn grid(args: GridArgs) -> CliResult {
-    let grid = Grid::load(&args.file, Path::new("runs"))?;
+    let grid = Grid::load(&args.file, Path::new("runs"), Path::new("results"))?;
+    let grid = grid.select(args.robots.as_deref(), args.tasks.as_deref(), args.methods.as_deref())?;
     let log = |line: &str| eprintln!("[grid {}] {line}", grid.file.name);
     if args.dry_run {
-        print!("{}", grid.plan());
+        print!("{}", grid.plan(args.jobs));
         return Ok(());
     }
     if let Some(export) = &args.export {
@@ -67,10 +83,19 @@ pub fn grid(args: GridArgs) -> CliResult {
 }
 
 pub fn table(args: TableArgs) -> CliResult {
-    let grid = Grid::load(&args.file, Path::new("runs"))?;
-    let random = (!args.no_random).then_some(grid.file.eval_episodes);
-    let tables = tables(&grid, random)?;
-    for path in tables.write(&args.out)? {
+    let grids = args
+        .files
+        .iter()
+        .map(|f| Grid::load(f, Path::new("runs"), Path::new("results")))
+        .collect::<Result<Vec<_>, _>>()?;
+    let random = (!args.no_random).then(|| grids.iter().map(|g| g.file.eval_episodes).max().unwrap_or(50));
+    let tables = tables(&grids, random)?;
+    let out = match (&args.out, &grids[..]) {
+        (Some(out), _) => out.clone(),
+        (None, [one]) => one.records.clone(),
+        (None, _) => PathBuf::from("results"),
+    };
+    for path in tables.write(&out, args.force)? {
         println!("wrote {}", path.display());
     }
     print!("{}\n{}", tables.table3.markdown(&tables.caption), tables.table4.markdown(&tables.caption));

@@ -196,5 +196,17 @@ pub fn skills(args: SkillsArgs) -> CliResult {
     if let Some(r) = report.activity_spearman {
         println!("Spearman correlation between z (h(z)) and mean r^m per discrete skill: {r:.3}");
     }
+    let s = &report.summary;
+    println!(
+        "latent skills: {:.0} % stay up all {} steps, {:.0} % move faster than {} m/s, {:.0} % both; median speed {:.2} m/s, median episode {:.0} steps (summary in {})",
+        100.0 * s.standing,
+        s.horizon,
+        100.0 * s.moving,
+        s.moving_speed,
+        100.0 * s.standing_and_moving,
+        s.median_speed,
+        s.median_steps,
+        args.run.join("skills.json").display()
+    );
     Ok(())
 }
