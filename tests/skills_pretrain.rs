@@ -90,16 +90,20 @@ fn damaged_modules_and_bad_configs_are_refused_with_typed_errors() {
     let module_dir = dir.join("motor_primitives");
     let manifest_path = module_dir.join("manifest.json");
     let sealed: serde_json::Value = serde_json::from_slice(&std::fs::read(&manifest_path).unwrap()).unwrap();
-    let write = |v: &serde_json::Value| std::fs::write(&manifest_path, serde_json::to_vec(v).unwrap()).unwrap();
-    // The manifest carries its own checksum: one changed value is found.
+    let write_raw = |v: &serde_json::Value| std::fs::write(&manifest_path, serde_json::to_vec(v).unwrap()).unwrap();
+    // The manifest carries its own checksum: one changed value is found, and so is a removed seal.
     let mut v = sealed.clone();
     v["episodes"] = 7.into();
-    write(&v);
+    write_raw(&v);
     let err = PretrainedModule::load(&module_dir).unwrap_err().to_string();
     assert!(err.contains("manifest.json") && err.contains("checksum"), "{err}");
-    // Without it (a manifest from before they were sealed) the cross-checks below still stand guard.
     let mut original = sealed.clone();
     original.as_object_mut().unwrap().remove("crc32");
+    write_raw(&original);
+    let err = PretrainedModule::load(&module_dir).unwrap_err().to_string();
+    assert!(err.contains("manifest.json") && err.contains("no checksum"), "{err}");
+    // Behind the seal, the cross-checks below stand guard over a manifest sealed anew.
+    let write = |v: &serde_json::Value| std::fs::write(&manifest_path, cmsprl::run::seal_json(v.clone())).unwrap();
 
     let mut v = original.clone();
     v["schema_version"] = 99.into();
@@ -149,7 +153,7 @@ fn damaged_modules_and_bad_configs_are_refused_with_typed_errors() {
         "{err}"
     );
 
-    write(&sealed);
+    write_raw(&sealed);
     PretrainedModule::load(&module_dir).unwrap();
     std::fs::remove_dir_all(&dir).unwrap();
 

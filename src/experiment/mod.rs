@@ -8,7 +8,9 @@
 //! and below the command line, which only parses flags and calls it.
 
 pub mod figures;
+pub mod budget;
 pub mod grid;
+pub mod paper;
 pub mod record;
 pub mod table;
 pub mod task_run;

@@ -160,17 +160,18 @@ pub fn train_task(
     Ok(summary)
 }
 
-/// Reads `run.json` of a task run.
+/// Reads `run.json` of a task run (its seal checked).
 pub fn task_record(run: &Path) -> Result<TaskRunRecord, ExperimentError> {
     let path = run.join("run.json");
-    if let Some(kind) = RunKind::of_folder(run)
+    let bad = |why: String| ExperimentError::File { path: path.clone(), why };
+    let (record, _) = crate::run::folder::read_record(run)?.ok_or_else(|| bad("is missing: not a run folder".into()))?;
+    let record = serde_json::Value::Object(record);
+    if let Some(kind) = record.get("kind").and_then(|k| serde_json::from_value::<RunKind>(k.clone()).ok())
         && kind != RunKind::Task
     {
-        return Err(ExperimentError::File { path, why: format!("a {kind:?} run, not a task-training run") });
+        return Err(bad(format!("a {kind:?} run, not a task-training run")));
     }
-    let text =
-        std::fs::read_to_string(&path).map_err(|e| ExperimentError::File { path: path.clone(), why: e.to_string() })?;
-    serde_json::from_str(&text).map_err(|e| ExperimentError::File { path, why: e.to_string() })
+    serde_json::from_value(record).map_err(|e| bad(e.to_string()))
 }
 
 /// Evaluates the task run in `run` on `episodes` episodes (seeds 0..N−1, deterministic policy),
@@ -205,7 +206,12 @@ pub fn evaluate_task_run(run: &Path, episodes: usize, render: Option<&Path>) -> 
                 why: "a controller run without a skills folder".into(),
             })?;
             let module_dir = skills.join("motor_primitives");
-            if let Some(recorded) = &record.skills_digest {
+            // The digest is what ties the run to its module: a record without one is refused.
+            let recorded = record.skills_digest.as_ref().ok_or_else(|| ExperimentError::File {
+                path: run.join("run.json"),
+                why: "records no skills_digest, so the module it was trained over cannot be told".into(),
+            })?;
+            {
                 let now = PretrainedModule::digest(&module_dir)?;
                 if &now != recorded {
                     return Err(ExperimentError::File {

@@ -87,6 +87,7 @@ impl Default for HrlConfig {
 /// What the controller's n updates are counted against ([`HrlConfig::updates_per`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum UpdatesPer {
     /// n after every episode (the paper).
     #[default]

@@ -69,6 +69,8 @@ pub(crate) struct Margins {
 pub(crate) enum XTicks<'a> {
     /// Numbers at a nice step, with vertical grid lines.
     Numeric,
+    /// The frame's x is log10 of the value: the values 1, 2, 5 × 10^k under their logarithms.
+    Log10,
     /// One (possibly multi-line) name under each of x = 0, 1, …
     Categories(&'a [String]),
 }
@@ -130,6 +132,24 @@ impl Frame {
                     let (tw, _) = font::text_size(&label, 1);
                     font::draw_text(canvas, p.round() as i64 - tw as i64 / 2, bottom as i64 + 6, &label, 1, ink);
                     x += step;
+                }
+            }
+            XTicks::Log10 => {
+                // x is log10 of the value: a tick at 1, 2 and 5 of every decade in the range.
+                let first = self.x.0.floor() as i32;
+                for decade in first..=self.x.1.ceil() as i32 {
+                    for m in [1.0, 2.0, 5.0] {
+                        let value = m * 10f64.powi(decade);
+                        let x = value.log10();
+                        if x < self.x.0 || x > self.x.1 {
+                            continue;
+                        }
+                        let p = self.px(x);
+                        canvas.vline(p, 1.0, top as i64, bottom as i64, grid, 1.0);
+                        let label = tick_label(value, 10f64.powi(decade).max(1.0));
+                        let (tw, _) = font::text_size(&label, 1);
+                        font::draw_text(canvas, p.round() as i64 - tw as i64 / 2, bottom as i64 + 6, &label, 1, ink);
+                    }
                 }
             }
             XTicks::Categories(names) => {

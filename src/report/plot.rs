@@ -54,6 +54,8 @@ pub struct Chart {
     pub series: Vec<Series>,
     pub width: usize,
     pub height: usize,
+    /// A logarithmic x axis (points with x ≤ 0 are left out).
+    pub log_x: bool,
 }
 
 /// Line colours, in series order (then repeated).
@@ -126,10 +128,14 @@ pub fn render_chart(chart: &Chart) -> Result<RgbaImage, PlotError> {
         return Err(PlotError::TooSmall { width: w, height: h });
     }
     let mut canvas = Canvas::new(w, h, [1.0; 3]);
+    // On a log axis the frame's x is log10(x).
+    let to_x = |x: f64| if chart.log_x { if x > 0.0 { x.log10() } else { f64::NAN } } else { x };
     let points = || chart.series.iter().flat_map(|s| s.points.iter());
     let margins = Margins { left: LEFT, right: RIGHT, top: TOP, bottom: BOTTOM };
-    let frame = Frame::new(w, h, margins, axis_range(points().map(|p| p.0)), axis_range(points().map(|p| p.1)));
-    frame.draw(&mut canvas, &chart.title, &chart.x_label, "", XTicks::Numeric);
+    let frame =
+        Frame::new(w, h, margins, axis_range(points().map(|p| to_x(p.0))), axis_range(points().map(|p| p.1)));
+    let ticks = if chart.log_x { XTicks::Log10 } else { XTicks::Numeric };
+    frame.draw(&mut canvas, &chart.title, &chart.x_label, "", ticks);
     let (px, py) = (|x: f64| frame.px(x), |y: f64| frame.py(y));
     let (right, top) = (frame.right, frame.top);
 
@@ -139,8 +145,9 @@ pub fn render_chart(chart: &Chart) -> Result<RgbaImage, PlotError> {
         let finite: Vec<Vector2<f64>> = s
             .points
             .iter()
+            .map(|&(x, y)| (to_x(x), y))
             .filter(|(x, y)| x.is_finite() && y.is_finite())
-            .map(|&(x, y)| Vector2::new(px(x), py(y)))
+            .map(|(x, y)| Vector2::new(px(x), py(y)))
             .collect();
         for pair in finite.windows(2) {
             canvas.fill_shape(&Shape2::Stadium { a: pair[0], b: pair[1], radius: 0.9 }, color, color, 1.0, 0.0);
@@ -168,7 +175,7 @@ pub fn plot_csv(csv: &Path, x: Option<&str>, ys: &[&str], title: &str, out: &Pat
 
 /// Renders `series` as a 640 × 360 chart into the PNG file `out`.
 fn write_chart(series: Vec<Series>, title: &str, x_label: &str, out: &Path) -> Result<PathBuf, PlotError> {
-    let chart = Chart { title: title.into(), x_label: x_label.into(), series, width: 640, height: 360 };
+    let chart = Chart { title: title.into(), x_label: x_label.into(), series, width: 640, height: 360, log_x: false };
     Ok(write_png(out, &render_chart(&chart)?)?)
 }
 
@@ -243,7 +250,7 @@ mod tests {
     #[test]
     fn a_rising_line_is_drawn_from_the_lower_left_to_the_upper_right() {
         let series = vec![Series { label: "speed".into(), points: (0..=10).map(|i| (i as f64, i as f64)).collect() }];
-        let chart = Chart { title: "t".into(), x_label: "step".into(), series, width: 320, height: 200 };
+        let chart = Chart { title: "t".into(), x_label: "step".into(), series, width: 320, height: 200, log_x: false };
         let image = render_chart(&chart).unwrap();
         let color = series_color(0);
         let is_line = |x: u32, y: u32| {

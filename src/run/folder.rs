@@ -5,8 +5,12 @@
 //!   with `resume`, and `resume` needs a checkpoint to continue (a checkpoint folder without its
 //!   manifest, a first save cut short, is moved aside for a fresh start, not deleted);
 //! - a run is one thing: `run.json` records the run's identity (robot, task, method, seed, every
-//!   hyperparameter), and a resume that gives another value for any of its fields is refused, naming
-//!   it (a field an older version did not record is not compared);
+//!   hyperparameter) under a seal (its CRC-32), and a resume that gives another value for any of its
+//!   fields is refused, naming it. A checkpoint without a readable `run.json` beside it is refused,
+//!   never given a fresh identity; a record without one of the identity's own fields (`kind`,
+//!   `robot`, `seed`, a module's digest …) is refused; a config field an older version did not record
+//!   compares as that field's default. A `run.json` from before records were sealed is checked
+//!   field by field and sealed on resume, with a message;
 //! - `config.json` is the run's first resolved configuration; a resume keeps it.
 
 use std::fs::{self, File, OpenOptions, TryLockError};
@@ -58,9 +62,27 @@ pub struct RunIdentity {
     /// Recorded too, but a resume may change them (a budget, a preset).
     pub free: Map<String, Value>,
     /// For config fields: the value a record that lacks the field stands for (the config's default,
-    /// which is how the version that started the run behaved before the field existed). A field
-    /// without one here (a digest recorded since some version) matches any record that lacks it.
+    /// which is how the version that started the run behaved before the field existed). Every other
+    /// fixed field must be in the record.
     pub unrecorded: Map<String, Value>,
+}
+
+/// The run record (`run.json`) in `folder`, its seal checked and removed; `Ok(None)` when there is
+/// none. `Ok(Some((record, false)))` for a record from before records were sealed.
+pub fn read_record(folder: &Path) -> Result<Option<(Map<String, Value>, bool)>, RunError> {
+    let path = folder.join("run.json");
+    let text = match fs::read_to_string(&path) {
+        Ok(text) => text,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(RunError::io(&path)(e)),
+    };
+    let bad = |why: String| RunError::Folder { path: path.clone(), why };
+    let mut value: Value = serde_json::from_str(&text).map_err(|e| bad(format!("not a run record: {e}")))?;
+    let sealed = super::unseal_json_if_sealed(&mut value).map_err(|e| bad(format!("not a run record: {e}")))?;
+    match value {
+        Value::Object(map) => Ok(Some((map, sealed))),
+        _ => Err(bad("not a run record: not a JSON object".into())),
+    }
 }
 
 impl RunIdentity {
@@ -106,10 +128,14 @@ impl RunIdentity {
         self
     }
     /// The first field the run record in `folder` holds with another value than this identity, as
-    /// (field, recorded, given); `None` when it agrees or there is no record.
+    /// (field, recorded, given); `None` when it agrees or there is no record. A record that cannot be
+    /// read, or whose seal does not hold, differs in `run.json` itself.
     pub fn differs_from_record(&self, folder: &Path) -> Option<(String, String, String)> {
-        let text = fs::read_to_string(folder.join("run.json")).ok()?;
-        let saved: Map<String, Value> = serde_json::from_str(&text).ok()?;
+        let saved = match read_record(folder) {
+            Ok(Some((saved, _))) => saved,
+            Ok(None) => return None,
+            Err(e) => return Some(("run.json".into(), e.to_string(), "a readable, sealed record".into())),
+        };
         self.fixed.iter().find_map(|(field, given)| match (saved.get(field), self.unrecorded.get(field)) {
             (Some(was), _) => (!same(was, given)).then(|| (field.clone(), show(was), show(given))),
             // The record has the table this field sits in, or holds a value where it sits: the field
@@ -120,7 +146,8 @@ impl RunIdentity {
             (None, Some(default)) => {
                 (!same(default, given)).then(|| (field.clone(), format!("unrecorded (so {})", show(default)), show(given)))
             }
-            (None, None) => None,
+            // One of the identity's own fields (not a config's): a record without it was changed.
+            (None, None) => Some((field.clone(), "absent".into(), show(given))),
         })
     }
 
@@ -177,7 +204,7 @@ impl RunFolder {
         }
         Self::check(path, identity, resume, what).map_err(refused)?;
         let record_path = path.join("run.json");
-        let text = serde_json::to_vec_pretty(&identity.record()).expect("run record serialises");
+        let text = super::seal_json(identity.record());
         write_atomic(&record_path, |w| std::io::Write::write_all(w, &text))?;
         let resuming = resume;
         Ok(Self { path: path.to_path_buf(), resuming, _lock: lock })
@@ -207,14 +234,24 @@ impl RunFolder {
             fs::rename(&checkpoint, &aside).map_err(RunError::io(&checkpoint))?;
         }
         let record_path = path.join("run.json");
-        if resume && record_path.exists() {
-            let text = fs::read_to_string(&record_path).map_err(RunError::io(&record_path))?;
-            serde_json::from_str::<Map<String, Value>>(&text)
-                .map_err(|e| RunError::Folder { path: record_path.clone(), why: format!("not a run record: {e}") })?;
-            // A field the record lacks was not recorded by the version that started the run: it
-            // matches the config field's default (`unrecorded`), or anything where there is none.
+        if resume {
+            // A checkpoint is continued as the run its record says, never as a fresh identity.
+            let Some((_, sealed)) = read_record(path)? else {
+                return Err(RunError::Folder {
+                    path: record_path,
+                    why: "is missing beside the checkpoint, so nothing says which run it is: restore it, or move the \
+                          folder aside and start the run again"
+                        .into(),
+                });
+            };
             if let Some((field, saved, given)) = identity.differs_from_record(path) {
                 return Err(RunError::Identity { path: record_path, field, saved, given });
+            }
+            if !sealed {
+                eprintln!(
+                    "{}: written before run records were sealed; its fields match this run, and it is sealed now",
+                    record_path.display()
+                );
             }
         }
         Ok(())
@@ -364,10 +401,12 @@ mod tests {
         assert_eq!(id("episode").differs_from_record(&dir), None);
         let (field, saved, given) = id("horizon").differs_from_record(&dir).expect("another schedule");
         assert_eq!((field.as_str(), saved.as_str(), given.as_str()), ("schedule", "unrecorded (so episode)", "horizon"));
-        // A recorded value is compared as it stands; a field with no default (a digest) matches.
+        // A recorded value is compared as it stands; a field of the identity's own (a digest) that
+        // the record lacks differs: it was removed.
         let other = RunIdentity::of(RunKind::Task).fixed_fields(&Config { lr: 3.0, schedule: "episode" }, &[]);
         assert_eq!(other.differs_from_record(&dir).map(|d| d.0), Some("lr".to_string()));
-        assert_eq!(id("episode").fixed("skills_digest", "abc").differs_from_record(&dir), None);
+        let with_digest = id("episode").fixed("skills_digest", "abc").differs_from_record(&dir);
+        assert_eq!(with_digest, Some(("skills_digest".into(), "absent".into(), "abc".into())));
         // Another enum variant is not a field added later: the record's table holds the other one.
         #[derive(Serialize)]
         #[serde(rename_all = "snake_case")]
@@ -418,6 +457,45 @@ mod tests {
         let err = write_atomic(&target, |w| std::io::Write::write_all(w, b"{}")).unwrap_err().to_string();
         assert!(err.contains(&target.display().to_string()), "{err}");
         assert!(!dir.join("missing").exists());
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_checkpoint_resumes_only_beside_its_own_sealed_record() {
+        let dir = scratch("sealed");
+        let id = RunIdentity::of(RunKind::Task).fixed("robot", "cheetah").fixed("seed", 4).free("episodes", 10);
+        drop(RunFolder::claim(&dir, &id, false, "trained run").unwrap());
+        fake_checkpoint(&dir);
+        let record = dir.join("run.json");
+        let sealed = fs::read_to_string(&record).unwrap();
+        assert!(sealed.contains("\"crc32\""), "{sealed}");
+        let resume = || RunFolder::claim(&dir, &id, true, "trained run").map(drop).map_err(|e| e.to_string());
+        resume().unwrap();
+        // Deleted: the checkpoint is not given a fresh identity.
+        fs::remove_file(&record).unwrap();
+        let err = resume().unwrap_err();
+        assert!(err.contains("run.json") && err.contains("missing beside the checkpoint"), "{err}");
+        assert!(!record.exists(), "nothing rewrote it");
+        // One byte of a key flipped: the seal no longer holds.
+        fs::write(&record, sealed.replace("\"seed\"", "\"seee\"")).unwrap();
+        let err = resume().unwrap_err();
+        assert!(err.contains("run.json") && err.contains("checksum"), "{err}");
+        // The seal removed as well: the identity's own field is absent.
+        let mut v: Value = serde_json::from_str(&sealed.replace("\"seed\"", "\"seee\"")).unwrap();
+        v.as_object_mut().unwrap().remove("crc32");
+        fs::write(&record, serde_json::to_string(&v).unwrap()).unwrap();
+        let err = resume().unwrap_err();
+        assert!(err.contains("seed is absent, not 4"), "{err}");
+        // Not JSON: named, not taken for a fresh start.
+        fs::write(&record, "{\"robot\": \"chee").unwrap();
+        let err = resume().unwrap_err();
+        assert!(err.contains("run.json") && err.contains("not a run record"), "{err}");
+        // A record from before seals whose every field matches is sealed on resume.
+        let mut v: Value = serde_json::from_str(&sealed).unwrap();
+        v.as_object_mut().unwrap().remove("crc32");
+        fs::write(&record, serde_json::to_string(&v).unwrap()).unwrap();
+        resume().unwrap();
+        assert!(fs::read_to_string(&record).unwrap().contains("\"crc32\""));
         fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -8,7 +8,10 @@
 //! A fresh run starts the file anew. A resumed run keeps the rows written before its checkpoint: the
 //! first new row drops every old row at or past its own first column's value (rows the interrupted
 //! run wrote after its last checkpoint, which the resumed run writes again), and old rows under an
-//! older, shorter header of this schema get empty cells for the new columns.
+//! older, shorter header of this schema get empty cells for the new columns. Rows lost or changed
+//! are refused, not skipped: where the row type counts episodes (an `episode` column), the rows kept
+//! must be exactly episodes 0, 1, …, k − 1 for a resume whose first new row is episode k (the
+//! checkpoint's), every first cell a number, so a cut, emptied or edited file is named with its row.
 
 use std::fmt::Display;
 use std::fs::{self, File, OpenOptions};
@@ -52,6 +55,8 @@ pub struct MetricsFile<R> {
     header: String,
     /// Rows of the file being resumed, not yet reconciled with the first new row.
     resumed: Option<Vec<String>>,
+    /// Opened to resume a run (its rows are checked against the first new row).
+    resuming: bool,
     out: BufWriter<File>,
     row: PhantomData<fn(&R)>,
 }
@@ -73,7 +78,7 @@ impl<R: Serialize + Default> MetricsFile<R> {
         if resumed.is_none() {
             writeln!(out, "{header}").and_then(|_| out.flush()).map_err(io(path))?;
         }
-        Ok(Self { path: path.to_path_buf(), header, resumed, out, row: PhantomData })
+        Ok(Self { path: path.to_path_buf(), header, resumed, resuming: resume, out, row: PhantomData })
     }
 
     pub fn path(&self) -> &Path {
@@ -85,7 +90,12 @@ impl<R: Serialize + Default> MetricsFile<R> {
     pub fn write(&mut self, row: &R) -> Result<(), RunError> {
         let path = self.path.clone();
         let line = csv_row(row).map_err(|e| RunError::Metrics { path: path.clone(), why: e.to_string() })?;
-        if let Some(old) = self.resumed.take() {
+        let resumed = self.resumed.take();
+        if self.resuming {
+            self.resuming = false;
+            check_resumed(&path, &self.header, resumed.as_deref().unwrap_or_default(), &line)?;
+        }
+        if let Some(old) = resumed {
             let first = |l: &str| l.split(',').next().and_then(|s| s.parse::<f64>().ok());
             let key = first(&line);
             let mut text = format!("{}\n", self.header);
@@ -101,6 +111,40 @@ impl<R: Serialize + Default> MetricsFile<R> {
             .and_then(|_| self.out.get_ref().sync_data())
             .map_err(RunError::io(&path))
     }
+}
+
+/// The rows of a resumed file against the run's first new row `line`: every first cell a number, and,
+/// where the rows count episodes, the rows before the new one exactly episodes 0 … k − 1 (k the new
+/// row's episode, the checkpoint's count). Rows are numbered as lines of the file (the header is 1).
+fn check_resumed(path: &Path, header: &str, old: &[String], line: &str) -> Result<(), RunError> {
+    let damaged = |why: String| RunError::Metrics { path: path.to_path_buf(), why };
+    let first = |l: &str| l.split(',').next().and_then(|s| s.parse::<f64>().ok());
+    if let Some(i) = old.iter().position(|l| first(l).is_none()) {
+        let cell = old[i].split(',').next().unwrap_or_default();
+        return Err(damaged(format!("row {}: first cell {cell:?} is not a number (the file was edited)", i + 2)));
+    }
+    let Some(col) = header.split(',').position(|c| c == "episode") else { return Ok(()) };
+    let episode = |l: &str| l.split(',').nth(col).and_then(|s| s.parse::<u64>().ok());
+    let Some(next) = episode(line) else { return Ok(()) };
+    let key = first(line);
+    let kept: Vec<&String> = old.iter().filter(|l| matches!((first(l), key), (Some(a), Some(b)) if a < b)).collect();
+    for (i, l) in kept.iter().enumerate() {
+        if episode(l) != Some(i as u64) {
+            let found = l.split(',').nth(col).unwrap_or_default();
+            return Err(damaged(format!(
+                "row {}: episode {found:?} where episode {i} belongs (rows lost or edited); the checkpoint continues at episode {next}",
+                i + 2
+            )));
+        }
+    }
+    if kept.len() as u64 != next {
+        return Err(damaged(format!(
+            "holds {} rows before episode {next}, the checkpoint's count: rows were lost (a cut or emptied file); \
+             move the run folder aside and start it again, or restore the file",
+            kept.len()
+        )));
+    }
+    Ok(())
 }
 
 /// The rows of an existing file whose header is `header` or a prefix of it, padded to its width.
@@ -397,6 +441,55 @@ mod tests {
         m.write(&row(10)).unwrap();
         drop(m);
         assert_eq!(steps_in(&path), vec![10]);
+        // A first cell that is not a number is an edit, named with its row, not a row to skip.
+        fs::write(&path, "step,loss,eval\n10,0.5,\nx20,0.5,\n30,0.5,\n").unwrap();
+        let err = MetricsFile::<Row>::open(&path, true).unwrap().write(&row(40)).unwrap_err().to_string();
+        assert!(err.contains("metrics.csv") && err.contains("row 3") && err.contains("\"x20\""), "{err}");
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[derive(Serialize, Default)]
+    struct EpisodeRow {
+        step: u64,
+        episode: u64,
+    }
+
+    #[test]
+    fn a_resume_refuses_rows_lost_or_edited_before_its_checkpoint() {
+        let dir = std::env::temp_dir().join(format!("cmsprl-run-metrics-lost-{}", std::process::id()));
+        fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("metrics.csv");
+        let write_rows = |n: u64| {
+            let mut m = MetricsFile::<EpisodeRow>::open(&path, false).unwrap();
+            for e in 0..n {
+                m.write(&EpisodeRow { step: 100 * (e + 1), episode: e }).unwrap();
+            }
+        };
+        // The checkpoint is at 6 episodes (step 600); the interrupted run wrote 8 rows.
+        let resume = || MetricsFile::<EpisodeRow>::open(&path, true)?.write(&EpisodeRow { step: 700, episode: 6 });
+        write_rows(8);
+        resume().unwrap();
+        let text = fs::read_to_string(&path).unwrap();
+        assert_eq!(text.lines().count(), 1 + 7, "episodes 0–5 kept, 6 written again:\n{text}");
+        let rows = |keep: &dyn Fn(usize) -> bool| {
+            write_rows(8);
+            let text = fs::read_to_string(&path).unwrap();
+            let kept: Vec<&str> = text.lines().enumerate().filter(|(i, _)| keep(*i)).map(|(_, l)| l).collect();
+            fs::write(&path, kept.join("\n") + "\n").unwrap();
+        };
+        // Cut to 3 rows, a row missing in the middle, emptied, removed: each refused, naming the file.
+        for (damage, want) in [
+            (&(|i: usize| i <= 3) as &dyn Fn(usize) -> bool, "holds 3 rows before episode 6"),
+            (&|i: usize| i != 3, "row 4: episode \"3\" where episode 2 belongs"),
+            (&|_| false, "holds 0 rows before episode 6"),
+        ] {
+            rows(damage);
+            let err = resume().unwrap_err().to_string();
+            assert!(err.contains("metrics.csv") && err.contains(want), "{want}: {err}");
+        }
+        fs::remove_file(&path).unwrap();
+        let err = resume().unwrap_err().to_string();
+        assert!(err.contains("holds 0 rows before episode 6"), "{err}");
         fs::remove_dir_all(&dir).unwrap();
     }
 }

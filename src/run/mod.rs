@@ -137,15 +137,24 @@ pub fn seal_json(mut value: serde_json::Value) -> Vec<u8> {
     serde_json::to_vec_pretty(&value).expect("JSON values serialise")
 }
 
-/// Checks and removes the checksum [`seal_json`] wrote; an object without one (written before
-/// manifests were sealed) is taken as it is. The error says what differs.
+/// Checks and removes the checksum [`seal_json`] wrote. A file without one is refused: a seal that
+/// can be deleted guards nothing. The error says what differs.
 pub fn unseal_json(value: &mut serde_json::Value) -> Result<(), String> {
-    let serde_json::Value::Object(map) = value else { return Ok(()) };
-    let Some(stored) = map.remove(SEAL_KEY) else { return Ok(()) };
+    match unseal_json_if_sealed(value)? {
+        true => Ok(()),
+        false => Err(format!("it carries no checksum (`{SEAL_KEY}`): its seal was removed, or it is not a sealed file")),
+    }
+}
+
+/// [`unseal_json`] for a file that may come from before its kind was sealed: `Ok(false)` when it
+/// carries no seal (the caller says so and checks it field by field), `Ok(true)` when its seal holds.
+pub fn unseal_json_if_sealed(value: &mut serde_json::Value) -> Result<bool, String> {
+    let serde_json::Value::Object(map) = value else { return Err("not a JSON object".into()) };
+    let Some(stored) = map.remove(SEAL_KEY) else { return Ok(false) };
     let compact = serde_json::to_vec(map).expect("JSON values serialise");
     let found = format!("{:08x}", tensor_file::crc32(compact.iter().copied()));
     match stored.as_str() {
-        Some(s) if s == found => Ok(()),
+        Some(s) if s == found => Ok(true),
         _ => {
             let stored = stored.as_str().map_or_else(|| stored.to_string(), str::to_string);
             Err(format!("its checksum is {stored}, its content's is {found}: the file was changed or damaged"))
@@ -340,7 +349,7 @@ mod tests {
     }
 
     #[test]
-    fn a_sealed_json_file_finds_any_changed_value_and_old_files_pass() {
+    fn a_sealed_json_file_finds_any_changed_value_and_an_unsealed_one_is_refused() {
         let value = serde_json::json!({"updates": 400, "config": {"lr": 0.0003, "name": "a"}, "list": [1, 2]});
         let text = seal_json(value.clone());
         let mut back: serde_json::Value = serde_json::from_slice(&text).unwrap();
@@ -361,9 +370,11 @@ mod tests {
             let err = unseal_json(&mut changed).unwrap_err();
             assert!(err.contains("checksum"), "{pointer}: {err}");
         }
-        // A file from before seals: taken as it is.
+        // A file without a seal (its seal deleted, or from before seals) is refused, unless the
+        // reader takes files from before seals and says so.
         let mut old = value.clone();
-        unseal_json(&mut old).unwrap();
+        assert!(unseal_json(&mut old).unwrap_err().contains("no checksum"));
+        assert_eq!(unseal_json_if_sealed(&mut old), Ok(false));
         assert_eq!(old, value);
     }
 

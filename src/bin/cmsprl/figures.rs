@@ -4,6 +4,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use cmsprl::experiment::Grid;
+use cmsprl::experiment::budget::{budget_charts, budget_markdown, read_budget_study};
 use cmsprl::experiment::figures::{
     Fig7Config, Fig8Config, Fig9Config, HiddenPoints, fig7, fig7_grid_runs, fig8, fig9, run_robot,
 };
@@ -12,7 +13,7 @@ use cmsprl::report::tsne::TsneConfig;
 use crate::args::CliResult;
 
 #[derive(clap::Args)]
-#[command(group(clap::ArgGroup::new("figure").required(true).multiple(true).args(["fig7", "fig7_run", "fig8", "fig9"])))]
+#[command(group(clap::ArgGroup::new("figure").required(true).multiple(true).args(["fig7", "fig7_run", "fig8", "fig9", "budget"])))]
 pub struct FiguresArgs {
     /// Fig. 7 from a grid file: the r^f return over pre-training of its CMS-PRL pre-training runs,
     /// mean ± std over seeds, one fig7-<robot>.png per robot (runs without metrics yet are skipped).
@@ -29,6 +30,11 @@ pub struct FiguresArgs {
     /// the r^m distribution of each module's random skills side by side (fig9-<robot>.png).
     #[arg(long, value_name = "RUN", num_args = 1..)]
     pub fig9: Vec<PathBuf>,
+    /// The budget studies under this folder (`results/budget`, written by scripts/budget-*.sh): one
+    /// chart per study (budget-pretrain-<robot>.png, budget-task-<robot>-<task>.png, log budget axis,
+    /// the paper's score as a line) and their figures as tables in budget.md, all under --out.
+    #[arg(long, value_name = "DIR")]
+    pub budget: Option<PathBuf>,
     /// Where the PNG files go.
     #[arg(long, default_value = "results")]
     pub out: PathBuf,
@@ -57,6 +63,15 @@ pub struct FiguresArgs {
 }
 
 pub fn figures(args: FiguresArgs) -> CliResult {
+    if let Some(dir) = &args.budget {
+        let study = read_budget_study(dir)?;
+        for file in budget_charts(&study, &args.out)? {
+            println!("wrote {}", file.display());
+        }
+        let table = args.out.join("budget.md");
+        std::fs::write(&table, budget_markdown(&study)).map_err(|e| format!("{}: {e}", table.display()))?;
+        println!("wrote {} ({} pre-training budgets, {} task budgets)", table.display(), study.pretrain.len(), study.task.len());
+    }
     let mut runs: BTreeMap<String, Vec<PathBuf>> = BTreeMap::new();
     if let Some(file) = &args.fig7 {
         let grid = Grid::load(file, Path::new("runs"), Path::new("results"))?;

@@ -35,6 +35,14 @@ pub struct TrainArgs {
     /// --resume, extends or shortens the run.
     #[arg(long)]
     pub episodes: Option<u64>,
+    /// A budget in control steps instead of episodes (the controller and the SAC baseline alike, as
+    /// a grid's `[task] steps`). With --resume, the run's new total.
+    #[arg(long)]
+    pub steps: Option<u64>,
+    /// What the controller's n updates count against: episode (the paper) or horizon (n per T
+    /// control steps, which a budget in steps wants). The preset's (episode) if absent.
+    #[arg(long, value_enum)]
+    pub updates_per: Option<cmsprl::hrl::UpdatesPer>,
     #[command(flatten)]
     pub run: RunArgs,
 }
@@ -166,11 +174,13 @@ pub fn train_sac(args: TrainSacArgs) -> CliResult {
 }
 
 pub fn train(args: TrainArgs) -> CliResult {
-    let TrainArgs { robot, task, skills, method, preset, seed, episodes, run } = args;
+    let TrainArgs { robot, task, skills, method, preset, seed, episodes, steps, updates_per, run } = args;
     let mut config = run.layered(HrlConfig::preset(preset))?;
-    if let Some(n) = episodes {
-        config.episodes = n;
+    set(&mut config.episodes, episodes);
+    if steps.is_some() {
+        config.total_steps = steps;
     }
+    set(&mut config.updates_per, updates_per);
     (config.seed, config.threads) = (seed, run.threads);
     run.set_precision(&mut config.sac);
     // Robot and task files are named by their stems.

@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# The task-training budget study (docs/budget.md): one task run (the controller over a module, or the
+# SAC baseline) at the `default` preset with a budget in control steps and n updates per 1000 steps
+# (as the grids run), taken to each budget in turn by resuming it with a larger --steps (a resume
+# continues the same run bit for bit). After each budget the run is evaluated on 50 episodes and its
+# record copied to results/budget/<robot>-<task>-<method>-seed<seed>/s<steps>/: run.json,
+# config.json, metrics.csv, eval.json. Checkpoints stay in runs/.
+#
+#   scripts/budget-controller.sh BINARY ROBOT TASK hrl|sac SEED SKILLS|- STEPS...
+#   scripts/budget-controller.sh /tmp/cmsprl-budget quadruped hurdles hrl 0 results/budget/quadruped/e600 100000 300000 1000000
+set -euo pipefail
+bin=$1
+robot=$2
+task=$3
+method=$4
+seed=$5
+skills=$6
+shift 6
+name="budget-$robot-$task-$method-seed$seed"
+run="runs/$name"
+skill_args=()
+[[ "$skills" != "-" ]] && skill_args=(--skills "$skills")
+for steps in "$@"; do
+    out="results/budget/$robot-$task-$method-seed$seed/s$steps"
+    if [[ -f "$out/eval.json" ]]; then
+        echo "$out: done"
+        continue
+    fi
+    resume=()
+    [[ -d "$run/checkpoint" ]] && resume=(--resume)
+    "$bin" train --robot "$robot" --task "$task" --method "$method" "${skill_args[@]}" --seed "$seed" \
+        --steps "$steps" --updates-per horizon --name "$name" --threads 1 --precision f32 "${resume[@]}"
+    "$bin" eval --run "$run" --episodes 50
+    mkdir -p "$out"
+    cp "$run/run.json" "$run/config.json" "$run/metrics.csv" "$run/eval.json" "$out/"
+    echo "$out: written"
+done
