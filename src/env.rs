@@ -19,6 +19,9 @@ pub struct StepInfo {
     pub episode_return: f64,
     /// What a simulated robot reports; `None` for an environment without one (a pendulum).
     pub robot: Option<RobotStep>,
+    /// On a physics blow-up (of this step, or of the reset before an episode's first step): what
+    /// diverged, naming the robot and the joint, for the error that stops a run blowing up too often.
+    pub diverged: Option<String>,
 }
 
 impl StepInfo {

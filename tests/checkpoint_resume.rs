@@ -27,6 +27,7 @@ fn tiny_config(total_steps: u64) -> TrainConfig {
         threads: 1,
         towers: None,
         episode_steps: None,
+        blowups: Default::default(),
     }
 }
 

@@ -25,6 +25,8 @@ fn pretrain_train_and_eval_end_to_end() {
     let pretrained = run(&dir, &["pretrain", "--robot", "cheetah", "--preset", "quick", "--name", "pre"]);
     // Off a terminal (here, a pipe) progress comes as plain lines, the last at 100 %.
     assert!(pretrained.contains(" episodes (100.0 %)"), "{pretrained}");
+    // The end of a run sums its blow-ups (a cheetah has none).
+    assert!(pretrained.contains("physics blow-ups: 0 in 0 of 12 episodes"), "{pretrained}");
     assert!(dir.join("runs/pre/motor_primitives").is_dir());
     // Every run folder gets its charts; `plot` draws chosen columns.
     assert!(dir.join("runs/pre/discriminator_accuracy.png").is_file() && dir.join("runs/pre/returns.png").is_file());
@@ -222,5 +224,82 @@ fn pretrain_takes_a_bare_urdf_with_the_root_it_is_told() {
     assert!(err.contains("robot.toml holds another robot's companion"), "{err}");
     let err = fails(&dir, &["pretrain", "--robot", "cheetah", "--root", "free", "--preset", "quick"]);
     assert!(err.contains("--root is for a bare .urdf"), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn runs_on_a_robot_that_blows_up_stop_naming_the_robot_and_joint() {
+    let dir = std::env::temp_dir().join(format!("cmsprl-cli-blowup-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    // Every reset of this robot blows up (tests/data/blowup/tiny.toml). Pre-training and SAC used to
+    // train on it without a word; now each stops once more than half of 20 episodes blew up.
+    let robot = format!("{}/tests/data/blowup/tiny.toml", env!("CARGO_MANIFEST_DIR"));
+    let small = ["--batch-size", "4", "--hidden-width", "8", "--random-steps", "4", "--eval-every", "0"];
+    for (name, args) in [
+        ("p", vec!["pretrain", "--robot", &robot, "--preset", "quick", "--name", "p"]),
+        ("s", [vec!["train-sac", "--robot", &robot, "--steps", "100", "--name", "s"], small.to_vec()].concat()),
+    ] {
+        let err = fails(&dir, &args);
+        assert!(err.contains("physics blew up in 11 of the last 20 episodes"), "{name}: {err}");
+        let named = err.contains("joint `hip`") || err.contains("root link `torso`");
+        assert!(err.contains("robot `tiny`") && named, "{name}: {err}");
+        // Each episode's blow-up is in its row.
+        let metrics = dir.join("runs").join(name).join("metrics.csv");
+        let blowups = cmsprl::run::metrics::column(&metrics, "physics_blowups");
+        assert_eq!(blowups, vec![1.0; 10], "{name}");
+    }
+    // A config file may tolerate more: with max_fraction = 1 the quick pre-training runs to its end.
+    std::fs::write(dir.join("tolerant.toml"), "[blowups]\nmax_fraction = 1.0\n").unwrap();
+    let args = ["pretrain", "--robot", &robot, "--preset", "quick", "--config", "tolerant.toml", "--name", "t"];
+    let out = run(&dir, &args);
+    assert!(out.contains("physics blow-ups: 12 in 12 of 12 episodes"), "{out}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn config_files_are_bounded_as_flags_are_and_errors_name_file_and_field() {
+    let dir = std::env::temp_dir().join(format!("cmsprl-cli-bounds-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    // An evaluation of 2⁶³ − 1 episodes used to hang train-sac; a learning rate of 1e300 validated
+    // and ended in a NaN critic loss. Each is refused up front, naming the file, the field, the value.
+    let huge = "9223372036854775807";
+    for (command, text, field, value) in [
+        ("train-sac", format!("eval_episodes = {huge}\n"), "eval_episodes", huge),
+        ("train-sac", "[sac]\nactor_lr = 1e300\n".to_string(), "actor_lr", "1000000"),
+        ("train-sac", "[schedule.every_steps]\nevery = 1\nupdates = 10000000\n".into(), "schedule.updates", "10000000"),
+        ("train-sac", "[blowups]\nwindow = 0\n".into(), "blowups.window", "0"),
+        ("pretrain", "encoder_lr = 2.0\n".into(), "encoder_lr", "2"),
+        ("pretrain", format!("episodes = {huge}\n"), "episodes", huge),
+        ("train", format!("eval_episodes = {huge}\n"), "eval_episodes", huge),
+        ("train", "updates_per_episode = 100000000\n".into(), "updates_per_episode", "100000000"),
+    ] {
+        std::fs::write(dir.join("c.toml"), text).unwrap();
+        let mut args = vec![command, "--config", "c.toml"];
+        if command == "train" {
+            args.extend(["--robot", "cheetah", "--task", "hurdles", "--method", "sac"]);
+        }
+        let err = fails(&dir, &args);
+        assert!(err.contains("c.toml") && err.contains(field) && err.contains(value), "{command} {field}: {err}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_resume_keeps_collect_ahead_and_says_when_its_budget_is_already_spent() {
+    let dir = std::env::temp_dir().join(format!("cmsprl-cli-resume-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let args = |episodes: &'static str| ["pretrain", "--preset", "quick", "--episodes", episodes, "--name", "ca"];
+    run(&dir, &[&args("2")[..], &["--collect-ahead"]].concat());
+    // Without the flag a resume keeps the run's setting, as --collect-ahead's help says (it was refused).
+    run(&dir, &[&args("3")[..], &["--resume"]].concat());
+    let manifest = std::fs::read_to_string(dir.join("runs/ca/checkpoint/manifest.json")).unwrap();
+    assert!(manifest.contains("\"collect_ahead\": true"), "{manifest}");
+    // A smaller budget does not shorten the run, and says so (it showed "0/2 episodes (0.0 %)").
+    let out = run(&dir, &[&args("2")[..], &["--resume"]].concat());
+    assert!(out.contains("already done 3 episodes, more than the 2 asked for"), "{out}");
+    assert!(out.contains("3/2 episodes"), "{out}");
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -220,7 +220,7 @@ fn mutated_task_files_load_or_name_the_file() {
                     Ok(())
                 }
             }
-            Err(cmsprl::task::TaskError::WrongRobot { .. }) => Ok(()),
+            // Every error names the file, a task for another robot's included.
             Err(e) => names_file(&e, &format!("{task}.toml")),
         };
         failures.extend(fuzz(task, 30 + i as u64, &path, 150, &mut load));
@@ -316,6 +316,7 @@ fn mutated_checkpoints_and_modules_are_refused_or_identical() {
         threads: 1,
         towers: None,
         episode_steps: None,
+        blowups: Default::default(),
     };
     let dir = run.join("checkpoint");
     cmsprl::rl::train(&mut common::PointMass::new(), &config, Some(&dir), false, &mut |_| Ok(())).unwrap();

@@ -329,3 +329,62 @@ fn visuals_are_not_read_so_their_oddities_do_not_matter() {
     let d = cmsprl::robot::parse_urdf(&odd, Path::new("odd.urdf")).unwrap();
     assert_eq!(d, cmsprl::robot::parse_urdf(&ok, Path::new("odd.urdf")).unwrap());
 }
+
+#[test]
+fn an_axis_whose_length_overflows_keeps_its_direction() {
+    // |(1e308, 1e308, 0)| overflows to ∞: normalised naively it became a zero axis, past the
+    // non-zero check. Scaled first, it is the diagonal it names; a vanishing axis is still refused.
+    let ok = std::fs::read_to_string(data("malformed/ok_robot.urdf")).unwrap();
+    let huge = ok.replace(r#"<axis xyz="0 1 0"/>"#, r#"<axis xyz="1e308 1e308 0"/>"#);
+    let d = cmsprl::robot::parse_urdf(&huge, Path::new("huge.urdf")).unwrap();
+    let axis = d.joints[d.joint_index("hinge").unwrap()].axis;
+    let h = std::f64::consts::FRAC_1_SQRT_2;
+    assert!((axis.x - h).abs() < 1e-12 && (axis.y - h).abs() < 1e-12 && axis.z == 0.0, "{axis:?}");
+    let tiny = ok.replace(r#"<axis xyz="0 1 0"/>"#, r#"<axis xyz="1e-12 0 0"/>"#);
+    let err = cmsprl::robot::parse_urdf(&tiny, Path::new("tiny.urdf")).unwrap_err().to_string();
+    assert!(err.contains("joint[name=hinge].axis.xyz") && err.contains("non-zero"), "{err}");
+}
+
+#[test]
+fn a_reset_that_blows_up_ends_the_first_step_naming_the_robot_and_joint() {
+    use cmsprl::env::Env;
+    // tests/data/blowup/tiny.toml: 1 mg links, a 1e9 spring, gear 1e6; its reset's zero-action
+    // step diverges. The reset used to ignore that and hand the diverged state on.
+    let model = Arc::new(RobotModel::from_toml_file(Path::new(&data("blowup/tiny.toml"))).unwrap());
+    let mut env = cmsprl::task::BasicEnv::new(model, Default::default()).unwrap();
+    for seed in 0..3 {
+        let reset = env.reset(seed).unwrap();
+        assert!(reset.obs.iter().all(|&o| o == 0.0), "a diverged state is no observation: {:?}", reset.obs);
+        let step = env.step(&[0.0]).unwrap();
+        assert!(step.terminated && step.info.robot.unwrap().physics_blowup, "{step:?}");
+        let diverged = step.info.diverged.expect("what diverged");
+        // The hip's spring diverges, and the 1 mg torso it throws may be the fastest coordinate.
+        let named = diverged.contains("joint `hip`") || diverged.contains("root link `torso`");
+        assert!(diverged.contains("robot `tiny`") && named, "{diverged}");
+        assert!(matches!(env.step(&[0.0]), Err(cmsprl::env::EnvError::NeedsReset)));
+    }
+}
+
+#[test]
+fn a_sac_run_on_a_robot_that_blows_up_stops_naming_it() {
+    use cmsprl::rl::{EpisodeRow, SacConfig, TrainConfig, TrainError, train};
+    let model = Arc::new(RobotModel::from_toml_file(Path::new(&data("blowup/tiny.toml"))).unwrap());
+    let mut env = cmsprl::task::BasicEnv::new(model, Default::default()).unwrap();
+    let sac = SacConfig { batch_size: 4, hidden_width: 8, hidden_depth: 1, ..SacConfig::default() };
+    let config =
+        TrainConfig { sac, total_steps: 100, random_steps: 5, learning_starts: 5, eval_every: 0, ..Default::default() };
+    let mut rows: Vec<EpisodeRow> = Vec::new();
+    let err = train(&mut env, &config, None, false, &mut |row| {
+        rows.push(row.clone());
+        Ok(())
+    })
+    .err()
+    .expect("the run stops");
+    assert!(matches!(err, TrainError::Run(cmsprl::run::RunError::Blowups { .. })), "{err}");
+    let message = err.to_string();
+    let named = message.contains("joint `hip`") || message.contains("root link `torso`");
+    assert!(message.contains("robot `tiny`") && named, "{message}");
+    // The default limit: more than 10 of the last 20 episodes; each one's blow-up in its row.
+    assert_eq!(rows.len(), 10);
+    assert!(rows.iter().all(|r| r.physics_blowups == 1 && r.episode_length == 1), "{rows:?}");
+}

@@ -37,6 +37,7 @@ pub fn learning_config(seed: u64) -> TrainConfig {
         threads: 1,
         towers: None,
         episode_steps: None,
+        blowups: Default::default(),
     }
 }
 

@@ -290,7 +290,12 @@ fn malformed_task_files_name_the_file_key_and_value() {
     let dir = std::env::temp_dir().join(format!("cmsprl-task-files-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let base = include_str!("../tasks/hurdles.toml");
-    let cases: [(&str, String, &str); 5] = [
+    let cases: [(&str, String, &str); 9] = [
+        // A mangled robots list: empty, a blank, a repeated or an unknown name (named file-less before).
+        ("no_robots", base.replacen("robots = [", "robots = [] # [", 1), "robots"),
+        ("blank_robot", base.replacen("robots = [", "robots = [\" \", ", 1), "robots"),
+        ("twice", base.replacen("robots = [", "robots = [\"cheetah\", ", 1), "cheetah"),
+        ("other_robots", base.replacen("robots = [", "robots = [\"hexapod\"] # [", 1), "hexapod"),
         ("negative", base.replace("half_size_x = 0.05", "half_size_x = -0.05"), "half_size_x"),
         ("empty_range", base.replace("height = [0.1, 0.3]", "height = [0.3, 0.1]"), "height"),
         ("unknown_key", base.replace("half_size_y = 8.0", "half_size_y = 8.0\nbounciness = 2"), "bounciness"),

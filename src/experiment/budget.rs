@@ -2,7 +2,8 @@
 //! with the budget, read from the records `scripts/budget-pretrain.sh` and
 //! `scripts/budget-controller.sh` write under `results/budget/`:
 //! - `<robot>/e<episodes>/`: a pre-training run's record at that budget plus its skills report
-//!   (`skills.json`, the share of latent skills that stand, move and do both);
+//!   (`skills.json`, the share of latent skills that stand, move and do both); `<robot>@<variant>/`
+//!   the same for a diagnostic variant of the paper's settings (its run.json says which);
 //! - `<robot>-<task>-<method>-seed<s>/s<steps>/`: a task run's record at that many control steps
 //!   with its evaluation (`eval.json`).
 //!
@@ -23,6 +24,9 @@ use crate::skills::SkillSummary;
 #[derive(Clone, Debug, PartialEq)]
 pub struct PretrainPoint {
     pub robot: String,
+    /// A diagnostic variant of the paper's settings (folder `<robot>@<variant>`, run with a config
+    /// file laid over the preset): shown in the table, left out of the chart.
+    pub variant: Option<String>,
     pub episodes: u64,
     pub skills: SkillSummary,
     /// Σ of the run's `episode_seconds` up to this budget.
@@ -91,7 +95,11 @@ pub fn read_budget_study(dir: &Path) -> Result<BudgetStudy, ExperimentError> {
         let name = folder.file_name().and_then(|n| n.to_str()).unwrap_or_default().to_string();
         let wall = |run: &Path| crate::run::metrics::column(&run.join("metrics.csv"), "episode_seconds").iter().sum();
         match name.split('-').collect::<Vec<_>>()[..] {
-            [robot] => {
+            [name] => {
+                let (robot, variant) = match name.split_once('@') {
+                    Some((robot, variant)) => (robot, Some(variant.to_string())),
+                    None => (name, None),
+                };
                 for (episodes, run) in budgets(&folder, 'e')? {
                     if !run.join("skills.json").is_file() {
                         continue;
@@ -102,6 +110,7 @@ pub fn read_budget_study(dir: &Path) -> Result<BudgetStudy, ExperimentError> {
                         .collect();
                     study.pretrain.push(PretrainPoint {
                         robot: robot.into(),
+                        variant: variant.clone(),
                         episodes,
                         skills: read_json(&run.join("skills.json"))?,
                         wall_seconds: wall(&run),
@@ -152,7 +161,7 @@ pub fn budget_charts(study: &BudgetStudy, out: &Path) -> Result<Vec<PathBuf>, Ex
     std::fs::create_dir_all(out).map_err(|e| file_error(out, e))?;
     let mut written = Vec::new();
     let mut robots: BTreeMap<&str, Vec<&PretrainPoint>> = BTreeMap::new();
-    for p in &study.pretrain {
+    for p in study.pretrain.iter().filter(|p| p.variant.is_none()) {
         robots.entry(&p.robot).or_default().push(p);
     }
     for (robot, points) in robots {
@@ -219,7 +228,7 @@ pub fn budget_markdown(study: &BudgetStudy) -> String {
         let s = &p.skills;
         out.push_str(&format!(
             "| {} | {} | {:.0} % | {:.0} % | {:.0} % | {:.2} | {:.0} | {} | {} | {:.1} | {:.0} |\n",
-            p.robot,
+            p.variant.as_ref().map_or(p.robot.clone(), |v| format!("{} ({v})", p.robot)),
             p.episodes,
             100.0 * s.standing,
             100.0 * s.moving,
@@ -284,13 +293,17 @@ mod tests {
             write(&run.join("skills.json"), &serde_json::to_string(&summary(0.9, 0.4, both)).unwrap());
             write(&run.join("metrics.csv"), "episode,updates_per_s,episode_seconds\n0,0,1.5\n1,40,2.5\n2,60,3\n");
         }
+        let variant = dir.join("walker@beta0.9/e600");
+        write(&variant.join("skills.json"), &serde_json::to_string(&summary(0.5, 0.5, 0.5)).unwrap());
+        write(&variant.join("metrics.csv"), "episode,updates_per_s,episode_seconds\n0,10,1\n");
         // A budget still running (no skills.json yet) is left out.
         write(&dir.join("walker/e6000/metrics.csv"), "episode,updates_per_s,episode_seconds\n0,0,1\n");
         let eval = EvalReport { scores: vec![1.0, 3.0], mean_score: 2.0, std_score: 1.0, ..EvalReport::default() };
         write(&dir.join("walker-hurdles-hrl-seed1/s100000/eval.json"), &serde_json::to_string(&eval).unwrap());
 
         let study = read_budget_study(&dir).unwrap();
-        assert_eq!(study.pretrain.iter().map(|p| p.episodes).collect::<Vec<_>>(), [600, 2000]);
+        let points: Vec<_> = study.pretrain.iter().map(|p| (p.episodes, p.variant.as_deref())).collect();
+        assert_eq!(points, [(600, None), (2000, None), (600, Some("beta0.9"))]);
         let first = &study.pretrain[0];
         assert_eq!((first.wall_seconds, first.updates_per_s), (7.0, 50.0));
         assert_eq!(study.pretrain[1].skills.standing_and_moving, 0.3);
@@ -299,6 +312,7 @@ mod tests {
 
         let table = budget_markdown(&study);
         assert!(table.contains("| walker | 2000 | 90 % | 40 % | 30 % |"), "{table}");
+        assert!(table.contains("| walker (beta0.9) | 600 | 50 % |"), "{table}");
         // Walker Hurdles: the paper's CMS-PRL score sits beside ours.
         let paper = paper_score("walker", "hurdles", "cms-prl").unwrap();
         assert!(table.contains(&format!("| walker | hurdles | CMS-PRL | 1 | 100000 | 2.00 ± 1.00 | {} ± {} |", paper.0, paper.1)), "{table}");

@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use super::HrlError;
 use crate::rl::{SacConfig, TaskTowers, TrainConfig, UpdateSchedule};
-use crate::run::Preset;
+use crate::run::{BlowupLimit, Preset};
 
 /// Task training of the high-level controller ψ_ω(z^c | s, s^e) (Algorithm 2).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -57,6 +57,8 @@ pub struct HrlConfig {
     pub seed: u64,
     /// Threads per update.
     pub threads: usize,
+    /// When the run stops for physics blow-ups (`run::BlowupLimit`).
+    pub blowups: BlowupLimit,
 }
 
 impl Default for HrlConfig {
@@ -80,6 +82,7 @@ impl Default for HrlConfig {
             checkpoint_replay: true,
             seed: 0,
             threads: 1,
+            blowups: BlowupLimit::default(),
         }
     }
 }
@@ -187,6 +190,25 @@ impl HrlConfig {
         if self.eval_every > 0 && self.eval_episodes == 0 {
             return bad("eval_episodes", &0, "must be > 0 when evaluating");
         }
+        // Counts a typo could make endless (an evaluation of 2⁶³ episodes hangs where it starts).
+        use crate::run::{MAX_BUDGET, MAX_PER_EPISODE};
+        let counts = [
+            ("episodes", self.episodes, MAX_BUDGET),
+            ("total_steps", self.total_steps.unwrap_or(0), MAX_BUDGET),
+            ("updates_per_episode", self.updates_per_episode, MAX_PER_EPISODE),
+            ("random_episodes", self.random_episodes, MAX_BUDGET),
+            ("eval_every", self.eval_every, MAX_BUDGET),
+            ("eval_episodes", self.eval_episodes as u64, MAX_PER_EPISODE),
+            ("checkpoint_every", self.checkpoint_every, MAX_BUDGET),
+        ];
+        for (name, v, max) in counts {
+            if v > max {
+                return bad(name, &v, "is larger than this project allows (see HrlConfig::validate)");
+            }
+        }
+        if let Some((name, value, why)) = self.blowups.check() {
+            return bad(name, &value, why);
+        }
         Ok(())
     }
 
@@ -213,6 +235,7 @@ impl HrlConfig {
             seed: self.seed,
             threads: self.threads,
             episode_steps: Some(self.horizon),
+            blowups: self.blowups.clone(),
             towers: Some(TaskTowers {
                 task_features,
                 side_width: self.task_tower_width,

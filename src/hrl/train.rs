@@ -197,6 +197,7 @@ pub struct HrlJob<'a, E: Env + ?Sized, M: MotorPrimitives + ?Sized> {
     progress: Progress,
     exact: bool,
     z: Vec<f32>,
+    blowups: crate::run::BlowupGuard,
 }
 
 impl<'a, E: Env + ?Sized, M: MotorPrimitives + ?Sized> HrlJob<'a, E, M> {
@@ -251,7 +252,8 @@ impl<'a, E: Env + ?Sized, M: MotorPrimitives + ?Sized> HrlJob<'a, E, M> {
         let run_json = serde_json::to_value(&run).expect("run record serialises");
         let skill_env = SkillEnv::new(env, primitives, run.config.k, run.config.horizon);
         let z = vec![0.0f32; run.skill_dim];
-        Ok(Self { skill_env, run, run_json, agent, replay, progress, exact, z })
+        let blowups = crate::run::BlowupGuard::new(&run.config.blowups);
+        Ok(Self { skill_env, run, run_json, agent, replay, progress, exact, z, blowups })
     }
 
     /// The run's evaluation and checkpoint cadence (in episodes) and threads.
@@ -287,7 +289,7 @@ impl<E: Env + ?Sized, M: MotorPrimitives + ?Sized> Job for HrlJob<'_, E, M> {
 
     fn episode(&mut self, pool: &rayon::ThreadPool) -> Result<EpisodeRow, HrlError> {
         let episode_started = Instant::now();
-        let Self { skill_env, run, agent, replay, progress, z, .. } = self;
+        let Self { skill_env, run, agent, replay, progress, z, blowups, .. } = self;
         let config = &run.config;
         let (k, gamma) = (config.k, config.sac.gamma);
         // A budget in control steps ends where it ends, as the SAC baseline's does (truncated).
@@ -297,6 +299,7 @@ impl<E: Env + ?Sized, M: MotorPrimitives + ?Sized> Job for HrlJob<'_, E, M> {
         let mut obs = skill_env.reset(episode_seed(config.seed, progress.episodes))?.obs;
         let mut row = EpisodeRow { episode: progress.episodes, ..EpisodeRow::default() };
         let mut log = EpisodeLog::default();
+        let mut diverged = None;
         let end = loop {
             if progress.episodes < config.random_episodes {
                 let rng = agent.rng_mut();
@@ -310,6 +313,10 @@ impl<E: Env + ?Sized, M: MotorPrimitives + ?Sized> Job for HrlJob<'_, E, M> {
             row.episode_return += step.reward;
             row.forward_velocity += step.info.forward_velocity() * skill_env.window().len() as f64;
             row.score = step.info.score as f64;
+            if step.info.diverged.is_some() {
+                row.physics_blowups += 1;
+                diverged = step.info.diverged;
+            }
             obs = step.obs;
             if step.terminated {
                 break EpisodeEnd::Terminated;
@@ -318,6 +325,8 @@ impl<E: Env + ?Sized, M: MotorPrimitives + ?Sized> Job for HrlJob<'_, E, M> {
                 break EpisodeEnd::Truncated;
             }
         };
+        // Before the updates: a run that blows up too often stops rather than learn from it.
+        blowups.record(row.physics_blowups, diverged.as_deref())?;
         log.final_obs = obs;
         row.episode_length = log.steps.len();
         row.forward_velocity /= row.episode_length as f64;

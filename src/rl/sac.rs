@@ -121,8 +121,8 @@ impl SacConfig {
             return bad("tau", &self.tau, "must be in (0, 1]");
         }
         for (name, lr) in [("critic_lr", self.critic_lr), ("actor_lr", self.actor_lr), ("alpha_lr", self.alpha_lr)] {
-            if !(lr.is_finite() && lr > 0.0) {
-                return bad(name, &lr, "must be finite and > 0");
+            if !(lr > 0.0 && lr <= crate::run::MAX_LEARNING_RATE) {
+                return bad(name, &lr, "must be in (0, 1]");
             }
         }
         // Upper bounds keep a typo from asking for more memory than a machine has (an abort, not
@@ -141,11 +141,12 @@ impl SacConfig {
                 "must be in 1..=64 layers of 1..=8192 units",
             );
         }
-        if !(self.init_alpha.is_finite() && self.init_alpha > 0.0) {
-            return bad("init_alpha", &self.init_alpha, "must be finite and > 0");
+        // α weighs an entropy of a few nats against returns of at most thousands: 10⁶ is far past any use.
+        if !(self.init_alpha > 0.0 && self.init_alpha <= 1e6) {
+            return bad("init_alpha", &self.init_alpha, "must be in (0, 1e6]");
         }
-        if let Some(h) = self.target_entropy.filter(|h| !h.is_finite()) {
-            return bad("target_entropy", &h, "must be finite");
+        if let Some(h) = self.target_entropy.filter(|h| !(h.abs() <= 1e6)) {
+            return bad("target_entropy", &h, "must be finite, within ±1e6");
         }
         Ok(())
     }

@@ -12,10 +12,13 @@ use thiserror::Error;
 use super::checkpoint::{self, CheckpointError};
 use super::policy::SacPolicy;
 use super::replay::{ReplayBuffer, ReplayError, Transition};
-use super::sac::{Sac, SacConfig, SacError, UpdateStats};
+use super::sac::{MAX_DEPTH, MAX_WIDTH, Sac, SacConfig, SacError, UpdateStats};
 use crate::env::{Capped, Env, EnvError};
 use crate::nn::{Mlp, Network, TowerShape, TwoTower};
-use crate::run::{Cadence, EvalReport, Every, Job, Progress, RunError, evaluate};
+use crate::run::{
+    BlowupGuard, BlowupLimit, Cadence, EvalReport, Every, Job, MAX_BUDGET, MAX_PER_EPISODE, Progress, RunError,
+    evaluate,
+};
 pub use crate::run::{RunSummary as TrainSummary, episode_seed, eval_seed};
 
 #[derive(Debug, Error)]
@@ -87,6 +90,8 @@ pub struct TrainConfig {
     pub towers: Option<TaskTowers>,
     /// T: control steps per episode, at most the environment's horizon (`None`: the horizon).
     pub episode_steps: Option<usize>,
+    /// When the run stops for physics blow-ups (`run::BlowupLimit`).
+    pub blowups: BlowupLimit,
 }
 
 /// The two-tower layout of docs/method.md "Two-tower networks", for an agent observing s^+ = (s, s^e):
@@ -120,6 +125,7 @@ impl Default for TrainConfig {
             threads: 1,
             towers: None,
             episode_steps: None,
+            blowups: BlowupLimit::default(),
         }
     }
 }
@@ -155,6 +161,38 @@ impl TrainConfig {
         }
         if self.episode_steps == Some(0) {
             return bad("episode_steps", "0".into(), "must be > 0");
+        }
+        // Upper bounds: a typo must be an error, not a run that never ends (an evaluation of 2⁶³
+        // episodes hangs where it starts).
+        let (every, updates) = match self.schedule {
+            UpdateSchedule::EverySteps { every, updates } => (every, updates),
+            UpdateSchedule::PerEpisode { updates } => (1, updates),
+        };
+        let bounded = [
+            ("total_steps", self.total_steps, MAX_BUDGET, "must be at most 1e12"),
+            ("random_steps", self.random_steps, MAX_BUDGET, "must be at most 1e12"),
+            ("learning_starts", self.learning_starts, MAX_BUDGET, "must be at most 1e12"),
+            ("schedule.every", every, MAX_BUDGET, "must be at most 1e12"),
+            ("schedule.updates", updates, MAX_PER_EPISODE, "must be at most 1000000"),
+            ("eval_every", self.eval_every, MAX_BUDGET, "must be at most 1e12"),
+            ("eval_episodes", self.eval_episodes as u64, MAX_PER_EPISODE, "must be at most 1000000"),
+            ("checkpoint_every", self.checkpoint_every, MAX_BUDGET, "must be at most 1e12"),
+            ("threads", self.threads as u64, 256, "must be at most 256"),
+            ("episode_steps", self.episode_steps.unwrap_or(0) as u64, MAX_PER_EPISODE, "must be at most 1000000"),
+        ];
+        for (name, v, max, why) in bounded {
+            if v > max {
+                return bad(name, v.to_string(), why);
+            }
+        }
+        if let Some(t) = &self.towers
+            && (t.side_width > MAX_WIDTH || t.side_depth > MAX_DEPTH || t.head_depth > MAX_DEPTH)
+        {
+            let value = format!("side {}x{}, head {}", t.side_depth, t.side_width, t.head_depth);
+            return bad("towers", value, "at most 64 layers of 8192 units");
+        }
+        if let Some((name, value, why)) = self.blowups.check() {
+            return bad(name, value, why);
         }
         Ok(())
     }
@@ -228,6 +266,9 @@ pub struct EpisodeRow {
     pub eval_std_score: Option<f64>,
     /// Wall-clock seconds of the episode and its updates (not part of the deterministic state).
     pub episode_seconds: f64,
+    /// Physics blow-ups in the episode (at its reset or in a step; a blow-up ends the episode).
+    /// Last, so that a file from before it is a prefix of this schema and resumes.
+    pub physics_blowups: u64,
 }
 
 impl EpisodeRow {
@@ -335,6 +376,7 @@ pub struct SacJob<'e, N: AgentNetworks, E: Env + ?Sized> {
     progress: Progress,
     exact: bool,
     action: Vec<f32>,
+    blowups: BlowupGuard,
 }
 
 impl<'e, N: AgentNetworks, E: Env + ?Sized> SacJob<'e, N, E> {
@@ -375,7 +417,9 @@ impl<'e, N: AgentNetworks, E: Env + ?Sized> SacJob<'e, N, E> {
         // Episodes of the run's own T (a resumed run's saved one).
         let env = Capped::new(env, config.episode_steps.unwrap_or(usize::MAX));
         let config_json = serde_json::to_value(&config).expect("config serialises");
-        Ok(Self { env, config_json, sac, replay, progress, exact, action: vec![0.0; action_dim], config })
+        let blowups = BlowupGuard::new(&config.blowups);
+        let action = vec![0.0; action_dim];
+        Ok(Self { env, config_json, sac, replay, progress, exact, action, blowups, config })
     }
 
     /// The run's evaluation and checkpoint cadence and threads, from its config.
@@ -412,9 +456,10 @@ impl<N: AgentNetworks, E: Env + ?Sized> Job for SacJob<'_, N, E> {
 
     fn episode(&mut self, pool: &rayon::ThreadPool) -> Result<EpisodeRow, TrainError> {
         let started = Instant::now();
-        let Self { env, config, sac, replay, progress, action, .. } = self;
+        let Self { env, config, sac, replay, progress, action, blowups, .. } = self;
         let mut obs = env.reset(episode_seed(config.seed, progress.episodes))?.obs;
         let mut row = EpisodeRow { episode: progress.episodes, ..EpisodeRow::default() };
+        let mut diverged = None;
         let mut stats = StatsMean::default();
         let mut update_time = 0.0;
         let mut run_updates = |sac: &mut Sac<N>, replay: &ReplayBuffer, n: u64| -> Result<(), TrainError> {
@@ -449,6 +494,10 @@ impl<N: AgentNetworks, E: Env + ?Sized> Job for SacJob<'_, N, E> {
             row.episode_return += step.reward;
             row.forward_velocity += step.info.forward_velocity();
             row.score = step.info.score as f64;
+            if step.info.diverged.is_some() {
+                row.physics_blowups += 1;
+                diverged = step.info.diverged.clone();
+            }
             if let UpdateSchedule::EverySteps { every, updates } = config.schedule
                 && progress.env_steps >= config.learning_starts
                 && progress.env_steps % every == 0
@@ -461,6 +510,8 @@ impl<N: AgentNetworks, E: Env + ?Sized> Job for SacJob<'_, N, E> {
                 break;
             }
         }
+        // Before the episode's updates: a run that blows up too often stops rather than learn from it.
+        blowups.record(row.physics_blowups, diverged.as_deref())?;
         if let UpdateSchedule::PerEpisode { updates } = config.schedule
             && progress.env_steps >= config.learning_starts
         {

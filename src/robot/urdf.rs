@@ -284,6 +284,18 @@ fn finite3(v: &[f64; 3], element: &str) -> Result<Vector3<f64>, Problem> {
     }
 }
 
+/// A joint's `<axis xyz>` as a unit vector; shorter than 1e-9, it is refused as zero. Components
+/// near f64::MAX overflow the plain length (1e308 1e308 0 would normalise to a zero axis), so such an
+/// axis is scaled by its largest |component| first; any other is normalised as it is, bit for bit.
+fn axis_direction(xyz: &[f64; 3]) -> Result<Unit<Vector3<f64>>, Problem> {
+    let v = finite3(xyz, "axis.xyz")?;
+    let v = if v.norm().is_finite() { v } else { v / v.amax() };
+    if v.norm() < 1e-9 {
+        return Err(("axis.xyz".into(), format!("{} {} {}", xyz[0], xyz[1], xyz[2]), "must be non-zero"));
+    }
+    Ok(Unit::new_normalize(v))
+}
+
 fn pose(p: &urdf_rs::Pose, element: &str) -> Result<Isometry3<f64>, Problem> {
     let xyz = finite3(&p.xyz, &format!("{element}.xyz"))?;
     let rpy = finite3(&p.rpy, &format!("{element}.rpy"))?;
@@ -404,16 +416,8 @@ fn convert_joint(j: &urdf_rs::Joint, parent: usize, child: usize) -> Result<Join
         T::Planar | T::Spherical => return Err(("type".into(), format!("{:?}", j.joint_type), "is expanded, not converted")),
     };
     let origin = pose(&j.origin, "origin")?;
-    let axis_v = finite3(&j.axis.xyz, "axis.xyz")?;
     let needs_axis = matches!(kind, JointKind::Revolute | JointKind::Continuous | JointKind::Prismatic);
-    let axis = if needs_axis {
-        if axis_v.norm() < 1e-9 {
-            return Err(("axis.xyz".into(), format!("{} {} {}", axis_v.x, axis_v.y, axis_v.z), "must be non-zero"));
-        }
-        Unit::new_normalize(axis_v)
-    } else {
-        Vector3::x_axis()
-    };
+    let axis = if needs_axis { axis_direction(&j.axis.xyz)? } else { Vector3::x_axis() };
     let lim = &j.limit;
     let bounds = [
         ("limit.lower", lim.lower),
@@ -481,11 +485,7 @@ fn one_dof_parts(j: &urdf_rs::Joint) -> Result<Vec<urdf_rs::Joint>, Problem> {
     let axes: Vec<(&str, T, Vector3<f64>)> = if j.joint_type == T::Spherical {
         vec![("x", T::Continuous, Vector3::x()), ("y", T::Continuous, Vector3::y()), ("z", T::Continuous, Vector3::z())]
     } else {
-        let n = finite3(&j.axis.xyz, "axis.xyz")?;
-        if n.norm() < 1e-9 {
-            return Err(("axis.xyz".into(), format!("{} {} {}", n.x, n.y, n.z), "must be non-zero"));
-        }
-        let n = n.normalize();
+        let n = axis_direction(&j.axis.xyz)?.into_inner();
         let e = if n.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
         let u = (e - n * e.dot(&n)).normalize();
         // (u, u × n): for a plane normal to y, the x and z slides of dm_control's planar root.

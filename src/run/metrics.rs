@@ -448,6 +448,34 @@ mod tests {
         fs::remove_dir_all(&dir).unwrap();
     }
 
+    #[test]
+    fn a_metrics_file_from_before_blowups_were_counted_resumes() {
+        // `physics_blowups` came last, so an older run's header is a prefix of today's: its rows are
+        // kept, the new cell empty, and the rows count as the checkpoint's episodes.
+        use crate::rl::EpisodeRow;
+        let header = csv_header::<EpisodeRow>();
+        assert!(csv_header::<crate::skills::PretrainRow>().ends_with(",physics_blowups"));
+        let old = header.strip_suffix(",physics_blowups").expect("the new column is last");
+        let dir = std::env::temp_dir().join(format!("cmsprl-run-metrics-blowups-{}", std::process::id()));
+        fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("metrics.csv");
+        let mut m = MetricsFile::<EpisodeRow>::open(&path, false).unwrap();
+        for episode in 0..2 {
+            m.write(&EpisodeRow { step: 10 * (episode + 1), episode, ..EpisodeRow::default() }).unwrap();
+        }
+        drop(m);
+        let text = fs::read_to_string(&path).unwrap();
+        let rows: Vec<&str> = text.lines().skip(1).map(|l| l.rsplit_once(',').unwrap().0).collect();
+        fs::write(&path, format!("{old}\n{}\n", rows.join("\n"))).unwrap();
+        let mut m = MetricsFile::<EpisodeRow>::open(&path, true).unwrap();
+        m.write(&EpisodeRow { step: 30, episode: 2, physics_blowups: 1, ..EpisodeRow::default() }).unwrap();
+        drop(m);
+        let text = fs::read_to_string(&path).unwrap();
+        let last: Vec<&str> = text.lines().map(|l| l.rsplit(',').next().unwrap()).collect();
+        assert_eq!(last, ["physics_blowups", "", "", "1"], "{text}");
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
     #[derive(Serialize, Default)]
     struct EpisodeRow {
         step: u64,

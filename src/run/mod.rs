@@ -12,6 +12,7 @@
 //! checkpoints are taken at episode ends, so a run resumed from a checkpoint (with its replay
 //! buffer) continues exactly as the uninterrupted run would have, bit for bit.
 
+pub mod blowup;
 pub mod config;
 pub mod eval;
 pub mod folder;
@@ -28,6 +29,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
+pub use blowup::{BlowupGuard, BlowupLimit};
 pub use config::{Validate, config_file, overlay_toml};
 pub use eval::{EvalReport, evaluate};
 pub use folder::{RunFolder, RunIdentity, RunKind};
@@ -55,6 +57,12 @@ pub enum RunError {
         "{path}: {field} is {saved}, not {given}; --resume continues the same run (pass another --name for a new one)"
     )]
     Identity { path: PathBuf, field: String, saved: String, given: String },
+    #[error(
+        "physics blew up in {blown} of the last {window} episodes (more than blowups.max_fraction = {max_fraction}); \
+         the last blow-up: {diverged}. The robot's masses, gears, springs or time step make its simulation \
+         unstable; fix the robot, or set [blowups] in a --config file to tolerate more"
+    )]
+    Blowups { blown: u64, window: u64, max_fraction: f64, diverged: String },
 }
 
 impl RunError {
@@ -62,6 +70,18 @@ impl RunError {
         move |source| RunError::Io { path: path.to_path_buf(), source }
     }
 }
+
+/// Largest budget or cadence a config may name, in episodes or environment steps: 10¹², centuries
+/// on this project's machines, so a larger one is a typo rather than a run.
+pub const MAX_BUDGET: u64 = 1_000_000_000_000;
+
+/// Largest count of things done per episode, step or evaluation (updates, evaluation episodes):
+/// the bound of the `eval` command's `--episodes` as well.
+pub const MAX_PER_EPISODE: u64 = 1_000_000;
+
+/// Largest learning rate: an Adam step moves each weight by about the rate, so a rate above 1 ends in
+/// non-finite losses, not in learning.
+pub const MAX_LEARNING_RATE: f64 = 1.0;
 
 /// How far a run got: restored on resume.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]

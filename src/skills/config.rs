@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 use super::SkillError;
 use super::activity::ActivityParams;
 use crate::rl::SacConfig;
-use crate::run::Preset;
+use crate::run::{BlowupLimit, Preset};
 use crate::task::MotorReward;
 
 /// The pre-training methods, all run by the same loop (docs/method.md "Baselines and ablations").
@@ -140,6 +140,8 @@ pub struct PretrainConfig {
     /// environment's time hidden behind the learner's. Off (the default): Algorithm 1's order.
     /// Deterministic either way (docs/method.md "Collecting ahead").
     pub collect_ahead: bool,
+    /// When the run stops for physics blow-ups (`run::BlowupLimit`).
+    pub blowups: BlowupLimit,
 }
 
 impl Default for PretrainConfig {
@@ -170,6 +172,7 @@ impl Default for PretrainConfig {
             checkpoint_every: 1_000,
             threads: 1,
             collect_ahead: false,
+            blowups: BlowupLimit::default(),
         }
     }
 }
@@ -252,6 +255,8 @@ impl PretrainConfig {
             ("num_skills", self.num_skills, 4096),
             ("replay_capacity", self.replay_capacity, crate::rl::train::MAX_REPLAY),
             ("threads", self.threads, 256),
+            ("aps_knn", self.aps_knn, 1_000_000),
+            ("learning_starts", self.learning_starts, crate::rl::train::MAX_REPLAY),
         ];
         for (field, v, max) in bounded {
             if v > max {
@@ -279,12 +284,20 @@ impl PretrainConfig {
                 return bad(field, w, "must be finite");
             }
         }
+        for (field, v) in [("episodes", self.episodes), ("checkpoint_every", self.checkpoint_every)] {
+            if v > crate::run::MAX_BUDGET {
+                return bad(field, v, "is larger than this project allows (at most 1e12)");
+            }
+        }
         for (field, lr) in
             [("encoder_lr", self.encoder_lr), ("discriminator_lr", self.discriminator_lr), ("aps_lr", self.aps_lr)]
         {
-            if !(lr.is_finite() && lr > 0.0) {
-                return bad(field, lr, "must be finite and > 0");
+            if !(lr > 0.0 && lr <= crate::run::MAX_LEARNING_RATE) {
+                return bad(field, lr, "must be in (0, 1]");
             }
+        }
+        if let Some((field, value, why)) = self.blowups.check() {
+            return bad(field, value, why);
         }
         for (field, h) in
             [("discriminator_hidden", &self.discriminator_hidden), ("aps_feature_hidden", &self.aps_feature_hidden)]

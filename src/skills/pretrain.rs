@@ -37,7 +37,9 @@ use crate::nn::Matrix;
 use crate::rl::checkpoint::{self, CheckpointError, JobState};
 use crate::rl::{Batch, ReplayBuffer, Sac, Transition, UpdateStats};
 use crate::robot::RobotModel;
-use crate::run::{Cadence, Every, Job, Progress, RngState, RunFolder, RunIdentity, RunKind, TensorRef, episode_seed};
+use crate::run::{
+    BlowupGuard, Cadence, Every, Job, Progress, RngState, RunFolder, RunIdentity, RunKind, TensorRef, episode_seed,
+};
 use crate::task::{BasicEnv, BasicEnvConfig, RobotEnv};
 
 /// Extra replay columns before φ(s′): the discrete skill z and the motor reward r^m.
@@ -80,6 +82,9 @@ pub struct PretrainRow {
     pub updates_per_s: f64,
     /// Wall-clock seconds of the episode and its updates.
     pub episode_seconds: f64,
+    /// Physics blow-ups in the episode (at its reset or in a step; a blow-up ends the episode).
+    /// Last, so that a file from before it is a prefix of this schema and resumes.
+    pub physics_blowups: u64,
 }
 
 /// How a run ended.
@@ -129,6 +134,11 @@ struct PendingState {
     steps: usize,
     motor_return: f64,
     forward_velocity: f64,
+    /// Absent in checkpoints from before blow-ups were counted: none.
+    #[serde(default)]
+    physics_blowups: u64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    diverged: Option<String>,
 }
 
 /// An episode rolled out and not yet stored: its transitions row by row (row-major), and the sums
@@ -147,6 +157,9 @@ struct Rollout {
     /// Σ r^m and Σ of the forward velocity over the steps.
     motor_return: f64,
     forward_velocity: f64,
+    /// Physics blow-ups (at reset or in a step), and what diverged in the last.
+    physics_blowups: u64,
+    diverged: Option<String>,
     /// Wall-clock seconds the rollout took.
     seconds: f64,
 }
@@ -227,6 +240,10 @@ fn roll_out(
         out.terminated.push(step.terminated);
         out.motor_return += step.reward;
         out.forward_velocity += step.info.forward_velocity();
+        if step.info.diverged.is_some() {
+            out.physics_blowups += 1;
+            out.diverged = step.info.diverged;
+        }
         obs = step.obs;
         if step.terminated || step.truncated || out.len() >= config.horizon {
             break;
@@ -265,6 +282,7 @@ pub struct Pretrainer {
     batch: Batch,
     /// Collecting ahead: what rolls out the episodes (`None`: the learner's own pieces do).
     collector: Option<Collector>,
+    blowups: BlowupGuard,
 }
 
 /// Accumulates per-update statistics of one episode.
@@ -336,6 +354,7 @@ impl Pretrainer {
             progress: Progress::default(),
             batch: Batch::default(),
             collector,
+            blowups: BlowupGuard::new(&config.blowups),
         })
     }
 
@@ -394,6 +413,8 @@ impl Pretrainer {
                 terminated: Vec::new(),
                 motor_return: p.motor_return,
                 forward_velocity: p.forward_velocity,
+                physics_blowups: p.physics_blowups,
+                diverged: p.diverged.clone(),
                 seconds: 0.0,
             });
             let columns = [
@@ -468,6 +489,8 @@ impl Pretrainer {
                 }
             },
         };
+        // Before storing it: a run that blows up too often stops rather than learn from it.
+        self.blowups.record(rollout.physics_blowups, rollout.diverged.as_deref())?;
         let mut row = self.store(&rollout)?;
         let updating = Instant::now();
         let mut means = UpdateMeans::default();
@@ -542,6 +565,7 @@ impl Pretrainer {
             episode_length: n,
             motor_return: r.motor_return,
             forward_velocity: r.forward_velocity / n as f64,
+            physics_blowups: r.physics_blowups,
             ..PretrainRow::default()
         };
         self.progress.episodes += 1;
@@ -695,6 +719,8 @@ impl Job for Pretrainer {
                     steps: r.len(),
                     motor_return: r.motor_return,
                     forward_velocity: r.forward_velocity,
+                    physics_blowups: r.physics_blowups,
+                    diverged: r.diverged.clone(),
                 }),
             }),
         };

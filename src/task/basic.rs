@@ -84,18 +84,26 @@ impl Env for BasicEnv {
     }
 
     fn reset(&mut self, seed: u64) -> Result<Reset, EnvError> {
-        self.sim.reset(seed)?;
-        self.episode.start();
+        let diverged = self.sim.reset(seed)?;
         self.sim.observe(&mut self.obs);
+        if diverged.is_some() {
+            // A diverged state is no observation to act on.
+            self.obs.iter_mut().for_each(|o| *o = 0.0);
+        }
+        self.episode.start(diverged);
         Ok(Reset { obs: self.obs.clone(), task_features: Vec::new() })
     }
 
     fn step(&mut self, action: &[f32]) -> Result<Step, EnvError> {
         check_action(action, self.action_dim())?;
         self.episode.begin_step()?;
+        if let Some(diverged) = self.episode.reset_blowup.take() {
+            return Ok(self.episode.blowup(&mut self.obs, &mut [], diverged));
+        }
         let outcome = self.sim.control_step(action);
         if outcome.blowup {
-            return Ok(self.episode.blowup(&mut self.obs, &mut []));
+            let diverged = self.sim.divergence();
+            return Ok(self.episode.blowup(&mut self.obs, &mut [], diverged));
         }
         let torso = self.sim.world().torso_pose().translation.vector;
         let fell = self.sim.has_fallen(torso.z);

@@ -19,8 +19,8 @@ pub enum TaskError {
     Toml { path: PathBuf, message: String },
     #[error("{path}: {key} = {value}: {why}")]
     Field { path: PathBuf, key: String, value: String, why: String },
-    #[error("task {task} does not apply to robot {robot} (it applies to {applies_to:?})")]
-    WrongRobot { task: String, robot: String, applies_to: Vec<String> },
+    #[error("{path}: task {task} does not apply to robot {robot} (it applies to {applies_to:?})")]
+    WrongRobot { path: PathBuf, task: String, robot: String, applies_to: Vec<String> },
     #[error("unknown task {0:?} (built in: hurdles, limbos, gaps, stairs, vtrack, goals; or give a path to a .toml)")]
     UnknownTask(String),
 }
@@ -212,6 +212,7 @@ impl TaskSpec {
         let header = header(&table, path)?;
         if !header.robots.iter().any(|r| r == robot) {
             return Err(TaskError::WrongRobot {
+                path: path.to_path_buf(),
                 task: header.name,
                 robot: robot.to_string(),
                 applies_to: header.robots,
@@ -368,7 +369,19 @@ fn header(table: &toml::Table, path: &Path) -> Result<Header, TaskError> {
     }
     let toml_err = |message: String| TaskError::Toml { path: path.to_path_buf(), message };
     let text = toml::to_string(&h).map_err(|e| toml_err(e.to_string()))?;
-    toml::from_str(&text).map_err(|e: toml::de::Error| toml_err(e.to_string()))
+    let header: Header = toml::from_str(&text).map_err(|e: toml::de::Error| toml_err(e.to_string()))?;
+    // A mangled list (empty, a blank or repeated name) is the file's mistake, not a robot's.
+    let robots = || format!("{:?}", header.robots);
+    if header.robots.is_empty() {
+        return Err(field(path, "robots", &robots(), "must name at least one robot"));
+    }
+    if let Some(r) = header.robots.iter().find(|r| r.trim().is_empty() || r.trim() != r.as_str()) {
+        return Err(field(path, "robots", &robots(), &format!("{r:?} is not a robot name (blank or padded)")));
+    }
+    if let Some((i, r)) = header.robots.iter().enumerate().find(|(i, r)| header.robots[..*i].contains(r)) {
+        return Err(field(path, "robots", &robots(), &format!("{r:?} is named twice (entry {i})")));
+    }
+    Ok(header)
 }
 
 fn field(path: &Path, key: &str, value: &str, why: &str) -> TaskError {

@@ -84,8 +84,9 @@ impl RobotSim {
     }
 
     /// Puts the robot at its noisy initial state for `seed`, lifted so no shape is below z = 0, then
-    /// takes one control step with zero action (docs/tasks.md "Reset noise").
-    pub fn reset(&mut self, seed: u64) -> Result<(), StateError> {
+    /// takes one control step with zero action (docs/tasks.md "Reset noise"). When that step blows
+    /// up, what diverged ([`RobotSim::divergence`]): the episode then ends at its first step.
+    pub fn reset(&mut self, seed: u64) -> Result<Option<String>, StateError> {
         self.rng = ChaCha8Rng::seed_from_u64(seed);
         let mut state = State { qpos: zero_qpos(&self.world), qvel: vec![0.0; self.world.nv()] };
         let q = self.config.position_noise;
@@ -109,8 +110,32 @@ impl RobotSim {
             self.world.set_state(&state)?;
         }
         let zeros = vec![0.0; self.model().action_dim()];
-        self.control_step(&zeros);
-        Ok(())
+        Ok(self.control_step(&zeros).blowup.then(|| self.divergence()))
+    }
+
+    /// What diverged in a blow-up, naming the robot: its first joint with a non-finite position or
+    /// velocity, else the joint with the largest |velocity|, or the root link when a root coordinate
+    /// is faster than every joint.
+    pub fn divergence(&self) -> String {
+        let (world, model) = (&self.world, self.model());
+        let d = &model.description;
+        let moving: Vec<(usize, f64, f64)> =
+            (0..d.joints.len()).filter_map(|j| Some((j, world.joint_position(j)?, world.joint_velocity(j)?))).collect();
+        let what = if let Some((j, q, v)) = moving.iter().find(|(_, q, v)| !(q.is_finite() && v.is_finite())) {
+            format!("joint `{}` is not finite (position {q}, velocity {v})", d.joints[*j].name)
+        } else if !world.is_finite() {
+            format!("the root link `{}` is not finite", d.links[d.root].name)
+        } else {
+            let fastest = moving.iter().max_by(|a, b| a.2.abs().total_cmp(&b.2.abs()));
+            let speed = world.max_speed();
+            match fastest {
+                Some((j, _, v)) if v.abs() >= speed => {
+                    format!("joint `{}` at |velocity| {:.3e}", d.joints[*j].name, v.abs())
+                }
+                _ => format!("the root link `{}` at |velocity| {speed:.3e}", d.links[d.root].name),
+            }
+        };
+        format!("robot `{}`: {what} (blow-up bound {} rad/s or m/s)", model.name, self.config.max_speed)
     }
 
     /// Applies `action` (already checked) for one control interval.
@@ -196,18 +221,22 @@ pub struct Episode {
     pub score: u32,
     pub episode_return: f64,
     pub ended: bool,
+    /// The reset blew up (what diverged): the first step ends the episode as a blow-up, without
+    /// stepping a diverged state.
+    pub reset_blowup: Option<String>,
 }
 
 impl Default for Episode {
     /// Not started: `step` is refused until `start`.
     fn default() -> Self {
-        Episode { step: 0, score: 0, episode_return: 0.0, ended: true }
+        Episode { step: 0, score: 0, episode_return: 0.0, ended: true, reset_blowup: None }
     }
 }
 
 impl Episode {
-    pub fn start(&mut self) {
-        *self = Episode { ended: false, ..Episode::default() };
+    /// Starts an episode after a reset; `reset_blowup`: what diverged if the reset blew up.
+    pub fn start(&mut self, reset_blowup: Option<String>) {
+        *self = Episode { ended: false, reset_blowup, ..Episode::default() };
     }
 
     /// Counts a step about to be taken; refuses one after the episode ended (or before a reset).
@@ -219,8 +248,9 @@ impl Episode {
         Ok(())
     }
 
-    /// The step that ends an episode on a physics blow-up: zeroed observations, terminated.
-    pub fn blowup(&mut self, obs: &mut [f32], task_features: &mut [f32]) -> Step {
+    /// The step that ends an episode on a physics blow-up (`diverged`: what diverged): zeroed
+    /// observations, terminated.
+    pub fn blowup(&mut self, obs: &mut [f32], task_features: &mut [f32], diverged: String) -> Step {
         self.ended = true;
         obs.iter_mut().for_each(|o| *o = 0.0);
         task_features.iter_mut().for_each(|f| *f = 0.0);
@@ -229,6 +259,7 @@ impl Episode {
             episode_step: self.step,
             score: self.score,
             episode_return: self.episode_return,
+            diverged: Some(diverged),
         };
         Step {
             obs: obs.to_vec(),
@@ -276,6 +307,7 @@ impl Episode {
                 episode_step: self.step,
                 score: self.score,
                 episode_return: self.episode_return,
+                diverged: None,
             },
         }
     }

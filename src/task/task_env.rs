@@ -222,8 +222,7 @@ impl Env for TaskEnv {
         let walls = matches!(self.sim.model().root, Root::Free { .. });
         self.course = Course::generate(&self.spec, &mut self.rng, walls);
         self.sim.set_terrain(self.course.terrain.clone());
-        self.sim.reset(seed)?;
-        self.episode.start();
+        let diverged = self.sim.reset(seed)?;
         self.tracker = match &self.spec.kind {
             TaskKind::VTrack(v) => {
                 let speed = v.speed;
@@ -239,15 +238,24 @@ impl Env for TaskEnv {
             _ => Tracker::Progress { max: self.course.layout.progress(self.sim.world().torso_pose().translation.x) },
         };
         self.write_observation();
+        if diverged.is_some() {
+            // A diverged state is no observation to act on.
+            self.obs.iter_mut().chain(self.features.iter_mut()).for_each(|o| *o = 0.0);
+        }
+        self.episode.start(diverged);
         Ok(Reset { obs: self.obs.clone(), task_features: self.features.clone() })
     }
 
     fn step(&mut self, action: &[f32]) -> Result<Step, EnvError> {
         check_action(action, self.action_dim())?;
         self.episode.begin_step()?;
+        if let Some(diverged) = self.episode.reset_blowup.take() {
+            return Ok(self.episode.blowup(&mut self.obs, &mut self.features, diverged));
+        }
         let outcome = self.sim.control_step(action);
         if outcome.blowup {
-            return Ok(self.episode.blowup(&mut self.obs, &mut self.features));
+            let diverged = self.sim.divergence();
+            return Ok(self.episode.blowup(&mut self.obs, &mut self.features, diverged));
         }
         let fell = outcome.lava || self.sim.has_fallen(self.torso_height());
         let torso_x = self.sim.world().torso_pose().translation.x;

@@ -88,6 +88,26 @@ pub fn print_plots(run: &Path) -> CliResult {
     Ok(())
 }
 
+/// One line on a finished run's physics blow-ups, from its `metrics.csv` (the whole run, resumes
+/// included; rows from before blow-ups were counted have none to add).
+pub fn print_blowups(run: &Path) {
+    let counts = cmsprl::run::metrics::column(&run.join("metrics.csv"), "physics_blowups");
+    let episodes = counts.iter().filter(|&&n| n > 0.0).count();
+    let total: f64 = counts.iter().sum();
+    println!("physics blow-ups: {total} in {episodes} of {} episodes counted", counts.len());
+}
+
+/// Says so when a resumed run had already gone past the budget it was given (`done` of `budget`
+/// `unit`): a resume extends a run, never shortens it, so nothing was trained.
+pub fn warn_past_budget(done: u64, budget: u64, unit: &str) {
+    if done > budget {
+        eprintln!(
+            "warning: the run had already done {done} {unit}, more than the {budget} asked for; a resume never \
+             shortens a run, so nothing was trained (ask for more than {done} to extend it)"
+        );
+    }
+}
+
 /// How a bare `.urdf` given as `--robot` is read (a built-in robot or a companion `.toml` ignores these).
 #[derive(clap::Args)]
 pub struct BareUrdfArgs {

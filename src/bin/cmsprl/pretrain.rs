@@ -7,7 +7,7 @@ use cmsprl::skills::{
     ActivityParams, Method, PretrainConfig, PretrainRow, SdForm, SkillError, SkillReportConfig, skill_report_for_run,
 };
 
-use crate::args::{CliResult, RootArg, RunArgs, print_plots};
+use crate::args::{CliResult, RootArg, RunArgs, print_blowups, print_plots, warn_past_budget};
 use crate::progress::Progress;
 
 #[derive(clap::Args)]
@@ -46,7 +46,8 @@ pub struct PretrainArgs {
     #[arg(long)]
     pub episodes: Option<u64>,
     /// Roll out the next episode on a second thread while this one's updates run, its policy one
-    /// episode stale (off: Algorithm 1's order). Deterministic either way; a resume keeps the run's.
+    /// episode stale (off: Algorithm 1's order). Deterministic either way; a resume keeps the run's
+    /// setting, with or without the flag.
     #[arg(long)]
     pub collect_ahead: bool,
     #[command(flatten)]
@@ -117,6 +118,15 @@ pub fn pretrain(args: PretrainArgs) -> CliResult {
     // A robot file is named by its stem (runs/cms-prl-quad-default-seed0 for --robot path/to/quad.urdf).
     let label = std::path::Path::new(&robot).file_stem().map_or(robot.clone(), |s| s.to_string_lossy().into_owned());
     let folder = run.folder(format!("{method}-{label}-{preset}{budget}{set}-seed{seed}"))?;
+    // A resume without --collect-ahead keeps the run's setting, as its record says (the flag can only
+    // switch it on; a run that did not collect ahead is refused if a resume asks it to).
+    if run.resume
+        && !collect_ahead
+        && let Some((record, _)) = cmsprl::run::folder::read_record(&folder)?
+        && record.get("collect_ahead") == Some(&serde_json::Value::Bool(true))
+    {
+        config.collect_ahead = true;
+    }
     let robot = match root {
         Some(root) => write_companion(&robot, root, &folder)?,
         None => robot,
@@ -133,7 +143,9 @@ pub fn pretrain(args: PretrainArgs) -> CliResult {
         Ok(())
     };
     let summary = cmsprl::skills::pretrain(&robot, &config, seed, &folder, run.resume, &mut on_episode)?;
+    bar.reached(summary.episodes);
     bar.finish();
+    warn_past_budget(summary.episodes, config.episodes, "episodes");
     println!(
         "{} episodes, {} env steps, {} updates; final discriminator accuracy {:.3} (chance {:.2}); env {:.0} s, updates {:.0} s, wall {:.0} s",
         summary.episodes,
@@ -145,6 +157,7 @@ pub fn pretrain(args: PretrainArgs) -> CliResult {
         summary.update_seconds,
         summary.wall_seconds
     );
+    print_blowups(&folder);
     print_plots(&folder)?;
     println!("run folder: {} (motor primitive module in {}/motor_primitives)", folder.display(), folder.display());
     Ok(())

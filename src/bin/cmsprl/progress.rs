@@ -65,6 +65,18 @@ impl Progress {
         }
     }
 
+    /// Where the job stands at its end, without a new message: a resumed run whose budget was
+    /// already spent reports no episode, and would otherwise end its bar at 0.
+    pub fn reached(&mut self, position: u64) {
+        match self {
+            Progress::Bar(bar) => bar.set_position(position),
+            Progress::Lines(lines) => {
+                lines.first.get_or_insert((position, std::time::Instant::now()));
+                lines.position = position;
+            }
+        }
+    }
+
     pub fn finish(&self) {
         match self {
             Progress::Bar(bar) => bar.finish(),

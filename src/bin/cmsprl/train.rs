@@ -12,7 +12,7 @@ use cmsprl::robot::RobotModel;
 use cmsprl::run::{Preset, RunFolder, RunIdentity, RunKind};
 use cmsprl::task::{BasicEnv, BasicEnvConfig};
 
-use crate::args::{CliResult, RunArgs, print_plots};
+use crate::args::{CliResult, RunArgs, print_blowups, print_plots, warn_past_budget};
 use crate::progress::Progress;
 
 #[derive(clap::Args)]
@@ -154,7 +154,9 @@ pub fn train_sac(args: TrainSacArgs) -> CliResult {
     };
     let checkpoint = folder.checkpoint_dir();
     let (_, summary) = cmsprl::rl::train(&mut env, &config, Some(&checkpoint), folder.resuming(), &mut on_episode)?;
+    bar.reached(summary.progress.env_steps);
     bar.finish();
+    warn_past_budget(summary.progress.env_steps, config.total_steps, "steps");
     if !summary.exact {
         eprintln!("warning: the checkpoint kept no replay buffer, so this resume is not the uninterrupted run");
     }
@@ -167,6 +169,7 @@ pub fn train_sac(args: TrainSacArgs) -> CliResult {
             e.mean_forward_velocity
         );
     }
+    print_blowups(&run);
     print_plots(&run)?;
     println!("run folder: {}", run.display());
     std::io::stdout().flush()?;
@@ -194,7 +197,10 @@ pub fn train(args: TrainArgs) -> CliResult {
         bar.update(at, format!("score {} return {:.1}", row.score, row.episode_return));
     };
     let summary = train_task(&folder, &spec, run.resume, &mut on_row)?;
+    let done = if unit == "steps" { summary.progress.env_steps } else { summary.progress.episodes };
+    bar.reached(done);
     bar.finish();
+    warn_past_budget(done, total, unit);
     if !summary.exact {
         eprintln!("warning: the checkpoint kept no replay buffer, so this resume is not the uninterrupted run");
     }
@@ -204,6 +210,7 @@ pub fn train(args: TrainArgs) -> CliResult {
             e.mean_score, e.std_score, e.mean_return, e.std_return
         );
     }
+    print_blowups(&folder);
     print_plots(&folder)?;
     println!("run folder: {}", folder.display());
     Ok(())
