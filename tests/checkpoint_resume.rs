@@ -211,3 +211,50 @@ fn damaged_or_mismatched_checkpoints_give_their_errors() {
     fs::remove_dir_all(&dir).unwrap();
     fs::remove_dir_all(&other_dir).unwrap();
 }
+
+/// `from`'s checkpoint in place of `to`'s, as a user copying folders around would leave it.
+fn copy_checkpoint(from: &Path, to: &Path) {
+    let target = to.join("checkpoint");
+    fs::remove_dir_all(&target).unwrap();
+    fs::create_dir_all(&target).unwrap();
+    for e in fs::read_dir(from.join("checkpoint")).unwrap().flatten() {
+        fs::copy(e.path(), target.join(e.file_name())).unwrap();
+    }
+}
+
+#[test]
+fn another_run_folders_checkpoint_is_refused_naming_the_field_or_the_run_id() {
+    use cmsprl::run::{RunFolder, RunIdentity, RunKind};
+    let identity = |c: &TrainConfig| RunIdentity::of(RunKind::TrainSac).fixed_fields(c, &["total_steps", "threads"]);
+    let start = |name: &str, c: &TrainConfig| {
+        let dir = scratch(name);
+        let folder = RunFolder::claim(&dir, &identity(c), false, "trained run").unwrap();
+        run(c, &folder.checkpoint_dir(), false);
+        dir
+    };
+    let ours_config = tiny_config(200);
+    let ours = start("folder-ours", &ours_config);
+    let m = checkpoint::read_manifest(&ours.join("checkpoint")).unwrap();
+    let run_id = cmsprl::run::folder::RunStamp::of_folder(&ours).unwrap().unwrap().run_id;
+    assert_eq!(m.run_id.as_deref(), Some(run_id.as_str()));
+    assert!(m.model_file.contains(&run_id) && m.run.is_some(), "{m:?}");
+    let resume = |c: &TrainConfig| RunFolder::claim(&ours, &identity(c), true, "trained run").map(drop);
+    resume(&ours_config).unwrap();
+    // Another learning rate's checkpoint dropped in: this run's flags and run.json agree, the
+    // checkpoint names the field.
+    let fast_sac = SacConfig { actor_lr: 1e-3, ..ours_config.sac.clone() };
+    let fast_config = TrainConfig { sac: fast_sac, ..ours_config.clone() };
+    let fast = start("folder-lr", &fast_config);
+    copy_checkpoint(&fast, &ours);
+    let err = resume(&ours_config).unwrap_err().to_string();
+    assert!(err.contains("checkpoint/manifest.json: sac.actor_lr is 0.001, not 0.0003"), "{err}");
+    // The same flags in another folder: another run, both ids named.
+    let twin = start("folder-twin", &ours_config);
+    copy_checkpoint(&twin, &ours);
+    let twin_id = cmsprl::run::folder::RunStamp::of_folder(&twin).unwrap().unwrap().run_id;
+    let err = resume(&ours_config).unwrap_err().to_string();
+    assert!(err.contains(&twin_id) && err.contains(&run_id), "{err}");
+    for d in [ours, fast, twin] {
+        fs::remove_dir_all(d).unwrap();
+    }
+}

@@ -303,3 +303,38 @@ fn a_resume_keeps_collect_ahead_and_says_when_its_budget_is_already_spent() {
     assert!(out.contains("3/2 episodes"), "{out}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn a_resume_refuses_another_runs_checkpoint_and_an_edited_robot_file() {
+    let dir = std::env::temp_dir().join(format!("cmsprl-cli-identity-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let small = ["--steps", "40", "--horizon", "20", "--random-steps", "20", "--hidden-width", "8"];
+    let sac = |robot: &'static str, name: &'static str| {
+        [&["train-sac", "--robot", robot, "--name", name][..], &small].concat()
+    };
+    // A Walker run's checkpoint copied into a Cheetah run's folder: the checkpoint names its robot
+    // (this continued the walker under the cheetah's name).
+    run(&dir, &sac("walker", "w"));
+    run(&dir, &sac("cheetah", "c"));
+    let (from, to) = (dir.join("runs/w/checkpoint"), dir.join("runs/c/checkpoint"));
+    std::fs::remove_dir_all(&to).unwrap();
+    std::fs::create_dir_all(&to).unwrap();
+    for e in std::fs::read_dir(&from).unwrap().flatten() {
+        std::fs::copy(e.path(), to.join(e.file_name())).unwrap();
+    }
+    let err = fails(&dir, &[&sac("cheetah", "c")[..], &["--resume"]].concat());
+    assert!(err.contains("checkpoint/manifest.json: robot is walker, not cheetah"), "{err}");
+    // A robot companion file edited in place between start and resume: named.
+    let models = Path::new(env!("CARGO_MANIFEST_DIR")).join("models");
+    for f in ["walker.toml", "walker.urdf"] {
+        std::fs::copy(models.join(f), dir.join(f)).unwrap();
+    }
+    run(&dir, &sac("walker.toml", "mine"));
+    run(&dir, &[&sac("walker.toml", "mine")[..], &["--resume"]].concat());
+    let text = std::fs::read_to_string(dir.join("walker.toml")).unwrap();
+    std::fs::write(dir.join("walker.toml"), format!("{text}\n# edited\n")).unwrap();
+    let err = fails(&dir, &[&sac("walker.toml", "mine")[..], &["--resume"]].concat());
+    assert!(err.contains("run.json: robot_digest is walker.toml crc32") && err.contains("walker.urdf"), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}

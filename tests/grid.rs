@@ -8,6 +8,8 @@ use std::path::{Path, PathBuf};
 
 use cmsprl::experiment::{Grid, StageKind, StageStatus, evaluate_task_run, tables};
 
+mod common;
+
 fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("cmsprl-grid-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
@@ -103,8 +105,14 @@ episodes = 6
 preset = "quick"
 "#;
 
-/// Every file of a run folder that holds numbers (tensors, module, evaluation), by relative path.
+/// Every file of a run folder that holds numbers (tensors, module, evaluation), by relative path,
+/// with the run's id (which checkpoint file names and headers carry) replaced by a placeholder.
 fn numbers(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let id = cmsprl::run::folder::RunStamp::of_folder(dir).unwrap().map(|s| s.run_id).unwrap_or_default();
+    let strip = |name: String, bytes: Vec<u8>| match id.as_str() {
+        "" => (name, bytes),
+        id => (name.replace(id, "RUN"), common::without(&bytes, id)),
+    };
     let mut out = Vec::new();
     let mut stack = vec![dir.to_path_buf()];
     while let Some(d) = stack.pop() {
@@ -113,7 +121,7 @@ fn numbers(dir: &Path) -> Vec<(String, Vec<u8>)> {
             if p.is_dir() {
                 stack.push(p);
             } else if p.extension().is_some_and(|x| x == "safetensors") || p.ends_with("eval.json") {
-                out.push((p.strip_prefix(dir).unwrap().display().to_string(), std::fs::read(&p).unwrap()));
+                out.push(strip(p.strip_prefix(dir).unwrap().display().to_string(), std::fs::read(&p).unwrap()));
             }
         }
     }

@@ -32,14 +32,17 @@ fn file(dir: &Path, name: &str) -> Vec<u8> {
     std::fs::read(dir.join(name)).unwrap()
 }
 
-/// The checkpoint's model and replay files (names carry the counters).
+/// The checkpoint's model and replay files (names carry the run id and the counters), with the run's
+/// id (`run.json`'s, in names and headers) replaced by a placeholder of its length: two runs differ in
+/// their ids, and in no other bit.
 fn checkpoint_files(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let id = run_id(dir);
     let mut out: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir.join("checkpoint"))
         .unwrap()
         .flatten()
         .map(|e| e.file_name().to_string_lossy().into_owned())
         .filter(|n| n.ends_with(".safetensors"))
-        .map(|n| (n.clone(), file(&dir.join("checkpoint"), &n)))
+        .map(|n| (n.replace(&id, "RUN"), common::without(&file(&dir.join("checkpoint"), &n), &id)))
         .collect();
     out.sort();
     out
@@ -101,6 +104,93 @@ fn collecting_ahead_resumes_exactly_and_gives_the_same_bits_on_one_thread_or_two
     assert_ne!(rows(&dirs[0]), rows(&dirs[1]));
     for d in dirs {
         std::fs::remove_dir_all(d).unwrap();
+    }
+}
+
+fn run_id(dir: &Path) -> String {
+    cmsprl::run::folder::RunStamp::of_folder(dir).unwrap().expect("run.json records a run id").run_id
+}
+
+/// `from`'s checkpoint in place of `to`'s, as a user copying folders around would leave it.
+fn copy_checkpoint(from: &Path, to: &Path) {
+    let target = to.join("checkpoint");
+    std::fs::remove_dir_all(&target).unwrap();
+    std::fs::create_dir_all(&target).unwrap();
+    for e in std::fs::read_dir(from.join("checkpoint")).unwrap().flatten() {
+        std::fs::copy(e.path(), target.join(e.file_name())).unwrap();
+    }
+}
+
+#[test]
+fn another_runs_checkpoint_is_refused_naming_the_field_or_the_run_id() {
+    let ran = |robot: &str, c: PretrainConfig, seed, name: &str| {
+        let dir = run_dir(name);
+        pretrain(robot, &c, seed, &dir, false, &mut |_| Ok(())).unwrap();
+        dir
+    };
+    let ours = ran("cheetah", config(Method::CmsPrl, 2), 0, "ours");
+    // Another robot's, another seed's, another learning rate's checkpoint: the checkpoint's own
+    // identity names the field, though `run.json` (this run's) agrees with the flags.
+    let walker = ran("walker", config(Method::CmsPrl, 2), 0, "walker");
+    copy_checkpoint(&ours, &walker);
+    let err =
+        pretrain("walker", &config(Method::CmsPrl, 3), 0, &walker, true, &mut |_| Ok(())).unwrap_err().to_string();
+    assert!(err.contains("checkpoint/manifest.json: robot is cheetah, not walker"), "{err}");
+    let seed = ran("cheetah", config(Method::CmsPrl, 2), 4, "seed4");
+    copy_checkpoint(&seed, &ours);
+    let err = pretrain("cheetah", &config(Method::CmsPrl, 3), 0, &ours, true, &mut |_| Ok(())).unwrap_err().to_string();
+    assert!(err.contains("manifest.json: seed is 4, not 0"), "{err}");
+    let mut fast = config(Method::CmsPrl, 2);
+    fast.sac.actor_lr = 1e-3;
+    let lr = ran("cheetah", fast, 0, "lr");
+    copy_checkpoint(&lr, &ours);
+    let err = pretrain("cheetah", &config(Method::CmsPrl, 3), 0, &ours, true, &mut |_| Ok(())).unwrap_err().to_string();
+    assert!(err.contains("manifest.json: sac.actor_lr is 0.001, not 0.0003"), "{err}");
+    // The same flags, another run: the run ids differ, and both are named.
+    let twin = ran("cheetah", config(Method::CmsPrl, 2), 0, "twin");
+    copy_checkpoint(&twin, &ours);
+    let err = pretrain("cheetah", &config(Method::CmsPrl, 3), 0, &ours, true, &mut |_| Ok(())).unwrap_err().to_string();
+    assert!(err.contains(&run_id(&twin)) && err.contains(&run_id(&ours)) && err.contains("another run"), "{err}");
+    // Another run's tensor file of the same step under this checkpoint's name: refused on load.
+    let own = ran("cheetah", config(Method::CmsPrl, 2), 0, "own");
+    let manifest = |d: &Path| cmsprl::rl::checkpoint::read_manifest(&d.join("checkpoint")).unwrap();
+    let (m, s) = (manifest(&own), manifest(&seed));
+    assert_eq!(m.progress, s.progress, "the same step");
+    assert_ne!(m.model_file, s.model_file, "file names carry the run id");
+    std::fs::copy(seed.join("checkpoint").join(&s.model_file), own.join("checkpoint").join(&m.model_file)).unwrap();
+    let err = pretrain("cheetah", &config(Method::CmsPrl, 3), 0, &own, true, &mut |_| Ok(())).unwrap_err().to_string();
+    assert!(err.contains(&m.model_file) && err.contains("belongs to checkpoint"), "{err}");
+    for d in [ours, walker, seed, lr, twin, own] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
+
+#[test]
+fn a_robot_file_edited_between_start_and_resume_is_refused_naming_the_file() {
+    let dir = run_dir("edited-robot");
+    let robot = run_dir("edited-robot-files");
+    std::fs::create_dir_all(&robot).unwrap();
+    let models = Path::new(env!("CARGO_MANIFEST_DIR")).join("models");
+    for f in ["cheetah.toml", "cheetah.urdf"] {
+        std::fs::copy(models.join(f), robot.join(f)).unwrap();
+    }
+    let toml = robot.join("cheetah.toml");
+    let name = toml.display().to_string();
+    pretrain(&name, &config(Method::CmsPrl, 2), 0, &dir, false, &mut |_| Ok(())).unwrap();
+    // Unchanged, it resumes; its files edited in place, it is another robot.
+    pretrain(&name, &config(Method::CmsPrl, 3), 0, &dir, true, &mut |_| Ok(())).unwrap();
+    let text = std::fs::read_to_string(&toml).unwrap();
+    std::fs::write(&toml, format!("{text}\n# edited\n")).unwrap();
+    let err = pretrain(&name, &config(Method::CmsPrl, 4), 0, &dir, true, &mut |_| Ok(())).unwrap_err().to_string();
+    assert!(err.contains("run.json: robot_digest") && err.contains("cheetah.toml crc32"), "{err}");
+    std::fs::write(&toml, &text).unwrap();
+    let urdf = robot.join("cheetah.urdf");
+    let original = std::fs::read_to_string(&urdf).unwrap();
+    std::fs::write(&urdf, format!("{original}\n<!-- edited -->\n")).unwrap();
+    let err = pretrain(&name, &config(Method::CmsPrl, 4), 0, &dir, true, &mut |_| Ok(())).unwrap_err().to_string();
+    assert!(err.contains("robot_digest") && err.contains("cheetah.urdf crc32"), "{err}");
+    for d in [dir, robot] {
+        let _ = std::fs::remove_dir_all(d);
     }
 }
 

@@ -64,6 +64,9 @@ impl TaskRunSpec {
             .fixed("method", self.method)
             .fixed("robot", &self.robot)
             .fixed("task", &self.task)
+            // By content too, so a robot or task file edited in place is another run.
+            .fixed_since("robot_digest", RobotModel::content_digest(&self.robot).ok())
+            .fixed_since("task_digest", crate::task::TaskSpec::content_digest(&self.task).ok())
             .fixed("skills_digest", &digest)
             .fixed("seed", c.seed)
             // The SAC baseline keeps its own update schedule (`HrlConfig::sac_baseline`).

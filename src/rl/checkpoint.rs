@@ -12,6 +12,12 @@
 //!
 //! Loading checks the schema version, the agent's dimensions, every tensor's name and shape, and
 //! that each file belongs to the manifest (its `checkpoint` metadata), with a typed error for each.
+//!
+//! A checkpoint written inside a run folder (`<run>/checkpoint`) records the run that wrote it
+//! ([`crate::run::folder::RunStamp`]): its run id and identity in the manifest, and the run id in
+//! the checkpoint id (`<run id>-e<episodes>-u<updates>`), which names the tensor files and is in
+//! their metadata. Two runs at the same step so name different files, and another run's file
+//! renamed to this one's name is refused as belonging to another checkpoint.
 
 use std::collections::BTreeMap;
 use std::fs::{self, File};
@@ -140,6 +146,14 @@ pub struct Manifest {
     /// The job's own state beside the agent's ([`JobState::state`]); null for plain SAC runs.
     #[serde(default, skip_serializing_if = "serde_json::Value::is_null")]
     pub job: serde_json::Value,
+    /// The run that wrote it (`run.json`'s run id; absent outside a run folder and in checkpoints
+    /// from before run ids). `id` starts with it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub run_id: Option<String>,
+    /// That run's identity as its `run.json` recorded it (without the run id and the seal), which a
+    /// resume compares with its flags.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub run: Option<serde_json::Map<String, serde_json::Value>>,
 }
 
 fn metadata(id: &str) -> BTreeMap<String, String> {
@@ -180,7 +194,12 @@ pub fn save_with<N: Network>(
         }
     }
     drop(state);
-    let id = format!("e{:09}-u{:010}", progress.episodes, sac.updates());
+    let stamp = crate::run::folder::RunStamp::beside(dir)?;
+    let step = format!("e{:09}-u{:010}", progress.episodes, sac.updates());
+    let id = match &stamp {
+        Some(s) => format!("{}-{step}", s.run_id),
+        None => step,
+    };
     let model_file = format!("model-{id}.safetensors");
     let mut tensors: Vec<TensorRef<'_>> =
         sac.state_tensors().into_iter().map(|(name, shape, data)| TensorRef { name, shape, data }).collect();
@@ -226,6 +245,8 @@ pub fn save_with<N: Network>(
         exact_resume: replay_manifest.is_some(),
         replay: replay_manifest,
         job: job.state,
+        run_id: stamp.as_ref().map(|s| s.run_id.clone()),
+        run: stamp.map(|s| s.identity),
     };
     let text = crate::run::seal_json(serde_json::to_value(&manifest).expect("manifest serialises"));
     write_atomic(&dir.join(MANIFEST), |w| w.write_all(&text))?;
@@ -263,6 +284,12 @@ pub fn read_manifest(dir: &Path) -> Result<Manifest, CheckpointError> {
         let m: Manifest = serde_json::from_value(value).map_err(|e| CheckpointError::BadManifest(e.to_string()))?;
         if m.kind != KIND {
             return Err(CheckpointError::Mismatch { what: "kind", expected: KIND.into(), found: m.kind });
+        }
+        // The id names the tensor files the run id binds; one without it is not this run's.
+        if let Some(run) = &m.run_id
+            && !m.id.starts_with(&format!("{run}-"))
+        {
+            return Err(CheckpointError::BadManifest(format!("id {} is not one of run {run}'s", m.id)));
         }
         Ok(m)
     };

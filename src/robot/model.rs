@@ -133,6 +133,34 @@ impl RobotModel {
         Err(RobotError::UnknownRobot(name_or_path.to_string()))
     }
 
+    /// The content of the files `name_or_path` (as [`Self::load`] takes it) is read from, as a run's
+    /// identity records it ([`crate::run::files_digest`]): a built-in robot's `models/` files as
+    /// this build carries them, or the companion file and the URDF it names. A robot edited in place
+    /// is then another robot to a resume. (Meshes a URDF names are not included.)
+    pub fn content_digest(name_or_path: &str) -> Result<String, RobotError> {
+        if let Some((name, toml_text, urdf_text)) = BUILTIN.iter().find(|(n, ..)| *n == name_or_path) {
+            return Ok(crate::run::files_digest([
+                (format!("models/{name}.toml"), toml_text.as_bytes()),
+                (format!("models/{name}.urdf"), urdf_text.as_bytes()),
+            ]));
+        }
+        let read = |path: &Path| {
+            std::fs::read(path).map_err(|e| RobotError::Io { path: path.to_path_buf(), message: e.to_string() })
+        };
+        let path = Path::new(name_or_path);
+        if path.extension().is_some_and(|e| e == "toml") {
+            let toml = read(path)?;
+            let urdf_path = ModelData::from_file(path)?.urdf_path(path);
+            let urdf = read(&urdf_path)?;
+            let named = |p: &Path| p.display().to_string();
+            return Ok(crate::run::files_digest([(named(path), &toml[..]), (named(&urdf_path), &urdf[..])]));
+        }
+        if path.extension().is_some_and(|e| e == "urdf") {
+            return Ok(crate::run::files_digest([(path.display().to_string(), &read(path)?[..])]));
+        }
+        Err(RobotError::UnknownRobot(name_or_path.to_string()))
+    }
+
     /// A bare URDF with its derived companion ([`ModelData::derived`]); `root` overrides the root's
     /// kind (free, fixed, planar).
     pub fn from_urdf(path: &Path, root: Option<RootKind>, packages: &PackagePath) -> Result<Self, RobotError> {

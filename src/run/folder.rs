@@ -11,6 +11,13 @@
 //!   `robot`, `seed`, a module's digest …) is refused; a config field an older version did not record
 //!   compares as that field's default. A `run.json` from before records were sealed is checked
 //!   field by field and sealed on resume, with a message;
+//! - a checkpoint is this run's: a run id drawn at the run's start (from the clock and the process,
+//!   never from the run's RNG streams, so no number of the run depends on it) is recorded in
+//!   `run.json`, in every checkpoint manifest (with the run's whole identity) and in the name and
+//!   header of every checkpoint tensor file. A resume compares the flags with `run.json` and with the
+//!   checkpoint's identity, and the checkpoint's run id with `run.json`'s, refusing any difference
+//!   by name: another run's checkpoint copied in is never continued under this run's name. A
+//!   checkpoint or record from before run ids is adopted with a message;
 //! - `config.json` is the run's first resolved configuration; a resume keeps it.
 
 use std::fs::{self, File, OpenOptions, TryLockError};
@@ -25,6 +32,66 @@ use super::{RunError, write_atomic};
 pub const CHECKPOINT_DIR: &str = "checkpoint";
 /// The file whose presence makes a checkpoint complete (written last).
 pub const CHECKPOINT_MANIFEST: &str = "manifest.json";
+
+/// The key of the run id in `run.json` and in a checkpoint manifest.
+pub const RUN_ID_KEY: &str = "run_id";
+/// The key of the run's identity (its `run.json` record, without the seal) in a checkpoint manifest.
+pub const RUN_IDENTITY_KEY: &str = "run";
+
+/// A fresh run id: 16 hex digits from the wall clock, the process id and a counter in this process
+/// (two claims in one nanosecond differ). Drawn from none of the run's RNG streams, so a run's
+/// numbers are the same whatever its id.
+fn new_run_id() -> String {
+    static COUNTER: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let nanos = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos() as u64);
+    let count = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let z = super::mix(super::mix(nanos) ^ (u64::from(std::process::id()) << 32) ^ count);
+    format!("{z:016x}")
+}
+
+/// What a checkpoint (or module) written inside a run folder records of the run that wrote it: the
+/// run id and the run's identity as `run.json` holds it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunStamp {
+    pub run_id: String,
+    pub identity: Map<String, Value>,
+}
+
+impl RunStamp {
+    /// The stamp of the run whose folder holds `checkpoint_dir` (`<run>/checkpoint`), read from its
+    /// `run.json` (which the run's claim wrote before any save). `Ok(None)` for a checkpoint folder
+    /// outside a run folder (library use), which is then bound to no run.
+    pub fn beside(checkpoint_dir: &Path) -> Result<Option<RunStamp>, RunError> {
+        let Some(run) = checkpoint_dir.parent().filter(|_| checkpoint_dir.file_name() == Some(CHECKPOINT_DIR.as_ref()))
+        else {
+            return Ok(None);
+        };
+        Self::of_folder(run)
+    }
+
+    /// The stamp of the run folder `run`; `Ok(None)` when it has no `run.json` or the record no run id.
+    pub fn of_folder(run: &Path) -> Result<Option<RunStamp>, RunError> {
+        let Some((mut identity, _)) = read_record(run)? else { return Ok(None) };
+        Ok(match identity.remove(RUN_ID_KEY) {
+            Some(Value::String(run_id)) => Some(RunStamp { run_id, identity }),
+            _ => None,
+        })
+    }
+}
+
+/// What a checkpoint manifest says of the run that wrote it: (run id, identity), each absent in a
+/// checkpoint from before they were recorded. A manifest that cannot be read or whose seal fails is
+/// left to the checkpoint's loader, which refuses it with its own error.
+fn checkpoint_stamp(checkpoint: &Path) -> (Option<String>, Option<Map<String, Value>>) {
+    let Ok(text) = fs::read(checkpoint.join(CHECKPOINT_MANIFEST)) else { return (None, None) };
+    let Ok(mut value) = serde_json::from_slice::<Value>(&text) else { return (None, None) };
+    if super::unseal_json_if_sealed(&mut value).is_err() {
+        return (None, None);
+    }
+    let run_id = value.get(RUN_ID_KEY).and_then(Value::as_str).map(str::to_string);
+    let identity = value.get(RUN_IDENTITY_KEY).and_then(Value::as_object).cloned();
+    (run_id, identity)
+}
 
 /// Whether `name` is one plain folder name (no separator, `.`, `..` or root): what a run or grid
 /// name under `runs/` must be.
@@ -131,11 +198,16 @@ impl RunIdentity {
     /// (field, recorded, given); `None` when it agrees or there is no record. A record that cannot be
     /// read, or whose seal does not hold, differs in `run.json` itself.
     pub fn differs_from_record(&self, folder: &Path) -> Option<(String, String, String)> {
-        let saved = match read_record(folder) {
-            Ok(Some((saved, _))) => saved,
-            Ok(None) => return None,
-            Err(e) => return Some(("run.json".into(), e.to_string(), "a readable, sealed record".into())),
-        };
+        match read_record(folder) {
+            Ok(Some((saved, _))) => self.differs_from(&saved),
+            Ok(None) => None,
+            Err(e) => Some(("run.json".into(), e.to_string(), "a readable, sealed record".into())),
+        }
+    }
+
+    /// The first field the record `saved` (a `run.json`, or the identity a checkpoint recorded)
+    /// holds with another value than this identity, as (field, recorded, given).
+    pub fn differs_from(&self, saved: &Map<String, Value>) -> Option<(String, String, String)> {
         self.fixed.iter().find_map(|(field, given)| match (saved.get(field), self.unrecorded.get(field)) {
             (Some(was), _) => (!same(was, given)).then(|| (field.clone(), show(was), show(given))),
             // The record has the table this field sits in, or holds a value where it sits: the field
@@ -149,6 +221,16 @@ impl RunIdentity {
             // One of the identity's own fields (not a config's): a record without it was changed.
             (None, None) => Some((field.clone(), "absent".into(), show(given))),
         })
+    }
+
+    /// Adds a field a resume must match that records made before it existed lack (a robot's or a
+    /// task's content digest): such a record matches, and is checked against it from its next
+    /// resume on, since the claim writes the field then.
+    pub fn fixed_since(mut self, field: &str, value: impl Serialize) -> Self {
+        let value = serde_json::to_value(value).expect("identity values serialise");
+        self.unrecorded.insert(field.into(), value.clone());
+        self.fixed.insert(field.into(), value);
+        self
     }
 
     /// Adds a field a resume may change.
@@ -168,6 +250,8 @@ impl RunIdentity {
 pub struct RunFolder {
     path: PathBuf,
     resuming: bool,
+    /// Drawn when the run started, kept by every resume ([`RUN_ID_KEY`]).
+    run_id: String,
     /// Held for the folder's lifetime: the OS releases the lock when the file closes.
     _lock: File,
 }
@@ -202,18 +286,21 @@ impl RunFolder {
             }
             Err(TryLockError::Error(e)) => return Err(refused(RunError::io(&lock_path)(e))),
         }
-        Self::check(path, identity, resume, what).map_err(refused)?;
+        let run_id = Self::check(path, identity, resume, what).map_err(refused)?.unwrap_or_else(new_run_id);
         let record_path = path.join("run.json");
-        let text = super::seal_json(identity.record());
+        let mut record = identity.record();
+        record.as_object_mut().expect("a record is an object").insert(RUN_ID_KEY.into(), run_id.clone().into());
+        let text = super::seal_json(record);
         write_atomic(&record_path, |w| std::io::Write::write_all(w, &text))?;
         let resuming = resume;
-        Ok(Self { path: path.to_path_buf(), resuming, _lock: lock })
+        Ok(Self { path: path.to_path_buf(), resuming, run_id, _lock: lock })
     }
 
     /// The claim's rules, under the lock. A `checkpoint/` without its manifest (a first save cut
     /// short, or a damaged folder) is moved aside to `checkpoint.incomplete-<n>/` for a fresh start,
-    /// so nothing is deleted and nothing blocks the run.
-    fn check(path: &Path, identity: &RunIdentity, resume: bool, what: &str) -> Result<(), RunError> {
+    /// so nothing is deleted and nothing blocks the run. Returns the run id a resume keeps (`None`:
+    /// draw one, for a fresh run or a record from before run ids).
+    fn check(path: &Path, identity: &RunIdentity, resume: bool, what: &str) -> Result<Option<String>, RunError> {
         let folder_err = |why: String| RunError::Folder { path: path.to_path_buf(), why };
         let checkpoint = path.join(CHECKPOINT_DIR);
         let has_checkpoint = checkpoint.join(CHECKPOINT_MANIFEST).exists();
@@ -234,9 +321,10 @@ impl RunFolder {
             fs::rename(&checkpoint, &aside).map_err(RunError::io(&checkpoint))?;
         }
         let record_path = path.join("run.json");
+        let mut run_id = None;
         if resume {
             // A checkpoint is continued as the run its record says, never as a fresh identity.
-            let Some((_, sealed)) = read_record(path)? else {
+            let Some((record, sealed)) = read_record(path)? else {
                 return Err(RunError::Folder {
                     path: record_path,
                     why: "is missing beside the checkpoint, so nothing says which run it is: restore it, or move the \
@@ -247,6 +335,47 @@ impl RunFolder {
             if let Some((field, saved, given)) = identity.differs_from_record(path) {
                 return Err(RunError::Identity { path: record_path, field, saved, given });
             }
+            // The checkpoint is the run's too: written under the same identity, by the same run.
+            let manifest_path = checkpoint.join(CHECKPOINT_MANIFEST);
+            let (checkpoint_id, checkpoint_identity) = checkpoint_stamp(&checkpoint);
+            if let Some(saved) = &checkpoint_identity
+                && let Some((field, saved, given)) = identity.differs_from(saved)
+            {
+                return Err(RunError::Identity { path: manifest_path, field, saved, given });
+            }
+            let recorded_id = record.get(RUN_ID_KEY).and_then(Value::as_str).map(str::to_string);
+            match (&recorded_id, &checkpoint_id) {
+                (Some(ours), Some(theirs)) if ours != theirs => {
+                    return Err(RunError::Folder {
+                        path: manifest_path,
+                        why: format!(
+                            "was written by run {theirs}, and {} is run {ours}'s: another run's checkpoint is not \
+                             continued under this run's name (restore this run's checkpoint, or start a new run)",
+                            record_path.display()
+                        ),
+                    });
+                }
+                (None, Some(theirs)) => {
+                    return Err(RunError::Folder {
+                        path: record_path,
+                        why: format!(
+                            "records no {RUN_ID_KEY}, while the checkpoint beside it was written by run {theirs}: \
+                             the record was changed or belongs to another run"
+                        ),
+                    });
+                }
+                (Some(_), None) => eprintln!(
+                    "{}: written before checkpoints recorded their run; adopted as this run's (its next save \
+                     records it)",
+                    manifest_path.display()
+                ),
+                (None, None) => eprintln!(
+                    "{}: written before runs had ids; this run is given one now, and its checkpoints record it",
+                    record_path.display()
+                ),
+                (Some(_), Some(_)) => {}
+            }
+            run_id = recorded_id;
             if !sealed {
                 eprintln!(
                     "{}: written before run records were sealed; its fields match this run, and it is sealed now",
@@ -254,11 +383,16 @@ impl RunFolder {
                 );
             }
         }
-        Ok(())
+        Ok(run_id)
     }
 
     pub fn path(&self) -> &Path {
         &self.path
+    }
+
+    /// The run's id, drawn when it started ([`RUN_ID_KEY`]).
+    pub fn run_id(&self) -> &str {
+        &self.run_id
     }
 
     /// Whether this claim continues a checkpoint.
@@ -457,6 +591,59 @@ mod tests {
         let err = write_atomic(&target, |w| std::io::Write::write_all(w, b"{}")).unwrap_err().to_string();
         assert!(err.contains(&target.display().to_string()), "{err}");
         assert!(!dir.join("missing").exists());
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_checkpoint_is_bound_to_its_run_id_and_identity_and_older_ones_are_adopted() {
+        let dir = scratch("run-id");
+        let id = RunIdentity::of(RunKind::Task).fixed("robot", "cheetah").fixed("seed", 4).free("episodes", 10);
+        let first = RunFolder::claim(&dir, &id, false, "trained run").unwrap();
+        let run_id = first.run_id().to_string();
+        drop(first);
+        let stamp = RunStamp::of_folder(&dir).unwrap().unwrap();
+        assert_eq!(stamp.run_id, run_id);
+        assert_eq!(stamp.identity.get("robot"), Some(&Value::from("cheetah")));
+        assert!(!stamp.identity.contains_key(RUN_ID_KEY));
+        let other = RunFolder::claim(&scratch("run-id-other"), &id, false, "trained run").unwrap();
+        assert_ne!(other.run_id(), run_id, "every run draws its own");
+        fs::remove_dir_all(other.path()).unwrap();
+        drop(other);
+        let resume = || RunFolder::claim(&dir, &id, true, "trained run").map_err(|e| e.to_string());
+        // A checkpoint from before run ids: adopted, and the run keeps its id.
+        fake_checkpoint(&dir);
+        assert_eq!(resume().unwrap().run_id(), run_id);
+        let manifest = dir.join(CHECKPOINT_DIR).join(CHECKPOINT_MANIFEST);
+        let stamped = |run_id: &str, robot: &str| {
+            let identity = serde_json::json!({"kind": "task", "robot": robot, "seed": 4, "episodes": 10});
+            let text = super::super::seal_json(serde_json::json!({RUN_ID_KEY: run_id, RUN_IDENTITY_KEY: identity}));
+            fs::write(&manifest, text).unwrap();
+        };
+        stamped(&run_id, "cheetah");
+        assert_eq!(resume().unwrap().run_id(), run_id);
+        // Another run's checkpoint: both ids named.
+        stamped("0123456789abcdef", "cheetah");
+        let err = resume().unwrap_err();
+        assert!(err.contains("manifest.json: was written by run 0123456789abcdef") && err.contains(&run_id), "{err}");
+        // This run's id, another identity: the field named.
+        stamped(&run_id, "walker");
+        let err = resume().unwrap_err();
+        assert!(err.contains("manifest.json: robot is walker, not cheetah"), "{err}");
+        // A record from before run ids beside a checkpoint from before them: given an id now.
+        let record = dir.join("run.json");
+        fs::write(&record, r#"{"kind": "task", "robot": "cheetah", "seed": 4, "episodes": 10}"#).unwrap();
+        fake_checkpoint(&dir);
+        let given = resume().unwrap().run_id().to_string();
+        assert_eq!(RunStamp::of_folder(&dir).unwrap().unwrap().run_id, given);
+        // A record without its run id beside a checkpoint that has one: refused.
+        fs::write(&record, r#"{"kind": "task", "robot": "cheetah", "seed": 4, "episodes": 10}"#).unwrap();
+        stamped(&given, "cheetah");
+        let err = resume().unwrap_err();
+        assert!(err.contains("run.json: records no run_id") && err.contains(&given), "{err}");
+        // A field added to the identity later (a file's digest): absent from a record, it matches.
+        let later = id.clone().fixed_since("robot_digest", "models/cheetah.toml crc32 01234567");
+        assert_eq!(id.differs_from_record(&dir), None);
+        assert_eq!(later.differs_from_record(&dir), None);
         fs::remove_dir_all(&dir).unwrap();
     }
 

@@ -182,6 +182,17 @@ pub fn unseal_json_if_sealed(value: &mut serde_json::Value) -> Result<bool, Stri
     }
 }
 
+/// The content of the files a run is defined by (a robot's companion file and URDF, a task file), as
+/// one identity value: `<file> crc32 <hex>` for each, comma-separated, so a refused resume names the
+/// file whose content changed.
+pub fn files_digest<'a>(files: impl IntoIterator<Item = (String, &'a [u8])>) -> String {
+    let parts: Vec<String> = files
+        .into_iter()
+        .map(|(name, bytes)| format!("{name} crc32 {:08x}", tensor_file::crc32(bytes.iter().copied())))
+        .collect();
+    parts.join(", ")
+}
+
 /// SplitMix64: decorrelates the per-episode seeds derived from one run seed.
 fn mix(mut z: u64) -> u64 {
     z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);

@@ -61,6 +61,11 @@ pub struct ArtifactManifest {
     pub env_steps: u64,
     pub config: PretrainConfig,
     pub tensor_file: String,
+    /// The run that pre-trained it (its `run.json`'s run id; absent for a module saved outside a run
+    /// folder or before run ids). Not part of [`PretrainedModule::digest`]: two runs of the same
+    /// seed and config make the same module.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub run_id: Option<String>,
 }
 
 /// A loaded motor primitive module.
@@ -194,6 +199,7 @@ impl PretrainedModule {
             .map_err(within(&path))?;
         if let Some(map) = content.as_object_mut() {
             map.remove("crc32");
+            map.remove("run_id");
             if let Some(config) = map.get_mut("config").and_then(|c| c.as_object_mut()) {
                 config.remove("threads");
             }

@@ -658,6 +658,7 @@ impl Pretrainer {
             env_steps: self.progress.env_steps,
             config: self.config.clone(),
             tensor_file: ARTIFACT_TENSORS.into(),
+            run_id: None,
         };
         let uses_disc = self.method().uses_discriminator();
         let encoder = uses_disc.then_some(&self.encoder);
@@ -743,11 +744,12 @@ fn row_major_to_matrix(data: &[f32], n: usize) -> Matrix {
     m
 }
 
-/// What makes a pre-training run the run it is (`run.json`): robot, method, seed and every setting
-/// but the budget and the thread count.
+/// What makes a pre-training run the run it is (`run.json`): robot (by name and by the content of
+/// its files), method, seed and every setting but the budget and the thread count.
 pub fn pretrain_identity(robot: &str, config: &PretrainConfig, seed: u64) -> RunIdentity {
     RunIdentity::of(RunKind::Pretrain)
         .fixed("robot", robot)
+        .fixed_since("robot_digest", crate::robot::RobotModel::content_digest(robot).ok())
         .fixed("method", config.method)
         .fixed("seed", seed)
         .fixed_fields(config, &["episodes", "threads"])
@@ -797,7 +799,9 @@ pub fn pretrain(
     };
     let cadence = job.cadence();
     let summary = crate::run::drive(&mut job, cadence, Some(&folder.checkpoint_dir()), &mut on_row)?;
-    job.motor_primitives()?.save(&run_dir.join("motor_primitives"))?;
+    let mut module = job.motor_primitives()?;
+    module.manifest.run_id = Some(folder.run_id().to_string());
+    module.save(&run_dir.join("motor_primitives"))?;
     Ok(PretrainSummary {
         episodes: summary.progress.episodes,
         env_steps: summary.progress.env_steps,

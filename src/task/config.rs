@@ -188,6 +188,19 @@ impl TaskSpec {
         Err(TaskError::UnknownTask(name_or_path.to_string()))
     }
 
+    /// The content of the task file `name_or_path` names (a built-in one as this build carries it),
+    /// as a run's identity records it ([`crate::run::files_digest`]), so that a task file edited in
+    /// place is another task to a resume.
+    pub fn content_digest(name_or_path: &str) -> Result<String, TaskError> {
+        if let Some((name, text)) = BUILTIN.iter().find(|(n, _)| *n == name_or_path) {
+            return Ok(crate::run::files_digest([(format!("tasks/{name}.toml"), text.as_bytes())]));
+        }
+        let path = Path::new(name_or_path);
+        let bytes =
+            std::fs::read(path).map_err(|e| TaskError::Io { path: path.to_path_buf(), message: e.to_string() })?;
+        Ok(crate::run::files_digest([(path.display().to_string(), &bytes[..])]))
+    }
+
     /// The robots a built-in or file task applies to.
     pub fn robots_of(name_or_path: &str) -> Result<Vec<String>, TaskError> {
         let (text, path) = match BUILTIN.iter().find(|(n, _)| *n == name_or_path) {

@@ -150,3 +150,21 @@ pub fn deterministic_metrics(path: &std::path::Path) -> Vec<String> {
     let pick = |l: &str| l.split(',').zip(&keep).filter(|(_, k)| **k).map(|(c, _)| c).collect::<Vec<_>>().join(",");
     std::iter::once(pick(&header.join(","))).chain(lines.map(pick)).collect()
 }
+
+/// `bytes` with every occurrence of `id` (a run id) replaced by as many `0`s: two runs' files compared
+/// bit for bit but for the id that tells them apart.
+pub fn without(bytes: &[u8], id: &str) -> Vec<u8> {
+    let id = id.as_bytes();
+    let mut out = Vec::with_capacity(bytes.len());
+    let mut i = 0;
+    while i < bytes.len() {
+        if !id.is_empty() && bytes[i..].starts_with(id) {
+            out.extend(std::iter::repeat_n(b'0', id.len()));
+            i += id.len();
+        } else {
+            out.push(bytes[i]);
+            i += 1;
+        }
+    }
+    out
+}

@@ -137,6 +137,8 @@ pub fn train_sac(args: TrainSacArgs) -> CliResult {
     // Everything but the budget and the thread count makes the run the run it is.
     let identity = RunIdentity::of(RunKind::TrainSac)
         .fixed("robot", &args.robot)
+        // By content too, so a robot file edited in place is another run.
+        .fixed_since("robot_digest", RobotModel::content_digest(&args.robot).ok())
         .fixed("task", &args.task)
         .fixed("horizon", args.horizon)
         .fixed_fields(&config, &["total_steps", "threads"])
