@@ -8,6 +8,11 @@
 #
 #   scripts/budget-controller.sh BINARY ROBOT TASK hrl|sac SEED SKILLS|- STEPS...
 #   scripts/budget-controller.sh /tmp/cmsprl-budget quadruped hurdles hrl 0 results/budget/quadruped/e600 100000 300000 1000000
+# A second module for the same cell (another pre-training budget, say) is a variant, named by VARIANT:
+# its run is runs/budget-<robot>-<task>-<method>-seed<s>-<variant> and its records go to
+# results/budget/<robot>-<task>-<method>-seed<s>@<variant>/s<steps>/:
+#
+#   VARIANT=e2000 scripts/budget-controller.sh BINARY quadruped hurdles hrl 0 results/budget/quadruped/e2000 100000
 set -euo pipefail
 bin=$1
 robot=$2
@@ -16,12 +21,13 @@ method=$4
 seed=$5
 skills=$6
 shift 6
-name="budget-$robot-$task-$method-seed$seed"
+name="budget-$robot-$task-$method-seed$seed${VARIANT:+-$VARIANT}"
+study="$robot-$task-$method-seed$seed${VARIANT:+@$VARIANT}"
 run="runs/$name"
 skill_args=()
 [[ "$skills" != "-" ]] && skill_args=(--skills "$skills")
 for steps in "$@"; do
-    out="results/budget/$robot-$task-$method-seed$seed/s$steps"
+    out="results/budget/$study/s$steps"
     if [[ -f "$out/eval.json" ]]; then
         echo "$out: done"
         continue

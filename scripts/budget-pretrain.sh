@@ -10,23 +10,34 @@
 #   scripts/budget-pretrain.sh BINARY ROBOT EPISODES...
 #   scripts/budget-pretrain.sh target/release/cmsprl walker 600 2000 6000
 #
+# A variant of the paper's settings (a diagnostic, never the row's default) is a config file laid over
+# the preset, named by VARIANT; its records go to results/budget/<robot>@<variant>/e<episodes>/:
+#
+#   VARIANT=beta0.9 CONFIG=grids/variants/beta0.9.toml scripts/budget-pretrain.sh BINARY walker 600
+#
 # Copy the binary first when you keep building beside it (a rebuilt binary would change the study's
 # code mid-way): cp target/release/cmsprl /tmp/cmsprl-budget.
 set -euo pipefail
 bin=$1
 robot=$2
 shift 2
-name="budget-$robot-cms-prl-seed0"
+study=$robot
+config=()
+if [[ -n "${VARIANT:-}" ]]; then
+    study="$robot@$VARIANT"
+    config=(--config "$CONFIG")
+fi
+name="budget-$robot-cms-prl-seed0${VARIANT:+-$VARIANT}"
 run="runs/$name"
 for episodes in "$@"; do
-    out="results/budget/$robot/e$episodes"
+    out="results/budget/$study/e$episodes"
     if [[ -f "$out/skills.json" ]]; then
         echo "$out: done"
         continue
     fi
     resume=()
     [[ -d "$run/checkpoint" ]] && resume=(--resume)
-    "$bin" pretrain --robot "$robot" --episodes "$episodes" --name "$name" --threads 1 --precision f32 "${resume[@]}"
+    "$bin" pretrain --robot "$robot" --episodes "$episodes" --name "$name" --threads 1 --precision f32 "${config[@]}" "${resume[@]}"
     "$bin" skills --run "$run"
     mkdir -p "$out"
     cp "$run/run.json" "$run/metrics.csv" "$run/skills.csv" "$run/skills.json" "$out/"

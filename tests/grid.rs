@@ -384,3 +384,48 @@ fn a_selection_keeps_the_named_part_of_the_grid() {
     assert!(err.contains("g.toml") && err.contains("--tasks stairs") && err.contains("hurdles, limbos"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Every grid file in `grids/` loads, and each of its stages' configs validates; the three rows'
+/// files hold every method of Tables 3 and 4, two pre-training seeds and f32 (their machines have no
+/// matrix tiles), and the Walker's and Humanoid's hold all six tasks.
+#[test]
+fn every_committed_grid_file_loads_and_the_rows_hold_the_whole_protocol() {
+    let dir = scratch("committed");
+    let mut files: Vec<PathBuf> = std::fs::read_dir("grids")
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 6, "{files:?}");
+    for file in &files {
+        let grid = match Grid::load(file, &dir.join("runs"), &dir.join("results")) {
+            Ok(grid) => grid,
+            // A bf16 grid (the Cheetah row's) is refused, by name, where the CPU has no matrix tiles.
+            Err(e) if Grid::read(file).unwrap().precision == Some(cmsprl::nn::Precision::Bf16)
+                && cmsprl::nn::Precision::fastest() != cmsprl::nn::Precision::Bf16 =>
+            {
+                assert!(e.to_string().contains("AMX"), "{}: {e}", file.display());
+                continue;
+            }
+            Err(e) => panic!("{}: {e}", file.display()),
+        };
+        for stage in &grid.stages {
+            let valid = match &stage.kind {
+                StageKind::Pretrain { config, .. } => config.validate().map_err(|e| e.to_string()),
+                StageKind::Task { spec, .. } => spec.config.validate().map_err(|e| e.to_string()),
+                StageKind::Eval { .. } => Ok(()),
+            };
+            valid.unwrap_or_else(|e| panic!("{}: {}: {e}", file.display(), stage.id));
+        }
+    }
+    for (row, tasks) in [("walker", 6), ("quadruped", 5), ("humanoid", 6)] {
+        let file = Grid::read(Path::new(&format!("grids/{row}.toml"))).unwrap();
+        assert_eq!(file.robots, [row]);
+        assert_eq!(file.tasks.len(), tasks, "{row}");
+        assert_eq!(file.methods, ["sac", "aps", "diayn-c", "cms-prl", "no-sd", "no-activity-reward"], "{row}");
+        assert_eq!(file.pretrain_seeds, [0, 1], "{row}");
+        assert_eq!(file.precision, Some(cmsprl::nn::Precision::F32), "{row}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -5,7 +5,8 @@
 //!   (`skills.json`, the share of latent skills that stand, move and do both); `<robot>@<variant>/`
 //!   the same for a diagnostic variant of the paper's settings (its run.json says which);
 //! - `<robot>-<task>-<method>-seed<s>/s<steps>/`: a task run's record at that many control steps
-//!   with its evaluation (`eval.json`).
+//!   with its evaluation (`eval.json`); `…-seed<s>@<variant>/` the same over another module (another
+//!   pre-training budget, say).
 //!
 //! Charts: one per robot for pre-training (`budget-pretrain-<robot>.png`) and one per task run study
 //! (`budget-task-<robot>-<task>.png`, every method and seed of that cell, the paper's score as a
@@ -42,6 +43,8 @@ pub struct TaskPoint {
     pub task: String,
     /// `hrl` (the controller) or `sac`.
     pub method: String,
+    /// The study's variant (`…@<variant>`: another module for the same cell), its own line on the chart.
+    pub variant: Option<String>,
     pub seed: u64,
     pub steps: u64,
     pub score: f64,
@@ -119,6 +122,10 @@ pub fn read_budget_study(dir: &Path) -> Result<BudgetStudy, ExperimentError> {
                 }
             }
             [robot, task, method, seed] => {
+                let (seed, variant) = match seed.split_once('@') {
+                    Some((seed, variant)) => (seed, Some(variant.to_string())),
+                    None => (seed, None),
+                };
                 let seed = seed.strip_prefix("seed").and_then(|s| s.parse().ok());
                 let seed = seed.ok_or_else(|| file_error(&folder, "not <robot>-<task>-<method>-seed<N>"))?;
                 for (steps, run) in budgets(&folder, 's')? {
@@ -130,6 +137,7 @@ pub fn read_budget_study(dir: &Path) -> Result<BudgetStudy, ExperimentError> {
                         robot: robot.into(),
                         task: task.into(),
                         method: method.into(),
+                        variant: variant.clone(),
                         seed,
                         steps,
                         score: eval.mean_score,
@@ -192,14 +200,19 @@ pub fn budget_charts(study: &BudgetStudy, out: &Path) -> Result<Vec<PathBuf>, Ex
         cells.entry((&p.robot, &p.task)).or_default().push(p);
     }
     for ((robot, task), points) in cells {
-        let mut runs: BTreeMap<(&str, u64), Vec<(f64, f64)>> = BTreeMap::new();
+        let mut runs: BTreeMap<(&str, u64, Option<&str>), Vec<(f64, f64)>> = BTreeMap::new();
         for p in &points {
-            runs.entry((&p.method, p.seed)).or_default().push((p.steps as f64, p.score));
+            runs.entry((&p.method, p.seed, p.variant.as_deref())).or_default().push((p.steps as f64, p.score));
         }
         let name = |m: &str| if m == "hrl" { "CMS-PRL controller" } else { "SAC" };
         let mut series: Vec<Series> =
-            runs.iter().map(|((m, s), pts)| Series { label: format!("{} seed {s}", name(m)), points: pts.clone() }).collect();
-        for method in runs.keys().map(|(m, _)| *m).collect::<std::collections::BTreeSet<_>>() {
+            runs.iter()
+                .map(|((m, s, v), pts)| Series {
+                    label: format!("{} seed {s}{}", name(m), v.map_or(String::new(), |v| format!(" ({v})"))),
+                    points: pts.clone(),
+                })
+                .collect();
+        for method in runs.keys().map(|(m, _, _)| *m).collect::<std::collections::BTreeSet<_>>() {
             let paper = if method == "hrl" { "cms-prl" } else { "sac" };
             if let Some((score, _)) = paper_score(robot, task, paper) {
                 series.extend(level(format!("paper {}: {score}", name(method)), score, &series));
@@ -249,11 +262,11 @@ pub fn budget_markdown(study: &BudgetStudy) -> String {
             p.robot,
             p.task,
             if p.method == "hrl" { "CMS-PRL" } else { "SAC" },
-            p.seed,
+            p.variant.as_ref().map_or(p.seed.to_string(), |v| format!("{} ({v})", p.seed)),
             p.steps,
             p.score,
             p.score_std,
-            paper.map_or("–".into(), |(m, s)| format!("{m} ± {s}")),
+            paper.map_or("–".into(), |(m, s)| format!("{m:.1} ± {s:.1}")),
             p.wall_seconds / 60.0
         ));
     }
@@ -300,6 +313,7 @@ mod tests {
         write(&dir.join("walker/e6000/metrics.csv"), "episode,updates_per_s,episode_seconds\n0,0,1\n");
         let eval = EvalReport { scores: vec![1.0, 3.0], mean_score: 2.0, std_score: 1.0, ..EvalReport::default() };
         write(&dir.join("walker-hurdles-hrl-seed1/s100000/eval.json"), &serde_json::to_string(&eval).unwrap());
+        write(&dir.join("walker-hurdles-hrl-seed1@e2000/s100000/eval.json"), &serde_json::to_string(&eval).unwrap());
 
         let study = read_budget_study(&dir).unwrap();
         let points: Vec<_> = study.pretrain.iter().map(|p| (p.episodes, p.variant.as_deref())).collect();
@@ -309,14 +323,16 @@ mod tests {
         assert_eq!(study.pretrain[1].skills.standing_and_moving, 0.3);
         let task = &study.task[0];
         assert_eq!((task.method.as_str(), task.seed, task.steps, task.score), ("hrl", 1, 100000, 2.0));
+        assert_eq!(study.task[1].variant.as_deref(), Some("e2000"));
 
         let table = budget_markdown(&study);
         assert!(table.contains("| walker | 2000 | 90 % | 40 % | 30 % |"), "{table}");
         assert!(table.contains("| walker (beta0.9) | 600 | 50 % |"), "{table}");
         // Walker Hurdles: the paper's CMS-PRL score sits beside ours.
         let paper = paper_score("walker", "hurdles", "cms-prl").unwrap();
-        assert!(table.contains(&format!("| walker | hurdles | CMS-PRL | 1 | 100000 | 2.00 ± 1.00 | {} ± {} |", paper.0, paper.1)), "{table}");
+        assert!(table.contains(&format!("| walker | hurdles | CMS-PRL | 1 | 100000 | 2.00 ± 1.00 | {:.1} ± {:.1} |", paper.0, paper.1)), "{table}");
 
+        assert!(table.contains("| walker | hurdles | CMS-PRL | 1 (e2000) | 100000 |"), "{table}");
         let charts = budget_charts(&study, &dir.join("out")).unwrap();
         assert_eq!(charts.len(), 2);
         assert!(charts.iter().all(|c| c.is_file()));
