@@ -164,6 +164,11 @@ fn write_png(chart: &Chart, path: &Path) -> Result<PathBuf, ExperimentError> {
     crate::report::gif::write_png(path, &image).map_err(|e| file_error(path, e))
 }
 
+/// A budget chart: the budget on a logarithmic x axis.
+fn budget_chart(title: String, x_label: &str, series: Vec<Series>) -> Chart {
+    Chart { title, x_label: x_label.into(), series, width: 720, height: 400, log_x: true }
+}
+
 /// Writes the study's charts into `out`; their paths.
 pub fn budget_charts(study: &BudgetStudy, out: &Path) -> Result<Vec<PathBuf>, ExperimentError> {
     std::fs::create_dir_all(out).map_err(|e| file_error(out, e))?;
@@ -185,14 +190,8 @@ pub fn budget_charts(study: &BudgetStudy, out: &Path) -> Result<Vec<PathBuf>, Ex
             line("discriminator accuracy", &|s| s.discrete_accuracy.unwrap_or(f64::NAN)),
         ];
         series.extend(level("a quarter".into(), 0.25, &series));
-        let chart = Chart {
-            title: format!("{robot}: share of 200 latent skills against pre-training episodes (CMS-PRL, seed 0)"),
-            x_label: "pre-training episodes (log scale)".into(),
-            series,
-            width: 720,
-            height: 400,
-            log_x: true,
-        };
+        let title = format!("{robot}: share of 200 latent skills against pre-training episodes (CMS-PRL, seed 0)");
+        let chart = budget_chart(title, "pre-training episodes (log scale)", series);
         written.push(write_png(&chart, &out.join(format!("budget-pretrain-{robot}.png")))?);
     }
     let mut cells: BTreeMap<(&str, &str), Vec<&TaskPoint>> = BTreeMap::new();
@@ -218,14 +217,8 @@ pub fn budget_charts(study: &BudgetStudy, out: &Path) -> Result<Vec<PathBuf>, Ex
                 series.extend(level(format!("paper {}: {score}", name(method)), score, &series));
             }
         }
-        let chart = Chart {
-            title: format!("{robot} {task}: evaluation score against task-training control steps"),
-            x_label: "control steps (log scale)".into(),
-            series,
-            width: 720,
-            height: 400,
-            log_x: true,
-        };
+        let title = format!("{robot} {task}: evaluation score against task-training control steps");
+        let chart = budget_chart(title, "control steps (log scale)", series);
         written.push(write_png(&chart, &out.join(format!("budget-task-{robot}-{task}.png")))?);
     }
     Ok(written)
