@@ -17,8 +17,8 @@ use std::path::{Path, PathBuf};
 
 use super::ExperimentError;
 use super::paper::paper_score;
+use super::table::read_eval;
 use crate::report::plot::{Chart, Series, render_chart};
-use crate::run::EvalReport;
 use crate::skills::SkillSummary;
 
 /// A pre-training run at one budget.
@@ -132,7 +132,7 @@ pub fn read_budget_study(dir: &Path) -> Result<BudgetStudy, ExperimentError> {
                     if !run.join("eval.json").is_file() {
                         continue;
                     }
-                    let eval: EvalReport = read_json(&run.join("eval.json"))?;
+                    let eval = read_eval(&run.join("eval.json"))?;
                     study.task.push(TaskPoint {
                         robot: robot.into(),
                         task: task.into(),
@@ -269,6 +269,7 @@ pub fn budget_markdown(study: &BudgetStudy) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::run::EvalReport;
 
     fn summary(standing: f64, moving: f64, both: f64) -> SkillSummary {
         SkillSummary {
@@ -304,7 +305,13 @@ mod tests {
         write(&variant.join("metrics.csv"), "episode,updates_per_s,episode_seconds\n0,10,1\n");
         // A budget still running (no skills.json yet) is left out.
         write(&dir.join("walker/e6000/metrics.csv"), "episode,updates_per_s,episode_seconds\n0,0,1\n");
-        let eval = EvalReport { scores: vec![1.0, 3.0], mean_score: 2.0, std_score: 1.0, ..EvalReport::default() };
+        let eval = EvalReport {
+            returns: vec![1.0, 3.0],
+            scores: vec![1.0, 3.0],
+            mean_score: 2.0,
+            std_score: 1.0,
+            ..EvalReport::default()
+        };
         write(&dir.join("walker-hurdles-hrl-seed1/s100000/eval.json"), &serde_json::to_string(&eval).unwrap());
         write(&dir.join("walker-hurdles-hrl-seed1@e2000/s100000/eval.json"), &serde_json::to_string(&eval).unwrap());
 

@@ -139,8 +139,8 @@ pub fn tables(grids: &[Grid], random_episodes: Option<usize>) -> Result<Tables, 
     Ok(Tables { table3, table4, caption })
 }
 
-/// A task run's `eval.json`, checked.
-fn read_eval(path: &Path) -> Result<EvalReport, ExperimentError> {
+/// A task run's `eval.json`, checked (also the budget study's).
+pub(super) fn read_eval(path: &Path) -> Result<EvalReport, ExperimentError> {
     let bad = |why: String| ExperimentError::File { path: path.to_path_buf(), why };
     let text = std::fs::read_to_string(path).map_err(|e| bad(e.to_string()))?;
     let report: EvalReport = serde_json::from_str(&text).map_err(|e| bad(format!("not an evaluation report: {e}")))?;
