@@ -346,7 +346,7 @@ fn mutated_checkpoints_and_modules_are_refused_or_identical() {
         (out, serde_json::to_string(&m.manifest).unwrap())
     };
     let clean = module_content(&PretrainedModule::load(&module_dir).unwrap());
-    for (i, file) in ["manifest.json", "motor_primitives.safetensors"].into_iter().enumerate() {
+    for (i, file) in PretrainedModule::committed_files(&module_dir).unwrap().iter().enumerate() {
         failures.extend(fuzz(file, 60 + i as u64, &module_dir.join(file), 150, &mut || match PretrainedModule::load(
             &module_dir,
         ) {

@@ -292,6 +292,19 @@ precision = "f32"
         let err = tables(std::slice::from_ref(&g), None).unwrap_err().to_string();
         assert!(err.contains("task-cheetah-gaps-sac-p0-t0/eval.json"), "{bad}: {err}");
     }
+    // The reports above were written before reports were sealed: reading one seals it, and an edit
+    // that keeps the mean consistent is then found by its seal.
+    put("task-cheetah-gaps-sac-p0-t0", &[0.0]);
+    let path = g.stage("task-cheetah-hurdles-sac-p1-t0").unwrap().folder.join("eval.json");
+    let mut sealed: serde_json::Value = serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+    assert!(sealed.get("crc32").is_some(), "{sealed}");
+    for key in ["scores", "returns"] {
+        sealed[key] = serde_json::json!([7.0, 7.0]);
+    }
+    sealed["mean_score"] = 7.0.into();
+    std::fs::write(&path, serde_json::to_vec(&sealed).unwrap()).unwrap();
+    let err = tables(std::slice::from_ref(&g), None).unwrap_err().to_string();
+    assert!(err.contains("task-cheetah-hurdles-sac-p1-t0/eval.json") && err.contains("checksum"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

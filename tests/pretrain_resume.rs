@@ -65,14 +65,14 @@ fn resumes_exactly(name: &str, config: impl Fn(u64) -> PretrainConfig) {
     let summary = pretrain("cheetah", &config(7), 3, &parts, true, &mut |_| Ok(())).unwrap();
     assert_eq!(summary.episodes, 7);
     assert_eq!(rows(&parts), rows(&whole), "{name}: metrics rows");
-    let module = "motor_primitives/motor_primitives.safetensors";
-    assert_eq!(file(&parts, module), file(&whole, module), "{name}: module tensors");
+    let module = common::module_tensors;
+    assert_eq!(module(&parts), module(&whole), "{name}: module tensors");
     assert_eq!(checkpoint_files(&parts), checkpoint_files(&whole), "{name}: checkpoint tensors and replay");
     // Extending a finished run: 2 more episodes from its checkpoint equal a 9-episode run.
     let longer = run_dir(&format!("longer-{name}"));
     pretrain("cheetah", &config(9), 3, &longer, false, &mut |_| Ok(())).unwrap();
     pretrain("cheetah", &config(9), 3, &parts, true, &mut |_| Ok(())).unwrap();
-    assert_eq!(file(&parts, module), file(&longer, module), "{name}: extended run");
+    assert_eq!(module(&parts), module(&longer), "{name}: extended run");
     for d in [whole, parts, longer] {
         std::fs::remove_dir_all(d).unwrap();
     }
@@ -91,13 +91,12 @@ fn collecting_ahead_resumes_exactly_and_gives_the_same_bits_on_one_thread_or_two
         resumes_exactly(&format!("{method}-ahead"), |episodes| ahead(method, episodes));
     }
     let dirs = ["in-order", "ahead-1", "ahead-2"].map(run_dir);
-    let module = "motor_primitives/motor_primitives.safetensors";
     pretrain("cheetah", &config(Method::CmsPrl, 5), 3, &dirs[0], false, &mut |_| Ok(())).unwrap();
     for (dir, threads) in dirs[1..].iter().zip([1, 2]) {
         let c = PretrainConfig { threads, ..ahead(Method::CmsPrl, 5) };
         pretrain("cheetah", &c, 3, dir, false, &mut |_| Ok(())).unwrap();
     }
-    assert_eq!(file(&dirs[1], module), file(&dirs[2], module), "one thread or two");
+    assert_eq!(common::module_tensors(&dirs[1]), common::module_tensors(&dirs[2]), "one thread or two");
     assert_eq!(rows(&dirs[1]), rows(&dirs[2]));
     // Another run: the policy that rolls out each episode is one episode older, and z comes from
     // the collector's own stream.

@@ -73,7 +73,7 @@ fn the_same_seed_gives_the_same_run() {
     pretrain("cheetah", &config, 7, &a, false, &mut |_| Ok(())).unwrap();
     pretrain("cheetah", &config, 7, &b, false, &mut |_| Ok(())).unwrap();
     assert_eq!(strip(&a), strip(&b));
-    let tensors = |d: &PathBuf| std::fs::read(d.join("motor_primitives/motor_primitives.safetensors")).unwrap();
+    let tensors = |d: &PathBuf| common::module_tensors(d);
     assert_eq!(tensors(&a), tensors(&b));
     let c = run_dir("det-c");
     pretrain("cheetah", &config, 8, &c, false, &mut |_| Ok(())).unwrap();
@@ -125,7 +125,7 @@ fn damaged_modules_and_bad_configs_are_refused_with_typed_errors() {
     let err = PretrainedModule::load(&module_dir).unwrap_err();
     assert!(
         matches!(cause(&err), Some(CheckpointError::Shape { name, .. }) if name.starts_with("discriminator"))
-            && err.to_string().contains("motor_primitives.safetensors"),
+            && err.to_string().contains(&sealed["tensor_file"].as_str().unwrap().to_string()),
         "{err}"
     );
 

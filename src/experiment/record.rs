@@ -80,12 +80,11 @@ pub fn write_run(run: &Path, record: &Path, done: &StageRecord, module: bool) ->
     if module {
         let (from, to) = (run.join("motor_primitives"), partial.join("motor_primitives"));
         std::fs::create_dir_all(&to).map_err(io(&to))?;
-        for entry in std::fs::read_dir(&from).map_err(io(&from))? {
-            let entry = entry.map_err(io(&from))?;
-            // A save's leftovers (`*.tmp`) are not the module.
-            if entry.file_type().map_err(io(&from))?.is_file() && entry.path().extension().is_none_or(|e| e != "tmp") {
-                std::fs::copy(entry.path(), to.join(entry.file_name())).map_err(io(&entry.path()))?;
-            }
+        // What the manifest commits, not a save's leftovers.
+        let files = crate::skills::PretrainedModule::committed_files(&from)
+            .map_err(|e| ExperimentError::File { path: from.clone(), why: e.to_string() })?;
+        for file in files {
+            std::fs::copy(from.join(&file), to.join(&file)).map_err(io(&from.join(&file)))?;
         }
     }
     let text = serde_json::to_vec_pretty(done).expect("a stage record serialises");

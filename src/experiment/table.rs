@@ -143,13 +143,25 @@ pub fn tables(grids: &[Grid], random_episodes: Option<usize>) -> Result<Tables, 
 pub(super) fn read_eval(path: &Path) -> Result<EvalReport, ExperimentError> {
     let bad = |why: String| ExperimentError::File { path: path.to_path_buf(), why };
     let text = std::fs::read_to_string(path).map_err(|e| bad(e.to_string()))?;
-    let report: EvalReport = serde_json::from_str(&text).map_err(|e| bad(format!("not an evaluation report: {e}")))?;
+    let mut value: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| bad(format!("not an evaluation report: {e}")))?;
+    let sealed = crate::run::unseal_json_if_sealed(&mut value).map_err(|why| bad(format!("not the report as written: {why}")))?;
+    let report: EvalReport =
+        serde_json::from_value(value).map_err(|e| bad(format!("not an evaluation report: {e}")))?;
     if report.scores.is_empty() || report.scores.len() != report.returns.len() {
         return Err(bad(format!("{} scores for {} episodes", report.scores.len(), report.returns.len())));
     }
     let mean = report.scores.iter().sum::<f64>() / report.scores.len() as f64;
     if !mean.is_finite() || (mean - report.mean_score).abs() > 1e-9 * mean.abs().max(1.0) {
         return Err(bad(format!("mean_score {} is not the mean of its scores ({mean})", report.mean_score)));
+    }
+    // A report from before reports were sealed, checked above field by field, is sealed once (where
+    // the file can be written: a read-only copy is read as it is).
+    if !sealed {
+        let text = crate::run::seal_json(serde_json::to_value(&report).expect("reports serialise"));
+        if crate::run::write_atomic(path, |w| std::io::Write::write_all(w, &text)).is_ok() {
+            eprintln!("{}: sealed (written before evaluation reports carried a checksum)", path.display());
+        }
     }
     Ok(report)
 }

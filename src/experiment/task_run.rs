@@ -236,7 +236,7 @@ pub fn evaluate_task_run(run: &Path, episodes: usize, render: Option<&Path>) -> 
         }
     };
     let path = run.join("eval.json");
-    let text = serde_json::to_vec_pretty(&report).expect("reports serialise");
+    let text = crate::run::seal_json(serde_json::to_value(&report).expect("reports serialise"));
     write_atomic(&path, |w| std::io::Write::write_all(w, &text))?;
     Ok(report)
 }

@@ -255,15 +255,15 @@ pub fn save_with<N: Network>(
     Ok(manifest)
 }
 
-/// Removes tensor files of earlier checkpoints (best effort: a leftover file is harmless).
+/// Removes tensor files of earlier checkpoints and what an interrupted save left (`*.tmp`).
 fn remove_stale(dir: &Path, keep: &Manifest) {
     let Ok(entries) = fs::read_dir(dir) else { return };
     for e in entries.flatten() {
         let name = e.file_name().to_string_lossy().into_owned();
         let ours = name == keep.model_file || keep.replay.as_ref().is_some_and(|r| r.file == name);
         let tensor_file = (name.starts_with("model-") || name.starts_with("replay-")) && name.ends_with(".safetensors");
-        if tensor_file && !ours {
-            let _ = fs::remove_file(e.path());
+        if (tensor_file && !ours) || name.ends_with(crate::run::TMP_SUFFIX) {
+            crate::run::remove_leftover(&e.path());
         }
     }
 }
@@ -393,4 +393,79 @@ fn restore_replay(dir: &Path, r: &ReplayManifest, id: &str) -> Result<ReplayBuff
         return Err(CheckpointError::UnexpectedTensor(extra.clone()));
     }
     Ok(ReplayBuffer::from_columns(r.capacity, (r.obs_dim, r.action_dim, r.extra_dim), r.cursor, cols)?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rl::SacConfig;
+    use crate::rl::replay::Transition;
+    use crate::run::fault;
+
+    const OBS: usize = 3;
+    const ACT: usize = 2;
+
+    fn agent(seed: u64) -> Sac {
+        let config = SacConfig { hidden_width: 8, hidden_depth: 2, batch_size: 4, ..SacConfig::default() };
+        Sac::new(OBS, ACT, config, seed).unwrap()
+    }
+
+    fn replay(n: usize) -> ReplayBuffer {
+        let mut r = ReplayBuffer::new(16, OBS, ACT, 0).unwrap();
+        for i in 0..n {
+            let x = i as f32;
+            let t = Transition { obs: &[x; OBS], action: &[x; ACT], reward: x, next_obs: &[x; OBS], terminated: false, extra: &[] };
+            r.push(&t).unwrap();
+        }
+        r
+    }
+
+    /// What a checkpoint in `dir` restores: its episodes, the actor's bits and the replay's length.
+    fn restored(dir: &Path) -> Result<(u64, Vec<u32>, usize), CheckpointError> {
+        let manifest = read_manifest(dir)?;
+        let mut sac = agent(99);
+        let replay = restore(dir, &manifest, &mut sac)?;
+        Ok((manifest.progress.episodes, sac.actor_params().iter().map(|v| v.to_bits()).collect(), replay.map_or(0, |r| r.len())))
+    }
+
+    #[test]
+    fn a_save_killed_between_any_two_file_operations_leaves_the_old_checkpoint_or_the_new_one_whole() {
+        let (old, new) = (agent(1), agent(2));
+        let (old_replay, new_replay) = (replay(5), replay(9));
+        let save_old = |dir: &Path| save(dir, &old, Some(&old_replay), Progress { env_steps: 50, episodes: 5 }, serde_json::json!({}));
+        let save_new = |dir: &Path| save(dir, &new, Some(&new_replay), Progress { env_steps: 90, episodes: 9 }, serde_json::json!({}));
+        let root = std::env::temp_dir().join(format!("cmsprl-unit-checkpoint-kill-{}", std::process::id()));
+        let reference = |dir: &Path, save: &dyn Fn(&Path) -> Result<Manifest, CheckpointError>| {
+            save(dir).unwrap();
+            restored(dir).unwrap()
+        };
+        let (want_old, want_new) = (reference(&root.join("old"), &save_old), reference(&root.join("new"), &save_new));
+        let mut kills = 0;
+        for k in 0.. {
+            let dir = root.join(k.to_string());
+            save_old(&dir).unwrap();
+            fault::kill_after(k);
+            let result = save_new(&dir);
+            let killed = fault::disarm();
+            let found = restored(&dir).unwrap_or_else(|e| panic!("killed after {k} operations: {e}"));
+            assert!(found == want_old || found == want_new, "killed after {k} operations: a mixed checkpoint");
+            if !killed {
+                result.unwrap();
+                assert_eq!(found, want_new);
+                break;
+            }
+            kills += 1;
+            // The next save completes and leaves only the files its manifest names.
+            let manifest = save_new(&dir).unwrap();
+            let mut names: Vec<String> =
+                fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+            names.sort();
+            let mut want = vec![MANIFEST.to_string(), manifest.model_file.clone(), manifest.replay.unwrap().file];
+            want.sort();
+            assert_eq!(names, want, "killed after {k} operations, then saved again");
+        }
+        // Create, write, sync and rename of three files, and two old files' removal.
+        assert!(kills >= 14, "only {kills} file operations in a save");
+        fs::remove_dir_all(&root).unwrap();
+    }
 }

@@ -404,13 +404,27 @@ impl RunFolder {
         self.path.join(CHECKPOINT_DIR)
     }
 
-    /// Writes `config.json` (atomically) for a fresh run; a resumed run keeps its first one.
+    /// Writes `config.json` (atomically, sealed) for a fresh run; a resumed run keeps its first one,
+    /// refusing one whose seal no longer holds (edited since) and sealing one from before config
+    /// records were sealed, with a message.
     pub fn write_config(&self, config: &impl Serialize) -> Result<(), RunError> {
         let path = self.path.join("config.json");
         if self.resuming && path.exists() {
-            return Ok(());
+            let bad = |why: String| RunError::Folder { path: path.clone(), why };
+            let text = std::fs::read(&path).map_err(RunError::io(&path))?;
+            let mut kept: serde_json::Value =
+                serde_json::from_slice(&text).map_err(|e| bad(format!("not a run's config: {e}")))?;
+            return match super::unseal_json_if_sealed(&mut kept) {
+                Ok(true) => Ok(()),
+                Ok(false) => {
+                    eprintln!("{}: sealed (written before config records carried a checksum)", path.display());
+                    let text = super::seal_json(kept);
+                    write_atomic(&path, |w| std::io::Write::write_all(w, &text))
+                }
+                Err(why) => Err(bad(format!("not the config this run wrote: {why}"))),
+            };
         }
-        let text = serde_json::to_vec_pretty(config).expect("config serialises");
+        let text = super::seal_json(serde_json::to_value(config).expect("config serialises"));
         write_atomic(&path, |w| std::io::Write::write_all(w, &text))
     }
 
@@ -511,7 +525,20 @@ mod tests {
         let resumed = RunFolder::claim(&dir, &longer, true, "trained run").unwrap();
         assert!(resumed.resuming());
         resumed.write_config(&serde_json::json!({"lr": 2})).unwrap();
-        assert_eq!(fs::read_to_string(dir.join("config.json")).unwrap(), "{\n  \"lr\": 1\n}");
+        let kept = || -> serde_json::Value { serde_json::from_slice(&fs::read(dir.join("config.json")).unwrap()).unwrap() };
+        assert_eq!(kept()["lr"], 1);
+        // It is sealed: edited, the resume is refused naming it; unsealed (an older run's), it is sealed.
+        let mut edited = kept();
+        edited["lr"] = 3.into();
+        fs::write(dir.join("config.json"), serde_json::to_vec(&edited).unwrap()).unwrap();
+        let err = resumed.write_config(&serde_json::json!({"lr": 2})).unwrap_err().to_string();
+        assert!(err.contains("config.json") && err.contains("checksum"), "{err}");
+        fs::write(dir.join("config.json"), "{\"lr\": 1}").unwrap();
+        resumed.write_config(&serde_json::json!({"lr": 2})).unwrap();
+        let mut sealed = kept();
+        assert_eq!(super::super::unseal_json_if_sealed(&mut sealed), Ok(true));
+        assert_eq!(sealed, serde_json::json!({"lr": 1}));
+        drop(resumed);
         fs::remove_dir_all(&dir).unwrap();
     }
 

@@ -128,18 +128,90 @@ impl RngState {
 /// one, never a mix.
 pub fn write_atomic(path: &Path, write: impl FnOnce(&mut BufWriter<File>) -> io::Result<()>) -> Result<(), RunError> {
     let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("file");
-    let tmp = path.with_file_name(format!("{name}.tmp"));
+    let tmp = path.with_file_name(format!("{name}{TMP_SUFFIX}"));
     let result = (|| {
+        fault::point()?;
         let mut w = BufWriter::new(File::create(&tmp)?);
+        fault::point()?;
         write(&mut w)?;
         let file = w.into_inner().map_err(|e| e.into_error())?;
+        fault::point()?;
         file.sync_all()?;
+        fault::point()?;
         fs::rename(&tmp, path)
     })();
-    if result.is_err() {
+    // A killed process cleans nothing up; the injected kill does not either.
+    if result.is_err() && !fault::killed() {
         let _ = fs::remove_file(&tmp);
     }
     result.map_err(RunError::io(path))
+}
+
+/// What [`write_atomic`] appends to a file's name while writing it: a file so named is a save's
+/// leftover, never data, and the next save of the same folder removes it.
+pub const TMP_SUFFIX: &str = ".tmp";
+
+/// Removes `path` where a save's last step drops what the committed files no longer name (best
+/// effort: a leftover is harmless, and the next save tries again).
+pub fn remove_leftover(path: &Path) {
+    if fault::point().is_ok() {
+        let _ = fs::remove_file(path);
+    }
+}
+
+/// Kill injection for the tests of atomic saves: `kill_after(n)` lets the calling thread's next `n`
+/// file operations of [`write_atomic`] and [`remove_leftover`] happen and fails every later one,
+/// without the clean-up a failed write does, as if the process had been killed there.
+#[cfg(test)]
+pub(crate) mod fault {
+    use std::cell::Cell;
+    use std::io;
+
+    thread_local! {
+        static LEFT: Cell<Option<usize>> = const { Cell::new(None) };
+        static KILLED: Cell<bool> = const { Cell::new(false) };
+    }
+
+    pub fn kill_after(n: usize) {
+        LEFT.set(Some(n));
+        KILLED.set(false);
+    }
+
+    /// Disarms; whether the kill happened.
+    pub fn disarm() -> bool {
+        LEFT.set(None);
+        KILLED.replace(false)
+    }
+
+    pub fn killed() -> bool {
+        KILLED.get()
+    }
+
+    pub fn point() -> io::Result<()> {
+        match LEFT.get() {
+            Some(0) => {
+                KILLED.set(true);
+                Err(io::Error::other("killed here by the test"))
+            }
+            Some(n) => {
+                LEFT.set(Some(n - 1));
+                Ok(())
+            }
+            None => Ok(()),
+        }
+    }
+}
+
+#[cfg(not(test))]
+mod fault {
+    #[inline(always)]
+    pub fn point() -> std::io::Result<()> {
+        Ok(())
+    }
+    #[inline(always)]
+    pub fn killed() -> bool {
+        false
+    }
 }
 
 /// The key of a JSON file's own checksum ([`seal_json`]).

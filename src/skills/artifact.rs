@@ -1,13 +1,17 @@
 //! [`PretrainedModule`]: what pre-training leaves for the task stage (the motor primitive module), as
 //! its own loadable artifact, and the frozen `env::MotorPrimitives` the high-level controller drives.
 //! A directory with
-//! - `motor_primitives.safetensors`: the policy π_θ(a | s, z^c) (`actor.*`), the encoder E_ξ
-//!   (`encoder.*`) and the discriminator q_φ (`discriminator.*`), or APS's features (`aps_features.*`);
-//! - `manifest.json`: schema version, kind, robot, method, φ, dimensions, progress and the full
-//!   pre-training config (from which the networks are rebuilt before their weights are read).
+//! - `motor_primitives-<crc>.safetensors`: the policy π_θ(a | s, z^c) (`actor.*`), the encoder E_ξ
+//!   (`encoder.*`) and the discriminator q_φ (`discriminator.*`), or APS's features (`aps_features.*`),
+//!   named by the CRC-32 of its bytes (modules saved before that: `motor_primitives.safetensors`);
+//! - `manifest.json`: schema version, kind, robot, method, φ, dimensions, progress, the full
+//!   pre-training config (from which the networks are rebuilt before their weights are read) and the
+//!   tensor file's name.
 //!
-//! Loading checks the version first, then the kind, then every tensor's name and shape, with a
-//! typed error for each.
+//! Saving writes the tensor file under its new name, then the manifest: the manifest's rename is
+//! the one commit point, so a save killed at any moment leaves the old module or the new one whole
+//! (README "Reliability"). Loading checks the version first, then the kind, then that the tensor
+//! file is the one the manifest names, then every tensor's name and shape, with a typed error for each.
 
 use std::collections::BTreeMap;
 use std::fs;
@@ -28,7 +32,7 @@ use super::encoder::SkillEncoder;
 use super::features::FeatureKind;
 use crate::env::{EnvError, MotorPrimitives};
 use crate::nn::{GaussianCache, Matrix, Mlp, MlpCache, TanhGaussian, TensorSpec};
-use crate::rl::checkpoint::{check_tensors, read_tensor_file, within};
+use crate::rl::checkpoint::{check_tensors, within};
 use crate::rl::{CheckpointError, Sac};
 use crate::run::tensor_file::{self, TensorRef};
 use crate::run::write_atomic;
@@ -38,6 +42,17 @@ pub const ARTIFACT_VERSION: u32 = 1;
 pub const ARTIFACT_KIND: &str = "cmsprl-motor-primitives";
 pub const ARTIFACT_MANIFEST: &str = "manifest.json";
 pub const ARTIFACT_TENSORS: &str = "motor_primitives.safetensors";
+
+/// The name a module's tensor file is saved under: `motor_primitives-<CRC-32 of its bytes>.safetensors`.
+fn tensor_file_name(bytes: &[u8]) -> String {
+    format!("motor_primitives-{:08x}.safetensors", crate::run::tensor_file::crc32(bytes.iter().copied()))
+}
+
+/// Whether a manifest's `tensor_file` is one a save writes (a plain name in the module's folder).
+fn is_tensor_file_name(name: &str) -> bool {
+    let hex = name.strip_prefix("motor_primitives-").and_then(|n| n.strip_suffix(".safetensors"));
+    name == ARTIFACT_TENSORS || hex.is_some_and(|h| h.len() == 8 && h.bytes().all(|b| b.is_ascii_hexdigit()))
+}
 
 /// What the manifest says about a module.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -163,8 +178,11 @@ impl PretrainedModule {
         out
     }
 
-    /// Writes the module into `dir` (created if needed): tensors first, the manifest last.
-    pub fn save(&self, dir: &Path) -> Result<(), SkillError> {
+    /// Writes the module into `dir` (created if needed): the tensors into a file named by their
+    /// content, then the manifest naming it (the commit point), then removes what the manifest no
+    /// longer names (an earlier save's tensors, an interrupted save's `*.tmp`). Sets the manifest's
+    /// `tensor_file` to the name written.
+    pub fn save(&mut self, dir: &Path) -> Result<(), SkillError> {
         fs::create_dir_all(dir).map_err(SkillError::io(dir))?;
         let tensors: Vec<TensorRef<'_>> = self
             .tensors()
@@ -175,11 +193,34 @@ impl PretrainedModule {
             ("kind".to_string(), ARTIFACT_KIND.to_string()),
             ("schema_version".to_string(), ARTIFACT_VERSION.to_string()),
         ]);
-        write_atomic(&dir.join(&self.manifest.tensor_file), |w| tensor_file::write(w, &tensors, &meta))
-            .map_err(CheckpointError::from)?;
+        let mut bytes = Vec::new();
+        tensor_file::write(&mut bytes, &tensors, &meta).expect("writing into memory does not fail");
+        drop(tensors);
+        // Named by content, so a new module never overwrites the file the committed manifest names
+        // (and the same module saved again writes the same bytes under the same name).
+        let file = tensor_file_name(&bytes);
+        write_atomic(&dir.join(&file), |w| w.write_all(&bytes)).map_err(CheckpointError::from)?;
+        self.manifest.tensor_file = file;
         let text = crate::run::seal_json(serde_json::to_value(&self.manifest).expect("manifest serialises"));
         write_atomic(&dir.join(ARTIFACT_MANIFEST), |w| w.write_all(&text)).map_err(CheckpointError::from)?;
+        fs::File::open(dir).and_then(|d| d.sync_all()).map_err(SkillError::io(dir))?;
+        for entry in fs::read_dir(dir).map_err(SkillError::io(dir))?.flatten() {
+            let name = entry.file_name().to_string_lossy().into_owned();
+            let old_tensors = name.starts_with("motor_primitives") && name.ends_with(".safetensors");
+            if (old_tensors && name != self.manifest.tensor_file) || name.ends_with(crate::run::TMP_SUFFIX) {
+                crate::run::remove_leftover(&entry.path());
+            }
+        }
         Ok(())
+    }
+
+    /// The files of the module in `dir` that its manifest commits: the manifest and the tensor file it
+    /// names (what a copy of the module takes; anything else in `dir` is a save's leftover).
+    pub fn committed_files(dir: &Path) -> Result<[String; 2], SkillError> {
+        let path = dir.join(ARTIFACT_MANIFEST);
+        let text = fs::read(&path).map_err(SkillError::io(&path))?;
+        let manifest = Self::read_manifest(&text).map_err(within(&path))?;
+        Ok([ARTIFACT_MANIFEST.to_string(), manifest.tensor_file])
     }
 
     /// The module's content as a short digest: CRC-32 of its manifest and of its tensor file, with
@@ -200,6 +241,9 @@ impl PretrainedModule {
         if let Some(map) = content.as_object_mut() {
             map.remove("crc32");
             map.remove("run_id");
+            // The tensor file's name is its content, which the digest reads anyway; as the name
+            // modules had before names carried it, a module's digest is the same from every build.
+            map.insert("tensor_file".into(), ARTIFACT_TENSORS.into());
             if let Some(config) = map.get_mut("config").and_then(|c| c.as_object_mut()) {
                 config.remove("threads");
             }
@@ -245,7 +289,22 @@ impl PretrainedModule {
         let manifest = Self::read_manifest(&text).map_err(within(&path))?;
         let mut m = Self::build(manifest)?;
         let tensor_path = dir.join(&m.manifest.tensor_file);
-        let (mut stored, _) = read_tensor_file(&tensor_path)?;
+        if !is_tensor_file_name(&m.manifest.tensor_file) {
+            let why = format!("tensor_file {:?} is not a module's tensor file name", m.manifest.tensor_file);
+            return Err(within(&path)(CheckpointError::BadManifest(why)).into());
+        }
+        let bytes = fs::read(&tensor_path).map_err(SkillError::io(&tensor_path))?;
+        let (mut stored, _) = tensor_file::decode(&bytes)
+            .map_err(|source| CheckpointError::TensorFile { path: tensor_path.clone(), source })?;
+        // A whole tensor file under another's name: another module's, or an older save's.
+        if m.manifest.tensor_file != ARTIFACT_TENSORS && tensor_file_name(&bytes) != m.manifest.tensor_file {
+            return Err(within(&tensor_path)(CheckpointError::Inconsistent {
+                file: m.manifest.tensor_file.clone(),
+                expected: m.manifest.tensor_file.clone(),
+                found: tensor_file_name(&bytes),
+            })
+            .into());
+        }
         // Check every tensor before copying any.
         let expected: Vec<(String, Vec<usize>)> = m.tensors().into_iter().map(|(s, _)| (s.name, s.shape)).collect();
         check_tensors(&stored, &expected).map_err(within(&tensor_path))?;
@@ -346,5 +405,104 @@ impl MotorPrimitives for PretrainedModule {
         // Deterministic: the generator is never drawn from.
         let mut unused = ChaCha8Rng::seed_from_u64(0);
         PretrainedModule::act(self, s, z, true, &mut unused, action).map_err(|e| EnvError::Primitives(e.to_string()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::run::fault;
+    use crate::skills::{Preset, Pretrainer};
+
+    /// A small untrained module: `seed` picks its weights, `episodes` what its manifest says.
+    fn module(seed: u64, episodes: u64) -> PretrainedModule {
+        let mut config = PretrainConfig::preset(Preset::Quick, Method::CmsPrl);
+        config.sac.hidden_width = 16;
+        config.discriminator_hidden = vec![16];
+        let mut m = Pretrainer::new("cheetah", &config, seed).unwrap().motor_primitives().unwrap();
+        m.manifest.episodes = episodes;
+        m
+    }
+
+    fn content(m: &PretrainedModule) -> (u64, Vec<u32>) {
+        let mut bits: Vec<u32> = m.actor_params().iter().map(|v| v.to_bits()).collect();
+        bits.extend(m.discriminator.as_ref().unwrap().learner().params().iter().map(|v| v.to_bits()));
+        (m.manifest.episodes, bits)
+    }
+
+    fn listing(dir: &Path) -> Vec<String> {
+        let mut names: Vec<String> =
+            fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+        names.sort();
+        names
+    }
+
+    #[test]
+    fn a_save_killed_between_any_two_file_operations_leaves_the_old_module_or_the_new_one_whole() {
+        let (old, new) = (module(1, 10), module(2, 20));
+        assert_ne!(content(&old), content(&new));
+        let root = std::env::temp_dir().join(format!("cmsprl-unit-module-kill-{}", std::process::id()));
+        let mut kills = 0;
+        for k in 0.. {
+            let dir = root.join(k.to_string());
+            old.clone().save(&dir).unwrap();
+            fault::kill_after(k);
+            let result = new.clone().save(&dir);
+            let killed = fault::disarm();
+            let loaded = PretrainedModule::load(&dir).unwrap_or_else(|e| panic!("killed after {k} operations: {e}"));
+            let found = content(&loaded);
+            assert!(found == content(&old) || found == content(&new), "killed after {k} operations: a mixed module");
+            if !killed {
+                result.unwrap();
+                assert_eq!(found, content(&new));
+                break;
+            }
+            kills += 1;
+            assert!(result.is_err() || found == content(&new), "a kill that did not end the save");
+            // The next save completes and leaves only what its manifest names.
+            let mut again = new.clone();
+            again.save(&dir).unwrap();
+            assert_eq!(listing(&dir), {
+                let mut files = PretrainedModule::committed_files(&dir).unwrap().to_vec();
+                files.sort();
+                files
+            });
+            assert_eq!(content(&PretrainedModule::load(&dir).unwrap()), content(&new));
+        }
+        // Create, write, sync and rename of each of the two files, and the old tensor file's removal.
+        assert!(kills >= 9, "only {kills} file operations in a save");
+        fs::remove_dir_all(&root).unwrap();
+    }
+
+    #[test]
+    fn a_whole_tensor_file_under_another_ones_name_is_refused() {
+        let root = std::env::temp_dir().join(format!("cmsprl-unit-module-swap-{}", std::process::id()));
+        let (a, b) = (root.join("a"), root.join("b"));
+        let (mut old, mut new) = (module(1, 10), module(2, 10));
+        old.save(&a).unwrap();
+        new.save(&b).unwrap();
+        fs::copy(b.join(&new.manifest.tensor_file), a.join(&old.manifest.tensor_file)).unwrap();
+        let err = PretrainedModule::load(&a).unwrap_err();
+        assert!(
+            matches!(err, SkillError::Checkpoint(CheckpointError::In { ref source, .. })
+                if matches!(**source, CheckpointError::Inconsistent { .. })),
+            "{err}"
+        );
+        assert!(err.to_string().contains(&old.manifest.tensor_file), "{err}");
+        // The same module saved again has the same name, and the same digest as under the name
+        // modules were saved under before names carried their content.
+        let (c, legacy) = (root.join("c"), root.join("legacy"));
+        let mut again = module(1, 10);
+        again.save(&c).unwrap();
+        assert_eq!(again.manifest.tensor_file, old.manifest.tensor_file);
+        let mut renamed = module(1, 10);
+        renamed.save(&legacy).unwrap();
+        fs::rename(legacy.join(&renamed.manifest.tensor_file), legacy.join(ARTIFACT_TENSORS)).unwrap();
+        renamed.manifest.tensor_file = ARTIFACT_TENSORS.into();
+        let text = crate::run::seal_json(serde_json::to_value(&renamed.manifest).unwrap());
+        fs::write(legacy.join(ARTIFACT_MANIFEST), text).unwrap();
+        assert_eq!(content(&PretrainedModule::load(&legacy).unwrap()), content(&again));
+        assert_eq!(PretrainedModule::digest(&legacy).unwrap(), PretrainedModule::digest(&c).unwrap());
+        fs::remove_dir_all(&root).unwrap();
     }
 }

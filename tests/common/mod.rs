@@ -168,3 +168,10 @@ pub fn without(bytes: &[u8], id: &str) -> Vec<u8> {
     }
     out
 }
+
+/// The bytes of the tensor file of the module in `run_dir/motor_primitives` (the one its manifest names).
+pub fn module_tensors(run_dir: &std::path::Path) -> Vec<u8> {
+    let dir = run_dir.join("motor_primitives");
+    let [_, tensors] = cmsprl::skills::PretrainedModule::committed_files(&dir).unwrap();
+    std::fs::read(dir.join(tensors)).unwrap()
+}
