@@ -254,6 +254,9 @@ fn runs_on_a_robot_that_blows_up_stop_naming_the_robot_and_joint() {
     let args = ["pretrain", "--robot", &robot, "--preset", "quick", "--config", "tolerant.toml", "--name", "t"];
     let out = run(&dir, &args);
     assert!(out.contains("physics blow-ups: 12 in 12 of 12 episodes"), "{out}");
+    // A rollout counts the blow-up and not where the blown-up body flew ("torso distance 1460 m").
+    let out = run(&dir, &["rollout", "--robot", &robot, "--policy", "zero", "--steps", "1"]);
+    assert!(out.contains("physics blow-ups 1, torso distance 0.000 m (episodes that blew up not counted)"), "{out}");
     std::fs::remove_dir_all(&dir).ok();
 }
 
@@ -336,5 +339,17 @@ fn a_resume_refuses_another_runs_checkpoint_and_an_edited_robot_file() {
     std::fs::write(dir.join("walker.toml"), format!("{text}\n# edited\n")).unwrap();
     let err = fails(&dir, &[&sac("walker.toml", "mine")[..], &["--resume"]].concat());
     assert!(err.contains("run.json: robot_digest is walker.toml crc32") && err.contains("walker.urdf"), "{err}");
+    // A task file edited in place between start and resume: named too.
+    let tasks = Path::new(env!("CARGO_MANIFEST_DIR")).join("tasks");
+    std::fs::copy(tasks.join("gaps.toml"), dir.join("gaps.toml")).unwrap();
+    let task_run = ["train", "--robot", "walker", "--task", "gaps.toml", "--method", "sac", "--preset", "quick"];
+    let task_run = [&task_run[..], &["--steps", "60", "--name", "task"]].concat();
+    run(&dir, &task_run);
+    let text = std::fs::read_to_string(dir.join("gaps.toml")).unwrap();
+    std::fs::write(dir.join("gaps.toml"), format!("{text}
+# edited
+")).unwrap();
+    let err = fails(&dir, &[&task_run[..], &["--resume"]].concat());
+    assert!(err.contains("run.json: task_digest is gaps.toml crc32"), "{err}");
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -264,6 +264,11 @@ impl RunFolder {
         // The lock first, so that no other process changes the folder between the checks and the
         // start; a folder this claim created is removed again when the claim is refused.
         let created = !path.exists();
+        if let Some(link) = path.ancestors().find(|a| a.is_symlink() && !a.exists()) {
+            let target = fs::read_link(link).map(|t| t.display().to_string()).unwrap_or_default();
+            let why = format!("{} is a symbolic link to {target:?}, which does not exist", link.display());
+            return Err(RunError::Folder { path: path.to_path_buf(), why });
+        }
         fs::create_dir_all(path).map_err(RunError::io(path))?;
         let lock_path = path.join("run.lock");
         let lock = OpenOptions::new()
@@ -618,6 +623,14 @@ mod tests {
         let err = write_atomic(&target, |w| std::io::Write::write_all(w, b"{}")).unwrap_err().to_string();
         assert!(err.contains(&target.display().to_string()), "{err}");
         assert!(!dir.join("missing").exists());
+        // A runs folder that is a dangling symbolic link: said so, not "File exists".
+        #[cfg(unix)]
+        {
+            let runs = dir.join("runs");
+            std::os::unix::fs::symlink(dir.join("gone"), &runs).unwrap();
+            let err = RunFolder::claim(&runs.join("t"), &id, false, "trained run").unwrap_err().to_string();
+            assert!(err.contains("symbolic link") && err.contains("gone") && err.contains("does not exist"), "{err}");
+        }
         fs::remove_dir_all(&dir).unwrap();
     }
 

@@ -76,7 +76,10 @@ pub fn rollout(args: RolloutArgs) -> CliResult {
         total_return += step.reward;
         if step.terminated || step.truncated {
             let robot = step.info.robot.unwrap_or_default();
-            distance += robot.torso_x - start_x;
+            // Where a blown-up body ended is not a distance anyone walked.
+            if !robot.physics_blowup {
+                distance += robot.torso_x - start_x;
+            }
             falls += robot.fell as usize;
             blowups += robot.physics_blowup as usize;
             total_score += step.info.score as u64;
@@ -94,7 +97,8 @@ pub fn rollout(args: RolloutArgs) -> CliResult {
         "return {total_return:.3} (mean per episode {:.3}), score of finished episodes {total_score}",
         total_return / episodes.max(1) as f64
     );
-    println!("falls {falls}, physics blow-ups {blowups}, torso distance {distance:.3} m");
+    let uncounted = if blowups > 0 { " (episodes that blew up not counted)" } else { "" };
+    println!("falls {falls}, physics blow-ups {blowups}, torso distance {distance:.3} m{uncounted}");
     println!(
         "{:.0} control steps/s, {:.0} physics steps/s ({:.1} us per physics step)",
         steps as f64 / secs,
