@@ -440,5 +440,39 @@ fn every_committed_grid_file_loads_and_the_rows_hold_the_whole_protocol() {
         assert_eq!(file.pretrain_seeds, [0, 1], "{row}");
         assert_eq!(file.precision, Some(cmsprl::nn::Precision::F32), "{row}");
     }
+    // The β = 0.9 Walker variant is the Walker row's CMS-PRL column with its config file laid over
+    // the preset: the same stages by name, other runs by identity.
+    let load = |name: &str| Grid::load(Path::new(&format!("grids/{name}.toml")), &dir.join("runs"), &dir.join("results"));
+    let (paper, variant) = (load("walker").unwrap(), load("walker-beta0.9").unwrap());
+    let pretrain = |g: &Grid| match &g.stage("pretrain-walker-cms-prl-p0").unwrap().kind {
+        StageKind::Pretrain { config, .. } => config.clone(),
+        _ => unreachable!(),
+    };
+    let (a, b) = (pretrain(&paper), pretrain(&variant));
+    assert_eq!((a.beta, b.beta), (0.5, 0.9));
+    assert_eq!(cmsprl::skills::PretrainConfig { beta: 0.5, ..b.clone() }, a, "only β differs");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_grid_config_file_is_checked_and_errors_name_it() {
+    let dir = scratch("variant");
+    std::fs::create_dir_all(dir.join("variants")).unwrap();
+    let grid_file = |over: &str| {
+        let text = format!(
+            "name = \"v\"\nrobots = [\"cheetah\"]\ntasks = [\"hurdles\"]\nmethods = [\"cms-prl\"]\n\
+             pretrain_seeds = [0]\ntask_seeds = [0]\nprecision = \"f32\"\n[pretrain]\nconfig = \"variants/{over}\"\n"
+        );
+        std::fs::write(dir.join("g.toml"), text).unwrap();
+        Grid::load(&dir.join("g.toml"), &dir.join("runs"), &dir.join("results"))
+    };
+    std::fs::write(dir.join("variants/ok.toml"), "beta = 0.7\n").unwrap();
+    let g = grid_file("ok.toml").unwrap();
+    assert!(matches!(&g.stages[0].kind, StageKind::Pretrain { config, .. } if config.beta == 0.7));
+    std::fs::write(dir.join("variants/bad.toml"), "beta = 7.0\n").unwrap();
+    let err = grid_file("bad.toml").unwrap_err().to_string();
+    assert!(err.contains("variants/bad.toml") && err.contains("beta"), "{err}");
+    let err = grid_file("missing.toml").unwrap_err().to_string();
+    assert!(err.contains("variants/missing.toml"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -59,12 +59,16 @@ impl std::str::FromStr for GridMethod {
     }
 }
 
-/// Pre-training's budget: a preset, and optionally its episode count (N1).
+/// Pre-training's budget: a preset, optionally its episode count (N1), and optionally a config file
+/// laid over the preset (a named variant of the paper's settings, such as `variants/beta0.9.toml`).
 #[derive(Clone, Debug, Default, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct PretrainBudget {
     pub preset: Option<Preset>,
     pub episodes: Option<u64>,
+    /// A `pretrain --config` file, relative to the grid file; its settings are part of each
+    /// pre-training stage's identity, so its stages are other runs than the paper's.
+    pub config: Option<PathBuf>,
 }
 
 /// Task training's budget: a preset, and optionally its episodes (N2) or control steps.
@@ -223,7 +227,7 @@ impl Grid {
                 let GridMethod::Skills(m) = method else { continue };
                 for &p in &file.pretrain_seeds {
                     let id = format!("pretrain-{robot}-{}-p{p}", m.name());
-                    let config = pretrain_config(&file, &over, m).map_err(|e| bad(format!("{robot}: {e}")))?;
+                    let config = pretrain_config(&file, path, &over, m).map_err(|e| bad(format!("{robot}: {e}")))?;
                     let kind = StageKind::Pretrain { robot: robot.clone(), config, seed: p };
                     let (folder, record) = (root.join(&id), records.join(&id));
                     stages.push(Stage { folder, record, id, kind, deps: vec![] });
@@ -772,9 +776,17 @@ impl Grid {
     }
 }
 
-fn pretrain_config(file: &GridFile, over: &RobotBudget, method: Method) -> Result<PretrainConfig, String> {
+fn pretrain_config(file: &GridFile, path: &Path, over: &RobotBudget, method: Method) -> Result<PretrainConfig, String> {
     let preset = over.pretrain.preset.or(file.pretrain.preset).unwrap_or(Preset::Default);
-    let mut c = PretrainConfig { threads: file.threads, ..PretrainConfig::preset(preset, method) };
+    let mut c = PretrainConfig::preset(preset, method);
+    if let Some(variant) = over.pretrain.config.as_ref().or(file.pretrain.config.as_ref()) {
+        let variant = path.parent().unwrap_or(Path::new("")).join(variant);
+        c = crate::run::config_file(&c, &variant).map_err(|e| format!("pretrain.config: {e}"))?;
+        if c.method != method {
+            return Err(format!("pretrain.config: {} sets method {}; the grid's methods say which", variant.display(), c.method));
+        }
+    }
+    c.threads = file.threads;
     if let Some(n) = over.pretrain.episodes.or(file.pretrain.episodes) {
         c.episodes = n;
     }
