@@ -237,3 +237,20 @@ fn a_concave_mesh_collides_as_its_parts_on_request() {
     assert!(err.contains("link[name=block].collision[0].mesh.filename") && err.contains("no faces"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_mesh_edited_in_place_changes_the_robots_content_digest() {
+    let dir = scratch("digest");
+    write_obj(&dir.join("wedge.obj"));
+    let companion = write_robot(&dir, "obj_block", "wedge.obj");
+    let path = companion.to_str().unwrap();
+    let before = RobotModel::content_digest(path).unwrap();
+    assert!(before.contains("wedge.obj crc32"), "{before}");
+    // The same hull, another file: a resume would otherwise continue over another body unawares.
+    let text = std::fs::read_to_string(dir.join("wedge.obj")).unwrap();
+    std::fs::write(dir.join("wedge.obj"), format!("# edited\n{text}")).unwrap();
+    let after = RobotModel::content_digest(path).unwrap();
+    assert_ne!(before, after);
+    assert_eq!(before.split(", ").take(2).collect::<Vec<_>>(), after.split(", ").take(2).collect::<Vec<_>>());
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -135,8 +135,9 @@ impl RobotModel {
 
     /// The content of the files `name_or_path` (as [`Self::load`] takes it) is read from, as a run's
     /// identity records it ([`crate::run::files_digest`]): a built-in robot's `models/` files as
-    /// this build carries them, or the companion file and the URDF it names. A robot edited in place
-    /// is then another robot to a resume. (Meshes a URDF names are not included.)
+    /// this build carries them, or the companion file and the URDF it names, and each mesh file the
+    /// URDF's collisions read (where they resolve through the package path in the environment). A
+    /// robot edited in place, or one of its meshes, is then another robot to a resume.
     pub fn content_digest(name_or_path: &str) -> Result<String, RobotError> {
         if let Some((name, toml_text, urdf_text)) = BUILTIN.iter().find(|(n, ..)| *n == name_or_path) {
             return Ok(crate::run::files_digest([
@@ -148,17 +149,27 @@ impl RobotModel {
             std::fs::read(path).map_err(|e| RobotError::Io { path: path.to_path_buf(), message: e.to_string() })
         };
         let path = Path::new(name_or_path);
-        if path.extension().is_some_and(|e| e == "toml") {
-            let toml = read(path)?;
+        let named = |p: &Path| p.display().to_string();
+        let (mut files, urdf_path) = if path.extension().is_some_and(|e| e == "toml") {
             let urdf_path = ModelData::from_file(path)?.urdf_path(path);
-            let urdf = read(&urdf_path)?;
-            let named = |p: &Path| p.display().to_string();
-            return Ok(crate::run::files_digest([(named(path), &toml[..]), (named(&urdf_path), &urdf[..])]));
+            (vec![(named(path), read(path)?), (named(&urdf_path), read(&urdf_path)?)], urdf_path)
+        } else if path.extension().is_some_and(|e| e == "urdf") {
+            (vec![(named(path), read(path)?)], path.to_path_buf())
+        } else {
+            return Err(RobotError::UnknownRobot(name_or_path.to_string()));
+        };
+        // A URDF that does not load here says so when the robot is built; its digest is its text.
+        if let Ok(description) = urdf::load_urdf_with(&urdf_path, &PackagePath::from_env()) {
+            let mut meshes: Vec<PathBuf> =
+                description.links.iter().flat_map(|l| &l.collisions).filter_map(|c| c.mesh.as_ref().map(|m| m.file.clone())).collect();
+            meshes.sort();
+            meshes.dedup();
+            for mesh in meshes {
+                let bytes = read(&mesh)?;
+                files.push((named(&mesh), bytes));
+            }
         }
-        if path.extension().is_some_and(|e| e == "urdf") {
-            return Ok(crate::run::files_digest([(path.display().to_string(), &read(path)?[..])]));
-        }
-        Err(RobotError::UnknownRobot(name_or_path.to_string()))
+        Ok(crate::run::files_digest(files.iter().map(|(name, bytes)| (name.clone(), &bytes[..]))))
     }
 
     /// A bare URDF with its derived companion ([`ModelData::derived`]); `root` overrides the root's
