@@ -353,3 +353,36 @@ fn a_resume_refuses_another_runs_checkpoint_and_an_edited_robot_file() {
     assert!(err.contains("run.json: task_digest is gaps.toml crc32"), "{err}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn a_flag_left_out_keeps_the_config_files_value() {
+    let dir = std::env::temp_dir().join(format!("cmsprl-cli-layers-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    // `--seed` and `--threads` used to overwrite the file's values with their defaults (0 and 2).
+    std::fs::write(dir.join("c.toml"), "seed = 7\nthreads = 1\n").unwrap();
+    let config = |folder: &str| -> serde_json::Value {
+        serde_json::from_slice(&std::fs::read(dir.join("runs").join(folder).join("config.json")).unwrap()).unwrap()
+    };
+    let small = ["--steps", "40", "--horizon", "20", "--random-steps", "20", "--hidden-width", "8"];
+    run(&dir, &[&["train-sac", "--config", "c.toml"][..], &small].concat());
+    let c = config("sac-cheetah-seed7");
+    assert_eq!((c["train"]["seed"].as_u64(), c["train"]["threads"].as_u64()), (Some(7), Some(1)), "{c}");
+    // A flag given wins over the file.
+    run(&dir, &[&["train-sac", "--config", "c.toml", "--seed", "3", "--threads", "2"][..], &small].concat());
+    let c = config("sac-cheetah-seed3");
+    assert_eq!((c["train"]["seed"].as_u64(), c["train"]["threads"].as_u64()), (Some(3), Some(2)), "{c}");
+    // Without the file, the defaults: seed 0, 2 threads.
+    run(&dir, &[&["train-sac", "--name", "plain"][..], &small].concat());
+    let c = config("plain");
+    assert_eq!((c["train"]["seed"].as_u64(), c["train"]["threads"].as_u64()), (Some(0), Some(2)), "{c}");
+    // Pre-training and task training take the file's threads too.
+    std::fs::write(dir.join("p.toml"), "threads = 1\n").unwrap();
+    run(&dir, &["pretrain", "--preset", "quick", "--config", "p.toml", "--name", "pre"]);
+    assert_eq!(config("pre")["pretrain"]["threads"].as_u64(), Some(1));
+    let task = ["train", "--robot", "walker", "--task", "gaps", "--method", "sac", "--preset", "quick", "--steps", "60"];
+    run(&dir, &[&task[..], &["--config", "c.toml", "--name", "task"]].concat());
+    let c = config("task");
+    assert_eq!((c["seed"].as_u64(), c["threads"].as_u64()), (Some(7), Some(1)), "{c}");
+    std::fs::remove_dir_all(&dir).ok();
+}

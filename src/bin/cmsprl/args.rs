@@ -8,6 +8,9 @@ use cmsprl::rl::SacConfig;
 
 pub type CliResult = Result<(), Box<dyn std::error::Error>>;
 
+/// Update threads where neither --threads nor a --config file names them (both cores of a 2-core machine).
+pub const DEFAULT_THREADS: usize = 2;
+
 /// Where a long run lives and how it is run.
 #[derive(clap::Args, Clone, Debug)]
 pub struct RunArgs {
@@ -19,8 +22,9 @@ pub struct RunArgs {
     #[arg(long)]
     pub resume: bool,
     /// Threads per update (the numbers do not depend on it; 2 uses both cores of a 2-core machine).
-    #[arg(long, default_value_t = 2)]
-    pub threads: usize,
+    /// Default: the --config file's `threads`, else 2.
+    #[arg(long)]
+    pub threads: Option<usize>,
     /// A TOML file of config fields laid over the preset (any hyperparameter; flags win over it). The
     /// file is checked as laid over the preset, before the flags: each value must be valid on its own.
     #[arg(long)]
@@ -50,6 +54,21 @@ impl RunArgs {
             sac.precision = p;
         }
         println!("arithmetic: {}", sac.precision);
+    }
+
+    /// `base` (a preset) with the CLI's thread count, the --config file laid over it (checked), then
+    /// --threads if given: a flag left out keeps the file's value. `threads` picks the config's field.
+    pub fn layered_run<T: serde::Serialize + serde::de::DeserializeOwned + cmsprl::run::Validate>(
+        &self,
+        mut base: T,
+        threads: impl Fn(&mut T) -> &mut usize,
+    ) -> Result<T, cmsprl::run::RunError> {
+        *threads(&mut base) = DEFAULT_THREADS;
+        let mut config = self.layered(base)?;
+        if let Some(n) = self.threads {
+            *threads(&mut config) = n;
+        }
+        Ok(config)
     }
 
     /// `base` with the --config file laid over it, checked.

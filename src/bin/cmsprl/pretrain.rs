@@ -90,8 +90,7 @@ pub fn pretrain(args: PretrainArgs) -> CliResult {
         collect_ahead,
         run,
     } = args;
-    let mut config = run.layered(PretrainConfig::preset(preset, method))?;
-    config.threads = run.threads;
+    let mut config = run.layered_run(PretrainConfig::preset(preset, method), |c| &mut c.threads)?;
     if let Some(sd) = skill_std {
         config.skill_std = sd;
     }

@@ -29,8 +29,9 @@ pub struct TrainArgs {
     /// quick | default | paper (Table Params2: 1e4 episodes of 1000 steps)
     #[arg(long, value_enum, default_value_t = Preset::Default)]
     pub preset: Preset,
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
+    /// The run's seed (default: the --config file's `seed`, else 0).
+    #[arg(long)]
+    pub seed: Option<u64>,
     /// N2: task episodes (the preset's if absent; the SAC baseline trains N2 · T steps). With
     /// --resume, extends or shortens the run.
     #[arg(long)]
@@ -60,8 +61,9 @@ pub struct TrainSacArgs {
     /// Environment steps in total (TrainConfig's if absent). With --resume, the run's new total.
     #[arg(long)]
     pub steps: Option<u64>,
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
+    /// The run's seed (default: the --config file's `seed`, else 0).
+    #[arg(long)]
+    pub seed: Option<u64>,
     /// γ: discount factor (SacConfig's if absent, as every setting below).
     #[arg(long)]
     pub gamma: Option<f64>,
@@ -110,7 +112,7 @@ pub fn train_sac(args: TrainSacArgs) -> CliResult {
         )
         .into());
     }
-    let mut config = args.run.layered(TrainConfig::default())?;
+    let mut config = args.run.layered_run(TrainConfig::default(), |c| &mut c.threads)?;
     set(&mut config.sac.gamma, args.gamma);
     set(&mut config.sac.tau, args.tau);
     if let Some(lr) = args.lr {
@@ -128,12 +130,12 @@ pub fn train_sac(args: TrainSacArgs) -> CliResult {
     }
     set(&mut config.eval_every, args.eval_every);
     set(&mut config.eval_episodes, args.eval_episodes);
-    (config.seed, config.threads) = (args.seed, args.run.threads);
+    set(&mut config.seed, args.seed);
     args.run.set_precision(&mut config.sac);
     config.validate()?;
     let model = Arc::new(RobotModel::load(&args.robot)?);
     let mut env = BasicEnv::new(model, BasicEnvConfig { horizon: args.horizon, ..Default::default() })?;
-    let run = args.run.folder(format!("sac-{}-seed{}", args.robot, args.seed))?;
+    let run = args.run.folder(format!("sac-{}-seed{}", args.robot, config.seed))?;
     // Everything but the budget and the thread count makes the run the run it is.
     let identity = RunIdentity::of(RunKind::TrainSac)
         .fixed("robot", &args.robot)
@@ -180,17 +182,17 @@ pub fn train_sac(args: TrainSacArgs) -> CliResult {
 
 pub fn train(args: TrainArgs) -> CliResult {
     let TrainArgs { robot, task, skills, method, preset, seed, episodes, steps, updates_per, run } = args;
-    let mut config = run.layered(HrlConfig::preset(preset))?;
+    let mut config = run.layered_run(HrlConfig::preset(preset), |c| &mut c.threads)?;
     set(&mut config.episodes, episodes);
     if steps.is_some() {
         config.total_steps = steps;
     }
     set(&mut config.updates_per, updates_per);
-    (config.seed, config.threads) = (seed, run.threads);
+    set(&mut config.seed, seed);
     run.set_precision(&mut config.sac);
     // Robot and task files are named by their stems.
     let stem = |s: &str| std::path::Path::new(s).file_stem().map_or(s.to_string(), |f| f.to_string_lossy().into_owned());
-    let folder = run.folder(format!("{method}-{}-{}-{preset}-seed{seed}", stem(&robot), stem(&task)))?;
+    let folder = run.folder(format!("{method}-{}-{}-{preset}-seed{}", stem(&robot), stem(&task), config.seed))?;
     let spec = TaskRunSpec { robot, task, method, skills, config, preset: preset.name().into() };
     let (total, unit) = spec.budget();
     let mut bar = Progress::new(total, unit)?;
