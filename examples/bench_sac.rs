@@ -153,6 +153,17 @@ fn main() {
     let only_case = std::env::args().nth(2).map(|s| s.to_lowercase());
     let only_threads: Option<usize> = std::env::args().nth(3).and_then(|s| s.parse().ok());
     let only_precision = std::env::args().nth(4).map(|s| s.to_lowercase());
+    // An arithmetic asked for that this CPU cannot run is refused with the reason (it printed an empty table).
+    if let Some(p) = &only_precision {
+        let asked: Precision = p.parse().unwrap_or_else(|e| {
+            eprintln!("bench_sac: {e}");
+            std::process::exit(2)
+        });
+        if let Err(why) = asked.check_available() {
+            eprintln!("bench_sac: {asked} {why}");
+            std::process::exit(2);
+        }
+    }
     println!(
         "SAC update, D2RL 4 x 256 actor and twin critics, batch 256, {updates} updates per cell (median of 5 blocks)"
     );

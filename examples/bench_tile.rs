@@ -33,9 +33,9 @@ fn time(repeats: usize, mut f: impl FnMut()) -> f64 {
 
 fn main() {
     let repeats: usize = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(10);
-    if !tile::available() {
-        println!("this CPU (or OS) offers no AMX tiles: the networks use faer's f32 products");
-        return;
+    if let Err(why) = cmsprl::nn::Precision::Bf16.check_available() {
+        eprintln!("bench_tile: the bf16 tile path {why}; the networks use faer's f32 products here");
+        std::process::exit(2);
     }
     let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
     println!("product (M × K × N)                 threads  f32 ms  GFLOP/s  bf16 ms  GFLOP/s  speed-up  max err / Σ|a||b|");

@@ -55,10 +55,10 @@ fn fig7_averages_the_smoothed_runs_and_writes_one_png_per_robot() {
     assert_eq!(run_robot(&runs[0]).unwrap(), "cheetah");
     let band = fig7_band(runs, 20).unwrap();
     assert_eq!(band.x, (0..8).map(f64::from).collect::<Vec<_>>());
-    // The band is mean ± std, so it holds the mean line everywhere, and the mean is that of the
-    // two runs' moving averages.
+    // The band is mean ± std, the mean that of the two runs' moving averages (checked below).
     let (lo, hi) = (band.lower(), band.upper());
-    assert!((0..8).all(|i| lo[i] <= band.mean[i] && band.mean[i] <= hi[i]));
+    assert!((0..8).all(|i| (lo[i] - (band.mean[i] - band.std[i])).abs() < 1e-12 && (hi[i] - (band.mean[i] + band.std[i])).abs() < 1e-12));
+    assert!(band.std.iter().any(|&s| s > 0.0), "two runs of other seeds differ somewhere");
     let column = |run: &Path| -> Vec<f64> {
         let text = std::fs::read_to_string(run.join("metrics.csv")).unwrap();
         let mut lines = text.lines();

@@ -239,9 +239,13 @@ fn no_input_makes_the_loader_panic() {
         let path = entry.unwrap().path();
         if path.extension().is_some_and(|e| e == "urdf") {
             let text = std::fs::read_to_string(&path).unwrap();
+            let name = path.file_name().unwrap().to_string_lossy().into_owned();
             for cut in (0..text.len()).step_by(7) {
                 if text.is_char_boundary(cut) {
-                    let _ = cmsprl::robot::parse_urdf(&text[..cut], &path);
+                    // A cut that still parses is fine; a refusal names the file.
+                    if let Err(e) = cmsprl::robot::parse_urdf(&text[..cut], &path) {
+                        assert!(e.to_string().contains(&name), "{name} cut at {cut}: {e}");
+                    }
                 }
             }
         }

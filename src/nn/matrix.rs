@@ -102,6 +102,17 @@ impl Precision {
     pub fn fastest() -> Self {
         if super::tile::available() { Self::Bf16 } else { Self::F32 }
     }
+
+    /// Whether this CPU runs this arithmetic; the reason when it does not (what a bf16 run, or a
+    /// benchmark asked for bf16, is refused with).
+    pub fn check_available(self) -> Result<(), &'static str> {
+        match self {
+            Self::Bf16 if !super::tile::available() => {
+                Err("needs a CPU with AMX matrix tiles, which this one lacks (use f32)")
+            }
+            _ => Ok(()),
+        }
+    }
 }
 
 impl std::str::FromStr for Precision {

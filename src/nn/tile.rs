@@ -647,7 +647,14 @@ mod tests {
     #[test]
     fn the_tile_product_equals_the_bf16_reference_at_every_shape_and_thread_count() {
         if !available() {
-            eprintln!("no AMX tiles on this CPU: the f32 path is the one in use, nothing to check here");
+            // Without tiles the kernel refuses every product, leaving the destination as it was, so the
+            // caller's f32 path computes it; and a bf16 run is refused where it is asked for.
+            let mut c = contiguous(&random(5, 3, 3));
+            let before = c.clone();
+            assert!(!gemm_bf16(c.view_mut(), false, random(5, 4, 1).as_ref(), random(4, 3, 2).as_ref(), 1));
+            assert_eq!(c, before);
+            let err = crate::nn::Precision::Bf16.check_available().unwrap_err();
+            assert!(err.to_string().contains("AMX"), "{err}");
             return;
         }
         let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
@@ -676,6 +683,11 @@ mod tests {
     #[test]
     fn transposed_and_strided_operands_are_read_as_the_views_say() {
         if !available() {
+            // Refused whatever the views (the f32 path reads them; its own tests cover it).
+            let (at, wide) = (random(41, 33, 4), random(41, 50, 5));
+            let mut c = Matrix::zeros(33, 20);
+            assert!(!gemm_bf16(c.view_mut(), false, at.as_ref().transpose(), wide.as_ref().subcols(7, 20), 1));
+            assert!(c.data().iter().all(|&v| v == 0.0));
             return;
         }
         // The tile product of `a` and `b` (from the packers' buffers as the last product left them)

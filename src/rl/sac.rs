@@ -111,8 +111,8 @@ impl SacConfig {
     pub fn validate(&self) -> Result<(), SacError> {
         let bad =
             |name, value: &dyn std::fmt::Display, why| Err(SacError::BadConfig { name, value: value.to_string(), why });
-        if self.precision == Precision::Bf16 && !crate::nn::tile::available() {
-            return bad("precision", &"bf16", "needs a CPU with AMX matrix tiles, which this one lacks (use f32)");
+        if let Err(why) = self.precision.check_available() {
+            return bad("precision", &self.precision, why);
         }
         if !(0.0..=1.0).contains(&self.gamma) {
             return bad("gamma", &self.gamma, "must be in [0, 1]");
