@@ -22,6 +22,8 @@ pub enum FeatureKind {
     Identity,
     TorsoAnglesAndToes,
     BodiesInPelvisFrame,
+    /// An environment's own φ (`PretrainEnv::features` of an environment outside the crate).
+    Env,
 }
 
 /// φ for one robot: the kind and the links it reads.
@@ -63,7 +65,8 @@ impl FeatureFn {
     /// Length of φ(s).
     pub fn dim(&self) -> usize {
         match self.kind {
-            FeatureKind::Identity => self.obs_dim,
+            // `for_robot` never picks `Env` (an outside environment's own φ); as identity if it did.
+            FeatureKind::Identity | FeatureKind::Env => self.obs_dim,
             FeatureKind::TorsoAnglesAndToes => 3 + 3 * self.links.len(),
             FeatureKind::BodiesInPelvisFrame => 3 * self.links.len(),
         }
@@ -74,7 +77,7 @@ impl FeatureFn {
     pub fn compute(&self, world: &World, obs: &[f32], out: &mut Vec<f32>) {
         out.clear();
         match self.kind {
-            FeatureKind::Identity => out.extend_from_slice(obs),
+            FeatureKind::Identity | FeatureKind::Env => out.extend_from_slice(obs),
             FeatureKind::TorsoAnglesAndToes | FeatureKind::BodiesInPelvisFrame => {
                 let frame = world.link_pose(self.frame).unwrap_or_else(Isometry3::identity);
                 if self.kind == FeatureKind::TorsoAnglesAndToes {

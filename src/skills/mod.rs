@@ -1,5 +1,6 @@
 //! `skills`: CMS-PRL pre-training of a motor primitive module π_θ(a | s, z^c) in the basic
-//! environment (Algorithm 1), and the baselines that share its loop.
+//! environment of one of our robots or in any environment that provides the motor reward and φ
+//! ([`pretrain_env::PretrainEnv`]) (Algorithm 1), and the baselines that share its loop.
 //!
 //! Owns the skill encoder E_ξ and its SD objective (eq7, eq8: [`encoder`]), the discriminator q_φ and
 //! the mutual-information reward (eq13, eq14: [`discriminator`]), the feature function φ per robot
@@ -17,6 +18,7 @@ pub mod encoder;
 pub mod features;
 pub mod learner;
 pub mod pretrain;
+pub mod pretrain_env;
 pub mod report;
 pub mod stats;
 
@@ -32,7 +34,8 @@ pub use discriminator::Discriminator;
 pub use encoder::{SdForm, SkillEncoder};
 pub use features::{FeatureFn, FeatureKind};
 pub use learner::Learner;
-pub use pretrain::{PretrainRow, PretrainSummary, Pretrainer, pretrain, pretrain_identity};
+pub use pretrain::{PretrainRow, PretrainSummary, Pretrainer, pretrain, pretrain_identity, pretrain_in};
+pub use pretrain_env::{PretrainEnv, RobotPretrainEnv};
 pub use report::{SkillReport, SkillReportConfig, SkillRow, SkillSummary, basic_env_for, skill_report, skill_report_for_run};
 pub use stats::spearman;
 

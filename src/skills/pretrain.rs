@@ -18,7 +18,6 @@
 //! taken under), so the target V(s′) is evaluated for the same latent skill.
 
 use std::path::Path;
-use std::sync::Arc;
 use std::time::Instant;
 
 use rand::{RngExt, SeedableRng};
@@ -31,16 +30,13 @@ use super::artifact::{ARTIFACT_KIND, ARTIFACT_TENSORS, ARTIFACT_VERSION, Artifac
 use super::config::{Method, PretrainConfig};
 use super::discriminator::Discriminator;
 use super::encoder::SkillEncoder;
-use super::features::FeatureFn;
-use crate::env::Env;
+use super::pretrain_env::{RobotPretrainEnv, PretrainEnv};
 use crate::nn::Matrix;
 use crate::rl::checkpoint::{self, CheckpointError, JobState};
 use crate::rl::{Batch, ReplayBuffer, Sac, Transition, UpdateStats};
-use crate::robot::RobotModel;
 use crate::run::{
     BlowupGuard, Cadence, Every, Job, Progress, RngState, RunFolder, RunIdentity, RunKind, TensorRef, episode_seed,
 };
-use crate::task::{BasicEnv, BasicEnvConfig, RobotEnv};
 
 /// Extra replay columns before φ(s′): the discrete skill z and the motor reward r^m.
 const EXTRA_Z: usize = 0;
@@ -176,8 +172,7 @@ impl Rollout {
 /// its own stream draws z and the latent-skill noise. No stream is shared with the learner, so
 /// neither thread's timing can change a number.
 struct Collector {
-    env: BasicEnv,
-    features: FeatureFn,
+    env: Box<dyn PretrainEnv>,
     policy: Sac,
     encoder: SkillEncoder,
     rng: ChaCha8Rng,
@@ -193,7 +188,7 @@ impl Collector {
     }
 
     fn roll_out(&mut self, config: &PretrainConfig, seed: u64, episode: u64) -> Result<Rollout, SkillError> {
-        roll_out(&mut self.env, &self.features, &mut self.policy, &self.encoder, &mut self.rng, config, seed, episode)
+        roll_out(self.env.as_mut(), &mut self.policy, &self.encoder, &mut self.rng, config, seed, episode)
     }
 }
 
@@ -201,8 +196,7 @@ impl Collector {
 /// a fresh z^c from E_ξ each step, actions from `policy`.
 #[allow(clippy::too_many_arguments)] // the pieces of a pre-training run a rollout borrows apart from the learner
 fn roll_out(
-    env: &mut BasicEnv,
-    features: &FeatureFn,
+    env: &mut dyn PretrainEnv,
     policy: &mut Sac,
     encoder: &SkillEncoder,
     rng: &mut ChaCha8Rng,
@@ -231,7 +225,7 @@ fn roll_out(
         out.obs.extend_from_slice(&skill);
         policy.act(&out.obs[start..], false, &mut action)?;
         let step = env.step(&action)?;
-        features.compute(env.sim().world(), &step.obs, &mut phi);
+        env.features(&step.obs, &mut phi);
         out.action.extend_from_slice(&action);
         out.next_obs.extend_from_slice(&step.obs);
         out.next_obs.extend_from_slice(&skill);
@@ -268,8 +262,7 @@ pub struct Pretrainer {
     config: PretrainConfig,
     robot: String,
     seed: u64,
-    env: BasicEnv,
-    features: FeatureFn,
+    env: Box<dyn PretrainEnv>,
     sac: Sac,
     encoder: SkillEncoder,
     discriminator: Option<Discriminator>,
@@ -295,13 +288,20 @@ struct UpdateMeans {
 }
 
 impl Pretrainer {
+    /// Pre-training of `robot` (a built-in name or a robot file) in its basic environment.
     pub fn new(robot: &str, config: &PretrainConfig, seed: u64) -> Result<Self, SkillError> {
         config.validate()?;
-        let model = Arc::new(RobotModel::load(robot)?);
-        let features = FeatureFn::for_robot(&model)?;
-        let env_config =
-            BasicEnvConfig { horizon: config.horizon, reward: config.motor_reward(), ..BasicEnvConfig::default() };
-        let env = BasicEnv::new(model.clone(), env_config.clone())?;
+        Self::with_env(Box::new(RobotPretrainEnv::new(robot, config)?), config, seed)
+    }
+
+    /// Pre-training in any environment that provides the motor reward and φ ([`PretrainEnv`]); its
+    /// episodes are cut at `config.horizon` steps (T) if the environment's own horizon is longer.
+    pub fn with_env(env: Box<dyn PretrainEnv>, config: &PretrainConfig, seed: u64) -> Result<Self, SkillError> {
+        config.validate()?;
+        if env.feature_dim() == 0 {
+            return Err(SkillError::Features { robot: env.name(), why: "φ has no values (feature_dim 0)".into() });
+        }
+        let robot = env.name();
         let (obs_dim, action_dim, dz) = (env.obs_dim(), env.action_dim(), config.skill_dim);
         // One seed, split into independent streams: the agent's, the skill modules' and the loop's.
         let mut sac = Sac::new(obs_dim + dz, action_dim, config.sac.clone(), episode_seed(seed, u64::MAX))?;
@@ -313,7 +313,7 @@ impl Pretrainer {
         let (mut discriminator, mut aps) = (None, None);
         if config.method.uses_discriminator() {
             let d = Discriminator::new(
-                features.dim(),
+                env.feature_dim(),
                 &config.discriminator_hidden,
                 config.num_skills,
                 config.discriminator_lr,
@@ -323,14 +323,13 @@ impl Pretrainer {
         } else {
             aps = Some(ApsFeatures::new(obs_dim, &config.aps_feature_hidden, dz, config.aps_lr, &mut init_rng)?);
         }
-        let replay = ReplayBuffer::new(config.replay_capacity, obs_dim + dz, action_dim, EXTRA_PHI + features.dim())?;
+        let replay = ReplayBuffer::new(config.replay_capacity, obs_dim + dz, action_dim, EXTRA_PHI + env.feature_dim())?;
         let collector = match config.collect_ahead {
             true => {
                 let mut policy = sac.clone();
                 *policy.rng_mut() = ChaCha8Rng::seed_from_u64(episode_seed(seed, u64::MAX - 3));
                 Some(Collector {
-                    env: BasicEnv::new(model, env_config)?,
-                    features: features.clone(),
+                    env: env.fork()?,
                     policy,
                     encoder: encoder.clone(),
                     rng: ChaCha8Rng::seed_from_u64(episode_seed(seed, u64::MAX - 4)),
@@ -341,10 +340,9 @@ impl Pretrainer {
         };
         Ok(Self {
             config: config.clone(),
-            robot: robot.to_string(),
+            robot,
             seed,
             env,
-            features,
             sac,
             encoder,
             discriminator,
@@ -378,6 +376,33 @@ impl Pretrainer {
     /// The run checkpointed in `dir`, to continue for `episodes` episodes in all with `threads`
     /// threads (the only settings a resume may change; everything else is the checkpoint's).
     pub fn resume(dir: &Path, episodes: u64, threads: usize) -> Result<Self, SkillError> {
+        Self::resume_in(dir, episodes, threads, |robot, config| Ok(Box::new(RobotPretrainEnv::new(robot, config)?)))
+    }
+
+    /// [`Self::resume`] in `env`, the environment the run started in (refused if its name differs).
+    pub fn resume_with_env(
+        dir: &Path,
+        env: Box<dyn PretrainEnv>,
+        episodes: u64,
+        threads: usize,
+    ) -> Result<Self, SkillError> {
+        Self::resume_in(dir, episodes, threads, move |robot, _| {
+            if env.name() == robot {
+                Ok(env)
+            } else {
+                let found = format!("{}: robot is {robot}, not {}", dir.join(checkpoint::MANIFEST).display(), env.name());
+                Err(CheckpointError::BadManifest(found).into())
+            }
+        })
+    }
+
+    /// The checkpoint in `dir` continued in the environment `make_env` builds for its robot and config.
+    fn resume_in(
+        dir: &Path,
+        episodes: u64,
+        threads: usize,
+        make_env: impl FnOnce(&str, &PretrainConfig) -> Result<Box<dyn PretrainEnv>, SkillError>,
+    ) -> Result<Self, SkillError> {
         let manifest = checkpoint::read_manifest(dir)?;
         let manifest_path = dir.join(checkpoint::MANIFEST);
         let bad = |what: &str, e: serde_json::Error| {
@@ -386,7 +411,8 @@ impl Pretrainer {
         let run: PretrainRun = serde_json::from_value(manifest.config.clone()).map_err(|e| bad("config", e))?;
         let state: PretrainState = serde_json::from_value(manifest.job.clone()).map_err(|e| bad("job", e))?;
         let config = PretrainConfig { episodes, threads, ..run.pretrain };
-        let mut job = Self::new(&run.robot, &config, run.seed)?;
+        config.validate()?;
+        let mut job = Self::with_env(make_env(&run.robot, &config)?, &config, run.seed)?;
         if state.collector.is_some() != job.collector.is_some() {
             return Err(CheckpointError::BadManifest(format!(
                 "{}: job.collector {} while the config's collect_ahead is {}",
@@ -399,7 +425,7 @@ impl Pretrainer {
         // The pending episode's transitions come back as tensors of the sizes its state gives.
         let pending = state.collector.as_ref().and_then(|c| c.pending.as_ref());
         let mut terminated = vec![0.0f32; pending.map_or(0, |p| p.steps)];
-        let widths = (job.env.obs_dim() + config.skill_dim, job.env.action_dim(), EXTRA_PHI + job.features.dim());
+        let widths = (job.env.obs_dim() + config.skill_dim, job.env.action_dim(), EXTRA_PHI + job.env.feature_dim());
         let mut slots = job.encoder.learner_mut().checkpoint_slots("encoder");
         if let (Some(p), Some(c)) = (pending, job.collector.as_mut()) {
             let n = p.steps;
@@ -472,8 +498,7 @@ impl Pretrainer {
         let episode = self.progress.episodes;
         let rollout = match self.collector.as_mut() {
             None => roll_out(
-                &mut self.env,
-                &self.features,
+                self.env.as_mut(),
                 &mut self.sac,
                 &self.encoder,
                 &mut self.rng,
@@ -606,7 +631,7 @@ impl Pretrainer {
             self.encoder.sd_step();
         }
         let c = &self.config;
-        let (b, obs_dim, dz, fdim) = (c.sac.batch_size, self.env.obs_dim(), c.skill_dim, self.features.dim());
+        let (b, obs_dim, dz, fdim) = (c.sac.batch_size, self.env.obs_dim(), c.skill_dim, self.env.feature_dim());
         let (beta, method, activity, num_skills, knn) = (c.beta, c.method, c.activity, c.num_skills, c.aps_knn);
         self.replay.sample(b, &mut self.rng, &mut self.batch)?;
         let batch = &mut self.batch;
@@ -647,8 +672,8 @@ impl Pretrainer {
             kind: ARTIFACT_KIND.into(),
             robot: self.robot.clone(),
             method: self.method(),
-            feature: self.features.kind(),
-            feature_dim: self.features.dim(),
+            feature: self.env.feature_kind(),
+            feature_dim: self.env.feature_dim(),
             obs_dim: self.env.obs_dim(),
             action_dim: self.env.action_dim(),
             skill_dim: self.config.skill_dim,
@@ -747,9 +772,14 @@ fn row_major_to_matrix(data: &[f32], n: usize) -> Matrix {
 /// What makes a pre-training run the run it is (`run.json`): robot (by name and by the content of
 /// its files), method, seed and every setting but the budget and the thread count.
 pub fn pretrain_identity(robot: &str, config: &PretrainConfig, seed: u64) -> RunIdentity {
+    identity(robot, crate::robot::RobotModel::content_digest(robot).ok(), config, seed)
+}
+
+/// [`pretrain_identity`] with the robot's content digest given (none for an outside environment).
+fn identity(robot: &str, digest: Option<String>, config: &PretrainConfig, seed: u64) -> RunIdentity {
     RunIdentity::of(RunKind::Pretrain)
         .fixed("robot", robot)
-        .fixed_since("robot_digest", crate::robot::RobotModel::content_digest(robot).ok())
+        .fixed_since("robot_digest", digest)
         .fixed("method", config.method)
         .fixed("seed", seed)
         .fixed_fields(config, &["episodes", "threads"])
@@ -772,11 +802,42 @@ pub fn pretrain(
 ) -> Result<PretrainSummary, SkillError> {
     config.validate()?;
     let folder = RunFolder::claim(run_dir, &pretrain_identity(robot, config, seed), resume, "pre-training run")?;
-    let mut job = if folder.resuming() {
+    let job = if folder.resuming() {
         Pretrainer::resume(&folder.checkpoint_dir(), config.episodes, config.threads)?
     } else {
         Pretrainer::new(robot, config, seed)?
     };
+    drive_in_folder(job, &folder, on_episode)
+}
+
+/// [`pretrain`] in any environment ([`PretrainEnv`]): the run records the environment by its name,
+/// and a resume continues only in an environment of that name (the caller builds it as it was).
+pub fn pretrain_in(
+    env: Box<dyn PretrainEnv>,
+    config: &PretrainConfig,
+    seed: u64,
+    run_dir: &Path,
+    resume: bool,
+    on_episode: &mut dyn FnMut(&PretrainRow) -> Result<(), SkillError>,
+) -> Result<PretrainSummary, SkillError> {
+    config.validate()?;
+    let folder = RunFolder::claim(run_dir, &identity(&env.name(), None, config, seed), resume, "pre-training run")?;
+    let job = if folder.resuming() {
+        Pretrainer::resume_with_env(&folder.checkpoint_dir(), env, config.episodes, config.threads)?
+    } else {
+        Pretrainer::with_env(env, config, seed)?
+    };
+    drive_in_folder(job, &folder, on_episode)
+}
+
+/// Runs `job` in its claimed `folder` to its budget: `config.json`, `metrics.csv`, checkpoints and
+/// the final module.
+fn drive_in_folder(
+    mut job: Pretrainer,
+    folder: &RunFolder,
+    on_episode: &mut dyn FnMut(&PretrainRow) -> Result<(), SkillError>,
+) -> Result<PretrainSummary, SkillError> {
+    let (robot, seed, run_dir) = (job.robot.clone(), job.seed, folder.path().to_path_buf());
     let resolved = serde_json::json!({ "command": "pretrain", "robot": robot, "seed": seed, "pretrain": job.config() });
     folder.write_config(&resolved)?;
     let mut metrics = folder.metrics::<PretrainRow>()?;
