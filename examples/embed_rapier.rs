@@ -11,7 +11,8 @@ use std::sync::Arc;
 
 use cmsprl::physics::{GRAVITY, Robot, RobotOptions, TERRAIN_GROUPS, integration_parameters};
 use cmsprl::robot::RobotModel;
-use rapier3d::prelude::*;
+// The rapier the crate builds with, as it re-exports it (no second version to match by hand).
+use cmsprl::rapier3d::prelude::*;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let seconds: f64 = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(5.0);

@@ -20,7 +20,8 @@ use cmsprl::physics::{GRAVITY, Robot, RobotOptions, TERRAIN_GROUPS, integration_
 use cmsprl::robot::{PackagePath, RobotModel, RootKind};
 use cmsprl::run::Preset;
 use cmsprl::skills::{FeatureKind, Method, PretrainConfig, PretrainEnv, PretrainedModule, pretrain_in};
-use rapier3d::prelude::*;
+// The rapier the crate builds with, as it re-exports it (no second version to match by hand).
+use cmsprl::rapier3d::prelude::*;
 
 /// The scene: a rapier world of its own with a floor and the robot, rebuilt at every reset.
 pub struct OwnScene {
@@ -80,7 +81,7 @@ impl OwnScene {
     /// forward speed over it, or `None` when the state left the finite numbers (a blow-up).
     fn advance(&mut self, action: &[f32]) -> Result<Option<f64>, EnvError> {
         check_action(action, self.model.action_dim())?;
-        let setup = |e: cmsprl::physics::HandleError| EnvError::Setup(e.to_string());
+        let setup = |e: cmsprl::physics::HandleError| EnvError::Failed(e.to_string());
         let x0 = self.robot.view(&self.multibody_joints).map_err(setup)?.torso_pose().translation.x;
         self.robot.set_action(action);
         for _ in 0..self.model.frame_skip() {
@@ -110,7 +111,7 @@ impl OwnScene {
 
     /// The joint state without the torso's x (so the policy does not depend on where it is).
     fn observe(&self) -> Result<Vec<f32>, EnvError> {
-        let view = self.robot.view(&self.multibody_joints).map_err(|e| EnvError::Setup(e.to_string()))?;
+        let view = self.robot.view(&self.multibody_joints).map_err(|e| EnvError::Failed(e.to_string()))?;
         Ok(view.qpos()[1..].iter().chain(&view.qvel()).map(|&v| v as f32).collect())
     }
 

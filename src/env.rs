@@ -78,6 +78,10 @@ pub enum EnvError {
     NeedsReset,
     #[error("environment setup failed: {0}")]
     Setup(String),
+    /// The environment's own failure while running (its simulator, a resource it reads): what an
+    /// environment outside the crate returns for what is neither a bad action nor a bad setup.
+    #[error("the environment failed: {0}")]
+    Failed(String),
     #[error("the motor primitives failed: {0}")]
     Primitives(String),
     #[error("the policy failed: {0}")]

@@ -15,10 +15,11 @@
 //!
 //! No module reaches upward: `physics` knows nothing of learning, `nn` nothing of robots.
 
-/// The crates our public traits and functions name (`faer::Par` for thread counts, `rand::Rng`
-/// for seeded sampling), at the versions we build with: use these rather than adding them at
-/// another version.
-pub use {faer, rand};
+/// The crates our public traits and functions name, at the versions we build with: `faer::Par` for
+/// thread counts, `rand::Rng` and `rand_chacha::ChaCha8Rng` for seeded sampling, `nalgebra` for the
+/// poses and vectors `physics::World` returns, `rapier3d` for embedding a robot in your own rapier
+/// pipeline (`physics::Robot::insert`). Use these rather than adding them at another version.
+pub use {faer, nalgebra, rand, rand_chacha, rapier3d};
 
 pub mod env;
 pub mod experiment;

@@ -335,7 +335,7 @@ pub fn load_with<N: AgentNetworks>(
 }
 
 /// Trains SAC on `env` for `config.total_steps` steps and returns the trained agent, calling
-/// `on_episode` with each episode's row (write it to `metrics.csv` with [`MetricsCsv`], drive a progress bar…).
+/// `on_episode` with each episode's row (write it to `metrics.csv` with [`crate::run::MetricsFile`], drive a progress bar…).
 ///
 /// With `checkpoint_dir`, checkpoints are written there; if it already holds a checkpoint and
 /// `resume` is true, the run continues from it (its saved config wins over `config` except for
