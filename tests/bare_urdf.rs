@@ -85,11 +85,22 @@ fn a_bare_urdf_arm_turns_to_its_limit_and_stays_on_its_base() {
     assert_eq!(model.action_dim(), 1);
     // Spawned with the base's bottom on the floor (1 mm above it).
     assert!((model.root.origin().translation.z - 0.051).abs() < 1e-9, "{:?}", model.root.origin());
-    let world = run(model, &[1.0], 1000);
+    let mut world = run(model, &[1.0], 990);
     let q = world.qpos();
     let shoulder = *q.last().unwrap();
     assert!((shoulder - 1.0).abs() < 0.05, "full torque turns the shoulder to its upper limit, at {shoulder}");
-    assert!(world.max_speed() < 0.05, "and it rests there");
+    // And it rests there: over 10 more control steps it does not move. (The generalized velocity rapier
+    // reports against the limit is not exactly 0: with the derived armature of 0.01 kg·m² it holds a
+    // fixed point at 1.00013 rad with 0.10 rad/s, the limit's correction undoing it each step.)
+    for _ in 0..10 {
+        world.set_action(&[1.0]);
+        for _ in 0..world.model().frame_skip() {
+            world.step_physics();
+        }
+        let now = *world.qpos().last().unwrap();
+        assert!((now - shoulder).abs() < 1e-4, "it rests at the limit: {now} after {shoulder}");
+    }
+    assert!(world.max_speed() < 0.2, "{}", world.max_speed());
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -98,6 +98,10 @@ pub struct RobotHandles {
     pub link_colliders: Vec<Vec<ColliderHandle>>,
     /// The multibody joints inserted, parents before children (the planar root's first).
     pub joints: Vec<MultibodyJointHandle>,
+    /// For a robot with no joint below its torso (a single rigid body): the massless body, without
+    /// colliders, welded to the torso so that rapier makes a multibody of it (it makes none of one
+    /// body). Its weld is the last of `joints`.
+    pub weld: Option<RigidBodyHandle>,
 }
 
 /// Where one URDF joint lives in the multibody.
@@ -328,6 +332,17 @@ impl Robot {
             );
         }
 
+        // rapier makes no multibody of a lone body (a robot with nothing below its torso, as a
+        // quadrotor's one link): a massless body welded to it makes one, which adds no degree of
+        // freedom, mass or contact.
+        let mut weld = None;
+        if multibody_joints.rigid_body_link(torso_body).is_none() {
+            let pose = bodies.get(torso_body).map(|b| *b.position()).unwrap_or(Pose3::IDENTITY);
+            let w = bodies.insert(RigidBodyBuilder::dynamic().pose(pose).can_sleep(false).build());
+            weld = Some(w);
+            let fixed = GenericJointBuilder::new(JointAxesMask::LOCKED_FIXED_AXES).contacts_enabled(false).build();
+            joints.push(multibody_joints.insert(torso_body, w, fixed, true).ok_or_else(|| refused("weld"))?);
+        }
         // Collapse the fixed root so DoF indices are final, then zero rapier's default damping and
         // set the tables' damping and armature.
         let Some(&link_id) = multibody_joints.rigid_body_link(torso_body) else {
@@ -368,6 +383,7 @@ impl Robot {
             link_bodies: link_body,
             link_colliders,
             joints,
+            weld,
         };
         Ok(Robot {
             handles,

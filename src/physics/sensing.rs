@@ -19,6 +19,55 @@ pub struct Wrench {
     pub force: Vector3<f64>,
 }
 
+/// What went first in a physics blow-up ([`RobotView::divergence`]): the generalized velocity that
+/// diverged, the joint it belongs to (none for a root coordinate) and the body that joint moves (the
+/// torso for a root coordinate).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Divergence {
+    /// The joint's name (`None`: a coordinate of the root).
+    pub joint: Option<String>,
+    /// The link the joint moves (its child), or the torso for the root.
+    pub body: String,
+    /// |velocity| of that coordinate now (rad/s or m/s; NaN or infinite when it is not finite).
+    pub speed: f64,
+    /// Its |velocity| the step before, when known and finite: what picked it among several that
+    /// are no longer finite.
+    pub previous_speed: Option<f64>,
+    /// The other coordinates past the bound (or not finite) in the same physics step, fastest
+    /// first: (joint, or `None` for the root; the body it moves; |velocity|).
+    pub also: Vec<(Option<String>, String, f64)>,
+}
+
+impl std::fmt::Display for Divergence {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match &self.joint {
+            Some(j) => write!(f, "joint `{j}` (moving body `{}`)", self.body)?,
+            None => write!(f, "the root of body `{}`", self.body)?,
+        }
+        if self.speed.is_finite() {
+            write!(f, " at |velocity| {:.3e}", self.speed)?;
+        } else {
+            write!(f, " went non-finite")?;
+        }
+        if let Some(p) = self.previous_speed.filter(|_| !self.speed.is_finite()) {
+            write!(f, " (the fastest of those a step before, at |velocity| {p:.3e})")?;
+        }
+        for (k, (joint, body, speed)) in self.also.iter().enumerate() {
+            let sep = if k == 0 { "; in the same physics step also" } else { "," };
+            match joint {
+                Some(j) => write!(f, "{sep} joint `{j}` (moving body `{body}`)")?,
+                None => write!(f, "{sep} the root of body `{body}`")?,
+            }
+            if speed.is_finite() {
+                write!(f, " at {speed:.3e}")?;
+            } else {
+                write!(f, " not finite")?;
+            }
+        }
+        Ok(())
+    }
+}
+
 /// A robot together with its multibody: the read side of `Robot`.
 #[derive(Clone, Copy)]
 pub struct RobotView<'a> {
@@ -168,6 +217,49 @@ impl<'a> RobotView<'a> {
     /// The largest |generalized velocity| entry, for blow-up detection.
     pub fn max_speed(&self) -> f64 {
         self.mb.generalized_velocity().iter().fold(0.0f64, |m, v| m.max((*v as f64).abs()))
+    }
+
+    /// The coordinate that went first in a blow-up: the first generalized velocity that is not
+    /// finite (where `previous`, the generalized velocity a physics step before, is finite, the one
+    /// of those that was fastest then), else the fastest one; with the joint it belongs to and the
+    /// body that joint moves, and the others past `bound` (rad/s or m/s) in the same step.
+    pub fn divergence(&self, previous: Option<&[f32]>, bound: f64) -> Divergence {
+        let v = self.mb.generalized_velocity();
+        let speeds: Vec<f64> = v.iter().map(|x| (*x as f64).abs()).collect();
+        let before = previous.filter(|p| p.len() == speeds.len() && p.iter().all(|x| x.is_finite()));
+        let broken: Vec<usize> = (0..speeds.len()).filter(|&k| !speeds[k].is_finite()).collect();
+        let pick = if broken.is_empty() {
+            (0..speeds.len()).max_by(|&a, &b| speeds[a].total_cmp(&speeds[b]))
+        } else if let Some(p) = before {
+            broken.iter().copied().max_by(|&a, &b| p[a].abs().total_cmp(&p[b].abs()))
+        } else {
+            broken.first().copied()
+        };
+        let model = &self.robot.model;
+        let d = &model.description;
+        let named = |k: usize| {
+            let joint = (0..d.joints.len()).find(|&j| self.robot.dofs[j].is_some_and(|dof| dof.index == k));
+            (
+                joint.map(|j| d.joints[j].name.clone()),
+                d.links[joint.map_or(model.torso, |j| d.joints[j].child)].name.clone(),
+            )
+        };
+        let mut also: Vec<usize> = (0..speeds.len()).filter(|&k| Some(k) != pick && !(speeds[k] <= bound)).collect();
+        also.sort_by(|&a, &b| speeds[b].partial_cmp(&speeds[a]).unwrap_or(std::cmp::Ordering::Equal));
+        let (joint, body) = pick.map_or((None, d.links[model.torso].name.clone()), named);
+        Divergence {
+            joint,
+            body,
+            speed: pick.map_or(0.0, |k| speeds[k]),
+            previous_speed: pick.and_then(|k| before.map(|p| (p[k] as f64).abs())),
+            also: also
+                .into_iter()
+                .map(|k| {
+                    let (joint, body) = named(k);
+                    (joint, body, speeds[k])
+                })
+                .collect(),
+        }
     }
 
     /// True when every generalized coordinate and velocity is finite.

@@ -38,6 +38,8 @@ pub struct World {
     pw: PhysicsWorld,
     robot: Robot,
     time: f64,
+    /// The generalized velocity before the last physics step (what a blow-up is traced back to).
+    previous_qvel: Vec<f32>,
 }
 
 /// A fresh rapier world with `terrain` and the robot at its zero pose, inserted in the order the
@@ -63,7 +65,8 @@ impl World {
     /// Builds the robot at its zero pose on `terrain`.
     ///
     /// # Panics
-    /// If rapier makes no multibody of the model (nothing in it moves); `try_new` says so instead.
+    /// If rapier refuses one of the model's joints (`InsertError`); `try_new` says so instead. A
+    /// robot of one body (nothing below its torso) is simulated as that body.
     pub fn new(model: Arc<RobotModel>, terrain: Terrain, options: WorldOptions) -> Self {
         match Self::try_new(model, terrain, options) {
             Ok(world) => world,
@@ -74,7 +77,7 @@ impl World {
     /// Builds the robot at its zero pose on `terrain`, or says why rapier cannot take it.
     pub fn try_new(model: Arc<RobotModel>, terrain: Terrain, options: WorldOptions) -> Result<Self, InsertError> {
         let (pw, robot) = build(model, &terrain, options)?;
-        Ok(World { terrain, options, pw, robot, time: 0.0 })
+        Ok(World { terrain, options, pw, robot, time: 0.0, previous_qvel: Vec::new() })
     }
 
     pub fn model(&self) -> &RobotModel {
@@ -109,6 +112,7 @@ impl World {
         self.pw = pw;
         self.robot = robot;
         self.time = 0.0;
+        self.previous_qvel.clear();
     }
 
     /// Replaces the terrain and rebuilds the world (robot at its zero pose).
@@ -248,6 +252,9 @@ impl World {
         let dt = self.model().data.physics.dt;
         // Our own sets hold the robot, so its handles are always there.
         let held = "World's sets hold its robot";
+        self.previous_qvel.clear();
+        let view = self.robot.view(&self.pw.multibody_joints).expect(held);
+        self.previous_qvel.extend(view.multibody().generalized_velocity().iter());
         self.robot.before_step(&mut self.pw.bodies, &self.pw.multibody_joints).expect(held);
         self.pw.step();
         self.robot.after_step(&mut self.pw.bodies, &mut self.pw.multibody_joints, dt).expect(held);
@@ -291,6 +298,14 @@ impl World {
     /// True when every generalized coordinate and velocity is finite.
     pub fn is_finite(&self) -> bool {
         self.view().is_finite()
+    }
+
+    /// What went first in a blow-up past `bound` (rad/s or m/s): the joint and the body it moves, and
+    /// the others past the bound in the same physics step (`RobotView::divergence`, traced back
+    /// through the velocities before the last physics step).
+    pub fn divergence(&self, bound: f64) -> super::sensing::Divergence {
+        let previous = (!self.previous_qvel.is_empty()).then_some(&self.previous_qvel[..]);
+        self.view().divergence(previous, bound)
     }
 
     /// A vertical ray from `from` downward against the terrain only: the height above the surface below.

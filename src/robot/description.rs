@@ -3,7 +3,7 @@
 
 use std::sync::Arc;
 
-use nalgebra::{Isometry3, Matrix3, Point3, Unit, Vector3};
+use nalgebra::{Isometry3, Matrix3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
 
 /// Mass properties of a link, about its centre of mass.
 #[derive(Clone, Debug, PartialEq)]
@@ -199,6 +199,33 @@ impl RobotDescription {
         for j in self.joints_topological() {
             let joint = &self.joints[j];
             poses[joint.child] = poses[joint.parent] * joint.origin;
+        }
+        poses
+    }
+
+    /// The position joint `j` starts an episode in: 0, or the nearer limit where its range excludes
+    /// 0 (a knee that cannot straighten); 0 for a joint without limits.
+    pub fn home_position(&self, j: usize) -> f64 {
+        self.joints[j].limits.map_or(0.0, |[lo, hi]| 0.0_f64.clamp(lo, hi))
+    }
+
+    /// World pose of every link with each one-degree-of-freedom joint `j` at `q(j)` (rad or m) and
+    /// the root at the identity (floating joints at rest).
+    pub fn pose_at(&self, q: impl Fn(usize) -> f64) -> Vec<Isometry3<f64>> {
+        let mut poses = vec![Isometry3::identity(); self.links.len()];
+        for j in self.joints_topological() {
+            let joint = &self.joints[j];
+            let motion = match joint.kind {
+                JointKind::Revolute | JointKind::Continuous => {
+                    Isometry3::from_parts(Translation3::identity(), UnitQuaternion::from_axis_angle(&joint.axis, q(j)))
+                }
+                JointKind::Prismatic => Isometry3::from_parts(
+                    Translation3::from(joint.axis.into_inner() * q(j)),
+                    UnitQuaternion::identity(),
+                ),
+                JointKind::Fixed | JointKind::Floating => Isometry3::identity(),
+            };
+            poses[joint.child] = poses[joint.parent] * joint.origin * motion;
         }
         poses
     }

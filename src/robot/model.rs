@@ -111,6 +111,10 @@ pub struct RobotModel {
     pub couplings: Vec<Coupling>,
     /// Links with mass, in file order: the bodies whose contact wrenches the observation carries.
     pub bodies: Vec<usize>,
+    /// What a bare URDF's derived companion guessed or left out, one sentence each naming the joint
+    /// ([`ModelData::derived_with_warnings`]); empty for a companion file. What the URDF loader
+    /// changed is in `description.warnings`; [`Self::all_warnings`] gives both.
+    pub warnings: Vec<String>,
 }
 
 impl RobotModel {
@@ -177,10 +181,18 @@ impl RobotModel {
     pub fn from_urdf(path: &Path, root: Option<RootKind>, packages: &PackagePath) -> Result<Self, RobotError> {
         let description = urdf::load_urdf_with(path, packages)?;
         let file = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-        let data = ModelData::derived(&description, &file, root);
+        let (data, warnings) = ModelData::derived_with_warnings(&description, &file, root);
         data.validate(path)?;
         let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-        Self::resolve(name, description, data, path.to_path_buf())
+        let mut model = Self::resolve(name, description, data, path.to_path_buf())?;
+        model.warnings = warnings;
+        Ok(model)
+    }
+
+    /// Every warning of loading this robot: the URDF loader's (`description.warnings`), then the
+    /// derived companion's (`warnings`).
+    pub fn all_warnings(&self) -> impl Iterator<Item = &String> {
+        self.description.warnings.iter().chain(&self.warnings)
     }
 
     /// Loads a companion file and the URDF it names.
@@ -208,7 +220,10 @@ impl RobotModel {
             hull_meshes(&mut self.description)
                 .map_err(|(element, value, why)| RobotError::Field { path: self.source.clone(), element, value, why })?;
         }
-        Self::resolve(self.name, self.description, self.data, self.source)
+        let warnings = std::mem::take(&mut self.warnings);
+        let mut model = Self::resolve(self.name, self.description, self.data, self.source)?;
+        model.warnings = warnings;
+        Ok(model)
     }
 
     /// The same robot with its torso welded where it stands at q = 0 (for fixed-base replays).
@@ -224,7 +239,7 @@ impl RobotModel {
     /// 0, or the nearer limit where 0 lies outside a joint's range (a knee that cannot straighten), so a
     /// robot never starts with a limit violated. 0 for every joint of the four built-in robots.
     pub fn home_joint_positions(&self) -> impl Iterator<Item = f64> + '_ {
-        self.joints.iter().map(|&j| self.description.joints[j].limits.map_or(0.0, |[lo, hi]| 0.0_f64.clamp(lo, hi)))
+        self.joints.iter().map(|&j| self.description.home_position(j))
     }
 
     /// Physics steps per control step.
@@ -431,6 +446,7 @@ impl RobotModel {
             source,
             description,
             data,
+            warnings: Vec::new(),
         })
     }
 }

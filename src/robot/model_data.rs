@@ -6,6 +6,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+use nalgebra::{Isometry3, Point3};
 use serde::{Deserialize, Serialize};
 
 use super::RobotError;
@@ -194,14 +195,30 @@ impl ModelData {
         Ok(data)
     }
 
-    /// The companion a bare URDF gets (docs/robots.md "A bare URDF"): the torso is the child of a
-    /// floating joint from the root link when there is one (held `free` unless `root` says
-    /// otherwise), else the root link (held `fixed` unless asked); one motor per moving joint with
-    /// the URDF's `<limit effort>` as its gear (1 where none is given); the robot lifted until its
-    /// lowest collision point at the zero pose is 1 mm above the floor; a free robot has fallen when
-    /// its torso is below half its standing height (or upside down, for a torso frame under 2 cm);
-    /// 200 Hz physics, 50 Hz control. Planar roots need a companion (their three root joints).
+    /// The companion a bare URDF gets (docs/robots.md "A bare URDF"), without the warnings of
+    /// [`Self::derived_with_warnings`].
     pub fn derived(d: &RobotDescription, urdf_file: &str, root: Option<RootKind>) -> ModelData {
+        Self::derived_with_warnings(d, urdf_file, root).0
+    }
+
+    /// The companion a bare URDF gets (docs/robots.md "A bare URDF"), and a warning, naming the
+    /// joint, for every motor it had to guess or leave out. The torso is the child of a floating
+    /// joint from the root link when there is one (held `free` unless `root` says otherwise), else
+    /// the root link (held `fixed` unless asked); every moving joint gets an armature of
+    /// [`DEFAULT_ARMATURE`]; one motor per moving joint with the URDF's `<limit effort>` as its gear
+    /// and `<limit velocity>` as its no-load speed: where the file gives no effort (no `<limit>`, 0,
+    /// or Gazebo's −1) the gear is a guess, the robot's weight at the reach of what the joint moves;
+    /// a joint locked to a zero range (`[0, 0]`) gets none, nor do the parts of a spherical or planar
+    /// joint without an effort. The robot is lifted until its lowest collision point, in the pose it
+    /// starts in (each joint at 0 or its nearer limit), is 1 mm above the floor; a free robot has
+    /// fallen when its torso is below half its standing height (or upside down, for a torso frame
+    /// under 2 cm); 200 Hz physics, 50 Hz control. A planar root is the URDF's own chain of two
+    /// slides and a hinge from its root link.
+    pub fn derived_with_warnings(
+        d: &RobotDescription,
+        urdf_file: &str,
+        root: Option<RootKind>,
+    ) -> (ModelData, Vec<String>) {
         let root_link = d.root;
         let floating = d.joints.iter().find(|j| j.parent == root_link && j.kind == JointKind::Floating);
         let (mut torso, default_root) = match floating {
@@ -229,17 +246,19 @@ impl ModelData {
             }
             torso = link;
         }
-        let zero = d.zero_pose();
+        // The pose a reset starts from: the root's joints at 0, every other joint at its home
+        // position (`RobotDescription::home_position`).
+        let home = d.pose_at(|j| if root_chain.contains(&j) { 0.0 } else { d.home_position(j) });
         let lowest = d
             .links
             .iter()
             .enumerate()
             .flat_map(|(l, link)| link.collisions.iter().map(move |c| (l, c)))
-            .map(|(l, c)| c.shape.lowest_z(&(zero[l] * c.origin)))
+            .map(|(l, c)| c.shape.lowest_z(&(home[l] * c.origin)))
             .fold(f64::INFINITY, f64::min);
         let lift = if lowest.is_finite() { 0.001 - lowest } else { 0.0 };
         // To the micrometre, so that the written companion reads as the number it is.
-        let spawn_z = ((zero[torso].translation.z + lift) * 1e6).round() / 1e6;
+        let spawn_z = ((home[torso].translation.z + lift) * 1e6).round() / 1e6;
         let fall = match kind {
             RootKind::Fixed => FallRule { combine: FallCombine::Any, torso_z_below: Some(-1e3), ..FallRule::never() },
             // Half its standing height; a torso whose frame stands that low has fallen when upside down.
@@ -248,41 +267,99 @@ impl ModelData {
             }
             _ => FallRule { combine: FallCombine::Any, upright_below: Some(0.0), ..FallRule::never() },
         };
-        let actuators = d
-            .joints
-            .iter()
-            // A spherical or planar joint's parts are passive unless the URDF gives it an effort.
-            .enumerate()
-            .filter(|(k, j)| {
-                j.kind.dofs() == 1
-                    && j.mimic.is_none()
-                    && (j.expanded_from.is_none() || j.effort.is_some())
-                    && !root_chain.contains(k)
-            })
-            .map(|(_, j)| j)
-            .map(|j| ActuatorData::Motor {
+        let mut warnings = Vec::new();
+        // The weight a guessed motor is sized for: the whole robot's where its root moves (a leg
+        // carries the body), what the joint moves where the root is fixed (an arm carries itself).
+        let zero = d.zero_pose();
+        let mut actuators = Vec::new();
+        let mut warned_whole = Vec::new();
+        for (k, j) in d.joints.iter().enumerate() {
+            if j.kind.dofs() != 1 || j.mimic.is_some() || root_chain.contains(&k) {
+                continue;
+            }
+            if let Some(whole) = &j.expanded_from {
+                if j.effort.is_none() && !warned_whole.contains(whole) {
+                    let parts: Vec<&str> = d
+                        .joints
+                        .iter()
+                        .filter(|p| p.expanded_from.as_ref() == Some(whole))
+                        .map(|p| p.name.as_str())
+                        .collect();
+                    warnings.push(format!(
+                        "joint[name={whole}] (a spherical or planar joint) has no <limit effort>: its parts {} get no \
+                         motor and move passively (give the joint an effort, or motors in a companion)",
+                        parts.join(", ")
+                    ));
+                    warned_whole.push(whole.clone());
+                }
+                if j.effort.is_none() {
+                    continue;
+                }
+            }
+            if let Some([lo, hi]) = j.limits
+                && hi - lo <= LOCKED_RANGE
+            {
+                warnings.push(format!(
+                    "joint[name={}] is locked to [{lo}, {hi}] by its <limit>: it gets no motor (one could only \
+                     push against its limits)",
+                    j.name
+                ));
+                continue;
+            }
+            let gear = match j.effort {
+                Some(effort) => effort,
+                None => {
+                    let (mass, reach) = guess_lever(d, k, &zero, kind != RootKind::Fixed);
+                    let unit = if j.kind == JointKind::Prismatic { "N" } else { "N·m" };
+                    let gear = guessed_gear(mass, reach, j.kind == JointKind::Prismatic);
+                    let why = if j.kind == JointKind::Prismatic {
+                        format!("the weight of {mass:.4} kg")
+                    } else {
+                        format!(
+                            "the weight of {mass:.4} kg at the {reach:.4} m that what it moves reaches from its axis"
+                        )
+                    };
+                    warnings.push(format!(
+                        "joint[name={}] has no <limit effort> (no <limit>, an effort of 0, or Gazebo's -1 for \
+                         unlimited): its motor's gear is a guess, {gear} {unit} ({why}); give the real effort in the \
+                         URDF or the motors in a companion",
+                        j.name
+                    ));
+                    gear
+                }
+            };
+            actuators.push(ActuatorData::Motor {
                 name: format!("{}_motor", j.name),
                 joint: j.name.clone(),
-                gear: j.effort.unwrap_or(1.0),
+                gear,
                 velocity_limit: j.velocity,
-            })
-            .collect();
-        // A spherical or planar joint's parts get 1 % of what they move as armature (of the moved link's
-        // smallest principal moment for a hinge, of its mass for a slider): the three hinges of a ball
-        // joint lose a direction when the middle one nears ±90°, and the armature keeps the joint-space
-        // mass matrix invertible there.
+            });
+        }
+        // Every moving joint gets DEFAULT_ARMATURE (rotor inertia, as a companion's `armature`): a
+        // light link under its motor's full torque otherwise passes any speed bound within a step. A
+        // spherical or planar joint's parts get at least 1 % of what they move (of the moved link's
+        // smallest principal moment for a hinge, of its mass for a slider): the three hinges of a
+        // ball joint lose a direction when the middle one nears ±90°, and the armature keeps the
+        // joint-space mass matrix invertible there.
         let mut joint_data = BTreeMap::new();
         for (k, j) in d.joints.iter().enumerate() {
-            let Some(whole) = &j.expanded_from else { continue };
-            let last = d.joints[k..].iter().take_while(|p| p.expanded_from.as_ref() == Some(whole)).last().unwrap_or(j);
-            let moved = d.links[last.child].inertial.as_ref();
-            let scale = match j.kind {
-                JointKind::Prismatic => moved.map_or(0.0, |i| i.mass),
-                _ => moved.map_or(0.0, |i| i.inertia.symmetric_eigenvalues().min()),
-            };
-            joint_data.insert(j.name.clone(), JointData { stiffness: 0.0, armature: (0.01 * scale).max(1e-6) });
+            if j.kind.dofs() != 1 || root_chain.contains(&k) {
+                continue;
+            }
+            let mut armature = DEFAULT_ARMATURE;
+            if let Some(whole) = &j.expanded_from {
+                let last =
+                    d.joints[k..].iter().take_while(|p| p.expanded_from.as_ref() == Some(whole)).last().unwrap_or(j);
+                let moved = d.links[last.child].inertial.as_ref();
+                let scale = match j.kind {
+                    JointKind::Prismatic => moved.map_or(0.0, |i| i.mass),
+                    _ => moved.map_or(0.0, |i| i.inertia.symmetric_eigenvalues().min()),
+                };
+                armature = armature.max(0.01 * scale);
+            }
+            joint_data.insert(j.name.clone(), JointData { stiffness: 0.0, armature });
         }
-        ModelData {
+        let data = ModelData {
             urdf: urdf_file.to_string(),
             torso: d.links[torso].name.clone(),
             physics: PhysicsData {
@@ -302,7 +379,8 @@ impl ModelData {
             joints: joint_data,
             actuators,
             couplings: Vec::new(),
-        }
+        };
+        (data, warnings)
     }
 
     /// The companion as TOML text (`inspect --write-companion`), a starting point to edit.
@@ -411,6 +489,61 @@ impl ModelData {
         }
         Ok(())
     }
+}
+
+/// The armature (kg·m², or kg for a slider) every moving joint of a bare URDF's derived companion
+/// gets: with it the Unitree G1's random-torque rollouts had no blow-up where they had 10 without.
+pub const DEFAULT_ARMATURE: f64 = 0.01;
+
+/// A joint range no wider than this (rad or m) is a joint locked in place: it gets no motor.
+const LOCKED_RANGE: f64 = 1e-9;
+
+/// Standard gravity, m/s², for guessed motors.
+const G: f64 = 9.81;
+
+/// The weight (kg) a guessed motor on joint `j` is sized for, and the lever (m): the largest distance
+/// from the joint's axis, at the zero pose, of a centre of mass or a collision shape's centre in what
+/// the joint moves. `whole`: the whole robot's mass (a moving root), else the moved links' mass.
+fn guess_lever(d: &RobotDescription, j: usize, zero: &[Isometry3<f64>], whole: bool) -> (f64, f64) {
+    let joint = &d.joints[j];
+    let frame = zero[joint.child];
+    let axis = frame.rotation * joint.axis.into_inner();
+    let moved = |mut l: usize| loop {
+        if l == joint.child {
+            return true;
+        }
+        match d.parent_joint[l] {
+            Some(pj) => l = d.joints[pj].parent,
+            None => return false,
+        }
+    };
+    let (mut mass, mut reach) = (0.0, 0.0_f64);
+    for (l, link) in d.links.iter().enumerate().filter(|(l, _)| moved(*l)) {
+        let mut points: Vec<Point3<f64>> =
+            link.collisions.iter().map(|c| zero[l] * Point3::from(c.origin.translation.vector)).collect();
+        if let Some(i) = &link.inertial {
+            mass += i.mass;
+            points.push(zero[l] * Point3::from(i.com));
+        }
+        for p in points {
+            let r = p.coords - frame.translation.vector;
+            reach = reach.max((r - axis * r.dot(&axis)).norm());
+        }
+    }
+    if whole {
+        mass = d.total_mass();
+    }
+    (mass, reach)
+}
+
+/// A guessed motor's gear: the weight `mass` at the lever `reach` (a slider: the weight), to three
+/// significant digits, at least 0.001.
+fn guessed_gear(mass: f64, reach: f64, slider: bool) -> f64 {
+    let gear = if slider { mass * G } else { mass * G * reach };
+    if !(gear.is_finite() && gear > 1e-3) {
+        return 1e-3;
+    }
+    format!("{gear:.2e}").parse().unwrap_or(gear)
 }
 
 /// The physics step's range, s: below it a second of simulation takes hours, above it rapier's

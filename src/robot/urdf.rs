@@ -126,6 +126,7 @@ pub fn parse_urdf_with(text: &str, path: &Path, packages: &PackagePath) -> Resul
                 return Err(err(at("mimic"), j.name.clone(), "a mimic joint must have one degree of freedom"));
             }
             let parts = one_dof_parts(j).map_err(|(e, v, w)| err(at(&e), v, w))?;
+            unenforced_limits(j, &mut warnings);
             for part in &parts {
                 if joint_names.insert(part.name.clone(), ()).is_some() {
                     return Err(err(at("type"), part.name.clone(), "the joint this joint's expansion needs exists already"));
@@ -156,6 +157,7 @@ pub fn parse_urdf_with(text: &str, path: &Path, packages: &PackagePath) -> Resul
             continue;
         }
         let joint = convert_joint(j, parent, child).map_err(|(e, v, w)| err(at(&e), v, w))?;
+        unenforced_limits(j, &mut warnings);
         parent_joint[child] = Some(joints.len());
         parsed_joint.push(joints.len());
         joints.push(joint);
@@ -165,6 +167,14 @@ pub fn parse_urdf_with(text: &str, path: &Path, packages: &PackagePath) -> Resul
     for (&k, j) in parsed_joint.iter().zip(&parsed.joints) {
         let Some(m) = &j.mimic else { continue };
         let at = |e: &str| format!("joint[name={}].mimic.{e}", j.name);
+        // A fixed joint has nothing to couple: other tools ignore its mimic, and so does this one.
+        if j.joint_type == urdf_rs::JointType::Fixed {
+            warnings.push(format!(
+                "joint[name={}].mimic (joint={}): a fixed joint cannot follow another, so its <mimic> is ignored",
+                j.name, m.joint
+            ));
+            continue;
+        }
         let leader = joints
             .iter()
             .position(|l| l.name == m.joint)
@@ -248,6 +258,20 @@ pub fn parse_urdf_with(text: &str, path: &Path, packages: &PackagePath) -> Resul
 }
 
 type Problem = (String, String, &'static str);
+
+/// Warns of `<limit effort>` or `<limit velocity>` below 0 (Gazebo's −1, "not enforced"), which are
+/// read as no limit given.
+fn unenforced_limits(j: &urdf_rs::Joint, warnings: &mut Vec<String>) {
+    for (name, v) in [("effort", j.limit.effort), ("velocity", j.limit.velocity)] {
+        if v < 0.0 {
+            warnings.push(format!(
+                "joint[name={}].limit.{name} = {v}: a negative {name} is Gazebo's \"not enforced\" (-1 for \
+                 unlimited), read as no {name} given",
+                j.name
+            ));
+        }
+    }
+}
 
 /// The radius (m) of the solid sphere whose principal moments a massive link's singular inertia is
 /// raised to.
@@ -443,12 +467,8 @@ fn convert_joint(j: &urdf_rs::Joint, parent: usize, child: usize) -> Result<Join
         }
         _ => None,
     };
-    if lim.effort < 0.0 {
-        return Err(("limit.effort".into(), lim.effort.to_string(), "must be >= 0"));
-    }
-    if lim.velocity < 0.0 {
-        return Err(("limit.velocity".into(), lim.velocity.to_string(), "must be >= 0"));
-    }
+    // A negative effort or velocity is Gazebo's "not enforced" (SDF writes -1 for unlimited): no
+    // limit known, as 0 (the caller warns).
     let (damping, friction) = match &j.dynamics {
         Some(d) => (d.damping, d.friction),
         None => (0.0, 0.0),

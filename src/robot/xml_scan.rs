@@ -70,9 +70,10 @@ pub fn scan(text: &str) -> Result<Vec<std::ops::Range<usize>>, ScanError> {
     let mut unread_open: Option<(usize, usize)> = None;
     let err = |element: String, value: String, why: &str| ScanError { element, value, why: why.to_string() };
     // The open elements, each with its name and how the path shows it (`link[name=arm]`,
-    // `collision[0]`), and per open element the count of `collision` and `visual` children so far.
+    // `collision[0]`), and per open element the count of `collision`, `visual` and `inertial`
+    // children so far.
     let mut open: Vec<(String, Option<String>)> = Vec::new();
-    let mut children: Vec<[usize; 2]> = Vec::new();
+    let mut children: Vec<[usize; 3]> = Vec::new();
     // The joint being read: its name, type, and whether it had a <limit>.
     let mut joint: Option<(String, String, bool)> = None;
     let mut rest = text;
@@ -156,6 +157,16 @@ pub fn scan(text: &str) -> Result<Vec<std::ops::Range<usize>>, ScanError> {
                     j.2 = true;
                 }
             }
+            // urdf-rs refuses a second one without naming the link ("duplicate field").
+            "inertial" if open.last().is_some_and(|(n, _)| n == "link") => {
+                if let Some(c) = children.last_mut() {
+                    c[2] += 1;
+                    if c[2] > 1 {
+                        let why = "a link has at most one <inertial> (merge them into one: total mass, centre of mass, inertia)";
+                        return Err(err(here(&open), format!("{} <inertial> elements", c[2]), why));
+                    }
+                }
+            }
             _ => {}
         }
         for (element, attribute, count, bound) in NUMERIC {
@@ -177,7 +188,7 @@ pub fn scan(text: &str) -> Result<Vec<std::ops::Range<usize>>, ScanError> {
                 _ => None,
             };
             open.push((tag.name.to_string(), label));
-            children.push([0, 0]);
+            children.push([0, 0, 0]);
             if open.len() > MAX_DEPTH {
                 return Err(err(here(&open[..open.len() - 1]), String::new(), "XML nested deeper than 64 elements"));
             }
