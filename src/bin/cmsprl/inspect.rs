@@ -70,7 +70,7 @@ pub fn inspect(args: InspectArgs) -> CliResult {
     }
     let m = args.bare.load(robot)?;
     println!("robot {} ({})", m.name, m.source.display());
-    for w in &m.description.warnings {
+    for w in m.all_warnings() {
         println!("warning: {w}");
     }
     print_description(&m.description);

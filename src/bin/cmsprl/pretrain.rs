@@ -21,6 +21,12 @@ pub struct PretrainArgs {
     /// later stage (skills, train, eval) loads the same robot.
     #[arg(long, value_enum)]
     pub root: Option<RootArg>,
+    /// A folder where `package://` meshes are looked for (repeatable), after those of
+    /// ROS_PACKAGE_PATH. This process's ROS_PACKAGE_PATH gets them, so every part of the run (the
+    /// robot's digest, its companion, the environments) finds the same meshes; later stages (skills,
+    /// train, eval) need them in ROS_PACKAGE_PATH too.
+    #[arg(long)]
+    pub package_path: Vec<PathBuf>,
     #[arg(long, value_enum, default_value_t = Method::CmsPrl)]
     pub method: Method,
     /// quick (seconds: a smoke test) | default (5–12 minutes per robot here) | paper (Table Params1: 2e5 episodes)
@@ -79,6 +85,7 @@ pub fn pretrain(args: PretrainArgs) -> CliResult {
     let PretrainArgs {
         robot,
         root,
+        package_path,
         method,
         preset,
         seed,
@@ -90,6 +97,7 @@ pub fn pretrain(args: PretrainArgs) -> CliResult {
         collect_ahead,
         run,
     } = args;
+    add_package_path(&package_path)?;
     let mut config = run.layered_run(PretrainConfig::preset(preset, method), |c| &mut c.threads)?;
     if let Some(sd) = skill_std {
         config.skill_std = sd;
@@ -130,6 +138,11 @@ pub fn pretrain(args: PretrainArgs) -> CliResult {
         Some(root) => write_companion(&robot, root, &folder)?,
         None => robot,
     };
+    let model = std::sync::Arc::new(cmsprl::robot::RobotModel::load(&robot)?);
+    crate::rollout::print_warnings(&model);
+    if !run.resume {
+        check_learnable(&model, &config, seed)?;
+    }
     let mut bar = Progress::new(config.episodes, "episodes")?;
     let mut on_episode = |row: &PretrainRow| -> Result<(), SkillError> {
         bar.update(
@@ -156,10 +169,108 @@ pub fn pretrain(args: PretrainArgs) -> CliResult {
         summary.update_seconds,
         summary.wall_seconds
     );
+    if summary.updates == 0 {
+        eprintln!(
+            "warning: no update ran: the {} env steps stored are fewer than the {} (learning_starts) an update \
+             needs, so nothing was learned (resume with a larger --episodes, or a robot whose episodes last)",
+            summary.env_steps, config.learning_starts
+        );
+    }
     print_blowups(&folder);
     print_plots(&folder)?;
     println!("run folder: {} (motor primitive module in {}/motor_primitives)", folder.display(), folder.display());
     Ok(())
+}
+
+/// Adds `folders` to this process's ROS_PACKAGE_PATH, after its own entries, so that every load of
+/// the robot in this run (its digest, its companion, the environments) resolves `package://` meshes
+/// through them.
+fn add_package_path(folders: &[PathBuf]) -> Result<(), Box<dyn std::error::Error>> {
+    if folders.is_empty() {
+        return Ok(());
+    }
+    let key = cmsprl::robot::PackagePath::ENV;
+    let mut paths: Vec<PathBuf> =
+        std::env::var_os(key).map(|v| std::env::split_paths(&v).collect()).unwrap_or_default();
+    paths.extend(folders.iter().cloned());
+    let joined = std::env::join_paths(paths).map_err(|e| format!("--package-path: {e}"))?;
+    // SAFETY: called first thing in the command, before this process starts any thread.
+    unsafe { std::env::set_var(key, joined) };
+    Ok(())
+}
+
+/// Probe episodes [`check_learnable`] rolls out at most.
+const PROBE_EPISODES: u64 = 5;
+
+/// Refuses a robot on which no update could run: one with no actuator, or whose every episode, under
+/// random actions, ends within one control step (it falls, or falls and blows up, at once), so the
+/// replay buffer would only fill with the first step of each episode. A robot whose every episode
+/// blows up is the run's `[blowups]` rule's to judge (it stops the run, naming what diverged).
+fn check_learnable(
+    model: &std::sync::Arc<cmsprl::robot::RobotModel>,
+    config: &PretrainConfig,
+    seed: u64,
+) -> Result<(), Box<dyn std::error::Error>> {
+    use cmsprl::env::Policy;
+    let name = model.source.display();
+    if model.action_dim() == 0 {
+        return Err(format!(
+            "robot {name} has no actuator (no motor a policy could drive: see the warnings above), so no \
+             skill can be learned on it"
+        )
+        .into());
+    }
+    let mut env = cmsprl::task::make_env(model.clone(), "basic", config.horizon)?;
+    let mut policy = cmsprl::env::RandomPolicy::new(seed ^ 0x9e3779b97f4a7c15);
+    let mut action = vec![0.0f32; env.action_dim()];
+    let (mut fell, mut blew) = (0, Vec::new());
+    for episode in 0..PROBE_EPISODES {
+        let r = env.reset(seed.wrapping_add(episode))?;
+        let mut obs = [r.obs, r.task_features].concat();
+        for step in 1..=2 {
+            policy.act(&obs, &mut action)?;
+            let s = env.step(&action)?;
+            if step == 2 && !(s.terminated || s.truncated) {
+                return Ok(());
+            }
+            if s.terminated || s.truncated {
+                let robot = s.info.robot.unwrap_or_default();
+                if robot.physics_blowup {
+                    blew.push(s.info.diverged.unwrap_or_else(|| {
+                        env.sim().world().divergence(cmsprl::task::SimConfig::default().max_speed).to_string()
+                    }));
+                } else if robot.fell {
+                    fell += 1;
+                } else {
+                    // An episode the horizon ends: nothing is wrong with the robot.
+                    return Ok(());
+                }
+                break;
+            }
+            obs = [s.obs, s.task_features].concat();
+        }
+    }
+    if fell == 0 {
+        // Every episode blew up: the run's [blowups] rule stops it (naming what diverged), or was
+        // told to tolerate it.
+        return Ok(());
+    }
+    let mut why = format!(
+        "robot {name}: every one of {PROBE_EPISODES} episodes under random actions ended within one control step ({fell} \
+         fell, {} blew up), so the replay buffer would hold only first steps and no update could learn from them",
+        blew.len()
+    );
+    if fell > 0 {
+        why.push_str(&format!(
+            "; a fall ends an episode when the fall rule ({:?}) holds: a robot that starts fallen needs another \
+             torso, spawn or fall rule (a companion file)",
+            model.data.fall
+        ));
+    }
+    if let Some(first) = blew.first() {
+        why.push_str(&format!("; the first blow-up: {first}"));
+    }
+    Err(why.into())
 }
 
 /// The derived companion of the bare URDF `robot` with its root held as `root`, written to
@@ -172,6 +283,10 @@ fn write_companion(robot: &str, root: RootArg, folder: &std::path::Path) -> Resu
     }
     let packages = cmsprl::robot::PackagePath::from_env();
     let model = cmsprl::robot::RobotModel::from_urdf(urdf, Some(root.into()), &packages)?;
+    // The companion's own warnings: the robot is loaded from it afterwards, which knows only the URDF's.
+    for w in &model.warnings {
+        eprintln!("warning: {w}");
+    }
     let mut data = model.data.clone();
     data.urdf = urdf.canonicalize().map_err(|e| format!("{robot}: {e}"))?.display().to_string();
     let text = data.to_toml();

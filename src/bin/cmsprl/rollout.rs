@@ -51,11 +51,23 @@ pub struct RenderArgs {
     pub frames: Option<PathBuf>,
 }
 
+/// Prints every warning of loading `model` (the URDF loader's, then the derived companion's) to
+/// stderr, one line each.
+pub fn print_warnings(model: &cmsprl::robot::RobotModel) {
+    for w in model.all_warnings() {
+        eprintln!("warning: {w}");
+    }
+}
+
 pub fn rollout(args: RolloutArgs) -> CliResult {
     let RolloutArgs { scripted: ScriptedArgs { robot, task, policy, seed, bare }, steps, horizon } = args;
     let model = Arc::new(bare.load(&robot)?);
+    print_warnings(&model);
     let mut env = make_env(model.clone(), &task, horizon)?;
     let mut policy = policy.build(seed);
+    // The first blow-up: episode, control step in it, and what went first.
+    let mut first_blowup: Option<(usize, usize, String)> = None;
+    let mut episode_step = 0usize;
     let mut action = vec![0.0f32; env.action_dim()];
     let (mut episodes, mut falls, mut blowups) = (0usize, 0usize, 0usize);
     let (mut total_return, mut total_score, mut distance, mut start_x) = (0.0, 0u64, 0.0, 0.0);
@@ -69,10 +81,19 @@ pub fn rollout(args: RolloutArgs) -> CliResult {
             policy.reset();
             start_x = env.sim().world().torso_pose().translation.x;
             episodes += 1;
+            episode_step = 0;
             needs_reset = false;
         }
         policy.act(&obs, &mut action)?;
         let step = env.step(&action)?;
+        episode_step += 1;
+        if first_blowup.is_none() && step.info.robot.as_ref().is_some_and(|r| r.physics_blowup) {
+            first_blowup = Some((
+                episodes,
+                episode_step,
+                env.sim().world().divergence(cmsprl::task::SimConfig::default().max_speed).to_string(),
+            ));
+        }
         total_return += step.reward;
         if step.terminated || step.truncated {
             let robot = step.info.robot.unwrap_or_default();
@@ -99,6 +120,9 @@ pub fn rollout(args: RolloutArgs) -> CliResult {
     );
     let uncounted = if blowups > 0 { " (episodes that blew up not counted)" } else { "" };
     println!("falls {falls}, physics blow-ups {blowups}, torso distance {distance:.3} m{uncounted}");
+    if let Some((episode, step, what)) = &first_blowup {
+        println!("first blow-up: episode {episode}, control step {step}: {what}");
+    }
     println!(
         "{:.0} control steps/s, {:.0} physics steps/s ({:.1} us per physics step)",
         steps as f64 / secs,
@@ -111,6 +135,7 @@ pub fn rollout(args: RolloutArgs) -> CliResult {
 pub fn render(args: RenderArgs) -> CliResult {
     let ScriptedArgs { robot, task, policy, seed, bare } = &args.scripted;
     let model = Arc::new(bare.load(robot)?);
+    print_warnings(&model);
     let mut env = make_env(model, task, args.steps.max(1))?;
     let mut policy = policy.build(*seed);
     let options = RecordOptions {
