@@ -15,6 +15,10 @@ fn data(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/derived").join(name)
 }
 
+fn data_path(name: &str) -> String {
+    data(name).display().to_string()
+}
+
 fn bare(name: &str, root: Option<RootKind>) -> Result<RobotModel, RobotError> {
     RobotModel::from_urdf(&data(name), root, &PackagePath::default())
 }
@@ -159,4 +163,57 @@ fn a_blow_up_names_the_joint_and_the_body_that_went_first() {
         let said = first.to_string();
         assert!(said.contains("joint `ankle` (moving body `foot`)"), "{said}");
     }
+}
+
+/// Physics blow-ups in `steps` control steps of random actions on `model`, episodes restarting, and
+/// what went first in the first one.
+fn random_blowups(model: RobotModel, steps: usize) -> (usize, Option<cmsprl::physics::Divergence>) {
+    use cmsprl::env::{Env, Policy};
+    use cmsprl::task::RobotEnv;
+    let mut env = cmsprl::task::BasicEnv::new(Arc::new(model), Default::default()).unwrap();
+    let mut policy = cmsprl::env::RandomPolicy::new(7);
+    let mut action = vec![0.0f32; env.action_dim()];
+    let (mut blowups, mut first, mut obs, mut episode) = (0, None, None, 0);
+    for _ in 0..steps {
+        let o = match obs.take() {
+            Some(o) => o,
+            None => {
+                episode += 1;
+                env.reset(episode).unwrap().obs
+            }
+        };
+        policy.act(&o, &mut action).unwrap();
+        let step = env.step(&action).unwrap();
+        if step.info.robot.is_some_and(|r| r.physics_blowup) {
+            blowups += 1;
+            first = first.or_else(|| Some(env.sim().world().divergence(SimConfig::default().max_speed)));
+        }
+        if !(step.terminated || step.truncated) {
+            obs = Some(step.obs);
+        }
+    }
+    (blowups, first)
+}
+
+#[test]
+fn the_default_armature_keeps_light_links_under_full_torque_from_blowing_up() {
+    let derived = bare("light_ankles.urdf", Some(RootKind::Free)).unwrap();
+    assert!(derived.joints.iter().all(|&j| derived.armature[j] == DEFAULT_ARMATURE));
+    // The same companion with no armature, as the derived one was.
+    let dir = std::env::temp_dir().join(format!("cmsprl-derived-armature-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut data = derived.data.clone();
+    data.urdf = data_path("light_ankles.urdf");
+    data.joints.values_mut().for_each(|j| j.armature = 0.0);
+    let companion = dir.join("no_armature.toml");
+    std::fs::write(&companion, data.to_toml()).unwrap();
+    let bare_armature = RobotModel::from_toml_file_with(&companion, &PackagePath::default()).unwrap();
+    std::fs::remove_dir_all(&dir).ok();
+
+    let (without, first) = random_blowups(bare_armature, 300);
+    assert!(without > 10, "without armature the ankles blow up ({without} blow-ups)");
+    let first = first.unwrap();
+    assert!(first.joint.as_deref().is_some_and(|j| j.contains("ankle")), "{first}");
+    let (with, _) = random_blowups(derived, 300);
+    assert_eq!(with, 0, "with the derived armature none does");
 }
