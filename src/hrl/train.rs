@@ -156,6 +156,7 @@ impl<M: MotorPrimitives + ?Sized> Policy for Controller<'_, M> {
     }
     fn act(&mut self, obs: &[f32], action: &mut [f32]) -> Result<(), EnvError> {
         if self.step.is_multiple_of(self.k) {
+            let _span = crate::run::profile::span(crate::run::profile::Phase::Controller);
             self.agent.act(obs, true, &mut self.z).map_err(|e| EnvError::Policy(e.to_string()))?;
         }
         self.step += 1;
@@ -305,6 +306,7 @@ impl<E: Env + ?Sized, M: MotorPrimitives + ?Sized> Job for HrlJob<'_, E, M> {
                 let rng = agent.rng_mut();
                 z.iter_mut().for_each(|v| *v = rng.random::<f32>() * 2.0 - 1.0);
             } else {
+                let _span = crate::run::profile::span(crate::run::profile::Phase::Controller);
                 agent.act(&obs, false, z)?;
             }
             let step = skill_env.step(z)?;

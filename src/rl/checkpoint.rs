@@ -184,6 +184,7 @@ pub fn save_with<N: Network>(
     config: serde_json::Value,
     job: JobState<'_>,
 ) -> Result<Manifest, CheckpointError> {
+    let _span = crate::run::profile::span(crate::run::profile::Phase::Io);
     fs::create_dir_all(dir).map_err(io_err(dir))?;
     // A diverged agent is not saved over the last good checkpoint (which the save would delete).
     let state = sac.state_tensors();

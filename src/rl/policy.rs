@@ -12,6 +12,7 @@ pub struct SacPolicy<'a, N: Network> {
 
 impl<N: Network> Policy for SacPolicy<'_, N> {
     fn act(&mut self, obs: &[f32], action: &mut [f32]) -> Result<(), EnvError> {
+        let _span = crate::run::profile::span(crate::run::profile::Phase::Policy);
         self.sac.act(obs, self.deterministic, action).map_err(|e: SacError| EnvError::Policy(e.to_string()))
     }
 }

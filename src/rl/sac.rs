@@ -516,6 +516,7 @@ impl<N: Network> Sac<N> {
 
     /// One full update (critic, targets, actor, α) on a batch of `batch_size` drawn from `replay`.
     pub fn update(&mut self, replay: &ReplayBuffer) -> Result<UpdateStats, SacError> {
+        let _span = crate::run::profile::span(crate::run::profile::Phase::Updates);
         self.check_dim("replay observation", self.obs_dim, replay.obs_dim())?;
         self.check_dim("replay action", self.action_dim, replay.action_dim())?;
         self.check_extra("replay extra columns", replay.extra_dim())?;
@@ -526,6 +527,7 @@ impl<N: Network> Sac<N> {
 
     /// One full update on a given batch (tests, or callers that build batches themselves).
     pub fn update_on_batch(&mut self, batch: &Batch) -> Result<UpdateStats, SacError> {
+        let _span = crate::run::profile::span(crate::run::profile::Phase::Updates);
         self.set_batch(batch)?;
         self.update_on_sampled_batch()
     }

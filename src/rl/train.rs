@@ -478,6 +478,7 @@ impl<N: AgentNetworks, E: Env + ?Sized> Job for SacJob<'_, N, E> {
                 let rng = sac.rng_mut();
                 action.iter_mut().for_each(|a| *a = rng.random::<f32>() * 2.0 - 1.0);
             } else {
+                let _span = crate::run::profile::span(crate::run::profile::Phase::Policy);
                 sac.act(&obs, false, action)?;
             }
             let step = env.step(action)?;

@@ -88,6 +88,7 @@ impl<R: Serialize + Default> MetricsFile<R> {
     /// Appends `row` (after reconciling a resumed file with it, the first time) and syncs it to disk
     /// (fdatasync, ≈ 0.2 ms here), so that a checkpoint saved after it never outlives its rows.
     pub fn write(&mut self, row: &R) -> Result<(), RunError> {
+        let _span = super::profile::span(super::profile::Phase::Io);
         let path = self.path.clone();
         let line = csv_row(row).map_err(|e| RunError::Metrics { path: path.clone(), why: e.to_string() })?;
         let resumed = self.resumed.take();

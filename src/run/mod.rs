@@ -17,6 +17,7 @@ pub mod config;
 pub mod eval;
 pub mod folder;
 pub mod metrics;
+pub mod profile;
 pub mod tensor_file;
 
 use std::fs::{self, File};

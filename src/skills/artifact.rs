@@ -183,6 +183,7 @@ impl PretrainedModule {
     /// longer names (an earlier save's tensors, an interrupted save's `*.tmp`). Sets the manifest's
     /// `tensor_file` to the name written.
     pub fn save(&mut self, dir: &Path) -> Result<(), SkillError> {
+        let _span = crate::run::profile::span(crate::run::profile::Phase::Io);
         fs::create_dir_all(dir).map_err(SkillError::io(dir))?;
         let tensors: Vec<TensorRef<'_>> = self
             .tensors()
@@ -348,6 +349,7 @@ impl PretrainedModule {
         rng: &mut impl rand::Rng,
         action: &mut [f32],
     ) -> Result<(), SkillError> {
+        let _span = crate::run::profile::span(crate::run::profile::Phase::Policy);
         self.forward(obs, skill)?;
         check_len("action length", self.action_dim(), action.len())?;
         let head = self.cache.output();

@@ -223,7 +223,10 @@ fn roll_out(
         let start = out.obs.len();
         out.obs.extend_from_slice(&obs);
         out.obs.extend_from_slice(&skill);
-        policy.act(&out.obs[start..], false, &mut action)?;
+        {
+            let _span = crate::run::profile::span(crate::run::profile::Phase::Policy);
+            policy.act(&out.obs[start..], false, &mut action)?;
+        }
         let step = env.step(&action)?;
         env.features(&step.obs, &mut phi);
         out.action.extend_from_slice(&action);
@@ -627,6 +630,7 @@ impl Pretrainer {
 
     /// One update step: SD (eq8) → discriminator (eq14) → rewards (eq13, eq15) → SAC (eq19, eq20).
     fn update_step(&mut self, means: &mut UpdateMeans) -> Result<(), SkillError> {
+        let _span = crate::run::profile::span(crate::run::profile::Phase::Updates);
         if self.method().uses_sd() {
             self.encoder.sd_step();
         }

@@ -93,6 +93,7 @@ impl PretrainEnv for RobotPretrainEnv {
         self.features.dim()
     }
     fn features(&self, obs: &[f32], out: &mut Vec<f32>) {
+        let _span = crate::run::profile::span(crate::run::profile::Phase::Sensing);
         self.features.compute(self.env.sim().world(), obs, out);
     }
     fn fork(&self) -> Result<Box<dyn PretrainEnv>, EnvError> {

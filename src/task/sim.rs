@@ -140,6 +140,7 @@ impl RobotSim {
 
     /// Applies `action` (already checked) for one control interval.
     pub fn control_step(&mut self, action: &[f32]) -> ControlOutcome {
+        let _span = crate::run::profile::span(crate::run::profile::Phase::Physics);
         let x0 = self.world.torso_pose().translation.x;
         self.world.set_action(action);
         let mut out = ControlOutcome::default();
@@ -172,6 +173,7 @@ impl RobotSim {
 
     /// Writes `s` into `out`.
     pub fn observe(&mut self, out: &mut Vec<f32>) {
+        let _span = crate::run::profile::span(crate::run::profile::Phase::Sensing);
         self.buffers.proprioception(&self.world, out)
     }
 }

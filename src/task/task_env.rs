@@ -154,6 +154,7 @@ impl TaskEnv {
 
     /// s^e for the current state (docs/tasks.md "Observation and task features s^e").
     pub fn task_features(&self) -> Vec<f32> {
+        let _span = crate::run::profile::span(crate::run::profile::Phase::TaskFeatures);
         let x = self.sim.world().torso_pose().translation.x;
         let next = |marks: &[f64]| marks.iter().position(|&m| m > x);
         let v: Vec<f64> = match (&self.course.layout, &self.tracker) {
