@@ -32,3 +32,19 @@ pub mod robot;
 pub mod run;
 pub mod skills;
 pub mod task;
+
+/// The names an embedding program needs first, one per type: `use cmsprl::prelude::*;`.
+/// Your environment (`Env`, its `Reset` / `Step` / `StepInfo`), a robot in your rapier pipeline or
+/// ours (`RobotModel`, `Robot`, `World`), SAC on any environment (`train`), skills pre-trained for
+/// any environment (`PretrainEnv`, `pretrain_in`) and a controller on them (`train_controller`).
+pub mod prelude {
+    pub use crate::env::{Env, EnvError, MotorPrimitives, Policy, Reset, RobotStep, Step, StepInfo, check_action};
+    pub use crate::hrl::{HrlConfig, evaluate_controller, train_controller};
+    pub use crate::nn::Precision;
+    pub use crate::physics::{Robot, RobotOptions, World, WorldOptions};
+    pub use crate::rl::{Sac, SacConfig, SacPolicy, TrainConfig, train};
+    pub use crate::robot::{PackagePath, RobotModel, RootKind};
+    pub use crate::run::{EvalReport, Preset, evaluate};
+    pub use crate::skills::{FeatureKind, Method, PretrainConfig, PretrainEnv, PretrainedModule, pretrain, pretrain_in};
+    pub use crate::task::make_env;
+}

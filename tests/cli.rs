@@ -242,7 +242,7 @@ fn runs_on_a_robot_that_blows_up_stop_naming_the_robot_and_joint() {
     ] {
         let err = fails(&dir, &args);
         assert!(err.contains("physics blew up in 11 of the last 20 episodes"), "{name}: {err}");
-        let named = err.contains("joint `hip`") || err.contains("root link `torso`");
+        let named = err.contains("joint `hip` (moving body") || err.contains("the root of body `torso`");
         assert!(err.contains("robot `tiny`") && named, "{name}: {err}");
         // Each episode's blow-up is in its row.
         let metrics = dir.join("runs").join(name).join("metrics.csv");

@@ -363,7 +363,7 @@ fn a_reset_that_blows_up_ends_the_first_step_naming_the_robot_and_joint() {
         assert!(step.terminated && step.info.robot.unwrap().physics_blowup, "{step:?}");
         let diverged = step.info.diverged.expect("what diverged");
         // The hip's spring diverges, and the 1 mg torso it throws may be the fastest coordinate.
-        let named = diverged.contains("joint `hip`") || diverged.contains("root link `torso`");
+        let named = diverged.contains("joint `hip` (moving body") || diverged.contains("the root of body `torso`");
         assert!(diverged.contains("robot `tiny`") && named, "{diverged}");
         assert!(matches!(env.step(&[0.0]), Err(cmsprl::env::EnvError::NeedsReset)));
     }
@@ -386,7 +386,7 @@ fn a_sac_run_on_a_robot_that_blows_up_stops_naming_it() {
     .expect("the run stops");
     assert!(matches!(err, TrainError::Run(cmsprl::run::RunError::Blowups { .. })), "{err}");
     let message = err.to_string();
-    let named = message.contains("joint `hip`") || message.contains("root link `torso`");
+    let named = message.contains("joint `hip` (moving body") || message.contains("the root of body `torso`");
     assert!(message.contains("robot `tiny`") && named, "{message}");
     // The default limit: more than 10 of the last 20 episodes; each one's blow-up in its row.
     assert_eq!(rows.len(), 10);

@@ -533,6 +533,7 @@ impl<N: Network> Sac<N> {
     }
 
     /// Makes `batch` the current batch for the `*_loss_and_grad` functions.
+    #[doc(hidden)] // a test hook (the gradient checks in tests/), not the API
     pub fn set_batch(&mut self, batch: &Batch) -> Result<(), SacError> {
         self.check_dim("batch observation", self.obs_dim, batch.obs.cols())?;
         self.check_dim("batch action", self.action_dim, batch.action.cols())?;
@@ -595,6 +596,7 @@ impl<N: Network> Sac<N> {
     /// a′ ~ π_θ(·|s′), G = r + γ (1 − d) [min_i Q_ρ̄ᵢ(s′, a′) − α log π_θ(a′|s′)] (eq17–eq18).
     /// With step conditioning γ is the sample's own discount δ and the critics read `at_decision`:
     /// G′ = r + δ (1 − d) V(s′) with V of eq22 (eq21, eq2344).
+    #[doc(hidden)] // a test hook (the gradient checks in tests/), not the API
     pub fn compute_critic_target(&mut self) {
         let seq = self.seq();
         let ws = &mut self.ws;
@@ -648,6 +650,7 @@ impl<N: Network> Sac<N> {
 
     /// Critic loss J(ρ₁) + J(ρ₂) with J(ρᵢ) = E[½ (Q_ρᵢ(s, a) − G)²] (eq19) on the current batch and
     /// targets; leaves ∂J/∂ρᵢ in each critic's gradient. Returns the loss and the mean of Q₁.
+    #[doc(hidden)] // a test hook (the gradient checks in tests/), not the API
     pub fn critic_loss_and_grad(&mut self) -> (f64, f64) {
         let seq = self.seq();
         let (net, ws) = (&self.critic_net, &self.ws);
@@ -679,6 +682,7 @@ impl<N: Network> Sac<N> {
 
     /// Actor loss J(θ) = E[α log π_θ(ã|s) − min_i Q_ρᵢ(s, ã)] (eq20) with the current noise; leaves
     /// ∂J/∂θ in the actor's gradient. Returns the loss and E[log π_θ(ã|s)].
+    #[doc(hidden)] // a test hook (the gradient checks in tests/), not the API
     pub fn actor_loss_and_grad(&mut self) -> (f64, f64) {
         let seq = self.seq();
         let ws = &mut self.ws;
@@ -745,18 +749,21 @@ impl<N: Network> Sac<N> {
 
     /// J(α) = −log α · (E[log π] + H̄) and its gradient with respect to log α (the parameter
     /// Adam moves, which keeps α positive).
+    #[doc(hidden)] // a test hook (the gradient checks in tests/), not the API
     pub fn alpha_loss_and_grad(&self, mean_log_prob: f64) -> (f64, f64) {
         let gap = mean_log_prob + self.target_entropy();
         (-(self.log_alpha as f64) * gap, -gap)
     }
 
     /// The per-sample critic targets of the last [`Self::compute_critic_target`].
+    #[doc(hidden)] // a test hook (the gradient checks in tests/), not the API
     pub fn critic_targets(&self) -> &[f32] {
         &self.ws.target
     }
 
     /// Replaces the policy noise used by the next [`Self::compute_critic_target`] and
     /// [`Self::actor_loss_and_grad`] calls, the same for both (tests: fixed noise).
+    #[doc(hidden)] // a test hook (the gradient checks in tests/), not the API
     pub fn set_noise(&mut self, eps: &[f32]) {
         self.ws.eps.clear();
         self.ws.eps.extend_from_slice(eps);

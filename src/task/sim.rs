@@ -113,29 +113,12 @@ impl RobotSim {
         Ok(self.control_step(&zeros).blowup.then(|| self.divergence()))
     }
 
-    /// What diverged in a blow-up, naming the robot: its first joint with a non-finite position or
-    /// velocity, else the joint with the largest |velocity|, or the root link when a root coordinate
-    /// is faster than every joint.
+    /// What diverged in a blow-up, naming the robot: the coordinate that went first in the physics
+    /// step that crossed the bound, its joint and the body that joint moves (`World::divergence`).
     pub fn divergence(&self) -> String {
-        let (world, model) = (&self.world, self.model());
-        let d = &model.description;
-        let moving: Vec<(usize, f64, f64)> =
-            (0..d.joints.len()).filter_map(|j| Some((j, world.joint_position(j)?, world.joint_velocity(j)?))).collect();
-        let what = if let Some((j, q, v)) = moving.iter().find(|(_, q, v)| !(q.is_finite() && v.is_finite())) {
-            format!("joint `{}` is not finite (position {q}, velocity {v})", d.joints[*j].name)
-        } else if !world.is_finite() {
-            format!("the root link `{}` is not finite", d.links[d.root].name)
-        } else {
-            let fastest = moving.iter().max_by(|a, b| a.2.abs().total_cmp(&b.2.abs()));
-            let speed = world.max_speed();
-            match fastest {
-                Some((j, _, v)) if v.abs() >= speed => {
-                    format!("joint `{}` at |velocity| {:.3e}", d.joints[*j].name, v.abs())
-                }
-                _ => format!("the root link `{}` at |velocity| {speed:.3e}", d.links[d.root].name),
-            }
-        };
-        format!("robot `{}`: {what} (blow-up bound {} rad/s or m/s)", model.name, self.config.max_speed)
+        let bound = self.config.max_speed;
+        let first = self.world.divergence(bound);
+        format!("robot `{}`: {first} (blow-up bound {bound} rad/s or m/s)", self.model().name)
     }
 
     /// Applies `action` (already checked) for one control interval.
