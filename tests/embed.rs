@@ -221,3 +221,28 @@ fn sets_without_the_robot_are_typed_errors() {
         Err(StateError::Dims { .. })
     ));
 }
+
+#[test]
+fn an_embedding_program_builds_a_model_from_urdf_text_and_reads_links_by_name() {
+    use cmsprl::prelude::*;
+    // A model from the URDF's text is the model from its file: same joints, motors and warnings.
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("models/walker.urdf");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let from_text = RobotModel::from_urdf_text(&text, "walker", Some(RootKind::Planar)).unwrap();
+    let from_file = RobotModel::from_urdf(&path, Some(RootKind::Planar), &PackagePath::default()).unwrap();
+    assert_eq!(from_text.name, "walker");
+    assert_eq!(from_text.joints, from_file.joints);
+    assert_eq!(from_text.action_dim(), from_file.action_dim());
+    assert_eq!(from_text.armature, from_file.armature);
+    assert_eq!(from_text.warnings, from_file.warnings);
+    // A malformed text is an error naming the robot, not a panic.
+    let err = RobotModel::from_urdf_text("<robot name=\"x\"><link", "mine", None).unwrap_err().to_string();
+    assert!(err.contains("mine.urdf"), "{err}");
+    // Links by name read the same pose as by the description's index.
+    let world = World::new(Arc::new(from_text), Terrain::flat(), WorldOptions::default());
+    let d = &world.model().description;
+    let foot = d.link_index("left_foot").or_else(|| d.links.last().map(|_| d.links.len() - 1)).unwrap();
+    let name = d.links[foot].name.clone();
+    assert_eq!(world.link_pose_by_name(&name), world.link_pose(foot));
+    assert_eq!(world.link_pose_by_name("no such link"), None);
+}

@@ -153,12 +153,14 @@ impl World {
         self.robot.nq()
     }
 
-    /// Position of one moving joint (rad or m).
+    /// Position of one moving joint (rad or m). `joint` indexes the description's joints
+    /// (`model().description.joints`, in file order, fixed joints included), not the k-th moving
+    /// joint; `None` for a joint that does not move. By name: [`Self::joint_position_by_name`].
     pub fn joint_position(&self, joint: usize) -> Option<f64> {
         self.view().joint_position(joint)
     }
 
-    /// Velocity of one moving joint (rad/s or m/s).
+    /// Velocity of one moving joint (rad/s or m/s); `joint` as in [`Self::joint_position`].
     pub fn joint_velocity(&self, joint: usize) -> Option<f64> {
         self.view().joint_velocity(joint)
     }
@@ -173,9 +175,15 @@ impl World {
         self.joint_velocity(self.model().description.joint_index(name)?)
     }
 
-    /// World pose of a link's frame, read from the multibody.
+    /// World pose of a link's frame, read from the multibody. `link` indexes the description's
+    /// links (`model().description.links`, in file order); by name: [`Self::link_pose_by_name`].
     pub fn link_pose(&self, link: usize) -> Option<Isometry3<f64>> {
         self.view().link_pose(link)
+    }
+
+    /// World pose of the link named `name`.
+    pub fn link_pose_by_name(&self, name: &str) -> Option<Isometry3<f64>> {
+        self.link_pose(self.model().description.link_index(name)?)
     }
 
     /// World pose of the torso frame.

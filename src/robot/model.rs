@@ -180,11 +180,30 @@ impl RobotModel {
     /// kind (free, fixed, planar).
     pub fn from_urdf(path: &Path, root: Option<RootKind>, packages: &PackagePath) -> Result<Self, RobotError> {
         let description = urdf::load_urdf_with(path, packages)?;
+        let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+        Self::from_description(description, &name, path, root)
+    }
+
+    /// A bare URDF given as text (a program's own, or one read from elsewhere), named `name`, with
+    /// its derived companion; `root` as in [`Self::from_urdf`]. Meshes resolve relative to the working
+    /// directory and through the package path in the environment; errors name the robot as
+    /// `<name>.urdf`.
+    pub fn from_urdf_text(text: &str, name: &str, root: Option<RootKind>) -> Result<Self, RobotError> {
+        let path = PathBuf::from(format!("{name}.urdf"));
+        let description = urdf::parse_urdf(text, &path)?;
+        Self::from_description(description, name, &path, root)
+    }
+
+    fn from_description(
+        description: super::RobotDescription,
+        name: &str,
+        path: &Path,
+        root: Option<RootKind>,
+    ) -> Result<Self, RobotError> {
         let file = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
         let (data, warnings) = ModelData::derived_with_warnings(&description, &file, root);
         data.validate(path)?;
-        let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-        let mut model = Self::resolve(name, description, data, path.to_path_buf())?;
+        let mut model = Self::resolve(name.to_string(), description, data, path.to_path_buf())?;
         model.warnings = warnings;
         Ok(model)
     }
