@@ -18,7 +18,6 @@ use std::fs;
 use std::io::Write;
 use std::path::Path;
 
-use faer::Par;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
@@ -31,7 +30,7 @@ use super::discriminator::Discriminator;
 use super::encoder::SkillEncoder;
 use super::features::FeatureKind;
 use crate::env::{EnvError, MotorPrimitives};
-use crate::nn::{GaussianCache, Matrix, Mlp, MlpCache, TanhGaussian, TensorSpec};
+use crate::nn::{Compute, GaussianCache, Matrix, Mlp, MlpCache, Precision, TanhGaussian, TensorSpec};
 use crate::rl::checkpoint::{check_tensors, within};
 use crate::rl::{CheckpointError, Sac};
 use crate::run::tensor_file::{self, TensorRef};
@@ -379,7 +378,8 @@ impl PretrainedModule {
         let d = self.input.data_mut();
         d[..obs.len()].copy_from_slice(obs);
         d[obs.len()..].copy_from_slice(skill);
-        self.actor_net.forward(&self.actor_params, &[&self.input], &mut self.cache, Par::Seq);
+        // f32 on every CPU, so a module acts alike everywhere (docs/method.md "What runs in f32 in every run").
+        self.actor_net.forward(&self.actor_params, &[&self.input], &mut self.cache, Compute::seq(Precision::F32));
         Ok(())
     }
 }

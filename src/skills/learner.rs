@@ -1,9 +1,8 @@
 //! [`Learner`]: a network with its parameters, gradient, Adam state and forward cache, the one shape
 //! every learned piece of `skills` has (encoder E_ξ, discriminator q_φ, APS's features).
 
-use faer::Par;
 
-use crate::nn::{Adam, AdamConfig, Matrix, Mlp, MlpCache, NnError};
+use crate::nn::{Adam, AdamConfig, Compute, Matrix, Mlp, MlpCache, NnError, Precision};
 use crate::run::TensorRef;
 
 #[derive(Clone, Debug)]
@@ -66,14 +65,15 @@ impl Learner {
 
     /// The network's output for the rows of `x`.
     pub fn forward(&mut self, x: &Matrix) -> &Matrix {
-        self.net.forward(&self.params, &[x], &mut self.cache, Par::Seq)
+        // f32 in every run, whatever SAC's precision (docs/method.md "What runs in f32 in every run").
+        self.net.forward(&self.params, &[x], &mut self.cache, Compute::seq(Precision::F32))
     }
 
     /// Backward through the last [`Self::forward`] for `d_out = ∂L/∂output`, then one Adam step
     /// descending L.
     pub fn backward_step(&mut self, d_out: &[f32]) {
         self.grad.fill(0.0);
-        self.net.backward(&self.params, &mut self.cache, d_out, Some(&mut self.grad), None, Par::Seq);
+        self.net.backward(&self.params, &mut self.cache, d_out, Some(&mut self.grad), None, Compute::seq(Precision::F32));
         self.adam.step(&mut self.params, &self.grad);
     }
 
