@@ -5,7 +5,7 @@
 //! `cargo run --release --example custom_env [steps] [seed]` (default 20000 steps, seed 0)
 
 use cmsprl::env::{Env, EnvError, RandomPolicy, Reset, Step, StepInfo, check_action};
-use cmsprl::rl::{SacConfig, SacPolicy, TrainConfig, UpdateSchedule, train};
+use cmsprl::rl::{SacConfig, SacPolicy, TrainConfig, UpdateSchedule, progress_lines, train};
 use cmsprl::run::{EvalReport, evaluate};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -75,7 +75,9 @@ pub fn train_pendulum(steps: u64, seed: u64) -> Result<(EvalReport, EvalReport, 
         threads: 1,
         ..TrainConfig::default()
     };
-    let (mut sac, summary) = train(&mut env, &config, None, false, &mut |_| Ok(()))?;
+    // A line on stderr every 5 s: how the run goes, without a callback of our own.
+    let mut progress = progress_lines(steps, std::time::Duration::from_secs(5));
+    let (mut sac, summary) = train(&mut env, &config, None, false, &mut progress)?;
     let seeds = |i| 10_000 + i as u64;
     let trained = evaluate(&mut env, 10, seeds, &mut SacPolicy { sac: &mut sac, deterministic: true })?;
     let random = evaluate(&mut env, 10, seeds, &mut RandomPolicy::new(seed))?;

@@ -14,5 +14,5 @@ pub use replay::{Batch, ReplayBuffer, ReplayError, Transition};
 pub use sac::{Sac, SacConfig, SacError, StepConditioning, UpdateStats};
 pub use train::{
     AgentNetworks, EpisodeRow, SacJob, TaskTowers, TrainConfig, TrainError, TrainSummary, UpdateSchedule, load,
-    load_with, train, train_with,
+    load_with, progress_lines, train, train_with,
 };

@@ -350,6 +350,34 @@ pub fn train<E: Env + ?Sized>(
     train_with(env, config, checkpoint_dir, resume, on_episode)
 }
 
+/// An `on_episode` for [`train`] that says how a run goes, for a program that writes none of its
+/// own: a line on stderr at most every `every` (and after the last step): steps done of `total_steps`,
+/// episodes, the last episode's return and forward speed, the last evaluation, steps per second.
+pub fn progress_lines(
+    total_steps: u64,
+    every: std::time::Duration,
+) -> impl FnMut(&EpisodeRow) -> Result<(), TrainError> {
+    let started = std::time::Instant::now();
+    let mut last: Option<std::time::Instant> = None;
+    move |row: &EpisodeRow| {
+        let done = row.step >= total_steps;
+        if done || last.is_none_or(|t| t.elapsed() >= every) {
+            last = Some(std::time::Instant::now());
+            let rate = row.step as f64 / started.elapsed().as_secs_f64().max(1e-9);
+            let eval = row.eval_mean_return.map_or(String::new(), |r| format!(", evaluation return {r:.1}"));
+            eprintln!(
+                "{}/{total_steps} steps ({:.1} %), {} episodes, return {:.1}, speed {:.2} m/s{eval}, {rate:.0} steps/s",
+                row.step,
+                100.0 * row.step as f64 / total_steps.max(1) as f64,
+                row.episode + 1,
+                row.episode_return,
+                row.forward_velocity
+            );
+        }
+        Ok(())
+    }
+}
+
 /// [`train`] on networks `N` (`config.towers` says their layout for [`TwoTower`]).
 pub fn train_with<N: AgentNetworks, E: Env + ?Sized>(
     env: &mut E,
