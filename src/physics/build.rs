@@ -33,8 +33,9 @@ use crate::robot::{JointKind, RobotDescription, RobotModel, Root};
 pub const GRAVITY: Vec3 = Vec3::new(0.0, 0.0, -9.81);
 
 /// The integration parameters `World` steps with: the model's `physics.dt` and solver iterations,
-/// and contacts predicted 5 cm ahead. A caller stepping a robot in its own pipeline should use
-/// these (or at least the same `dt`: actuation and servo filters assume it).
+/// contacts predicted 5 cm ahead, and no CCD pass. A caller stepping a robot in its own pipeline
+/// should use these (or at least the same `dt`: actuation and servo filters assume it); one that
+/// enables CCD on bodies of its own must set `max_ccd_substeps` back to 1 or more.
 pub fn integration_parameters(model: &RobotModel) -> IntegrationParameters {
     IntegrationParameters {
         dt: model.data.physics.dt as f32,
@@ -42,6 +43,10 @@ pub fn integration_parameters(model: &RobotModel) -> IntegrationParameters {
         // Contacts are created 5 cm before touching (rapier's default is 2 cm): a foot moving at a
         // few m/s covers 2 cm in one 0.01 s step and otherwise sinks in before its contact exists.
         normalized_prediction_distance: 0.05,
+        // No CCD pass (rapier's default runs one): no body of ours enables CCD, so the pass never
+        // acts, yet it still walks the bodies after every solve. Off, the trajectories are the same
+        // bits and the Cheetah's step about 5 % cheaper (docs/physics.md "Speed of a control step").
+        max_ccd_substeps: 0,
         ..IntegrationParameters::default()
     }
 }
