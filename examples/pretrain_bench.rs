@@ -12,7 +12,8 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use cmsprl::skills::{Method, Preset, PretrainConfig, SkillReportConfig, pretrain, skill_report_for_run};
+use cmsprl::run::Preset;
+use cmsprl::skills::{Method, PretrainConfig, SkillReportConfig, pretrain, skill_report_for_run};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();

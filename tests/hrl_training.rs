@@ -9,7 +9,8 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use cmsprl::env::{Env, EnvError, FnPolicy, Reset, RobotStep, Step, StepInfo, check_action};
-use cmsprl::hrl::{self, HighLevel, HrlConfig, HrlError, MotorPrimitives, Preset, RandomPrimitives, SkillEnv};
+use cmsprl::hrl::{self, HighLevel, HrlConfig, HrlError, MotorPrimitives, RandomPrimitives, SkillEnv};
+use cmsprl::run::Preset;
 use cmsprl::rl::{self, EpisodeRow, SacConfig};
 use cmsprl::robot::RobotModel;
 use cmsprl::task::TaskEnv;

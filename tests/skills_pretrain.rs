@@ -8,8 +8,9 @@ use std::sync::Arc;
 use cmsprl::env::Env;
 use cmsprl::rl::CheckpointError;
 use cmsprl::robot::RobotModel;
+use cmsprl::run::Preset;
 use cmsprl::skills::{
-    FeatureFn, FeatureKind, Method, Preset, PretrainConfig, PretrainedModule, SkillError, SkillReportConfig, pretrain,
+    FeatureFn, FeatureKind, Method, PretrainConfig, PretrainedModule, SkillError, SkillReportConfig, pretrain,
     skill_report,
 };
 use cmsprl::task::{BasicEnv, BasicEnvConfig, RobotEnv};
@@ -201,6 +202,7 @@ fn features_have_the_shapes_method_md_gives() {
                     .unwrap();
                 assert!(f[3 * i + 2] > 0.3, "head in the pelvis frame {:?}", &f[3 * i..3 * i + 3]);
             }
+            FeatureKind::Env => panic!("{robot}: an outside environment's kind is no robot's rule"),
         }
         let _ = env.action_dim();
     }

@@ -10,7 +10,8 @@ use super::adapters::ConcatObs;
 use super::config::HrlConfig;
 use crate::env::{Capped, Env};
 use crate::nn::TwoTower;
-use crate::rl::{self, EpisodeRow, EvalReport, Sac, TrainConfig, TrainError, TrainSummary};
+use crate::rl::{self, EpisodeRow, EvalReport, Sac, TrainConfig, TrainError};
+use crate::run::RunSummary;
 
 /// The baseline's agent: SAC on two-tower networks over s^+, no step conditioning.
 pub type SacBaseline = Sac<TwoTower>;
@@ -23,7 +24,7 @@ pub fn train_sac_baseline<E: Env + ?Sized>(
     checkpoint_dir: Option<&Path>,
     resume: bool,
     on_episode: &mut dyn FnMut(&EpisodeRow) -> Result<(), TrainError>,
-) -> Result<(SacBaseline, TrainSummary), TrainError> {
+) -> Result<(SacBaseline, RunSummary), TrainError> {
     let train_config = config.sac_baseline(env.task_features_dim());
     rl::train_with(&mut ConcatObs { env }, &train_config, checkpoint_dir, resume, on_episode)
 }

@@ -22,14 +22,13 @@ pub mod target;
 mod train;
 
 pub use crate::env::MotorPrimitives;
-pub use crate::run::Preset;
 pub use adapters::{ConcatObs, ControlStep, SkillEnv};
 pub use baseline::{SacBaseline, evaluate_sac_baseline, load_sac_baseline, train_sac_baseline};
 pub use config::{HrlConfig, UpdatesPer};
 pub use primitives::RandomPrimitives;
 pub use target::{CriticSample, EpisodeEnd, EpisodeLog, step_conditioned_samples};
 pub use train::{
-    Controller, HighLevel, HrlJob, HrlRun, HrlSummary, check_primitives, evaluate_controller, high_level_agent,
+    Controller, HighLevel, HrlJob, HrlRun, check_primitives, evaluate_controller, high_level_agent,
     load_controller, train_controller,
 };
 

@@ -26,7 +26,6 @@ use crate::nn::{TowerShape, TwoTower};
 use crate::rl::checkpoint::{self, CheckpointError};
 use crate::rl::train::StatsMean;
 use crate::rl::{EpisodeRow, ReplayBuffer, Sac, SacError, StepConditioning};
-pub use crate::run::RunSummary as HrlSummary;
 use crate::run::{Cadence, EvalReport, Every, Job, Progress, episode_seed, eval_seed, evaluate as rl_evaluate};
 
 /// The high-level learner: SAC on two-tower networks with a step-conditioned critic.
@@ -179,7 +178,7 @@ pub fn train_controller<E: Env + ?Sized, M: MotorPrimitives + ?Sized>(
     checkpoint_dir: Option<&Path>,
     resume: bool,
     on_episode: &mut dyn FnMut(&EpisodeRow) -> Result<(), HrlError>,
-) -> Result<(HighLevel, HrlSummary), HrlError> {
+) -> Result<(HighLevel, crate::run::RunSummary), HrlError> {
     let resume_from = checkpoint_dir.filter(|d| resume && d.join(checkpoint::MANIFEST).exists());
     let mut job = HrlJob::new(env, primitives, config, resume_from)?;
     let cadence = job.cadence();

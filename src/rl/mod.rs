@@ -13,6 +13,6 @@ pub use policy::SacPolicy;
 pub use replay::{Batch, ReplayBuffer, ReplayError, Transition};
 pub use sac::{Sac, SacConfig, SacError, StepConditioning, UpdateStats};
 pub use train::{
-    AgentNetworks, EpisodeRow, SacJob, TaskTowers, TrainConfig, TrainError, TrainSummary, UpdateSchedule, load,
+    AgentNetworks, EpisodeRow, SacJob, TaskTowers, TrainConfig, TrainError, UpdateSchedule, load,
     load_with, progress_lines, train, train_with,
 };

@@ -19,7 +19,8 @@ use crate::run::{
     BlowupGuard, BlowupLimit, Cadence, EvalReport, Every, Job, MAX_BUDGET, MAX_PER_EPISODE, Progress, RunError,
     evaluate,
 };
-pub use crate::run::{RunSummary as TrainSummary, episode_seed, eval_seed};
+pub use crate::run::{episode_seed, eval_seed};
+use crate::run::RunSummary;
 
 #[derive(Debug, Error)]
 pub enum TrainError {
@@ -346,7 +347,7 @@ pub fn train<E: Env + ?Sized>(
     checkpoint_dir: Option<&Path>,
     resume: bool,
     on_episode: &mut dyn FnMut(&EpisodeRow) -> Result<(), TrainError>,
-) -> Result<(Sac, TrainSummary), TrainError> {
+) -> Result<(Sac, RunSummary), TrainError> {
     train_with(env, config, checkpoint_dir, resume, on_episode)
 }
 
@@ -385,7 +386,7 @@ pub fn train_with<N: AgentNetworks, E: Env + ?Sized>(
     checkpoint_dir: Option<&Path>,
     resume: bool,
     on_episode: &mut dyn FnMut(&EpisodeRow) -> Result<(), TrainError>,
-) -> Result<(Sac<N>, TrainSummary), TrainError> {
+) -> Result<(Sac<N>, RunSummary), TrainError> {
     let resume_from = checkpoint_dir.filter(|d| resume && d.join(checkpoint::MANIFEST).exists());
     let mut job = SacJob::<N, E>::new(env, config, resume_from)?;
     let cadence = job.cadence();

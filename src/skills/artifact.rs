@@ -414,7 +414,8 @@ impl MotorPrimitives for PretrainedModule {
 mod tests {
     use super::*;
     use crate::run::fault;
-    use crate::skills::{Preset, Pretrainer};
+    use crate::run::Preset;
+    use crate::skills::Pretrainer;
 
     /// A small untrained module: `seed` picks its weights, `episodes` what its manifest says.
     fn module(seed: u64, episodes: u64) -> PretrainedModule {

@@ -26,7 +26,6 @@ use std::path::PathBuf;
 
 use thiserror::Error;
 
-pub use crate::run::Preset;
 pub use activity::ActivityParams;
 pub use artifact::PretrainedModule;
 pub use config::{Method, PretrainConfig, fusion_reward};

@@ -128,7 +128,7 @@ impl Env for PointMass {
 
 /// A pre-training config smaller than `quick`, for tests that need a module or a run to exist.
 pub fn tiny_pretrain(method: cmsprl::skills::Method) -> cmsprl::skills::PretrainConfig {
-    let mut c = cmsprl::skills::PretrainConfig::preset(cmsprl::skills::Preset::Quick, method);
+    let mut c = cmsprl::skills::PretrainConfig::preset(cmsprl::run::Preset::Quick, method);
     c.episodes = 3;
     c.horizon = 20;
     c.updates_per_episode = 3;
