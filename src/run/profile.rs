@@ -59,6 +59,8 @@ static NANOS: [AtomicU64; 7] = [const { AtomicU64::new(0) }; 7];
 thread_local! {
     /// The open spans of this thread: their start and the time their inner spans took.
     static OPEN: RefCell<Vec<(Instant, u64)>> = const { RefCell::new(Vec::new()) };
+    /// What this thread's spans counted (its part of [`NANOS`]).
+    static THREAD_NANOS: RefCell<[u64; 7]> = const { RefCell::new([0; 7]) };
 }
 
 /// Starts counting (from zero).
@@ -74,11 +76,20 @@ pub fn disable() {
 
 pub fn reset() {
     NANOS.iter().for_each(|n| n.store(0, Ordering::Relaxed));
+    THREAD_NANOS.with(|t| *t.borrow_mut() = [0; 7]);
 }
 
-/// Seconds counted per phase, in [`Phase::ALL`]'s order.
+/// Seconds counted per phase on every thread, in [`Phase::ALL`]'s order.
 pub fn seconds() -> [(Phase, f64); 7] {
     Phase::ALL.map(|p| (p, NANOS[p.index()].load(Ordering::Relaxed) as f64 * 1e-9))
+}
+
+/// [`seconds`] of the calling thread's spans only (since its last [`reset`]).
+pub fn thread_seconds() -> [(Phase, f64); 7] {
+    THREAD_NANOS.with(|t| {
+        let t = t.borrow();
+        Phase::ALL.map(|p| (p, t[p.index()] as f64 * 1e-9))
+    })
 }
 
 /// A span of `phase`, counted until the guard drops (nothing while counting is off).
@@ -102,7 +113,9 @@ impl Drop for Span {
             let mut open = open.borrow_mut();
             let Some((start, inner)) = open.pop() else { return };
             let total = start.elapsed().as_nanos() as u64;
-            NANOS[phase.index()].fetch_add(total.saturating_sub(inner), Ordering::Relaxed);
+            let exclusive = total.saturating_sub(inner);
+            NANOS[phase.index()].fetch_add(exclusive, Ordering::Relaxed);
+            THREAD_NANOS.with(|t| t.borrow_mut()[phase.index()] += exclusive);
             if let Some(parent) = open.last_mut() {
                 parent.1 += total;
             }
@@ -124,11 +137,13 @@ mod tests {
     #[test]
     fn nested_spans_count_exclusive_time_and_nothing_counts_while_off() {
         // One test touches the global counters, so the parts run in order here.
+        // This thread's counts: other tests' threads may run spans of their own meanwhile.
+        reset();
         {
             let _off = span(Phase::Io);
             busy(2);
         }
-        assert!(seconds().iter().all(|&(_, s)| s == 0.0));
+        assert!(thread_seconds().iter().all(|&(_, s)| s == 0.0));
         enable();
         let started = Instant::now();
         {
@@ -139,7 +154,7 @@ mod tests {
         }
         let total = started.elapsed().as_secs_f64();
         disable();
-        let s = seconds();
+        let s = thread_seconds();
         let (updates, physics) = (s[0].1, s[1].1);
         // The inner span's time is physics only, the outer keeps its own: together no more than
         // the whole, each at least what it waited.
