@@ -805,13 +805,8 @@ pub fn pretrain(
     on_episode: &mut dyn FnMut(&PretrainRow) -> Result<(), SkillError>,
 ) -> Result<PretrainSummary, SkillError> {
     config.validate()?;
-    let folder = RunFolder::claim(run_dir, &pretrain_identity(robot, config, seed), resume, "pre-training run")?;
-    let job = if folder.resuming() {
-        Pretrainer::resume(&folder.checkpoint_dir(), config.episodes, config.threads)?
-    } else {
-        Pretrainer::new(robot, config, seed)?
-    };
-    drive_in_folder(job, &folder, on_episode)
+    let env = Box::new(RobotPretrainEnv::new(robot, config)?);
+    pretrain_as(&pretrain_identity(robot, config, seed), env, config, seed, run_dir, resume, on_episode)
 }
 
 /// [`pretrain`] in any environment ([`PretrainEnv`]): the run records the environment by its name,
@@ -825,7 +820,20 @@ pub fn pretrain_in(
     on_episode: &mut dyn FnMut(&PretrainRow) -> Result<(), SkillError>,
 ) -> Result<PretrainSummary, SkillError> {
     config.validate()?;
-    let folder = RunFolder::claim(run_dir, &identity(&env.name(), None, config, seed), resume, "pre-training run")?;
+    pretrain_as(&identity(&env.name(), None, config, seed), env, config, seed, run_dir, resume, on_episode)
+}
+
+/// Pre-training in `env` as the run `identity` names, in the run folder `run_dir`.
+fn pretrain_as(
+    identity: &RunIdentity,
+    env: Box<dyn PretrainEnv>,
+    config: &PretrainConfig,
+    seed: u64,
+    run_dir: &Path,
+    resume: bool,
+    on_episode: &mut dyn FnMut(&PretrainRow) -> Result<(), SkillError>,
+) -> Result<PretrainSummary, SkillError> {
+    let folder = RunFolder::claim(run_dir, identity, resume, "pre-training run")?;
     let job = if folder.resuming() {
         Pretrainer::resume_with_env(&folder.checkpoint_dir(), env, config.episodes, config.threads)?
     } else {
