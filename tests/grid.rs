@@ -305,6 +305,11 @@ precision = "f32"
     std::fs::write(&path, serde_json::to_vec(&sealed).unwrap()).unwrap();
     let err = tables(std::slice::from_ref(&g), None).unwrap_err().to_string();
     assert!(err.contains("task-cheetah-hurdles-sac-p1-t0/eval.json") && err.contains("checksum"), "{err}");
+    // Two grids with the same cell (a variant of the settings) are not averaged into one: refused.
+    put("task-cheetah-hurdles-sac-p1-t0", &[1.0, 1.0]);
+    let variant = grid(&dir, &g_text.replace("name = \"t\"", "name = \"t2\""));
+    let err = tables(&[g.clone(), variant], None).unwrap_err().to_string();
+    assert!(err.contains("grids t and t2 both have cheetah"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -76,10 +76,24 @@ pub fn tables(grids: &[Grid], random_episodes: Option<usize>) -> Result<Tables, 
     // The arithmetic and CPU of each evaluated cell's runs: "f32 on AMD EPYC" → the rows.
     let mut sources: BTreeMap<String, Vec<String>> = BTreeMap::new();
     let mut captions = Vec::new();
+    // Which grid each cell comes from: two grids with the same cell are other runs of it (a variant
+    // of the settings), and one cell of both would average them.
+    let mut owner: BTreeMap<(String, String, &'static str), &str> = BTreeMap::new();
     for grid in grids {
         let mut task_wall = 0.0;
         for stage in &grid.stages {
             let StageKind::Task { spec, method, .. } = &stage.kind else { continue };
+            let cell = (spec.robot.clone(), spec.task.clone(), method.name());
+            let first = *owner.entry(cell).or_insert(&grid.file.name);
+            if first != grid.file.name {
+                return Err(ExperimentError::Spec(format!(
+                    "grids {first} and {} both have {} {} {}: their cells are other runs, so they are tabled apart (one grid file at a time, or grids whose cells differ)",
+                    grid.file.name,
+                    spec.robot,
+                    spec.task,
+                    method.name()
+                )));
+            }
             let row = scores.entry((spec.robot.clone(), spec.task.clone())).or_default();
             let column = row.entry(method.name()).or_default();
             // Only an evaluation of the run as it stands, at the grid's episode count, fills a cell.
