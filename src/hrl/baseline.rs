@@ -13,9 +13,6 @@ use crate::nn::TwoTower;
 use crate::rl::{self, EpisodeRow, EvalReport, Sac, TrainConfig, TrainError};
 use crate::run::RunSummary;
 
-/// The baseline's agent: SAC on two-tower networks over s^+, no step conditioning.
-pub type SacBaseline = Sac<TwoTower>;
-
 /// Trains the baseline on `env` at `config`'s budget (see [`rl::train`] for checkpoints, resume
 /// and `on_episode`).
 pub fn train_sac_baseline<E: Env + ?Sized>(
@@ -24,7 +21,7 @@ pub fn train_sac_baseline<E: Env + ?Sized>(
     checkpoint_dir: Option<&Path>,
     resume: bool,
     on_episode: &mut dyn FnMut(&EpisodeRow) -> Result<(), TrainError>,
-) -> Result<(SacBaseline, RunSummary), TrainError> {
+) -> Result<(Sac<TwoTower>, RunSummary), TrainError> {
     let train_config = config.sac_baseline(env.task_features_dim());
     rl::train_with(&mut ConcatObs { env }, &train_config, checkpoint_dir, resume, on_episode)
 }
@@ -33,7 +30,7 @@ pub fn train_sac_baseline<E: Env + ?Sized>(
 /// reset with seeds 0..N−1.
 pub fn evaluate_sac_baseline<E: Env + ?Sized>(
     env: &mut E,
-    sac: &mut SacBaseline,
+    sac: &mut Sac<TwoTower>,
     horizon: usize,
     episodes: usize,
 ) -> Result<EvalReport, HrlError> {
@@ -45,7 +42,7 @@ pub fn evaluate_sac_baseline<E: Env + ?Sized>(
 
 /// Loads a SAC baseline run's checkpoint directory: the agent and its config (whose
 /// `episode_steps` is the run's T).
-pub fn load_sac_baseline(dir: &Path) -> Result<(SacBaseline, TrainConfig), HrlError> {
+pub fn load_sac_baseline(dir: &Path) -> Result<(Sac<TwoTower>, TrainConfig), HrlError> {
     let (sac, config, _, _) = rl::load_with::<TwoTower>(dir).map_err(|e| match e {
         TrainError::Checkpoint(c) => HrlError::Checkpoint(c),
         TrainError::Sac(s) => HrlError::Sac(s),

@@ -23,7 +23,7 @@ mod train;
 
 pub use crate::env::MotorPrimitives;
 pub use adapters::{ConcatObs, ControlStep, SkillEnv};
-pub use baseline::{SacBaseline, evaluate_sac_baseline, load_sac_baseline, train_sac_baseline};
+pub use baseline::{evaluate_sac_baseline, load_sac_baseline, train_sac_baseline};
 pub use config::{HrlConfig, UpdatesPer};
 pub use primitives::RandomPrimitives;
 pub use target::{CriticSample, EpisodeEnd, EpisodeLog, step_conditioned_samples};
