@@ -305,11 +305,18 @@ precision = "f32"
     std::fs::write(&path, serde_json::to_vec(&sealed).unwrap()).unwrap();
     let err = tables(std::slice::from_ref(&g), None).unwrap_err().to_string();
     assert!(err.contains("task-cheetah-hurdles-sac-p1-t0/eval.json") && err.contains("checksum"), "{err}");
-    // Two grids with the same cell (a variant of the settings) are not averaged into one: refused.
+    // Two grids with the same cell (a variant of the settings) are not averaged into one: the later
+    // grid's rows are its own, labelled with its name, and the first grid's cells stay as they were.
     put("task-cheetah-hurdles-sac-p1-t0", &[1.0, 1.0]);
+    put("task-cheetah-gaps-sac-p0-t0", &[0.0]);
     let variant = grid(&dir, &g_text.replace("name = \"t\"", "name = \"t2\""));
-    let err = tables(&[g.clone(), variant], None).unwrap_err().to_string();
-    assert!(err.contains("grids t and t2 both have cheetah"), "{err}");
+    let folder = variant.stage("task-cheetah-hurdles-cms-prl-p0-t0").unwrap().folder.clone();
+    std::fs::create_dir_all(&folder).unwrap();
+    std::fs::write(folder.join("eval.json"), eval_json(&[9.0, 9.0])).unwrap();
+    let both = tables(&[g.clone(), variant], None).unwrap().table3.csv();
+    let lines: Vec<&str> = both.lines().collect();
+    assert!(lines.contains(&"cheetah,hurdles,0.50 ± 0.50,,,4.00 ± 1.00,,2,,,2"), "{both}");
+    assert!(lines.contains(&"cheetah (t2),hurdles,,,,9.00 ± 0.00,,,,,1"), "{both}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -77,24 +77,38 @@ pub fn tables(grids: &[Grid], random_episodes: Option<usize>) -> Result<Tables, 
     let mut sources: BTreeMap<String, Vec<String>> = BTreeMap::new();
     let mut captions = Vec::new();
     // Which grid each cell comes from: two grids with the same cell are other runs of it (a variant
-    // of the settings), and one cell of both would average them.
-    let mut owner: BTreeMap<(String, String, &'static str), &str> = BTreeMap::new();
+    // of the settings), so a later grid's rows that would share a cell are its own rows, the robot
+    // labelled with the grid's name ("walker (walker-beta0.9)"), never averaged into the first's.
+    let mut owner: BTreeMap<(String, String, &'static str), String> = BTreeMap::new();
+    let mut robot_of: BTreeMap<String, String> = BTreeMap::new();
     for grid in grids {
         let mut task_wall = 0.0;
+        let shares = |robot: &str, task: &str| {
+            grid.stages.iter().any(|s| match &s.kind {
+                StageKind::Task { spec, method, .. } if spec.robot == robot && spec.task == task => owner
+                    .get(&(robot.to_string(), task.to_string(), method.name()))
+                    .is_some_and(|g| *g != grid.file.name),
+                _ => false,
+            })
+        };
+        let labels: BTreeMap<(String, String), String> = grid
+            .stages
+            .iter()
+            .filter_map(|s| match &s.kind {
+                StageKind::Task { spec, .. } => Some((spec.robot.clone(), spec.task.clone())),
+                _ => None,
+            })
+            .map(|(robot, task)| {
+                let label = if shares(&robot, &task) { format!("{robot} ({})", grid.file.name) } else { robot.clone() };
+                ((robot, task), label)
+            })
+            .collect();
         for stage in &grid.stages {
             let StageKind::Task { spec, method, .. } = &stage.kind else { continue };
-            let cell = (spec.robot.clone(), spec.task.clone(), method.name());
-            let first = *owner.entry(cell).or_insert(&grid.file.name);
-            if first != grid.file.name {
-                return Err(ExperimentError::Spec(format!(
-                    "grids {first} and {} both have {} {} {}: their cells are other runs, so they are tabled apart (one grid file at a time, or grids whose cells differ)",
-                    grid.file.name,
-                    spec.robot,
-                    spec.task,
-                    method.name()
-                )));
-            }
-            let row = scores.entry((spec.robot.clone(), spec.task.clone())).or_default();
+            let label = labels[&(spec.robot.clone(), spec.task.clone())].clone();
+            owner.entry((label.clone(), spec.task.clone(), method.name())).or_insert_with(|| grid.file.name.clone());
+            robot_of.insert(label.clone(), spec.robot.clone());
+            let row = scores.entry((label.clone(), spec.task.clone())).or_default();
             let column = row.entry(method.name()).or_default();
             // Only an evaluation of the run as it stands, at the grid's episode count, fills a cell.
             let eval_stage = grid.stage(&stage.id.replacen("task-", "eval-", 1));
@@ -113,7 +127,7 @@ pub fn tables(grids: &[Grid], random_episodes: Option<usize>) -> Result<Tables, 
                 |r| r.arithmetic(),
             );
             let rows = sources.entry(source).or_default();
-            let name = format!("{} {}", spec.robot, spec.task);
+            let name = format!("{label} {}", spec.task);
             if !rows.contains(&name) {
                 rows.push(name);
             }
@@ -129,7 +143,7 @@ pub fn tables(grids: &[Grid], random_episodes: Option<usize>) -> Result<Tables, 
     let mut rows = Vec::new();
     for ((robot, task), by_method) in scores {
         let random = match random_episodes {
-            Some(n) => Some(random_floor(&robot, &task, n)?),
+            Some(n) => Some(random_floor(&robot_of[&robot], &task, n)?),
             None => None,
         };
         let cells = by_method.iter().filter_map(|(m, s)| Cell::of(s).map(|c| (*m, c))).collect();
