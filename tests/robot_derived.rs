@@ -53,7 +53,7 @@ fn every_guessed_or_missing_motor_is_named_in_a_warning() {
         .iter()
         .map(|a| match a {
             Actuator::Motor { joint, gear, velocity_limit, .. } => (model.joint_name(*joint), *gear, *velocity_limit),
-            Actuator::Servo { .. } => panic!("a derived companion has no servos"),
+            other => panic!("a derived companion has only torque motors: {other:?}"),
         })
         .collect();
     assert_eq!(motors.iter().map(|m| m.0).collect::<Vec<_>>(), ["spin", "gazebo", "driven"]);

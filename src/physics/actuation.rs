@@ -18,18 +18,21 @@ use crate::robot::{Actuator, JointKind, Root};
 
 impl Robot {
     /// Sets the actions (one per actuator, clamped to [−1, 1]; missing entries count as 0) used by
-    /// the following physics steps. Servo actions are mapped linearly onto their control range.
+    /// the following physics steps. Servo actions are mapped linearly onto their control range, PD
+    /// actions onto a target around the home position.
     pub fn set_action(&mut self, action: &[f32]) {
         for (i, a) in self.model.actuators.iter().enumerate() {
             let u = action.get(i).copied().unwrap_or(0.0).clamp(-1.0, 1.0) as f64;
             self.ctrl[i] = match a {
                 Actuator::Motor { .. } => u,
+                Actuator::Pd { home, action_scale, .. } => home + action_scale * u,
                 Actuator::Servo { ctrl_range: [lo, hi], .. } => lo + (u + 1.0) * 0.5 * (hi - lo),
             };
         }
     }
 
-    /// Current controls, one per actuator, in actuator units (servo targets in their ctrl_range).
+    /// Current controls, one per actuator, in actuator units (servo targets in their ctrl_range, PD
+    /// targets in rad or m).
     pub fn controls(&self) -> &[f64] {
         &self.ctrl
     }
@@ -72,14 +75,15 @@ impl Robot {
         for (i, a) in model.actuators.iter().enumerate() {
             match a {
                 Actuator::Motor { joint, gear, velocity_limit, .. } => {
-                    let mut torque = gear * self.ctrl[i];
-                    if let Some(limit) = velocity_limit {
-                        let speed = view.joint_velocity(*joint).unwrap_or(0.0);
-                        if torque * speed > 0.0 {
-                            torque *= (1.0 - speed.abs() / limit).max(0.0);
-                        }
-                    }
-                    joint_force[*joint] += torque;
+                    let speed = view.joint_velocity(*joint).unwrap_or(0.0);
+                    joint_force[*joint] += along_speed_line(gear * self.ctrl[i], speed, *velocity_limit);
+                }
+                Actuator::Pd { joint, stiffness, damping, effort_limit, velocity_limit, .. } => {
+                    let q = view.joint_position(*joint).unwrap_or(0.0);
+                    let speed = view.joint_velocity(*joint).unwrap_or(0.0);
+                    let torque =
+                        (stiffness * (self.ctrl[i] - q) - damping * speed).clamp(-effort_limit, *effort_limit);
+                    joint_force[*joint] += along_speed_line(torque, speed, *velocity_limit);
                 }
                 Actuator::Servo { joints, gain, .. } => {
                     let length: f64 = joints.iter().map(|&(j, c)| c * view.joint_position(j).unwrap_or(0.0)).sum();
@@ -185,5 +189,14 @@ impl Robot {
         }
         mb.generalized_velocity_mut()[PLANAR_Y] = 0.0;
         Ok(())
+    }
+}
+
+/// A motor's torque on its torque–speed line: along the motion it falls linearly from `torque` at rest
+/// to 0 at the no-load speed `limit`; braking against the motion is not limited.
+fn along_speed_line(torque: f64, speed: f64, limit: Option<f64>) -> f64 {
+    match limit {
+        Some(limit) if torque * speed > 0.0 => torque * (1.0 - speed.abs() / limit).max(0.0),
+        _ => torque,
     }
 }

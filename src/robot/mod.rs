@@ -18,7 +18,7 @@ use thiserror::Error;
 pub use description::{Collision, Inertial, Joint, JointKind, Link, MeshSource, RobotDescription, Shape};
 pub use mesh::PackagePath;
 pub use model::{Actuator, RobotModel, Root};
-pub use model_data::{DEFAULT_ARMATURE, MeshCollision, ModelData, RootKind};
+pub use model_data::{ActuationData, ActuationKind, DEFAULT_ARMATURE, MeshCollision, ModelData, RootKind};
 pub use urdf::{load_urdf, load_urdf_with, parse_urdf, parse_urdf_with};
 
 /// Everything that can be wrong with a robot's files. Each variant names the file; `Field` also

@@ -8,7 +8,7 @@ use nalgebra::{Isometry3, Vector3};
 
 use super::description::{Collision, JointKind, RobotDescription, Shape};
 use super::mesh::PackagePath;
-use super::model_data::{ActuatorData, MeshCollision, ModelData, RootKind};
+use super::model_data::{ActuationData, ActuationKind, ActuatorData, MeshCollision, ModelData, RootKind, spawn_height};
 use super::{RobotError, urdf};
 
 /// The built-in robots: (name, companion TOML, URDF), embedded at compile time.
@@ -71,12 +71,24 @@ pub enum Actuator {
     Motor { name: String, joint: usize, gear: f64, velocity_limit: Option<f64> },
     /// Filtered position servo along `length = Σ coef · q` (see `model_data::ActuatorData::Servo`).
     Servo { name: String, joints: Vec<(usize, f64)>, gain: f64, filter_time_constant: f64, ctrl_range: [f64; 2] },
+    /// PD servo on one joint (a motor under `[actuation] kind = "pd"`): τ = k_p (home + scale · a − q)
+    /// − k_d q̇, clamped to ±`effort_limit` and then to the motor's torque–speed line.
+    Pd {
+        name: String,
+        joint: usize,
+        stiffness: f64,
+        damping: f64,
+        home: f64,
+        action_scale: f64,
+        effort_limit: f64,
+        velocity_limit: Option<f64>,
+    },
 }
 
 impl Actuator {
     pub fn name(&self) -> &str {
         match self {
-            Actuator::Motor { name, .. } | Actuator::Servo { name, .. } => name,
+            Actuator::Motor { name, .. } | Actuator::Servo { name, .. } | Actuator::Pd { name, .. } => name,
         }
     }
 }
@@ -107,6 +119,9 @@ pub struct RobotModel {
     /// Per description joint: spring stiffness toward 0 and armature (0 where the file gives none).
     pub stiffness: Vec<f64>,
     pub armature: Vec<f64>,
+    /// Per description joint: its home position (`[home]`, else 0 or its nearer limit; 0 for a joint
+    /// that does not move).
+    pub home: Vec<f64>,
     pub actuators: Vec<Actuator>,
     pub couplings: Vec<Coupling>,
     /// Links with mass, in file order: the bodies whose contact wrenches the observation carries.
@@ -255,10 +270,26 @@ impl RobotModel {
     }
 
     /// The moving joints' positions an episode starts from (before reset noise), in `joints` order:
-    /// 0, or the nearer limit where 0 lies outside a joint's range (a knee that cannot straighten), so a
-    /// robot never starts with a limit violated. 0 for every joint of the four built-in robots.
+    /// the companion's `[home]`, else 0 or the nearer limit where 0 lies outside a joint's range (a
+    /// knee that cannot straighten), so a robot never starts with a limit violated. 0 for every joint
+    /// of the four built-in robots.
     pub fn home_joint_positions(&self) -> impl Iterator<Item = f64> + '_ {
-        self.joints.iter().map(|&j| self.description.home_position(j))
+        self.joints.iter().map(|&j| self.home[j])
+    }
+
+    /// The same robot with its motors driven as `actuation` says (`--actuation pd` beside a bare
+    /// URDF; `None`: torque motors); the companion data carries it, so a companion written from the
+    /// model says it too.
+    pub fn with_actuation(mut self, actuation: Option<ActuationData>) -> Result<Self, RobotError> {
+        if actuation == self.data.actuation {
+            return Ok(self);
+        }
+        self.data.actuation = actuation;
+        self.data.validate(&self.source)?;
+        let warnings = std::mem::take(&mut self.warnings);
+        let mut model = Self::resolve(self.name, self.description, self.data, self.source)?;
+        model.warnings = warnings;
+        Ok(model)
     }
 
     /// Physics steps per control step.
@@ -340,10 +371,6 @@ impl RobotModel {
             }
             RootKind::Fixed => Root::Fixed { chain: root_chain.clone(), origin: zero[torso] },
         };
-        let root = match data.root.spawn_z {
-            Some(z) => root.lifted_to(z),
-            None => root,
-        };
         let root_joints = root.urdf_joints();
         for (j, joint) in d.joints.iter().enumerate() {
             if joint.kind == JointKind::Floating && !root_joints.contains(&j) {
@@ -374,6 +401,32 @@ impl RobotModel {
         let mut joints_in_file_order = joints.clone();
         joints_in_file_order.sort();
 
+        let mut home: Vec<f64> = (0..d.joints.len()).map(|j| if joints.contains(&j) { d.home_position(j) } else { 0.0 }).collect();
+        for (joint, &q) in &data.home {
+            let j = joint_of(format!("home.{joint}"), joint)?;
+            if !joints.contains(&j) {
+                return Err(err(format!("home.{joint}"), q.to_string(), "names a joint that does not move (or is the root's)"));
+            }
+            if let Some([lo, hi]) = d.joints[j].limits
+                && !(lo..=hi).contains(&q)
+            {
+                return Err(err(format!("home.{joint}"), q.to_string(), &format!("is outside the joint's range [{lo}, {hi}]")));
+            }
+            home[j] = q;
+        }
+        // A URDF's own height is for its zero pose; a home pose of its own gets the derived
+        // companion's rule (lowest point 1 mm above the floor) unless `spawn_z` says otherwise.
+        let spawn_z = match data.root.spawn_z {
+            None if !data.home.is_empty() && data.root.kind != RootKind::Fixed => {
+                Some(spawn_height(d, torso, |j| if root_joints.contains(&j) { 0.0 } else { home[j] }))
+            }
+            z => z,
+        };
+        let root = match spawn_z {
+            Some(z) => root.lifted_to(z),
+            None => root,
+        };
+
         let mut stiffness = vec![0.0; d.joints.len()];
         let mut armature = vec![0.0; d.joints.len()];
         for (joint, jd) in &data.joints {
@@ -395,12 +448,25 @@ impl RobotModel {
         let mut actuators = Vec::with_capacity(data.actuators.len());
         for (i, a) in data.actuators.iter().enumerate() {
             actuators.push(match a {
-                ActuatorData::Motor { name, joint, gear, velocity_limit } => Actuator::Motor {
-                    name: name.clone(),
-                    joint: moving(format!("actuator[{i}].joint"), joint)?,
-                    gear: *gear,
-                    velocity_limit: *velocity_limit,
-                },
+                ActuatorData::Motor { name, joint, gear, velocity_limit } => {
+                    let joint = moving(format!("actuator[{i}].joint"), joint)?;
+                    match &data.actuation {
+                        Some(a) if a.kind == ActuationKind::Pd => {
+                            let stiffness = a.stiffness.unwrap_or(*gear);
+                            Actuator::Pd {
+                                name: name.clone(),
+                                joint,
+                                stiffness,
+                                damping: a.damping.unwrap_or(stiffness / ActuationData::PD_STIFFNESS_PER_DAMPING),
+                                home: home[joint],
+                                action_scale: a.action_scale,
+                                effort_limit: *gear,
+                                velocity_limit: *velocity_limit,
+                            }
+                        }
+                        _ => Actuator::Motor { name: name.clone(), joint, gear: *gear, velocity_limit: *velocity_limit },
+                    }
+                }
                 ActuatorData::Servo { name, joints: coefs, gain, filter_time_constant, ctrl_range } => {
                     let mut resolved = Vec::new();
                     for (joint, c) in coefs {
@@ -459,6 +525,7 @@ impl RobotModel {
             joints: joints_in_file_order,
             stiffness,
             armature,
+            home,
             actuators,
             couplings,
             bodies,

@@ -33,6 +33,60 @@ pub struct ModelData {
     /// Stiff joint-space couplings Σ c_i q_i = 0 (the quadruped's pitch + knee + ankle = 0).
     #[serde(rename = "coupling", default)]
     pub couplings: Vec<CouplingData>,
+    /// The home pose, rad or m by joint name: where an episode starts (before reset noise) and what
+    /// PD servos hold at a zero action. A joint not named starts at 0, or its nearer limit where its
+    /// range excludes 0.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub home: BTreeMap<String, f64>,
+    /// How the motors are driven: torque (the default) or PD servos around the home pose.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub actuation: Option<ActuationData>,
+}
+
+/// `[actuation]`: what an action means for the companion's motors (docs/robots.md "PD servos").
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ActuationData {
+    pub kind: ActuationKind,
+    /// k_p, N·m/rad (N/m on a slider), for every motor's joint; absent: the motor's gear (its torque
+    /// limit) per radian, so a one-radian error asks for the full torque (legged_gym's Go2: 20 at a
+    /// 23.7 N·m limit).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stiffness: Option<f64>,
+    /// k_d, N·m·s/rad; absent: k_p / 40 (legged_gym's Go2: 0.5 at k_p = 20).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub damping: Option<f64>,
+    /// Target offset per unit of action, rad or m: the target is home + scale · a, a ∈ [−1, 1]
+    /// (legged_gym's 0.25).
+    #[serde(default = "default_action_scale")]
+    pub action_scale: f64,
+}
+
+fn default_action_scale() -> f64 {
+    ActuationData::PD_ACTION_SCALE
+}
+
+impl ActuationData {
+    /// legged_gym's action scale for Unitree robots, rad per unit action.
+    pub const PD_ACTION_SCALE: f64 = 0.25;
+    /// k_p / k_d where the file gives no damping (legged_gym's Go2: 20 / 0.5), s⁻¹.
+    pub const PD_STIFFNESS_PER_DAMPING: f64 = 40.0;
+
+    /// PD servos with gains from each motor's torque limit and legged_gym's action scale.
+    pub fn pd() -> Self {
+        ActuationData { kind: ActuationKind::Pd, stiffness: None, damping: None, action_scale: Self::PD_ACTION_SCALE }
+    }
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum ActuationKind {
+    /// An action is a torque: τ = gear · a (each `[[actuator]]` as written).
+    Torque,
+    /// An action is a target angle: every motor becomes a PD servo on its joint,
+    /// τ = clamp(k_p (home + scale · a − q) − k_d q̇, ±gear), as legged_gym and Isaac Lab drive
+    /// Unitree robots.
+    Pd,
 }
 
 #[derive(Clone, Debug, Deserialize, Serialize)]
@@ -67,6 +121,8 @@ pub struct RootData {
     pub kind: RootKind,
     /// Height of the torso's origin at the zero pose, m, where it differs from the URDF's (a bare
     /// URDF's derived companion lifts the robot until its lowest collision point is on the floor).
+    /// Absent with a `[home]` table: computed the same way from the home pose, since a URDF's own
+    /// height is for its zero pose.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub spawn_z: Option<f64>,
 }
@@ -248,17 +304,7 @@ impl ModelData {
         }
         // The pose a reset starts from: the root's joints at 0, every other joint at its home
         // position (`RobotDescription::home_position`).
-        let home = d.pose_at(|j| if root_chain.contains(&j) { 0.0 } else { d.home_position(j) });
-        let lowest = d
-            .links
-            .iter()
-            .enumerate()
-            .flat_map(|(l, link)| link.collisions.iter().map(move |c| (l, c)))
-            .map(|(l, c)| c.shape.lowest_z(&(home[l] * c.origin)))
-            .fold(f64::INFINITY, f64::min);
-        let lift = if lowest.is_finite() { 0.001 - lowest } else { 0.0 };
-        // To the micrometre, so that the written companion reads as the number it is.
-        let spawn_z = ((home[torso].translation.z + lift) * 1e6).round() / 1e6;
+        let spawn_z = spawn_height(d, torso, |j| if root_chain.contains(&j) { 0.0 } else { d.home_position(j) });
         let fall = match kind {
             RootKind::Fixed => FallRule { combine: FallCombine::Any, torso_z_below: Some(-1e3), ..FallRule::never() },
             // Half its standing height; a torso whose frame stands that low has fallen when upside down.
@@ -379,6 +425,8 @@ impl ModelData {
             joints: joint_data,
             actuators,
             couplings: Vec::new(),
+            home: BTreeMap::new(),
+            actuation: None,
         };
         (data, warnings)
     }
@@ -482,6 +530,27 @@ impl ModelData {
                 }
             }
         }
+        for (joint, q) in &self.home {
+            if !q.is_finite() {
+                return Err(bad(&format!("home.{joint}"), q.to_string(), "must be finite"));
+            }
+        }
+        if let Some(a) = &self.actuation {
+            if let Some(k) = a.stiffness {
+                positive(k, "actuation.stiffness").map_err(|(k, v, w)| bad(k, v, w))?;
+            }
+            if let Some(k) = a.damping {
+                nonneg(k, "actuation.damping").map_err(|(k, v, w)| bad(k, v, w))?;
+            }
+            positive(a.action_scale, "actuation.action_scale").map_err(|(k, v, w)| bad(k, v, w))?;
+            if a.kind == ActuationKind::Torque {
+                for (key, gain) in [("actuation.stiffness", a.stiffness), ("actuation.damping", a.damping)] {
+                    if let Some(g) = gain {
+                        return Err(bad(key, g.to_string(), "is for kind = \"pd\"; a torque actuation has no gains"));
+                    }
+                }
+            }
+        }
         for (i, c) in self.couplings.iter().enumerate() {
             check_coefficients(&c.joints, &format!("coupling[{i}].joints")).map_err(|(k, v, w)| bad(&k, v, w))?;
             positive(c.stiffness, &format!("coupling[{i}].stiffness")).map_err(|(k, v, w)| bad(k, v, w))?;
@@ -489,6 +558,22 @@ impl ModelData {
         }
         Ok(())
     }
+}
+
+/// The height of the torso's origin (m) that puts the robot's lowest collision point 1 mm above the
+/// floor with each one-degree-of-freedom joint `j` at `q(j)` and the root at the identity; to the
+/// micrometre, so that a written companion reads as the number it is.
+pub(crate) fn spawn_height(d: &RobotDescription, torso: usize, q: impl Fn(usize) -> f64) -> f64 {
+    let pose = d.pose_at(q);
+    let lowest = d
+        .links
+        .iter()
+        .enumerate()
+        .flat_map(|(l, link)| link.collisions.iter().map(move |c| (l, c)))
+        .map(|(l, c)| c.shape.lowest_z(&(pose[l] * c.origin)))
+        .fold(f64::INFINITY, f64::min);
+    let lift = if lowest.is_finite() { 0.001 - lowest } else { 0.0 };
+    ((pose[torso].translation.z + lift) * 1e6).round() / 1e6
 }
 
 /// The armature (kg·m², or kg for a slider) every moving joint of a bare URDF's derived companion

@@ -320,6 +320,10 @@ pub fn skill_report(module: &mut PretrainedModule, config: &SkillReportConfig) -
         let value = format!("{}/{}", config.latent_skills, config.discrete_episodes);
         return Err(SkillError::BadConfig { field: "latent_skills/discrete_episodes", value, why: "at most 10⁶" });
     }
+    if !config.moving_speed.is_finite() {
+        let value = config.moving_speed.to_string();
+        return Err(SkillError::BadConfig { field: "moving_speed", value, why: "must be a finite speed in m/s" });
+    }
     let c = module.manifest.config.clone();
     let steps = config.steps.unwrap_or(c.horizon);
     let env = basic_env_for(module, steps)?;

@@ -142,6 +142,27 @@ pub struct BareUrdfArgs {
     /// `[contact] mesh_collision`.
     #[arg(long, value_enum)]
     pub mesh_collision: Option<MeshCollisionArg>,
+    /// What an action drives: `torque` (motors, the default) or `pd` (PD servos holding target
+    /// angles around the home pose, gains from the torque limits, as legged_gym drives Unitree
+    /// robots). Overrides a companion's `[actuation]`.
+    #[arg(long, value_enum)]
+    pub actuation: Option<ActuationArg>,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+pub enum ActuationArg {
+    Torque,
+    Pd,
+}
+
+impl ActuationArg {
+    /// The companion's `[actuation]` this asks for (`None`: torque motors, the companion's default).
+    pub fn data(self) -> Option<cmsprl::robot::ActuationData> {
+        match self {
+            ActuationArg::Torque => None,
+            ActuationArg::Pd => Some(cmsprl::robot::ActuationData::pd()),
+        }
+    }
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -165,9 +186,13 @@ impl BareUrdfArgs {
             Some("toml") => RobotModel::from_toml_file_with(path, &self.packages()),
             _ => RobotModel::load(robot),
         }?;
-        match self.mesh_collision {
-            Some(MeshCollisionArg::Hull) => model.with_mesh_collision(MeshCollision::Hull),
-            Some(MeshCollisionArg::Decomposition) => model.with_mesh_collision(MeshCollision::Decomposition),
+        let model = match self.mesh_collision {
+            Some(MeshCollisionArg::Hull) => model.with_mesh_collision(MeshCollision::Hull)?,
+            Some(MeshCollisionArg::Decomposition) => model.with_mesh_collision(MeshCollision::Decomposition)?,
+            None => model,
+        };
+        match self.actuation {
+            Some(a) => model.with_actuation(a.data()),
             None => Ok(model),
         }
     }

@@ -64,7 +64,8 @@ pub fn inspect(args: InspectArgs) -> CliResult {
         } else {
             urdf.canonicalize().map_err(|e| format!("{robot}: {e}"))?.display().to_string()
         };
-        let data = cmsprl::robot::ModelData::derived(&description, &named, args.bare.root.map(RootKind::from));
+        let mut data = cmsprl::robot::ModelData::derived(&description, &named, args.bare.root.map(RootKind::from));
+        data.actuation = args.bare.actuation.and_then(|a| a.data());
         std::fs::write(out, data.to_toml()).map_err(|e| format!("{}: {e}", out.display()))?;
         println!("wrote the derived companion to {}", out.display());
     }
@@ -91,6 +92,16 @@ pub fn inspect(args: InspectArgs) -> CliResult {
             cmsprl::robot::Actuator::Servo { name, joints, gain, ctrl_range, .. } => {
                 let js: Vec<String> = joints.iter().map(|(j, c)| format!("{c}*{}", m.joint_name(*j))).collect();
                 println!("  {name:<22} servo  {} gain {gain} range {ctrl_range:?}", js.join(" + "))
+            }
+            cmsprl::robot::Actuator::Pd {
+                name, joint, stiffness, damping, home, action_scale, effort_limit, velocity_limit,
+            } => {
+                let limit = velocity_limit.map_or(String::new(), |v| format!(" no-load speed {v}"));
+                println!(
+                    "  {name:<22} pd     joint {:<18} kp {stiffness} kd {damping} target {home} ± {action_scale} \
+                     torque limit {effort_limit}{limit}",
+                    m.joint_name(*joint)
+                )
             }
         }
     }

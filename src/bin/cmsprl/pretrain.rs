@@ -7,7 +7,7 @@ use cmsprl::skills::{
     ActivityParams, Method, PretrainConfig, PretrainRow, SdForm, SkillError, SkillReportConfig, skill_report_for_run,
 };
 
-use crate::args::{CliResult, RootArg, RunArgs, print_blowups, print_plots, warn_past_budget};
+use crate::args::{ActuationArg, CliResult, RootArg, RunArgs, print_blowups, print_plots, warn_past_budget};
 use crate::progress::Progress;
 
 #[derive(clap::Args)]
@@ -21,6 +21,11 @@ pub struct PretrainArgs {
     /// later stage (skills, train, eval) loads the same robot.
     #[arg(long, value_enum)]
     pub root: Option<RootArg>,
+    /// A bare .urdf's actuation: `torque` (motors, the default) or `pd` (PD servos holding target
+    /// angles around the home pose, gains from the torque limits, as legged_gym drives Unitree
+    /// robots). The derived companion is then written to the run folder, as with --root.
+    #[arg(long, value_enum)]
+    pub actuation: Option<ActuationArg>,
     /// A folder where `package://` meshes are looked for (repeatable), after those of
     /// ROS_PACKAGE_PATH. This process's ROS_PACKAGE_PATH gets them, so every part of the run (the
     /// robot's digest, its companion, the environments) finds the same meshes; later stages (skills,
@@ -71,6 +76,9 @@ pub struct SkillsArgs {
     pub episodes_per_skill: usize,
     #[arg(long, default_value_t = SkillReportConfig::default().seed)]
     pub seed: u64,
+    /// A latent skill "moves" when its mean forward speed is above this, m/s (the summary's fractions).
+    #[arg(long, default_value_t = SkillReportConfig::default().moving_speed)]
+    pub moving_speed: f64,
 }
 
 /// A Table 5 set's name, checked.
@@ -85,6 +93,7 @@ pub fn pretrain(args: PretrainArgs) -> CliResult {
     let PretrainArgs {
         robot,
         root,
+        actuation,
         package_path,
         method,
         preset,
@@ -134,9 +143,10 @@ pub fn pretrain(args: PretrainArgs) -> CliResult {
     {
         config.collect_ahead = true;
     }
-    let robot = match root {
-        Some(root) => write_companion(&robot, root, &folder)?,
-        None => robot,
+    let robot = if root.is_some() || actuation.is_some() {
+        write_companion(&robot, root, actuation, &folder)?
+    } else {
+        robot
     };
     let model = std::sync::Arc::new(cmsprl::robot::RobotModel::load(&robot)?);
     crate::rollout::print_warnings(&model);
@@ -273,16 +283,27 @@ fn check_learnable(
     Err(why.into())
 }
 
-/// The derived companion of the bare URDF `robot` with its root held as `root`, written to
-/// `folder/robot.toml` (naming the URDF by its absolute path); its path. A resume finds the same file
-/// there, or is refused: another root would be another robot.
-fn write_companion(robot: &str, root: RootArg, folder: &std::path::Path) -> Result<String, Box<dyn std::error::Error>> {
+/// The derived companion of the bare URDF `robot` with its root held as `root` and its motors driven
+/// as `actuation` says, written to `folder/robot.toml` (naming the URDF by its absolute path); its
+/// path. A resume finds the same file there, or is refused: another root or actuation would be
+/// another robot.
+fn write_companion(
+    robot: &str,
+    root: Option<RootArg>,
+    actuation: Option<ActuationArg>,
+    folder: &std::path::Path,
+) -> Result<String, Box<dyn std::error::Error>> {
     let urdf = std::path::Path::new(robot);
     if urdf.extension().is_none_or(|e| e != "urdf") {
-        return Err(format!("--root is for a bare .urdf; {robot} is not one (a companion file sets [root] kind)").into());
+        return Err(format!(
+            "--root and --actuation are for a bare .urdf; {robot} is not one (a companion file sets [root] kind \
+             and [actuation])"
+        )
+        .into());
     }
     let packages = cmsprl::robot::PackagePath::from_env();
-    let model = cmsprl::robot::RobotModel::from_urdf(urdf, Some(root.into()), &packages)?;
+    let model = cmsprl::robot::RobotModel::from_urdf(urdf, root.map(Into::into), &packages)?
+        .with_actuation(actuation.and_then(ActuationArg::data))?;
     // The companion's own warnings: the robot is loaded from it afterwards, which knows only the URDF's.
     for w in &model.warnings {
         eprintln!("warning: {w}");
@@ -295,7 +316,7 @@ fn write_companion(robot: &str, root: RootArg, folder: &std::path::Path) -> Resu
         Ok(existing) if existing == text => {}
         Ok(_) => {
             return Err(format!(
-                "{} holds another robot's companion (another URDF or --root); use another --name",
+                "{} holds another robot's companion (another URDF, --root or --actuation); use another --name",
                 path.display()
             )
             .into());
@@ -313,6 +334,7 @@ pub fn skills(args: SkillsArgs) -> CliResult {
         latent_skills: args.latent_skills,
         discrete_episodes: args.episodes_per_skill,
         seed: args.seed,
+        moving_speed: args.moving_speed,
         ..SkillReportConfig::default()
     };
     let report = skill_report_for_run(&args.run, &config)?;
