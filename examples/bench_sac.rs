@@ -1,7 +1,9 @@
-//! Benchmark: milliseconds per full SAC update (critic + targets + actor + α) at the paper's sizes,
-//! with 1 and 2 threads, in f32 and (where the CPU has AMX tiles) bf16, and the GFLOP/s achieved beside a raw faer GEMM at 256 × 322 × 256.
+//! Benchmark: milliseconds per full SAC update (critic + targets + actor + α) at the paper's sizes
+//! (D2RL 4 × 256) and at the `default` preset's (4 × 128, what every grid runs), with 1 and 2
+//! threads, in f32 and (where the CPU has AMX tiles) bf16, and the GFLOP/s achieved beside a raw faer
+//! GEMM of a hidden layer's size (batch 256 × (width + 66) × width: 256 × 322 × 256, 256 × 194 × 128).
 //!
-//! Run with `cargo run --release --example bench_sac [-- updates [cheetah|humanoid [threads [f32|bf16]]]]`.
+//! Run with `cargo run --release --example bench_sac [-- updates [cheetah|humanoid [threads [f32|bf16 [256|128]]]]]`.
 //!
 //! `bench_sac -- --checkpoint DIR [updates [threads]]` times updates on a saved SAC agent and its
 //! replay buffer instead (a `train-sac` run's or a task baseline's `checkpoint/`): deep into a run
@@ -33,8 +35,15 @@ fn macs_per_sample(actor: &Mlp, critic: &Mlp, action_dim: usize) -> f64 {
     actor_side + critic_side
 }
 
-fn bench_update(obs_dim: usize, action_dim: usize, threads: usize, updates: usize, precision: Precision) -> (f64, f64) {
-    let config = SacConfig { precision, ..SacConfig::default() };
+fn bench_update(
+    obs_dim: usize,
+    action_dim: usize,
+    width: usize,
+    threads: usize,
+    updates: usize,
+    precision: Precision,
+) -> (f64, f64) {
+    let config = SacConfig { precision, hidden_width: width, ..SacConfig::default() };
     let mut sac = Sac::new(obs_dim, action_dim, config.clone(), 0).expect("config");
     sac.set_threads(threads);
     let mut rng = ChaCha8Rng::seed_from_u64(1);
@@ -78,8 +87,10 @@ fn bench_update(obs_dim: usize, action_dim: usize, threads: usize, updates: usiz
     (ms, flops / (ms * 1e-3) / 1e9)
 }
 
-fn bench_gemm(threads: usize) -> f64 {
-    let (m, k, n) = (256, 322, 256);
+/// GFLOP/s of faer's f32 GEMM at a D2RL hidden layer's size for `width` units and the Cheetah + skill
+/// input (66): batch 256 × (width + 66) × width.
+fn bench_gemm(width: usize, threads: usize) -> f64 {
+    let (m, k, n) = (256, width + 66, width);
     let a = Matrix::from_col_major(m, k, (0..m * k).map(|i| (i % 7) as f32 * 0.1).collect());
     let b = Matrix::from_col_major(k, n, (0..k * n).map(|i| (i % 5) as f32 * 0.1).collect());
     let mut c = Matrix::zeros(m, n);
@@ -153,6 +164,7 @@ fn main() {
     let only_case = std::env::args().nth(2).map(|s| s.to_lowercase());
     let only_threads: Option<usize> = std::env::args().nth(3).and_then(|s| s.parse().ok());
     let only_precision = std::env::args().nth(4).map(|s| s.to_lowercase());
+    let only_width: Option<usize> = std::env::args().nth(5).and_then(|s| s.parse().ok());
     // An arithmetic asked for that this CPU cannot run is refused with the reason (it printed an empty table).
     if let Some(p) = &only_precision {
         let asked: Precision = p.parse().unwrap_or_else(|e| {
@@ -164,31 +176,37 @@ fn main() {
             std::process::exit(2);
         }
     }
-    println!(
-        "SAC update, D2RL 4 x 256 actor and twin critics, batch 256, {updates} updates per cell (median of 5 blocks)"
-    );
-    println!("| case | threads | arithmetic | ms/update | GFLOP/s |");
-    println!("|---|---|---|---|---|");
+    println!("SAC update, D2RL 4-layer actor and twin critics, batch 256, {updates} updates per cell (median of 5 blocks)");
+    println!("| case | width | threads | arithmetic | ms/update | GFLOP/s | of raw GEMM |");
+    println!("|---|---|---|---|---|---|---|");
     // bf16 where the CPU has matrix tiles (nn::tile), beside f32.
     let precisions: &[Precision] = if tile::available() { &[Precision::F32, Precision::Bf16] } else { &[Precision::F32] };
-    for (name, obs, act) in [("Cheetah+skill (59+7, |A|=6)", 66, 6), ("Humanoid+skill (149+7, |A|=21)", 156, 21)] {
-        if only_case.as_ref().is_some_and(|c| !name.to_lowercase().starts_with(c.as_str())) {
+    let mut raw = std::collections::BTreeMap::new();
+    for width in [256, 128] {
+        if only_width.is_some_and(|w| w != width) {
             continue;
         }
         for threads in [1, 2] {
             if only_threads.is_some_and(|t| t != threads) {
                 continue;
             }
-            for &precision in precisions {
-                if only_precision.as_ref().is_some_and(|p| p != precision.name()) {
+            let gemm_rate = *raw.entry((width, threads)).or_insert_with(|| bench_gemm(width, threads));
+            for (name, obs, act) in [("Cheetah+skill (59+7, |A|=6)", 66, 6), ("Humanoid+skill (149+7, |A|=21)", 156, 21)] {
+                if only_case.as_ref().is_some_and(|c| !name.to_lowercase().starts_with(c.as_str())) {
                     continue;
                 }
-                let (ms, gflops) = bench_update(obs, act, threads, updates, precision);
-                println!("| {name} | {threads} | {} | {ms:.2} | {gflops:.1} |", precision.name());
+                for &precision in precisions {
+                    if only_precision.as_ref().is_some_and(|p| p != precision.name()) {
+                        continue;
+                    }
+                    let (ms, gflops) = bench_update(obs, act, width, threads, updates, precision);
+                    let share = 100.0 * gflops / gemm_rate;
+                    println!("| {name} | {width} | {threads} | {} | {ms:.2} | {gflops:.1} | {share:.0} % |", precision.name());
+                }
             }
         }
     }
-    for threads in [1, 2] {
-        println!("raw faer GEMM 256x322x256, {threads} thread(s): {:.1} GFLOP/s", bench_gemm(threads));
+    for ((width, threads), rate) in &raw {
+        println!("raw faer f32 GEMM 256x{}x{width}, {threads} thread(s): {rate:.1} GFLOP/s", width + 66);
     }
 }

@@ -26,6 +26,7 @@ pub const GRAD_FLUSH: f32 = 1e-17;
 /// Moments smaller than this are set to 0: β m, √v and lr · m then stay normal floats.
 pub const MOMENT_FLUSH: f32 = 1e-30;
 
+#[inline]
 fn flush(x: f32, below: f32) -> f32 {
     if x.abs() < below { 0.0 } else { x }
 }
@@ -101,13 +102,16 @@ impl Adam {
         // 1 − β in f64 first: `1.0 - 0.999f32` is off by 5·10⁻⁵ relative.
         let (b1, b2, eps) = (c.beta1 as f32, c.beta2 as f32, c.eps as f32);
         let (one_b1, one_b2) = ((1.0 - c.beta1) as f32, (1.0 - c.beta2) as f32);
+        // One pass over the four slices, vectorized for the CPU at hand (`nn::simd`: the same bits).
         let apply = |params: &mut [f32], grads: &[f32], m: &mut [f32], v: &mut [f32]| {
-            for (((p, &g), m), v) in params.iter_mut().zip(grads).zip(m).zip(v) {
-                let g = flush(g, GRAD_FLUSH);
-                *m = flush(b1 * *m + one_b1 * g, MOMENT_FLUSH);
-                *v = flush(b2 * *v + one_b2 * g * g, MOMENT_FLUSH);
-                *p -= step_size * *m / (v.sqrt() * inv_sqrt_bc2 + eps);
-            }
+            super::simd::vectorized(|| {
+                for (((p, &g), m), v) in params.iter_mut().zip(grads).zip(m).zip(v) {
+                    let g = flush(g, GRAD_FLUSH);
+                    *m = flush(b1 * *m + one_b1 * g, MOMENT_FLUSH);
+                    *v = flush(b2 * *v + one_b2 * g * g, MOMENT_FLUSH);
+                    *p -= step_size * *m / (v.sqrt() * inv_sqrt_bc2 + eps);
+                }
+            })
         };
         if par.degree() > 1 {
             let half = params.len() / 2;

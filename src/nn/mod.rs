@@ -24,6 +24,7 @@ mod linear;
 mod matrix;
 mod mlp;
 mod network;
+pub mod simd;
 pub mod tile;
 
 pub use activation::{relu_backward, relu_forward};

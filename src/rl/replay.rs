@@ -10,6 +10,9 @@ use thiserror::Error;
 
 use crate::nn::Matrix;
 
+/// Rows a batch gather copies together (16 f32: one 64-byte cache line of a column).
+const GATHER_ROWS: usize = 16;
+
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum ReplayError {
     #[error("replay capacity must be positive")]
@@ -165,11 +168,18 @@ impl ReplayBuffer {
         out.extra.resize(b, self.extra_dim);
         out.reward.resize(b, 0.0);
         out.terminated.resize(b, 0.0);
+        // Row-major rows into a column-major batch, 16 rows at a time: each column then gets a
+        // contiguous run of 16 values (a cache line), where row by row every value of a row lands
+        // on another line, `b` floats apart.
         let gather = |dst: &mut Matrix, src: &[f32], w: usize, indices: &[usize]| {
             let d = dst.data_mut();
-            for (k, &i) in indices.iter().enumerate() {
-                for (j, &v) in src[i * w..(i + 1) * w].iter().enumerate() {
-                    d[j * b + k] = v;
+            for (block, rows) in indices.chunks(GATHER_ROWS).enumerate() {
+                let k0 = block * GATHER_ROWS;
+                for j in 0..w {
+                    let column = &mut d[j * b + k0..j * b + k0 + rows.len()];
+                    for (slot, &i) in column.iter_mut().zip(rows) {
+                        *slot = src[i * w + j];
+                    }
                 }
             }
         };
