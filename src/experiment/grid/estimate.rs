@@ -53,10 +53,12 @@ impl Grid {
         out
     }
 
-    /// Estimated wall time of `stage` from its budget and the rates measured on this project's
-    /// 2-core machine ([`RATES`], [`env_rate`]), or from its own metrics when it has run a while.
+    /// Estimated wall time of `stage` from its budget and an update rate: its own metrics' when it
+    /// has run a while, else the rate other stages of this grid with the same networks measured on
+    /// this machine ([`Self::sibling_update_rate`]), else the rates measured on this project's 2-core
+    /// machine ([`RATES`]); control steps at [`env_rate`].
     pub fn estimate_seconds(&self, stage: &Stage) -> f64 {
-        let measured = measured_update_rate(&stage.folder.join("metrics.csv"));
+        let measured = measured_update_rate(&stage.folder.join("metrics.csv")).or_else(|| self.sibling_update_rate(stage));
         match &stage.kind {
             StageKind::Pretrain { robot, config, .. } => {
                 let rate = measured.unwrap_or(match config.sac.precision {
@@ -101,12 +103,42 @@ impl Grid {
         }
     }
 
+    /// The mean update rate that the other stages of this grid running the same networks (the same
+    /// kind of stage and method, precision and threads) measured in their run folders, this
+    /// machine's (a committed record may come from another machine, so it is not read): one finished
+    /// stage calibrates the rest on whatever machine the grid runs. Stages that ran side by side
+    /// measured their slowed rate, so a plan with `--jobs 2` counts that slowdown twice: an upper
+    /// bound.
+    pub fn sibling_update_rate(&self, stage: &Stage) -> Option<f64> {
+        let rates: Vec<f64> = self
+            .stages
+            .iter()
+            .filter(|other| other.id != stage.id && same_networks(&other.kind, &stage.kind))
+            .filter_map(|other| measured_update_rate(&other.folder.join("metrics.csv")))
+            .collect();
+        (!rates.is_empty()).then(|| rates.iter().sum::<f64>() / rates.len() as f64)
+    }
+
     fn robot_of<'a>(&'a self, stage: &'a Stage) -> &'a str {
         let task = stage.deps.first().and_then(|d| self.stage(d));
         match task.map(|s| &s.kind) {
             Some(StageKind::Task { spec, .. }) => &spec.robot,
             _ => "cheetah",
         }
+    }
+}
+
+/// Whether two stages update the same networks at the same cost: pre-trainings of one method, or
+/// task stages of one method (SAC baseline or controller), at one precision and thread count.
+fn same_networks(a: &StageKind, b: &StageKind) -> bool {
+    match (a, b) {
+        (StageKind::Pretrain { config: x, .. }, StageKind::Pretrain { config: y, .. }) => {
+            x.method == y.method && x.sac.precision == y.sac.precision && x.threads == y.threads
+        }
+        (StageKind::Task { spec: x, .. }, StageKind::Task { spec: y, .. }) => {
+            x.method == y.method && x.config.sac.precision == y.config.sac.precision && x.config.threads == y.config.threads
+        }
+        _ => false,
     }
 }
 
@@ -236,6 +268,27 @@ mod tests {
         // The rows that updated average 60 updates/s (the first, before learning starts, is left out).
         let want = 100.0 * config.horizon as f64 / 2500.0 + 100.0 * config.updates_per_episode as f64 / 60.0;
         assert!((g.estimate_seconds(stage) - want).abs() < 1e-9);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_stage_without_metrics_takes_the_rate_its_siblings_measured_here() {
+        let two_seeds = FILE.replace("pretrain_seeds = [0]", "pretrain_seeds = [0, 1]");
+        let (g, dir) = grid(&two_seeds);
+        let p0 = g.stage("pretrain-walker-cms-prl-p0").unwrap();
+        let p1 = g.stage("pretrain-walker-cms-prl-p1").unwrap();
+        let sac = g.stage("task-walker-hurdles-sac-p0-t0").unwrap();
+        let before = (g.estimate_seconds(p1), g.estimate_seconds(sac));
+        // Pre-training seed 0 has run a while at 90 updates/s (twice the table's 180 would be
+        // half): seed 1 is estimated at that rate, the SAC baseline (other networks) is not.
+        std::fs::create_dir_all(&p0.folder).unwrap();
+        std::fs::write(p0.folder.join("metrics.csv"), "episode,updates_per_s\n0,0\n1,80\n2,100\n3,90\n").unwrap();
+        assert_eq!(g.sibling_update_rate(p1), Some(90.0));
+        let StageKind::Pretrain { config, .. } = &p1.kind else { unreachable!() };
+        let want = 100.0 * config.horizon as f64 / 2500.0 + 100.0 * config.updates_per_episode as f64 / 90.0;
+        assert!((g.estimate_seconds(p1) - want).abs() < 1e-9 && g.estimate_seconds(p1) > before.0);
+        assert_eq!(g.sibling_update_rate(sac), None);
+        assert_eq!(g.estimate_seconds(sac), before.1);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
