@@ -1,5 +1,6 @@
 //! `experiment`: the paper's protocol on top of the learners. A task run as a folder (train and
-//! evaluate it, [`task_run`]), the results grid that expands robots × tasks × methods × seeds into
+//! evaluate it, [`task_run`]), a SAC run on the basic environment as a folder ([`sac_run`]), the
+//! results grid that expands robots × tasks × methods × seeds into
 //! pre-training, task-training and evaluation stages and runs what is missing ([`grid`]), its Slurm
 //! export, the tables of scores the evaluations add up to ([`table`]), and the figures of
 //! pre-training (Figs. 7–9: [`figures`]).
@@ -12,6 +13,7 @@ pub mod budget;
 pub mod grid;
 pub mod paper;
 pub mod record;
+pub mod sac_run;
 pub mod table;
 pub mod task_run;
 
@@ -25,6 +27,7 @@ pub use figures::{
 };
 pub use grid::{Grid, GridFile, Stage, StageKind, StageStatus};
 pub use record::StageRecord;
+pub use sac_run::{SacRunSpec, train_sac_run};
 pub use table::{Tables, tables};
 pub use task_run::{TaskMethod, TaskRunRecord, TaskRunSpec, evaluate_task_run, task_record, train_task};
 

@@ -12,7 +12,8 @@ use crate::hrl::{self, Controller, HrlConfig};
 use crate::report::{RecordOptions, record_rollout};
 use crate::rl::{EpisodeRow, SacPolicy};
 use crate::robot::RobotModel;
-use crate::run::{EvalReport, RunFolder, RunIdentity, RunKind, RunSummary, write_atomic};
+use crate::run::folder::name_part;
+use crate::run::{EvalReport, RunIdentity, RunKind, RunSummary, Session, write_atomic};
 use crate::skills::PretrainedModule;
 use crate::task::{RobotEnv, make_env};
 
@@ -70,14 +71,24 @@ impl TaskRunSpec {
             .fixed("skills_digest", &digest)
             .fixed("seed", c.seed)
             // The SAC baseline keeps its own update schedule (`HrlConfig::sac_baseline`).
-            .fixed_fields(c, match self.method {
-                TaskMethod::Hrl => &["episodes", "total_steps", "threads", "seed"],
-                TaskMethod::Sac => &["episodes", "total_steps", "threads", "seed", "updates_per"],
-            })
+            .fixed_config(
+                c,
+                match self.method {
+                    TaskMethod::Hrl => &["seed"],
+                    TaskMethod::Sac => &["seed", "updates_per"],
+                },
+            )
             .free("skills", &skills)
             .free("preset", &self.preset)
             .free("episodes", c.episodes)
             .free("total_steps", c.total_steps)
+    }
+
+    /// The run folder's name when none is given: method, robot and task (files by their stems),
+    /// preset and seed: `hrl-cheetah-hurdles-quick-seed0`.
+    pub fn default_name(&self) -> String {
+        let (robot, task) = (name_part(&self.robot), name_part(&self.task));
+        format!("{}-{robot}-{task}-{}-seed{}", self.method, self.preset, self.config.seed)
     }
 
     /// The progress a bar counts in: (total, unit). The SAC baseline and a step budget count
@@ -122,7 +133,7 @@ fn load_module(spec: &TaskRunSpec) -> Result<Option<PretrainedModule>, Experimen
     }
 }
 
-/// Trains `spec` in the run folder `folder` (claimed as `run::RunFolder` does; with `resume`,
+/// Trains `spec` in the run folder `folder` (a `run::Session`: claimed, and with `resume`
 /// continued from its checkpoint), handing each episode's row to `on_row` after `metrics.csv`.
 pub fn train_task(
     folder: &Path,
@@ -136,28 +147,21 @@ pub fn train_task(
     let model = Arc::new(RobotModel::load(&spec.robot)?);
     let mut env = make_env(model, &spec.task, 1000)?;
     let c = &spec.config;
-    let run = RunFolder::claim(folder, &spec.identity(), resume, "trained run")?;
-    let mut metrics = run.metrics::<EpisodeRow>()?;
-    let (checkpoint, resume) = (run.checkpoint_dir(), run.resuming());
+    let session = Session::claim(folder, &spec.identity(), resume, "trained run")?;
     let summary = match module.as_mut() {
         None => {
-            let train_config = c.sac_baseline(env.task_features_dim());
-            run.write_config(&train_config)?;
             let mut on_episode = |row: &EpisodeRow| -> Result<(), crate::rl::TrainError> {
-                metrics.write(row)?;
                 on_row(row);
                 Ok(())
             };
-            hrl::train_sac_baseline(env.as_mut(), c, Some(&checkpoint), resume, &mut on_episode)?.1
+            hrl::train_sac_baseline_session(&session, env.as_mut(), c, &mut on_episode)?.1
         }
         Some(module) => {
-            run.write_config(c)?;
             let mut on_episode = |row: &EpisodeRow| -> Result<(), hrl::HrlError> {
-                metrics.write(row)?;
                 on_row(row);
                 Ok(())
             };
-            hrl::train_controller(env.as_mut(), module, c, Some(&checkpoint), resume, &mut on_episode)?.1
+            hrl::train_controller_session(&session, env.as_mut(), module, c, &mut on_episode)?.1
         }
     };
     Ok(summary)

@@ -11,7 +11,7 @@ use super::config::HrlConfig;
 use crate::env::{Capped, Env};
 use crate::nn::TwoTower;
 use crate::rl::{self, EpisodeRow, EvalReport, Sac, TrainConfig, TrainError};
-use crate::run::RunSummary;
+use crate::run::{RunSummary, Session};
 
 /// Trains the baseline on `env` at `config`'s budget (see [`rl::train`] for checkpoints, resume
 /// and `on_episode`).
@@ -22,8 +22,19 @@ pub fn train_sac_baseline<E: Env + ?Sized>(
     resume: bool,
     on_episode: &mut dyn FnMut(&EpisodeRow) -> Result<(), TrainError>,
 ) -> Result<(Sac<TwoTower>, RunSummary), TrainError> {
+    train_sac_baseline_session(&Session::detached(checkpoint_dir, resume), env, config, on_episode)
+}
+
+/// [`train_sac_baseline`] as `session` runs it: `config.json` records the SAC run's own config
+/// (`HrlConfig::sac_baseline`), which is what its checkpoint holds.
+pub fn train_sac_baseline_session<E: Env + ?Sized>(
+    session: &Session,
+    env: &mut E,
+    config: &HrlConfig,
+    on_episode: &mut dyn FnMut(&EpisodeRow) -> Result<(), TrainError>,
+) -> Result<(Sac<TwoTower>, RunSummary), TrainError> {
     let train_config = config.sac_baseline(env.task_features_dim());
-    rl::train_with(&mut ConcatObs { env }, &train_config, checkpoint_dir, resume, on_episode)
+    rl::train_session(session, &mut ConcatObs { env }, &train_config, on_episode)
 }
 
 /// Evaluates the deterministic SAC policy on `episodes` episodes of at most `horizon` control steps,

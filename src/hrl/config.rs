@@ -246,6 +246,10 @@ impl HrlConfig {
     }
 }
 
+impl crate::run::JobConfig for HrlConfig {
+    const MAY_CHANGE: &'static [&'static str] = &["episodes", "total_steps", "threads"];
+}
+
 impl crate::run::Validate for HrlConfig {
     fn check(&self) -> Result<(), String> {
         self.validate().map_err(|e| e.to_string())

@@ -23,13 +23,13 @@ mod train;
 
 pub use crate::env::MotorPrimitives;
 pub use adapters::{ConcatObs, ControlStep, SkillEnv};
-pub use baseline::{evaluate_sac_baseline, load_sac_baseline, train_sac_baseline};
+pub use baseline::{evaluate_sac_baseline, load_sac_baseline, train_sac_baseline, train_sac_baseline_session};
 pub use config::{HrlConfig, UpdatesPer};
 pub use primitives::RandomPrimitives;
 pub use target::{CriticSample, EpisodeEnd, EpisodeLog, step_conditioned_samples};
 pub use train::{
-    Controller, HighLevel, HrlJob, HrlRun, check_primitives, evaluate_controller, high_level_agent,
-    load_controller, train_controller,
+    Controller, HighLevel, HrlJob, HrlRun, check_primitives, evaluate_controller, high_level_agent, load_controller,
+    train_controller, train_controller_session,
 };
 
 use thiserror::Error;

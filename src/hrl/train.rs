@@ -6,7 +6,7 @@
 //! the sample's discount (`target::sample_extra`), so the critic regresses G′ of eq2344 (eq23) and
 //! the actor minimises eq24 with Q(s^+, z, 0).
 //!
-//! Training is a [`Job`] that `run::drive` runs: episode `e` is reset with `run::episode_seed(seed,
+//! Training is a [`Job`] that a `run::Session` runs: episode `e` is reset with `run::episode_seed(seed,
 //! e)`, updates run after each episode, and checkpoints are taken at episode ends, so a run resumed
 //! from a checkpoint with its replay buffer continues bit for bit.
 
@@ -26,7 +26,9 @@ use crate::nn::{TowerShape, TwoTower};
 use crate::rl::checkpoint::{self, CheckpointError};
 use crate::rl::train::StatsMean;
 use crate::rl::{EpisodeRow, ReplayBuffer, Sac, SacError, StepConditioning};
-use crate::run::{Cadence, EvalReport, Every, Job, Progress, episode_seed, eval_seed, evaluate as rl_evaluate};
+use crate::run::{
+    Cadence, EvalReport, Every, Job, Progress, RunSummary, Session, episode_seed, eval_seed, evaluate as rl_evaluate,
+};
 
 /// The high-level learner: SAC on two-tower networks with a step-conditioned critic.
 pub type HighLevel = Sac<TwoTower>;
@@ -166,11 +168,11 @@ impl<M: MotorPrimitives + ?Sized> Policy for Controller<'_, M> {
 
 /// Trains the high-level controller on `env` driving the frozen `primitives` for `config.episodes`
 /// episodes (Algorithm 2), calling `on_episode` with each episode's row (write it with
-/// `rl::RunMetrics`). Rows carry the score, return, mean losses and α of the episode's updates.
+/// `run::MetricsFile`). Rows carry the score, return, mean losses and α of the episode's updates.
 ///
 /// With `checkpoint_dir`, checkpoints are written there; if it already holds one and `resume` is
-/// true, the run continues from it (its saved config wins over `config` except for `episodes` and
-/// `threads`).
+/// true, the run continues from it (its saved config wins over `config` except for what a resume may
+/// change: `episodes`, `total_steps` and `threads`).
 pub fn train_controller<E: Env + ?Sized, M: MotorPrimitives + ?Sized>(
     env: &mut E,
     primitives: &mut M,
@@ -178,11 +180,20 @@ pub fn train_controller<E: Env + ?Sized, M: MotorPrimitives + ?Sized>(
     checkpoint_dir: Option<&Path>,
     resume: bool,
     on_episode: &mut dyn FnMut(&EpisodeRow) -> Result<(), HrlError>,
-) -> Result<(HighLevel, crate::run::RunSummary), HrlError> {
-    let resume_from = checkpoint_dir.filter(|d| resume && d.join(checkpoint::MANIFEST).exists());
-    let mut job = HrlJob::new(env, primitives, config, resume_from)?;
-    let cadence = job.cadence();
-    let summary = crate::run::drive(&mut job, cadence, checkpoint_dir, on_episode)?;
+) -> Result<(HighLevel, RunSummary), HrlError> {
+    train_controller_session(&Session::detached(checkpoint_dir, resume), env, primitives, config, on_episode)
+}
+
+/// [`train_controller`] as `session` runs it (a claimed run folder: `config.json` records `config`,
+/// `metrics.csv` every row).
+pub fn train_controller_session<E: Env + ?Sized, M: MotorPrimitives + ?Sized>(
+    session: &Session,
+    env: &mut E,
+    primitives: &mut M,
+    config: &HrlConfig,
+    on_episode: &mut dyn FnMut(&EpisodeRow) -> Result<(), HrlError>,
+) -> Result<(HighLevel, RunSummary), HrlError> {
+    let (job, summary) = session.run(|from| HrlJob::new(env, primitives, config, from), config, on_episode)?;
     Ok((job.agent, summary))
 }
 
@@ -202,7 +213,8 @@ pub struct HrlJob<'a, E: Env + ?Sized, M: MotorPrimitives + ?Sized> {
 
 impl<'a, E: Env + ?Sized, M: MotorPrimitives + ?Sized> HrlJob<'a, E, M> {
     /// A fresh run of `config`, or the run checkpointed in `resume_from` (its saved config wins over
-    /// `config` except for the budget, `episodes` or `total_steps`, and `threads`).
+    /// `config` except for what a resume may change, `run::resumed`: the budget, `episodes` or
+    /// `total_steps`, and `threads`).
     pub fn new(
         env: &'a mut E,
         primitives: &'a mut M,
@@ -228,18 +240,9 @@ impl<'a, E: Env + ?Sized, M: MotorPrimitives + ?Sized> HrlJob<'a, E, M> {
         let (mut agent, replay, progress, exact) = match resume_from {
             Some(dir) => {
                 let (agent, saved, manifest, replay) = load_controller(dir)?;
-                if (saved.obs_dim, saved.task_features_dim, saved.skill_dim)
-                    != (run.obs_dim, run.task_features_dim, run.skill_dim)
-                {
-                    return Err(CheckpointError::Mismatch {
-                        what: "dimensions (s, s^e, z)",
-                        expected: format!("{:?}", (run.obs_dim, run.task_features_dim, run.skill_dim)),
-                        found: format!("{:?}", (saved.obs_dim, saved.task_features_dim, saved.skill_dim)),
-                    }
-                    .into());
-                }
-                let (episodes, total_steps, threads) = (config.episodes, config.total_steps, config.threads);
-                run.config = HrlConfig { episodes, total_steps, threads, ..saved.config };
+                let dims = |r: &HrlRun| (r.obs_dim, r.task_features_dim, r.skill_dim);
+                CheckpointError::unless_same("dimensions (s, s^e, z)", dims(&run), dims(&saved))?;
+                run.config = crate::run::resumed(&saved.config, config, dir)?;
                 let replay = match replay {
                     Some(r) => r,
                     None => fresh_replay(&run)?,
@@ -255,16 +258,6 @@ impl<'a, E: Env + ?Sized, M: MotorPrimitives + ?Sized> HrlJob<'a, E, M> {
         let blowups = crate::run::BlowupGuard::new(&run.config.blowups);
         Ok(Self { skill_env, run, run_json, agent, replay, progress, exact, z, blowups })
     }
-
-    /// The run's evaluation and checkpoint cadence (in episodes) and threads.
-    pub fn cadence(&self) -> Cadence {
-        let c = &self.run.config;
-        Cadence {
-            eval: (c.eval_every > 0).then_some(Every::Episodes(c.eval_every)),
-            checkpoint: Every::Episodes(c.checkpoint_every),
-            threads: c.threads,
-        }
-    }
 }
 
 impl<E: Env + ?Sized, M: MotorPrimitives + ?Sized> Job for HrlJob<'_, E, M> {
@@ -273,6 +266,15 @@ impl<E: Env + ?Sized, M: MotorPrimitives + ?Sized> Job for HrlJob<'_, E, M> {
 
     fn progress(&self) -> Progress {
         self.progress
+    }
+    /// Evaluations and checkpoints in episodes.
+    fn cadence(&self) -> Cadence {
+        let c = &self.run.config;
+        Cadence {
+            eval: (c.eval_every > 0).then_some(Every::Episodes(c.eval_every)),
+            checkpoint: Every::Episodes(c.checkpoint_every),
+            threads: c.threads,
+        }
     }
     fn finished(&self) -> bool {
         match self.run.config.total_steps {

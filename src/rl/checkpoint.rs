@@ -73,6 +73,15 @@ pub enum CheckpointError {
 }
 
 impl CheckpointError {
+    /// Refuses a checkpoint whose `found` (its dimensions, mostly) is not the `expected` this run
+    /// needs, naming `what`.
+    pub fn unless_same<T: PartialEq + std::fmt::Debug>(what: &'static str, expected: T, found: T) -> Result<(), Self> {
+        if expected == found {
+            return Ok(());
+        }
+        Err(CheckpointError::Mismatch { what, expected: format!("{expected:?}"), found: format!("{found:?}") })
+    }
+
     /// What is wrong, without the file it was found in.
     pub fn cause(&self) -> &CheckpointError {
         match self {
@@ -330,13 +339,7 @@ pub fn restore_with<N: Network>(
     sac: &mut Sac<N>,
     job_tensors: Vec<(String, Vec<usize>, &mut [f32])>,
 ) -> Result<Option<ReplayBuffer>, CheckpointError> {
-    let dims = |what, expected: usize, found: usize| {
-        if expected == found {
-            Ok(())
-        } else {
-            Err(CheckpointError::Mismatch { what, expected: expected.to_string(), found: found.to_string() })
-        }
-    };
+    let dims = CheckpointError::unless_same::<usize>;
     let manifest_path = dir.join(MANIFEST);
     dims("observation dimension", sac.obs_dim(), manifest.obs_dim).map_err(within(&manifest_path))?;
     dims("action dimension", sac.action_dim(), manifest.action_dim).map_err(within(&manifest_path))?;

@@ -1,5 +1,5 @@
 //! `rl`: reinforcement learning on top of `nn`: the replay buffer, Soft Actor-Critic, checkpoints
-//! (tensor files + JSON manifest) and the SAC job, which `run::drive` runs over any [`crate::env::Env`].
+//! (tensor files + JSON manifest) and the SAC job, which a `run::Session` runs over any [`crate::env::Env`].
 
 pub mod checkpoint;
 pub mod policy;
@@ -13,6 +13,6 @@ pub use policy::SacPolicy;
 pub use replay::{Batch, ReplayBuffer, ReplayError, Transition};
 pub use sac::{Sac, SacConfig, SacError, StepConditioning, UpdateStats};
 pub use train::{
-    AgentNetworks, EpisodeRow, SacJob, TaskTowers, TrainConfig, TrainError, UpdateSchedule, load,
-    load_with, progress_lines, train, train_with,
+    AgentNetworks, EpisodeRow, SacJob, TaskTowers, TrainConfig, TrainError, UpdateSchedule, load, load_with,
+    progress_lines, train, train_session, train_with,
 };

@@ -1,4 +1,4 @@
-//! [`train`]: SAC on any [`Env`], as a [`Job`] that `run::drive` runs (episodes, evaluation,
+//! [`train`]: SAC on any [`Env`], as a [`Job`] that a `run::Session` runs (episodes, evaluation,
 //! checkpoints and resume are the run loop's). [`train_with`] is the same on other networks
 //! ([`AgentNetworks`]: D2RL [`Mlp`]s, or [`TwoTower`]s for an observation that ends in task features).
 
@@ -19,8 +19,8 @@ use crate::run::{
     BlowupGuard, BlowupLimit, Cadence, EvalReport, Every, Job, MAX_BUDGET, MAX_PER_EPISODE, Progress, RunError,
     evaluate,
 };
+use crate::run::{JobConfig, RunSummary, Session};
 pub use crate::run::{episode_seed, eval_seed};
-use crate::run::RunSummary;
 
 #[derive(Debug, Error)]
 pub enum TrainError {
@@ -387,10 +387,18 @@ pub fn train_with<N: AgentNetworks, E: Env + ?Sized>(
     resume: bool,
     on_episode: &mut dyn FnMut(&EpisodeRow) -> Result<(), TrainError>,
 ) -> Result<(Sac<N>, RunSummary), TrainError> {
-    let resume_from = checkpoint_dir.filter(|d| resume && d.join(checkpoint::MANIFEST).exists());
-    let mut job = SacJob::<N, E>::new(env, config, resume_from)?;
-    let cadence = job.cadence();
-    let summary = crate::run::drive(&mut job, cadence, checkpoint_dir, on_episode)?;
+    train_session(&Session::detached(checkpoint_dir, resume), env, config, on_episode)
+}
+
+/// [`train_with`] as `session` runs it (a claimed run folder: `config.json` records `config`,
+/// `metrics.csv` every row).
+pub fn train_session<N: AgentNetworks, E: Env + ?Sized>(
+    session: &Session,
+    env: &mut E,
+    config: &TrainConfig,
+    on_episode: &mut dyn FnMut(&EpisodeRow) -> Result<(), TrainError>,
+) -> Result<(Sac<N>, RunSummary), TrainError> {
+    let (job, summary) = session.run(|from| SacJob::<N, E>::new(env, config, from), config, on_episode)?;
     Ok((job.sac, summary))
 }
 
@@ -410,8 +418,8 @@ pub struct SacJob<'e, N: AgentNetworks, E: Env + ?Sized> {
 
 impl<'e, N: AgentNetworks, E: Env + ?Sized> SacJob<'e, N, E> {
     /// A fresh run of `config` on `env`, or the run checkpointed in `resume_from` (its saved config
-    /// wins over `config` except for `total_steps` and `threads`, which may be changed to extend or
-    /// re-thread a run).
+    /// wins over `config` except for what a resume may change, `run::resumed`: `total_steps` and
+    /// `threads`).
     pub fn new(env: &'e mut E, config: &TrainConfig, resume_from: Option<&Path>) -> Result<Self, TrainError> {
         config.validate()?;
         let (obs_dim, action_dim) = (env.obs_dim(), env.action_dim());
@@ -419,15 +427,10 @@ impl<'e, N: AgentNetworks, E: Env + ?Sized> SacJob<'e, N, E> {
         let (mut sac, replay, progress, exact) = match resume_from {
             Some(dir) => {
                 let (sac, saved, manifest, replay) = load_with::<N>(dir)?;
-                if (manifest.obs_dim, manifest.action_dim) != (obs_dim, action_dim) {
-                    return Err(CheckpointError::Mismatch {
-                        what: "environment dimensions (observation, action)",
-                        expected: format!("{:?}", (obs_dim, action_dim)),
-                        found: format!("{:?}", (manifest.obs_dim, manifest.action_dim)),
-                    }
-                    .into());
-                }
-                config = TrainConfig { total_steps: config.total_steps, threads: config.threads, ..saved };
+                let found = (manifest.obs_dim, manifest.action_dim);
+                let what = "environment dimensions (observation, action)";
+                CheckpointError::unless_same(what, (obs_dim, action_dim), found)?;
+                config = crate::run::resumed(&saved, &config, dir)?;
                 config.validate()?;
                 let replay = match replay {
                     Some(r) => r,
@@ -451,16 +454,6 @@ impl<'e, N: AgentNetworks, E: Env + ?Sized> SacJob<'e, N, E> {
         Ok(Self { env, config_json, sac, replay, progress, exact, action, blowups, config })
     }
 
-    /// The run's evaluation and checkpoint cadence and threads, from its config.
-    pub fn cadence(&self) -> Cadence {
-        let c = &self.config;
-        Cadence {
-            eval: (c.eval_every > 0).then_some(Every::Steps(c.eval_every)),
-            checkpoint: Every::Episodes(c.checkpoint_every),
-            threads: c.threads,
-        }
-    }
-
     pub fn sac(&self) -> &Sac<N> {
         &self.sac
     }
@@ -472,6 +465,14 @@ impl<N: AgentNetworks, E: Env + ?Sized> Job for SacJob<'_, N, E> {
 
     fn progress(&self) -> Progress {
         self.progress
+    }
+    fn cadence(&self) -> Cadence {
+        let c = &self.config;
+        Cadence {
+            eval: (c.eval_every > 0).then_some(Every::Steps(c.eval_every)),
+            checkpoint: Every::Episodes(c.checkpoint_every),
+            threads: c.threads,
+        }
     }
     fn finished(&self) -> bool {
         self.progress.env_steps >= self.config.total_steps
@@ -569,6 +570,10 @@ impl<N: AgentNetworks, E: Env + ?Sized> Job for SacJob<'_, N, E> {
         checkpoint::save(dir, &self.sac, kept, self.progress, self.config_json.clone())?;
         Ok(())
     }
+}
+
+impl JobConfig for TrainConfig {
+    const MAY_CHANGE: &'static [&'static str] = &["total_steps", "threads"];
 }
 
 impl crate::run::Validate for TrainConfig {

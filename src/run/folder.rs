@@ -93,6 +93,15 @@ fn checkpoint_stamp(checkpoint: &Path) -> (Option<String>, Option<Map<String, Va
     (run_id, identity)
 }
 
+/// The folder every run folder and grid folder is in, relative to where the command runs.
+pub const RUNS_DIR: &str = "runs";
+
+/// A robot or task as part of a default run name: a built-in name as it is, a file by its stem
+/// (`cheetah` for `path/to/cheetah.toml`), so the name stays one folder name.
+pub fn name_part(robot_or_task: &str) -> String {
+    Path::new(robot_or_task).file_stem().map_or(robot_or_task.to_string(), |s| s.to_string_lossy().into_owned())
+}
+
 /// Whether `name` is one plain folder name (no separator, `.`, `..` or root): what a run or grid
 /// name under `runs/` must be.
 pub fn is_run_name(name: &str) -> bool {

@@ -2,6 +2,8 @@
 //! high-level controller, skill pre-training) says how to run one episode with its updates, how to
 //! evaluate and how to save itself; [`drive`] owns the loop around it: the thread pool the updates
 //! run in, the evaluation and checkpoint cadence, timing, and the row handed on after each episode.
+//! Every job starts and resumes through one [`Session`] ([`session`]): the run folder's claim, the
+//! resume rule, `config.json`, `metrics.csv`, then [`drive`].
 //!
 //! Also here, because checkpoints and artifacts of every layer above use them: the run folder and
 //! its lock ([`folder`]), `metrics.csv` from a serde row type ([`metrics`]), tensor files
@@ -18,6 +20,7 @@ pub mod eval;
 pub mod folder;
 pub mod metrics;
 pub mod profile;
+pub mod session;
 pub mod tensor_file;
 
 use std::fs::{self, File};
@@ -35,6 +38,7 @@ pub use config::{Validate, config_file, overlay_toml};
 pub use eval::{EvalReport, evaluate};
 pub use folder::{RunFolder, RunIdentity, RunKind};
 pub use metrics::{MetricsFile, csv_header, csv_row};
+pub use session::{JobConfig, Session, resumed};
 pub use tensor_file::{Tensor, TensorFileError, TensorRef};
 
 /// What the shared run machinery can get wrong.
@@ -362,6 +366,8 @@ pub trait Job {
     type Error: From<RunError>;
 
     fn progress(&self) -> Progress;
+    /// When it evaluates and checkpoints, and its threads (from its config).
+    fn cadence(&self) -> Cadence;
     /// Whether the budget is spent.
     fn finished(&self) -> bool;
     /// Update steps taken so far.
@@ -398,13 +404,14 @@ pub struct RunSummary {
 pub type OnRow<'a, J> = dyn FnMut(&<J as Job>::Row) -> Result<(), <J as Job>::Error> + 'a;
 
 /// Runs `job` until its budget is spent: episode, evaluation when due, `on_row`, checkpoint into
-/// `checkpoint_dir` when due (and at the end).
+/// `checkpoint_dir` when due (and at the end), at the job's cadence. A job runs through a [`Session`],
+/// which calls this.
 pub fn drive<J: Job>(
     job: &mut J,
-    cadence: Cadence,
     checkpoint_dir: Option<&Path>,
     on_row: &mut OnRow<'_, J>,
 ) -> Result<RunSummary, J::Error> {
+    let cadence = job.cadence();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(cadence.threads.max(1))
         .build()

@@ -317,6 +317,10 @@ impl PretrainConfig {
     }
 }
 
+impl crate::run::JobConfig for PretrainConfig {
+    const MAY_CHANGE: &'static [&'static str] = &["episodes", "threads"];
+}
+
 impl crate::run::Validate for PretrainConfig {
     fn check(&self) -> Result<(), String> {
         self.validate().map_err(|e| e.to_string())

@@ -33,7 +33,9 @@ pub use discriminator::Discriminator;
 pub use encoder::{SdForm, SkillEncoder};
 pub use features::{FeatureFn, FeatureKind};
 pub use learner::Learner;
-pub use pretrain::{PretrainRow, PretrainSummary, Pretrainer, pretrain, pretrain_identity, pretrain_in};
+pub use pretrain::{
+    PretrainRow, PretrainSummary, Pretrainer, pretrain, pretrain_identity, pretrain_in, pretrain_run_name, write_companion,
+};
 pub use pretrain_env::{PretrainEnv, RobotPretrainEnv};
 pub use report::{SkillReport, SkillReportConfig, SkillRow, SkillSummary, basic_env_for, skill_report, skill_report_for_run};
 pub use stats::spearman;

@@ -6,7 +6,7 @@
 //! paper's order: SD step on ξ (eq8), discriminator step on φ (eq14), then SAC's critic, actor and α
 //! steps (eq19, eq20) on the same batch.
 //!
-//! The loop is a [`Job`] that `run::drive` runs, and a checkpoint holds everything the next
+//! The loop is a [`Job`] that a `run::Session` runs, and a checkpoint holds everything the next
 //! episode depends on (SAC with its Adam state and RNG, the replay buffer, E_ξ, q_φ or APS's
 //! features with their Adam states, the loop's own RNG and the counters), so a resumed run
 //! continues exactly as the uninterrupted one would have, bit for bit.
@@ -17,7 +17,7 @@
 //! observation s ⊕ z^c, stored as such; s′ is stored with the same z^c (the skill the transition was
 //! taken under), so the target V(s′) is evaluated for the same latent skill.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use rand::{RngExt, SeedableRng};
@@ -34,8 +34,11 @@ use super::pretrain_env::{RobotPretrainEnv, PretrainEnv};
 use crate::nn::Matrix;
 use crate::rl::checkpoint::{self, CheckpointError, JobState};
 use crate::rl::{Batch, ReplayBuffer, Sac, Transition, UpdateStats};
+use crate::robot::RobotModel;
+use crate::run::folder::name_part;
 use crate::run::{
-    BlowupGuard, Cadence, Every, Job, Progress, RngState, RunFolder, RunIdentity, RunKind, TensorRef, episode_seed,
+    BlowupGuard, Cadence, Every, Job, Preset, Progress, RngState, RunError, RunIdentity, RunKind, Session, TensorRef,
+    episode_seed,
 };
 
 /// Extra replay columns before φ(s′): the discrete skill z and the motor reward r^m.
@@ -376,36 +379,23 @@ impl Pretrainer {
         self.config.method
     }
 
-    /// The run checkpointed in `dir`, to continue for `episodes` episodes in all with `threads`
-    /// threads (the only settings a resume may change; everything else is the checkpoint's).
-    pub fn resume(dir: &Path, episodes: u64, threads: usize) -> Result<Self, SkillError> {
-        Self::resume_in(dir, episodes, threads, |robot, config| Ok(Box::new(RobotPretrainEnv::new(robot, config)?)))
-    }
-
-    /// [`Self::resume`] in `env`, the environment the run started in (refused if its name differs).
-    pub fn resume_with_env(
-        dir: &Path,
+    /// A fresh run of `config` in `env`, or the run checkpointed in `resume_from`, continued in `env`
+    /// (refused when it is not the environment the run recorded) with the checkpoint's settings but
+    /// for what a resume may change (`run::resumed`: `episodes` and `threads`).
+    pub fn start(
         env: Box<dyn PretrainEnv>,
-        episodes: u64,
-        threads: usize,
+        config: &PretrainConfig,
+        seed: u64,
+        resume_from: Option<&Path>,
     ) -> Result<Self, SkillError> {
-        Self::resume_in(dir, episodes, threads, move |robot, _| {
-            if env.name() == robot {
-                Ok(env)
-            } else {
-                let found = format!("{}: robot is {robot}, not {}", dir.join(checkpoint::MANIFEST).display(), env.name());
-                Err(CheckpointError::BadManifest(found).into())
-            }
-        })
+        match resume_from {
+            Some(dir) => Self::restore(dir, env, config),
+            None => Self::with_env(env, config, seed),
+        }
     }
 
-    /// The checkpoint in `dir` continued in the environment `make_env` builds for its robot and config.
-    fn resume_in(
-        dir: &Path,
-        episodes: u64,
-        threads: usize,
-        make_env: impl FnOnce(&str, &PretrainConfig) -> Result<Box<dyn PretrainEnv>, SkillError>,
-    ) -> Result<Self, SkillError> {
+    /// The checkpoint in `dir` continued in `env` as `given` asks.
+    fn restore(dir: &Path, env: Box<dyn PretrainEnv>, given: &PretrainConfig) -> Result<Self, SkillError> {
         let manifest = checkpoint::read_manifest(dir)?;
         let manifest_path = dir.join(checkpoint::MANIFEST);
         let bad = |what: &str, e: serde_json::Error| {
@@ -413,9 +403,13 @@ impl Pretrainer {
         };
         let run: PretrainRun = serde_json::from_value(manifest.config.clone()).map_err(|e| bad("config", e))?;
         let state: PretrainState = serde_json::from_value(manifest.job.clone()).map_err(|e| bad("job", e))?;
-        let config = PretrainConfig { episodes, threads, ..run.pretrain };
+        let config = crate::run::resumed(&run.pretrain, given, dir)?;
         config.validate()?;
-        let mut job = Self::with_env(make_env(&run.robot, &config)?, &config, run.seed)?;
+        if env.name() != run.robot {
+            let found = format!("{}: robot is {}, not {}", manifest_path.display(), run.robot, env.name());
+            return Err(CheckpointError::BadManifest(found).into());
+        }
+        let mut job = Self::with_env(env, &config, run.seed)?;
         if state.collector.is_some() != job.collector.is_some() {
             return Err(CheckpointError::BadManifest(format!(
                 "{}: job.collector {} while the config's collect_ahead is {}",
@@ -693,11 +687,6 @@ impl Pretrainer {
         let encoder = uses_disc.then_some(&self.encoder);
         PretrainedModule::from_parts(manifest, &self.sac, encoder, self.discriminator.as_ref(), self.aps.as_ref())
     }
-
-    /// The run's checkpoint cadence and threads.
-    pub fn cadence(&self) -> Cadence {
-        Cadence { eval: None, checkpoint: Every::Episodes(self.config.checkpoint_every), threads: self.config.threads }
-    }
 }
 
 impl Job for Pretrainer {
@@ -706,6 +695,10 @@ impl Job for Pretrainer {
 
     fn progress(&self) -> Progress {
         self.progress
+    }
+    /// Checkpoints only: pre-training has no evaluation of its own.
+    fn cadence(&self) -> Cadence {
+        Cadence { eval: None, checkpoint: Every::Episodes(self.config.checkpoint_every), threads: self.config.threads }
     }
     fn finished(&self) -> bool {
         self.progress.episodes >= self.config.episodes
@@ -776,7 +769,7 @@ fn row_major_to_matrix(data: &[f32], n: usize) -> Matrix {
 /// What makes a pre-training run the run it is (`run.json`): robot (by name and by the content of
 /// its files), method, seed and every setting but the budget and the thread count.
 pub fn pretrain_identity(robot: &str, config: &PretrainConfig, seed: u64) -> RunIdentity {
-    identity(robot, crate::robot::RobotModel::content_digest(robot).ok(), config, seed)
+    identity(robot, RobotModel::content_digest(robot).ok(), config, seed)
 }
 
 /// [`pretrain_identity`] with the robot's content digest given (none for an outside environment).
@@ -786,12 +779,57 @@ fn identity(robot: &str, digest: Option<String>, config: &PretrainConfig, seed: 
         .fixed_since("robot_digest", digest)
         .fixed("method", config.method)
         .fixed("seed", seed)
-        .fixed_fields(config, &["episodes", "threads"])
+        .fixed_config(config, &[])
         .free("episodes", config.episodes)
 }
 
+/// The run folder's name when none is given: method, robot (a file by its stem), preset, then what
+/// sets the run apart from the preset's (a budget of its own, `-<n>ep`; a Table 5 activity set by its
+/// name), and the seed: `cms-prl-cheetah-quick-2ep-severe-pd-seed0`.
+pub fn pretrain_run_name(
+    method: Method,
+    robot: &str,
+    preset: Preset,
+    episodes: Option<u64>,
+    activity: Option<&str>,
+    seed: u64,
+) -> String {
+    let budget = episodes.map_or(String::new(), |n| format!("-{n}ep"));
+    let set = activity.map_or(String::new(), |a| format!("-{a}"));
+    format!("{method}-{}-{preset}{budget}{set}-seed{seed}", name_part(robot))
+}
+
+/// The companion file of a robot derived from the bare URDF `urdf` (`model`: its root and actuation
+/// as the run asks), written to `folder/robot.toml` naming the URDF by its absolute path; returns the
+/// file's path, which the run then names as its robot, so every later stage (skills, train, eval)
+/// loads the same robot. Written before the run's claim, since the run's identity is the file's
+/// content; a resume finds the same file there, or is refused: another URDF, root or actuation
+/// would be another robot.
+pub fn write_companion(model: &RobotModel, urdf: &Path, folder: &Path) -> Result<PathBuf, SkillError> {
+    let mut data = model.data.clone();
+    data.urdf = urdf.canonicalize().map_err(SkillError::io(urdf))?.display().to_string();
+    let text = data.to_toml();
+    let path = folder.join("robot.toml");
+    match std::fs::read_to_string(&path) {
+        Ok(existing) if existing == text => {}
+        Ok(_) => {
+            return Err(SkillError::Run(RunError::Folder {
+                path: folder.to_path_buf(),
+                why: "robot.toml holds another robot's companion (another URDF, --root or --actuation); use another \
+                      --name"
+                    .into(),
+            }));
+        }
+        Err(_) => {
+            std::fs::create_dir_all(folder).map_err(SkillError::io(folder))?;
+            crate::run::write_atomic(&path, |w| std::io::Write::write_all(w, text.as_bytes()))?;
+        }
+    }
+    Ok(path)
+}
+
 /// Pre-trains a motor primitive module for `robot` with `config` and `seed` in the run folder
-/// `run_dir` (claimed as `run::RunFolder` does: locked, never started over a checkpoint; with
+/// `run_dir` (claimed as `run::Session` does: locked, never started over a checkpoint; with
 /// `resume`, continued from its checkpoint for `config.episodes` episodes in all, refused if the robot,
 /// method or seed differ). Writes `config.json`, `metrics.csv` (one [`PretrainRow`] per episode),
 /// `checkpoint/` every `checkpoint_every` episodes and at the end, and the final module in
@@ -823,7 +861,8 @@ pub fn pretrain_in(
     pretrain_as(&identity(&env.name(), None, config, seed), env, config, seed, run_dir, resume, on_episode)
 }
 
-/// Pre-training in `env` as the run `identity` names, in the run folder `run_dir`.
+/// Pre-training in `env` as the run `identity` names, in the run folder `run_dir`: the run's session,
+/// then the final module (stamped with the run's id) in `motor_primitives/`.
 fn pretrain_as(
     identity: &RunIdentity,
     env: Box<dyn PretrainEnv>,
@@ -833,33 +872,14 @@ fn pretrain_as(
     resume: bool,
     on_episode: &mut dyn FnMut(&PretrainRow) -> Result<(), SkillError>,
 ) -> Result<PretrainSummary, SkillError> {
-    let folder = RunFolder::claim(run_dir, identity, resume, "pre-training run")?;
-    let job = if folder.resuming() {
-        Pretrainer::resume_with_env(&folder.checkpoint_dir(), env, config.episodes, config.threads)?
-    } else {
-        Pretrainer::with_env(env, config, seed)?
-    };
-    drive_in_folder(job, &folder, on_episode)
-}
-
-/// Runs `job` in its claimed `folder` to its budget: `config.json`, `metrics.csv`, checkpoints and
-/// the final module.
-fn drive_in_folder(
-    mut job: Pretrainer,
-    folder: &RunFolder,
-    on_episode: &mut dyn FnMut(&PretrainRow) -> Result<(), SkillError>,
-) -> Result<PretrainSummary, SkillError> {
-    let (robot, seed, run_dir) = (job.robot.clone(), job.seed, folder.path().to_path_buf());
-    let resolved = serde_json::json!({ "command": "pretrain", "robot": robot, "seed": seed, "pretrain": job.config() });
-    folder.write_config(&resolved)?;
-    let mut metrics = folder.metrics::<PretrainRow>()?;
-    let episodes = job.config().episodes;
+    let session = Session::claim(run_dir, identity, resume, "pre-training run")?;
+    let resolved = serde_json::json!({ "command": "pretrain", "robot": env.name(), "seed": seed, "pretrain": config });
+    let episodes = config.episodes;
     let tail = (episodes / 10).max(1);
     let (mut acc_sum, mut acc_n) = (0.0, 0u64);
     let (mut env_seconds, mut update_seconds) = (0.0, 0.0);
-    let updates_per_episode = job.config().updates_per_episode as f64;
+    let updates_per_episode = config.updates_per_episode as f64;
     let mut on_row = |row: &PretrainRow| -> Result<(), SkillError> {
-        metrics.write(row)?;
         if row.episode + tail >= episodes {
             acc_sum += row.discriminator_accuracy;
             acc_n += 1;
@@ -870,10 +890,9 @@ fn drive_in_folder(
         }
         on_episode(row)
     };
-    let cadence = job.cadence();
-    let summary = crate::run::drive(&mut job, cadence, Some(&folder.checkpoint_dir()), &mut on_row)?;
+    let (job, summary) = session.run(|from| Pretrainer::start(env, config, seed, from), &resolved, &mut on_row)?;
     let mut module = job.motor_primitives()?;
-    module.manifest.run_id = Some(folder.run_id().to_string());
+    module.manifest.run_id = session.folder().map(|f| f.run_id().to_string());
     module.save(&run_dir.join("motor_primitives"))?;
     Ok(PretrainSummary {
         episodes: summary.progress.episodes,

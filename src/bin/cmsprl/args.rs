@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 use clap::ValueEnum;
 use cmsprl::nn::Precision;
 use cmsprl::rl::SacConfig;
+use cmsprl::run::folder::RUNS_DIR;
 
 pub type CliResult = Result<(), Box<dyn std::error::Error>>;
 
@@ -45,7 +46,7 @@ impl RunArgs {
             )
             .into());
         }
-        Ok(Path::new("runs").join(name))
+        Ok(Path::new(RUNS_DIR).join(name))
     }
 
     /// Sets `sac`'s arithmetic to --precision's, if given, and says which the run uses.

@@ -9,6 +9,7 @@ use cmsprl::experiment::figures::{
     Fig7Config, Fig8Config, Fig9Config, HiddenPoints, fig7, fig7_grid_runs, fig8, fig9, run_robot,
 };
 use cmsprl::report::tsne::TsneConfig;
+use cmsprl::run::folder::RUNS_DIR;
 
 use crate::args::CliResult;
 
@@ -74,7 +75,7 @@ pub fn figures(args: FiguresArgs) -> CliResult {
     }
     let mut runs: BTreeMap<String, Vec<PathBuf>> = BTreeMap::new();
     if let Some(file) = &args.fig7 {
-        let grid = Grid::load(file, Path::new("runs"), Path::new("results"))?;
+        let grid = Grid::load(file, Path::new(RUNS_DIR), Path::new("results"))?;
         let found = fig7_grid_runs(&grid);
         for missing in &found.missing {
             eprintln!("fig7: skipping {} (no metrics.csv yet)", missing.display());

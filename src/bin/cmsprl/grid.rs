@@ -4,6 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use cmsprl::experiment::{Grid, tables};
+use cmsprl::run::folder::RUNS_DIR;
 
 use crate::args::CliResult;
 
@@ -53,7 +54,7 @@ pub struct TableArgs {
 }
 
 pub fn grid(args: GridArgs) -> CliResult {
-    let grid = Grid::load(&args.file, Path::new("runs"), Path::new("results"))?;
+    let grid = Grid::load(&args.file, Path::new(RUNS_DIR), Path::new("results"))?;
     let grid = grid.select(args.robots.as_deref(), args.tasks.as_deref(), args.methods.as_deref())?;
     let log = |line: &str| eprintln!("[grid {}] {line}", grid.file.name);
     if args.dry_run {
@@ -86,7 +87,7 @@ pub fn table(args: TableArgs) -> CliResult {
     let grids = args
         .files
         .iter()
-        .map(|f| Grid::load(f, Path::new("runs"), Path::new("results")))
+        .map(|f| Grid::load(f, Path::new(RUNS_DIR), Path::new("results")))
         .collect::<Result<Vec<_>, _>>()?;
     let random = (!args.no_random).then(|| grids.iter().map(|g| g.file.eval_episodes).max().unwrap_or(50));
     let tables = tables(&grids, random)?;

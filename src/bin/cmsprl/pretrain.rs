@@ -4,7 +4,8 @@ use std::path::PathBuf;
 
 use cmsprl::run::Preset;
 use cmsprl::skills::{
-    ActivityParams, Method, PretrainConfig, PretrainRow, SdForm, SkillError, SkillReportConfig, skill_report_for_run,
+    ActivityParams, Method, PretrainConfig, PretrainRow, SdForm, SkillError, SkillReportConfig, pretrain_run_name,
+    skill_report_for_run, write_companion,
 };
 
 use crate::args::{ActuationArg, CliResult, RootArg, RunArgs, print_blowups, print_plots, warn_past_budget};
@@ -129,11 +130,8 @@ pub fn pretrain(args: PretrainArgs) -> CliResult {
     config.validate()?;
     // A changed budget gets its own default folder, so it does not meet the preset's run; a resume
     // (which may change the budget) continues the preset's folder unless --name says otherwise.
-    let budget = episodes.filter(|_| !run.resume).map_or(String::new(), |n| format!("-{n}ep"));
-    let set = activity.map_or(String::new(), |a| format!("-{a}"));
-    // A robot file is named by its stem (runs/cms-prl-quad-default-seed0 for --robot path/to/quad.urdf).
-    let label = std::path::Path::new(&robot).file_stem().map_or(robot.clone(), |s| s.to_string_lossy().into_owned());
-    let folder = run.folder(format!("{method}-{label}-{preset}{budget}{set}-seed{seed}"))?;
+    let budget = episodes.filter(|_| !run.resume);
+    let folder = run.folder(pretrain_run_name(method, &robot, preset, budget, activity.as_deref(), seed))?;
     // A resume without --collect-ahead keeps the run's setting, as its record says (the flag can only
     // switch it on; a run that did not collect ahead is refused if a resume asks it to).
     if run.resume
@@ -144,7 +142,8 @@ pub fn pretrain(args: PretrainArgs) -> CliResult {
         config.collect_ahead = true;
     }
     let robot = if root.is_some() || actuation.is_some() {
-        write_companion(&robot, root, actuation, &folder)?
+        let model = derived_robot(&robot, root, actuation)?;
+        write_companion(&model, std::path::Path::new(&robot), &folder)?.display().to_string()
     } else {
         robot
     };
@@ -283,21 +282,23 @@ fn check_learnable(
     Err(why.into())
 }
 
-/// The derived companion of the bare URDF `robot` with its root held as `root` and its motors driven
-/// as `actuation` says, written to `folder/robot.toml` (naming the URDF by its absolute path); its
-/// path. A resume finds the same file there, or is refused: another root or actuation would be
-/// another robot.
-fn write_companion(
+/// The robot the bare URDF `robot` describes, its root held as `root` and its motors driven as
+/// `actuation` says (what `write_companion` writes into the run folder). --root and --actuation are
+/// for a bare URDF only: a companion file sets its own.
+fn derived_robot(
     robot: &str,
     root: Option<RootArg>,
     actuation: Option<ActuationArg>,
-    folder: &std::path::Path,
-) -> Result<String, Box<dyn std::error::Error>> {
+) -> Result<cmsprl::robot::RobotModel, Box<dyn std::error::Error>> {
     let urdf = std::path::Path::new(robot);
     if urdf.extension().is_none_or(|e| e != "urdf") {
+        let flags = match (root, actuation) {
+            (Some(_), Some(_)) => "--root and --actuation are",
+            (Some(_), None) => "--root is",
+            _ => "--actuation is",
+        };
         return Err(format!(
-            "--root and --actuation are for a bare .urdf; {robot} is not one (a companion file sets [root] kind \
-             and [actuation])"
+            "{flags} for a bare .urdf; {robot} is not one (a companion file sets [root] kind and [actuation])"
         )
         .into());
     }
@@ -308,25 +309,7 @@ fn write_companion(
     for w in &model.warnings {
         eprintln!("warning: {w}");
     }
-    let mut data = model.data.clone();
-    data.urdf = urdf.canonicalize().map_err(|e| format!("{robot}: {e}"))?.display().to_string();
-    let text = data.to_toml();
-    let path = folder.join("robot.toml");
-    match std::fs::read_to_string(&path) {
-        Ok(existing) if existing == text => {}
-        Ok(_) => {
-            return Err(format!(
-                "{} holds another robot's companion (another URDF, --root or --actuation); use another --name",
-                path.display()
-            )
-            .into());
-        }
-        Err(_) => {
-            std::fs::create_dir_all(folder).map_err(|e| format!("{}: {e}", folder.display()))?;
-            std::fs::write(&path, &text).map_err(|e| format!("{}: {e}", path.display()))?;
-        }
-    }
-    Ok(path.display().to_string())
+    Ok(model)
 }
 
 pub fn skills(args: SkillsArgs) -> CliResult {

@@ -3,14 +3,11 @@
 
 use std::io::Write;
 use std::path::PathBuf;
-use std::sync::Arc;
 
-use cmsprl::experiment::{TaskMethod, TaskRunSpec, train_task};
+use cmsprl::experiment::{SacRunSpec, TaskMethod, TaskRunSpec, train_sac_run, train_task};
 use cmsprl::hrl::HrlConfig;
 use cmsprl::rl::{EpisodeRow, TrainConfig, UpdateSchedule};
-use cmsprl::robot::RobotModel;
-use cmsprl::run::{Preset, RunFolder, RunIdentity, RunKind};
-use cmsprl::task::{BasicEnv, BasicEnvConfig};
+use cmsprl::run::Preset;
 
 use crate::args::{CliResult, RunArgs, print_blowups, print_plots, warn_past_budget};
 use crate::progress::Progress;
@@ -133,34 +130,17 @@ pub fn train_sac(args: TrainSacArgs) -> CliResult {
     set(&mut config.seed, args.seed);
     args.run.set_precision(&mut config.sac);
     config.validate()?;
-    let model = Arc::new(RobotModel::load(&args.robot)?);
-    let mut env = BasicEnv::new(model, BasicEnvConfig { horizon: args.horizon, ..Default::default() })?;
-    let run = args.run.folder(format!("sac-{}-seed{}", args.robot, config.seed))?;
-    // Everything but the budget and the thread count makes the run the run it is.
-    let identity = RunIdentity::of(RunKind::TrainSac)
-        .fixed("robot", &args.robot)
-        // By content too, so a robot file edited in place is another run.
-        .fixed_since("robot_digest", RobotModel::content_digest(&args.robot).ok())
-        .fixed("task", &args.task)
-        .fixed("horizon", args.horizon)
-        .fixed_fields(&config, &["total_steps", "threads"])
-        .free("steps", config.total_steps);
-    let folder = RunFolder::claim(&run, &identity, args.run.resume, "trained run")?;
-    let resolved = serde_json::json!({ "command": "train-sac", "robot": args.robot, "env": args.task, "horizon": args.horizon, "train": config });
-    folder.write_config(&resolved)?;
-    let mut csv = folder.metrics::<EpisodeRow>()?;
-    let mut bar = Progress::new(config.total_steps, "steps")?;
-    let mut on_episode = |row: &EpisodeRow| -> Result<(), cmsprl::rl::TrainError> {
-        csv.write(row)?;
+    let spec = SacRunSpec { robot: args.robot, horizon: args.horizon, config };
+    let run = args.run.folder(spec.default_name())?;
+    let mut bar = Progress::new(spec.config.total_steps, "steps")?;
+    let mut on_row = |row: &EpisodeRow| {
         let eval = row.eval_forward_velocity.map_or(String::new(), |v| format!(" eval speed {v:.2} m/s"));
         bar.update(row.step, format!("return {:.1} speed {:.2} m/s{eval}", row.episode_return, row.forward_velocity));
-        Ok(())
     };
-    let checkpoint = folder.checkpoint_dir();
-    let (_, summary) = cmsprl::rl::train(&mut env, &config, Some(&checkpoint), folder.resuming(), &mut on_episode)?;
+    let summary = train_sac_run(&run, &spec, args.run.resume, &mut on_row)?;
     bar.reached(summary.progress.env_steps);
     bar.finish();
-    warn_past_budget(summary.progress.env_steps, config.total_steps, "steps");
+    warn_past_budget(summary.progress.env_steps, spec.config.total_steps, "steps");
     if !summary.exact {
         eprintln!("warning: the checkpoint kept no replay buffer, so this resume is not the uninterrupted run");
     }
@@ -190,10 +170,8 @@ pub fn train(args: TrainArgs) -> CliResult {
     set(&mut config.updates_per, updates_per);
     set(&mut config.seed, seed);
     run.set_precision(&mut config.sac);
-    // Robot and task files are named by their stems.
-    let stem = |s: &str| std::path::Path::new(s).file_stem().map_or(s.to_string(), |f| f.to_string_lossy().into_owned());
-    let folder = run.folder(format!("{method}-{}-{}-{preset}-seed{}", stem(&robot), stem(&task), config.seed))?;
     let spec = TaskRunSpec { robot, task, method, skills, config, preset: preset.name().into() };
+    let folder = run.folder(spec.default_name())?;
     let (total, unit) = spec.budget();
     let mut bar = Progress::new(total, unit)?;
     let mut on_row = |row: &EpisodeRow| {
