@@ -57,57 +57,43 @@ mod x86 {
     use super::Instant;
     use std::arch::x86_64::*;
 
-    /// Seconds for `n` rounds of 12 independent f32 FMAs on 256-bit vectors.
-    #[target_feature(enable = "avx2,fma")]
-    pub unsafe fn fma_256(n: u64) -> f64 {
-        let (a, b) = (_mm256_set1_ps(0.999_9), _mm256_set1_ps(1e-7));
-        let mut acc = [_mm256_set1_ps(1.0); 12];
-        let t = Instant::now();
-        for _ in 0..n {
-            for x in acc.iter_mut() {
-                *x = _mm256_fmadd_ps(*x, a, b);
+    /// A function `$name(n) -> seconds` that runs `n` rounds of 12 independent `$step`s on
+    /// accumulators made by `$splat(1.0)`, with the two operands `$a` and `$b`, compiled for
+    /// `$features`; the accumulators are summed with `$add` afterwards so that none is optimized away.
+    macro_rules! peak_loop {
+        ($(#[$doc:meta])* $name:ident, $features:literal, $splat:ident, $add:ident, $step:ident, $a:expr, $b:expr) => {
+            $(#[$doc])*
+            #[target_feature(enable = $features)]
+            pub unsafe fn $name(n: u64) -> f64 {
+                let (a, b) = ($a, $b);
+                let mut acc = [$splat(1.0); 12];
+                let t = Instant::now();
+                for _ in 0..n {
+                    for x in acc.iter_mut() {
+                        *x = $step(*x, a, b);
+                    }
+                }
+                let seconds = t.elapsed().as_secs_f64();
+                std::hint::black_box(acc.iter().fold($splat(0.0), |s, x| $add(s, *x)));
+                seconds
             }
-        }
-        let seconds = t.elapsed().as_secs_f64();
-        let mut sum = _mm256_setzero_ps();
-        for x in acc {
-            sum = _mm256_add_ps(sum, x);
-        }
-        std::hint::black_box(sum);
-        seconds
+        };
     }
 
-    /// Seconds for `n` rounds of 12 independent f32 FMAs on 512-bit vectors.
-    #[target_feature(enable = "avx512f")]
-    pub unsafe fn fma_512(n: u64) -> f64 {
-        let (a, b) = (_mm512_set1_ps(0.999_9), _mm512_set1_ps(1e-7));
-        let mut acc = [_mm512_set1_ps(1.0); 12];
-        let t = Instant::now();
-        for _ in 0..n {
-            for x in acc.iter_mut() {
-                *x = _mm512_fmadd_ps(*x, a, b);
-            }
-        }
-        let seconds = t.elapsed().as_secs_f64();
-        std::hint::black_box(acc.iter().fold(_mm512_setzero_ps(), |s, x| _mm512_add_ps(s, *x)));
-        seconds
-    }
-
-    /// Seconds for `n` rounds of 12 independent bf16 pair dot products (`vdpbf16ps`: 32 bf16
-    /// multiply-adds into 16 f32 lanes each).
-    #[target_feature(enable = "avx512f,avx512bf16")]
-    pub unsafe fn dpbf16_512(n: u64) -> f64 {
-        let a = _mm512_cvtne2ps_pbh(_mm512_set1_ps(0.5), _mm512_set1_ps(0.25));
-        let b = _mm512_cvtne2ps_pbh(_mm512_set1_ps(1e-3), _mm512_set1_ps(2e-3));
-        let mut acc = [_mm512_set1_ps(1.0); 12];
-        let t = Instant::now();
-        for _ in 0..n {
-            for x in acc.iter_mut() {
-                *x = _mm512_dpbf16_ps(*x, a, b);
-            }
-        }
-        let seconds = t.elapsed().as_secs_f64();
-        std::hint::black_box(acc.iter().fold(_mm512_setzero_ps(), |s, x| _mm512_add_ps(s, *x)));
-        seconds
-    }
+    peak_loop!(
+        /// f32 FMAs on 256-bit vectors.
+        fma_256, "avx2,fma", _mm256_set1_ps, _mm256_add_ps, _mm256_fmadd_ps,
+        _mm256_set1_ps(0.999_9), _mm256_set1_ps(1e-7)
+    );
+    peak_loop!(
+        /// f32 FMAs on 512-bit vectors.
+        fma_512, "avx512f", _mm512_set1_ps, _mm512_add_ps, _mm512_fmadd_ps,
+        _mm512_set1_ps(0.999_9), _mm512_set1_ps(1e-7)
+    );
+    peak_loop!(
+        /// bf16 pair dot products (`vdpbf16ps`: 32 bf16 multiply-adds into 16 f32 lanes each).
+        dpbf16_512, "avx512f,avx512bf16", _mm512_set1_ps, _mm512_add_ps, _mm512_dpbf16_ps,
+        _mm512_cvtne2ps_pbh(_mm512_set1_ps(0.5), _mm512_set1_ps(0.25)),
+        _mm512_cvtne2ps_pbh(_mm512_set1_ps(1e-3), _mm512_set1_ps(2e-3))
+    );
 }
