@@ -258,3 +258,28 @@ fn another_run_folders_checkpoint_is_refused_naming_the_field_or_the_run_id() {
         fs::remove_dir_all(d).unwrap();
     }
 }
+
+#[test]
+fn every_jobs_resume_takes_exactly_its_budget_and_threads_and_its_identity_leaves_them_out() {
+    use cmsprl::hrl::HrlConfig;
+    use cmsprl::run::{JobConfig, RunIdentity, RunKind, resumed};
+    use cmsprl::skills::{Method, PretrainConfig};
+    // Every other setting is the checkpoint's; the given run changes all of them.
+    fn check<C: JobConfig + Clone + PartialEq + std::fmt::Debug>(saved: C, given: C, expected: C) {
+        assert_eq!(resumed(&saved, &given, Path::new("ckpt")).unwrap(), expected);
+        let identity = RunIdentity::of(RunKind::Task).fixed_config(&given, &[]);
+        for field in C::MAY_CHANGE {
+            assert!(!identity.fixed.contains_key(*field), "{field} is in the identity");
+        }
+    }
+    let saved = tiny_config(100);
+    let mut given = TrainConfig { total_steps: 900, threads: 2, seed: 8, eval_episodes: 5, ..saved.clone() };
+    given.sac.actor_lr = 0.5;
+    check(saved.clone(), given, TrainConfig { total_steps: 900, threads: 2, ..saved });
+    let saved = HrlConfig { episodes: 4, total_steps: None, threads: 1, ..HrlConfig::default() };
+    let given = HrlConfig { episodes: 9, total_steps: Some(70), threads: 2, k: 3, seed: 5, ..saved.clone() };
+    check(saved.clone(), given, HrlConfig { episodes: 9, total_steps: Some(70), threads: 2, ..saved });
+    let saved = PretrainConfig { episodes: 3, threads: 1, ..PretrainConfig::default() };
+    let given = PretrainConfig { episodes: 6, threads: 2, method: Method::Aps, beta: 0.9, ..saved.clone() };
+    check(saved.clone(), given, PretrainConfig { episodes: 6, threads: 2, ..saved });
+}
