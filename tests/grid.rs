@@ -264,6 +264,13 @@ precision = "f32"
     put("task-cheetah-hurdles-sac-p1-t0", &[1.0, 1.0]);
     // Gaps: one APS run only.
     put("task-cheetah-gaps-aps-p0-t0", &[2.0, 0.0]);
+    // The grid's status and plan (`--dry-run`) read these reports, written as before reports were
+    // sealed, without writing them: only `table` seals them (below).
+    let legacy = g.stage("task-cheetah-hurdles-sac-p1-t0").unwrap().folder.join("eval.json");
+    let as_written = std::fs::read(&legacy).unwrap();
+    let _ = g.plan(1);
+    assert!(g.stages.iter().any(|s| g.status(s) == StageStatus::Done), "the evaluations with reports count as done");
+    assert_eq!(std::fs::read(&legacy).unwrap(), as_written, "a status check changed a report");
     let t = tables(std::slice::from_ref(&g), None).unwrap();
     let csv = t.table3.csv();
     let lines: Vec<&str> = csv.lines().collect();

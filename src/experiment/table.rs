@@ -116,12 +116,12 @@ pub fn tables(grids: &[Grid], random_episodes: Option<usize>) -> Result<Tables, 
             let Some(folder) = finished else {
                 // An evaluation there is of an older run or another count: checked, not counted.
                 if stage.folder.join("eval.json").exists() {
-                    read_eval(&stage.folder.join("eval.json"))?;
+                    read_eval_and_seal(&stage.folder.join("eval.json"))?;
                 }
                 continue;
             };
             task_wall += wall_seconds(&folder.join("metrics.csv"));
-            column.push(read_eval(&folder.join("eval.json"))?.mean_score);
+            column.push(read_eval_and_seal(&folder.join("eval.json"))?.mean_score);
             let source = StageRecord::read(folder).map_or_else(
                 || format!("{} on {}", spec.config.sac.precision, super::record::cpu_name()),
                 |r| r.arithmetic(),
@@ -167,8 +167,28 @@ pub fn tables(grids: &[Grid], random_episodes: Option<usize>) -> Result<Tables, 
     Ok(Tables { table3, table4, caption })
 }
 
-/// A task run's `eval.json`, checked (also the budget study's).
+/// A task run's `eval.json`, checked (also the budget study's), without writing anything: what the
+/// grid's status and plan read (a `--dry-run` changes no file).
 pub(super) fn read_eval(path: &Path) -> Result<EvalReport, ExperimentError> {
+    checked_eval(path).map(|(report, _)| report)
+}
+
+/// [`read_eval`], and a report from before reports were sealed, checked field by field, sealed once
+/// where the file can be written (a read-only copy is read as it is): what `table` reads, since it
+/// writes the tables of these records beside them.
+pub(super) fn read_eval_and_seal(path: &Path) -> Result<EvalReport, ExperimentError> {
+    let (report, sealed) = checked_eval(path)?;
+    if !sealed {
+        let text = crate::run::seal_json(serde_json::to_value(&report).expect("reports serialise"));
+        if crate::run::write_atomic(path, |w| std::io::Write::write_all(w, &text)).is_ok() {
+            eprintln!("{}: sealed (written before evaluation reports carried a checksum)", path.display());
+        }
+    }
+    Ok(report)
+}
+
+/// The checked report, and whether its file was sealed.
+fn checked_eval(path: &Path) -> Result<(EvalReport, bool), ExperimentError> {
     let bad = |why: String| ExperimentError::File { path: path.to_path_buf(), why };
     let text = std::fs::read_to_string(path).map_err(|e| bad(e.to_string()))?;
     let mut value: serde_json::Value =
@@ -183,15 +203,7 @@ pub(super) fn read_eval(path: &Path) -> Result<EvalReport, ExperimentError> {
     if !mean.is_finite() || (mean - report.mean_score).abs() > 1e-9 * mean.abs().max(1.0) {
         return Err(bad(format!("mean_score {} is not the mean of its scores ({mean})", report.mean_score)));
     }
-    // A report from before reports were sealed, checked above field by field, is sealed once (where
-    // the file can be written: a read-only copy is read as it is).
-    if !sealed {
-        let text = crate::run::seal_json(serde_json::to_value(&report).expect("reports serialise"));
-        if crate::run::write_atomic(path, |w| std::io::Write::write_all(w, &text)).is_ok() {
-            eprintln!("{}: sealed (written before evaluation reports carried a checksum)", path.display());
-        }
-    }
-    Ok(report)
+    Ok((report, sealed))
 }
 
 /// The random policy's mean ± std score over `episodes` episodes (one "run" per episode).
