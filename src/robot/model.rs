@@ -134,7 +134,7 @@ pub struct RobotModel {
 
 impl RobotModel {
     /// A built-in robot (`cheetah`, `walker`, `quadruped`, `humanoid`), or a path to a companion
-    /// `.toml` file.
+    /// `.toml` file, a bare `.urdf` or a MuJoCo `.xml` (MJCF).
     pub fn load(name_or_path: &str) -> Result<Self, RobotError> {
         if let Some((name, toml_text, urdf_text)) = BUILTIN.iter().find(|(n, ..)| *n == name_or_path) {
             let toml_path = PathBuf::from(format!("models/{name}.toml"));
@@ -149,12 +149,16 @@ impl RobotModel {
         if path.extension().is_some_and(|e| e == "urdf") && path.exists() {
             return Self::from_urdf(path, None, &PackagePath::from_env());
         }
+        if path.extension().is_some_and(|e| e == "xml") && path.exists() {
+            return Self::from_mjcf(path, None);
+        }
         Err(RobotError::UnknownRobot(name_or_path.to_string()))
     }
 
     /// The content of the files `name_or_path` (as [`Self::load`] takes it) is read from, as a run's
     /// identity records it ([`crate::run::files_digest`]): a built-in robot's `models/` files as
-    /// this build carries them, or the companion file and the URDF it names, and each mesh file the
+    /// this build carries them; an MJCF file, its includes and the meshes it reads; or the
+    /// companion file and the URDF (or MJCF) it names, and each mesh file the
     /// URDF's collisions read (where they resolve through the package path in the environment). A
     /// robot edited in place, or one of its meshes, is then another robot to a resume.
     pub fn content_digest(name_or_path: &str) -> Result<String, RobotError> {
@@ -169,8 +173,25 @@ impl RobotModel {
         };
         let path = Path::new(name_or_path);
         let named = |p: &Path| p.display().to_string();
+        // An MJCF robot is its files, its includes and the meshes it reads (a file that does not load
+        // says so when the robot is built; its digest is its text).
+        let mjcf_files = |xml: &Path| -> Result<Vec<(String, Vec<u8>)>, RobotError> {
+            let files =
+                super::mjcf::load_mjcf(xml, None).map(|r| r.files).unwrap_or_else(|_| vec![xml.to_path_buf()]);
+            files.iter().map(|f| Ok((named(f), read(f)?))).collect()
+        };
+        let is_xml = |p: &Path| p.extension().is_some_and(|e| e == "xml");
+        if is_xml(path) {
+            let files = mjcf_files(path)?;
+            return Ok(crate::run::files_digest(files.iter().map(|(name, bytes)| (name.clone(), &bytes[..]))));
+        }
         let (mut files, urdf_path) = if path.extension().is_some_and(|e| e == "toml") {
             let urdf_path = ModelData::from_file(path)?.urdf_path(path);
+            if is_xml(&urdf_path) {
+                let mut files = vec![(named(path), read(path)?)];
+                files.extend(mjcf_files(&urdf_path)?);
+                return Ok(crate::run::files_digest(files.iter().map(|(name, bytes)| (name.clone(), &bytes[..]))));
+            }
             (vec![(named(path), read(path)?), (named(&urdf_path), read(&urdf_path)?)], urdf_path)
         } else if path.extension().is_some_and(|e| e == "urdf") {
             (vec![(named(path), read(path)?)], path.to_path_buf())
@@ -223,6 +244,15 @@ impl RobotModel {
         Ok(model)
     }
 
+    /// A MuJoCo model (MJCF `.xml`) with the companion it amounts to (docs/robots.md "MJCF"); `root`
+    /// overrides the root's kind as for a bare URDF. What the conversion changed or left out is in
+    /// `description.warnings`.
+    pub fn from_mjcf(path: &Path, root: Option<RootKind>) -> Result<Self, RobotError> {
+        let robot = super::mjcf::load_mjcf(path, root)?;
+        let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+        Self::resolve(name, robot.description, robot.data, path.to_path_buf())
+    }
+
     /// Every warning of loading this robot: the URDF loader's (`description.warnings`), then the
     /// derived companion's (`warnings`).
     pub fn all_warnings(&self) -> impl Iterator<Item = &String> {
@@ -238,7 +268,13 @@ impl RobotModel {
     pub fn from_toml_file_with(path: &Path, packages: &PackagePath) -> Result<Self, RobotError> {
         let data = ModelData::from_file(path)?;
         let urdf_path = data.urdf_path(path);
-        let description = urdf::load_urdf_with(&urdf_path, packages)?;
+        // A companion may complete an MJCF file (one written out from an MJCF robot, then edited):
+        // the file's bodies, joints and geoms, the companion's everything else.
+        let description = if urdf_path.extension().is_some_and(|e| e == "xml") {
+            super::mjcf::load_mjcf(&urdf_path, None)?.description
+        } else {
+            urdf::load_urdf_with(&urdf_path, packages)?
+        };
         let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
         Self::resolve(name, description, data, path.to_path_buf())
     }

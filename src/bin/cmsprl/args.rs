@@ -177,13 +177,14 @@ impl BareUrdfArgs {
         cmsprl::robot::PackagePath::from_env().with(self.package_path.iter().cloned())
     }
 
-    /// `robot` (built-in, companion `.toml` or bare `.urdf`), loaded with these settings.
+    /// `robot` (built-in, companion `.toml`, bare `.urdf` or MuJoCo `.xml`), loaded with these settings.
     pub fn load(&self, robot: &str) -> Result<cmsprl::robot::RobotModel, cmsprl::robot::RobotError> {
         use cmsprl::robot::{RobotModel, RootKind};
         use cmsprl::robot::MeshCollision;
         let path = Path::new(robot);
         let model = match path.extension().and_then(|e| e.to_str()) {
             Some("urdf") => RobotModel::from_urdf(path, self.root.map(RootKind::from), &self.packages()),
+            Some("xml") => RobotModel::from_mjcf(path, self.root.map(RootKind::from)),
             Some("toml") => RobotModel::from_toml_file_with(path, &self.packages()),
             _ => RobotModel::load(robot),
         }?;
