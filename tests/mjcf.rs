@@ -253,11 +253,7 @@ fn menagerie_idioms_load_and_hold() {
     assert!(matches!(model.root, Root::Fixed { .. }), "{:?}", model.root);
     let d = &model.description;
     let warnings = d.warnings.join("\n");
-    assert!(
-        warnings.contains("forcerange")
-            && warnings.contains("1 visual geoms (contype = conaffinity = 0) do not collide"),
-        "{warnings}"
-    );
+    assert!(warnings.contains("1 visual geoms (contype = conaffinity = 0) do not collide"), "{warnings}");
     // The forearm weighs as its capsule at MuJoCo's density, 1000 kg/m³.
     let fore = d.links[d.link_index("fore").unwrap()].inertial.as_ref().unwrap();
     let (r, l) = (0.025f64, 0.25);
@@ -269,8 +265,9 @@ fn menagerie_idioms_load_and_hold() {
     assert_eq!(dt, 0.002);
     assert_eq!(model.frame_skip(), 10);
     match &model.actuators[1] {
-        Actuator::Servo { gain, filter_time_constant, ctrl_range, joints, .. } => {
+        Actuator::Servo { gain, filter_time_constant, ctrl_range, joints, force_range, .. } => {
             assert_eq!((*gain, *filter_time_constant, *ctrl_range), (50.0, dt, [-1.5, 1.5]));
+            assert_eq!(*force_range, Some([-50.0, 50.0]), "its forcerange clamps its force");
             assert_eq!(model.joint_name(joints[0].0), "elbow");
         }
         other => panic!("{other:?}"),

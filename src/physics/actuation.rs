@@ -85,9 +85,12 @@ impl Robot {
                         (stiffness * (self.ctrl[i] - q) - damping * speed).clamp(-effort_limit, *effort_limit);
                     joint_force[*joint] += along_speed_line(torque, speed, *velocity_limit);
                 }
-                Actuator::Servo { joints, gain, .. } => {
+                Actuator::Servo { joints, gain, force_range, .. } => {
                     let length: f64 = joints.iter().map(|&(j, c)| c * view.joint_position(j).unwrap_or(0.0)).sum();
-                    let force = gain * (self.activation[i] - length);
+                    let mut force = gain * (self.activation[i] - length);
+                    if let Some([lo, hi]) = force_range {
+                        force = force.clamp(*lo, *hi);
+                    }
                     for &(j, c) in joints {
                         joint_force[j] += c * force;
                     }

@@ -1497,10 +1497,6 @@ impl<'a> Converter<'a> {
                             .push(format!("{at}: the velocity term {} on a tendon is not simulated", bias[2])),
                     }
                 }
-                if let Some(f) = force {
-                    self.warnings
-                        .push(format!("{at}.forcerange = {f:?} is not applied: the servo's force is not limited"));
-                }
                 let mut map = BTreeMap::new();
                 for &(j, c) in &joints {
                     *map.entry(name_of(j)).or_insert(0.0) += c * gear;
@@ -1515,6 +1511,8 @@ impl<'a> Converter<'a> {
                     gain: kp,
                     filter_time_constant: tau,
                     ctrl_range: [target(lo), target(hi)],
+                    // MuJoCo clamps the actuator's scalar force, which is the servo's force here.
+                    force_range: force,
                 });
             } else {
                 let why = "is neither a torque motor (no bias, no filter) nor a position servo (biasprm[1] < 0)";

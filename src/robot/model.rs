@@ -70,7 +70,14 @@ pub enum Actuator {
     /// (`model_data::ActuatorData::Motor`).
     Motor { name: String, joint: usize, gear: f64, velocity_limit: Option<f64> },
     /// Filtered position servo along `length = Σ coef · q` (see `model_data::ActuatorData::Servo`).
-    Servo { name: String, joints: Vec<(usize, f64)>, gain: f64, filter_time_constant: f64, ctrl_range: [f64; 2] },
+    Servo {
+        name: String,
+        joints: Vec<(usize, f64)>,
+        gain: f64,
+        filter_time_constant: f64,
+        ctrl_range: [f64; 2],
+        force_range: Option<[f64; 2]>,
+    },
     /// PD servo on one joint (a motor under `[actuation] kind = "pd"`): τ = k_p (home + scale · a − q)
     /// − k_d q̇, clamped to ±`effort_limit` and then to the motor's torque–speed line.
     Pd {
@@ -503,7 +510,7 @@ impl RobotModel {
                         _ => Actuator::Motor { name: name.clone(), joint, gear: *gear, velocity_limit: *velocity_limit },
                     }
                 }
-                ActuatorData::Servo { name, joints: coefs, gain, filter_time_constant, ctrl_range } => {
+                ActuatorData::Servo { name, joints: coefs, gain, filter_time_constant, ctrl_range, force_range } => {
                     let mut resolved = Vec::new();
                     for (joint, c) in coefs {
                         resolved.push((moving(format!("actuator[{i}].joints.{joint}"), joint)?, *c));
@@ -515,6 +522,7 @@ impl RobotModel {
                         gain: *gain,
                         filter_time_constant: *filter_time_constant,
                         ctrl_range: *ctrl_range,
+                        force_range: *force_range,
                     }
                 }
             });

@@ -212,7 +212,17 @@ pub enum ActuatorData {
     /// onto `ctrl_range`, filtered (time constant `filter_time_constant`) into an activation, and the
     /// force `gain · (activation − length)` acts along `length = Σ coef_i q_i`, i.e. joint i gets
     /// `coef_i · force`.
-    Servo { name: String, joints: BTreeMap<String, f64>, gain: f64, filter_time_constant: f64, ctrl_range: [f64; 2] },
+    Servo {
+        name: String,
+        joints: BTreeMap<String, f64>,
+        gain: f64,
+        filter_time_constant: f64,
+        ctrl_range: [f64; 2],
+        /// The force is clamped to this range (MuJoCo's `forcerange`); absent: not limited, as
+        /// dm_control's quadruped.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        force_range: Option<[f64; 2]>,
+    },
 }
 
 impl ActuatorData {
@@ -515,7 +525,16 @@ impl ModelData {
                         positive(*v, &format!("actuator[{i}].velocity_limit")).map_err(|(k, v, w)| bad(k, v, w))?;
                     }
                 }
-                ActuatorData::Servo { joints, gain, filter_time_constant, ctrl_range, .. } => {
+                ActuatorData::Servo { joints, gain, filter_time_constant, ctrl_range, force_range, .. } => {
+                    if let Some([lo, hi]) = force_range
+                        && !(lo.is_finite() && hi.is_finite() && lo <= hi)
+                    {
+                        return Err(bad(
+                            &format!("actuator[{i}].force_range"),
+                            format!("{force_range:?}"),
+                            "must be finite with lower <= upper",
+                        ));
+                    }
                     positive(*gain, &format!("actuator[{i}].gain")).map_err(|(k, v, w)| bad(k, v, w))?;
                     positive(*filter_time_constant, &format!("actuator[{i}].filter_time_constant"))
                         .map_err(|(k, v, w)| bad(k, v, w))?;
