@@ -2,132 +2,37 @@
 //! welded, contacts and limits off; every reference seed) through our rapier robots and compare every
 //! joint. The bounds hold on every seed: the absolute error early on (before small differences have
 //! grown), and over the whole replay the error relative to the joint's travel in that replay (at
-//! least 1 rad), since a joint that swings far accumulates more of the same relative error.
+//! least 1 rad), since a joint that swings far accumulates more of the same relative error
+//! (`common/replay.rs`, shared with the MJCF files' replay in tests/mjcf.rs).
 //!
 //! This is the test that says our robots are dm_control's robots: masses, inertias, axes, gears,
 //! damping, springs, armature and the quadruped's servos all enter the joint trajectories.
 
-use std::collections::HashMap;
-use std::sync::Arc;
+#[path = "common/replay.rs"]
+mod replay;
 
-use cmsprl::physics::{Terrain, World, WorldOptions};
 use cmsprl::robot::RobotModel;
 
-struct Replay {
-    times: Vec<f64>,
-    actions: Vec<Vec<f32>>,
-    /// Per row, joint name → position.
-    positions: Vec<HashMap<String, f64>>,
-    action_names: Vec<String>,
-}
-
-/// The reference seeds in tests/data/mujoco.
-const SEEDS: [u32; 4] = [0, 3, 4, 5];
-
-fn read_csv(robot: &str, seed: u32) -> Replay {
-    let path = format!("{}/tests/data/mujoco/{robot}_fixedbase_seed{seed}.csv", env!("CARGO_MANIFEST_DIR"));
-    let text = std::fs::read_to_string(&path).expect("reference csv");
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
-    let mut replay = Replay { times: vec![], actions: vec![], positions: vec![], action_names: vec![] };
-    for h in &header {
-        if let Some(a) = h.strip_prefix("a:") {
-            replay.action_names.push(a.to_string());
-        }
-    }
-    for line in lines.filter(|l| !l.trim().is_empty()) {
-        let values: Vec<f64> = line.split(',').map(|v| v.parse().expect("number")).collect();
-        let mut actions = vec![];
-        let mut q = HashMap::new();
-        for (h, v) in header.iter().zip(&values) {
-            if h.starts_with("a:") {
-                actions.push(*v as f32);
-            } else if let Some(j) = h.strip_prefix("q:") {
-                q.insert(j.to_string(), *v);
-            }
-        }
-        replay.times.push(values[0]);
-        replay.actions.push(actions);
-        replay.positions.push(q);
-    }
-    replay
-}
-
-/// Errors of one replay: max over the first `early` seconds (rad), max relative to travel, RMS (rad).
-fn replay_errors(robot: &str, seed: u32, early: f64) -> (f64, f64, f64) {
-    let model = RobotModel::load(robot).expect("model").with_fixed_root();
-    let names: Vec<String> = model.actuators.iter().map(|a| a.name().to_string()).collect();
-    let replay = read_csv(robot, seed);
-    assert_eq!(names, replay.action_names, "{robot}: actuator order differs from MuJoCo's");
-    // Each joint's travel in the reference: its range of positions over the replay.
-    let mut travel: HashMap<String, (f64, f64)> = HashMap::new();
-    for q in &replay.positions {
-        for (j, &v) in q {
-            let t = travel.entry(j.clone()).or_insert((v, v));
-            *t = (t.0.min(v), t.1.max(v));
-        }
-    }
-    let frame_skip = model.frame_skip();
-    let model = Arc::new(model);
-    let options = WorldOptions { gravity: true, contacts: false, joint_limits: false };
-    let mut world = World::new(model.clone(), Terrain::none(), options);
-    let (mut max_rel, mut max_early, mut sum_sq, mut n) = (0.0f64, 0.0f64, 0.0, 0usize);
-    let mut per_joint: std::collections::BTreeMap<String, f64> = Default::default();
-    for (row, t) in replay.times.iter().enumerate() {
-        for (joint, reference) in &replay.positions[row] {
-            let ours = world.joint_position_by_name(joint).unwrap_or_else(|| panic!("{robot}: no joint {joint}"));
-            let e = (ours - reference).abs();
-            let (lo, hi) = travel[joint];
-            let rel = e / (hi - lo).max(1.0);
-            let j = per_joint.entry(joint.clone()).or_insert(0.0);
-            *j = j.max(e);
-            max_rel = max_rel.max(rel);
-            if *t <= early + 1e-9 {
-                max_early = max_early.max(e);
-            }
-            sum_sq += e * e;
-            n += 1;
-        }
-        world.set_action(&replay.actions[row]);
-        for _ in 0..frame_skip {
-            world.step_physics();
-        }
-    }
-    if std::env::var("CMSPRL_PER_JOINT").is_ok() {
-        println!("{robot} seed {seed} per-joint max error: {per_joint:?}");
-    }
-    (max_early, max_rel, (sum_sq / n as f64).sqrt())
-}
-
-/// Every seed within the bounds: the first 0.5 s absolutely, the whole replay relative to travel.
-fn check(robot: &str, max_early_bound: f64, max_relative_bound: f64, rms_bound: f64) {
-    for seed in SEEDS {
-        let (early, rel, rms) = replay_errors(robot, seed, 0.5);
-        println!(
-            "{robot} seed {seed}: fixed-base replay vs MuJoCo: max over first 0.5 s {early:.5} rad, max {rel:.5} of travel, RMS {rms:.5} rad"
-        );
-        assert!(early < max_early_bound, "{robot} seed {seed}: first-0.5 s error {early} >= {max_early_bound}");
-        assert!(rel < max_relative_bound, "{robot} seed {seed}: error {rel} of travel >= {max_relative_bound}");
-        assert!(rms < rms_bound, "{robot} seed {seed}: RMS error {rms} >= {rms_bound}");
-    }
+fn builtin(robot: &str) {
+    replay::check(robot, robot, || RobotModel::load(robot).expect("model"));
 }
 
 #[test]
 fn cheetah_matches_mujoco() {
-    check("cheetah", 0.005, 0.005, 0.002);
+    builtin("cheetah");
 }
 
 #[test]
 fn walker_matches_mujoco() {
-    check("walker", 0.008, 0.015, 0.006);
+    builtin("walker");
 }
 
 #[test]
 fn quadruped_matches_mujoco() {
-    check("quadruped", 0.01, 0.01, 0.003);
+    builtin("quadruped");
 }
 
 #[test]
 fn humanoid_matches_mujoco() {
-    check("humanoid", 0.03, 0.03, 0.007);
+    builtin("humanoid");
 }

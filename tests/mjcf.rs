@@ -174,38 +174,29 @@ fn dm_control_files_are_the_built_in_robots() {
     }
 }
 
-/// The replay of tests/fidelity.rs on the MJCF-loaded robot, with its bounds (first 0.5 s absolute,
-/// whole replay relative to travel, RMS), on every seed.
-fn matches_mujoco(robot: &str, max_early_bound: f64, max_relative_bound: f64, rms_bound: f64) {
-    for seed in replay::SEEDS {
-        let (early, rel, rms) = replay::replay_errors(load(robot), robot, seed, 0.5);
-        println!(
-            "{robot} (MJCF) seed {seed}: fixed-base replay vs MuJoCo: max over first 0.5 s {early:.5} rad, max {rel:.5} of travel, RMS {rms:.5} rad"
-        );
-        assert!(early < max_early_bound, "{robot} seed {seed}: first-0.5 s error {early} >= {max_early_bound}");
-        assert!(rel < max_relative_bound, "{robot} seed {seed}: error {rel} of travel >= {max_relative_bound}");
-        assert!(rms < rms_bound, "{robot} seed {seed}: RMS error {rms} >= {rms_bound}");
-    }
+/// The replay of tests/fidelity.rs on the MJCF-loaded robot, within the same bounds on every seed.
+fn matches_mujoco(robot: &str) {
+    replay::check(robot, &format!("{robot} (MJCF)"), || load(robot));
 }
 
 #[test]
 fn cheetah_xml_matches_mujoco() {
-    matches_mujoco("cheetah", 0.005, 0.005, 0.002);
+    matches_mujoco("cheetah");
 }
 
 #[test]
 fn walker_xml_matches_mujoco() {
-    matches_mujoco("walker", 0.008, 0.015, 0.006);
+    matches_mujoco("walker");
 }
 
 #[test]
 fn quadruped_xml_matches_mujoco() {
-    matches_mujoco("quadruped", 0.01, 0.01, 0.003);
+    matches_mujoco("quadruped");
 }
 
 #[test]
 fn humanoid_xml_matches_mujoco() {
-    matches_mujoco("humanoid", 0.03, 0.03, 0.007);
+    matches_mujoco("humanoid");
 }
 
 /// Menagerie's idioms on an arm: classes, `<position kp kv forcerange>` servos, visual meshes

@@ -1,6 +1,6 @@
 //! The fixed-base replay of MuJoCo's reference trajectories (`tests/data/mujoco/`: root welded,
-//! contacts and joint limits off) that tests/fidelity.rs runs on the built-in robots, for any model
-//! of those robots (tests/mjcf.rs replays the same robots read from dm_control's XML).
+//! contacts and joint limits off) and its bounds, for any model of the four robots: tests/fidelity.rs
+//! runs it on the built-in robots, tests/mjcf.rs on the same robots read from dm_control's XML.
 
 use std::collections::{BTreeMap, HashMap};
 use std::sync::Arc;
@@ -10,6 +10,33 @@ use cmsprl::robot::RobotModel;
 
 /// The reference seeds in tests/data/mujoco.
 pub const SEEDS: [u32; 4] = [0, 3, 4, 5];
+
+/// The bounds every seed's replay holds, per robot: the max error over the first 0.5 s (rad), the
+/// max error relative to the joint's travel, and the RMS error (rad).
+pub fn bounds(robot: &str) -> (f64, f64, f64) {
+    match robot {
+        "cheetah" => (0.005, 0.005, 0.002),
+        "walker" => (0.008, 0.015, 0.006),
+        "quadruped" => (0.01, 0.01, 0.003),
+        "humanoid" => (0.03, 0.03, 0.007),
+        other => panic!("no reference trajectories for {other}"),
+    }
+}
+
+/// Every seed of `robot`'s reference replayed through `model()` (a fresh model per seed) within
+/// [`bounds`]; `label` names the model in the printed errors.
+pub fn check(robot: &str, label: &str, model: impl Fn() -> RobotModel) {
+    let (max_early_bound, max_relative_bound, rms_bound) = bounds(robot);
+    for seed in SEEDS {
+        let (early, rel, rms) = replay_errors(model(), robot, seed, 0.5);
+        println!(
+            "{label} seed {seed}: fixed-base replay vs MuJoCo: max over first 0.5 s {early:.5} rad, max {rel:.5} of travel, RMS {rms:.5} rad"
+        );
+        assert!(early < max_early_bound, "{label} seed {seed}: first-0.5 s error {early} >= {max_early_bound}");
+        assert!(rel < max_relative_bound, "{label} seed {seed}: error {rel} of travel >= {max_relative_bound}");
+        assert!(rms < rms_bound, "{label} seed {seed}: RMS error {rms} >= {rms_bound}");
+    }
+}
 
 pub struct Replay {
     pub times: Vec<f64>,
