@@ -254,3 +254,47 @@ fn a_mesh_edited_in_place_changes_the_robots_content_digest() {
     assert_eq!(before.split(", ").take(2).collect::<Vec<_>>(), after.split(", ").take(2).collect::<Vec<_>>());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A ball of radius 0.05 m as a fine UV sphere: `rings` × `segments` vertices and the two poles.
+fn write_ball_obj(path: &Path, rings: usize, segments: usize) -> Vec<[f64; 3]> {
+    let r = 0.05;
+    let mut vertices = vec![[0.0, 0.0, r], [0.0, 0.0, -r]];
+    for i in 1..=rings {
+        let polar = std::f64::consts::PI * i as f64 / (rings + 1) as f64;
+        for j in 0..segments {
+            let azimuth = std::f64::consts::TAU * j as f64 / segments as f64;
+            vertices.push([r * polar.sin() * azimuth.cos(), r * polar.sin() * azimuth.sin(), r * polar.cos()]);
+        }
+    }
+    let text: String = vertices.iter().map(|[x, y, z]| format!("v {x} {y} {z}\n")).collect();
+    std::fs::write(path, text).unwrap();
+    vertices
+}
+
+#[test]
+fn a_hull_of_thousands_of_vertices_is_cut_to_the_budget_and_still_stands_on_its_lowest_point() {
+    let dir = scratch("ball");
+    let vertices = write_ball_obj(&dir.join("ball.obj"), 30, 60);
+    let points: Vec<nalgebra::Point3<f64>> = vertices.iter().map(|&[x, y, z]| nalgebra::Point3::new(x, y, z)).collect();
+    let full = cmsprl::robot::mesh::hull_vertices(&points).unwrap();
+    assert!(full.len() > 1000, "the ball's own hull keeps its {} vertices", full.len());
+    let companion = write_robot(&dir, "ball", "ball.obj");
+    let model = RobotModel::from_toml_file_with(&companion, &PackagePath { folders: vec![] }).unwrap();
+    let Shape::ConvexHull { points: hull } = &model.description.links[model.torso].collisions[0].shape else {
+        panic!("the mesh is a convex hull")
+    };
+    assert!(hull.len() <= cmsprl::robot::mesh::MAX_HULL_VERTICES, "{} vertices", hull.len());
+    let lowest = hull.iter().map(|p| p.z).fold(f64::INFINITY, f64::min);
+    assert!((lowest + 0.05).abs() < 1e-6, "the bottom pole stays: lowest at {lowest}");
+    // Dropped from 0.5 m it lands on the smaller hull and rolls on it (a ball), its centre within
+    // 3 mm of the ball's radius above the floor (the hull's faces lie inside the sphere, at most
+    // that deep) and never in the floor.
+    let mut world = World::new(Arc::new(model), Terrain::flat(), WorldOptions::default());
+    for step in 0..600 {
+        world.step_physics();
+        assert!(world.lowest_point() > -0.002, "step {step}: {} m into the floor", world.lowest_point());
+    }
+    let z = world.torso_pose().translation.z;
+    assert!((z - 0.05).abs() < 0.003, "its centre at z = {z}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -121,7 +121,39 @@ pub fn read_mesh(path: &Path, scale: Vector3<f64>) -> Result<Mesh, String> {
 pub fn read_mesh_hull(path: &Path, scale: Vector3<f64>) -> Result<Vec<Point3<f64>>, String> {
     let mesh = read_mesh(path, scale)?;
     hull_vertices(&mesh.points)
+        .map(|hull| within_vertex_budget(hull, MAX_HULL_VERTICES))
         .ok_or_else(|| format!("its {} vertices (scaled) are too flat or thin for a hull (in f32)", mesh.points.len()))
+}
+
+/// The most vertices a mesh's collision hull keeps: a contact test against a hull costs in
+/// proportion to its vertices, and published robots' meshes give hulls of hundreds to thousands
+/// (docs/robots.md "Meshes").
+pub const MAX_HULL_VERTICES: usize = 64;
+
+/// `hull` (a convex hull's vertices) cut to at most `budget` vertices by farthest-point sampling
+/// from its lowest vertex, and the hull of those: the lowest point, where a foot meets the floor,
+/// stays exactly, and each further vertex is the one farthest from those kept, so the extremes
+/// go first and the smaller hull lies within the original, close to it. Deterministic.
+pub fn within_vertex_budget(hull: Vec<Point3<f64>>, budget: usize) -> Vec<Point3<f64>> {
+    if hull.len() <= budget || budget < 4 {
+        return hull;
+    }
+    let lowest = (0..hull.len()).min_by(|&a, &b| hull[a].z.total_cmp(&hull[b].z)).unwrap_or(0);
+    let mut kept = vec![lowest];
+    let mut distance: Vec<f64> = hull.iter().map(|p| (p - hull[lowest]).norm_squared()).collect();
+    while kept.len() < budget {
+        let far = (0..hull.len()).max_by(|&a, &b| distance[a].total_cmp(&distance[b])).unwrap_or(0);
+        if distance[far] == 0.0 {
+            break;
+        }
+        kept.push(far);
+        for (d, p) in distance.iter_mut().zip(&hull) {
+            *d = d.min((p - hull[far]).norm_squared());
+        }
+    }
+    let subset: Vec<Point3<f64>> = kept.iter().map(|&i| hull[i]).collect();
+    // Four of the extremes span the hull's volume whenever the hull has one, so this hull exists.
+    hull_vertices(&subset).unwrap_or(hull)
 }
 
 /// The most convex parts a decomposition may make of one mesh.
@@ -153,7 +185,7 @@ pub fn read_mesh_parts(path: &Path, scale: Vector3<f64>) -> Result<Vec<Vec<Point
         .into_iter()
         .filter_map(|(part, _)| {
             let part: Vec<Point3<f64>> = part.iter().map(|p| Point3::new(p.x as f64, p.y as f64, p.z as f64)).collect();
-            hull_vertices(&part)
+            hull_vertices(&part).map(|hull| within_vertex_budget(hull, MAX_HULL_VERTICES))
         })
         .collect();
     if parts.is_empty() {
