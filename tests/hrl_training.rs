@@ -9,7 +9,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use cmsprl::env::{Env, EnvError, FnPolicy, Reset, RobotStep, Step, StepInfo, check_action};
-use cmsprl::hrl::{self, HighLevel, HrlConfig, HrlError, MotorPrimitives, RandomPrimitives, SkillEnv};
+use cmsprl::hrl::{self, HighLevel, HrlConfig, MotorPrimitives, RandomPrimitives, SkillEnv};
 use cmsprl::run::Preset;
 use cmsprl::rl::{self, EpisodeRow, SacConfig};
 use cmsprl::robot::RobotModel;
@@ -235,11 +235,11 @@ fn a_resumed_run_equals_the_uninterrupted_run() {
     let mut wrong = RandomPrimitives::new(5, 3, 2, 8, 0).unwrap();
     let err =
         hrl::train_controller(&mut new_sign(), &mut wrong, &toy_config(1), None, false, &mut |_| Ok(())).err().unwrap();
-    assert!(matches!(err, HrlError::PrimitivesMismatch { what: "observation", .. }), "{err}");
+    assert!(matches!(err, cmsprl::rl::TrainError::PrimitivesMismatch { what: "observation", .. }), "{err}");
     let bad = HrlConfig { k: 0, ..toy_config(1) };
     assert!(matches!(
         hrl::train_controller(&mut new_sign(), &mut Fixed, &bad, None, false, &mut |_| Ok(())),
-        Err(HrlError::BadConfig { .. })
+        Err(cmsprl::rl::TrainError::BadConfig { .. })
     ));
     assert!("fast".parse::<Preset>().is_err());
     std::fs::remove_dir_all(&whole_dir).unwrap();

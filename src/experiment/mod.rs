@@ -46,8 +46,6 @@ pub enum ExperimentError {
     #[error(transparent)]
     Skill(#[from] crate::skills::SkillError),
     #[error(transparent)]
-    Hrl(#[from] crate::hrl::HrlError),
-    #[error(transparent)]
     Train(#[from] crate::rl::TrainError),
     #[error(transparent)]
     Run(#[from] crate::run::RunError),

@@ -157,7 +157,7 @@ pub fn train_task(
             hrl::train_sac_baseline_session(&session, env.as_mut(), c, &mut on_episode)?.1
         }
         Some(module) => {
-            let mut on_episode = |row: &EpisodeRow| -> Result<(), hrl::HrlError> {
+            let mut on_episode = |row: &EpisodeRow| -> Result<(), crate::rl::TrainError> {
                 on_row(row);
                 Ok(())
             };

@@ -5,7 +5,6 @@
 
 use std::path::Path;
 
-use super::HrlError;
 use super::adapters::ConcatObs;
 use super::config::HrlConfig;
 use crate::env::{Capped, Env};
@@ -44,7 +43,7 @@ pub fn evaluate_sac_baseline<E: Env + ?Sized>(
     sac: &mut Sac<TwoTower>,
     horizon: usize,
     episodes: usize,
-) -> Result<EvalReport, HrlError> {
+) -> Result<EvalReport, TrainError> {
     let mut env = ConcatObs { env };
     let mut env = Capped::new(&mut env, horizon);
     let mut policy = rl::SacPolicy { sac, deterministic: true };
@@ -53,11 +52,7 @@ pub fn evaluate_sac_baseline<E: Env + ?Sized>(
 
 /// Loads a SAC baseline run's checkpoint directory: the agent and its config (whose
 /// `episode_steps` is the run's T).
-pub fn load_sac_baseline(dir: &Path) -> Result<(Sac<TwoTower>, TrainConfig), HrlError> {
-    let (sac, config, _, _) = rl::load_with::<TwoTower>(dir).map_err(|e| match e {
-        TrainError::Checkpoint(c) => HrlError::Checkpoint(c),
-        TrainError::Sac(s) => HrlError::Sac(s),
-        other => HrlError::Baseline(Box::new(other)),
-    })?;
+pub fn load_sac_baseline(dir: &Path) -> Result<(Sac<TwoTower>, TrainConfig), TrainError> {
+    let (sac, config, _, _) = rl::load_with::<TwoTower>(dir)?;
     Ok((sac, config))
 }

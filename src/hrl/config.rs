@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::HrlError;
+use crate::rl::TrainError;
 use crate::rl::{SacConfig, TaskTowers, TrainConfig, UpdateSchedule};
 use crate::run::{BlowupLimit, Preset};
 
@@ -138,10 +138,10 @@ impl HrlConfig {
         }
     }
 
-    pub fn validate(&self) -> Result<(), HrlError> {
+    pub fn validate(&self) -> Result<(), TrainError> {
         self.sac.validate()?;
         let bad =
-            |name, value: &dyn std::fmt::Display, why| Err(HrlError::BadConfig { name, value: value.to_string(), why });
+            |name, value: &dyn std::fmt::Display, why| Err(TrainError::BadConfig { name, value: value.to_string(), why });
         if !self.sac.d2rl {
             return bad(
                 "sac.d2rl",

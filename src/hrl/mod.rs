@@ -32,27 +32,3 @@ pub use train::{
     train_controller, train_controller_session,
 };
 
-use thiserror::Error;
-
-use crate::env::EnvError;
-use crate::rl::{CheckpointError, ReplayError, SacError};
-
-#[derive(Debug, Error)]
-pub enum HrlError {
-    #[error(transparent)]
-    Env(#[from] EnvError),
-    #[error(transparent)]
-    Sac(#[from] SacError),
-    #[error(transparent)]
-    Replay(#[from] ReplayError),
-    #[error(transparent)]
-    Checkpoint(#[from] CheckpointError),
-    #[error("task-training setting {name} = {value} is invalid: {why}")]
-    BadConfig { name: &'static str, value: String, why: &'static str },
-    #[error("the motor primitives' {what} dimension is {primitives}, the environment's is {env}")]
-    PrimitivesMismatch { what: &'static str, env: usize, primitives: usize },
-    #[error(transparent)]
-    Run(#[from] crate::run::RunError),
-    #[error("SAC baseline: {0}")]
-    Baseline(Box<crate::rl::TrainError>),
-}

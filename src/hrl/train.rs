@@ -16,10 +16,10 @@ use std::time::Instant;
 use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
-use super::HrlError;
 use super::adapters::{ConcatObs, SkillEnv};
 use super::config::HrlConfig;
 use super::target::{EpisodeEnd, EpisodeLog, push_episode};
+use crate::rl::TrainError;
 use crate::env::Env;
 use crate::env::{Capped, EnvError, MotorPrimitives, Policy};
 use crate::nn::{TowerShape, TwoTower};
@@ -50,13 +50,13 @@ pub struct HrlRun {
 /// Builds ψ_ω and Q_υ: the proprioceptive input (and, for Q, z^c and one-hot(i)) through the
 /// `hidden_depth × hidden_width` D2RL tower, s^e through the `task_tower` tower, then the head
 /// (`head_depth` hidden layers of `hidden_width`).
-pub fn high_level_agent(run: &HrlRun) -> Result<HighLevel, HrlError> {
+pub fn high_level_agent(run: &HrlRun) -> Result<HighLevel, TrainError> {
     let c = &run.config;
     c.validate()?;
     let (s, se, dz, k) = (run.obs_dim, run.task_features_dim, run.skill_dim, c.k);
     let main = TowerShape { width: c.sac.hidden_width, depth: c.sac.hidden_depth };
     let side = TowerShape { width: c.task_tower_width, depth: c.task_tower_depth };
-    let sac_err = |e| HrlError::Sac(SacError::Nn(e));
+    let sac_err = |e| TrainError::Sac(SacError::Nn(e));
     let head = vec![c.sac.hidden_width; c.head_depth];
     let actor = TwoTower::new(s + se, s..s + se, main, side, &head, 2 * dz).map_err(sac_err)?;
     let critic = TwoTower::new(s + se + dz + k, s..s + se, main, side, &head, 1).map_err(sac_err)?;
@@ -67,18 +67,18 @@ pub fn high_level_agent(run: &HrlRun) -> Result<HighLevel, HrlError> {
 }
 
 /// The primitives must read the environment's s and write its actions.
-pub fn check_primitives<E: Env + ?Sized, M: MotorPrimitives + ?Sized>(env: &E, primitives: &M) -> Result<(), HrlError> {
+pub fn check_primitives<E: Env + ?Sized, M: MotorPrimitives + ?Sized>(env: &E, primitives: &M) -> Result<(), TrainError> {
     let dims = |what, env_dim: usize, primitives_dim: usize| {
         if env_dim == primitives_dim {
             Ok(())
         } else {
-            Err(HrlError::PrimitivesMismatch { what, env: env_dim, primitives: primitives_dim })
+            Err(TrainError::PrimitivesMismatch { what, env: env_dim, primitives: primitives_dim })
         }
     };
     dims("observation", env.obs_dim(), primitives.obs_dim())?;
     dims("action", env.action_dim(), primitives.action_dim())?;
     if primitives.skill_dim() == 0 {
-        return Err(HrlError::PrimitivesMismatch { what: "skill", env: 1, primitives: 0 });
+        return Err(TrainError::PrimitivesMismatch { what: "skill", env: 1, primitives: 0 });
     }
     Ok(())
 }
@@ -87,7 +87,7 @@ pub fn check_primitives<E: Env + ?Sized, M: MotorPrimitives + ?Sized>(env: &E, p
 /// record, the manifest and the replay buffer when one was saved.
 pub fn load_controller(
     dir: &Path,
-) -> Result<(HighLevel, HrlRun, checkpoint::Manifest, Option<ReplayBuffer>), HrlError> {
+) -> Result<(HighLevel, HrlRun, checkpoint::Manifest, Option<ReplayBuffer>), TrainError> {
     let manifest = checkpoint::read_manifest(dir)?;
     let run: HrlRun = serde_json::from_value(manifest.config.clone())
         .map_err(|e| CheckpointError::BadManifest(format!("task-training config: {e}")))
@@ -108,7 +108,7 @@ pub fn evaluate_controller<E: Env + ?Sized, M: MotorPrimitives + ?Sized>(
     agent: &mut HighLevel,
     config: &HrlConfig,
     episodes: usize,
-) -> Result<EvalReport, HrlError> {
+) -> Result<EvalReport, TrainError> {
     evaluate_on(env, primitives, agent, config, episodes, |i| i as u64)
 }
 
@@ -121,7 +121,7 @@ fn evaluate_on<E: Env + ?Sized, M: MotorPrimitives + ?Sized>(
     config: &HrlConfig,
     episodes: usize,
     seeds: impl Fn(usize) -> u64,
-) -> Result<EvalReport, HrlError> {
+) -> Result<EvalReport, TrainError> {
     check_primitives(env, primitives)?;
     let mut controller = Controller::new(agent, primitives, config.k, env.obs_dim());
     let mut concat = ConcatObs { env };
@@ -179,8 +179,8 @@ pub fn train_controller<E: Env + ?Sized, M: MotorPrimitives + ?Sized>(
     config: &HrlConfig,
     checkpoint_dir: Option<&Path>,
     resume: bool,
-    on_episode: &mut dyn FnMut(&EpisodeRow) -> Result<(), HrlError>,
-) -> Result<(HighLevel, RunSummary), HrlError> {
+    on_episode: &mut dyn FnMut(&EpisodeRow) -> Result<(), TrainError>,
+) -> Result<(HighLevel, RunSummary), TrainError> {
     train_controller_session(&Session::detached(checkpoint_dir, resume), env, primitives, config, on_episode)
 }
 
@@ -191,8 +191,8 @@ pub fn train_controller_session<E: Env + ?Sized, M: MotorPrimitives + ?Sized>(
     env: &mut E,
     primitives: &mut M,
     config: &HrlConfig,
-    on_episode: &mut dyn FnMut(&EpisodeRow) -> Result<(), HrlError>,
-) -> Result<(HighLevel, RunSummary), HrlError> {
+    on_episode: &mut dyn FnMut(&EpisodeRow) -> Result<(), TrainError>,
+) -> Result<(HighLevel, RunSummary), TrainError> {
     let (job, summary) = session.run(|from| HrlJob::new(env, primitives, config, from), config, on_episode)?;
     Ok((job.agent, summary))
 }
@@ -220,7 +220,7 @@ impl<'a, E: Env + ?Sized, M: MotorPrimitives + ?Sized> HrlJob<'a, E, M> {
         primitives: &'a mut M,
         config: &HrlConfig,
         resume_from: Option<&Path>,
-    ) -> Result<Self, HrlError> {
+    ) -> Result<Self, TrainError> {
         config.validate()?;
         check_primitives(env, primitives)?;
         let mut run = HrlRun {
@@ -262,7 +262,7 @@ impl<'a, E: Env + ?Sized, M: MotorPrimitives + ?Sized> HrlJob<'a, E, M> {
 
 impl<E: Env + ?Sized, M: MotorPrimitives + ?Sized> Job for HrlJob<'_, E, M> {
     type Row = EpisodeRow;
-    type Error = HrlError;
+    type Error = TrainError;
 
     fn progress(&self) -> Progress {
         self.progress
@@ -289,7 +289,7 @@ impl<E: Env + ?Sized, M: MotorPrimitives + ?Sized> Job for HrlJob<'_, E, M> {
         self.exact
     }
 
-    fn episode(&mut self, pool: &rayon::ThreadPool) -> Result<EpisodeRow, HrlError> {
+    fn episode(&mut self, pool: &rayon::ThreadPool) -> Result<EpisodeRow, TrainError> {
         let episode_started = Instant::now();
         let Self { skill_env, run, agent, replay, progress, z, blowups, .. } = self;
         let config = &run.config;
@@ -358,7 +358,7 @@ impl<E: Env + ?Sized, M: MotorPrimitives + ?Sized> Job for HrlJob<'_, E, M> {
         Ok(row)
     }
 
-    fn evaluate(&mut self, row: &mut EpisodeRow) -> Result<Option<EvalReport>, HrlError> {
+    fn evaluate(&mut self, row: &mut EpisodeRow) -> Result<Option<EvalReport>, TrainError> {
         // The episodes a SAC run (the baseline) evaluates on during training.
         let (seed, config) = (self.run.config.seed, &self.run.config);
         let (env, primitives) = self.skill_env.parts();
@@ -368,7 +368,7 @@ impl<E: Env + ?Sized, M: MotorPrimitives + ?Sized> Job for HrlJob<'_, E, M> {
         Ok(Some(report))
     }
 
-    fn save(&self, dir: &Path) -> Result<(), HrlError> {
+    fn save(&self, dir: &Path) -> Result<(), TrainError> {
         let replay = self.run.config.checkpoint_replay.then_some(&self.replay);
         checkpoint::save(dir, &self.agent, replay, self.progress, self.run_json.clone())?;
         Ok(())

@@ -22,6 +22,8 @@ use crate::run::{
 use crate::run::{JobConfig, RunSummary, Session};
 pub use crate::run::{episode_seed, eval_seed};
 
+/// What a training job can fail with: SAC here, and the task stage's controller and SAC baseline
+/// (`hrl`), which train the same agent through the same run loop.
 #[derive(Debug, Error)]
 pub enum TrainError {
     #[error(transparent)]
@@ -34,6 +36,9 @@ pub enum TrainError {
     Checkpoint(#[from] CheckpointError),
     #[error("training setting {name} = {value} is invalid: {why}")]
     BadConfig { name: &'static str, value: String, why: &'static str },
+    /// A task controller's frozen low-level module does not fit the environment it is to drive.
+    #[error("the motor primitives' {what} dimension is {primitives}, the environment's is {env}")]
+    PrimitivesMismatch { what: &'static str, env: usize, primitives: usize },
     #[error(transparent)]
     Run(#[from] RunError),
 }
