@@ -75,15 +75,18 @@ impl Robot {
         for (i, a) in model.actuators.iter().enumerate() {
             match a {
                 Actuator::Motor { joint, gear, velocity_limit, .. } => {
-                    let speed = view.joint_velocity(*joint).unwrap_or(0.0);
-                    joint_force[*joint] += along_speed_line(gear * self.ctrl[i], speed, *velocity_limit);
+                    let torque = gear * self.ctrl[i];
+                    joint_force[*joint] += match velocity_limit {
+                        Some(limit) => along_speed_line(torque, view.joint_velocity(*joint).unwrap_or(0.0), *limit),
+                        None => torque,
+                    };
                 }
                 Actuator::Pd { joint, stiffness, damping, effort_limit, velocity_limit, .. } => {
                     let q = view.joint_position(*joint).unwrap_or(0.0);
                     let speed = view.joint_velocity(*joint).unwrap_or(0.0);
                     let torque =
                         (stiffness * (self.ctrl[i] - q) - damping * speed).clamp(-effort_limit, *effort_limit);
-                    joint_force[*joint] += along_speed_line(torque, speed, *velocity_limit);
+                    joint_force[*joint] += velocity_limit.map_or(torque, |limit| along_speed_line(torque, speed, limit));
                 }
                 Actuator::Servo { joints, gain, force_range, .. } => {
                     let length: f64 = joints.iter().map(|&(j, c)| c * view.joint_position(j).unwrap_or(0.0)).sum();
@@ -197,9 +200,6 @@ impl Robot {
 
 /// A motor's torque on its torque–speed line: along the motion it falls linearly from `torque` at rest
 /// to 0 at the no-load speed `limit`; braking against the motion is not limited.
-fn along_speed_line(torque: f64, speed: f64, limit: Option<f64>) -> f64 {
-    match limit {
-        Some(limit) if torque * speed > 0.0 => torque * (1.0 - speed.abs() / limit).max(0.0),
-        _ => torque,
-    }
+fn along_speed_line(torque: f64, speed: f64, limit: f64) -> f64 {
+    if torque * speed > 0.0 { torque * (1.0 - speed.abs() / limit).max(0.0) } else { torque }
 }
