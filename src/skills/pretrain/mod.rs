@@ -16,6 +16,10 @@
 //! critic never learns from a stale discriminator. The policy and critics see the augmented
 //! observation s ⊕ z^c, stored as such; s′ is stored with the same z^c (the skill the transition was
 //! taken under), so the target V(s′) is evaluated for the same latent skill.
+//!
+//! The files: this one holds the job ([`Pretrainer`]: episodes, updates, its checkpoint); `collect`
+//! the collect-ahead thread and its checkpointed state; `folder` the run as a folder (identity,
+//! default name, a bare URDF's companion) and the entry points [`pretrain`] and [`pretrain_in`].
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -40,6 +44,12 @@ use crate::run::{
     BlowupGuard, Cadence, Every, Job, Preset, Progress, RngState, RunError, RunIdentity, RunKind, Session, TensorRef,
     episode_seed,
 };
+
+mod collect;
+mod folder;
+
+use collect::{Collector, CollectorState, PendingState, Rollout, roll_out};
+pub use folder::{pretrain, pretrain_identity, pretrain_in, pretrain_run_name, write_companion};
 
 /// Extra replay columns before φ(s′): the discrete skill z and the motor reward r^m.
 const EXTRA_Z: usize = 0;
@@ -113,145 +123,6 @@ struct PretrainState {
     /// Collecting ahead: the collector's streams and the episode it has rolled out.
     #[serde(default)]
     collector: Option<CollectorState>,
-}
-
-/// A [`Collector`] in a checkpoint. The pending episode's transitions are the `pending.*` tensors.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct CollectorState {
-    rng: RngState,
-    policy_rng: RngState,
-    pending: Option<PendingState>,
-}
-
-/// What a checkpoint keeps of a pending [`Rollout`] besides its transitions.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct PendingState {
-    z: usize,
-    skill: Vec<f32>,
-    steps: usize,
-    motor_return: f64,
-    forward_velocity: f64,
-    /// Absent in checkpoints from before blow-ups were counted: none.
-    #[serde(default)]
-    physics_blowups: u64,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    diverged: Option<String>,
-}
-
-/// An episode rolled out and not yet stored: its transitions row by row (row-major), and the sums
-/// its metrics row needs.
-#[derive(Clone, Debug, Default, PartialEq)]
-struct Rollout {
-    /// The discrete skill z (APS: unused).
-    z: usize,
-    /// The latent skill of the last step (APS: the episode's w).
-    skill: Vec<f32>,
-    obs: Vec<f32>,
-    action: Vec<f32>,
-    next_obs: Vec<f32>,
-    extra: Vec<f32>,
-    terminated: Vec<bool>,
-    /// Σ r^m and Σ of the forward velocity over the steps.
-    motor_return: f64,
-    forward_velocity: f64,
-    /// Physics blow-ups (at reset or in a step), and what diverged in the last.
-    physics_blowups: u64,
-    diverged: Option<String>,
-    /// Wall-clock seconds the rollout took.
-    seconds: f64,
-}
-
-impl Rollout {
-    fn len(&self) -> usize {
-        self.terminated.len()
-    }
-}
-
-/// Collecting ahead (`PretrainConfig::collect_ahead`): what the next episode is rolled out with on
-/// a second thread while the learner updates. It owns its environment, a copy of the agent whose
-/// actor is refreshed before each rollout (its own stream gives the action noise) and a copy of E_ξ;
-/// its own stream draws z and the latent-skill noise. No stream is shared with the learner, so
-/// neither thread's timing can change a number.
-struct Collector {
-    env: Box<dyn PretrainEnv>,
-    policy: Sac,
-    encoder: SkillEncoder,
-    rng: ChaCha8Rng,
-    /// The next episode, rolled out during the last episode's updates.
-    pending: Option<Rollout>,
-}
-
-impl Collector {
-    /// The policy and E_ξ as `sac` and `encoder` are now.
-    fn refresh(&mut self, sac: &Sac, encoder: &SkillEncoder) {
-        self.policy.copy_policy_from(sac);
-        self.encoder.clone_from(encoder);
-    }
-
-    fn roll_out(&mut self, config: &PretrainConfig, seed: u64, episode: u64) -> Result<Rollout, SkillError> {
-        roll_out(self.env.as_mut(), &mut self.policy, &self.encoder, &mut self.rng, config, seed, episode)
-    }
-}
-
-/// Rolls out episode `episode` (Algorithm 1, lines 5–19): z from `rng` (APS: w on the unit sphere),
-/// a fresh z^c from E_ξ each step, actions from `policy`.
-#[allow(clippy::too_many_arguments)] // the pieces of a pre-training run a rollout borrows apart from the learner
-fn roll_out(
-    env: &mut dyn PretrainEnv,
-    policy: &mut Sac,
-    encoder: &SkillEncoder,
-    rng: &mut ChaCha8Rng,
-    config: &PretrainConfig,
-    seed: u64,
-    episode: u64,
-) -> Result<Rollout, SkillError> {
-    let started = Instant::now();
-    let aps = config.method == Method::Aps;
-    let z = rng.random_range(0..config.num_skills);
-    let mut skill = vec![0.0f32; config.skill_dim];
-    if aps {
-        sample_unit_sphere(rng, &mut skill);
-    }
-    let mut obs = env.reset(episode_seed(seed, episode))?.obs;
-    let mut action = vec![0.0f32; env.action_dim()];
-    let mut phi = Vec::new();
-    let mut out = Rollout { z, ..Rollout::default() };
-    loop {
-        if !aps {
-            // A fresh latent skill every step (Algorithm 1, lines 9–10).
-            encoder.sample(z, rng, &mut skill);
-        }
-        let start = out.obs.len();
-        out.obs.extend_from_slice(&obs);
-        out.obs.extend_from_slice(&skill);
-        {
-            let _span = crate::run::profile::span(crate::run::profile::Phase::Policy);
-            policy.act(&out.obs[start..], false, &mut action)?;
-        }
-        let step = env.step(&action)?;
-        env.features(&step.obs, &mut phi);
-        out.action.extend_from_slice(&action);
-        out.next_obs.extend_from_slice(&step.obs);
-        out.next_obs.extend_from_slice(&skill);
-        out.extra.extend_from_slice(&[z as f32, step.reward as f32]);
-        out.extra.extend_from_slice(&phi);
-        out.terminated.push(step.terminated);
-        out.motor_return += step.reward;
-        out.forward_velocity += step.info.forward_velocity();
-        if step.info.diverged.is_some() {
-            out.physics_blowups += 1;
-            out.diverged = step.info.diverged;
-        }
-        obs = step.obs;
-        if step.terminated || step.truncated || out.len() >= config.horizon {
-            break;
-        }
-    }
-    out.skill = skill;
-    out.seconds = started.elapsed().as_secs_f64();
-    Ok(out)
 }
 
 /// What a pre-training checkpoint's manifest records as its config.
@@ -764,143 +635,4 @@ fn row_major_to_matrix(data: &[f32], n: usize) -> Matrix {
         }
     }
     m
-}
-
-/// What makes a pre-training run the run it is (`run.json`): robot (by name and by the content of
-/// its files), method, seed and every setting but the budget and the thread count.
-pub fn pretrain_identity(robot: &str, config: &PretrainConfig, seed: u64) -> RunIdentity {
-    identity(robot, RobotModel::content_digest(robot).ok(), config, seed)
-}
-
-/// [`pretrain_identity`] with the robot's content digest given (none for an outside environment).
-fn identity(robot: &str, digest: Option<String>, config: &PretrainConfig, seed: u64) -> RunIdentity {
-    RunIdentity::of(RunKind::Pretrain)
-        .fixed("robot", robot)
-        .fixed_since("robot_digest", digest)
-        .fixed("method", config.method)
-        .fixed("seed", seed)
-        .fixed_config(config, &[])
-        .free("episodes", config.episodes)
-}
-
-/// The run folder's name when none is given: method, robot (a file by its stem), preset, then what
-/// sets the run apart from the preset's (a budget of its own, `-<n>ep`; a Table 5 activity set by its
-/// name), and the seed: `cms-prl-cheetah-quick-2ep-severe-pd-seed0`.
-pub fn pretrain_run_name(
-    method: Method,
-    robot: &str,
-    preset: Preset,
-    episodes: Option<u64>,
-    activity: Option<&str>,
-    seed: u64,
-) -> String {
-    let budget = episodes.map_or(String::new(), |n| format!("-{n}ep"));
-    let set = activity.map_or(String::new(), |a| format!("-{a}"));
-    format!("{method}-{}-{preset}{budget}{set}-seed{seed}", name_part(robot))
-}
-
-/// The companion file of a robot derived from the bare URDF `urdf` (`model`: its root and actuation
-/// as the run asks), written to `folder/robot.toml` naming the URDF by its absolute path; returns the
-/// file's path, which the run then names as its robot, so every later stage (skills, train, eval)
-/// loads the same robot. Written before the run's claim, since the run's identity is the file's
-/// content; a resume finds the same file there, or is refused: another URDF, root or actuation
-/// would be another robot.
-pub fn write_companion(model: &RobotModel, urdf: &Path, folder: &Path) -> Result<PathBuf, SkillError> {
-    let mut data = model.data.clone();
-    data.urdf = urdf.canonicalize().map_err(SkillError::io(urdf))?.display().to_string();
-    let text = data.to_toml();
-    let path = folder.join("robot.toml");
-    match std::fs::read_to_string(&path) {
-        Ok(existing) if existing == text => {}
-        Ok(_) => {
-            return Err(SkillError::Run(RunError::Folder {
-                path: folder.to_path_buf(),
-                why: "robot.toml holds another robot's companion (another URDF, --root or --actuation); use another \
-                      --name"
-                    .into(),
-            }));
-        }
-        Err(_) => {
-            std::fs::create_dir_all(folder).map_err(SkillError::io(folder))?;
-            crate::run::write_atomic(&path, |w| std::io::Write::write_all(w, text.as_bytes()))?;
-        }
-    }
-    Ok(path)
-}
-
-/// Pre-trains a motor primitive module for `robot` with `config` and `seed` in the run folder
-/// `run_dir` (claimed as `run::Session` does: locked, never started over a checkpoint; with
-/// `resume`, continued from its checkpoint for `config.episodes` episodes in all, refused if the robot,
-/// method or seed differ). Writes `config.json`, `metrics.csv` (one [`PretrainRow`] per episode),
-/// `checkpoint/` every `checkpoint_every` episodes and at the end, and the final module in
-/// `motor_primitives/`. `on_episode` sees every row (a progress bar; returning an error stops the run).
-pub fn pretrain(
-    robot: &str,
-    config: &PretrainConfig,
-    seed: u64,
-    run_dir: &Path,
-    resume: bool,
-    on_episode: &mut dyn FnMut(&PretrainRow) -> Result<(), SkillError>,
-) -> Result<PretrainSummary, SkillError> {
-    config.validate()?;
-    let env = Box::new(RobotPretrainEnv::new(robot, config)?);
-    pretrain_as(&pretrain_identity(robot, config, seed), env, config, seed, run_dir, resume, on_episode)
-}
-
-/// [`pretrain`] in any environment ([`PretrainEnv`]): the run records the environment by its name,
-/// and a resume continues only in an environment of that name (the caller builds it as it was).
-pub fn pretrain_in(
-    env: Box<dyn PretrainEnv>,
-    config: &PretrainConfig,
-    seed: u64,
-    run_dir: &Path,
-    resume: bool,
-    on_episode: &mut dyn FnMut(&PretrainRow) -> Result<(), SkillError>,
-) -> Result<PretrainSummary, SkillError> {
-    config.validate()?;
-    pretrain_as(&identity(&env.name(), None, config, seed), env, config, seed, run_dir, resume, on_episode)
-}
-
-/// Pre-training in `env` as the run `identity` names, in the run folder `run_dir`: the run's session,
-/// then the final module (stamped with the run's id) in `motor_primitives/`.
-fn pretrain_as(
-    identity: &RunIdentity,
-    env: Box<dyn PretrainEnv>,
-    config: &PretrainConfig,
-    seed: u64,
-    run_dir: &Path,
-    resume: bool,
-    on_episode: &mut dyn FnMut(&PretrainRow) -> Result<(), SkillError>,
-) -> Result<PretrainSummary, SkillError> {
-    let session = Session::claim(run_dir, identity, resume, "pre-training run")?;
-    let resolved = serde_json::json!({ "command": "pretrain", "robot": env.name(), "seed": seed, "pretrain": config });
-    let episodes = config.episodes;
-    let tail = (episodes / 10).max(1);
-    let (mut acc_sum, mut acc_n) = (0.0, 0u64);
-    let (mut env_seconds, mut update_seconds) = (0.0, 0.0);
-    let updates_per_episode = config.updates_per_episode as f64;
-    let mut on_row = |row: &PretrainRow| -> Result<(), SkillError> {
-        if row.episode + tail >= episodes {
-            acc_sum += row.discriminator_accuracy;
-            acc_n += 1;
-        }
-        env_seconds += row.episode_length as f64 / row.env_steps_per_s.max(1e-9);
-        if row.updates_per_s > 0.0 {
-            update_seconds += updates_per_episode / row.updates_per_s;
-        }
-        on_episode(row)
-    };
-    let (job, summary) = session.run(|from| Pretrainer::start(env, config, seed, from), &resolved, &mut on_row)?;
-    let mut module = job.motor_primitives()?;
-    module.manifest.run_id = session.folder().map(|f| f.run_id().to_string());
-    module.save(&run_dir.join("motor_primitives"))?;
-    Ok(PretrainSummary {
-        episodes: summary.progress.episodes,
-        env_steps: summary.progress.env_steps,
-        updates: summary.updates,
-        final_discriminator_accuracy: acc_sum / acc_n.max(1) as f64,
-        env_seconds,
-        update_seconds,
-        wall_seconds: summary.wall_seconds,
-    })
 }
