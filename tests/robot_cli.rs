@@ -111,3 +111,24 @@ fn pretrain_takes_package_path_like_the_other_commands() {
     assert!(out.contains("1 episodes"), "{out}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn inspect_writes_an_mjcf_robots_companion_that_loads_back_and_refuses_one_that_has_its_own() {
+    let dir = scratch("mjcf-companion");
+    let xml = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/mjcf/walker.xml");
+    let out = dir.join("walker-pd.toml");
+    let (ok, stdout, err) = cli(
+        &dir,
+        &["inspect", "--robot", xml.to_str().unwrap(), "--actuation", "pd", "--write-companion", out.to_str().unwrap()],
+    );
+    assert!(ok && stdout.contains("wrote the companion read from"), "{err}");
+    // The written companion names the .xml and is the same robot, on PD servos as asked.
+    let back = cmsprl::robot::RobotModel::load(out.to_str().unwrap()).unwrap();
+    let direct = cmsprl::robot::RobotModel::load(xml.to_str().unwrap()).unwrap();
+    assert_eq!((back.action_dim(), back.obs_dim()), (direct.action_dim(), direct.obs_dim()));
+    assert!(back.actuators.iter().all(|a| matches!(a, cmsprl::robot::Actuator::Pd { .. })), "{:?}", back.actuators);
+    // A built-in robot has its companion already: refused, saying so, instead of silently ignored.
+    let (ok, _, err) = cli(&dir, &["inspect", "--robot", "cheetah", "--write-companion", out.to_str().unwrap()]);
+    assert!(!ok && err.contains("--write-companion is for a bare .urdf or a MuJoCo .xml"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

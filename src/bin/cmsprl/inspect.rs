@@ -9,7 +9,8 @@ use crate::args::{BareUrdfArgs, CliResult};
 
 #[derive(clap::Args)]
 pub struct InspectArgs {
-    /// A built-in robot (cheetah, walker, quadruped, humanoid), a companion .toml, or a bare .urdf.
+    /// A built-in robot (cheetah, walker, quadruped, humanoid), a companion .toml, a bare .urdf, or
+    /// a MuJoCo .xml.
     #[arg(long)]
     pub robot: String,
     /// Also describe a task for this robot (its s^e dims and geometry).
@@ -17,7 +18,8 @@ pub struct InspectArgs {
     pub task: Option<String>,
     #[command(flatten)]
     pub bare: BareUrdfArgs,
-    /// Write the companion derived from a bare .urdf to this file, a starting point to edit.
+    /// Write the companion derived from a bare .urdf or read from a MuJoCo .xml to this file, a
+    /// starting point to edit.
     #[arg(long)]
     pub write_companion: Option<std::path::PathBuf>,
 }
@@ -68,6 +70,29 @@ pub fn inspect(args: InspectArgs) -> CliResult {
         data.actuation = args.bare.actuation.and_then(|a| a.data());
         std::fs::write(out, data.to_toml()).map_err(|e| format!("{}: {e}", out.display()))?;
         println!("wrote the derived companion to {}", out.display());
+    }
+    if let Some(out) = &args.write_companion
+        && !robot.ends_with(".urdf")
+    {
+        if !robot.ends_with(".xml") {
+            return Err(format!(
+                "--write-companion is for a bare .urdf or a MuJoCo .xml; {robot} has its companion already"
+            )
+            .into());
+        }
+        // An MJCF file's companion is what the reader made of it (gears, servos, home, fall rule),
+        // naming the .xml by its absolute path unless it sits beside it, as for a URDF.
+        let m = args.bare.load(robot)?;
+        let xml = std::path::Path::new(robot);
+        let beside = out.parent().map(|p| p.canonicalize().ok()) == xml.parent().map(|p| p.canonicalize().ok());
+        let mut data = m.data.clone();
+        data.urdf = if beside {
+            xml.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default()
+        } else {
+            xml.canonicalize().map_err(|e| format!("{robot}: {e}"))?.display().to_string()
+        };
+        std::fs::write(out, data.to_toml()).map_err(|e| format!("{}: {e}", out.display()))?;
+        println!("wrote the companion read from {robot} to {}", out.display());
     }
     let m = args.bare.load(robot)?;
     println!("robot {} ({})", m.name, m.source.display());
