@@ -297,10 +297,7 @@ impl RobotModel {
             hull_meshes(&mut self.description)
                 .map_err(|(element, value, why)| RobotError::Field { path: self.source.clone(), element, value, why })?;
         }
-        let warnings = std::mem::take(&mut self.warnings);
-        let mut model = Self::resolve(self.name, self.description, self.data, self.source)?;
-        model.warnings = warnings;
-        Ok(model)
+        self.resolved_again()
     }
 
     /// The same robot with its torso welded where it stands at q = 0 (for fixed-base replays).
@@ -329,6 +326,12 @@ impl RobotModel {
         }
         self.data.actuation = actuation;
         self.data.validate(&self.source)?;
+        self.resolved_again()
+    }
+
+    /// The model resolved again from its (changed) description and companion data, keeping the
+    /// derived companion's warnings, which resolving does not make.
+    fn resolved_again(mut self) -> Result<Self, RobotError> {
         let warnings = std::mem::take(&mut self.warnings);
         let mut model = Self::resolve(self.name, self.description, self.data, self.source)?;
         model.warnings = warnings;

@@ -71,18 +71,17 @@ pub fn inspect(args: InspectArgs) -> CliResult {
         std::fs::write(out, data.to_toml()).map_err(|e| format!("{}: {e}", out.display()))?;
         println!("wrote the derived companion to {}", out.display());
     }
+    if args.write_companion.is_some() && !robot.ends_with(".urdf") && !robot.ends_with(".xml") {
+        return Err(
+            format!("--write-companion is for a bare .urdf or a MuJoCo .xml; {robot} has its companion already").into()
+        );
+    }
+    let m = args.bare.load(robot)?;
     if let Some(out) = &args.write_companion
-        && !robot.ends_with(".urdf")
+        && robot.ends_with(".xml")
     {
-        if !robot.ends_with(".xml") {
-            return Err(format!(
-                "--write-companion is for a bare .urdf or a MuJoCo .xml; {robot} has its companion already"
-            )
-            .into());
-        }
         // An MJCF file's companion is what the reader made of it (gears, servos, home, fall rule),
         // naming the .xml by its absolute path unless it sits beside it, as for a URDF.
-        let m = args.bare.load(robot)?;
         let xml = std::path::Path::new(robot);
         let beside = out.parent().map(|p| p.canonicalize().ok()) == xml.parent().map(|p| p.canonicalize().ok());
         let mut data = m.data.clone();
@@ -94,7 +93,6 @@ pub fn inspect(args: InspectArgs) -> CliResult {
         std::fs::write(out, data.to_toml()).map_err(|e| format!("{}: {e}", out.display()))?;
         println!("wrote the companion read from {robot} to {}", out.display());
     }
-    let m = args.bare.load(robot)?;
     println!("robot {} ({})", m.name, m.source.display());
     for w in m.all_warnings() {
         println!("warning: {w}");
