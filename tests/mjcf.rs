@@ -288,6 +288,48 @@ fn menagerie_idioms_load_and_hold() {
     }
 }
 
+/// MuJoCo idioms mjcf-rs 0.36 reads wrongly or not at all (`tests/data/mjcf/class_defaults.xml`,
+/// MuJoCo 4.2's numbers): a class's geom `pos` beside the geom's own `quat` (mjcf-rs kept the
+/// geom's pose whole, so Berkeley Humanoid's feet sat on their ankles), `inheritrange` (it refused
+/// Berkeley Humanoid: a servo without a control range), `dampratio` (Unitree G1's servos had no
+/// damping) and joints' `actuatorfrcrange` (neither robot's torque limits were applied).
+#[test]
+fn class_defaults_mujoco_reads() {
+    let model = RobotModel::load(mjcf("class_defaults").to_str().unwrap()).unwrap();
+    let d = &model.description;
+    // The sole: the class's pos, the geom's quat; the heel: its own pos, no turn.
+    let foot = &d.links[d.link_index("foot").unwrap()];
+    let (sole, heel) = (&foot.collisions[0], &foot.collisions[1]);
+    assert_eq!((sole.name.as_str(), heel.name.as_str()), ("sole", "heel"));
+    assert!((sole.origin.translation.vector - nalgebra::Vector3::new(0.03, 0.0, -0.05)).norm() < 1e-12, "{sole:?}");
+    let quarter = nalgebra::UnitQuaternion::from_axis_angle(&nalgebra::Vector3::z_axis(), std::f64::consts::FRAC_PI_4);
+    assert!(sole.origin.rotation.angle_to(&quarter) < 1e-6, "{:?}", sole.origin.rotation);
+    assert!((heel.origin.translation.vector - nalgebra::Vector3::new(-0.05, 0.0, -0.02)).norm() < 1e-12, "{heel:?}");
+    assert!(heel.origin.rotation.angle() < 1e-12);
+    // The knee servo: its control range the joint's [−1, 0.5] scaled by 0.8 about −0.25, its force
+    // the joint's ±7.
+    match &model.actuators[0] {
+        Actuator::Servo { gain, ctrl_range, force_range, .. } => {
+            assert_eq!(*gain, 50.0);
+            assert!((ctrl_range[0] + 0.85).abs() < 1e-12 && (ctrl_range[1] - 0.35).abs() < 1e-12, "{ctrl_range:?}");
+            assert_eq!(*force_range, Some([-7.0, 7.0]));
+        }
+        other => panic!("{other:?}"),
+    }
+    // The ankle motor: gear 10 at a control of ±1, capped by the joint's ±7 (scaled, with a warning).
+    assert!(matches!(model.actuators[1], Actuator::Motor { gear: 7.0, .. }), "{:?}", model.actuators[1]);
+    let warnings = d.warnings.join("\n");
+    assert!(warnings.contains("joint[name=ankle].actuatorfrcrange"), "{warnings}");
+    // The shoulder servo: kv = 2 √(kp m) at dampratio 1, m the shoulder's effective inertia with the
+    // free root and every other joint free (MuJoCo: 0.91185252), as the joint's damping; ±3 N·m.
+    match &model.actuators[2] {
+        Actuator::Servo { force_range, .. } => assert_eq!(*force_range, Some([-3.0, 3.0])),
+        other => panic!("{other:?}"),
+    }
+    let shoulder = d.joint_index("shoulder").unwrap();
+    assert!(close(d.joints[shoulder].damping, 0.911_852_522_773_671_6, 1e-9, 0.0), "{}", d.joints[shoulder].damping);
+}
+
 /// A file with one thing changed; the error names the file, the element and the value.
 fn refused(name: &str, xml: &str, element: &str, value: &str) {
     let dir = scratch(name);

@@ -12,8 +12,10 @@
 //! ranges as motors and servos, tendon equalities as coupling springs from their `solref` and
 //! `solimp`. And a first pass over the text (`scan`) for what mjcf-rs lets through or drops:
 //! numbers it reports without naming the element, nesting deep enough to overflow its recursive
-//! reader, elements it skips that would change the dynamics, and the `solref`/`solimp` of equality
-//! constraints, which it does not read.
+//! reader, elements it skips that would change the dynamics, and what it does not read or merges
+//! unlike MuJoCo: the `solref`/`solimp` of equality constraints, joints' `actuatorfrcrange`,
+//! position actuators' `inheritrange` and `dampratio`, and a class's geom `pos` or orientation
+//! beside the geom's own orientation or `pos` (MuJoCo takes each where it is given).
 
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 use std::path::{Path, PathBuf};
@@ -114,7 +116,7 @@ const MAX_INCLUDE_DEPTH: usize = 16;
 
 /// Attributes holding numbers: name, fewest and most numbers. mjcf-rs reads them too, but its
 /// error for `damping="abc"` names neither the element nor the attribute.
-const NUMBERS: [(&str, usize, usize); 55] = [
+const NUMBERS: [(&str, usize, usize); 58] = [
     ("pos", 3, 3),
     ("quat", 4, 4),
     ("euler", 3, 3),
@@ -170,9 +172,19 @@ const NUMBERS: [(&str, usize, usize); 55] = [
     ("qvel", 0, usize::MAX),
     ("ctrl", 0, usize::MAX),
     ("time", 1, 1),
+    ("actuatorfrcrange", 2, 2),
+    ("inheritrange", 1, 1),
+    ("dampratio", 1, 1),
 ];
 const INTEGERS: [&str; 5] = ["contype", "conaffinity", "condim", "priority", "group"];
-const TRISTATES: [&str; 4] = ["limited", "ctrllimited", "forcelimited", "actlimited"];
+const TRISTATES: [&str; 5] = ["limited", "ctrllimited", "forcelimited", "actlimited", "actuatorfrclimited"];
+/// Orientation attributes: MuJoCo takes one of them, and a `<default>`'s only where the element
+/// gives none.
+const ROTATIONS: [&str; 5] = ["quat", "axisangle", "euler", "xyaxes", "zaxis"];
+/// Actuator elements (in `<actuator>` and in `<default>`, where they all set the class's one
+/// actuator default).
+const ACTUATOR_TAGS: [&str; 9] =
+    ["general", "motor", "position", "velocity", "intvelocity", "damper", "cylinder", "muscle", "adhesion"];
 const BOOLEANS: [&str; 7] =
     ["autolimits", "mocap", "discardvisual", "strippath", "convexhull", "balanceinertia", "active"];
 const JOINT_TYPES: [&str; 4] = ["hinge", "slide", "ball", "free"];
@@ -198,23 +210,120 @@ struct Scan {
     files: Vec<PathBuf>,
     /// How many sites, cameras, lights and sensors the files hold.
     inert: BTreeMap<&'static str, usize>,
+    /// Per body that has geoms (mjcf-rs's body order: the world 0, then document order), per geom
+    /// in document order: the geom's pose in its parent frame where mjcf-rs's differs from
+    /// MuJoCo's. mjcf-rs keeps a `<default>`'s `pos` and orientation as one pose that an element's
+    /// own `pos` or orientation replaces whole; MuJoCo takes each from the element, else from the
+    /// class (Berkeley Humanoid's feet: the class gives `pos`, the geom `quat`).
+    geom_poses: HashMap<(usize, usize), GeomPose>,
+    /// Geoms counted per body, to check the pass and mjcf-rs agree on which geom is which.
+    geom_counts: HashMap<usize, usize>,
+    /// Per joint name: `actuatorfrcrange` where it is in force (mjcf-rs does not read it).
+    actuator_force_range: HashMap<String, [f64; 2]>,
+    /// Per actuator, in document order: `inheritrange` and `dampratio`, classes applied (mjcf-rs
+    /// reads neither).
+    actuators: Vec<ActuatorScan>,
 }
 
-/// What the pass carries across files: the `<default>` classes' equality softness and their
-/// parents, the equality constraints (class, solref, solimp as written), the include chain.
+/// What mjcf-rs made of a geom's pose and what MuJoCo makes of it, both in the frame the geom is
+/// written in (inside its `<frame>`s).
+#[derive(Clone, Copy, Debug)]
+struct GeomPose {
+    mjcf_rs: Isometry3<f64>,
+    mujoco: Isometry3<f64>,
+}
+
+/// An actuator's attributes mjcf-rs does not read.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct ActuatorScan {
+    inherit_range: Option<f64>,
+    damp_ratio: Option<f64>,
+}
+
+/// A `<default>` class: its parent and the attributes the pass reads from it.
+#[derive(Clone, Debug, Default)]
+struct ClassDefaults {
+    parent: Option<String>,
+    solref: Option<[f64; 2]>,
+    solimp: Option<[f64; 3]>,
+    geom_pos: Option<[f64; 3]>,
+    geom_rot: Option<Rotation>,
+    force_range: Option<[f64; 2]>,
+    force_limited: Option<String>,
+    inherit_range: Option<f64>,
+    damp_ratio: Option<f64>,
+}
+
+/// An orientation as written: a quaternion, or another attribute (named) the pass does not turn
+/// into one.
+#[derive(Clone, Debug, PartialEq)]
+enum Rotation {
+    Quat([f64; 4]),
+    Other(String),
+}
+
+/// A geom outside `<default>` as written: its class, own `pos` and orientation, and whether a
+/// `fromto` gives its frame instead.
+#[derive(Clone, Debug)]
+struct GeomWritten {
+    key: (usize, usize),
+    element: String,
+    class: String,
+    pos: Option<[f64; 3]>,
+    rot: Option<Rotation>,
+    fromto: bool,
+}
+
+/// What the pass carries across files: the `<default>` classes and their parents, the equality
+/// constraints (class, solref, solimp as written), the geoms, joints and actuators as written, the
+/// open bodies and their `childclass`es, the include chain.
 #[derive(Default)]
 struct ScanState {
-    classes: HashMap<String, (Option<String>, Option<[f64; 2]>, Option<[f64; 3]>)>,
+    classes: HashMap<String, ClassDefaults>,
     /// Every `class` and `childclass` outside `<default>`: file, element, class. mjcf-rs reads a
     /// class it does not know as none; MuJoCo refuses it.
     class_uses: Vec<(PathBuf, String, String)>,
     equality: Vec<(Option<String>, Option<[f64; 2]>, Option<[f64; 3]>)>,
+    geoms: Vec<GeomWritten>,
+    /// Joints: name, class, own `actuatorfrcrange` and `actuatorfrclimited`.
+    joints: Vec<(String, String, Option<[f64; 2]>, Option<String>)>,
+    /// Actuators: class, own `inheritrange` and `dampratio`.
+    actuators: Vec<(String, Option<f64>, Option<f64>)>,
+    /// Bodies met so far (the world is body 0).
+    bodies: usize,
+    /// The open `<body>`s (their number) and `<frame>`s (none), each with the `childclass` in force
+    /// inside it.
+    open_bodies: Vec<(Option<usize>, Option<String>)>,
+    /// Geoms met so far per body.
+    geoms_in: HashMap<usize, usize>,
+    autolimits: bool,
     chain: Vec<PathBuf>,
     scan: Scan,
 }
 
+impl ScanState {
+    /// The classes an element of `class` takes defaults from, nearest first, `main` last.
+    fn class_chain(&self, class: &str) -> Vec<&ClassDefaults> {
+        let mut out = Vec::new();
+        let mut class = Some(class.to_string());
+        let mut seen = BTreeSet::new();
+        while let Some(c) = class.filter(|c| seen.insert(c.clone())) {
+            let Some(d) = self.classes.get(&c) else { break };
+            out.push(d);
+            class = d.parent.clone().or_else(|| (c != "main").then(|| "main".to_string()));
+        }
+        out
+    }
+
+    /// The first value `f` finds along `class`'s chain.
+    fn inherited<T>(&self, class: &str, f: impl Fn(&ClassDefaults) -> Option<T>) -> Option<T> {
+        self.class_chain(class).into_iter().find_map(f)
+    }
+}
+
 fn scan(path: &Path) -> Result<Scan, RobotError> {
-    let mut state = ScanState::default();
+    let mut state = ScanState { autolimits: true, ..ScanState::default() };
+    state.classes.insert("main".into(), ClassDefaults::default());
     scan_file(path, &mut state)?;
     if let Some((file, element, class)) =
         state.class_uses.iter().find(|(.., c)| c != "main" && !state.classes.contains_key(c))
@@ -229,23 +338,71 @@ fn scan(path: &Path) -> Result<Scan, RobotError> {
     let mut scan = std::mem::take(&mut state.scan);
     // A constraint's softness: its own, else its class's, else the class's parents', else MuJoCo's.
     for (class, solref, solimp) in &state.equality {
-        let mut s = Softness { solref: MUJOCO_SOLREF, solimp: MUJOCO_SOLIMP };
-        let (mut found_ref, mut found_imp) = (*solref, *solimp);
-        let mut class = Some(class.clone().unwrap_or_else(|| "main".into()));
-        let mut seen = BTreeSet::new();
-        while let Some(c) = class.filter(|c| seen.insert(c.clone())) {
-            let Some((parent, r, i)) = state.classes.get(&c) else { break };
-            found_ref = found_ref.or(*r);
-            found_imp = found_imp.or(*i);
-            class = parent.clone().or_else(|| (c != "main").then(|| "main".to_string()));
+        let class = class.clone().unwrap_or_else(|| "main".into());
+        scan.equality.push(Softness {
+            solref: solref.or_else(|| state.inherited(&class, |d| d.solref)).unwrap_or(MUJOCO_SOLREF),
+            solimp: solimp.or_else(|| state.inherited(&class, |d| d.solimp)).unwrap_or(MUJOCO_SOLIMP),
+        });
+    }
+    // Geom poses: MuJoCo takes `pos` and the orientation each from the element, else the class;
+    // mjcf-rs the element's pose (either given) whole, else the nearest class's that gives either.
+    for g in &state.geoms {
+        scan.geom_counts.insert(g.key.0, state.geoms_in[&g.key.0]);
+        if g.fromto {
+            continue;
         }
-        if let Some(r) = found_ref {
-            s.solref = r;
+        let class_pos = state.inherited(&g.class, |d| d.geom_pos);
+        let class_rot = state.inherited(&g.class, |d| d.geom_rot.clone());
+        let nearest = state.class_chain(&g.class).into_iter().find(|d| d.geom_pos.is_some() || d.geom_rot.is_some());
+        let (pos, rot) = (g.pos.or(class_pos), g.rot.clone().or(class_rot));
+        let (rs_pos, rs_rot) = if g.pos.is_some() || g.rot.is_some() {
+            (g.pos, g.rot.clone())
+        } else {
+            (nearest.and_then(|d| d.geom_pos), nearest.and_then(|d| d.geom_rot.clone()))
+        };
+        if (pos, &rot) == (rs_pos, &rs_rot) {
+            continue;
         }
-        if let Some(i) = found_imp {
-            s.solimp = i;
+        let pose = |p: Option<[f64; 3]>, r: &Option<Rotation>| -> Result<Isometry3<f64>, RobotError> {
+            let rotation = match r {
+                None => UnitQuaternion::identity(),
+                Some(Rotation::Quat(q)) => {
+                    let q = Quaternion::new(q[0], q[1], q[2], q[3]);
+                    if q.norm() > 1e-15 { UnitQuaternion::from_quaternion(q) } else { UnitQuaternion::identity() }
+                }
+                Some(Rotation::Other(name)) => {
+                    return Err(RobotError::Field {
+                        path: path.to_path_buf(),
+                        element: format!("{}.{name}", g.element),
+                        value: format!("class {}", g.class),
+                        why: "a class's orientation other than quat, beside the geom's own pos or orientation, is \
+                              not read (MuJoCo takes each from where it is given; give it on the geom)"
+                            .into(),
+                    });
+                }
+            };
+            let [x, y, z] = p.unwrap_or([0.0; 3]);
+            Ok(Isometry3::from_parts(Translation3::new(x, y, z), rotation))
+        };
+        scan.geom_poses.insert(g.key, GeomPose { mjcf_rs: pose(rs_pos, &rs_rot)?, mujoco: pose(pos, &rot)? });
+    }
+    for (name, class, range, limited) in &state.joints {
+        let range = range.or_else(|| state.inherited(class, |d| d.force_range));
+        let limited = limited.clone().or_else(|| state.inherited(class, |d| d.force_limited.clone()));
+        let on = match limited.as_deref() {
+            Some("true") | Some("1") => true,
+            Some("false") | Some("0") => false,
+            _ => state.autolimits && range.is_some(),
+        };
+        if let (true, Some(r)) = (on, range) {
+            scan.actuator_force_range.insert(name.clone(), r);
         }
-        scan.equality.push(s);
+    }
+    for (class, inherit, damp) in &state.actuators {
+        scan.actuators.push(ActuatorScan {
+            inherit_range: inherit.or_else(|| state.inherited(class, |d| d.inherit_range)),
+            damp_ratio: damp.or_else(|| state.inherited(class, |d| d.damp_ratio)),
+        });
     }
     Ok(scan)
 }
@@ -285,8 +442,14 @@ fn scan_file(file: &Path, state: &mut ScanState) -> Result<(), RobotError> {
             Event::Start(e) => (e, false),
             Event::Empty(e) => (e, true),
             Event::End(_) => {
-                if open.pop().is_some_and(|(tag, _)| tag == "default") {
-                    classes.pop();
+                match open.pop().map(|(tag, _)| tag).as_deref() {
+                    Some("default") => {
+                        classes.pop();
+                    }
+                    Some("body") | Some("frame") => {
+                        state.open_bodies.pop();
+                    }
+                    _ => {}
                 }
                 continue;
             }
@@ -382,21 +545,103 @@ fn scan_file(file: &Path, state: &mut ScanState) -> Result<(), RobotError> {
         };
         let solref = numbers("solref").filter(|v| v.len() >= 2).map(|v| [v[0], v[1]]);
         let solimp = numbers("solimp").filter(|v| v.len() >= 3).map(|v| [v[0], v[1], v[2]]);
+        let pair = |key: &str| numbers(key).filter(|v| v.len() == 2).map(|v| [v[0], v[1]]);
+        let single = |key: &str| numbers(key).and_then(|v| v.first().copied());
+        let pos = numbers("pos").filter(|v| v.len() == 3).map(|v| [v[0], v[1], v[2]]);
+        let rot = ROTATIONS.iter().find(|r| attr(r).is_some()).map(|r| match numbers(r) {
+            Some(q) if *r == "quat" && q.len() == 4 => Rotation::Quat([q[0], q[1], q[2], q[3]]),
+            _ => Rotation::Other(r.to_string()),
+        });
+        // The class an element outside `<default>` takes defaults from: its own, else the
+        // `childclass` in force, else `main`.
+        let class_of = |state: &ScanState| {
+            attr("class")
+                .map(str::to_string)
+                .or_else(|| state.open_bodies.last().and_then(|(_, c)| c.clone()))
+                .unwrap_or_else(|| "main".into())
+        };
+        let in_default = in_tag("default");
+        if tag == "compiler"
+            && let Some(v) = attr("autolimits")
+        {
+            state.autolimits = v == "true" || v == "1";
+        }
+        if in_default {
+            if let Some(entry) = classes.last().and_then(|c| state.classes.get_mut(c)) {
+                match tag.as_str() {
+                    "geom" => {
+                        entry.geom_pos = pos.or(entry.geom_pos);
+                        entry.geom_rot = rot.clone().or(entry.geom_rot.take());
+                    }
+                    "joint" => {
+                        entry.force_range = pair("actuatorfrcrange").or(entry.force_range);
+                        entry.force_limited =
+                            attr("actuatorfrclimited").map(str::to_string).or(entry.force_limited.take());
+                    }
+                    t if ACTUATOR_TAGS.contains(&t) => {
+                        entry.inherit_range = single("inheritrange").or(entry.inherit_range);
+                        entry.damp_ratio = single("dampratio").or(entry.damp_ratio);
+                    }
+                    _ => {}
+                }
+            }
+        } else if in_tag("worldbody") || tag == "worldbody" {
+            match tag.as_str() {
+                "body" | "frame" => {
+                    let number = (tag == "body").then(|| {
+                        state.bodies += 1;
+                        state.bodies
+                    });
+                    let childclass = attr("childclass")
+                        .map(str::to_string)
+                        .or_else(|| state.open_bodies.last().and_then(|(_, c)| c.clone()));
+                    if !empty {
+                        state.open_bodies.push((number, childclass));
+                    }
+                }
+                "geom" => {
+                    let body = state.open_bodies.iter().rev().find_map(|(b, _)| *b).unwrap_or(0);
+                    let count = state.geoms_in.entry(body).or_default();
+                    let key = (body, *count);
+                    *count += 1;
+                    let class = class_of(state);
+                    state.geoms.push(GeomWritten {
+                        key,
+                        element: element.clone(),
+                        class,
+                        pos,
+                        rot,
+                        fromto: attr("fromto").is_some(),
+                    });
+                }
+                "joint" => {
+                    if let Some(name) = attr("name") {
+                        let class = class_of(state);
+                        let limited = attr("actuatorfrclimited").map(str::to_string);
+                        state.joints.push((name.to_string(), class, pair("actuatorfrcrange"), limited));
+                    }
+                }
+                _ => {}
+            }
+        } else if parent == "actuator" && ACTUATOR_TAGS.contains(&tag.as_str()) {
+            let class = attr("class").unwrap_or("main").to_string();
+            state.actuators.push((class, single("inheritrange"), single("dampratio")));
+        }
         match tag.as_str() {
             "default" => {
                 let outer = classes.last().cloned();
                 let class =
                     attr("class").map(str::to_string).or_else(|| outer.clone()).unwrap_or_else(|| "main".into());
-                state.classes.entry(class.clone()).or_insert((outer.filter(|o| *o != class), None, None));
+                let parent = outer.filter(|o| *o != class);
+                state.classes.entry(class.clone()).or_insert_with(|| ClassDefaults { parent, ..Default::default() });
                 if !empty {
                     classes.push(class);
                 }
             }
             "equality" if parent == "default" => {
-                if let Some(class) = classes.last() {
-                    let entry = state.classes.entry(class.clone()).or_default();
-                    entry.1 = solref.or(entry.1);
-                    entry.2 = solimp.or(entry.2);
+                if let Some(entry) = classes.last().and_then(|c| state.classes.get_mut(c)) {
+                    entry.solref = solref.or(entry.solref);
+                    entry.solimp = solimp.or(entry.solimp);
                 }
             }
             "connect" | "weld" | "joint" | "tendon" if parent == "equality" => {
@@ -836,7 +1081,23 @@ impl<'a> Converter<'a> {
         let mut sum = MassSum::default();
         let mut collisions = Vec::new();
         let mut friction: Option<f64> = None;
+        // The pass's geoms of this body are mjcf-rs's, one for one, where both count the same.
+        let fixes = match self.scan.geom_counts.get(&id) {
+            Some(&n) if n == body.geoms.len() => true,
+            Some(&n) => {
+                if (0..n).any(|k| self.scan.geom_poses.contains_key(&(id, k))) {
+                    self.warnings.push(format!(
+                        "{at}: {n} geoms in the text, {} read: a class's pos or orientation that the geom's own \
+                         replaced is not restored",
+                        body.geoms.len()
+                    ));
+                }
+                false
+            }
+            None => false,
+        };
         for (k, g) in body.geoms.iter().enumerate() {
+            let fix = self.scan.geom_poses.get(&(id, k)).filter(|_| fixes).copied();
             let gname = g.name.clone().unwrap_or_else(|| format!("{name}_geom{k}"));
             let gat = match &g.name {
                 Some(n) => format!("{at}.geom[name={n}]"),
@@ -851,7 +1112,7 @@ impl<'a> Converter<'a> {
                 self.visual += 1;
                 continue;
             }
-            let (frame, solid, source) = self.solid(g, &gat)?;
+            let (frame, solid, source) = self.solid(g, fix, &gat)?;
             if weighs {
                 let (volume, centre, unit) =
                     solid.unit_mass().filter(|(v, ..)| *v > 0.0 && v.is_finite()).ok_or_else(|| {
@@ -1011,7 +1272,13 @@ impl<'a> Converter<'a> {
     }
 
     /// A geom's frame in its body, its solid and, for a mesh, its file.
-    fn solid(&mut self, g: &Geom, at: &str) -> Result<(Isometry3<f64>, Solid, Option<MeshSource>), RobotError> {
+    /// A geom's frame in its body and its solid; `fix` restores the pose mjcf-rs merged wrongly.
+    fn solid(
+        &mut self,
+        g: &Geom,
+        fix: Option<GeomPose>,
+        at: &str,
+    ) -> Result<(Isometry3<f64>, Solid, Option<MeshSource>), RobotError> {
         let s = g.size;
         let positive = |c: &Self, v: f64, what: &str| -> Result<f64, RobotError> {
             if v.is_finite() && v > 0.0 {
@@ -1027,7 +1294,11 @@ impl<'a> Converter<'a> {
                 let (frame, half) = fromto_frame(ft);
                 (frame, Some(half))
             }
-            _ => (iso(&g.pose), None),
+            // mjcf-rs's pose is (frames) · P; MuJoCo's is (frames) · P', so it is pose · P⁻¹ · P'.
+            _ => match fix {
+                Some(f) => (iso(&g.pose) * f.mjcf_rs.inverse() * f.mujoco, None),
+                None => (iso(&g.pose), None),
+            },
         };
         let solid = match g.type_ {
             GeomType::Sphere => Solid::Sphere(positive(self, s[0], "size")?),
@@ -1338,7 +1609,17 @@ impl<'a> Converter<'a> {
         // Actuators, in action order.
         let mut actuators = Vec::new();
         let mut extra_damping: Vec<(usize, f64)> = Vec::new();
+        // `inheritrange` and `dampratio` from the first pass, one for one with mjcf-rs's actuators.
+        let scanned = &self.scan.actuators;
+        if scanned.len() != m.actuators.len() && scanned.iter().any(|a| *a != ActuatorScan::default()) {
+            self.warnings.push(format!(
+                "{} actuators in the text, {} read: their inheritrange and dampratio are not applied",
+                scanned.len(),
+                m.actuators.len()
+            ));
+        }
         for (i, a) in m.actuators.iter().enumerate() {
+            let extra = scanned.get(i).copied().filter(|_| scanned.len() == m.actuators.len()).unwrap_or_default();
             let kind_name = match a.kind {
                 ActuatorKind::Motor => "motor",
                 ActuatorKind::Position => "position",
@@ -1379,7 +1660,24 @@ impl<'a> Converter<'a> {
                 ActuatorKind::Motor => (1.0, [0.0; 3], None),
                 ActuatorKind::Position => {
                     let kp = a.kp.unwrap_or(1.0);
-                    (kp, [0.0, -kp, -a.kv.unwrap_or(0.0)], None)
+                    // `dampratio` (without kv): kv = ratio · 2 √(kp m), m = 1 / (cᵀ M⁻¹ c) with M
+                    // the whole joint-space inertia at the zero pose, root included (MuJoCo's).
+                    let kv = match (a.kv, extra.damp_ratio) {
+                        (Some(kv), _) => kv,
+                        (None, Some(ratio)) if ratio > 0.0 => {
+                            let coefs: Vec<(usize, f64)> = joints.iter().map(|&(j, c)| (j, c * gear)).collect();
+                            let armature: Vec<f64> = self.springs.iter().map(|s| s.1).collect();
+                            let mass = whole_effective_inertia(d, &coefs, &armature).ok_or_else(|| {
+                                self.err(format!("{at}.dampratio"), ratio, "moves no inertia to damp")
+                            })?;
+                            ratio * 2.0 * (kp * mass).sqrt()
+                        }
+                        (None, Some(ratio)) if ratio < 0.0 => {
+                            return Err(self.err(format!("{at}.dampratio"), ratio, "must be >= 0"));
+                        }
+                        _ => 0.0,
+                    };
+                    (kp, [0.0, -kp, -kv], None)
                 }
                 ActuatorKind::General => {
                     if let Some(g) = a.gain_type.as_deref().filter(|g| *g != "fixed") {
@@ -1420,6 +1718,31 @@ impl<'a> Converter<'a> {
                     }
                 },
                 false => None,
+            };
+            // `inheritrange`: the control range is the joint's range scaled about its middle.
+            let ctrl = match extra.inherit_range {
+                Some(r) if r > 0.0 && matches!(a.kind, ActuatorKind::Position | ActuatorKind::IntVelocity) => {
+                    let [(j, _)] = joints[..] else {
+                        return Err(self.err(format!("{at}.inheritrange"), r, "needs a joint transmission"));
+                    };
+                    let Some([lo, hi]) = d.joints[j].limits else {
+                        return Err(self.err(
+                            format!("{at}.inheritrange"),
+                            r,
+                            format!("joint {} has no range to inherit", name_of(j)),
+                        ));
+                    };
+                    let (mid, half) = (0.5 * (lo + hi), 0.5 * r * (hi - lo));
+                    Some([mid - half, mid + half])
+                }
+                Some(r) if r < 0.0 => return Err(self.err(format!("{at}.inheritrange"), r, "must be >= 0")),
+                _ => ctrl,
+            };
+            // The joint's `actuatorfrcrange` bounds the force the actuator puts on it (MuJoCo clamps
+            // the sum of its actuators' forces; the project drives a joint with one).
+            let joint_force = match joints[..] {
+                [(j, c)] => self.scan.actuator_force_range.get(&name_of(j)).map(|r| (name_of(j), *r, gear * c)),
+                _ => None,
             };
             let force = a
                 .force_limited
@@ -1462,6 +1785,16 @@ impl<'a> Converter<'a> {
                         self.warnings.push(format!(
                             "{at}.forcerange = [{flo}, {fhi}] caps a control of ±{c}: the motor's full torque is \
                              {limit}, reached at a full action (the action is scaled, not clipped)"
+                        ));
+                        full = limit;
+                    }
+                }
+                if let Some((jname, [flo, fhi], _)) = &joint_force {
+                    let limit = flo.abs().min(fhi.abs());
+                    if limit < full {
+                        self.warnings.push(format!(
+                            "joint[name={jname}].actuatorfrcrange = [{flo}, {fhi}] caps {at}'s ±{full}: its full \
+                             torque is {limit}, reached at a full action (the action is scaled, not clipped)"
                         ));
                         full = limit;
                     }
@@ -1511,8 +1844,16 @@ impl<'a> Converter<'a> {
                     gain: kp,
                     filter_time_constant: tau,
                     ctrl_range: [target(lo), target(hi)],
-                    // MuJoCo clamps the actuator's scalar force, which is the servo's force here.
-                    force_range: force,
+                    // MuJoCo clamps the actuator's scalar force, which is the servo's force here,
+                    // and the joint's force, which is that times the gear.
+                    force_range: match (force, &joint_force) {
+                        (f, None) => f,
+                        (f, Some((_, [jlo, jhi], g))) => {
+                            let (a, b) = (jlo / g, jhi / g);
+                            let joint = [a.min(b), a.max(b)];
+                            Some(f.map_or(joint, |[lo, hi]| [lo.max(joint[0]), hi.min(joint[1])]))
+                        }
+                    },
                 });
             } else {
                 let why = "is neither a torque motor (no bias, no filter) nor a position servo (biasprm[1] < 0)";
@@ -1739,6 +2080,77 @@ impl<'a> Converter<'a> {
         }
         home
     }
+}
+
+/// 1 / (cᵀ M⁻¹ c) for the joints and coefficients `coefs` with M the joint-space inertia of the
+/// whole robot at the zero pose, every joint free, a floating root's six degrees of freedom
+/// included and `armature` (per description joint) on the diagonal: the inertia MuJoCo sizes a
+/// `dampratio` by. `None` where M is singular or c moves nothing.
+fn whole_effective_inertia(d: &RobotDescription, coefs: &[(usize, f64)], armature: &[f64]) -> Option<f64> {
+    let zero = d.zero_pose();
+    let moves = |j: usize, mut l: usize| loop {
+        if l == d.joints[j].child {
+            return true;
+        }
+        match d.parent_joint[l] {
+            Some(pj) => l = d.joints[pj].parent,
+            None => return false,
+        }
+    };
+    // The degrees of freedom: (joint, k) with k the axis of a floating joint's translation (0–2)
+    // or rotation (3–5), 0 for a one-degree-of-freedom joint.
+    let mut dofs: Vec<(usize, usize)> = Vec::new();
+    for (j, joint) in d.joints.iter().enumerate() {
+        match joint.kind {
+            JointKind::Floating => dofs.extend((0..6).map(|k| (j, k))),
+            k if k.dofs() == 1 => dofs.push((j, 0)),
+            _ => {}
+        }
+    }
+    let n = dofs.len();
+    let mut mass = DMatrix::<f64>::zeros(n, n);
+    for (l, link) in d.links.iter().enumerate() {
+        let Some(i) = &link.inertial else { continue };
+        let com = zero[l] * Point3::from(i.com);
+        let r = zero[l].rotation.to_rotation_matrix();
+        let inertia = r.matrix() * i.inertia * r.matrix().transpose();
+        let columns: Vec<Option<(Vector3<f64>, Vector3<f64>)>> = dofs
+            .iter()
+            .map(|&(j, k)| {
+                let joint = &d.joints[j];
+                let frame = zero[joint.child];
+                moves(j, l).then(|| match joint.kind {
+                    JointKind::Floating if k < 3 => (Vector3::zeros(), Vector3::ith(k, 1.0)),
+                    JointKind::Floating => {
+                        let w = Vector3::ith(k - 3, 1.0);
+                        (w, w.cross(&(com.coords - frame.translation.vector)))
+                    }
+                    JointKind::Prismatic => (Vector3::zeros(), frame.rotation * joint.axis.into_inner()),
+                    _ => {
+                        let axis = frame.rotation * joint.axis.into_inner();
+                        (axis, axis.cross(&(com.coords - frame.translation.vector)))
+                    }
+                })
+            })
+            .collect();
+        for a in 0..n {
+            for b in 0..n {
+                if let (Some((wa, va)), Some((wb, vb))) = (columns[a], columns[b]) {
+                    mass[(a, b)] += i.mass * va.dot(&vb) + wa.dot(&(inertia * wb));
+                }
+            }
+        }
+    }
+    let mut c = DVector::<f64>::zeros(n);
+    for (a, &(j, _)) in dofs.iter().enumerate() {
+        if d.joints[j].kind != JointKind::Floating {
+            mass[(a, a)] += armature.get(j).copied().unwrap_or(0.0);
+            c[a] = coefs.iter().filter(|(cj, _)| *cj == j).map(|(_, v)| v).sum();
+        }
+    }
+    let solved = mass.cholesky()?.solve(&c);
+    let q = c.dot(&solved);
+    (q > 0.0 && q.is_finite()).then(|| 1.0 / q)
 }
 
 /// 1 / (cᵀ M⁻¹ c) for the joints and coefficients `coefs`: M is their joint-space inertia at the
