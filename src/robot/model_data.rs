@@ -330,7 +330,17 @@ impl ModelData {
         let mut actuators = Vec::new();
         let mut warned_whole = Vec::new();
         for (k, j) in d.joints.iter().enumerate() {
-            if j.kind.dofs() != 1 || j.mimic.is_some() || root_chain.contains(&k) {
+            if j.kind.dofs() != 1 || root_chain.contains(&k) {
+                continue;
+            }
+            // A `<mimic>` follower moves with its leader (a coupling spring, `RobotModel::resolve`),
+            // not on an action of its own: said, so that an action dimension one short is explained.
+            if let Some(m) = &j.mimic {
+                warnings.push(format!(
+                    "joint[name={}] mimics joint {} (q = {} q_leader + {}): it gets no motor of its own and follows \
+                     its leader through a coupling spring",
+                    j.name, d.joints[m.leader].name, m.multiplier, m.offset
+                ));
                 continue;
             }
             if let Some(whole) = &j.expanded_from {
@@ -693,5 +703,32 @@ impl FallRule {
             FallCombine::All => set.all(|&c| c),
             FallCombine::Any => set.any(|&c| c),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::robot::RobotModel;
+
+    /// A palm with two fingers, the thumb a `<mimic>` of the index finger.
+    const HAND: &str = r#"<robot name="hand">
+  <link name="palm"><inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="index"><inertial><mass value="0.05"/><inertia ixx="1e-4" iyy="1e-4" izz="1e-4" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="thumb"><inertial><mass value="0.05"/><inertia ixx="1e-4" iyy="1e-4" izz="1e-4" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <joint name="index_joint" type="revolute"><parent link="palm"/><child link="index"/><origin xyz="0.05 0.03 0"/>
+    <axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="0.5" velocity="3"/></joint>
+  <joint name="thumb_joint" type="revolute"><parent link="palm"/><child link="thumb"/><origin xyz="0.05 -0.03 0"/>
+    <axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="0.5" velocity="3"/>
+    <mimic joint="index_joint" multiplier="-0.5" offset="0.2"/></joint>
+</robot>"#;
+
+    #[test]
+    fn a_mimic_follower_gets_no_motor_and_a_warning_naming_it() {
+        let model = RobotModel::from_urdf_text(HAND, "hand", None).unwrap();
+        assert_eq!(model.action_dim(), 1, "only the leader has a motor");
+        let said: Vec<&String> = model.warnings.iter().filter(|w| w.contains("thumb_joint")).collect();
+        assert_eq!(said.len(), 1, "{:?}", model.warnings);
+        assert!(said[0].contains("mimics joint index_joint") && said[0].contains("no motor"), "{}", said[0]);
+        assert!(!model.warnings.iter().any(|w| w.contains("index_joint]")), "the leader is not warned about");
     }
 }
