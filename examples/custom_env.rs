@@ -70,9 +70,7 @@ pub fn train_pendulum(steps: u64, seed: u64) -> Result<(EvalReport, EvalReport, 
         random_steps: 1_000,
         learning_starts: 1_000,
         schedule: UpdateSchedule::EverySteps { every: 1, updates: 1 },
-        eval_every: 0,
-        seed,
-        threads: 1,
+        run: cmsprl::run::RunSettings { eval_every: 0, seed, threads: 1, ..TrainConfig::default().run },
         ..TrainConfig::default()
     };
     // A line on stderr every 5 s: how the run goes, without a callback of our own.

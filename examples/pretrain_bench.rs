@@ -9,6 +9,7 @@
 //! Writes `runs/bench-<robot>-<method>-<preset>-seed<S>/` (config, metrics.csv, checkpoint,
 //! motor_primitives, skills.csv).
 
+use cmsprl::run::JobConfig;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -27,7 +28,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         config.episodes = e.parse()?;
     }
     if let Some(t) = arg("--threads") {
-        config.threads = t.parse()?;
+        config.run.threads = t.parse()?;
     }
     // The networks' arithmetic (default: the fastest this CPU has; bf16 needs matrix tiles).
     if let Some(p) = arg("--precision") {
@@ -64,7 +65,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     );
     let t = Instant::now();
     let every = (config.episodes / 20).max(1);
-    let summary = pretrain(&robot, &config, seed, &run, false, &mut |r| {
+    let summary = pretrain(&robot, &config.clone().with_seed(seed), &run, false, &mut |r| {
         if (r.episode + 1) % every == 0 {
             println!(
                 "episode {:>6} steps {:>8} | r^f {:>8.2} r^m {:>7.2} r^z {:>7.2} | disc acc {:.2} | SD {:.2} | critic {:.3} α {:.3} | {:.0} steps/s {:.0} updates/s | {:.0} s",

@@ -18,7 +18,7 @@ use cmsprl::env::{Env, EnvError, Reset, RobotStep, Step, StepInfo, check_action}
 use cmsprl::hrl::{HrlConfig, evaluate_controller, train_controller};
 use cmsprl::physics::{GRAVITY, Robot, RobotOptions, TERRAIN_GROUPS, integration_parameters};
 use cmsprl::robot::{PackagePath, RobotModel, RootKind};
-use cmsprl::run::Preset;
+use cmsprl::run::{JobConfig, Preset};
 use cmsprl::skills::{FeatureKind, Method, PretrainConfig, PretrainEnv, PretrainedModule, pretrain_in};
 // The rapier the crate builds with, as it re-exports it (no second version to match by hand).
 use cmsprl::rapier3d::prelude::*;
@@ -51,8 +51,9 @@ impl OwnScene {
             .friction(model.data.contact.friction as f32)
             .collision_groups(TERRAIN_GROUPS);
         colliders.insert_with_parent(slab, floor, &mut bodies);
-        let robot = Robot::insert(model.clone(), RobotOptions::default(), &mut bodies, &mut colliders, &mut multibody_joints)
-            .map_err(|e| EnvError::Setup(e.to_string()))?;
+        let robot =
+            Robot::insert(model.clone(), RobotOptions::default(), &mut bodies, &mut colliders, &mut multibody_joints)
+                .map_err(|e| EnvError::Setup(e.to_string()))?;
         Ok(Self {
             params: integration_parameters(&model),
             model,
@@ -101,7 +102,9 @@ impl OwnScene {
                 &(),
                 &(),
             );
-            self.robot.after_step(&mut self.bodies, &mut self.multibody_joints, self.model.data.physics.dt).map_err(setup)?;
+            self.robot
+                .after_step(&mut self.bodies, &mut self.multibody_joints, self.model.data.physics.dt)
+                .map_err(setup)?;
         }
         self.t += 1;
         let view = self.robot.view(&self.multibody_joints).map_err(setup)?;
@@ -215,7 +218,8 @@ impl Env for ReachFlag {
         let speed = self.0.advance(action)?;
         let reached = speed.is_some() && self.0.torso_x() >= FLAG;
         let obs = self.0.observe()?;
-        let mut step = self.0.step_record(obs, vec![(FLAG - self.0.torso_x()) as f32], reached as u8 as f64, speed, reached);
+        let mut step =
+            self.0.step_record(obs, vec![(FLAG - self.0.torso_x()) as f32], reached as u8 as f64, speed, reached);
         step.info.score = reached as u32;
         step.info.episode_return = step.reward;
         Ok(step)
@@ -238,9 +242,13 @@ pub fn skills_then_task(
     controller_episodes: u64,
 ) -> Result<(PretrainedModule, f64, f64), Box<dyn std::error::Error>> {
     let model = own_robot()?;
-    let config = PretrainConfig { episodes, threads: 1, ..PretrainConfig::preset(preset, Method::CmsPrl) };
+    let config = PretrainConfig {
+        episodes,
+        run: cmsprl::run::RunSettings { threads: 1, ..PretrainConfig::preset(preset, Method::CmsPrl).run },
+        ..PretrainConfig::preset(preset, Method::CmsPrl)
+    };
     let env = Box::new(Flat(OwnScene::new(model.clone(), config.horizon)?));
-    let summary = pretrain_in(env, &config, 0, run_dir, false, &mut |row| {
+    let summary = pretrain_in(env, &config.clone().with_seed(0), run_dir, false, &mut |row| {
         if (row.episode + 1) % 50 == 0 {
             println!(
                 "pre-training episode {}: r^m {:.2}, speed {:.2} m/s, discriminator accuracy {:.2}",
@@ -260,7 +268,11 @@ pub fn skills_then_task(
         run_dir.join("motor_primitives").display()
     );
     let mut module = PretrainedModule::load(&run_dir.join("motor_primitives"))?;
-    let hrl = HrlConfig { episodes: controller_episodes, threads: 1, ..HrlConfig::preset(preset) };
+    let hrl = HrlConfig {
+        episodes: controller_episodes,
+        run: cmsprl::run::RunSettings { threads: 1, ..HrlConfig::preset(preset).run },
+        ..HrlConfig::preset(preset)
+    };
     let mut task = ReachFlag(OwnScene::new(model, hrl.horizon)?);
     let (mut agent, _) = train_controller(&mut task, &mut module, &hrl, None, false, &mut |_| Ok(()))?;
     let report = evaluate_controller(&mut task, &mut module, &mut agent, &hrl, 10)?;

@@ -10,6 +10,7 @@
 //! (default `cheetah,walker,quadruped,humanoid 30 3000`, the CPU's fastest arithmetic). Runs go to a
 //! temporary folder, removed at the end. Shares depend on the CPU and on what else runs on it: name both.
 
+use cmsprl::run::JobConfig;
 use std::path::{Path, PathBuf};
 
 use cmsprl::experiment::{TaskMethod, TaskRunSpec, evaluate_task_run, train_task};
@@ -19,7 +20,11 @@ use cmsprl::run::Preset;
 use cmsprl::run::profile::{self, Phase};
 use cmsprl::skills::{Method, PretrainConfig, pretrain};
 
-fn measure(what: &str, robot: &str, run: impl FnOnce() -> Result<(), Box<dyn std::error::Error>>) -> Result<(), Box<dyn std::error::Error>> {
+fn measure(
+    what: &str,
+    robot: &str,
+    run: impl FnOnce() -> Result<(), Box<dyn std::error::Error>>,
+) -> Result<(), Box<dyn std::error::Error>> {
     profile::enable();
     let started = std::time::Instant::now();
     run()?;
@@ -46,9 +51,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let dir: PathBuf = std::env::temp_dir().join(format!("cmsprl-where-time-goes-{}", std::process::id()));
     let cpu = std::fs::read_to_string("/proc/cpuinfo")
         .ok()
-        .and_then(|t| t.lines().find_map(|l| l.strip_prefix("model name").and_then(|r| r.split_once(':')).map(|(_, n)| n.trim().to_string())))
+        .and_then(|t| {
+            t.lines().find_map(|l| {
+                l.strip_prefix("model name").and_then(|r| r.split_once(':')).map(|(_, n)| n.trim().to_string())
+            })
+        })
         .unwrap_or_else(|| std::env::consts::ARCH.into());
-    println!("{cpu}, {precision}, 1 update thread; pre-training {episodes} episodes, task stages {steps} control steps, evaluation 2 episodes");
+    println!(
+        "{cpu}, {precision}, 1 update thread; pre-training {episodes} episodes, task stages {steps} control steps, evaluation 2 episodes"
+    );
     print!("| stage | robot | wall s |");
     for p in Phase::ALL {
         print!(" {} % |", p.name());
@@ -58,11 +69,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for robot in robots.split(',') {
         let pre = dir.join(format!("pretrain-{robot}"));
         let mut config = PretrainConfig::preset(Preset::Default, Method::CmsPrl);
-        (config.episodes, config.threads, config.checkpoint_every) = (episodes, 1, episodes);
+        (config.episodes, config.run.threads, config.run.checkpoint_every) = (episodes, 1, episodes);
         config.sac.precision = precision;
-        measure("pre-training", robot, || Ok(pretrain(robot, &config, 0, &pre, false, &mut |_| Ok(())).map(|_| ())?))?;
+        measure("pre-training", robot, || {
+            Ok(pretrain(robot, &config.clone().with_seed(0), &pre, false, &mut |_| Ok(())).map(|_| ())?)
+        })?;
         let mut task = HrlConfig::preset(Preset::Default);
-        (task.total_steps, task.updates_per, task.threads) = (Some(steps), UpdatesPer::Horizon, 1);
+        (task.total_steps, task.updates_per, task.run.threads) = (Some(steps), UpdatesPer::Horizon, 1);
         task.sac.precision = precision;
         for (what, method) in [("controller", TaskMethod::Hrl), ("SAC baseline", TaskMethod::Sac)] {
             let skills = (method == TaskMethod::Hrl).then(|| pre.clone());

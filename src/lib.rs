@@ -44,7 +44,9 @@ pub mod prelude {
     pub use crate::physics::{Robot, RobotOptions, World, WorldOptions};
     pub use crate::rl::{Sac, SacConfig, SacPolicy, TrainConfig, train};
     pub use crate::robot::{PackagePath, RobotModel, RootKind};
-    pub use crate::run::{EvalReport, Preset, evaluate};
-    pub use crate::skills::{FeatureKind, Method, PretrainConfig, PretrainEnv, PretrainedModule, pretrain, pretrain_in};
+    pub use crate::run::{EvalReport, JobConfig, Preset, RunSettings, evaluate};
+    pub use crate::skills::{
+        FeatureKind, Method, PretrainConfig, PretrainEnv, PretrainedModule, pretrain, pretrain_in,
+    };
     pub use crate::task::make_env;
 }

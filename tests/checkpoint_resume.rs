@@ -18,16 +18,20 @@ fn tiny_config(total_steps: u64) -> TrainConfig {
         random_steps: 100,
         learning_starts: 100,
         schedule: UpdateSchedule::EverySteps { every: 2, updates: 1 },
-        replay_capacity: 500, // smaller than the run: the ring wraps before the checkpoint
-        eval_every: 400,
-        eval_episodes: 2,
-        checkpoint_every: 5,
-        checkpoint_replay: true,
-        seed: 3,
-        threads: 1,
+        replay_capacity: 500,
         towers: None,
         episode_steps: None,
-        blowups: Default::default(),
+        run: cmsprl::run::RunSettings {
+            // smaller than the run: the ring wraps before the checkpoint
+            eval_every: 400,
+            eval_episodes: 2,
+            checkpoint_every: 5,
+            checkpoint_replay: true,
+            seed: 3,
+            threads: 1,
+            blowups: Default::default(),
+            ..Default::default()
+        },
     }
 }
 
@@ -65,7 +69,7 @@ fn assert_same_agent(a: &Sac, b: &Sac) {
 fn load(dir: &Path) -> Result<Sac, CheckpointError> {
     let m = checkpoint::read_manifest(dir)?;
     let cfg: TrainConfig = serde_json::from_value(m.config.clone()).unwrap();
-    let mut sac = Sac::new(m.obs_dim, m.action_dim, cfg.sac, cfg.seed).unwrap();
+    let mut sac = Sac::new(m.obs_dim, m.action_dim, cfg.sac, cfg.run.seed).unwrap();
     checkpoint::restore(dir, &m, &mut sac)?;
     Ok(sac)
 }
@@ -273,13 +277,55 @@ fn every_jobs_resume_takes_exactly_its_budget_and_threads_and_its_identity_leave
         }
     }
     let saved = tiny_config(100);
-    let mut given = TrainConfig { total_steps: 900, threads: 2, seed: 8, eval_episodes: 5, ..saved.clone() };
+    let mut given = TrainConfig {
+        total_steps: 900,
+        run: cmsprl::run::RunSettings { threads: 2, seed: 8, eval_episodes: 5, ..saved.clone().run },
+        ..saved.clone()
+    };
     given.sac.actor_lr = 0.5;
-    check(saved.clone(), given, TrainConfig { total_steps: 900, threads: 2, ..saved });
-    let saved = HrlConfig { episodes: 4, total_steps: None, threads: 1, ..HrlConfig::default() };
-    let given = HrlConfig { episodes: 9, total_steps: Some(70), threads: 2, k: 3, seed: 5, ..saved.clone() };
-    check(saved.clone(), given, HrlConfig { episodes: 9, total_steps: Some(70), threads: 2, ..saved });
-    let saved = PretrainConfig { episodes: 3, threads: 1, ..PretrainConfig::default() };
-    let given = PretrainConfig { episodes: 6, threads: 2, method: Method::Aps, beta: 0.9, ..saved.clone() };
-    check(saved.clone(), given, PretrainConfig { episodes: 6, threads: 2, ..saved });
+    check(
+        saved.clone(),
+        given,
+        TrainConfig { total_steps: 900, run: cmsprl::run::RunSettings { threads: 2, ..saved.run.clone() }, ..saved },
+    );
+    let saved = HrlConfig {
+        episodes: 4,
+        total_steps: None,
+        run: cmsprl::run::RunSettings { threads: 1, ..HrlConfig::default().run },
+        ..HrlConfig::default()
+    };
+    let given = HrlConfig {
+        episodes: 9,
+        total_steps: Some(70),
+        k: 3,
+        run: cmsprl::run::RunSettings { threads: 2, seed: 5, ..saved.clone().run },
+        ..saved.clone()
+    };
+    check(
+        saved.clone(),
+        given,
+        HrlConfig {
+            episodes: 9,
+            total_steps: Some(70),
+            run: cmsprl::run::RunSettings { threads: 2, ..saved.run.clone() },
+            ..saved
+        },
+    );
+    let saved = PretrainConfig {
+        episodes: 3,
+        run: cmsprl::run::RunSettings { threads: 1, ..PretrainConfig::default().run },
+        ..PretrainConfig::default()
+    };
+    let given = PretrainConfig {
+        episodes: 6,
+        method: Method::Aps,
+        beta: 0.9,
+        run: cmsprl::run::RunSettings { threads: 2, ..saved.clone().run },
+        ..saved.clone()
+    };
+    check(
+        saved.clone(),
+        given,
+        PretrainConfig { episodes: 6, run: cmsprl::run::RunSettings { threads: 2, ..saved.run.clone() }, ..saved },
+    );
 }

@@ -360,29 +360,35 @@ fn a_flag_left_out_keeps_the_config_files_value() {
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     // `--seed` and `--threads` used to overwrite the file's values with their defaults (0 and 2).
+    // This file sets them at its top level, as files did before the `[run]` block: still read.
     std::fs::write(dir.join("c.toml"), "seed = 7\nthreads = 1\n").unwrap();
     let config = |folder: &str| -> serde_json::Value {
         serde_json::from_slice(&std::fs::read(dir.join("runs").join(folder).join("config.json")).unwrap()).unwrap()
     };
+    let settings = |c: &serde_json::Value| (c["run"]["seed"].as_u64(), c["run"]["threads"].as_u64());
     let small = ["--steps", "40", "--horizon", "20", "--random-steps", "20", "--hidden-width", "8"];
     run(&dir, &[&["train-sac", "--config", "c.toml"][..], &small].concat());
     let c = config("sac-cheetah-seed7");
-    assert_eq!((c["train"]["seed"].as_u64(), c["train"]["threads"].as_u64()), (Some(7), Some(1)), "{c}");
+    assert_eq!(settings(&c["train"]), (Some(7), Some(1)), "{c}");
     // A flag given wins over the file.
     run(&dir, &[&["train-sac", "--config", "c.toml", "--seed", "3", "--threads", "2"][..], &small].concat());
     let c = config("sac-cheetah-seed3");
-    assert_eq!((c["train"]["seed"].as_u64(), c["train"]["threads"].as_u64()), (Some(3), Some(2)), "{c}");
+    assert_eq!(settings(&c["train"]), (Some(3), Some(2)), "{c}");
     // Without the file, the defaults: seed 0, 2 threads.
     run(&dir, &[&["train-sac", "--name", "plain"][..], &small].concat());
     let c = config("plain");
-    assert_eq!((c["train"]["seed"].as_u64(), c["train"]["threads"].as_u64()), (Some(0), Some(2)), "{c}");
-    // Pre-training and task training take the file's threads too.
-    std::fs::write(dir.join("p.toml"), "threads = 1\n").unwrap();
+    assert_eq!(settings(&c["train"]), (Some(0), Some(2)), "{c}");
+    // Pre-training and task training take the file's seed and threads too, here in the block.
+    std::fs::write(dir.join("p.toml"), "[run]\nseed = 5\nthreads = 1\n").unwrap();
     run(&dir, &["pretrain", "--preset", "quick", "--config", "p.toml", "--name", "pre"]);
-    assert_eq!(config("pre")["pretrain"]["threads"].as_u64(), Some(1));
+    assert_eq!(settings(&config("pre")["pretrain"]), (Some(5), Some(1)));
     let task = ["train", "--robot", "walker", "--task", "gaps", "--method", "sac", "--preset", "quick", "--steps", "60"];
     run(&dir, &[&task[..], &["--config", "c.toml", "--name", "task"]].concat());
     let c = config("task");
-    assert_eq!((c["seed"].as_u64(), c["threads"].as_u64()), (Some(7), Some(1)), "{c}");
+    assert_eq!(settings(&c), (Some(7), Some(1)), "{c}");
+    // A file that gives a setting both ways is refused, naming it.
+    std::fs::write(dir.join("both.toml"), "seed = 1\n[run]\nseed = 2\n").unwrap();
+    let err = fails(&dir, &[&["train-sac", "--config", "both.toml"][..], &small].concat());
+    assert!(err.contains("both.toml") && err.contains("run.seed"), "{err}");
     std::fs::remove_dir_all(&dir).ok();
 }

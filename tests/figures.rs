@@ -3,6 +3,7 @@
 //! pixels), the policy's hidden vectors are what Fig. 8 embeds, and bad input is an error naming
 //! the file.
 
+use cmsprl::run::JobConfig;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
@@ -33,7 +34,7 @@ fn runs() -> &'static [PathBuf] {
         (0..2)
             .map(|seed| {
                 let dir = root.join(format!("pretrain-cheetah-cms-prl-p{seed}"));
-                pretrain("cheetah", &config, seed, &dir, false, &mut |_| Ok(())).unwrap();
+                pretrain("cheetah", &config.clone().with_seed(seed), &dir, false, &mut |_| Ok(())).unwrap();
                 dir
             })
             .collect()
@@ -57,7 +58,8 @@ fn fig7_averages_the_smoothed_runs_and_writes_one_png_per_robot() {
     assert_eq!(band.x, (0..8).map(f64::from).collect::<Vec<_>>());
     // The band is mean ± std, the mean that of the two runs' moving averages (checked below).
     let (lo, hi) = (band.lower(), band.upper());
-    assert!((0..8).all(|i| (lo[i] - (band.mean[i] - band.std[i])).abs() < 1e-12 && (hi[i] - (band.mean[i] + band.std[i])).abs() < 1e-12));
+    assert!((0..8).all(|i| (lo[i] - (band.mean[i] - band.std[i])).abs() < 1e-12
+        && (hi[i] - (band.mean[i] + band.std[i])).abs() < 1e-12));
     assert!(band.std.iter().any(|&s| s > 0.0), "two runs of other seeds differ somewhere");
     let column = |run: &Path| -> Vec<f64> {
         let text = std::fs::read_to_string(run.join("metrics.csv")).unwrap();

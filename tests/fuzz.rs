@@ -8,6 +8,7 @@
 
 mod common;
 
+use cmsprl::run::JobConfig;
 use std::fs;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};
@@ -259,7 +260,11 @@ fn mutated_config_and_grid_files_load_or_name_the_file() {
     for (i, name) in ["quick", "cheetah", "paper"].into_iter().enumerate() {
         let path = dir.join(format!("{name}.toml"));
         fs::copy(format!("grids/{name}.toml"), &path).unwrap();
-        failures.extend(fuzz(name, 43 + i as u64, &path, 80, &mut || match Grid::load(&path, &dir.join("runs"), &dir.join("results")) {
+        failures.extend(fuzz(name, 43 + i as u64, &path, 80, &mut || match Grid::load(
+            &path,
+            &dir.join("runs"),
+            &dir.join("results"),
+        ) {
             Ok(grid) if grid.stages.is_empty() => Err("a grid of no stages loaded".into()),
             Ok(grid) => grid.stages.iter().try_for_each(|stage| match &stage.kind {
                 StageKind::Pretrain { config, .. } => config.validate().map_err(|e| format!("{}: {e}", stage.id)),
@@ -308,15 +313,18 @@ fn mutated_checkpoints_and_modules_are_refused_or_identical() {
         learning_starts: 50,
         schedule: UpdateSchedule::EverySteps { every: 4, updates: 1 },
         replay_capacity: 300,
-        eval_every: 0,
-        eval_episodes: 1,
-        checkpoint_every: 100,
-        checkpoint_replay: true,
-        seed: 5,
-        threads: 1,
         towers: None,
         episode_steps: None,
-        blowups: Default::default(),
+        run: cmsprl::run::RunSettings {
+            eval_every: 0,
+            eval_episodes: 1,
+            checkpoint_every: 100,
+            checkpoint_replay: true,
+            seed: 5,
+            threads: 1,
+            blowups: Default::default(),
+            ..Default::default()
+        },
     };
     let dir = run.join("checkpoint");
     cmsprl::rl::train(&mut common::PointMass::new(), &config, Some(&dir), false, &mut |_| Ok(())).unwrap();
@@ -335,8 +343,10 @@ fn mutated_checkpoints_and_modules_are_refused_or_identical() {
     }
     // A motor primitive module from a short pre-training.
     let pre = scratch("module");
-    cmsprl::skills::pretrain("cheetah", &common::tiny_pretrain(Method::CmsPrl), 3, &pre, false, &mut |_| Ok(()))
-        .unwrap();
+    cmsprl::skills::pretrain("cheetah", &common::tiny_pretrain(Method::CmsPrl).with_seed(3), &pre, false, &mut |_| {
+        Ok(())
+    })
+    .unwrap();
     let module_dir = pre.join("motor_primitives");
     let module_content = |m: &PretrainedModule| {
         let mut out = bits(m.actor_params());

@@ -68,7 +68,7 @@ fn a_small_grid_expands_into_the_expected_stages() {
     assert_eq!(deps("eval-cheetah-hurdles-sac-p0-t0"), vec!["task-cheetah-hurdles-sac-p0-t0"]);
     // Seeds 1000 p + t; the Walker's step budget; the controller drives its own pre-training run.
     let StageKind::Task { spec, .. } = &g.stage("task-walker-hurdles-cms-prl-p1-t0").unwrap().kind else { panic!() };
-    assert_eq!((spec.config.seed, spec.config.total_steps), (1000, Some(500)));
+    assert_eq!((spec.config.run.seed, spec.config.total_steps), (1000, Some(500)));
     assert_eq!(spec.config.updates_per, cmsprl::hrl::UpdatesPer::Horizon);
     assert_eq!(spec.skills.as_deref(), Some(g.root.join("pretrain-walker-cms-prl-p1").as_path()));
     let StageKind::Task { spec, .. } = &g.stage("task-cheetah-hurdles-sac-p0-t0").unwrap().kind else { panic!() };
@@ -342,8 +342,14 @@ fn records_outlive_the_run_folders_and_only_a_matching_record_counts() {
     assert!(before.contains("cheetah,hurdles,"), "{before}");
     // Each record holds the small part of its run, closed by stage.json; no checkpoint.
     for (stage, files) in [
-        ("pretrain-cheetah-cms-prl-p0", &["run.json", "config.json", "metrics.csv", "stage.json", "motor_primitives"][..]),
-        ("task-cheetah-hurdles-cms-prl-p0-t0", &["run.json", "config.json", "metrics.csv", "stage.json", "eval.json"][..]),
+        (
+            "pretrain-cheetah-cms-prl-p0",
+            &["run.json", "config.json", "metrics.csv", "stage.json", "motor_primitives"][..],
+        ),
+        (
+            "task-cheetah-hurdles-cms-prl-p0-t0",
+            &["run.json", "config.json", "metrics.csv", "stage.json", "eval.json"][..],
+        ),
     ] {
         let record = g.records.join(stage);
         for f in files {
@@ -352,7 +358,11 @@ fn records_outlive_the_run_folders_and_only_a_matching_record_counts() {
         assert!(!record.join("checkpoint").exists(), "{stage}");
     }
     let t = tables(std::slice::from_ref(&g), None).unwrap();
-    assert!(t.caption.contains(&format!("f32 on {}: cheetah hurdles", cmsprl::experiment::record::cpu_name())), "{}", t.caption);
+    assert!(
+        t.caption.contains(&format!("f32 on {}: cheetah hurdles", cmsprl::experiment::record::cpu_name())),
+        "{}",
+        t.caption
+    );
 
     // The machine is gone: every stage is done from its record alone, and the tables are the same.
     std::fs::remove_dir_all(dir.join("runs")).unwrap();
@@ -373,11 +383,15 @@ fn records_outlive_the_run_folders_and_only_a_matching_record_counts() {
     // A record of another run is not counted: another task config, or a record whose identity was
     // changed (here the pre-training's seed), or one that does not close with its stage.json.
     std::fs::remove_dir_all(dir.join("runs")).unwrap();
-    let changed = grid(&dir, &QUICK.replace("[task]\npreset = \"quick\"", "[task]\npreset = \"default\"\nepisodes = 4"));
+    let changed =
+        grid(&dir, &QUICK.replace("[task]\npreset = \"quick\"", "[task]\npreset = \"default\"\nepisodes = 4"));
     assert_eq!(changed.status(&changed.stages[0]), StageStatus::Done);
     assert_eq!(changed.status(&changed.stages[1]), StageStatus::Missing);
     assert_eq!(changed.status(&changed.stages[2]), StageStatus::Missing);
-    assert_eq!(cells(&changed), "robot,task,sac,aps,diayn-c,cms-prl,random,n_sac,n_aps,n_diayn-c,n_cms-prl\ncheetah,hurdles,,,,,,,,,\n");
+    assert_eq!(
+        cells(&changed),
+        "robot,task,sac,aps,diayn-c,cms-prl,random,n_sac,n_aps,n_diayn-c,n_cms-prl\ncheetah,hurdles,,,,,,,,,\n"
+    );
     let run_json = g.records.join("pretrain-cheetah-cms-prl-p0/run.json");
     let text = std::fs::read_to_string(&run_json).unwrap();
     std::fs::write(&run_json, text.replace("\"seed\": 0", "\"seed\": 7")).unwrap();
@@ -434,8 +448,9 @@ fn every_committed_grid_file_loads_and_the_rows_hold_the_whole_protocol() {
         let grid = match Grid::load(file, &dir.join("runs"), &dir.join("results")) {
             Ok(grid) => grid,
             // A bf16 grid (the Cheetah row's) is refused, by name, where the CPU has no matrix tiles.
-            Err(e) if Grid::read(file).unwrap().precision == Some(cmsprl::nn::Precision::Bf16)
-                && cmsprl::nn::Precision::fastest() != cmsprl::nn::Precision::Bf16 =>
+            Err(e)
+                if Grid::read(file).unwrap().precision == Some(cmsprl::nn::Precision::Bf16)
+                    && cmsprl::nn::Precision::fastest() != cmsprl::nn::Precision::Bf16 =>
             {
                 assert!(e.to_string().contains("AMX"), "{}: {e}", file.display());
                 continue;
@@ -461,7 +476,8 @@ fn every_committed_grid_file_loads_and_the_rows_hold_the_whole_protocol() {
     }
     // The β = 0.9 Walker variant is the Walker row's CMS-PRL column with its config file laid over
     // the preset: the same stages by name, other runs by identity.
-    let load = |name: &str| Grid::load(Path::new(&format!("grids/{name}.toml")), &dir.join("runs"), &dir.join("results"));
+    let load =
+        |name: &str| Grid::load(Path::new(&format!("grids/{name}.toml")), &dir.join("runs"), &dir.join("results"));
     let (paper, variant) = (load("walker").unwrap(), load("walker-beta0.9").unwrap());
     let pretrain = |g: &Grid| match &g.stage("pretrain-walker-cms-prl-p0").unwrap().kind {
         StageKind::Pretrain { config, .. } => config.clone(),

@@ -10,9 +10,9 @@ use std::sync::Arc;
 
 use cmsprl::env::{Env, EnvError, FnPolicy, Reset, RobotStep, Step, StepInfo, check_action};
 use cmsprl::hrl::{self, HighLevel, HrlConfig, MotorPrimitives, RandomPrimitives, SkillEnv};
-use cmsprl::run::Preset;
 use cmsprl::rl::{self, EpisodeRow, SacConfig};
 use cmsprl::robot::RobotModel;
+use cmsprl::run::Preset;
 use cmsprl::task::TaskEnv;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -111,10 +111,13 @@ fn toy_config(episodes: u64) -> HrlConfig {
         updates_per_episode: 20,
         random_episodes: 4,
         replay_capacity: 5_000,
-        eval_every: 0,
-        eval_episodes: 20,
-        checkpoint_every: 5,
-        seed: 1,
+        run: cmsprl::run::RunSettings {
+            eval_every: 0,
+            eval_episodes: 20,
+            checkpoint_every: 5,
+            seed: 1,
+            ..HrlConfig::default().run
+        },
         ..HrlConfig::default()
     }
 }

@@ -7,6 +7,7 @@
 mod own_env;
 
 use cmsprl::env::{Env, EnvError, Reset, Step};
+use cmsprl::run::JobConfig;
 use cmsprl::run::Preset;
 use cmsprl::skills::{FeatureKind, Method, PretrainConfig, PretrainEnv, PretrainedModule, pretrain_in};
 use own_env::{Flat, OwnScene, own_robot};
@@ -18,7 +19,11 @@ fn scratch(name: &str) -> std::path::PathBuf {
 }
 
 fn config(episodes: u64) -> PretrainConfig {
-    PretrainConfig { episodes, threads: 1, ..PretrainConfig::preset(Preset::Quick, Method::CmsPrl) }
+    PretrainConfig {
+        episodes,
+        run: cmsprl::run::RunSettings { threads: 1, ..PretrainConfig::preset(Preset::Quick, Method::CmsPrl).run },
+        ..PretrainConfig::preset(Preset::Quick, Method::CmsPrl)
+    }
 }
 
 fn flat() -> Box<Flat> {
@@ -74,21 +79,22 @@ fn tensors(run: &std::path::Path) -> String {
 #[test]
 fn skills_pretrain_in_an_outside_environment_and_resume_only_there() {
     let (whole, parts) = (scratch("whole"), scratch("parts"));
-    pretrain_in(flat(), &config(6), 0, &whole, false, &mut |_| Ok(())).unwrap();
+    pretrain_in(flat(), &config(6).with_seed(0), &whole, false, &mut |_| Ok(())).unwrap();
     let module = PretrainedModule::load(&whole.join("motor_primitives")).unwrap();
     assert_eq!(module.manifest.robot, "own-cheetah");
     assert_eq!((module.manifest.feature, module.manifest.feature_dim), (FeatureKind::Env, 5));
     assert_eq!(module.manifest.episodes, 6);
     // Stopped after 4 episodes and resumed to 6: the same module, bit for bit (its file is named by
     // its content), also collecting ahead on a forked environment.
-    pretrain_in(flat(), &config(4), 0, &parts, false, &mut |_| Ok(())).unwrap();
-    let err = pretrain_in(Box::new(Renamed(flat())), &config(6), 0, &parts, true, &mut |_| Ok(())).unwrap_err();
+    pretrain_in(flat(), &config(4).with_seed(0), &parts, false, &mut |_| Ok(())).unwrap();
+    let err =
+        pretrain_in(Box::new(Renamed(flat())), &config(6).with_seed(0), &parts, true, &mut |_| Ok(())).unwrap_err();
     assert!(err.to_string().contains("someone-else") && err.to_string().contains("own-cheetah"), "{err}");
-    pretrain_in(flat(), &config(6), 0, &parts, true, &mut |_| Ok(())).unwrap();
+    pretrain_in(flat(), &config(6).with_seed(0), &parts, true, &mut |_| Ok(())).unwrap();
     assert_eq!(tensors(&parts), tensors(&whole));
     let ahead = scratch("ahead");
     let collecting = PretrainConfig { collect_ahead: true, ..config(3) };
-    pretrain_in(flat(), &collecting, 0, &ahead, false, &mut |_| Ok(())).unwrap();
+    pretrain_in(flat(), &collecting.clone().with_seed(0), &ahead, false, &mut |_| Ok(())).unwrap();
     assert_eq!(PretrainedModule::load(&ahead.join("motor_primitives")).unwrap().manifest.episodes, 3);
     for d in [whole, parts, ahead] {
         std::fs::remove_dir_all(d).unwrap();

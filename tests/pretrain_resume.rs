@@ -4,6 +4,7 @@
 //! order and collecting ahead (whose checkpoints hold the episode rolled out ahead). A resume is
 //! refused for another robot, method or seed, and a second process is refused while one owns the run.
 
+use cmsprl::run::JobConfig;
 use std::path::{Path, PathBuf};
 
 use cmsprl::skills::{Method, PretrainConfig, SkillError, pretrain};
@@ -17,7 +18,11 @@ fn run_dir(name: &str) -> PathBuf {
 mod common;
 
 fn config(method: Method, episodes: u64) -> PretrainConfig {
-    PretrainConfig { episodes, checkpoint_every: 2, ..common::tiny_pretrain(method) }
+    PretrainConfig {
+        episodes,
+        run: cmsprl::run::RunSettings { checkpoint_every: 2, ..common::tiny_pretrain(method).run },
+        ..common::tiny_pretrain(method)
+    }
 }
 
 fn ahead(method: Method, episodes: u64) -> PretrainConfig {
@@ -53,16 +58,16 @@ fn checkpoint_files(dir: &Path) -> Vec<(String, Vec<u8>)> {
 /// run that had 9 episodes from the start.
 fn resumes_exactly(name: &str, config: impl Fn(u64) -> PretrainConfig) {
     let (whole, parts) = (run_dir(&format!("whole-{name}")), run_dir(&format!("parts-{name}")));
-    pretrain("cheetah", &config(7), 3, &whole, false, &mut |_| Ok(())).unwrap();
+    pretrain("cheetah", &config(7).with_seed(3), &whole, false, &mut |_| Ok(())).unwrap();
     // Stopped while its fifth episode's row is handed on: the last checkpoint is at 4 episodes,
     // and metrics.csv already holds the fifth row, which the resumed run writes again.
-    let err = pretrain("cheetah", &config(7), 3, &parts, false, &mut |r| {
+    let err = pretrain("cheetah", &config(7).with_seed(3), &parts, false, &mut |r| {
         if r.episode == 4 { Err(SkillError::Stopped("test".into())) } else { Ok(()) }
     })
     .unwrap_err();
     assert!(matches!(err, SkillError::Stopped(_)), "{err}");
     assert_eq!(rows(&parts).len(), 1 + 5);
-    let summary = pretrain("cheetah", &config(7), 3, &parts, true, &mut |_| Ok(())).unwrap();
+    let summary = pretrain("cheetah", &config(7).with_seed(3), &parts, true, &mut |_| Ok(())).unwrap();
     assert_eq!(summary.episodes, 7);
     assert_eq!(rows(&parts), rows(&whole), "{name}: metrics rows");
     let module = common::module_tensors;
@@ -70,8 +75,8 @@ fn resumes_exactly(name: &str, config: impl Fn(u64) -> PretrainConfig) {
     assert_eq!(checkpoint_files(&parts), checkpoint_files(&whole), "{name}: checkpoint tensors and replay");
     // Extending a finished run: 2 more episodes from its checkpoint equal a 9-episode run.
     let longer = run_dir(&format!("longer-{name}"));
-    pretrain("cheetah", &config(9), 3, &longer, false, &mut |_| Ok(())).unwrap();
-    pretrain("cheetah", &config(9), 3, &parts, true, &mut |_| Ok(())).unwrap();
+    pretrain("cheetah", &config(9).with_seed(3), &longer, false, &mut |_| Ok(())).unwrap();
+    pretrain("cheetah", &config(9).with_seed(3), &parts, true, &mut |_| Ok(())).unwrap();
     assert_eq!(module(&parts), module(&longer), "{name}: extended run");
     for d in [whole, parts, longer] {
         std::fs::remove_dir_all(d).unwrap();
@@ -91,10 +96,13 @@ fn collecting_ahead_resumes_exactly_and_gives_the_same_bits_on_one_thread_or_two
         resumes_exactly(&format!("{method}-ahead"), |episodes| ahead(method, episodes));
     }
     let dirs = ["in-order", "ahead-1", "ahead-2"].map(run_dir);
-    pretrain("cheetah", &config(Method::CmsPrl, 5), 3, &dirs[0], false, &mut |_| Ok(())).unwrap();
+    pretrain("cheetah", &config(Method::CmsPrl, 5).with_seed(3), &dirs[0], false, &mut |_| Ok(())).unwrap();
     for (dir, threads) in dirs[1..].iter().zip([1, 2]) {
-        let c = PretrainConfig { threads, ..ahead(Method::CmsPrl, 5) };
-        pretrain("cheetah", &c, 3, dir, false, &mut |_| Ok(())).unwrap();
+        let c = PretrainConfig {
+            run: cmsprl::run::RunSettings { threads, ..ahead(Method::CmsPrl, 5).run },
+            ..ahead(Method::CmsPrl, 5)
+        };
+        pretrain("cheetah", &c.clone().with_seed(3), dir, false, &mut |_| Ok(())).unwrap();
     }
     assert_eq!(common::module_tensors(&dirs[1]), common::module_tensors(&dirs[2]), "one thread or two");
     assert_eq!(rows(&dirs[1]), rows(&dirs[2]));
@@ -124,7 +132,7 @@ fn copy_checkpoint(from: &Path, to: &Path) {
 fn another_runs_checkpoint_is_refused_naming_the_field_or_the_run_id() {
     let ran = |robot: &str, c: PretrainConfig, seed, name: &str| {
         let dir = run_dir(name);
-        pretrain(robot, &c, seed, &dir, false, &mut |_| Ok(())).unwrap();
+        pretrain(robot, &c.clone().with_seed(seed), &dir, false, &mut |_| Ok(())).unwrap();
         dir
     };
     let ours = ran("cheetah", config(Method::CmsPrl, 2), 0, "ours");
@@ -132,23 +140,30 @@ fn another_runs_checkpoint_is_refused_naming_the_field_or_the_run_id() {
     // identity names the field, though `run.json` (this run's) agrees with the flags.
     let walker = ran("walker", config(Method::CmsPrl, 2), 0, "walker");
     copy_checkpoint(&ours, &walker);
-    let err =
-        pretrain("walker", &config(Method::CmsPrl, 3), 0, &walker, true, &mut |_| Ok(())).unwrap_err().to_string();
+    let err = pretrain("walker", &config(Method::CmsPrl, 3).with_seed(0), &walker, true, &mut |_| Ok(()))
+        .unwrap_err()
+        .to_string();
     assert!(err.contains("checkpoint/manifest.json: robot is cheetah, not walker"), "{err}");
     let seed = ran("cheetah", config(Method::CmsPrl, 2), 4, "seed4");
     copy_checkpoint(&seed, &ours);
-    let err = pretrain("cheetah", &config(Method::CmsPrl, 3), 0, &ours, true, &mut |_| Ok(())).unwrap_err().to_string();
+    let err = pretrain("cheetah", &config(Method::CmsPrl, 3).with_seed(0), &ours, true, &mut |_| Ok(()))
+        .unwrap_err()
+        .to_string();
     assert!(err.contains("manifest.json: seed is 4, not 0"), "{err}");
     let mut fast = config(Method::CmsPrl, 2);
     fast.sac.actor_lr = 1e-3;
     let lr = ran("cheetah", fast, 0, "lr");
     copy_checkpoint(&lr, &ours);
-    let err = pretrain("cheetah", &config(Method::CmsPrl, 3), 0, &ours, true, &mut |_| Ok(())).unwrap_err().to_string();
+    let err = pretrain("cheetah", &config(Method::CmsPrl, 3).with_seed(0), &ours, true, &mut |_| Ok(()))
+        .unwrap_err()
+        .to_string();
     assert!(err.contains("manifest.json: sac.actor_lr is 0.001, not 0.0003"), "{err}");
     // The same flags, another run: the run ids differ, and both are named.
     let twin = ran("cheetah", config(Method::CmsPrl, 2), 0, "twin");
     copy_checkpoint(&twin, &ours);
-    let err = pretrain("cheetah", &config(Method::CmsPrl, 3), 0, &ours, true, &mut |_| Ok(())).unwrap_err().to_string();
+    let err = pretrain("cheetah", &config(Method::CmsPrl, 3).with_seed(0), &ours, true, &mut |_| Ok(()))
+        .unwrap_err()
+        .to_string();
     assert!(err.contains(&run_id(&twin)) && err.contains(&run_id(&ours)) && err.contains("another run"), "{err}");
     // Another run's tensor file of the same step under this checkpoint's name: refused on load.
     let own = ran("cheetah", config(Method::CmsPrl, 2), 0, "own");
@@ -157,7 +172,9 @@ fn another_runs_checkpoint_is_refused_naming_the_field_or_the_run_id() {
     assert_eq!(m.progress, s.progress, "the same step");
     assert_ne!(m.model_file, s.model_file, "file names carry the run id");
     std::fs::copy(seed.join("checkpoint").join(&s.model_file), own.join("checkpoint").join(&m.model_file)).unwrap();
-    let err = pretrain("cheetah", &config(Method::CmsPrl, 3), 0, &own, true, &mut |_| Ok(())).unwrap_err().to_string();
+    let err = pretrain("cheetah", &config(Method::CmsPrl, 3).with_seed(0), &own, true, &mut |_| Ok(()))
+        .unwrap_err()
+        .to_string();
     assert!(err.contains(&m.model_file) && err.contains("belongs to checkpoint"), "{err}");
     for d in [ours, walker, seed, lr, twin, own] {
         let _ = std::fs::remove_dir_all(d);
@@ -175,18 +192,20 @@ fn a_robot_file_edited_between_start_and_resume_is_refused_naming_the_file() {
     }
     let toml = robot.join("cheetah.toml");
     let name = toml.display().to_string();
-    pretrain(&name, &config(Method::CmsPrl, 2), 0, &dir, false, &mut |_| Ok(())).unwrap();
+    pretrain(&name, &config(Method::CmsPrl, 2).with_seed(0), &dir, false, &mut |_| Ok(())).unwrap();
     // Unchanged, it resumes; its files edited in place, it is another robot.
-    pretrain(&name, &config(Method::CmsPrl, 3), 0, &dir, true, &mut |_| Ok(())).unwrap();
+    pretrain(&name, &config(Method::CmsPrl, 3).with_seed(0), &dir, true, &mut |_| Ok(())).unwrap();
     let text = std::fs::read_to_string(&toml).unwrap();
     std::fs::write(&toml, format!("{text}\n# edited\n")).unwrap();
-    let err = pretrain(&name, &config(Method::CmsPrl, 4), 0, &dir, true, &mut |_| Ok(())).unwrap_err().to_string();
+    let err =
+        pretrain(&name, &config(Method::CmsPrl, 4).with_seed(0), &dir, true, &mut |_| Ok(())).unwrap_err().to_string();
     assert!(err.contains("run.json: robot_digest") && err.contains("cheetah.toml crc32"), "{err}");
     std::fs::write(&toml, &text).unwrap();
     let urdf = robot.join("cheetah.urdf");
     let original = std::fs::read_to_string(&urdf).unwrap();
     std::fs::write(&urdf, format!("{original}\n<!-- edited -->\n")).unwrap();
-    let err = pretrain(&name, &config(Method::CmsPrl, 4), 0, &dir, true, &mut |_| Ok(())).unwrap_err().to_string();
+    let err =
+        pretrain(&name, &config(Method::CmsPrl, 4).with_seed(0), &dir, true, &mut |_| Ok(())).unwrap_err().to_string();
     assert!(err.contains("robot_digest") && err.contains("cheetah.urdf crc32"), "{err}");
     for d in [dir, robot] {
         let _ = std::fs::remove_dir_all(d);
@@ -196,25 +215,27 @@ fn a_robot_file_edited_between_start_and_resume_is_refused_naming_the_file() {
 #[test]
 fn a_resume_is_the_same_run_or_refused() {
     let dir = run_dir("identity");
-    pretrain("cheetah", &config(Method::CmsPrl, 2), 0, &dir, false, &mut |_| Ok(())).unwrap();
-    let again = pretrain("cheetah", &config(Method::CmsPrl, 2), 0, &dir, false, &mut |_| Ok(())).unwrap_err();
+    pretrain("cheetah", &config(Method::CmsPrl, 2).with_seed(0), &dir, false, &mut |_| Ok(())).unwrap();
+    let again = pretrain("cheetah", &config(Method::CmsPrl, 2).with_seed(0), &dir, false, &mut |_| Ok(())).unwrap_err();
     assert!(again.to_string().contains("already holds a pre-training run"), "{again}");
-    let seed = pretrain("cheetah", &config(Method::CmsPrl, 3), 1, &dir, true, &mut |_| Ok(())).unwrap_err();
+    let seed = pretrain("cheetah", &config(Method::CmsPrl, 3).with_seed(1), &dir, true, &mut |_| Ok(())).unwrap_err();
     assert!(seed.to_string().contains("run.json: seed is 0, not 1"), "{seed}");
-    let method = pretrain("cheetah", &config(Method::DiaynC, 3), 0, &dir, true, &mut |_| Ok(())).unwrap_err();
+    let method = pretrain("cheetah", &config(Method::DiaynC, 3).with_seed(0), &dir, true, &mut |_| Ok(())).unwrap_err();
     assert!(method.to_string().contains("method is cms-prl, not diayn-c"), "{method}");
-    let robot = pretrain("walker", &config(Method::CmsPrl, 3), 0, &dir, true, &mut |_| Ok(())).unwrap_err();
+    let robot = pretrain("walker", &config(Method::CmsPrl, 3).with_seed(0), &dir, true, &mut |_| Ok(())).unwrap_err();
     assert!(robot.to_string().contains("robot is cheetah, not walker"), "{robot}");
     let fresh = run_dir("no-checkpoint");
-    let err = pretrain("cheetah", &config(Method::CmsPrl, 2), 0, &fresh, true, &mut |_| Ok(())).unwrap_err();
+    let err = pretrain("cheetah", &config(Method::CmsPrl, 2).with_seed(0), &fresh, true, &mut |_| Ok(())).unwrap_err();
     assert!(err.to_string().contains("no checkpoint"), "{err}");
     assert!(!fresh.exists(), "a refused resume leaves no folder");
     // While a run is in progress its folder is locked against a second owner.
     let busy = run_dir("busy");
-    let err = pretrain("cheetah", &config(Method::CmsPrl, 2), 0, &busy, false, &mut |_| {
-        let second = pretrain("cheetah", &config(Method::CmsPrl, 2), 0, &run_dir("other"), false, &mut |_| Ok(()));
+    let err = pretrain("cheetah", &config(Method::CmsPrl, 2).with_seed(0), &busy, false, &mut |_| {
+        let second =
+            pretrain("cheetah", &config(Method::CmsPrl, 2).with_seed(0), &run_dir("other"), false, &mut |_| Ok(()));
         assert!(second.is_ok(), "another folder is free");
-        let clash = pretrain("cheetah", &config(Method::CmsPrl, 2), 0, &busy, false, &mut |_| Ok(())).unwrap_err();
+        let clash =
+            pretrain("cheetah", &config(Method::CmsPrl, 2).with_seed(0), &busy, false, &mut |_| Ok(())).unwrap_err();
         Err(SkillError::Stopped(clash.to_string()))
     })
     .unwrap_err();

@@ -375,8 +375,14 @@ fn a_sac_run_on_a_robot_that_blows_up_stops_naming_it() {
     let model = Arc::new(RobotModel::from_toml_file(Path::new(&data("blowup/tiny.toml"))).unwrap());
     let mut env = cmsprl::task::BasicEnv::new(model, Default::default()).unwrap();
     let sac = SacConfig { batch_size: 4, hidden_width: 8, hidden_depth: 1, ..SacConfig::default() };
-    let config =
-        TrainConfig { sac, total_steps: 100, random_steps: 5, learning_starts: 5, eval_every: 0, ..Default::default() };
+    let config = TrainConfig {
+        sac,
+        total_steps: 100,
+        random_steps: 5,
+        learning_starts: 5,
+        run: cmsprl::run::RunSettings { eval_every: 0, ..TrainConfig::default().run },
+        ..Default::default()
+    };
     let mut rows: Vec<EpisodeRow> = Vec::new();
     let err = train(&mut env, &config, None, false, &mut |row| {
         rows.push(row.clone());

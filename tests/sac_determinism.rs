@@ -21,10 +21,13 @@ fn config(threads: usize) -> TrainConfig {
         learning_starts: 100,
         schedule: UpdateSchedule::PerEpisode { updates: 10 },
         replay_capacity: 1000,
-        eval_every: 0,
-        checkpoint_every: 0,
-        seed: 9,
-        threads,
+        run: cmsprl::run::RunSettings {
+            eval_every: 0,
+            checkpoint_every: 0,
+            seed: 9,
+            threads,
+            ..TrainConfig::default().run
+        },
         ..TrainConfig::default()
     }
 }

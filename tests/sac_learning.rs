@@ -29,15 +29,18 @@ pub fn learning_config(seed: u64) -> TrainConfig {
         learning_starts: 500,
         schedule: UpdateSchedule::EverySteps { every: 1, updates: 1 },
         replay_capacity: 100_000,
-        eval_every: 2_000,
-        eval_episodes: 20,
-        checkpoint_every: 0,
-        checkpoint_replay: false,
-        seed,
-        threads: 1,
         towers: None,
         episode_steps: None,
-        blowups: Default::default(),
+        run: cmsprl::run::RunSettings {
+            eval_every: 2_000,
+            eval_episodes: 20,
+            checkpoint_every: 0,
+            checkpoint_replay: false,
+            seed,
+            threads: 1,
+            blowups: Default::default(),
+            ..Default::default()
+        },
     }
 }
 

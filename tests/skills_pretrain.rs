@@ -2,6 +2,7 @@
 //! leaves a loadable motor primitive module; runs are deterministic; damaged modules are refused
 //! with typed errors; φ has the shapes docs/method.md "Feature function φ" gives; the skill report rolls a module out.
 
+use cmsprl::run::JobConfig;
 use std::path::PathBuf;
 use std::sync::Arc;
 
@@ -32,7 +33,7 @@ fn every_method_runs_quick_on_the_cheetah_and_leaves_a_loadable_module() {
         let config = PretrainConfig::preset(Preset::Quick, method);
         let mut rows = Vec::new();
         let t = std::time::Instant::now();
-        let summary = pretrain("cheetah", &config, 1, &dir, false, &mut |r| {
+        let summary = pretrain("cheetah", &config.clone().with_seed(1), &dir, false, &mut |r| {
             rows.push(r.clone());
             Ok(())
         })
@@ -71,13 +72,13 @@ fn the_same_seed_gives_the_same_run() {
     let config = tiny(Method::CmsPrl);
     let strip = |dir: &PathBuf| common::deterministic_metrics(&dir.join("metrics.csv"));
     let (a, b) = (run_dir("det-a"), run_dir("det-b"));
-    pretrain("cheetah", &config, 7, &a, false, &mut |_| Ok(())).unwrap();
-    pretrain("cheetah", &config, 7, &b, false, &mut |_| Ok(())).unwrap();
+    pretrain("cheetah", &config.clone().with_seed(7), &a, false, &mut |_| Ok(())).unwrap();
+    pretrain("cheetah", &config.clone().with_seed(7), &b, false, &mut |_| Ok(())).unwrap();
     assert_eq!(strip(&a), strip(&b));
     let tensors = |d: &PathBuf| common::module_tensors(d);
     assert_eq!(tensors(&a), tensors(&b));
     let c = run_dir("det-c");
-    pretrain("cheetah", &config, 8, &c, false, &mut |_| Ok(())).unwrap();
+    pretrain("cheetah", &config.clone().with_seed(8), &c, false, &mut |_| Ok(())).unwrap();
     assert_ne!(tensors(&a), tensors(&c), "another seed, another run");
     for d in [a, b, c] {
         std::fs::remove_dir_all(d).unwrap();
@@ -87,7 +88,7 @@ fn the_same_seed_gives_the_same_run() {
 #[test]
 fn damaged_modules_and_bad_configs_are_refused_with_typed_errors() {
     let dir = run_dir("damaged");
-    pretrain("cheetah", &tiny(Method::DiaynC), 2, &dir, false, &mut |_| Ok(())).unwrap();
+    pretrain("cheetah", &tiny(Method::DiaynC).with_seed(2), &dir, false, &mut |_| Ok(())).unwrap();
     let module_dir = dir.join("motor_primitives");
     let manifest_path = module_dir.join("manifest.json");
     let sealed: serde_json::Value = serde_json::from_slice(&std::fs::read(&manifest_path).unwrap()).unwrap();
@@ -159,9 +160,10 @@ fn damaged_modules_and_bad_configs_are_refused_with_typed_errors() {
     std::fs::remove_dir_all(&dir).unwrap();
 
     let bad = PretrainConfig { skill_std: -1.0, ..tiny(Method::CmsPrl) };
-    let err = pretrain("cheetah", &bad, 0, &run_dir("never"), false, &mut |_| Ok(())).unwrap_err();
+    let err = pretrain("cheetah", &bad.clone().with_seed(0), &run_dir("never"), false, &mut |_| Ok(())).unwrap_err();
     assert!(matches!(err, SkillError::BadConfig { field: "skill_std", .. }), "{err}");
-    let err = pretrain("unicorn", &tiny(Method::CmsPrl), 0, &run_dir("never"), false, &mut |_| Ok(())).unwrap_err();
+    let err =
+        pretrain("unicorn", &tiny(Method::CmsPrl).with_seed(0), &run_dir("never"), false, &mut |_| Ok(())).unwrap_err();
     assert!(matches!(err, SkillError::Robot(_)), "{err}");
 }
 
@@ -211,7 +213,7 @@ fn features_have_the_shapes_method_md_gives() {
 #[test]
 fn the_skill_report_rolls_out_latent_and_discrete_skills() {
     let dir = run_dir("report");
-    pretrain("cheetah", &tiny(Method::CmsPrl), 4, &dir, false, &mut |_| Ok(())).unwrap();
+    pretrain("cheetah", &tiny(Method::CmsPrl).with_seed(4), &dir, false, &mut |_| Ok(())).unwrap();
     let mut module = PretrainedModule::load(&dir.join("motor_primitives")).unwrap();
     let config =
         SkillReportConfig { latent_skills: 4, discrete_episodes: 1, steps: Some(15), ..SkillReportConfig::default() };

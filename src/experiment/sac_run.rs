@@ -21,7 +21,7 @@ pub struct SacRunSpec {
     pub robot: String,
     /// T: control steps per episode.
     pub horizon: usize,
-    /// The run's config; `config.seed` is its seed.
+    /// The run's config; `config.run.seed` is its seed.
     pub config: TrainConfig,
 }
 
@@ -41,7 +41,7 @@ impl SacRunSpec {
 
     /// The run folder's name when none is given: `sac-<robot>-seed<seed>`.
     pub fn default_name(&self) -> String {
-        format!("sac-{}-seed{}", name_part(&self.robot), self.config.seed)
+        format!("sac-{}-seed{}", name_part(&self.robot), self.config.run.seed)
     }
 }
 

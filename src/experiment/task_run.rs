@@ -45,7 +45,7 @@ pub struct TaskRunSpec {
     pub method: TaskMethod,
     /// The pre-training run folder whose `motor_primitives/` the controller drives (`Hrl` only).
     pub skills: Option<PathBuf>,
-    /// The run's config; `config.seed` is its seed, and the SAC baseline takes its budget from it.
+    /// The run's config; `config.run.seed` is its seed, and the SAC baseline takes its budget from it.
     pub config: HrlConfig,
     /// Recorded in `run.json` (a resume may change it).
     pub preset: String,
@@ -69,13 +69,12 @@ impl TaskRunSpec {
             .fixed_since("robot_digest", RobotModel::content_digest(&self.robot).ok())
             .fixed_since("task_digest", crate::task::TaskSpec::content_digest(&self.task).ok())
             .fixed("skills_digest", &digest)
-            .fixed("seed", c.seed)
             // The SAC baseline keeps its own update schedule (`HrlConfig::sac_baseline`).
             .fixed_config(
                 c,
                 match self.method {
-                    TaskMethod::Hrl => &["seed"],
-                    TaskMethod::Sac => &["seed", "updates_per"],
+                    TaskMethod::Hrl => &[],
+                    TaskMethod::Sac => &["updates_per"],
                 },
             )
             .free("skills", &skills)
@@ -88,7 +87,7 @@ impl TaskRunSpec {
     /// preset and seed: `hrl-cheetah-hurdles-quick-seed0`.
     pub fn default_name(&self) -> String {
         let (robot, task) = (name_part(&self.robot), name_part(&self.task));
-        format!("{}-{robot}-{task}-{}-seed{}", self.method, self.preset, self.config.seed)
+        format!("{}-{robot}-{task}-{}-seed{}", self.method, self.preset, self.config.run.seed)
     }
 
     /// The progress a bar counts in: (total, unit). The SAC baseline and a step budget count
@@ -171,7 +170,8 @@ pub fn train_task(
 pub fn task_record(run: &Path) -> Result<TaskRunRecord, ExperimentError> {
     let path = run.join("run.json");
     let bad = |why: String| ExperimentError::File { path: path.clone(), why };
-    let (record, _) = crate::run::folder::read_record(run)?.ok_or_else(|| bad("is missing: not a run folder".into()))?;
+    let (record, _) =
+        crate::run::folder::read_record(run)?.ok_or_else(|| bad("is missing: not a run folder".into()))?;
     let record = serde_json::Value::Object(record);
     if let Some(kind) = record.get("kind").and_then(|k| serde_json::from_value::<RunKind>(k.clone()).ok())
         && kind != RunKind::Task

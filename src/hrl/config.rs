@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::rl::TrainError;
 use crate::rl::{SacConfig, TaskTowers, TrainConfig, UpdateSchedule};
-use crate::run::{BlowupLimit, Preset};
+use crate::run::{EvalUnit, Preset, RunSettings};
 
 /// Task training of the high-level controller ψ_ω(z^c | s, s^e) (Algorithm 2).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -44,21 +44,12 @@ pub struct HrlConfig {
     pub random_episodes: u64,
     /// Replay capacity in critic samples (one per control step).
     pub replay_capacity: usize,
-    /// Evaluate the deterministic controller every this many episodes (0: never).
-    pub eval_every: u64,
-    /// Evaluation episodes during training (reset seeds `rl::train::eval_seed`, as the SAC baseline's;
-    /// the `eval` command uses 0..N−1).
-    pub eval_episodes: usize,
-    /// Checkpoint every this many episodes (0: only at the end; needs a checkpoint directory).
-    pub checkpoint_every: u64,
-    /// Save the replay buffer with each checkpoint, which an exact resume needs.
-    pub checkpoint_replay: bool,
-    /// Seed of everything: network init, noise, replay sampling, episode seeds.
-    pub seed: u64,
-    /// Threads per update.
-    pub threads: usize,
-    /// When the run stops for physics blow-ups (`run::BlowupLimit`).
-    pub blowups: BlowupLimit,
+    /// Seed, threads, checkpoints (every `checkpoint_every` episodes, with the replay buffer when
+    /// `checkpoint_replay`), evaluations of the deterministic controller (every `eval_every`
+    /// episodes, N = `eval_episodes` with reset seeds `rl::train::eval_seed`, as the SAC
+    /// baseline's; the `eval` command uses 0..N−1) and the blow-up limit: the settings every job's
+    /// run shares (`run::RunSettings`).
+    pub run: RunSettings,
 }
 
 impl Default for HrlConfig {
@@ -76,13 +67,7 @@ impl Default for HrlConfig {
             updates_per: UpdatesPer::Episode,
             random_episodes: 0,
             replay_capacity: 1_000_000,
-            eval_every: 100,
-            eval_episodes: 10,
-            checkpoint_every: 50,
-            checkpoint_replay: true,
-            seed: 0,
-            threads: 1,
-            blowups: BlowupLimit::default(),
+            run: RunSettings { checkpoint_every: 50, eval_every: 100, eval_episodes: 10, ..RunSettings::default() },
         }
     }
 }
@@ -119,7 +104,8 @@ impl HrlConfig {
             Preset::Paper => Self::default(),
             // 300 episodes of 1000 steps: 3 % of Params2, about an hour on two cores.
             Preset::Default => {
-                Self { episodes: 300, random_episodes: 5, eval_every: 25, checkpoint_every: 25, ..Self::default() }
+                let run = RunSettings { eval_every: 25, checkpoint_every: 25, ..Self::default().run };
+                Self { episodes: 300, random_episodes: 5, run, ..Self::default() }
             }
             // Seconds: tiny networks, short episodes.
             Preset::Quick => Self {
@@ -130,9 +116,7 @@ impl HrlConfig {
                 updates_per_episode: 5,
                 random_episodes: 1,
                 replay_capacity: 10_000,
-                eval_every: 2,
-                eval_episodes: 2,
-                checkpoint_every: 2,
+                run: RunSettings { eval_every: 2, eval_episodes: 2, checkpoint_every: 2, ..Self::default().run },
                 ..Self::default()
             },
         }
@@ -140,8 +124,9 @@ impl HrlConfig {
 
     pub fn validate(&self) -> Result<(), TrainError> {
         self.sac.validate()?;
-        let bad =
-            |name, value: &dyn std::fmt::Display, why| Err(TrainError::BadConfig { name, value: value.to_string(), why });
+        let bad = |name, value: &dyn std::fmt::Display, why| {
+            Err(TrainError::BadConfig { name, value: value.to_string(), why })
+        };
         if !self.sac.d2rl {
             return bad(
                 "sac.d2rl",
@@ -174,7 +159,6 @@ impl HrlConfig {
             ("task_tower_depth", self.task_tower_depth, crate::rl::sac::MAX_DEPTH),
             ("head_depth", self.head_depth, crate::rl::sac::MAX_DEPTH),
             ("replay_capacity", self.replay_capacity, crate::rl::train::MAX_REPLAY),
-            ("threads", self.threads, 256),
         ];
         for (name, v, max) in bounded {
             if v > max {
@@ -184,11 +168,8 @@ impl HrlConfig {
         if self.replay_capacity < self.sac.batch_size {
             return bad("replay_capacity", &self.replay_capacity, "must hold at least one batch (sac.batch_size)");
         }
-        if self.threads == 0 {
-            return bad("threads", &0, "must be > 0");
-        }
-        if self.eval_every > 0 && self.eval_episodes == 0 {
-            return bad("eval_episodes", &0, "must be > 0 when evaluating");
+        if let Some((name, value, why)) = self.run.check(EvalUnit::Episodes, false) {
+            return bad(name, &value, why);
         }
         // Counts a typo could make endless (an evaluation of 2⁶³ episodes hangs where it starts).
         use crate::run::{MAX_BUDGET, MAX_PER_EPISODE};
@@ -197,17 +178,11 @@ impl HrlConfig {
             ("total_steps", self.total_steps.unwrap_or(0), MAX_BUDGET),
             ("updates_per_episode", self.updates_per_episode, MAX_PER_EPISODE),
             ("random_episodes", self.random_episodes, MAX_BUDGET),
-            ("eval_every", self.eval_every, MAX_BUDGET),
-            ("eval_episodes", self.eval_episodes as u64, MAX_PER_EPISODE),
-            ("checkpoint_every", self.checkpoint_every, MAX_BUDGET),
         ];
         for (name, v, max) in counts {
             if v > max {
                 return bad(name, &v, "is larger than this project allows (see HrlConfig::validate)");
             }
-        }
-        if let Some((name, value, why)) = self.blowups.check() {
-            return bad(name, &value, why);
         }
         Ok(())
     }
@@ -228,14 +203,9 @@ impl HrlConfig {
             learning_starts: warmup.min(1000),
             schedule: UpdateSchedule::EverySteps { every: 50, updates: 50 },
             replay_capacity: self.replay_capacity,
-            eval_every: self.eval_every * self.horizon as u64,
-            eval_episodes: self.eval_episodes,
-            checkpoint_every: self.checkpoint_every,
-            checkpoint_replay: self.checkpoint_replay,
-            seed: self.seed,
-            threads: self.threads,
+            // The controller evaluates every `eval_every` episodes of T steps; SAC counts in steps.
+            run: RunSettings { eval_every: self.run.eval_every * self.horizon as u64, ..self.run.clone() },
             episode_steps: Some(self.horizon),
-            blowups: self.blowups.clone(),
             towers: Some(TaskTowers {
                 task_features,
                 side_width: self.task_tower_width,
@@ -247,7 +217,10 @@ impl HrlConfig {
 }
 
 impl crate::run::JobConfig for HrlConfig {
-    const MAY_CHANGE: &'static [&'static str] = &["episodes", "total_steps", "threads"];
+    const MAY_CHANGE: &'static [&'static str] = &["episodes", "total_steps", "run.threads"];
+    fn settings_mut(&mut self) -> &mut RunSettings {
+        &mut self.run
+    }
 }
 
 impl crate::run::Validate for HrlConfig {

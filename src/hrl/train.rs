@@ -6,8 +6,8 @@
 //! the sample's discount (`target::sample_extra`), so the critic regresses G′ of eq2344 (eq23) and
 //! the actor minimises eq24 with Q(s^+, z, 0).
 //!
-//! Training is a [`Job`] that a `run::Session` runs: episode `e` is reset with `run::episode_seed(seed,
-//! e)`, updates run after each episode, and checkpoints are taken at episode ends, so a run resumed
+//! Training is a [`Job`] that a `run::Session` runs: episode `e` is reset with the run's stream
+//! `run::Stream::Episode(e)`, updates run after each episode, and checkpoints are taken at episode ends, so a run resumed
 //! from a checkpoint with its replay buffer continues bit for bit.
 
 use std::path::Path;
@@ -19,15 +19,15 @@ use serde::{Deserialize, Serialize};
 use super::adapters::{ConcatObs, SkillEnv};
 use super::config::HrlConfig;
 use super::target::{EpisodeEnd, EpisodeLog, push_episode};
-use crate::rl::TrainError;
 use crate::env::Env;
 use crate::env::{Capped, EnvError, MotorPrimitives, Policy};
 use crate::nn::{TowerShape, TwoTower};
+use crate::rl::TrainError;
 use crate::rl::checkpoint::{self, CheckpointError};
 use crate::rl::train::StatsMean;
 use crate::rl::{EpisodeRow, ReplayBuffer, Sac, SacError, StepConditioning};
 use crate::run::{
-    Cadence, EvalReport, Every, Job, Progress, RunSummary, Session, episode_seed, eval_seed, evaluate as rl_evaluate,
+    Cadence, EvalReport, Every, Job, Progress, RunSummary, Session, Stream, eval_seed, evaluate as rl_evaluate,
 };
 
 /// The high-level learner: SAC on two-tower networks with a step-conditioned critic.
@@ -47,6 +47,17 @@ pub struct HrlRun {
     pub skill_dim: usize,
 }
 
+impl HrlRun {
+    /// The record in a checkpoint's manifest, also as written before the run-settings block (the
+    /// config's run settings at its top level).
+    pub fn read(mut value: serde_json::Value) -> Result<Self, String> {
+        if let Some(config) = value.get_mut("config") {
+            crate::run::settings::lift_flat_settings(config)?;
+        }
+        serde_json::from_value(value).map_err(|e| e.to_string())
+    }
+}
+
 /// Builds ψ_ω and Q_υ: the proprioceptive input (and, for Q, z^c and one-hot(i)) through the
 /// `hidden_depth × hidden_width` D2RL tower, s^e through the `task_tower` tower, then the head
 /// (`head_depth` hidden layers of `hidden_width`).
@@ -63,11 +74,14 @@ pub fn high_level_agent(run: &HrlRun) -> Result<HighLevel, TrainError> {
     let mut at_decision = vec![0.0; k];
     at_decision[0] = 1.0;
     let conditioning = StepConditioning { at_decision };
-    Ok(Sac::with_networks(s + se, dz, actor, critic, Some(conditioning), c.sac.clone(), c.seed)?)
+    Ok(Sac::with_networks(s + se, dz, actor, critic, Some(conditioning), c.sac.clone(), c.run.stream_seed(Stream::Agent))?)
 }
 
 /// The primitives must read the environment's s and write its actions.
-pub fn check_primitives<E: Env + ?Sized, M: MotorPrimitives + ?Sized>(env: &E, primitives: &M) -> Result<(), TrainError> {
+pub fn check_primitives<E: Env + ?Sized, M: MotorPrimitives + ?Sized>(
+    env: &E,
+    primitives: &M,
+) -> Result<(), TrainError> {
     let dims = |what, env_dim: usize, primitives_dim: usize| {
         if env_dim == primitives_dim {
             Ok(())
@@ -89,7 +103,7 @@ pub fn load_controller(
     dir: &Path,
 ) -> Result<(HighLevel, HrlRun, checkpoint::Manifest, Option<ReplayBuffer>), TrainError> {
     let manifest = checkpoint::read_manifest(dir)?;
-    let run: HrlRun = serde_json::from_value(manifest.config.clone())
+    let run = HrlRun::read(manifest.config.clone())
         .map_err(|e| CheckpointError::BadManifest(format!("task-training config: {e}")))
         .map_err(checkpoint::within(&dir.join(checkpoint::MANIFEST)))?;
     let mut agent = high_level_agent(&run)
@@ -251,11 +265,11 @@ impl<'a, E: Env + ?Sized, M: MotorPrimitives + ?Sized> HrlJob<'a, E, M> {
             }
             None => (high_level_agent(&run)?, fresh_replay(&run)?, Progress::default(), true),
         };
-        agent.set_threads(run.config.threads);
+        agent.set_threads(run.config.run.threads);
         let run_json = serde_json::to_value(&run).expect("run record serialises");
         let skill_env = SkillEnv::new(env, primitives, run.config.k, run.config.horizon);
         let z = vec![0.0f32; run.skill_dim];
-        let blowups = crate::run::BlowupGuard::new(&run.config.blowups);
+        let blowups = crate::run::BlowupGuard::new(&run.config.run.blowups);
         Ok(Self { skill_env, run, run_json, agent, replay, progress, exact, z, blowups })
     }
 }
@@ -271,9 +285,9 @@ impl<E: Env + ?Sized, M: MotorPrimitives + ?Sized> Job for HrlJob<'_, E, M> {
     fn cadence(&self) -> Cadence {
         let c = &self.run.config;
         Cadence {
-            eval: (c.eval_every > 0).then_some(Every::Episodes(c.eval_every)),
-            checkpoint: Every::Episodes(c.checkpoint_every),
-            threads: c.threads,
+            eval: (c.run.eval_every > 0).then_some(Every::Episodes(c.run.eval_every)),
+            checkpoint: Every::Episodes(c.run.checkpoint_every),
+            threads: c.run.threads,
         }
     }
     fn finished(&self) -> bool {
@@ -298,7 +312,7 @@ impl<E: Env + ?Sized, M: MotorPrimitives + ?Sized> Job for HrlJob<'_, E, M> {
         let left = config.total_steps.map_or(u64::MAX, |n| n.saturating_sub(progress.env_steps));
         skill_env.set_control_horizon(config.horizon.min(usize::try_from(left).unwrap_or(usize::MAX)));
         // Rollout (Algorithm 2, lines 6–19): a decision every k steps, the primitives in between.
-        let mut obs = skill_env.reset(episode_seed(config.seed, progress.episodes))?.obs;
+        let mut obs = skill_env.reset(config.run.stream_seed(Stream::Episode(progress.episodes)))?.obs;
         let mut row = EpisodeRow { episode: progress.episodes, ..EpisodeRow::default() };
         let mut log = EpisodeLog::default();
         let mut diverged = None;
@@ -343,7 +357,8 @@ impl<E: Env + ?Sized, M: MotorPrimitives + ?Sized> Job for HrlJob<'_, E, M> {
         let mut stats = StatsMean::default();
         let started = Instant::now();
         if replay.len() >= config.sac.batch_size {
-            let due = config.updates_per.due(config.updates_per_episode, config.horizon, progress.env_steps, agent.updates());
+            let due =
+                config.updates_per.due(config.updates_per_episode, config.horizon, progress.env_steps, agent.updates());
             pool.install(|| -> Result<(), SacError> {
                 for _ in 0..due {
                     stats.add(&agent.update(replay)?);
@@ -360,16 +375,16 @@ impl<E: Env + ?Sized, M: MotorPrimitives + ?Sized> Job for HrlJob<'_, E, M> {
 
     fn evaluate(&mut self, row: &mut EpisodeRow) -> Result<Option<EvalReport>, TrainError> {
         // The episodes a SAC run (the baseline) evaluates on during training.
-        let (seed, config) = (self.run.config.seed, &self.run.config);
+        let (seed, config) = (self.run.config.run.seed, &self.run.config);
         let (env, primitives) = self.skill_env.parts();
         let seeds = |i| eval_seed(seed, i);
-        let report = evaluate_on(env, primitives, &mut self.agent, config, config.eval_episodes, seeds)?;
+        let report = evaluate_on(env, primitives, &mut self.agent, config, config.run.eval_episodes, seeds)?;
         row.set_eval(&report);
         Ok(Some(report))
     }
 
     fn save(&self, dir: &Path) -> Result<(), TrainError> {
-        let replay = self.run.config.checkpoint_replay.then_some(&self.replay);
+        let replay = self.run.config.run.checkpoint_replay.then_some(&self.replay);
         checkpoint::save(dir, &self.agent, replay, self.progress, self.run_json.clone())?;
         Ok(())
     }

@@ -16,8 +16,8 @@ use super::sac::{MAX_DEPTH, MAX_WIDTH, Sac, SacConfig, SacError, UpdateStats};
 use crate::env::{Capped, Env, EnvError};
 use crate::nn::{Mlp, Network, TowerShape, TwoTower};
 use crate::run::{
-    BlowupGuard, BlowupLimit, Cadence, EvalReport, Every, Job, MAX_BUDGET, MAX_PER_EPISODE, Progress, RunError,
-    evaluate,
+    BlowupGuard, Cadence, EvalReport, EvalUnit, Every, Job, MAX_BUDGET, MAX_PER_EPISODE, Progress, RunError,
+    RunSettings, Stream, evaluate,
 };
 use crate::run::{JobConfig, RunSummary, Session};
 pub use crate::run::{episode_seed, eval_seed};
@@ -78,26 +78,15 @@ pub struct TrainConfig {
     pub schedule: UpdateSchedule,
     /// Replay capacity in transitions.
     pub replay_capacity: usize,
-    /// Evaluate the deterministic policy when an episode ends past a multiple of this many steps
-    /// (0: never).
-    pub eval_every: u64,
-    /// N, evaluation episodes.
-    pub eval_episodes: usize,
-    /// Checkpoint every this many episodes (0: only at the end; needs a checkpoint directory).
-    pub checkpoint_every: u64,
-    /// Save the replay buffer with each checkpoint, which an exact resume needs.
-    pub checkpoint_replay: bool,
-    /// Seed of everything: network init, noise, replay sampling, episode seeds.
-    pub seed: u64,
-    /// Threads per update (1 or 2 on this project's machines).
-    pub threads: usize,
+    /// Seed, threads, checkpoints (every `checkpoint_every` episodes), evaluations (when an episode
+    /// ends past a multiple of `eval_every` environment steps, N = `eval_episodes`) and the blow-up
+    /// limit: the settings every job's run shares (`run::RunSettings`).
+    pub run: RunSettings,
     /// Two-tower networks for an observation whose last columns are task features s^e (the task
     /// baseline's s^+); `None` (the default): D2RL networks over the whole observation.
     pub towers: Option<TaskTowers>,
     /// T: control steps per episode, at most the environment's horizon (`None`: the horizon).
     pub episode_steps: Option<usize>,
-    /// When the run stops for physics blow-ups (`run::BlowupLimit`).
-    pub blowups: BlowupLimit,
 }
 
 /// The two-tower layout of docs/method.md "Two-tower networks", for an agent observing s^+ = (s, s^e):
@@ -123,15 +112,9 @@ impl Default for TrainConfig {
             learning_starts: 5_000,
             schedule: UpdateSchedule::EverySteps { every: 1, updates: 1 },
             replay_capacity: 1_000_000,
-            eval_every: 10_000,
-            eval_episodes: 10,
-            checkpoint_every: 10,
-            checkpoint_replay: true,
-            seed: 0,
-            threads: 1,
+            run: RunSettings { checkpoint_every: 10, eval_every: 10_000, eval_episodes: 10, ..RunSettings::default() },
             towers: None,
             episode_steps: None,
-            blowups: BlowupLimit::default(),
         }
     }
 }
@@ -146,14 +129,11 @@ impl TrainConfig {
         if self.total_steps == 0 {
             return bad("total_steps", "0".into(), "must be > 0");
         }
-        if self.threads == 0 {
-            return bad("threads", "0".into(), "must be > 0");
+        if let Some((name, value, why)) = self.run.check(EvalUnit::Steps, false) {
+            return bad(name, value, why);
         }
         if let UpdateSchedule::EverySteps { every: 0, .. } = self.schedule {
             return bad("schedule.every", "0".into(), "must be > 0");
-        }
-        if self.eval_every > 0 && self.eval_episodes == 0 {
-            return bad("eval_episodes", "0".into(), "must be > 0 when evaluating");
         }
         if self.towers.is_some() && !self.sac.d2rl {
             return bad("sac.d2rl", "false".into(), "two-tower networks are D2RL (a plain MLP needs towers unset)");
@@ -180,10 +160,6 @@ impl TrainConfig {
             ("learning_starts", self.learning_starts, MAX_BUDGET, "must be at most 1e12"),
             ("schedule.every", every, MAX_BUDGET, "must be at most 1e12"),
             ("schedule.updates", updates, MAX_PER_EPISODE, "must be at most 1000000"),
-            ("eval_every", self.eval_every, MAX_BUDGET, "must be at most 1e12"),
-            ("eval_episodes", self.eval_episodes as u64, MAX_PER_EPISODE, "must be at most 1000000"),
-            ("checkpoint_every", self.checkpoint_every, MAX_BUDGET, "must be at most 1e12"),
-            ("threads", self.threads as u64, 256, "must be at most 256"),
             ("episode_steps", self.episode_steps.unwrap_or(0) as u64, MAX_PER_EPISODE, "must be at most 1000000"),
         ];
         for (name, v, max, why) in bounded {
@@ -196,9 +172,6 @@ impl TrainConfig {
         {
             let value = format!("side {}x{}, head {}", t.side_depth, t.side_width, t.head_depth);
             return bad("towers", value, "at most 64 layers of 8192 units");
-        }
-        if let Some((name, value, why)) = self.blowups.check() {
-            return bad(name, value, why);
         }
         Ok(())
     }
@@ -216,7 +189,7 @@ impl AgentNetworks for Mlp {
             let value = format!("{} task features", t.task_features);
             return Err(TrainError::BadConfig { name: "towers", value, why: "a two-tower run: load it with TwoTower" });
         }
-        Ok(Sac::new(obs_dim, action_dim, config.sac.clone(), config.seed)?)
+        Ok(Sac::new(obs_dim, action_dim, config.sac.clone(), config.run.stream_seed(Stream::Agent))?)
     }
 }
 
@@ -239,7 +212,7 @@ impl AgentNetworks for TwoTower {
         let sac_err = |e| TrainError::Sac(SacError::Nn(e));
         let actor = TwoTower::new(obs_dim, s..obs_dim, main, side, &head, 2 * action_dim).map_err(sac_err)?;
         let critic = TwoTower::new(obs_dim + action_dim, s..obs_dim, main, side, &head, 1).map_err(sac_err)?;
-        Ok(Sac::with_networks(obs_dim, action_dim, actor, critic, None, c.clone(), config.seed)?)
+        Ok(Sac::with_networks(obs_dim, action_dim, actor, critic, None, c.clone(), config.run.stream_seed(Stream::Agent))?)
     }
 }
 
@@ -327,7 +300,7 @@ pub fn load_with<N: AgentNetworks>(
 ) -> Result<(Sac<N>, TrainConfig, checkpoint::Manifest, Option<ReplayBuffer>), TrainError> {
     let manifest = checkpoint::read_manifest(dir)?;
     let manifest_path = dir.join(checkpoint::MANIFEST);
-    let config: TrainConfig = serde_json::from_value(manifest.config.clone())
+    let config: TrainConfig = crate::run::settings::read_config(manifest.config.clone())
         .map_err(|e| CheckpointError::BadManifest(format!("config: {e}")))
         .and_then(|c: TrainConfig| {
             c.validate().map(|_| c).map_err(|e| CheckpointError::BadManifest(format!("config: {e}")))
@@ -450,11 +423,11 @@ impl<'e, N: AgentNetworks, E: Env + ?Sized> SacJob<'e, N, E> {
                 true,
             ),
         };
-        sac.set_threads(config.threads);
+        sac.set_threads(config.run.threads);
         // Episodes of the run's own T (a resumed run's saved one).
         let env = Capped::new(env, config.episode_steps.unwrap_or(usize::MAX));
         let config_json = serde_json::to_value(&config).expect("config serialises");
-        let blowups = BlowupGuard::new(&config.blowups);
+        let blowups = BlowupGuard::new(&config.run.blowups);
         let action = vec![0.0; action_dim];
         Ok(Self { env, config_json, sac, replay, progress, exact, action, blowups, config })
     }
@@ -474,9 +447,9 @@ impl<N: AgentNetworks, E: Env + ?Sized> Job for SacJob<'_, N, E> {
     fn cadence(&self) -> Cadence {
         let c = &self.config;
         Cadence {
-            eval: (c.eval_every > 0).then_some(Every::Steps(c.eval_every)),
-            checkpoint: Every::Episodes(c.checkpoint_every),
-            threads: c.threads,
+            eval: (c.run.eval_every > 0).then_some(Every::Steps(c.run.eval_every)),
+            checkpoint: Every::Episodes(c.run.checkpoint_every),
+            threads: c.run.threads,
         }
     }
     fn finished(&self) -> bool {
@@ -492,7 +465,7 @@ impl<N: AgentNetworks, E: Env + ?Sized> Job for SacJob<'_, N, E> {
     fn episode(&mut self, pool: &rayon::ThreadPool) -> Result<EpisodeRow, TrainError> {
         let started = Instant::now();
         let Self { env, config, sac, replay, progress, action, blowups, .. } = self;
-        let mut obs = env.reset(episode_seed(config.seed, progress.episodes))?.obs;
+        let mut obs = env.reset(config.run.stream_seed(Stream::Episode(progress.episodes)))?.obs;
         let mut row = EpisodeRow { episode: progress.episodes, ..EpisodeRow::default() };
         let mut diverged = None;
         let mut stats = StatsMean::default();
@@ -563,22 +536,25 @@ impl<N: AgentNetworks, E: Env + ?Sized> Job for SacJob<'_, N, E> {
     }
 
     fn evaluate(&mut self, row: &mut EpisodeRow) -> Result<Option<EvalReport>, TrainError> {
-        let seed = self.config.seed;
+        let seed = self.config.run.seed;
         let mut policy = SacPolicy { sac: &mut self.sac, deterministic: true };
-        let report = evaluate(&mut self.env, self.config.eval_episodes, |i| eval_seed(seed, i), &mut policy)?;
+        let report = evaluate(&mut self.env, self.config.run.eval_episodes, |i| eval_seed(seed, i), &mut policy)?;
         row.set_eval(&report);
         Ok(Some(report))
     }
 
     fn save(&self, dir: &Path) -> Result<(), TrainError> {
-        let kept = self.config.checkpoint_replay.then_some(&self.replay);
+        let kept = self.config.run.checkpoint_replay.then_some(&self.replay);
         checkpoint::save(dir, &self.sac, kept, self.progress, self.config_json.clone())?;
         Ok(())
     }
 }
 
 impl JobConfig for TrainConfig {
-    const MAY_CHANGE: &'static [&'static str] = &["total_steps", "threads"];
+    const MAY_CHANGE: &'static [&'static str] = &["total_steps", "run.threads"];
+    fn settings_mut(&mut self) -> &mut RunSettings {
+        &mut self.run
+    }
 }
 
 impl crate::run::Validate for TrainConfig {

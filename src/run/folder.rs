@@ -172,16 +172,19 @@ impl RunIdentity {
         self.fixed.insert(field.into(), serde_json::to_value(value).expect("identity values serialise"));
         self
     }
-    /// Adds every field of `config` (nested tables as `a.b`) as a field a resume must match, except
-    /// the top-level fields named in `except` (a budget, a thread count). A field added to the config
-    /// after a run started is missing from its record; the run behaved as the field's default, so the
-    /// record matches only a config that keeps the default (`unrecorded`).
+    /// Adds every field of `config` (nested tables as `a.b`, the run-settings block's fields under
+    /// their own names: `settings::identity_name`) as a field a resume must match, except the fields
+    /// named in `except` (config paths such as `total_steps` or `run.threads`; a table leaves out
+    /// everything under it). A field added to the config after a run started is missing from its
+    /// record; the run behaved as the field's default, so the record matches only a config that keeps
+    /// the default (`unrecorded`).
     pub fn fixed_fields<C: Serialize + Default>(mut self, config: &C, except: &[&str]) -> Self {
         fn flatten(prefix: &str, v: Value, out: &mut Map<String, Value>) {
             match v {
                 Value::Object(m) => {
                     for (k, v) in m {
-                        flatten(&if prefix.is_empty() { k } else { format!("{prefix}.{k}") }, v, out);
+                        let path = if prefix.is_empty() { k } else { format!("{prefix}.{k}") };
+                        flatten(super::settings::identity_name(&path), v, out);
                     }
                 }
                 other => {
@@ -189,18 +192,21 @@ impl RunIdentity {
                 }
             }
         }
-        let (Value::Object(fields), Value::Object(defaults)) = (
+        let left_out: Vec<&str> = except.iter().map(|p| super::settings::identity_name(p)).collect();
+        let kept = |name: &str| {
+            !left_out.iter().any(|e| name == *e || name.strip_prefix(e).is_some_and(|rest| rest.starts_with('.')))
+        };
+        let (fields @ Value::Object(_), defaults @ Value::Object(_)) = (
             serde_json::to_value(config).expect("configs serialise"),
             serde_json::to_value(C::default()).expect("configs serialise"),
         ) else {
             return self.fixed("config", config);
         };
-        for (k, v) in fields.into_iter().filter(|(k, _)| !except.contains(&k.as_str())) {
-            flatten(&k, v, &mut self.fixed);
-        }
-        for (k, v) in defaults.into_iter().filter(|(k, _)| !except.contains(&k.as_str())) {
-            flatten(&k, v, &mut self.unrecorded);
-        }
+        let (mut given, mut unrecorded) = (Map::new(), Map::new());
+        flatten("", fields, &mut given);
+        flatten("", defaults, &mut unrecorded);
+        self.fixed.extend(given.into_iter().filter(|(k, _)| kept(k)));
+        self.unrecorded.extend(unrecorded.into_iter().filter(|(k, _)| kept(k)));
         self
     }
     /// The first field the run record in `folder` holds with another value than this identity, as
@@ -224,9 +230,8 @@ impl RunIdentity {
             (None, _) if another_shape(&saved, field) => {
                 Some((field.clone(), "another variant or none".into(), show(given)))
             }
-            (None, Some(default)) => {
-                (!same(default, given)).then(|| (field.clone(), format!("unrecorded (so {})", show(default)), show(given)))
-            }
+            (None, Some(default)) => (!same(default, given))
+                .then(|| (field.clone(), format!("unrecorded (so {})", show(default)), show(given))),
             // One of the identity's own fields (not a config's): a record without it was changed.
             (None, None) => Some((field.clone(), "absent".into(), show(given))),
         })
@@ -539,7 +544,8 @@ mod tests {
         let resumed = RunFolder::claim(&dir, &longer, true, "trained run").unwrap();
         assert!(resumed.resuming());
         resumed.write_config(&serde_json::json!({"lr": 2})).unwrap();
-        let kept = || -> serde_json::Value { serde_json::from_slice(&fs::read(dir.join("config.json")).unwrap()).unwrap() };
+        let kept =
+            || -> serde_json::Value { serde_json::from_slice(&fs::read(dir.join("config.json")).unwrap()).unwrap() };
         assert_eq!(kept()["lr"], 1);
         // It is sealed: edited, the resume is refused naming it; unsealed (an older run's), it is sealed.
         let mut edited = kept();
@@ -575,7 +581,10 @@ mod tests {
         let id = |schedule| RunIdentity::of(RunKind::Task).fixed_fields(&Config { lr: 2.0, schedule }, &[]);
         assert_eq!(id("episode").differs_from_record(&dir), None);
         let (field, saved, given) = id("horizon").differs_from_record(&dir).expect("another schedule");
-        assert_eq!((field.as_str(), saved.as_str(), given.as_str()), ("schedule", "unrecorded (so episode)", "horizon"));
+        assert_eq!(
+            (field.as_str(), saved.as_str(), given.as_str()),
+            ("schedule", "unrecorded (so episode)", "horizon")
+        );
         // A recorded value is compared as it stands; a field of the identity's own (a digest) that
         // the record lacks differs: it was removed.
         let other = RunIdentity::of(RunKind::Task).fixed_fields(&Config { lr: 3.0, schedule: "episode" }, &[]);

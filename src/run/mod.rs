@@ -8,7 +8,8 @@
 //! Also here, because checkpoints and artifacts of every layer above use them: the run folder and
 //! its lock ([`folder`]), `metrics.csv` from a serde row type ([`metrics`]), tensor files
 //! ([`tensor_file`]), atomic file writes, counters and RNG state ([`Progress`], [`RngState`]), policy
-//! evaluation ([`eval`]), config files laid over presets ([`config`]) and the presets ([`Preset`]).
+//! evaluation ([`eval`]), config files laid over presets ([`config`]), the presets ([`Preset`]), and
+//! the settings block every job's config holds and the run seed's streams ([`settings`]).
 //!
 //! Determinism: a job resets episode `e` with a seed derived from the run's seed and `e`, and
 //! checkpoints are taken at episode ends, so a run resumed from a checkpoint (with its replay
@@ -21,6 +22,7 @@ pub mod folder;
 pub mod metrics;
 pub mod profile;
 pub mod session;
+pub mod settings;
 pub mod tensor_file;
 
 use std::fs::{self, File};
@@ -39,6 +41,7 @@ pub use eval::{EvalReport, evaluate};
 pub use folder::{RunFolder, RunIdentity, RunKind};
 pub use metrics::{MetricsFile, csv_header, csv_row};
 pub use session::{JobConfig, Session, resumed};
+pub use settings::{EvalUnit, RunSettings, Stream};
 pub use tensor_file::{Tensor, TensorFileError, TensorRef};
 
 /// What the shared run machinery can get wrong.
@@ -239,7 +242,9 @@ pub fn seal_json(mut value: serde_json::Value) -> Vec<u8> {
 pub fn unseal_json(value: &mut serde_json::Value) -> Result<(), String> {
     match unseal_json_if_sealed(value)? {
         true => Ok(()),
-        false => Err(format!("it carries no checksum (`{SEAL_KEY}`): its seal was removed, or it is not a sealed file")),
+        false => {
+            Err(format!("it carries no checksum (`{SEAL_KEY}`): its seal was removed, or it is not a sealed file"))
+        }
     }
 }
 

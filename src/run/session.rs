@@ -24,26 +24,34 @@ use super::{Job, OnRow, RunError, RunSummary, drive};
 /// A job's config as far as resuming goes (`rl::TrainConfig`, `hrl::HrlConfig`,
 /// `skills::PretrainConfig`).
 pub trait JobConfig: Serialize + DeserializeOwned + Default {
-    /// The top-level fields a resume may change: the budget and the thread count. Every other field
-    /// is the run's, fixed when it started.
+    /// The fields a resume may change, as paths (`episodes`, `run.threads`): the budget and the
+    /// thread count. Every other field is the run's, fixed when it started.
     const MAY_CHANGE: &'static [&'static str];
+    /// The config's run-settings block (`run`).
+    fn settings_mut(&mut self) -> &mut super::RunSettings;
+    /// The config with `seed` as its run's seed.
+    fn with_seed(mut self, seed: u64) -> Self {
+        self.settings_mut().seed = seed;
+        self
+    }
 }
 
 /// The config a resume continues with: `saved` (what the checkpoint recorded) with `given`'s values
 /// of the fields a resume may change. `checkpoint` names the checkpoint in an error.
 pub fn resumed<C: JobConfig>(saved: &C, given: &C, checkpoint: &Path) -> Result<C, RunError> {
     let bad = |why: String| RunError::Config { path: checkpoint.join(CHECKPOINT_MANIFEST), why };
-    let fields = |config: &C| match serde_json::to_value(config).expect("configs serialise") {
-        serde_json::Value::Object(map) => Ok(map),
-        _ => Err(bad("the config is not a table of fields".into())),
-    };
-    let (mut merged, given) = (fields(saved)?, fields(given)?);
+    let (mut merged, given) = (
+        serde_json::to_value(saved).expect("configs serialise"),
+        serde_json::to_value(given).expect("configs serialise"),
+    );
     for &field in C::MAY_CHANGE {
         // A field the config does not serialise is a mistake in its MAY_CHANGE, not a resume's.
-        let value = given.get(field).ok_or_else(|| bad(format!("the config has no field {field} to resume with")))?;
-        merged.insert(field.to_string(), value.clone());
+        let pointer = format!("/{}", field.replace('.', "/"));
+        let missing = || bad(format!("the config has no field {field} to resume with"));
+        let value = given.pointer(&pointer).ok_or_else(missing)?.clone();
+        *merged.pointer_mut(&pointer).ok_or_else(missing)? = value;
     }
-    serde_json::from_value(serde_json::Value::Object(merged))
+    serde_json::from_value(merged)
         .map_err(|e| bad(format!("the recorded config does not take the resume's budget and threads: {e}")))
 }
 
@@ -132,30 +140,48 @@ mod tests {
         lr: f64,
         episodes: u64,
         total_steps: Option<u64>,
-        threads: usize,
         inner: Inner,
+        run: super::super::RunSettings,
     }
     #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
     struct Inner {
         episodes: u64,
     }
     impl JobConfig for Config {
-        const MAY_CHANGE: &'static [&'static str] = &["episodes", "total_steps", "threads"];
+        const MAY_CHANGE: &'static [&'static str] = &["episodes", "total_steps", "run.threads"];
+        fn settings_mut(&mut self) -> &mut super::super::RunSettings {
+            &mut self.run
+        }
     }
 
     #[test]
     fn a_resume_takes_the_budget_and_threads_and_keeps_everything_else() {
-        let saved = Config { lr: 0.1, episodes: 4, total_steps: None, threads: 1, inner: Inner { episodes: 9 } };
-        let given = Config { lr: 0.2, episodes: 8, total_steps: Some(3), threads: 2, inner: Inner { episodes: 1 } };
+        let settings = |seed, threads| super::super::RunSettings { seed, threads, ..Default::default() };
+        let saved =
+            Config { lr: 0.1, episodes: 4, total_steps: None, inner: Inner { episodes: 9 }, run: settings(5, 1) };
+        let given =
+            Config { lr: 0.2, episodes: 8, total_steps: Some(3), inner: Inner { episodes: 1 }, run: settings(6, 2) };
         let resumed = resumed(&saved, &given, Path::new("ckpt")).unwrap();
-        // A nested field of the same name is a setting, not the budget.
-        let expected = Config { episodes: 8, total_steps: Some(3), threads: 2, ..saved.clone() };
+        // A nested field of the same name is a setting, not the budget; the seed is the run's.
+        let expected = Config { episodes: 8, total_steps: Some(3), run: settings(5, 2), ..saved.clone() };
         assert_eq!(resumed, expected);
-        // The identity leaves out exactly those fields (and the ones named besides).
+        // The identity leaves out exactly those fields (and the ones named besides), and names the
+        // run settings as records always have (`seed`, not `run.seed`).
         let id = RunIdentity::of(super::super::RunKind::Task).fixed_config(&given, &["lr"]);
         let mut fields: Vec<&str> = id.fixed.keys().map(String::as_str).collect();
         fields.sort();
-        assert_eq!(fields, ["inner.episodes", "kind"]);
+        let expected = [
+            "blowups.max_fraction",
+            "blowups.window",
+            "checkpoint_every",
+            "checkpoint_replay",
+            "eval_episodes",
+            "eval_every",
+            "inner.episodes",
+            "kind",
+            "seed",
+        ];
+        assert_eq!(fields, expected);
     }
 
     #[test]

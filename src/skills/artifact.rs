@@ -246,6 +246,9 @@ impl PretrainedModule {
             map.insert("tensor_file".into(), ARTIFACT_TENSORS.into());
             if let Some(config) = map.get_mut("config").and_then(|c| c.as_object_mut()) {
                 config.remove("threads");
+                if let Some(run) = config.get_mut(crate::run::settings::BLOCK).and_then(|r| r.as_object_mut()) {
+                    run.remove("threads");
+                }
             }
         }
         let content = serde_json::to_vec(&content).expect("manifest serialises");
@@ -266,8 +269,23 @@ impl PretrainedModule {
         if kind != ARTIFACT_KIND {
             return Err(CheckpointError::Mismatch { what: "kind", expected: ARTIFACT_KIND.into(), found: kind.into() });
         }
+        // A module saved before the run-settings block: its config's settings at the config's top
+        // level, and its seed only beside the config.
+        let seed = value.get("seed").cloned();
+        if let Some(config) = value.get_mut("config").and_then(|c| c.as_object_mut())
+            && !config.contains_key(crate::run::settings::BLOCK)
+            && let Some(seed) = seed
+        {
+            config.insert("seed".into(), seed);
+        }
+        if let Some(config) = value.get_mut("config") {
+            crate::run::settings::lift_flat_settings(config).map_err(|e| bad(format!("config: {e}")))?;
+        }
         let manifest: ArtifactManifest = serde_json::from_value(value).map_err(|e| bad(e.to_string()))?;
         manifest.config.validate().map_err(|e| bad(format!("config: {e}")))?;
+        if manifest.seed != manifest.config.run.seed {
+            return Err(bad(format!("seed is {}, its config says {}", manifest.seed, manifest.config.run.seed)));
+        }
         // The manifest repeats what its config says; a copy that disagrees is a damaged file.
         let c = &manifest.config;
         let agree = [("num_skills", manifest.num_skills, c.num_skills), ("skill_dim", manifest.skill_dim, c.skill_dim)];
@@ -413,8 +431,8 @@ impl MotorPrimitives for PretrainedModule {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::run::fault;
     use crate::run::Preset;
+    use crate::run::fault;
     use crate::skills::Pretrainer;
 
     /// A small untrained module: `seed` picks its weights, `episodes` what its manifest says.
@@ -422,7 +440,8 @@ mod tests {
         let mut config = PretrainConfig::preset(Preset::Quick, Method::CmsPrl);
         config.sac.hidden_width = 16;
         config.discriminator_hidden = vec![16];
-        let mut m = Pretrainer::new("cheetah", &config, seed).unwrap().motor_primitives().unwrap();
+        config.run.seed = seed;
+        let mut m = Pretrainer::new("cheetah", &config).unwrap().motor_primitives().unwrap();
         m.manifest.episodes = episodes;
         m
     }

@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 use super::SkillError;
 use super::activity::ActivityParams;
 use crate::rl::SacConfig;
-use crate::run::{BlowupLimit, Preset};
+use crate::run::{EvalUnit, Preset, RunSettings};
 use crate::task::MotorReward;
 
 /// The pre-training methods, all run by the same loop (docs/method.md "Baselines and ablations").
@@ -131,17 +131,15 @@ pub struct PretrainConfig {
     pub replay_capacity: usize,
     /// Transitions stored before the first update (at least one batch: B).
     pub learning_starts: usize,
-    /// Write a checkpoint every this many episodes (0: only at the end).
-    pub checkpoint_every: u64,
-    /// Threads per update (1 or 2 on this project's machines).
-    pub threads: usize,
     /// Roll out the next episode on a second thread while this episode's updates run, with the
     /// policy and skill encoder as they were before those updates: one episode stale, and the
     /// environment's time hidden behind the learner's. Off (the default): Algorithm 1's order.
     /// Deterministic either way (docs/method.md "Collecting ahead").
     pub collect_ahead: bool,
-    /// When the run stops for physics blow-ups (`run::BlowupLimit`).
-    pub blowups: BlowupLimit,
+    /// Seed, threads, checkpoints (every `checkpoint_every` episodes, always with the replay buffer)
+    /// and the blow-up limit: the settings every job's run shares (`run::RunSettings`).
+    /// Pre-training does not evaluate (`eval_every` 0): its skills report measures the module.
+    pub run: RunSettings,
 }
 
 impl Default for PretrainConfig {
@@ -169,10 +167,8 @@ impl Default for PretrainConfig {
             sac: SacConfig::default(),
             replay_capacity: 1_000_000,
             learning_starts: 256,
-            checkpoint_every: 1_000,
-            threads: 1,
             collect_ahead: false,
-            blowups: BlowupLimit::default(),
+            run: RunSettings { checkpoint_every: 1_000, ..RunSettings::default() },
         }
     }
 }
@@ -203,7 +199,7 @@ impl PretrainConfig {
                     alpha_lr: 1e-3,
                     ..SacConfig::default()
                 },
-                checkpoint_every: 100,
+                run: RunSettings { checkpoint_every: 100, ..paper.run.clone() },
                 ..paper
             },
             Preset::Quick => Self {
@@ -215,7 +211,7 @@ impl PretrainConfig {
                 sac: SacConfig { hidden_width: 32, hidden_depth: 2, batch_size: 64, ..SacConfig::default() },
                 learning_starts: 64,
                 replay_capacity: 10_000,
-                checkpoint_every: 0,
+                run: RunSettings { checkpoint_every: 0, ..paper.run.clone() },
                 ..paper
             },
         }
@@ -237,7 +233,6 @@ impl PretrainConfig {
             ("updates_per_episode", self.updates_per_episode),
             ("skill_dim", self.skill_dim),
             ("replay_capacity", self.replay_capacity),
-            ("threads", self.threads),
         ];
         for (field, v) in positive {
             if v == 0 {
@@ -254,7 +249,6 @@ impl PretrainConfig {
             ("skill_dim", self.skill_dim, 1024),
             ("num_skills", self.num_skills, 4096),
             ("replay_capacity", self.replay_capacity, crate::rl::train::MAX_REPLAY),
-            ("threads", self.threads, 256),
             ("aps_knn", self.aps_knn, 1_000_000),
             ("learning_starts", self.learning_starts, crate::rl::train::MAX_REPLAY),
         ];
@@ -284,10 +278,8 @@ impl PretrainConfig {
                 return bad(field, w, "must be finite");
             }
         }
-        for (field, v) in [("episodes", self.episodes), ("checkpoint_every", self.checkpoint_every)] {
-            if v > crate::run::MAX_BUDGET {
-                return bad(field, v, "is larger than this project allows (at most 1e12)");
-            }
+        if self.episodes > crate::run::MAX_BUDGET {
+            return bad("episodes", self.episodes, "is larger than this project allows (at most 1e12)");
         }
         for (field, lr) in
             [("encoder_lr", self.encoder_lr), ("discriminator_lr", self.discriminator_lr), ("aps_lr", self.aps_lr)]
@@ -296,7 +288,7 @@ impl PretrainConfig {
                 return bad(field, lr, "must be in (0, 1]");
             }
         }
-        if let Some((field, value, why)) = self.blowups.check() {
+        if let Some((field, value, why)) = self.run.check(EvalUnit::Never, true) {
             return bad(field, value, why);
         }
         for (field, h) in
@@ -318,7 +310,10 @@ impl PretrainConfig {
 }
 
 impl crate::run::JobConfig for PretrainConfig {
-    const MAY_CHANGE: &'static [&'static str] = &["episodes", "threads"];
+    const MAY_CHANGE: &'static [&'static str] = &["episodes", "run.threads"];
+    fn settings_mut(&mut self) -> &mut RunSettings {
+        &mut self.run
+    }
 }
 
 impl crate::run::Validate for PretrainConfig {

@@ -102,9 +102,7 @@ pub fn train_reacher(steps: u64, seed: u64) -> Result<(EvalReport, EvalReport), 
         total_steps: steps,
         random_steps: 500,
         learning_starts: 500,
-        eval_every: 0,
-        seed,
-        threads: 1,
+        run: RunSettings { eval_every: 0, seed, threads: 1, ..TrainConfig::default().run },
         ..TrainConfig::default()
     };
     let (mut sac, _) = train(&mut env, &config, None, false, &mut |_| Ok(()))?;

@@ -58,16 +58,15 @@ impl RunArgs {
     }
 
     /// `base` (a preset) with the CLI's thread count, the --config file laid over it (checked), then
-    /// --threads if given: a flag left out keeps the file's value. `threads` picks the config's field.
-    pub fn layered_run<T: serde::Serialize + serde::de::DeserializeOwned + cmsprl::run::Validate>(
+    /// --threads if given: a flag left out keeps the file's value.
+    pub fn layered_run<T: cmsprl::run::JobConfig + cmsprl::run::Validate>(
         &self,
         mut base: T,
-        threads: impl Fn(&mut T) -> &mut usize,
     ) -> Result<T, cmsprl::run::RunError> {
-        *threads(&mut base) = DEFAULT_THREADS;
+        base.settings_mut().threads = DEFAULT_THREADS;
         let mut config = self.layered(base)?;
         if let Some(n) = self.threads {
-            *threads(&mut config) = n;
+            config.settings_mut().threads = n;
         }
         Ok(config)
     }
@@ -179,8 +178,8 @@ impl BareUrdfArgs {
 
     /// `robot` (built-in, companion `.toml`, bare `.urdf` or MuJoCo `.xml`), loaded with these settings.
     pub fn load(&self, robot: &str) -> Result<cmsprl::robot::RobotModel, cmsprl::robot::RobotError> {
-        use cmsprl::robot::{RobotModel, RootKind};
         use cmsprl::robot::MeshCollision;
+        use cmsprl::robot::{RobotModel, RootKind};
         let path = Path::new(robot);
         let model = match path.extension().and_then(|e| e.to_str()) {
             Some("urdf") => RobotModel::from_urdf(path, self.root.map(RootKind::from), &self.packages()),

@@ -38,8 +38,9 @@ pub struct PretrainArgs {
     /// quick (seconds: a smoke test) | default (5–12 minutes per robot here) | paper (Table Params1: 2e5 episodes)
     #[arg(long, value_enum, default_value_t = Preset::Default)]
     pub preset: Preset,
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
+    /// The run's seed (default: the --config file's `run.seed`, else 0).
+    #[arg(long)]
+    pub seed: Option<u64>,
     /// σ: std of the per-step latent noise z^c = tanh(μ + σε) (the preset's if absent; paper 0.3).
     #[arg(long)]
     pub skill_std: Option<f64>,
@@ -108,7 +109,11 @@ pub fn pretrain(args: PretrainArgs) -> CliResult {
         run,
     } = args;
     add_package_path(&package_path)?;
-    let mut config = run.layered_run(PretrainConfig::preset(preset, method), |c| &mut c.threads)?;
+    let mut config = run.layered_run(PretrainConfig::preset(preset, method))?;
+    if let Some(seed) = seed {
+        config.run.seed = seed;
+    }
+    let seed = config.run.seed;
     if let Some(sd) = skill_std {
         config.skill_std = sd;
     }
@@ -163,7 +168,7 @@ pub fn pretrain(args: PretrainArgs) -> CliResult {
         );
         Ok(())
     };
-    let summary = cmsprl::skills::pretrain(&robot, &config, seed, &folder, run.resume, &mut on_episode)?;
+    let summary = cmsprl::skills::pretrain(&robot, &config, &folder, run.resume, &mut on_episode)?;
     bar.reached(summary.episodes);
     bar.finish();
     warn_past_budget(summary.episodes, config.episodes, "episodes");

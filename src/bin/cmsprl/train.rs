@@ -26,7 +26,7 @@ pub struct TrainArgs {
     /// quick | default | paper (Table Params2: 1e4 episodes of 1000 steps)
     #[arg(long, value_enum, default_value_t = Preset::Default)]
     pub preset: Preset,
-    /// The run's seed (default: the --config file's `seed`, else 0).
+    /// The run's seed (default: the --config file's `run.seed`, else 0).
     #[arg(long)]
     pub seed: Option<u64>,
     /// N2: task episodes (the preset's if absent; the SAC baseline trains N2 · T steps). With
@@ -58,7 +58,7 @@ pub struct TrainSacArgs {
     /// Environment steps in total (TrainConfig's if absent). With --resume, the run's new total.
     #[arg(long)]
     pub steps: Option<u64>,
-    /// The run's seed (default: the --config file's `seed`, else 0).
+    /// The run's seed (default: the --config file's `run.seed`, else 0).
     #[arg(long)]
     pub seed: Option<u64>,
     /// γ: discount factor (SacConfig's if absent, as every setting below).
@@ -109,7 +109,7 @@ pub fn train_sac(args: TrainSacArgs) -> CliResult {
         )
         .into());
     }
-    let mut config = args.run.layered_run(TrainConfig::default(), |c| &mut c.threads)?;
+    let mut config = args.run.layered_run(TrainConfig::default())?;
     set(&mut config.sac.gamma, args.gamma);
     set(&mut config.sac.tau, args.tau);
     if let Some(lr) = args.lr {
@@ -125,9 +125,9 @@ pub fn train_sac(args: TrainSacArgs) -> CliResult {
     if let Some(updates) = args.updates_per_step {
         config.schedule = UpdateSchedule::EverySteps { every: 1, updates };
     }
-    set(&mut config.eval_every, args.eval_every);
-    set(&mut config.eval_episodes, args.eval_episodes);
-    set(&mut config.seed, args.seed);
+    set(&mut config.run.eval_every, args.eval_every);
+    set(&mut config.run.eval_episodes, args.eval_episodes);
+    set(&mut config.run.seed, args.seed);
     args.run.set_precision(&mut config.sac);
     config.validate()?;
     let spec = SacRunSpec { robot: args.robot, horizon: args.horizon, config };
@@ -162,13 +162,13 @@ pub fn train_sac(args: TrainSacArgs) -> CliResult {
 
 pub fn train(args: TrainArgs) -> CliResult {
     let TrainArgs { robot, task, skills, method, preset, seed, episodes, steps, updates_per, run } = args;
-    let mut config = run.layered_run(HrlConfig::preset(preset), |c| &mut c.threads)?;
+    let mut config = run.layered_run(HrlConfig::preset(preset))?;
     set(&mut config.episodes, episodes);
     if steps.is_some() {
         config.total_steps = steps;
     }
     set(&mut config.updates_per, updates_per);
-    set(&mut config.seed, seed);
+    set(&mut config.run.seed, seed);
     run.set_precision(&mut config.sac);
     let spec = TaskRunSpec { robot, task, method, skills, config, preset: preset.name().into() };
     let folder = run.folder(spec.default_name())?;

@@ -58,7 +58,8 @@ impl Grid {
     /// this machine ([`Self::sibling_update_rate`]), else the rates measured on this project's 2-core
     /// machine ([`RATES`]); control steps at [`env_rate`].
     pub fn estimate_seconds(&self, stage: &Stage) -> f64 {
-        let measured = measured_update_rate(&stage.folder.join("metrics.csv")).or_else(|| self.sibling_update_rate(stage));
+        let measured =
+            measured_update_rate(&stage.folder.join("metrics.csv")).or_else(|| self.sibling_update_rate(stage));
         match &stage.kind {
             StageKind::Pretrain { robot, config, .. } => {
                 let rate = measured.unwrap_or(match config.sac.precision {
@@ -66,7 +67,7 @@ impl Grid {
                     Precision::Bf16 => RATES.pretrain_bf16_updates_per_s,
                 });
                 let e = config.episodes as f64;
-                let rate = if measured.is_some() { rate } else { rate * thread_speedup(config.threads) };
+                let rate = if measured.is_some() { rate } else { rate * thread_speedup(config.run.threads) };
                 e * config.horizon as f64 / env_rate(robot) + e * config.updates_per_episode as f64 / rate
             }
             StageKind::Task { spec, .. } => {
@@ -89,7 +90,7 @@ impl Grid {
                     }
                 };
                 let rate = measured.unwrap_or(
-                    thread_speedup(c.threads)
+                    thread_speedup(c.run.threads)
                         * match (spec.method, c.sac.precision) {
                             (TaskMethod::Sac, Precision::F32) => RATES.baseline_updates_per_s,
                             (TaskMethod::Sac, Precision::Bf16) => RATES.baseline_bf16_updates_per_s,
@@ -133,10 +134,12 @@ impl Grid {
 fn same_networks(a: &StageKind, b: &StageKind) -> bool {
     match (a, b) {
         (StageKind::Pretrain { config: x, .. }, StageKind::Pretrain { config: y, .. }) => {
-            x.method == y.method && x.sac.precision == y.sac.precision && x.threads == y.threads
+            x.method == y.method && x.sac.precision == y.sac.precision && x.run.threads == y.run.threads
         }
         (StageKind::Task { spec: x, .. }, StageKind::Task { spec: y, .. }) => {
-            x.method == y.method && x.config.sac.precision == y.config.sac.precision && x.config.threads == y.config.threads
+            x.method == y.method
+                && x.config.sac.precision == y.config.sac.precision
+                && x.config.run.threads == y.config.run.threads
         }
         _ => false,
     }

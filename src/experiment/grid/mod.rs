@@ -35,7 +35,7 @@ use super::ExperimentError;
 use super::task_run::{TaskMethod, TaskRunSpec};
 use crate::hrl::{HrlConfig, UpdatesPer};
 use crate::nn::Precision;
-use crate::run::Preset;
+use crate::run::{JobConfig, Preset};
 use crate::skills::{Method, PretrainConfig};
 use crate::task::TaskSpec;
 
@@ -144,9 +144,20 @@ fn default_threads() -> usize {
 /// What a stage does.
 #[derive(Clone, Debug, PartialEq)]
 pub enum StageKind {
-    Pretrain { robot: String, config: PretrainConfig, seed: u64 },
-    Task { spec: TaskRunSpec, method: GridMethod, pretrain_seed: u64, task_seed: u64 },
-    Eval { episodes: usize },
+    /// Its seed: `config.run.seed`.
+    Pretrain {
+        robot: String,
+        config: PretrainConfig,
+    },
+    Task {
+        spec: TaskRunSpec,
+        method: GridMethod,
+        pretrain_seed: u64,
+        task_seed: u64,
+    },
+    Eval {
+        episodes: usize,
+    },
 }
 
 /// One stage: its id, what it does, the stages it needs, its run folder and its record.
@@ -236,7 +247,7 @@ impl Grid {
                 for &p in &file.pretrain_seeds {
                     let id = format!("pretrain-{robot}-{}-p{p}", m.name());
                     let config = pretrain_config(&file, path, &over, m).map_err(|e| bad(format!("{robot}: {e}")))?;
-                    let kind = StageKind::Pretrain { robot: robot.clone(), config, seed: p };
+                    let kind = StageKind::Pretrain { robot: robot.clone(), config: config.with_seed(p) };
                     let (folder, record) = (root.join(&id), records.join(&id));
                     stages.push(Stage { folder, record, id, kind, deps: vec![] });
                 }
@@ -259,7 +270,8 @@ impl Grid {
                                     (TaskMethod::Hrl, Some(skills), vec![pretrain_id])
                                 }
                             };
-                            let config = HrlConfig { seed: 1000 * p + t, threads: file.threads, ..task_config.clone() };
+                            let mut config = task_config.clone().with_seed(1000 * p + t);
+                            config.run.threads = file.threads;
                             let spec = TaskRunSpec {
                                 robot: robot.clone(),
                                 task: task.clone(),
@@ -297,9 +309,11 @@ impl Grid {
         methods: Option<&[String]>,
     ) -> Result<Grid, ExperimentError> {
         let mut file = self.file.clone();
-        for (what, list, keep) in
-            [("robots", &mut file.robots, robots), ("tasks", &mut file.tasks, tasks), ("methods", &mut file.methods, methods)]
-        {
+        for (what, list, keep) in [
+            ("robots", &mut file.robots, robots),
+            ("tasks", &mut file.tasks, tasks),
+            ("methods", &mut file.methods, methods),
+        ] {
             let Some(keep) = keep else { continue };
             if let Some(unknown) = keep.iter().find(|k| !list.contains(k)) {
                 let why = format!("--{what} {unknown}: not in the file's {what} ({})", list.join(", "));
@@ -325,10 +339,14 @@ fn pretrain_config(file: &GridFile, path: &Path, over: &RobotBudget, method: Met
         let variant = path.parent().unwrap_or(Path::new("")).join(variant);
         c = crate::run::config_file(&c, &variant).map_err(|e| format!("pretrain.config: {e}"))?;
         if c.method != method {
-            return Err(format!("pretrain.config: {} sets method {}; the grid's methods say which", variant.display(), c.method));
+            return Err(format!(
+                "pretrain.config: {} sets method {}; the grid's methods say which",
+                variant.display(),
+                c.method
+            ));
         }
     }
-    c.threads = file.threads;
+    c.run.threads = file.threads;
     if let Some(n) = over.pretrain.episodes.or(file.pretrain.episodes) {
         c.episodes = n;
     }
@@ -380,7 +398,7 @@ mod tests {
         assert_eq!(task.folder, Path::new("runs/grid-e/task-walker-gaps-cms-prl-p1-t2"));
         assert_eq!(task.record, Path::new("results/e/task-walker-gaps-cms-prl-p1-t2"));
         let StageKind::Task { spec, .. } = &task.kind else { unreachable!() };
-        assert_eq!(spec.config.seed, 1000 + 2, "seed 1000 p + t");
+        assert_eq!(spec.config.run.seed, 1000 + 2, "seed 1000 p + t");
         assert!(g.stages[position("task-walker-hurdles-sac-p0-t2")].deps.is_empty());
         assert_eq!(g.stages[position("eval-walker-hurdles-sac-p0-t2")].deps, ["task-walker-hurdles-sac-p0-t2"]);
         // A task no robot of the grid runs on is skipped, an unknown method named.

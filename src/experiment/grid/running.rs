@@ -33,13 +33,13 @@ impl Grid {
             }
         };
         let result = match &stage.kind {
-            StageKind::Pretrain { robot, config, seed } => {
+            StageKind::Pretrain { robot, config } => {
                 let episodes = config.episodes;
                 let mut on_episode = |row: &crate::skills::PretrainRow| {
                     tick(format!("episode {}/{episodes}", row.episode + 1));
                     Ok(())
                 };
-                crate::skills::pretrain(robot, config, *seed, &stage.folder, resume, &mut on_episode).map(|_| ())?;
+                crate::skills::pretrain(robot, config, &stage.folder, resume, &mut on_episode).map(|_| ())?;
                 Ok(())
             }
             StageKind::Task { spec, .. } => {
@@ -78,7 +78,7 @@ impl Grid {
                 let env_steps = crate::run::metrics::column(&stage.folder.join("metrics.csv"), "episode_length")
                     .iter()
                     .sum::<f64>() as u64;
-                let done = StageRecord::new(&stage.id, episodes, env_steps, precision(&config.sac), config.threads);
+                let done = StageRecord::new(&stage.id, episodes, env_steps, precision(&config.sac), config.run.threads);
                 record::write_run(&stage.folder, &stage.record, &done, true)
             }
             StageKind::Task { spec, .. } => {
@@ -86,7 +86,8 @@ impl Grid {
                     .map_err(|e| ExperimentError::Spec(format!("{}: {e}", stage.folder.display())))?
                     .progress;
                 let c = &spec.config;
-                let done = StageRecord::new(&stage.id, progress.episodes, progress.env_steps, c.sac.precision, c.threads);
+                let done =
+                    StageRecord::new(&stage.id, progress.episodes, progress.env_steps, c.sac.precision, c.run.threads);
                 record::write_run(&stage.folder, &stage.record, &done, false)
             }
             StageKind::Eval { .. } => {

@@ -54,7 +54,7 @@ impl Grid {
     pub(super) fn committed_run(&self, stage: &Stage) -> bool {
         let Some(done) = StageRecord::read(&stage.record) else { return false };
         let identity = match &stage.kind {
-            StageKind::Pretrain { robot, config, seed } => crate::skills::pretrain_identity(robot, config, *seed),
+            StageKind::Pretrain { robot, config } => crate::skills::pretrain_identity(robot, config),
             StageKind::Task { spec, .. } => spec.identity(),
             StageKind::Eval { .. } => return false,
         };
@@ -90,7 +90,7 @@ impl Grid {
     pub(super) fn local_status(&self, stage: &Stage) -> StageStatus {
         let checkpoint = crate::rl::checkpoint::read_manifest(&stage.folder.join("checkpoint")).ok();
         let identity = match &stage.kind {
-            StageKind::Pretrain { robot, config, seed } => Some(crate::skills::pretrain_identity(robot, config, *seed)),
+            StageKind::Pretrain { robot, config } => Some(crate::skills::pretrain_identity(robot, config)),
             StageKind::Task { spec, .. } => Some(spec.identity()),
             StageKind::Eval { .. } => None,
         };
@@ -98,13 +98,11 @@ impl Grid {
             return StageStatus::Partial;
         }
         match &stage.kind {
-            StageKind::Pretrain { config, .. } => {
-                match (module_episodes(&stage.folder), checkpoint) {
-                    (Some(e), _) if e >= config.episodes => StageStatus::Done,
-                    (_, Some(_)) => StageStatus::Partial,
-                    _ => StageStatus::Missing,
-                }
-            }
+            StageKind::Pretrain { config, .. } => match (module_episodes(&stage.folder), checkpoint) {
+                (Some(e), _) if e >= config.episodes => StageStatus::Done,
+                (_, Some(_)) => StageStatus::Partial,
+                _ => StageStatus::Missing,
+            },
             StageKind::Task { spec, .. } => match checkpoint {
                 None => StageStatus::Missing,
                 Some(m) => {

@@ -78,21 +78,19 @@ impl Collector {
         self.encoder.clone_from(encoder);
     }
 
-    pub(super) fn roll_out(&mut self, config: &PretrainConfig, seed: u64, episode: u64) -> Result<Rollout, SkillError> {
-        roll_out(self.env.as_mut(), &mut self.policy, &self.encoder, &mut self.rng, config, seed, episode)
+    pub(super) fn roll_out(&mut self, config: &PretrainConfig, episode: u64) -> Result<Rollout, SkillError> {
+        roll_out(self.env.as_mut(), &mut self.policy, &self.encoder, &mut self.rng, config, episode)
     }
 }
 
 /// Rolls out episode `episode` (Algorithm 1, lines 5–19): z from `rng` (APS: w on the unit sphere),
 /// a fresh z^c from E_ξ each step, actions from `policy`.
-#[allow(clippy::too_many_arguments)] // the pieces of a pre-training run a rollout borrows apart from the learner
 pub(super) fn roll_out(
     env: &mut dyn PretrainEnv,
     policy: &mut Sac,
     encoder: &SkillEncoder,
     rng: &mut ChaCha8Rng,
     config: &PretrainConfig,
-    seed: u64,
     episode: u64,
 ) -> Result<Rollout, SkillError> {
     let started = Instant::now();
@@ -102,7 +100,7 @@ pub(super) fn roll_out(
     if aps {
         sample_unit_sphere(rng, &mut skill);
     }
-    let mut obs = env.reset(episode_seed(seed, episode))?.obs;
+    let mut obs = env.reset(config.run.stream_seed(Stream::Episode(episode)))?.obs;
     let mut action = vec![0.0f32; env.action_dim()];
     let mut phi = Vec::new();
     let mut out = Rollout { z, ..Rollout::default() };

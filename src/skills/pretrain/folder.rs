@@ -5,17 +5,17 @@ use super::*;
 
 /// What makes a pre-training run the run it is (`run.json`): robot (by name and by the content of
 /// its files), method, seed and every setting but the budget and the thread count.
-pub fn pretrain_identity(robot: &str, config: &PretrainConfig, seed: u64) -> RunIdentity {
-    identity(robot, RobotModel::content_digest(robot).ok(), config, seed)
+pub fn pretrain_identity(robot: &str, config: &PretrainConfig) -> RunIdentity {
+    identity(robot, RobotModel::content_digest(robot).ok(), config)
 }
 
 /// [`pretrain_identity`] with the robot's content digest given (none for an outside environment).
-fn identity(robot: &str, digest: Option<String>, config: &PretrainConfig, seed: u64) -> RunIdentity {
+fn identity(robot: &str, digest: Option<String>, config: &PretrainConfig) -> RunIdentity {
     RunIdentity::of(RunKind::Pretrain)
         .fixed("robot", robot)
         .fixed_since("robot_digest", digest)
         .fixed("method", config.method)
-        .fixed("seed", seed)
+        // `seed` (the config's `run.seed`) and every other setting but the budget and the threads.
         .fixed_config(config, &[])
         .free("episodes", config.episodes)
 }
@@ -65,23 +65,22 @@ pub fn write_companion(model: &RobotModel, urdf: &Path, folder: &Path) -> Result
     Ok(path)
 }
 
-/// Pre-trains a motor primitive module for `robot` with `config` and `seed` in the run folder
+/// Pre-trains a motor primitive module for `robot` with `config` (its seed: `config.run.seed`) in the run folder
 /// `run_dir` (claimed as `run::Session` does: locked, never started over a checkpoint; with
 /// `resume`, continued from its checkpoint for `config.episodes` episodes in all, refused if the robot,
 /// method or seed differ). Writes `config.json`, `metrics.csv` (one [`PretrainRow`] per episode),
-/// `checkpoint/` every `checkpoint_every` episodes and at the end, and the final module in
+/// `checkpoint/` every `run.checkpoint_every` episodes and at the end, and the final module in
 /// `motor_primitives/`. `on_episode` sees every row (a progress bar; returning an error stops the run).
 pub fn pretrain(
     robot: &str,
     config: &PretrainConfig,
-    seed: u64,
     run_dir: &Path,
     resume: bool,
     on_episode: &mut dyn FnMut(&PretrainRow) -> Result<(), SkillError>,
 ) -> Result<PretrainSummary, SkillError> {
     config.validate()?;
     let env = Box::new(RobotPretrainEnv::new(robot, config)?);
-    pretrain_as(&pretrain_identity(robot, config, seed), env, config, seed, run_dir, resume, on_episode)
+    pretrain_as(&pretrain_identity(robot, config), env, config, run_dir, resume, on_episode)
 }
 
 /// [`pretrain`] in any environment ([`PretrainEnv`]): the run records the environment by its name,
@@ -89,13 +88,12 @@ pub fn pretrain(
 pub fn pretrain_in(
     env: Box<dyn PretrainEnv>,
     config: &PretrainConfig,
-    seed: u64,
     run_dir: &Path,
     resume: bool,
     on_episode: &mut dyn FnMut(&PretrainRow) -> Result<(), SkillError>,
 ) -> Result<PretrainSummary, SkillError> {
     config.validate()?;
-    pretrain_as(&identity(&env.name(), None, config, seed), env, config, seed, run_dir, resume, on_episode)
+    pretrain_as(&identity(&env.name(), None, config), env, config, run_dir, resume, on_episode)
 }
 
 /// Pre-training in `env` as the run `identity` names, in the run folder `run_dir`: the run's session,
@@ -104,13 +102,12 @@ fn pretrain_as(
     identity: &RunIdentity,
     env: Box<dyn PretrainEnv>,
     config: &PretrainConfig,
-    seed: u64,
     run_dir: &Path,
     resume: bool,
     on_episode: &mut dyn FnMut(&PretrainRow) -> Result<(), SkillError>,
 ) -> Result<PretrainSummary, SkillError> {
     let session = Session::claim(run_dir, identity, resume, "pre-training run")?;
-    let resolved = serde_json::json!({ "command": "pretrain", "robot": env.name(), "seed": seed, "pretrain": config });
+    let resolved = serde_json::json!({ "command": "pretrain", "robot": env.name(), "pretrain": config });
     let episodes = config.episodes;
     let tail = (episodes / 10).max(1);
     let (mut acc_sum, mut acc_n) = (0.0, 0u64);
@@ -127,7 +124,7 @@ fn pretrain_as(
         }
         on_episode(row)
     };
-    let (job, summary) = session.run(|from| Pretrainer::start(env, config, seed, from), &resolved, &mut on_row)?;
+    let (job, summary) = session.run(|from| Pretrainer::start(env, config, from), &resolved, &mut on_row)?;
     let mut module = job.motor_primitives()?;
     module.manifest.run_id = session.folder().map(|f| f.run_id().to_string());
     module.save(&run_dir.join("motor_primitives"))?;

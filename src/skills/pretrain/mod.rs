@@ -34,15 +34,15 @@ use super::artifact::{ARTIFACT_KIND, ARTIFACT_TENSORS, ARTIFACT_VERSION, Artifac
 use super::config::{Method, PretrainConfig};
 use super::discriminator::Discriminator;
 use super::encoder::SkillEncoder;
-use super::pretrain_env::{RobotPretrainEnv, PretrainEnv};
+use super::pretrain_env::{PretrainEnv, RobotPretrainEnv};
 use crate::nn::Matrix;
 use crate::rl::checkpoint::{self, CheckpointError, JobState};
 use crate::rl::{Batch, ReplayBuffer, Sac, Transition, UpdateStats};
 use crate::robot::RobotModel;
 use crate::run::folder::name_part;
 use crate::run::{
-    BlowupGuard, Cadence, Every, Job, Preset, Progress, RngState, RunError, RunIdentity, RunKind, Session, TensorRef,
-    episode_seed,
+    BlowupGuard, Cadence, Every, Job, Preset, Progress, RngState, RunError, RunIdentity, RunKind, Session, Stream,
+    TensorRef,
 };
 
 mod collect;
@@ -130,15 +130,32 @@ struct PretrainState {
 #[serde(deny_unknown_fields)]
 struct PretrainRun {
     robot: String,
-    seed: u64,
     pretrain: PretrainConfig,
+}
+
+impl PretrainRun {
+    /// The record in a checkpoint's manifest, also as written before the run-settings block, when
+    /// the seed sat beside the config and the config's run settings at its top level.
+    fn read(mut value: serde_json::Value) -> Result<Self, String> {
+        let Some(fields) = value.as_object_mut() else { return Err("not a table".into()) };
+        let seed = fields.remove("seed");
+        let robot = fields.remove("robot").ok_or("no robot")?;
+        let mut pretrain = fields.remove("pretrain").ok_or("no pretrain config")?;
+        if let Some(extra) = fields.keys().next() {
+            return Err(format!("unknown field `{extra}`"));
+        }
+        if let (Some(seed), Some(config)) = (seed, pretrain.as_object_mut()) {
+            config.insert("seed".into(), seed);
+        }
+        let robot = serde_json::from_value(robot).map_err(|e| format!("robot: {e}"))?;
+        Ok(Self { robot, pretrain: crate::run::settings::read_config(pretrain)? })
+    }
 }
 
 /// A pre-training run in progress: the environment, every learner and the replay buffer.
 pub struct Pretrainer {
     config: PretrainConfig,
     robot: String,
-    seed: u64,
     env: Box<dyn PretrainEnv>,
     sac: Sac,
     encoder: SkillEncoder,
@@ -166,14 +183,14 @@ struct UpdateMeans {
 
 impl Pretrainer {
     /// Pre-training of `robot` (a built-in name or a robot file) in its basic environment.
-    pub fn new(robot: &str, config: &PretrainConfig, seed: u64) -> Result<Self, SkillError> {
+    pub fn new(robot: &str, config: &PretrainConfig) -> Result<Self, SkillError> {
         config.validate()?;
-        Self::with_env(Box::new(RobotPretrainEnv::new(robot, config)?), config, seed)
+        Self::with_env(Box::new(RobotPretrainEnv::new(robot, config)?), config)
     }
 
     /// Pre-training in any environment that provides the motor reward and φ ([`PretrainEnv`]); its
     /// episodes are cut at `config.horizon` steps (T) if the environment's own horizon is longer.
-    pub fn with_env(env: Box<dyn PretrainEnv>, config: &PretrainConfig, seed: u64) -> Result<Self, SkillError> {
+    pub fn with_env(env: Box<dyn PretrainEnv>, config: &PretrainConfig) -> Result<Self, SkillError> {
         config.validate()?;
         if env.feature_dim() == 0 {
             return Err(SkillError::Features { robot: env.name(), why: "φ has no values (feature_dim 0)".into() });
@@ -181,9 +198,10 @@ impl Pretrainer {
         let robot = env.name();
         let (obs_dim, action_dim, dz) = (env.obs_dim(), env.action_dim(), config.skill_dim);
         // One seed, split into independent streams: the agent's, the skill modules' and the loop's.
-        let mut sac = Sac::new(obs_dim + dz, action_dim, config.sac.clone(), episode_seed(seed, u64::MAX))?;
-        sac.set_threads(config.threads);
-        let mut init_rng = ChaCha8Rng::seed_from_u64(episode_seed(seed, u64::MAX - 1));
+        let stream = |s| config.run.stream_seed(s);
+        let mut sac = Sac::new(obs_dim + dz, action_dim, config.sac.clone(), stream(Stream::PretrainAgent))?;
+        sac.set_threads(config.run.threads);
+        let mut init_rng = ChaCha8Rng::seed_from_u64(stream(Stream::SkillModules));
         let mut encoder =
             SkillEncoder::new(config.num_skills, dz, config.skill_std as f32, config.encoder_lr, &mut init_rng)?;
         encoder.set_sd_form(config.sd_form);
@@ -200,16 +218,17 @@ impl Pretrainer {
         } else {
             aps = Some(ApsFeatures::new(obs_dim, &config.aps_feature_hidden, dz, config.aps_lr, &mut init_rng)?);
         }
-        let replay = ReplayBuffer::new(config.replay_capacity, obs_dim + dz, action_dim, EXTRA_PHI + env.feature_dim())?;
+        let replay =
+            ReplayBuffer::new(config.replay_capacity, obs_dim + dz, action_dim, EXTRA_PHI + env.feature_dim())?;
         let collector = match config.collect_ahead {
             true => {
                 let mut policy = sac.clone();
-                *policy.rng_mut() = ChaCha8Rng::seed_from_u64(episode_seed(seed, u64::MAX - 3));
+                *policy.rng_mut() = ChaCha8Rng::seed_from_u64(stream(Stream::CollectorPolicy));
                 Some(Collector {
                     env: env.fork()?,
                     policy,
                     encoder: encoder.clone(),
-                    rng: ChaCha8Rng::seed_from_u64(episode_seed(seed, u64::MAX - 4)),
+                    rng: ChaCha8Rng::seed_from_u64(stream(Stream::Collector)),
                     pending: None,
                 })
             }
@@ -218,18 +237,17 @@ impl Pretrainer {
         Ok(Self {
             config: config.clone(),
             robot,
-            seed,
             env,
             sac,
             encoder,
             discriminator,
             aps,
             replay,
-            rng: ChaCha8Rng::seed_from_u64(episode_seed(seed, u64::MAX - 2)),
+            rng: ChaCha8Rng::seed_from_u64(stream(Stream::PretrainLoop)),
             progress: Progress::default(),
             batch: Batch::default(),
             collector,
-            blowups: BlowupGuard::new(&config.blowups),
+            blowups: BlowupGuard::new(&config.run.blowups),
         })
     }
 
@@ -256,12 +274,11 @@ impl Pretrainer {
     pub fn start(
         env: Box<dyn PretrainEnv>,
         config: &PretrainConfig,
-        seed: u64,
         resume_from: Option<&Path>,
     ) -> Result<Self, SkillError> {
         match resume_from {
             Some(dir) => Self::restore(dir, env, config),
-            None => Self::with_env(env, config, seed),
+            None => Self::with_env(env, config),
         }
     }
 
@@ -272,7 +289,8 @@ impl Pretrainer {
         let bad = |what: &str, e: serde_json::Error| {
             CheckpointError::BadManifest(format!("{}: {what}: {e}", manifest_path.display()))
         };
-        let run: PretrainRun = serde_json::from_value(manifest.config.clone()).map_err(|e| bad("config", e))?;
+        let run = PretrainRun::read(manifest.config.clone())
+            .map_err(|e| CheckpointError::BadManifest(format!("{}: config: {e}", manifest_path.display())))?;
         let state: PretrainState = serde_json::from_value(manifest.job.clone()).map_err(|e| bad("job", e))?;
         let config = crate::run::resumed(&run.pretrain, given, dir)?;
         config.validate()?;
@@ -280,7 +298,7 @@ impl Pretrainer {
             let found = format!("{}: robot is {}, not {}", manifest_path.display(), run.robot, env.name());
             return Err(CheckpointError::BadManifest(found).into());
         }
-        let mut job = Self::with_env(env, &config, run.seed)?;
+        let mut job = Self::with_env(env, &config)?;
         if state.collector.is_some() != job.collector.is_some() {
             return Err(CheckpointError::BadManifest(format!(
                 "{}: job.collector {} while the config's collect_ahead is {}",
@@ -365,20 +383,12 @@ impl Pretrainer {
         let started = Instant::now();
         let episode = self.progress.episodes;
         let rollout = match self.collector.as_mut() {
-            None => roll_out(
-                self.env.as_mut(),
-                &mut self.sac,
-                &self.encoder,
-                &mut self.rng,
-                &self.config,
-                self.seed,
-                episode,
-            )?,
+            None => roll_out(self.env.as_mut(), &mut self.sac, &self.encoder, &mut self.rng, &self.config, episode)?,
             Some(c) => match c.pending.take() {
                 Some(r) => r,
                 None => {
                     c.refresh(&self.sac, &self.encoder);
-                    c.roll_out(&self.config, self.seed, episode)?
+                    c.roll_out(&self.config, episode)?
                 }
             },
         };
@@ -391,10 +401,10 @@ impl Pretrainer {
             None => self.updates(pool, &mut means)?,
             Some(mut c) => {
                 c.refresh(&self.sac, &self.encoder);
-                let (config, seed, next) = (self.config.clone(), self.seed, self.progress.episodes);
+                let (config, next) = (self.config.clone(), self.progress.episodes);
                 let (c, ahead, updated) = std::thread::scope(|scope| {
                     let collecting = scope.spawn(move || {
-                        let r = c.roll_out(&config, seed, next);
+                        let r = c.roll_out(&config, next);
                         (c, r)
                     });
                     let updated = self.updates(pool, &mut means);
@@ -547,7 +557,7 @@ impl Pretrainer {
             action_dim: self.env.action_dim(),
             skill_dim: self.config.skill_dim,
             num_skills: self.config.num_skills,
-            seed: self.seed,
+            seed: self.config.run.seed,
             episodes: self.progress.episodes,
             env_steps: self.progress.env_steps,
             config: self.config.clone(),
@@ -569,7 +579,11 @@ impl Job for Pretrainer {
     }
     /// Checkpoints only: pre-training has no evaluation of its own.
     fn cadence(&self) -> Cadence {
-        Cadence { eval: None, checkpoint: Every::Episodes(self.config.checkpoint_every), threads: self.config.threads }
+        Cadence {
+            eval: None,
+            checkpoint: Every::Episodes(self.config.run.checkpoint_every),
+            threads: self.config.run.threads,
+        }
     }
     fn finished(&self) -> bool {
         self.progress.episodes >= self.config.episodes
@@ -584,17 +598,19 @@ impl Job for Pretrainer {
     /// SAC (with its replay), the skill learners, the loop's RNG and (collecting ahead) the collector's
     /// streams and pending episode into `dir`.
     fn save(&self, dir: &Path) -> Result<(), SkillError> {
-        let run = PretrainRun { robot: self.robot.clone(), seed: self.seed, pretrain: self.config.clone() };
+        let run = PretrainRun { robot: self.robot.clone(), pretrain: self.config.clone() };
         let mut tensors = self.encoder.learner().checkpoint_tensors("encoder");
         let d = self.discriminator.as_ref().map(Discriminator::learner);
         let a = self.aps.as_ref().map(ApsFeatures::learner);
         tensors.extend(d.map(|l| l.checkpoint_tensors("discriminator")).unwrap_or_default());
         tensors.extend(a.map(|l| l.checkpoint_tensors("aps_features")).unwrap_or_default());
         let pending = self.collector.as_ref().and_then(|c| c.pending.as_ref());
-        let terminated: Vec<f32> = pending.map_or(Vec::new(), |r| r.terminated.iter().map(|&t| f32::from(u8::from(t))).collect());
+        let terminated: Vec<f32> =
+            pending.map_or(Vec::new(), |r| r.terminated.iter().map(|&t| f32::from(u8::from(t))).collect());
         if let Some(r) = pending {
             let n = r.len();
-            for (what, data) in [("obs", &r.obs), ("action", &r.action), ("next_obs", &r.next_obs), ("extra", &r.extra)] {
+            for (what, data) in [("obs", &r.obs), ("action", &r.action), ("next_obs", &r.next_obs), ("extra", &r.extra)]
+            {
                 tensors.push(TensorRef { name: format!("pending.{what}"), shape: vec![n, data.len() / n], data });
             }
             tensors.push(TensorRef { name: "pending.terminated".into(), shape: vec![n], data: &terminated });
