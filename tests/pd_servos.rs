@@ -86,10 +86,14 @@ fn balance(k: f64, target: f64) -> f64 {
 #[test]
 fn a_pd_servo_holds_a_pendulum_where_its_gain_balances_gravity() {
     let dir = scratch("balance");
-    let actuation = "[actuation]\nkind = \"pd\"\nstiffness = 20.0\ndamping = 8.0\naction_scale = 0.5\n\n[home]\nhinge = 0.1\n";
+    let actuation =
+        "[actuation]\nkind = \"pd\"\nstiffness = 20.0\ndamping = 8.0\naction_scale = 0.5\n\n[home]\nhinge = 0.1\n";
     let model = pendulum(&dir, 50.0, actuation).unwrap();
     assert!(
-        matches!(model.actuators[0], Actuator::Pd { stiffness: 20.0, damping: 8.0, home: 0.1, action_scale: 0.5, effort_limit: 50.0, .. }),
+        matches!(
+            model.actuators[0],
+            Actuator::Pd { stiffness: 20.0, damping: 8.0, home: 0.1, action_scale: 0.5, effort_limit: 50.0, .. }
+        ),
         "{:?}",
         model.actuators[0]
     );
@@ -141,7 +145,11 @@ fn pd_gains_default_from_the_torque_limit_and_the_home_pose() {
     };
     assert_eq!((stiffness, damping, home, action_scale, effort_limit), (24.0, 24.0 / 40.0, -0.3, 0.25, 24.0));
     // The reset starts at the home pose (no noise), and an action of 0 asks for exactly it.
-    let mut sim = RobotSim::new(Arc::new(model), Terrain::flat(), SimConfig { position_noise: 0.0, velocity_noise: 0.0, ..SimConfig::default() });
+    let mut sim = RobotSim::new(
+        Arc::new(model),
+        Terrain::flat(),
+        SimConfig { position_noise: 0.0, velocity_noise: 0.0, ..SimConfig::default() },
+    );
     sim.reset(0).unwrap();
     let q = sim.world().joint_position(0).unwrap();
     assert!((q + 0.3).abs() < 1e-3, "starts at {q} (a reset's first control step of 10 ms sags it under gravity)");
@@ -169,7 +177,10 @@ fn bad_actuation_and_home_values_are_refused_naming_the_key() {
     ] {
         let e = pendulum(&dir, 10.0, extra).unwrap_err();
         let message = e.to_string();
-        assert!(message.contains(key) && message.contains(value) && message.contains("pendulum.toml"), "{extra}: {message}");
+        assert!(
+            message.contains(key) && message.contains(value) && message.contains("pendulum.toml"),
+            "{extra}: {message}"
+        );
     }
     let e = pendulum(&dir, 10.0, "[actuation]\nkind = \"position\"\n").unwrap_err().to_string();
     assert!(e.contains("pendulum.toml") && e.contains("position"), "{e}");
@@ -224,10 +235,55 @@ fn the_go2_falls_at_zero_torque_and_stands_on_its_pd_servos() {
     // Its spawn height is its home pose's, below the near-straight legs of the bare URDF's pose.
     assert!(crouched > 0.22 && crouched < straight - 0.03, "spawned at {crouched} m (bare URDF: {straight} m)");
     // And under random targets (±0.25 rad around the pose, a new one every step) it does not blow up.
-    let (steps, ..) = go2(
-        "go2-pd.toml",
-        |t| (0..12).map(|j| ((t * 12 + j) as f32 * 0.618_034).fract() * 2.0 - 1.0).collect(),
-        500,
-    );
+    let (steps, ..) =
+        go2("go2-pd.toml", |t| (0..12).map(|j| ((t * 12 + j) as f32 * 0.618_034).fract() * 2.0 - 1.0).collect(), 500);
     assert_eq!(steps, 500, "it stays up under random targets");
+}
+
+/// Control steps `model` lasts at zero action from a reset without noise before its fall rule
+/// holds (at most `steps`), and its torso's lowest height meanwhile.
+fn quiet_stand(model: RobotModel, steps: usize) -> (usize, f64) {
+    let quiet = SimConfig { position_noise: 0.0, velocity_noise: 0.0, ..SimConfig::default() };
+    let mut sim = RobotSim::new(Arc::new(model), Terrain::flat(), quiet);
+    assert_eq!(sim.reset(0).unwrap(), None, "the reset does not blow up");
+    let zeros = vec![0.0; sim.model().action_dim()];
+    let mut lowest = f64::INFINITY;
+    for t in 0..steps {
+        assert!(!sim.control_step(&zeros).blowup, "no blow-up at control step {t}");
+        let z = sim.world().torso_pose().translation.z;
+        lowest = lowest.min(z);
+        if sim.has_fallen(z) {
+            return (t + 1, lowest);
+        }
+    }
+    (steps, lowest)
+}
+
+fn menagerie(file: &str) -> RobotModel {
+    RobotModel::load(&format!("{}/models/{file}", env!("CARGO_MANIFEST_DIR"))).unwrap_or_else(|e| panic!("{file}: {e}"))
+}
+
+/// Menagerie's Unitree H1 and Berkeley Humanoid (models/unitree_h1, models/berkeley_humanoid: their
+/// MJCF files unchanged) on PD servos (docs/robots.md "Menagerie humanoids"). H1 held at its `home`
+/// keyframe tips back over its heels (its centre of mass is 3.8 cm in front of them; MuJoCo's H1
+/// does the same); with its centre of mass over the middle of its feet (h1-stand.toml) it stands.
+/// Berkeley Humanoid loads from its own file (its servos' control ranges are `inheritrange`d, its
+/// feet placed by their class's `pos`) and stands on berkeley-pd.toml's servos.
+#[test]
+fn menagerie_humanoids_stand_on_pd_servos_from_a_quiet_reset() {
+    let h1 = menagerie("unitree_h1/scene.xml").with_actuation(Some(ActuationData::pd())).unwrap();
+    let home = h1.home.clone();
+    let (steps, _) = quiet_stand(h1, 500);
+    assert!(steps < 100, "at Menagerie's home pose it falls within 2 s; it lasted {steps} control steps");
+    let stand = menagerie("unitree_h1/h1-stand.toml");
+    assert_ne!(stand.home, home, "a pose of its own");
+    let (steps, lowest) = quiet_stand(stand, 500);
+    assert_eq!(steps, 500, "h1-stand.toml stands");
+    assert!(lowest > 0.95, "pelvis no lower than {lowest} m (it stands at about 1.0 m)");
+
+    let bh = menagerie("berkeley_humanoid/scene.xml");
+    assert!(matches!(bh.actuators[3], Actuator::Servo { ctrl_range: [0.0, _], .. }), "{:?}", bh.actuators[3]);
+    let (steps, lowest) = quiet_stand(menagerie("berkeley_humanoid/berkeley-pd.toml"), 500);
+    assert_eq!(steps, 500, "berkeley-pd.toml stands");
+    assert!(lowest > 0.45, "torso no lower than {lowest} m (it stands at about 0.51 m)");
 }
