@@ -255,7 +255,13 @@ fn a_fall_ends_with_minus_one_and_is_not_scored() {
     // Torso low: below the walker's fall height of 0.9 m.
     teleport(&mut e, 0.0, 0.6, 0.0);
     let s = e.step(&[0.0; 6]).unwrap();
-    assert!(s.terminated && s.info.robot.unwrap().fell && s.reward == -1.0 && s.info.score == 0 && s.info.episode_return == -1.0);
+    assert!(
+        s.terminated
+            && s.info.robot.unwrap().fell
+            && s.reward == -1.0
+            && s.info.score == 0
+            && s.info.episode_return == -1.0
+    );
 }
 
 #[test]
@@ -362,4 +368,24 @@ fn task_files_asking_for_more_than_the_machine_holds_are_refused_up_front() {
     }
     assert!(matches!(TaskSpec::load(Path::new("nope").to_str().unwrap(), "cheetah"), Err(TaskError::UnknownTask(_))));
     std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn make_env_gives_every_environment_the_horizon_it_is_asked_for() {
+    let model = Arc::new(RobotModel::load("cheetah").unwrap());
+    let make = |task, horizon| cmsprl::task::make_env(model.clone(), task, horizon).unwrap();
+    // Their own: the basic environment's default and the task file's `episode_steps`.
+    assert_eq!(make("basic", None).horizon(), cmsprl::task::BasicEnvConfig::default().horizon);
+    assert_eq!(make("hurdles", None).horizon(), TaskSpec::load("hurdles", "cheetah").unwrap().episode_steps);
+    // Asked for: a task's episodes end there too (the parameter once held only for `basic`).
+    for task in ["basic", "hurdles"] {
+        let mut env = make(task, Some(7));
+        assert_eq!(env.horizon(), 7, "{task}");
+        env.reset(0).unwrap();
+        let zero = vec![0.0f32; env.action_dim()];
+        let ends: Vec<bool> = (0..7).map(|_| env.step(&zero).map(|s| s.terminated || s.truncated).unwrap()).collect();
+        assert_eq!(ends, [false, false, false, false, false, false, true], "{task}");
+    }
+    let err = cmsprl::task::make_env(model.clone(), "gaps", Some(0)).err().unwrap();
+    assert!(err.to_string().contains("gaps") && err.to_string().contains("0 control steps"), "{err}");
 }

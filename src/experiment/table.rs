@@ -193,7 +193,8 @@ fn checked_eval(path: &Path) -> Result<(EvalReport, bool), ExperimentError> {
     let text = std::fs::read_to_string(path).map_err(|e| bad(e.to_string()))?;
     let mut value: serde_json::Value =
         serde_json::from_str(&text).map_err(|e| bad(format!("not an evaluation report: {e}")))?;
-    let sealed = crate::run::unseal_json_if_sealed(&mut value).map_err(|why| bad(format!("not the report as written: {why}")))?;
+    let sealed = crate::run::unseal_json_if_sealed(&mut value)
+        .map_err(|why| bad(format!("not the report as written: {why}")))?;
     let report: EvalReport =
         serde_json::from_value(value).map_err(|e| bad(format!("not an evaluation report: {e}")))?;
     if report.scores.is_empty() || report.scores.len() != report.returns.len() {
@@ -209,7 +210,7 @@ fn checked_eval(path: &Path) -> Result<(EvalReport, bool), ExperimentError> {
 /// The random policy's mean ± std score over `episodes` episodes (one "run" per episode).
 fn random_floor(robot: &str, task: &str, episodes: usize) -> Result<Cell, ExperimentError> {
     let model = Arc::new(RobotModel::load(robot)?);
-    let mut env = make_env(model, task, 1000)?;
+    let mut env = make_env(model, task, None)?;
     let report = evaluate(env.as_mut(), episodes, |i| i as u64, &mut RandomPolicy::new(0x5eed))?;
     Ok(Cell { mean: report.mean_score, std: report.std_score, n: episodes })
 }

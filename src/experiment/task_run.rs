@@ -144,7 +144,7 @@ pub fn train_task(
     // The module is checked before the folder is claimed, so a refused run leaves none.
     let mut module = load_module(spec)?;
     let model = Arc::new(RobotModel::load(&spec.robot)?);
-    let mut env = make_env(model, &spec.task, 1000)?;
+    let mut env = make_env(model, &spec.task, None)?;
     let c = &spec.config;
     let session = Session::claim(folder, &spec.identity(), resume, "trained run")?;
     let summary = match module.as_mut() {
@@ -189,7 +189,7 @@ pub fn evaluate_task_run(run: &Path, episodes: usize, render: Option<&Path>) -> 
     }
     let record = task_record(run)?;
     let model = Arc::new(RobotModel::load(&record.robot)?);
-    let mut env = make_env(model, &record.task, 1000)?;
+    let mut env = make_env(model, &record.task, None)?;
     let checkpoint = run.join("checkpoint");
     let label = format!("{} {}", record.robot, record.task);
     // The trained policy over s^+ = (s, s^e), the same for the report and the rendering.

@@ -322,17 +322,25 @@ impl Env for TaskEnv {
     }
 }
 
-/// The environment named by `task` for `model`: `basic` or a task.
+/// The environment named by `task` for `model`: `basic` or a task, its episodes `horizon` control
+/// steps long (`None`: the environment's own: `BasicEnvConfig`'s for `basic`, the task file's
+/// `episode_steps` for a task).
 pub fn make_env(
     model: Arc<RobotModel>,
     task: &str,
-    basic_horizon: usize,
+    horizon: Option<usize>,
 ) -> Result<Box<dyn super::RobotEnv>, EnvError> {
+    if horizon == Some(0) {
+        return Err(EnvError::Setup(format!("{task}: an episode of 0 control steps")));
+    }
     if task == "basic" {
-        let config = super::BasicEnvConfig { horizon: basic_horizon, ..Default::default() };
+        let mut config = super::BasicEnvConfig::default();
+        config.horizon = horizon.unwrap_or(config.horizon);
         return Ok(Box::new(super::BasicEnv::new(model, config)?));
     }
-    Ok(Box::new(TaskEnv::new(model, task)?))
+    let mut env = TaskEnv::new(model, task)?;
+    env.spec.episode_steps = horizon.unwrap_or(env.spec.episode_steps);
+    Ok(Box::new(env))
 }
 
 impl super::RobotEnv for TaskEnv {

@@ -29,7 +29,7 @@ pub fn list_tasks() -> CliResult {
     for task in BUILTIN_TASKS {
         let robots = TaskSpec::robots_of(task)?;
         let model = Arc::new(RobotModel::load(&robots[0])?);
-        let env = make_env(model, task, 1000)?;
+        let env = make_env(model, task, None)?;
         println!("{task:<8} {:>6} {:>9}  {}", env.task_features_dim(), env.horizon(), robots.join(", "));
     }
     Ok(())
@@ -40,7 +40,7 @@ pub fn inspect(args: InspectArgs) -> CliResult {
     if let Some(task) = task {
         let model = Arc::new(RobotModel::load(robot)?);
         let spec = TaskSpec::load(task, &model.name)?;
-        let env = make_env(model.clone(), task, 1000)?;
+        let env = make_env(model.clone(), task, None)?;
         println!(
             "task {} ({}) for {robot}: s dim {}, s^e dim {}, action dim {}, {} control steps per episode",
             spec.name,
@@ -72,9 +72,10 @@ pub fn inspect(args: InspectArgs) -> CliResult {
         println!("wrote the derived companion to {}", out.display());
     }
     if args.write_companion.is_some() && !robot.ends_with(".urdf") && !robot.ends_with(".xml") {
-        return Err(
-            format!("--write-companion is for a bare .urdf or a MuJoCo .xml; {robot} has its companion already").into()
-        );
+        return Err(format!(
+            "--write-companion is for a bare .urdf or a MuJoCo .xml; {robot} has its companion already"
+        )
+        .into());
     }
     let m = args.bare.load(robot)?;
     if let Some(out) = &args.write_companion
@@ -117,7 +118,14 @@ pub fn inspect(args: InspectArgs) -> CliResult {
                 println!("  {name:<22} servo  {} gain {gain} range {ctrl_range:?}", js.join(" + "))
             }
             cmsprl::robot::Actuator::Pd {
-                name, joint, stiffness, damping, home, action_scale, effort_limit, velocity_limit,
+                name,
+                joint,
+                stiffness,
+                damping,
+                home,
+                action_scale,
+                effort_limit,
+                velocity_limit,
             } => {
                 let limit = velocity_limit.map_or(String::new(), |v| format!(" no-load speed {v}"));
                 println!(

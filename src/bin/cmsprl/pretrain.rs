@@ -234,7 +234,7 @@ fn check_learnable(
         )
         .into());
     }
-    let mut env = cmsprl::task::make_env(model.clone(), "basic", config.horizon)?;
+    let mut env = cmsprl::task::make_env(model.clone(), "basic", Some(config.horizon))?;
     let mut policy = cmsprl::env::RandomPolicy::new(seed ^ 0x9e3779b97f4a7c15);
     let mut action = vec![0.0f32; env.action_dim()];
     let (mut fell, mut blew) = (0, Vec::new());

@@ -32,7 +32,7 @@ pub struct RolloutArgs {
     /// Control steps in total (episodes restart after a fall).
     #[arg(long, default_value_t = 1000)]
     pub steps: usize,
-    /// Episode horizon in control steps.
+    /// Episode horizon in control steps (the basic environment's and a task's alike).
     #[arg(long, default_value_t = 1000)]
     pub horizon: usize,
 }
@@ -63,7 +63,7 @@ pub fn rollout(args: RolloutArgs) -> CliResult {
     let RolloutArgs { scripted: ScriptedArgs { robot, task, policy, seed, bare }, steps, horizon } = args;
     let model = Arc::new(bare.load(&robot)?);
     print_warnings(&model);
-    let mut env = make_env(model.clone(), &task, horizon)?;
+    let mut env = make_env(model.clone(), &task, Some(horizon))?;
     let mut policy = policy.build(seed);
     // The first blow-up: episode, control step in it, and what went first.
     let mut first_blowup: Option<(usize, usize, String)> = None;
@@ -136,7 +136,7 @@ pub fn render(args: RenderArgs) -> CliResult {
     let ScriptedArgs { robot, task, policy, seed, bare } = &args.scripted;
     let model = Arc::new(bare.load(robot)?);
     print_warnings(&model);
-    let mut env = make_env(model, task, args.steps.max(1))?;
+    let mut env = make_env(model, task, Some(args.steps.max(1)))?;
     let mut policy = policy.build(*seed);
     let options = RecordOptions {
         steps: args.steps,
