@@ -1667,7 +1667,7 @@ impl<'a> Converter<'a> {
                         (None, Some(ratio)) if ratio > 0.0 => {
                             let coefs: Vec<(usize, f64)> = joints.iter().map(|&(j, c)| (j, c * gear)).collect();
                             let armature: Vec<f64> = self.springs.iter().map(|s| s.1).collect();
-                            let mass = whole_effective_inertia(d, &coefs, &armature).ok_or_else(|| {
+                            let mass = effective_inertia(d, &coefs, &armature, Moving::All).ok_or_else(|| {
                                 self.err(format!("{at}.dampratio"), ratio, "moves no inertia to damp")
                             })?;
                             ratio * 2.0 * (kp * mass).sqrt()
@@ -1910,8 +1910,8 @@ impl<'a> Converter<'a> {
                     "only a positive (time constant, damping ratio) solref is read",
                 ));
             }
-            let armature: Vec<f64> = resolved.iter().map(|&(j, _)| self.springs[j].1).collect();
-            let m_eff = effective_inertia(d, &resolved, &armature)
+            let armature: Vec<f64> = self.springs.iter().map(|s| s.1).collect();
+            let m_eff = effective_inertia(d, &resolved, &armature, Moving::Coupled)
                 .ok_or_else(|| self.err(at.clone(), &t.tendon1, "moves no inertia: no coupling spring can be sized"))?;
             let omega = dmin / (dmax * timeconst.max(2.0 * dt) * dampratio);
             couplings.push(CouplingData {
@@ -2082,12 +2082,22 @@ impl<'a> Converter<'a> {
     }
 }
 
-/// 1 / (cᵀ M⁻¹ c) for the joints and coefficients `coefs` with M the joint-space inertia of the
-/// whole robot at the zero pose, every joint free, a floating root's six degrees of freedom
-/// included and `armature` (per description joint) on the diagonal: the inertia MuJoCo sizes a
-/// `dampratio` by. `None` where M is singular or c moves nothing.
-fn whole_effective_inertia(d: &RobotDescription, coefs: &[(usize, f64)], armature: &[f64]) -> Option<f64> {
+/// Which degrees of freedom move in [`effective_inertia`]'s joint-space inertia.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Moving {
+    /// Only the joints in `coefs`, every other joint held (a coupling spring's inertia).
+    Coupled,
+    /// Every joint, a floating root's six degrees of freedom included: the inertia MuJoCo sizes a
+    /// `dampratio` by.
+    All,
+}
+
+/// 1 / (cᵀ M⁻¹ c) for the joints and coefficients `coefs`: M is the joint-space inertia at the zero
+/// pose of the degrees of freedom `moving` names, with `armature` (per description joint) on its
+/// diagonal for every joint but a floating one. `None` where M is singular or c moves nothing.
+fn effective_inertia(d: &RobotDescription, coefs: &[(usize, f64)], armature: &[f64], moving: Moving) -> Option<f64> {
     let zero = d.zero_pose();
+    // Whether joint j moves link l: its child is l or above l.
     let moves = |j: usize, mut l: usize| loop {
         if l == d.joints[j].child {
             return true;
@@ -2099,14 +2109,19 @@ fn whole_effective_inertia(d: &RobotDescription, coefs: &[(usize, f64)], armatur
     };
     // The degrees of freedom: (joint, k) with k the axis of a floating joint's translation (0–2)
     // or rotation (3–5), 0 for a one-degree-of-freedom joint.
-    let mut dofs: Vec<(usize, usize)> = Vec::new();
-    for (j, joint) in d.joints.iter().enumerate() {
-        match joint.kind {
-            JointKind::Floating => dofs.extend((0..6).map(|k| (j, k))),
-            k if k.dofs() == 1 => dofs.push((j, 0)),
-            _ => {}
-        }
-    }
+    let dofs: Vec<(usize, usize)> = match moving {
+        Moving::Coupled => coefs.iter().map(|&(j, _)| (j, 0)).collect(),
+        Moving::All => d
+            .joints
+            .iter()
+            .enumerate()
+            .flat_map(|(j, joint)| match joint.kind {
+                JointKind::Floating => (0..6).map(|k| (j, k)).collect(),
+                k if k.dofs() == 1 => vec![(j, 0)],
+                _ => vec![],
+            })
+            .collect(),
+    };
     let n = dofs.len();
     let mut mass = DMatrix::<f64>::zeros(n, n);
     for (l, link) in d.links.iter().enumerate() {
@@ -2114,6 +2129,7 @@ fn whole_effective_inertia(d: &RobotDescription, coefs: &[(usize, f64)], armatur
         let com = zero[l] * Point3::from(i.com);
         let r = zero[l].rotation.to_rotation_matrix();
         let inertia = r.matrix() * i.inertia * r.matrix().transpose();
+        // Each degree of freedom's velocity Jacobian column at this link's COM: (angular, linear).
         let columns: Vec<Option<(Vector3<f64>, Vector3<f64>)>> = dofs
             .iter()
             .map(|&(j, k)| {
@@ -2145,61 +2161,12 @@ fn whole_effective_inertia(d: &RobotDescription, coefs: &[(usize, f64)], armatur
     for (a, &(j, _)) in dofs.iter().enumerate() {
         if d.joints[j].kind != JointKind::Floating {
             mass[(a, a)] += armature.get(j).copied().unwrap_or(0.0);
-            c[a] = coefs.iter().filter(|(cj, _)| *cj == j).map(|(_, v)| v).sum();
+            c[a] = match moving {
+                Moving::Coupled => coefs[a].1,
+                Moving::All => coefs.iter().filter(|(cj, _)| *cj == j).map(|(_, v)| v).sum(),
+            };
         }
     }
-    let solved = mass.cholesky()?.solve(&c);
-    let q = c.dot(&solved);
-    (q > 0.0 && q.is_finite()).then(|| 1.0 / q)
-}
-
-/// 1 / (cᵀ M⁻¹ c) for the joints and coefficients `coefs`: M is their joint-space inertia at the
-/// zero pose with every other joint held, `armature` added on its diagonal. `None` where M is
-/// singular or c moves nothing.
-fn effective_inertia(d: &RobotDescription, coefs: &[(usize, f64)], armature: &[f64]) -> Option<f64> {
-    let zero = d.zero_pose();
-    let n = coefs.len();
-    // Whether joint j moves link l: its child is l or above l.
-    let moves = |j: usize, mut l: usize| loop {
-        if l == d.joints[j].child {
-            return true;
-        }
-        match d.parent_joint[l] {
-            Some(pj) => l = d.joints[pj].parent,
-            None => return false,
-        }
-    };
-    let mut mass = DMatrix::<f64>::zeros(n, n);
-    for (l, link) in d.links.iter().enumerate() {
-        let Some(i) = &link.inertial else { continue };
-        let com = zero[l] * Point3::from(i.com);
-        let r = zero[l].rotation.to_rotation_matrix();
-        let inertia = r.matrix() * i.inertia * r.matrix().transpose();
-        // Each joint's velocity Jacobian column at this link's COM: (angular, linear).
-        let columns: Vec<Option<(Vector3<f64>, Vector3<f64>)>> = coefs
-            .iter()
-            .map(|&(j, _)| {
-                let joint = &d.joints[j];
-                let frame = zero[joint.child];
-                let axis = frame.rotation * joint.axis.into_inner();
-                moves(j, l).then(|| match joint.kind {
-                    JointKind::Prismatic => (Vector3::zeros(), axis),
-                    _ => (axis, axis.cross(&(com.coords - frame.translation.vector))),
-                })
-            })
-            .collect();
-        for a in 0..n {
-            for b in 0..n {
-                if let (Some((wa, va)), Some((wb, vb))) = (columns[a], columns[b]) {
-                    mass[(a, b)] += i.mass * va.dot(&vb) + wa.dot(&(inertia * wb));
-                }
-            }
-        }
-    }
-    for (k, arm) in armature.iter().enumerate() {
-        mass[(k, k)] += arm;
-    }
-    let c = DVector::from_iterator(n, coefs.iter().map(|(_, c)| *c));
     let solved = mass.cholesky()?.solve(&c);
     let q = c.dot(&solved);
     (q > 0.0 && q.is_finite()).then(|| 1.0 / q)
