@@ -527,4 +527,40 @@ mod tests {
         assert_eq!(PretrainedModule::digest(&legacy).unwrap(), PretrainedModule::digest(&c).unwrap());
         fs::remove_dir_all(&root).unwrap();
     }
+
+    #[test]
+    fn a_module_saved_before_the_run_settings_block_loads_with_its_seed_and_its_digest() {
+        let root = std::env::temp_dir().join(format!("cmsprl-unit-module-flat-{}", std::process::id()));
+        let mut m = module(5, 10);
+        m.save(&root).unwrap();
+        // Rewritten as that build wrote it: the block's fields at the config's top level, the seed
+        // only beside the config.
+        let path = root.join(ARTIFACT_MANIFEST);
+        let mut value: serde_json::Value = serde_json::from_slice(&fs::read(&path).unwrap()).unwrap();
+        crate::run::unseal_json(&mut value).unwrap();
+        let config = value["config"].as_object_mut().unwrap();
+        let serde_json::Value::Object(run) = config.remove("run").unwrap() else { panic!("no block") };
+        for (k, v) in run {
+            if !["seed", "eval_every", "eval_episodes", "checkpoint_replay"].contains(&k.as_str()) {
+                config.insert(k, v);
+            }
+        }
+        fs::write(&path, crate::run::seal_json(value)).unwrap();
+        let digest = PretrainedModule::digest(&root).unwrap();
+        let loaded = PretrainedModule::load(&root).unwrap();
+        assert_eq!(loaded.manifest.config, m.manifest.config, "the config as it was saved, seed 5 included");
+        assert_eq!(content(&loaded), content(&m));
+        // The digest is the file's content: unchanged by reading it, and not the new format's.
+        assert_eq!(PretrainedModule::digest(&root).unwrap(), digest);
+        // A manifest of this build whose config disagrees with its seed is a damaged file.
+        fs::remove_dir_all(&root).unwrap();
+        m.save(&root).unwrap();
+        let mut value: serde_json::Value = serde_json::from_slice(&fs::read(&path).unwrap()).unwrap();
+        crate::run::unseal_json(&mut value).unwrap();
+        value["seed"] = 6.into();
+        fs::write(&path, crate::run::seal_json(value)).unwrap();
+        let Err(err) = PretrainedModule::load(&root) else { panic!("a module whose two seeds differ loaded") };
+        assert!(err.to_string().contains("seed is 6, its config says 5"), "{err}");
+        fs::remove_dir_all(&root).unwrap();
+    }
 }

@@ -125,9 +125,8 @@ struct PretrainState {
     collector: Option<CollectorState>,
 }
 
-/// What a pre-training checkpoint's manifest records as its config.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+/// What a pre-training checkpoint's manifest records as its config (read back by [`PretrainRun::read`]).
+#[derive(Clone, Debug, PartialEq, Serialize)]
 struct PretrainRun {
     robot: String,
     pretrain: PretrainConfig,
@@ -651,4 +650,33 @@ fn row_major_to_matrix(data: &[f32], n: usize) -> Matrix {
         }
     }
     m
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::run::JobConfig;
+
+    #[test]
+    fn a_checkpoint_record_from_before_the_run_settings_block_reads_with_its_seed() {
+        let config = PretrainConfig::preset(Preset::Quick, Method::CmsPrl).with_seed(3);
+        let written = serde_json::to_value(PretrainRun { robot: "cheetah".into(), pretrain: config.clone() }).unwrap();
+        assert_eq!(
+            PretrainRun::read(written).unwrap(),
+            PretrainRun { robot: "cheetah".into(), pretrain: config.clone() }
+        );
+        // As that build wrote it: the seed beside the config, the block's fields at its top level.
+        let mut flat = serde_json::to_value(&config).unwrap();
+        let serde_json::Value::Object(block) = flat.as_object_mut().unwrap().remove("run").unwrap() else {
+            panic!("no block")
+        };
+        for (k, v) in block.into_iter().filter(|(k, _)| k != "seed") {
+            flat.as_object_mut().unwrap().insert(k, v);
+        }
+        let old = serde_json::json!({ "robot": "cheetah", "seed": 3, "pretrain": flat });
+        assert_eq!(PretrainRun::read(old.clone()).unwrap().pretrain, config);
+        let mut extra = old;
+        extra["episodes"] = 5.into();
+        assert!(PretrainRun::read(extra).unwrap_err().contains("episodes"));
+    }
 }
