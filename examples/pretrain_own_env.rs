@@ -18,7 +18,7 @@ use cmsprl::env::{Env, EnvError, Reset, RobotStep, Step, StepInfo, check_action}
 use cmsprl::hrl::{HrlConfig, evaluate_controller, train_controller};
 use cmsprl::physics::{GRAVITY, Robot, RobotOptions, TERRAIN_GROUPS, integration_parameters};
 use cmsprl::robot::{PackagePath, RobotModel, RootKind};
-use cmsprl::run::{JobConfig, Preset};
+use cmsprl::run::Preset;
 use cmsprl::skills::{FeatureKind, Method, PretrainConfig, PretrainEnv, PretrainedModule, pretrain_in};
 // The rapier the crate builds with, as it re-exports it (no second version to match by hand).
 use cmsprl::rapier3d::prelude::*;
@@ -248,7 +248,7 @@ pub fn skills_then_task(
         ..PretrainConfig::preset(preset, Method::CmsPrl)
     };
     let env = Box::new(Flat(OwnScene::new(model.clone(), config.horizon)?));
-    let summary = pretrain_in(env, &config.clone().with_seed(0), run_dir, false, &mut |row| {
+    let summary = pretrain_in(env, &config, run_dir, false, &mut |row| {
         if (row.episode + 1) % 50 == 0 {
             println!(
                 "pre-training episode {}: r^m {:.2}, speed {:.2} m/s, discriminator accuracy {:.2}",

@@ -10,7 +10,6 @@
 //! (default `cheetah,walker,quadruped,humanoid 30 3000`, the CPU's fastest arithmetic). Runs go to a
 //! temporary folder, removed at the end. Shares depend on the CPU and on what else runs on it: name both.
 
-use cmsprl::run::JobConfig;
 use std::path::{Path, PathBuf};
 
 use cmsprl::experiment::{TaskMethod, TaskRunSpec, evaluate_task_run, train_task};
@@ -71,9 +70,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let mut config = PretrainConfig::preset(Preset::Default, Method::CmsPrl);
         (config.episodes, config.run.threads, config.run.checkpoint_every) = (episodes, 1, episodes);
         config.sac.precision = precision;
-        measure("pre-training", robot, || {
-            Ok(pretrain(robot, &config.clone().with_seed(0), &pre, false, &mut |_| Ok(())).map(|_| ())?)
-        })?;
+        measure("pre-training", robot, || Ok(pretrain(robot, &config, &pre, false, &mut |_| Ok(())).map(|_| ())?))?;
         let mut task = HrlConfig::preset(Preset::Default);
         (task.total_steps, task.updates_per, task.run.threads) = (Some(steps), UpdatesPer::Horizon, 1);
         task.sac.precision = precision;

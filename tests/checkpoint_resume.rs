@@ -18,11 +18,10 @@ fn tiny_config(total_steps: u64) -> TrainConfig {
         random_steps: 100,
         learning_starts: 100,
         schedule: UpdateSchedule::EverySteps { every: 2, updates: 1 },
-        replay_capacity: 500,
+        replay_capacity: 500, // smaller than the run: the ring wraps before the checkpoint
         towers: None,
         episode_steps: None,
         run: cmsprl::run::RunSettings {
-            // smaller than the run: the ring wraps before the checkpoint
             eval_every: 400,
             eval_episodes: 2,
             checkpoint_every: 5,
@@ -30,7 +29,6 @@ fn tiny_config(total_steps: u64) -> TrainConfig {
             seed: 3,
             threads: 1,
             blowups: Default::default(),
-            ..Default::default()
         },
     }
 }
@@ -229,7 +227,8 @@ fn copy_checkpoint(from: &Path, to: &Path) {
 #[test]
 fn another_run_folders_checkpoint_is_refused_naming_the_field_or_the_run_id() {
     use cmsprl::run::{RunFolder, RunIdentity, RunKind};
-    let identity = |c: &TrainConfig| RunIdentity::of(RunKind::TrainSac).fixed_fields(c, &["total_steps", "threads"]);
+    let identity =
+        |c: &TrainConfig| RunIdentity::of(RunKind::TrainSac).fixed_fields(c, &["total_steps", "run.threads"]);
     let start = |name: &str, c: &TrainConfig| {
         let dir = scratch(name);
         let folder = RunFolder::claim(&dir, &identity(c), false, "trained run").unwrap();
@@ -273,8 +272,11 @@ fn every_jobs_resume_takes_exactly_its_budget_and_threads_and_its_identity_leave
         assert_eq!(resumed(&saved, &given, Path::new("ckpt")).unwrap(), expected);
         let identity = RunIdentity::of(RunKind::Task).fixed_config(&given, &[]);
         for field in C::MAY_CHANGE {
-            assert!(!identity.fixed.contains_key(*field), "{field} is in the identity");
+            let name = cmsprl::run::settings::identity_name(field);
+            assert!(!identity.fixed.contains_key(name), "{field} is in the identity as {name}");
         }
+        // The settings the block holds and a resume may not change are recorded under their names.
+        assert!(identity.fixed.contains_key("seed") && identity.fixed.contains_key("blowups.window"));
     }
     let saved = tiny_config(100);
     let mut given = TrainConfig {

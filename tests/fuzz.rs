@@ -323,7 +323,6 @@ fn mutated_checkpoints_and_modules_are_refused_or_identical() {
             seed: 5,
             threads: 1,
             blowups: Default::default(),
-            ..Default::default()
         },
     };
     let dir = run.join("checkpoint");

@@ -509,5 +509,14 @@ fn a_grid_config_file_is_checked_and_errors_name_it() {
     assert!(err.contains("variants/bad.toml") && err.contains("beta"), "{err}");
     let err = grid_file("missing.toml").unwrap_err().to_string();
     assert!(err.contains("variants/missing.toml"), "{err}");
+    // The seed and the threads are the grid's to set for every stage: a variant that sets them (at
+    // the file's top level, as files did before the `[run]` block, or in it) is refused.
+    for (name, text, field) in
+        [("seed.toml", "seed = 4\n", "run.seed"), ("threads.toml", "[run]\nthreads = 2\n", "run.threads")]
+    {
+        std::fs::write(dir.join("variants").join(name), text).unwrap();
+        let err = grid_file(name).unwrap_err().to_string();
+        assert!(err.contains(name) && err.contains(field), "{err}");
+    }
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -16,7 +16,6 @@ use super::record::StageRecord;
 use crate::env::RandomPolicy;
 use crate::robot::RobotModel;
 use crate::run::{EvalReport, evaluate};
-use crate::task::make_env;
 
 /// Mean ± std over `n` runs.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -210,7 +209,7 @@ fn checked_eval(path: &Path) -> Result<(EvalReport, bool), ExperimentError> {
 /// The random policy's mean ± std score over `episodes` episodes (one "run" per episode).
 fn random_floor(robot: &str, task: &str, episodes: usize) -> Result<Cell, ExperimentError> {
     let model = Arc::new(RobotModel::load(robot)?);
-    let mut env = make_env(model, task, None)?;
+    let mut env = super::task_run::task_env(model, task)?;
     let report = evaluate(env.as_mut(), episodes, |i| i as u64, &mut RandomPolicy::new(0x5eed))?;
     Ok(Cell { mean: report.mean_score, std: report.std_score, n: episodes })
 }

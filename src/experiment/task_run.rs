@@ -69,12 +69,14 @@ impl TaskRunSpec {
             .fixed_since("robot_digest", RobotModel::content_digest(&self.robot).ok())
             .fixed_since("task_digest", crate::task::TaskSpec::content_digest(&self.task).ok())
             .fixed("skills_digest", &digest)
+            // One of the identity's own fields: a record without it is refused, not taken for seed 0.
+            .fixed("seed", c.run.seed)
             // The SAC baseline keeps its own update schedule (`HrlConfig::sac_baseline`).
             .fixed_config(
                 c,
                 match self.method {
-                    TaskMethod::Hrl => &[],
-                    TaskMethod::Sac => &["updates_per"],
+                    TaskMethod::Hrl => &["run.seed"],
+                    TaskMethod::Sac => &["run.seed", "updates_per"],
                 },
             )
             .free("skills", &skills)
@@ -144,7 +146,7 @@ pub fn train_task(
     // The module is checked before the folder is claimed, so a refused run leaves none.
     let mut module = load_module(spec)?;
     let model = Arc::new(RobotModel::load(&spec.robot)?);
-    let mut env = make_env(model, &spec.task, None)?;
+    let mut env = task_env(model, &spec.task)?;
     let c = &spec.config;
     let session = Session::claim(folder, &spec.identity(), resume, "trained run")?;
     let summary = match module.as_mut() {
@@ -181,6 +183,16 @@ pub fn task_record(run: &Path) -> Result<TaskRunRecord, ExperimentError> {
     serde_json::from_value(record).map_err(|e| bad(e.to_string()))
 }
 
+/// Control steps per episode of `basic` trained as a task: the tasks' 1,000 (the basic
+/// environment's own default is pre-training's 100).
+const BASIC_AS_TASK_STEPS: usize = 1000;
+
+/// The environment a task run trains and is evaluated in: a task as its file says, `basic` in
+/// episodes of [`BASIC_AS_TASK_STEPS`].
+pub(crate) fn task_env(model: Arc<RobotModel>, task: &str) -> Result<Box<dyn RobotEnv>, crate::env::EnvError> {
+    make_env(model, task, (task == "basic").then_some(BASIC_AS_TASK_STEPS))
+}
+
 /// Evaluates the task run in `run` on `episodes` episodes (seeds 0..N−1, deterministic policy),
 /// writes `eval.json`, and renders episode 0 to `render` when given.
 pub fn evaluate_task_run(run: &Path, episodes: usize, render: Option<&Path>) -> Result<EvalReport, ExperimentError> {
@@ -189,7 +201,7 @@ pub fn evaluate_task_run(run: &Path, episodes: usize, render: Option<&Path>) -> 
     }
     let record = task_record(run)?;
     let model = Arc::new(RobotModel::load(&record.robot)?);
-    let mut env = make_env(model, &record.task, None)?;
+    let mut env = task_env(model, &record.task)?;
     let checkpoint = run.join("checkpoint");
     let label = format!("{} {}", record.robot, record.task);
     // The trained policy over s^+ = (s, s^e), the same for the report and the rendering.

@@ -46,7 +46,7 @@ pub struct HrlConfig {
     pub replay_capacity: usize,
     /// Seed, threads, checkpoints (every `checkpoint_every` episodes, with the replay buffer when
     /// `checkpoint_replay`), evaluations of the deterministic controller (every `eval_every`
-    /// episodes, N = `eval_episodes` with reset seeds `rl::train::eval_seed`, as the SAC
+    /// episodes, N = `eval_episodes` with reset seeds `run::Stream::Eval`, as the SAC
     /// baseline's; the `eval` command uses 0..N−1) and the blow-up limit: the settings every job's
     /// run shares (`run::RunSettings`).
     pub run: RunSettings,

@@ -26,9 +26,7 @@ use crate::rl::TrainError;
 use crate::rl::checkpoint::{self, CheckpointError};
 use crate::rl::train::StatsMean;
 use crate::rl::{EpisodeRow, ReplayBuffer, Sac, SacError, StepConditioning};
-use crate::run::{
-    Cadence, EvalReport, Every, Job, Progress, RunSummary, Session, Stream, eval_seed, evaluate as rl_evaluate,
-};
+use crate::run::{Cadence, EvalReport, Every, Job, Progress, RunSummary, Session, Stream, evaluate as rl_evaluate};
 
 /// The high-level learner: SAC on two-tower networks with a step-conditioned critic.
 pub type HighLevel = Sac<TwoTower>;
@@ -52,7 +50,7 @@ impl HrlRun {
     /// config's run settings at its top level).
     pub fn read(mut value: serde_json::Value) -> Result<Self, String> {
         if let Some(config) = value.get_mut("config") {
-            crate::run::settings::lift_flat_settings(config)?;
+            crate::run::settings::lift_json(config, None)?;
         }
         serde_json::from_value(value).map_err(|e| e.to_string())
     }
@@ -74,7 +72,15 @@ pub fn high_level_agent(run: &HrlRun) -> Result<HighLevel, TrainError> {
     let mut at_decision = vec![0.0; k];
     at_decision[0] = 1.0;
     let conditioning = StepConditioning { at_decision };
-    Ok(Sac::with_networks(s + se, dz, actor, critic, Some(conditioning), c.sac.clone(), c.run.stream_seed(Stream::Agent))?)
+    Ok(Sac::with_networks(
+        s + se,
+        dz,
+        actor,
+        critic,
+        Some(conditioning),
+        c.sac.clone(),
+        c.run.stream_seed(Stream::Agent),
+    )?)
 }
 
 /// The primitives must read the environment's s and write its actions.
@@ -375,9 +381,9 @@ impl<E: Env + ?Sized, M: MotorPrimitives + ?Sized> Job for HrlJob<'_, E, M> {
 
     fn evaluate(&mut self, row: &mut EpisodeRow) -> Result<Option<EvalReport>, TrainError> {
         // The episodes a SAC run (the baseline) evaluates on during training.
-        let (seed, config) = (self.run.config.run.seed, &self.run.config);
+        let config = &self.run.config;
         let (env, primitives) = self.skill_env.parts();
-        let seeds = |i| eval_seed(seed, i);
+        let seeds = |i| config.run.stream_seed(Stream::Eval(i as u64));
         let report = evaluate_on(env, primitives, &mut self.agent, config, config.run.eval_episodes, seeds)?;
         row.set_eval(&report);
         Ok(Some(report))

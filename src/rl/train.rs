@@ -179,7 +179,8 @@ impl TrainConfig {
 
 /// The networks an agent of [`train_with`] is built on, from the run's config.
 pub trait AgentNetworks: Network + Sized {
-    /// A fresh agent for `obs_dim` observations and `action_dim` actions, seeded by `config.seed`.
+    /// A fresh agent for `obs_dim` observations and `action_dim` actions, seeded by the run's
+    /// `Stream::Agent`.
     fn agent(obs_dim: usize, action_dim: usize, config: &TrainConfig) -> Result<Sac<Self>, TrainError>;
 }
 
@@ -212,7 +213,15 @@ impl AgentNetworks for TwoTower {
         let sac_err = |e| TrainError::Sac(SacError::Nn(e));
         let actor = TwoTower::new(obs_dim, s..obs_dim, main, side, &head, 2 * action_dim).map_err(sac_err)?;
         let critic = TwoTower::new(obs_dim + action_dim, s..obs_dim, main, side, &head, 1).map_err(sac_err)?;
-        Ok(Sac::with_networks(obs_dim, action_dim, actor, critic, None, c.clone(), config.run.stream_seed(Stream::Agent))?)
+        Ok(Sac::with_networks(
+            obs_dim,
+            action_dim,
+            actor,
+            critic,
+            None,
+            c.clone(),
+            config.run.stream_seed(Stream::Agent),
+        )?)
     }
 }
 
@@ -536,9 +545,10 @@ impl<N: AgentNetworks, E: Env + ?Sized> Job for SacJob<'_, N, E> {
     }
 
     fn evaluate(&mut self, row: &mut EpisodeRow) -> Result<Option<EvalReport>, TrainError> {
-        let seed = self.config.run.seed;
+        let run = &self.config.run;
         let mut policy = SacPolicy { sac: &mut self.sac, deterministic: true };
-        let report = evaluate(&mut self.env, self.config.run.eval_episodes, |i| eval_seed(seed, i), &mut policy)?;
+        let seeds = |i| run.stream_seed(Stream::Eval(i as u64));
+        let report = evaluate(&mut self.env, run.eval_episodes, seeds, &mut policy)?;
         row.set_eval(&report);
         Ok(Some(report))
     }

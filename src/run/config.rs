@@ -14,21 +14,15 @@ use super::RunError;
 pub fn overlay_toml<T: Serialize + DeserializeOwned>(base: &T, path: &Path) -> Result<T, RunError> {
     let bad = |why: String| RunError::Config { path: path.to_path_buf(), why };
     let text = std::fs::read_to_string(path).map_err(RunError::io(path))?;
-    let file: toml::Table = toml::from_str(&text).map_err(|e| bad(e.to_string()))?;
+    let mut file: toml::Table = toml::from_str(&text).map_err(|e| bad(e.to_string()))?;
     let mut merged = toml::Table::try_from(base).map_err(|e| bad(format!("the base config: {e}")))?;
-    merge(&mut merged, lift_flat_settings(file).map_err(bad)?);
-    toml::Value::Table(merged).try_into().map_err(|e: toml::de::Error| bad(e.to_string()))
-}
-
-/// A file that sets run settings at its top level (`seed = 3`, as files did before the block
-/// existed) sets them in the block (`[run]`): `settings::lift_flat_settings` on the file's table.
-fn lift_flat_settings(file: toml::Table) -> Result<toml::Table, String> {
-    let mut value = serde_json::to_value(&file).map_err(|e| e.to_string())?;
-    if !super::settings::has_flat_settings(&value) {
-        return Ok(file);
+    // A job's config (one with the run-settings block) also takes its settings at the file's top
+    // level, as files gave them before the block existed.
+    if merged.get(super::settings::BLOCK).is_some_and(toml::Value::is_table) {
+        super::settings::lift_flat_settings(&mut file).map_err(bad)?;
     }
-    super::settings::lift_flat_settings(&mut value)?;
-    serde_json::from_value(value).map_err(|e| e.to_string())
+    merge(&mut merged, file);
+    toml::Value::Table(merged).try_into().map_err(|e: toml::de::Error| bad(e.to_string()))
 }
 
 /// A config struct that checks its own values (each config's `validate`, its error as text).

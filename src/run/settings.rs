@@ -85,6 +85,14 @@ impl RunSettings {
                 "this job does not evaluate (0); its skills report measures the module",
             ));
         }
+        // A setting the job never reads is refused rather than recorded as if it meant something.
+        if unit == EvalUnit::Never && self.eval_episodes != Self::default().eval_episodes {
+            return Some((
+                "run.eval_episodes",
+                self.eval_episodes.to_string(),
+                "this job does not evaluate; leave it at its default (10)",
+            ));
+        }
         if self.eval_every > 0 && self.eval_episodes == 0 {
             return Some(("run.eval_episodes", "0".into(), "an evaluation needs at least one episode"));
         }
@@ -95,10 +103,11 @@ impl RunSettings {
             return Some(("run.checkpoint_replay", "false".into(), "this job's resume needs the replay buffer"));
         }
         if let Some((field, value, why)) = self.blowups.check() {
-            // `blowups.window` as the block names it.
+            // The field as the block names it.
             let field = match field {
                 "blowups.window" => "run.blowups.window",
-                _ => "run.blowups.max_fraction",
+                "blowups.max_fraction" => "run.blowups.max_fraction",
+                other => other,
             };
             return Some((field, value, why));
         }
@@ -114,7 +123,7 @@ impl RunSettings {
 /// The independent random streams of one run, all derived from its seed in one way: the run seed
 /// is mixed with the stream's number (SplitMix64 twice, [`super::episode_seed`]). Episode resets
 /// take numbers 0, 1, 2, … (the episode's index); evaluation resets a family of their own
-/// ([`super::eval_seed`]); a job's other streams take numbers counted down from `u64::MAX`, which no
+/// ([`super::eval_seed`], the same episodes at every evaluation); a job's other streams take numbers counted down from `u64::MAX`, which no
 /// run reaches in episodes. The one exception is [`Stream::Agent`], the SAC agent of the controller,
 /// the SAC baseline and `train-sac`, which is seeded with the run seed itself, as it was before the
 /// scheme was written down (so those runs keep their bits).
@@ -122,6 +131,8 @@ impl RunSettings {
 pub enum Stream {
     /// Reset of training episode `e`.
     Episode(u64),
+    /// Reset of evaluation episode `i`, at every evaluation during training.
+    Eval(u64),
     /// The agent of a SAC run (the controller, the SAC baseline, `train-sac`): the run seed.
     Agent,
     /// Pre-training: the skill-conditioned SAC agent (`u64::MAX`).
@@ -142,6 +153,7 @@ impl Stream {
         let counted_down = |k: u64| super::episode_seed(run_seed, u64::MAX - k);
         match self {
             Stream::Episode(e) => super::episode_seed(run_seed, e),
+            Stream::Eval(i) => super::eval_seed(run_seed, i as usize),
             Stream::Agent => run_seed,
             Stream::PretrainAgent => counted_down(0),
             Stream::SkillModules => counted_down(1),
@@ -162,38 +174,87 @@ pub fn identity_name(path: &str) -> &str {
 const FIELDS: [&str; 7] =
     ["seed", "threads", "checkpoint_every", "checkpoint_replay", "eval_every", "eval_episodes", "blowups"];
 
-/// Whether `config` holds any of the block's fields at its top level.
-pub fn has_flat_settings(config: &Value) -> bool {
-    matches!(config, Value::Object(fields) if FIELDS.iter().any(|k| fields.contains_key(*k)))
+/// A table of named values: a config as JSON (records, manifests) or as TOML (`--config` files),
+/// so that one [`lift_flat_settings`] serves both without a round trip through the other (which
+/// would lose TOML's `nan` and `inf`).
+pub trait Fields: Sized {
+    type Value;
+    fn take(&mut self, key: &str) -> Option<Self::Value>;
+    fn holds(&self, key: &str) -> bool;
+    fn put(&mut self, key: &str, value: Self::Value);
+    /// The table under `key`, made empty if absent; `None` if `key` holds something else.
+    fn table(&mut self, key: &str) -> Option<&mut Self>;
+}
+
+impl Fields for Map<String, Value> {
+    type Value = Value;
+    fn take(&mut self, key: &str) -> Option<Value> {
+        self.remove(key)
+    }
+    fn holds(&self, key: &str) -> bool {
+        self.contains_key(key)
+    }
+    fn put(&mut self, key: &str, value: Value) {
+        self.insert(key.into(), value);
+    }
+    fn table(&mut self, key: &str) -> Option<&mut Self> {
+        self.entry(key).or_insert_with(|| Value::Object(Map::new())).as_object_mut()
+    }
+}
+
+impl Fields for toml::Table {
+    type Value = toml::Value;
+    fn take(&mut self, key: &str) -> Option<toml::Value> {
+        self.remove(key)
+    }
+    fn holds(&self, key: &str) -> bool {
+        self.contains_key(key)
+    }
+    fn put(&mut self, key: &str, value: toml::Value) {
+        self.insert(key.into(), value);
+    }
+    fn table(&mut self, key: &str) -> Option<&mut Self> {
+        self.entry(key).or_insert_with(|| toml::Value::Table(toml::Table::new())).as_table_mut()
+    }
 }
 
 /// A config written with the block's fields at its top level (before the block existed), moved
 /// into the block; a config that has them in both places is an error naming the field. A config
 /// without any is left as it is.
-pub fn lift_flat_settings(config: &mut Value) -> Result<(), String> {
-    let Value::Object(fields) = config else { return Ok(()) };
-    let flat: Vec<(String, Value)> =
-        FIELDS.iter().filter_map(|&k| fields.remove(k).map(|v| (k.to_string(), v))).collect();
+pub fn lift_flat_settings<F: Fields>(config: &mut F) -> Result<(), String> {
+    let flat: Vec<(&str, F::Value)> = FIELDS.iter().filter_map(|&k| config.take(k).map(|v| (k, v))).collect();
     if flat.is_empty() {
         return Ok(());
     }
-    let block = fields.entry(BLOCK).or_insert_with(|| Value::Object(Map::new()));
-    let Value::Object(block) = block else {
+    let Some(block) = config.table(BLOCK) else {
         return Err(format!("`{BLOCK}` is not a table of run settings"));
     };
     for (key, value) in flat {
-        if block.contains_key(&key) {
+        if block.holds(key) {
             return Err(format!("`{key}` is given both at the top level and as `{BLOCK}.{key}`; keep one"));
         }
-        block.insert(key, value);
+        block.put(key, value);
     }
     Ok(())
+}
+
+/// [`lift_flat_settings`] on a JSON config, which may stand alone or inside a record; `seed` is the
+/// run seed a record from before the block kept beside its config (a module's manifest, a
+/// pre-training checkpoint's), which such a config (one without the block) takes.
+pub fn lift_json(config: &mut Value, seed: Option<Value>) -> Result<(), String> {
+    let Value::Object(fields) = config else { return Ok(()) };
+    if let Some(seed) = seed
+        && !fields.contains_key(BLOCK)
+    {
+        fields.insert("seed".into(), seed);
+    }
+    lift_flat_settings(fields)
 }
 
 /// A job's config read from `value`, which may have been written before the block existed
 /// ([`lift_flat_settings`]).
 pub fn read_config<C: serde::de::DeserializeOwned>(mut value: Value) -> Result<C, String> {
-    lift_flat_settings(&mut value)?;
+    lift_json(&mut value, None)?;
     serde_json::from_value(value).map_err(|e| e.to_string())
 }
 
@@ -241,10 +302,12 @@ mod tests {
         let s = 42;
         assert_eq!(Stream::Agent.seed(s), s);
         assert_eq!(Stream::Episode(3).seed(s), super::super::episode_seed(s, 3));
+        assert_eq!(Stream::Eval(3).seed(s), super::super::eval_seed(s, 3));
         assert_eq!(Stream::PretrainAgent.seed(s), super::super::episode_seed(s, u64::MAX));
         assert_eq!(Stream::Collector.seed(s), super::super::episode_seed(s, u64::MAX - 4));
         let all = [
             Stream::Episode(0),
+            Stream::Eval(0),
             Stream::PretrainAgent,
             Stream::SkillModules,
             Stream::PretrainLoop,
@@ -262,6 +325,8 @@ mod tests {
     fn checks_name_the_block_field() {
         let s = RunSettings { eval_every: 5, ..RunSettings::default() };
         assert_eq!(s.check(EvalUnit::Never, true).unwrap().0, "run.eval_every");
+        let s = RunSettings { eval_episodes: 3, ..RunSettings::default() };
+        assert_eq!(s.check(EvalUnit::Never, true).unwrap().0, "run.eval_episodes");
         assert_eq!(s.check(EvalUnit::Steps, true), None);
         let s = RunSettings { checkpoint_replay: false, ..RunSettings::default() };
         assert_eq!(s.check(EvalUnit::Never, true).unwrap().0, "run.checkpoint_replay");

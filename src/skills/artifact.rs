@@ -269,17 +269,10 @@ impl PretrainedModule {
         if kind != ARTIFACT_KIND {
             return Err(CheckpointError::Mismatch { what: "kind", expected: ARTIFACT_KIND.into(), found: kind.into() });
         }
-        // A module saved before the run-settings block: its config's settings at the config's top
-        // level, and its seed only beside the config.
+        // A module saved before the run-settings block kept its seed only beside its config.
         let seed = value.get("seed").cloned();
-        if let Some(config) = value.get_mut("config").and_then(|c| c.as_object_mut())
-            && !config.contains_key(crate::run::settings::BLOCK)
-            && let Some(seed) = seed
-        {
-            config.insert("seed".into(), seed);
-        }
         if let Some(config) = value.get_mut("config") {
-            crate::run::settings::lift_flat_settings(config).map_err(|e| bad(format!("config: {e}")))?;
+            crate::run::settings::lift_json(config, seed).map_err(|e| bad(format!("config: {e}")))?;
         }
         let manifest: ArtifactManifest = serde_json::from_value(value).map_err(|e| bad(e.to_string()))?;
         manifest.config.validate().map_err(|e| bad(format!("config: {e}")))?;

@@ -64,22 +64,14 @@ impl RunArgs {
         mut base: T,
     ) -> Result<T, cmsprl::run::RunError> {
         base.settings_mut().threads = DEFAULT_THREADS;
-        let mut config = self.layered(base)?;
+        let mut config = match &self.config {
+            Some(path) => cmsprl::run::config_file(&base, path)?,
+            None => base,
+        };
         if let Some(n) = self.threads {
             config.settings_mut().threads = n;
         }
         Ok(config)
-    }
-
-    /// `base` with the --config file laid over it, checked.
-    pub fn layered<T: serde::Serialize + serde::de::DeserializeOwned + cmsprl::run::Validate>(
-        &self,
-        base: T,
-    ) -> Result<T, cmsprl::run::RunError> {
-        match &self.config {
-            Some(path) => cmsprl::run::config_file(&base, path),
-            None => Ok(base),
-        }
     }
 }
 

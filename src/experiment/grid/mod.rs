@@ -337,13 +337,16 @@ fn pretrain_config(file: &GridFile, path: &Path, over: &RobotBudget, method: Met
     let mut c = PretrainConfig::preset(preset, method);
     if let Some(variant) = over.pretrain.config.as_ref().or(file.pretrain.config.as_ref()) {
         let variant = path.parent().unwrap_or(Path::new("")).join(variant);
+        let preset = c.clone();
         c = crate::run::config_file(&c, &variant).map_err(|e| format!("pretrain.config: {e}"))?;
-        if c.method != method {
-            return Err(format!(
-                "pretrain.config: {} sets method {}; the grid's methods say which",
-                variant.display(),
-                c.method
-            ));
+        // What the grid itself says for every stage, which a variant would set only to be overridden.
+        let owned = [
+            ("method", c.method != preset.method, "methods"),
+            ("run.seed", c.run.seed != preset.run.seed, "pretrain_seeds"),
+            ("run.threads", c.run.threads != preset.run.threads, "threads"),
+        ];
+        if let Some((field, _, grid)) = owned.into_iter().find(|&(_, set, _)| set) {
+            return Err(format!("pretrain.config: {} sets {field}; the grid's {grid} say which", variant.display()));
         }
     }
     c.run.threads = file.threads;

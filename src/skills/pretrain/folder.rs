@@ -15,8 +15,9 @@ fn identity(robot: &str, digest: Option<String>, config: &PretrainConfig) -> Run
         .fixed("robot", robot)
         .fixed_since("robot_digest", digest)
         .fixed("method", config.method)
-        // `seed` (the config's `run.seed`) and every other setting but the budget and the threads.
-        .fixed_config(config, &[])
+        // One of the identity's own fields: a record without it is refused, not taken for seed 0.
+        .fixed("seed", config.run.seed)
+        .fixed_config(config, &["run.seed"])
         .free("episodes", config.episodes)
 }
 

@@ -143,11 +143,9 @@ impl PretrainRun {
         if let Some(extra) = fields.keys().next() {
             return Err(format!("unknown field `{extra}`"));
         }
-        if let (Some(seed), Some(config)) = (seed, pretrain.as_object_mut()) {
-            config.insert("seed".into(), seed);
-        }
+        crate::run::settings::lift_json(&mut pretrain, seed)?;
         let robot = serde_json::from_value(robot).map_err(|e| format!("robot: {e}"))?;
-        Ok(Self { robot, pretrain: crate::run::settings::read_config(pretrain)? })
+        Ok(Self { robot, pretrain: serde_json::from_value(pretrain).map_err(|e| e.to_string())? })
     }
 }
 
