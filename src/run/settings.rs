@@ -123,10 +123,11 @@ impl RunSettings {
 /// The independent random streams of one run, all derived from its seed in one way: the run seed
 /// is mixed with the stream's number (SplitMix64 twice, [`super::episode_seed`]). Episode resets
 /// take numbers 0, 1, 2, … (the episode's index); evaluation resets a family of their own
-/// ([`super::eval_seed`], the same episodes at every evaluation); a job's other streams take numbers counted down from `u64::MAX`, which no
-/// run reaches in episodes. The one exception is [`Stream::Agent`], the SAC agent of the controller,
-/// the SAC baseline and `train-sac`, which is seeded with the run seed itself, as it was before the
-/// scheme was written down (so those runs keep their bits).
+/// ([`super::eval_seed`], the same episodes at every evaluation); a job's other streams take
+/// numbers counted down from `u64::MAX`, which no run reaches in episodes. The one exception is
+/// [`Stream::Agent`], the SAC agent of the controller, the SAC baseline and `train-sac`, which is
+/// seeded with the run seed itself, as it was before the scheme was written down (so those runs
+/// keep their bits).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Stream {
     /// Reset of training episode `e`.

@@ -66,10 +66,10 @@ pub fn write_companion(model: &RobotModel, urdf: &Path, folder: &Path) -> Result
     Ok(path)
 }
 
-/// Pre-trains a motor primitive module for `robot` with `config` (its seed: `config.run.seed`) in the run folder
-/// `run_dir` (claimed as `run::Session` does: locked, never started over a checkpoint; with
-/// `resume`, continued from its checkpoint for `config.episodes` episodes in all, refused if the robot,
-/// method or seed differ). Writes `config.json`, `metrics.csv` (one [`PretrainRow`] per episode),
+/// Pre-trains a motor primitive module for `robot` with `config` (its seed: `config.run.seed`) in
+/// the run folder `run_dir` (claimed as `run::Session` does: locked, never started over a
+/// checkpoint; with `resume`, continued from its checkpoint for `config.episodes` episodes in all,
+/// refused if the robot, method or seed differ). Writes `config.json`, `metrics.csv` (one [`PretrainRow`] per episode),
 /// `checkpoint/` every `run.checkpoint_every` episodes and at the end, and the final module in
 /// `motor_primitives/`. `on_episode` sees every row (a progress bar; returning an error stops the run).
 pub fn pretrain(
