@@ -1545,6 +1545,26 @@ impl<'a> Converter<'a> {
         Ok(())
     }
 
+    /// `coefs` with each joint named by its index in `d`, each one of the `moving` joints, or an
+    /// error naming `at` and the joint.
+    fn joint_indices(
+        &self,
+        d: &RobotDescription,
+        moving: &[usize],
+        coefs: &[(String, f64)],
+        at: &str,
+    ) -> Result<Vec<(usize, f64)>, RobotError> {
+        coefs
+            .iter()
+            .map(|(j, c)| {
+                let index = d.joints.iter().position(|x| x.name == *j).filter(|x| moving.contains(x));
+                let index =
+                    index.ok_or_else(|| self.err(at, j, "names no hinge or slide of the robot outside its root"))?;
+                Ok((index, *c))
+            })
+            .collect()
+    }
+
     /// The joints of a fixed tendon with their coefficients, or an error naming `at`.
     fn tendon(&self, name: &str, at: &str) -> Result<Vec<(String, f64)>, RobotError> {
         let t = self
@@ -1642,14 +1662,7 @@ impl<'a> Converter<'a> {
                     ));
                 }
             };
-            let mut joints = Vec::new();
-            for (j, c) in &coefs {
-                let index =
-                    d.joints.iter().position(|x| x.name == *j).filter(|x| moving.contains(x)).ok_or_else(|| {
-                        self.err(format!("{at}.joint"), j, "names no hinge or slide of the robot outside its root")
-                    })?;
-                joints.push((index, *c));
-            }
+            let joints = self.joint_indices(d, &moving, &coefs, &format!("{at}.joint"))?;
             let gear = a.gear[0];
             if !(gear.is_finite() && gear != 0.0) {
                 return Err(self.err(format!("{at}.gear"), gear, "must be finite and non-zero"));
@@ -1893,14 +1906,7 @@ impl<'a> Converter<'a> {
                 ));
             }
             let coefs = self.tendon(&t.tendon1, &format!("{at}.tendon1"))?;
-            let mut resolved = Vec::new();
-            for (j, c) in &coefs {
-                let index =
-                    d.joints.iter().position(|x| x.name == *j).filter(|x| moving.contains(x)).ok_or_else(|| {
-                        self.err(format!("{at}.tendon1"), j, "names no hinge or slide of the robot outside its root")
-                    })?;
-                resolved.push((index, *c));
-            }
+            let resolved = self.joint_indices(d, &moving, &coefs, &format!("{at}.tendon1"))?;
             let [timeconst, dampratio] = softness.solref;
             let [dmin, dmax, _] = softness.solimp;
             if !(timeconst > 0.0 && dampratio > 0.0 && dmax > 0.0 && dmin > 0.0) {
