@@ -9,7 +9,9 @@ use faer::MatRef;
 use faer::Par;
 use rand::RngExt;
 
-use super::matrix::{Compute, gemm};
+use super::activation::relu_forward;
+use super::matrix::{Compute, Precision, gemm};
+use super::simd::vectorized;
 
 /// A sum the compiler can vectorise: 16 independent partial sums (a plain `iter().sum()` of f32 is
 /// one serial dependency chain, since float addition may not be reordered).
@@ -64,14 +66,44 @@ impl Linear {
 
     /// `y = x W + b` for a batch `x` (`batch × in`) into `y` (`batch × out`, contiguous columns).
     pub fn forward(&self, p: &[f32], x: MatRef<'_, f32>, y: &mut [f32], compute: impl Into<Compute>) {
+        self.forward_activated(p, x, y, compute.into(), false);
+    }
+
+    /// `y = relu(x W + b)`: a hidden layer, with the bias and the ReLU in one pass.
+    pub fn forward_relu(&self, p: &[f32], x: MatRef<'_, f32>, y: &mut [f32], compute: impl Into<Compute>) {
+        self.forward_activated(p, x, y, compute.into(), true);
+    }
+
+    fn forward_activated(&self, p: &[f32], x: MatRef<'_, f32>, y: &mut [f32], compute: Compute, relu: bool) {
         let batch = x.nrows();
         debug_assert_eq!(x.ncols(), self.in_dim);
-        // Start from the bias, then accumulate the product: one pass, no temporary.
-        for (col, &b) in y.chunks_exact_mut(batch).zip(self.bias(p)) {
-            col.fill(b);
+        let bias = self.bias(p);
+        // Where faer adds a product's sum to the destination once, after its loop over K, the
+        // product can come first and the bias (and the clamp) follow in one pass: the bits of
+        // starting from the bias, without the fill's pass. A one-column product (faer's matrix–vector
+        // kernel), a one-row K (a fused multiply–add) and the tiles all start their sums from the
+        // destination, so there the bias goes in first (docs/machine-time.md, "Bias and ReLU after
+        // the product").
+        if compute.precision == Precision::F32 && self.out_dim > 1 && self.in_dim > 1 {
+            gemm(faer::MatMut::from_column_major_slice_mut(y, batch, self.out_dim), false, x, self.weight(p), compute);
+            vectorized(|| {
+                for (col, &b) in y.chunks_exact_mut(batch).zip(bias) {
+                    if relu {
+                        col.iter_mut().for_each(|v| *v = (*v + b).max(0.0));
+                    } else {
+                        col.iter_mut().for_each(|v| *v += b);
+                    }
+                }
+            });
+        } else {
+            for (col, &b) in y.chunks_exact_mut(batch).zip(bias) {
+                col.fill(b);
+            }
+            gemm(faer::MatMut::from_column_major_slice_mut(y, batch, self.out_dim), true, x, self.weight(p), compute);
+            if relu {
+                relu_forward(y);
+            }
         }
-        let y = faer::MatMut::from_column_major_slice_mut(y, batch, self.out_dim);
-        gemm(y, true, x, self.weight(p), compute);
     }
 
     /// Adds the parameter gradients for upstream `dy` (`batch × out`) at input `x` into `grad`
@@ -123,6 +155,36 @@ mod tests {
         let mut y = vec![0.0; 3];
         l.forward(&p, MatRef::from_column_major_slice(&x, 1, 2), &mut y, Par::Seq);
         assert_eq!(y, vec![1.0 - 2.0 + 0.5, 3.0 - 4.0 - 1.0, 5.0 - 6.0]);
+    }
+
+    /// The bias added after the product gives the bits of a product accumulated onto the bias (what
+    /// every run before the fold computed), with and without the ReLU, at the shapes our networks
+    /// use: batch 1 (acting) and 256 (updates), one-column heads, and K within one of faer's blocks.
+    #[test]
+    fn bias_after_the_product_keeps_the_bits_of_bias_first() {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        for (batch, in_dim, out_dim) in [(1, 66, 128), (256, 200, 128), (256, 128, 1), (3, 1, 6), (256, 128, 12), (5, 2, 2)] {
+            let l = Linear::new(in_dim, out_dim);
+            let mut p = vec![0.0; l.param_count()];
+            l.init(&mut p, &mut rng);
+            // Half the inputs zero, as after a ReLU.
+            let x: Vec<f32> = (0..batch * in_dim).map(|_| (rng.random::<f32>() - 0.5).max(0.0)).collect();
+            let x = MatRef::from_column_major_slice(&x, batch, in_dim);
+            let mut want = vec![0.0; batch * out_dim];
+            for (col, &b) in want.chunks_exact_mut(batch).zip(l.bias(&p)) {
+                col.fill(b);
+            }
+            gemm(faer::MatMut::from_column_major_slice_mut(&mut want, batch, out_dim), true, x, l.weight(&p), Par::Seq);
+            let mut y = vec![f32::NAN; batch * out_dim];
+            l.forward(&p, x, &mut y, Par::Seq);
+            assert!(y.iter().zip(&want).all(|(a, b)| a.to_bits() == b.to_bits()), "{batch}×{in_dim}×{out_dim}");
+            relu_forward(&mut want);
+            l.forward_relu(&p, x, &mut y, Par::Seq);
+            assert!(y.iter().zip(&want).all(|(a, b)| a.to_bits() == b.to_bits()), "relu {batch}×{in_dim}×{out_dim}");
+            if want.len() >= 128 {
+                assert!(want.iter().any(|&v| v == 0.0) && want.iter().any(|&v| v > 0.0), "the ReLU clamps some");
+            }
+        }
     }
 
     #[test]

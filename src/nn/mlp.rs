@@ -10,7 +10,7 @@ use std::ops::Range;
 use faer::Par;
 
 use super::NnError;
-use super::activation::{relu_backward, relu_forward};
+use super::activation::relu_backward;
 use super::linear::Linear;
 use super::matrix::{Compute, Matrix};
 
@@ -192,9 +192,10 @@ impl Mlp {
         for (l, layer) in self.layers.iter().enumerate() {
             let (done, rest) = cache.inputs.split_at_mut(l + 1);
             let y = if l < last { rest[0].cols_slice_mut(0, layer.out_dim) } else { cache.output.data_mut() };
-            layer.forward(self.layer_params(p, l), done[l].view(), y, compute);
             if l < last {
-                relu_forward(y);
+                layer.forward_relu(self.layer_params(p, l), done[l].view(), y, compute);
+            } else {
+                layer.forward(self.layer_params(p, l), done[l].view(), y, compute);
             }
         }
         &cache.output

@@ -1,23 +1,34 @@
 //! Element-wise loops compiled for the vector units the CPU has, chosen at run time.
 //!
-//! The crate builds for the x86-64 baseline (SSE2), so the loops it writes itself (Adam, ReLU, the
-//! replay gather) would run 4 lanes wide on a CPU with 8 or 16; faer's products pick their own
-//! kernels at run time. [`vectorized`] runs a closure inside a function compiled with AVX2 where the
-//! CPU has it, so that LLVM vectorizes the inlined loop for it. Results are bit for bit the same
-//! either way: these loops only add, multiply, divide, take square roots and select, each rounded
-//! once per element whatever the vector width (Rust never fuses a multiply and an add by itself).
+//! The crate builds for the x86-64 baseline (SSE2), so the loops it writes itself (Adam, ReLU and
+//! the bias pass, the replay gather) would run 4 lanes wide on a CPU with 8 or 16; faer's products
+//! pick their own kernels at run time. [`vectorized`] runs a closure inside a function compiled with
+//! AVX-512F (16 lanes) or AVX2 (8 lanes), whichever the CPU has, so that LLVM vectorizes the inlined
+//! loop for it. Results are bit for bit the same either way: these loops only add, multiply, divide,
+//! take square roots and select, each rounded once per element whatever the vector width (Rust never
+//! fuses a multiply and an add by itself).
 
-/// Runs `f`, compiled for AVX2 on a CPU that has it (see the module comment); the plain build
-/// elsewhere. Mark what `f` calls `#[inline]` so that it is compiled into the AVX2 copy.
+/// Runs `f`, compiled for AVX-512F or AVX2 on a CPU that has it (see the module comment); the plain
+/// build elsewhere. Mark what `f` calls `#[inline]` so that it is compiled into the wide copy.
 #[inline(always)]
 pub fn vectorized<R>(f: impl FnOnce() -> R) -> R {
     #[cfg(target_arch = "x86_64")]
     {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU has AVX-512F, the only feature `avx512` is compiled with.
+            return unsafe { avx512(f) };
+        }
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU has AVX2, the only feature `avx2` is compiled with.
             return unsafe { avx2(f) };
         }
     }
+    f()
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn avx512<R>(f: impl FnOnce() -> R) -> R {
     f()
 }
 
