@@ -6,11 +6,19 @@
 //! log π(a|s) = Σ_j [ −ε_j²/2 − log σ_j − log(2π)/2 − log(1 − tanh²(u_j)) ],
 //!
 //! the last term being the change of variables through tanh. `1 − tanh²(u)` underflows for large
-//! `|u|`, so it is computed as `log(1 − tanh²(u)) = 2 (log 2 − u − softplus(−2u))`, exact and stable.
+//! `|u|`, so it is computed as `log(1 − tanh²(u)) = 2 (log 2 − |u| − log(1 + e^{−2|u|}))`, exact and
+//! stable.
+//!
+//! A sample runs on every row of every update, so its exponentials and logarithms are our own
+//! branch-free polynomials ([`exp`], [`ln_1p_unit`]) that the compiler vectorizes
+//! (`nn::simd`), not libm's scalar calls: within 3 · 10⁻⁷ relative of the exact values
+//! (`the_vector_functions_are_within_a_few_ulps`). docs/machine-time.md, "The policy head in vector
+//! registers".
 
 use faer::MatRef;
 
 use super::matrix::Matrix;
+use super::simd::vectorized;
 
 /// log σ is clamped to `[LOG_STD_MIN, LOG_STD_MAX]` (as in SAC reference code); the clamp's gradient
 /// is zero outside.
@@ -51,14 +59,83 @@ impl GaussianCache {
     }
 }
 
-/// `softplus(x) = log(1 + eˣ)`, without overflow.
-fn softplus(x: f32) -> f32 {
-    x.max(0.0) + (-x.abs()).exp().ln_1p()
+/// `eˣ` for f32, branch-free: `x = n ln 2 + r` with `|r| ≤ ln 2 / 2` (ln 2 split in two so that
+/// `n ln 2` is exact), a degree-7 Taylor polynomial for `eʳ` (truncation under 10⁻⁸), and `2ⁿ` built
+/// from its exponent bits. `x` is clamped to `[−87, 88]`, where `eˣ` stays a normal f32; NaN stays NaN.
+#[inline(always)]
+pub(crate) fn exp(x: f32) -> f32 {
+    const LN2_HI: f32 = 0.693_359_375; // 355/512: n · LN2_HI is exact for every n here
+    const LN2_LO: f32 = -2.121_944_4e-4;
+    let x = x.clamp(-87.0, 88.0);
+    let n = (x * std::f32::consts::LOG2_E + 0.5).floor();
+    let r = (x - n * LN2_HI) - n * LN2_LO;
+    let p = 1.0
+        + r * (1.0
+            + r * (1.0 / 2.0
+                + r * (1.0 / 6.0 + r * (1.0 / 24.0 + r * (1.0 / 120.0 + r * (1.0 / 720.0 + r * (1.0 / 5040.0)))))));
+    // NaN casts to 0; the polynomial carries it.
+    p * f32::from_bits(((n as i32 + 127) as u32) << 23)
+}
+
+/// `log(1 + y)` for `y` in `[0, 1]`, branch-free: `w = 1 + y` brought to `m ∈ [√½, √2)`, then
+/// `log m = 2 atanh((m − 1)/(m + 1))` by its odd series to s⁹ (truncation under 10⁻⁹), and the rounding
+/// of `1 + y` corrected as in Goldberg's `log1p` (exact for tiny `y`, where `w` rounds to 1).
+#[inline(always)]
+pub(crate) fn ln_1p_unit(y: f32) -> f32 {
+    let w = 1.0 + y;
+    let big = w > std::f32::consts::SQRT_2;
+    let m = if big { 0.5 * w } else { w };
+    let s = (m - 1.0) / (m + 1.0);
+    let s2 = s * s;
+    let log_m = 2.0 * s * (1.0 + s2 * (1.0 / 3.0 + s2 * (1.0 / 5.0 + s2 * (1.0 / 7.0 + s2 * (1.0 / 9.0)))));
+    let log_w = if big { log_m + std::f32::consts::LN_2 } else { log_m };
+    let d = w - 1.0;
+    if d == 0.0 { y } else { log_w * (y / d) }
+}
+
+/// `tanh(u)` and `log(1 − tanh²(u))` together, from one `e^{−2|u|}`. Near 0, where `1 − e^{−2|u|}`
+/// would cancel, tanh is its Taylor polynomial to u⁹ (truncation under 10⁻¹² for |u| < 0.1).
+#[inline(always)]
+fn tanh_and_log_one_minus_sq(u: f32) -> (f32, f32) {
+    let a = u.abs();
+    let e = exp(-2.0 * a);
+    let u2 = u * u;
+    let series = u * (1.0 + u2 * (-1.0 / 3.0 + u2 * (2.0 / 15.0 + u2 * (-17.0 / 315.0 + u2 * (62.0 / 2835.0)))));
+    let ratio = ((1.0 - e) / (1.0 + e)).copysign(u);
+    let tanh = if a < 0.1 { series } else { ratio };
+    (tanh, 2.0 * (std::f32::consts::LN_2 - a - ln_1p_unit(e)))
+}
+
+/// One action dimension of [`TanhGaussian::sample`] over the batch. Always inlined, so that it is
+/// compiled into [`vectorized`]'s wide copy (a closure that large would be called, not inlined).
+#[inline(always)]
+fn sample_column(
+    means: &[f32],
+    raws: &[f32],
+    eps: &[f32],
+    std: &mut [f32],
+    free: &mut [bool],
+    action: &mut [f32],
+    log_prob: &mut [f32],
+) {
+    let n = means.len();
+    let (raws, eps, std, free, action, log_prob) = (&raws[..n], &eps[..n], &mut std[..n], &mut free[..n], &mut action[..n], &mut log_prob[..n]);
+    for r in 0..n {
+        let log_std = raws[r].clamp(LOG_STD_MIN, LOG_STD_MAX);
+        let sigma = exp(log_std);
+        let u = means[r] + sigma * eps[r];
+        let (tanh, log_jacobian) = tanh_and_log_one_minus_sq(u);
+        std[r] = sigma;
+        free[r] = raws[r] == log_std;
+        action[r] = tanh;
+        log_prob[r] += -0.5 * eps[r] * eps[r] - log_std - log_jacobian;
+    }
 }
 
 /// `log(1 − tanh²(u))`, stable for any `u`.
-pub(crate) fn log_one_minus_tanh_sq(u: f32) -> f32 {
-    2.0 * (std::f32::consts::LN_2 - u - softplus(-2.0 * u))
+#[cfg(test)]
+fn log_one_minus_tanh_sq(u: f32) -> f32 {
+    tanh_and_log_one_minus_sq(u).1
 }
 
 impl TanhGaussian {
@@ -85,20 +162,16 @@ impl TanhGaussian {
         cache.eps.extend_from_slice(eps);
         cache.log_prob.clear();
         cache.log_prob.resize(batch, -(na as f32) * HALF_LOG_2PI);
+        let column = |c: usize| head.col(c).try_as_col_major().expect("a network's output has contiguous columns").as_slice();
         for j in 0..na {
-            for r in 0..batch {
-                let k = j * batch + r;
-                let mean = head[(r, j)];
-                let raw = head[(r, na + j)];
-                let log_std = raw.clamp(LOG_STD_MIN, LOG_STD_MAX);
-                let std = log_std.exp();
-                let e = eps[k];
-                let u = mean + std * e;
-                cache.std[k] = std;
-                cache.log_std_free[k] = raw == log_std;
-                cache.action.data_mut()[k] = u.tanh();
-                cache.log_prob[r] += -0.5 * e * e - log_std - log_one_minus_tanh_sq(u);
-            }
+            let (means, raws) = (column(j), column(na + j));
+            let cols = j * batch..(j + 1) * batch;
+            let std = &mut cache.std[cols.clone()];
+            let free = &mut cache.log_std_free[cols.clone()];
+            let action = &mut cache.action.data_mut()[cols.clone()];
+            let log_prob = &mut cache.log_prob[..];
+            let eps = &eps[cols];
+            vectorized(#[inline(always)] || sample_column(means, raws, eps, std, free, action, log_prob));
         }
     }
 
@@ -121,21 +194,54 @@ impl TanhGaussian {
     pub fn backward(&self, cache: &GaussianCache, d_action: &[f32], d_log_prob: &[f32], d_head: &mut [f32]) {
         let (batch, na) = (cache.batch, self.action_dim);
         let (d_mean, d_log_std) = d_head[..2 * na * batch].split_at_mut(na * batch);
-        for k in 0..na * batch {
-            let r = k % batch;
-            let a = cache.action.data()[k];
-            let ga = if d_action.is_empty() { 0.0 } else { d_action[k] };
-            let gl = d_log_prob[r];
-            let du = ga * (1.0 - a * a) + gl * 2.0 * a;
-            d_mean[k] = du;
-            d_log_std[k] = if cache.log_std_free[k] { du * cache.std[k] * cache.eps[k] - gl } else { 0.0 };
-        }
+        vectorized(|| {
+            for k in 0..na * batch {
+                let r = k % batch;
+                let a = cache.action.data()[k];
+                let ga = if d_action.is_empty() { 0.0 } else { d_action[k] };
+                let gl = d_log_prob[r];
+                let du = ga * (1.0 - a * a) + gl * 2.0 * a;
+                d_mean[k] = du;
+                d_log_std[k] = if cache.log_std_free[k] { du * cache.std[k] * cache.eps[k] - gl } else { 0.0 };
+            }
+        });
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Relative error against f64's libm, over dense grids and the edges.
+    #[test]
+    fn the_vector_functions_are_within_a_few_ulps() {
+        let rel = |got: f32, want: f64| ((got as f64 - want) / want.abs().max(f64::MIN_POSITIVE)).abs();
+        let mut worst = [0.0f64; 4];
+        for i in 0..=200_000 {
+            let x = -87.0 + 175.0 * i as f32 / 200_000.0;
+            worst[0] = worst[0].max(rel(exp(x), (x as f64).exp()));
+            let y = i as f32 / 200_000.0;
+            if y > 0.0 {
+                worst[1] = worst[1].max(rel(ln_1p_unit(y), (y as f64).ln_1p()));
+            }
+            let u = -20.0 + 40.0 * i as f32 / 200_000.0;
+            let (t, l) = tanh_and_log_one_minus_sq(u);
+            if u != 0.0 {
+                worst[2] = worst[2].max(rel(t, (u as f64).tanh()));
+            }
+            let exact = (u as f64).abs().mul_add(-2.0, 2.0 * std::f64::consts::LN_2) - 2.0 * (-2.0 * (u as f64).abs()).exp().ln_1p();
+            worst[3] = worst[3].max((l as f64 - exact).abs() / (1.0 + exact.abs()));
+        }
+        for tiny in [1e-30f32, 1e-12, 3e-8, 1e-6, 1e-3] {
+            worst[1] = worst[1].max(rel(ln_1p_unit(tiny), (tiny as f64).ln_1p()));
+            worst[2] = worst[2].max(rel(tanh_and_log_one_minus_sq(-tiny).0, -(tiny as f64).tanh()));
+        }
+        assert!(worst[0] < 3e-7 && worst[1] < 3e-7 && worst[2] < 3e-7, "exp, log1p, tanh: {worst:?}");
+        assert!(worst[3] < 3e-7, "log(1 − tanh²): {}", worst[3]);
+        assert!(exp(f32::NAN).is_nan() && exp(-1e4) > 0.0 && exp(1e4).is_finite());
+        assert_eq!(tanh_and_log_one_minus_sq(60.0).0, 1.0);
+        assert_eq!(tanh_and_log_one_minus_sq(-60.0).0, -1.0);
+    }
 
     #[test]
     fn tanh_correction_is_stable_and_exact() {

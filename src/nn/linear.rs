@@ -14,7 +14,9 @@ use super::matrix::{Compute, Precision, gemm};
 use super::simd::vectorized;
 
 /// A sum the compiler can vectorise: 16 independent partial sums (a plain `iter().sum()` of f32 is
-/// one serial dependency chain, since float addition may not be reordered).
+/// one serial dependency chain, since float addition may not be reordered). The 16 sums are written
+/// out, so any vector width gives the same bits (`nn::simd`).
+#[inline(always)]
 fn sum(v: &[f32]) -> f32 {
     let mut acc = [0.0f32; 16];
     let chunks = v.chunks_exact(16);
@@ -25,6 +27,14 @@ fn sum(v: &[f32]) -> f32 {
         }
     }
     acc.iter().sum::<f32>() + tail
+}
+
+/// `g[c] += Σ_rows dy[:, c]`: the bias gradient. Always inlined, for [`vectorized`]'s wide copy.
+#[inline(always)]
+fn add_column_sums(g: &mut [f32], dy: &[f32], batch: usize) {
+    for (g, col) in g.iter_mut().zip(dy.chunks_exact(batch)) {
+        *g += sum(col);
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -114,9 +124,7 @@ impl Linear {
         let dy_m = MatRef::from_column_major_slice(dy, batch, self.out_dim);
         let gw = faer::MatMut::from_column_major_slice_mut(gw, self.in_dim, self.out_dim);
         gemm(gw, true, x.transpose(), dy_m, compute);
-        for (g, col) in gb.iter_mut().zip(dy.chunks_exact(batch)) {
-            *g += sum(col);
-        }
+        vectorized(#[inline(always)] || add_column_sums(gb, dy, batch));
     }
 
     /// The gradient with respect to input columns `first..first + n` only: `dx = dy W[first.., :]ᵀ`

@@ -165,9 +165,11 @@ impl<N: Network> Sac<N> {
         let tau = self.config.tau as f32;
         both(&mut self.critics, self.threads > 1, |c| {
             c.adam.step(&mut c.params, &c.grad);
-            for (t, &p) in c.target.iter_mut().zip(&c.params) {
-                *t = (1.0 - tau) * *t + tau * p;
-            }
+            crate::nn::simd::vectorized(|| {
+                for (t, &p) in c.target.iter_mut().zip(&c.params) {
+                    *t = (1.0 - tau) * *t + tau * p;
+                }
+            });
         });
     }
 
