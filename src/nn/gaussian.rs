@@ -10,7 +10,7 @@
 //! stable.
 //!
 //! A sample runs on every row of every update, so its exponentials and logarithms are our own
-//! branch-free polynomials ([`exp`], [`ln_1p_unit`]) that the compiler vectorizes
+//! branch-free polynomials ([`exp_clamped`], [`ln_1p_unit`]) that the compiler vectorizes
 //! (`nn::simd`), not libm's scalar calls: within 3 · 10⁻⁷ relative of the exact values
 //! (`the_vector_functions_are_within_a_few_ulps`). docs/machine-time.md, "The policy head in vector
 //! registers".
@@ -59,11 +59,13 @@ impl GaussianCache {
     }
 }
 
-/// `eˣ` for f32, branch-free: `x = n ln 2 + r` with `|r| ≤ ln 2 / 2` (ln 2 split in two so that
-/// `n ln 2` is exact), a degree-7 Taylor polynomial for `eʳ` (truncation under 10⁻⁸), and `2ⁿ` built
-/// from its exponent bits. `x` is clamped to `[−87, 88]`, where `eˣ` stays a normal f32; NaN stays NaN.
+/// `eˣ` for `x` in `[−87, 88]`, where it is a normal f32, branch-free: `x = n ln 2 + r` with
+/// `|r| ≤ ln 2 / 2` (ln 2 split in two so that `n ln 2` is exact), a degree-7 Taylor polynomial for `eʳ`
+/// (truncation under 10⁻⁸), and `2ⁿ` built from its exponent bits. Outside that range `x` is clamped:
+/// below −87 the result is e⁻⁸⁷ (not smaller, not 0), above 88 it is e⁸⁸ (not ∞). NaN stays NaN.
+/// Enough for the head, whose σ has log σ ≥ −20 and whose e^{−2|u|} below e⁻⁸⁷ changes nothing.
 #[inline(always)]
-pub(crate) fn exp(x: f32) -> f32 {
+fn exp_clamped(x: f32) -> f32 {
     const LN2_HI: f32 = 0.693_359_375; // 355/512: n · LN2_HI is exact for every n here
     const LN2_LO: f32 = -2.121_944_4e-4;
     let x = x.clamp(-87.0, 88.0);
@@ -87,22 +89,23 @@ pub(crate) fn ln_1p_unit(y: f32) -> f32 {
     let m = if big { 0.5 * w } else { w };
     let s = (m - 1.0) / (m + 1.0);
     let s2 = s * s;
-    let log_m = 2.0 * s * (1.0 + s2 * (1.0 / 3.0 + s2 * (1.0 / 5.0 + s2 * (1.0 / 7.0 + s2 * (1.0 / 9.0)))));
+    let t = 2.0 * s;
+    let log_m = t + t * s2 * (1.0 / 3.0 + s2 * (1.0 / 5.0 + s2 * (1.0 / 7.0 + s2 * (1.0 / 9.0))));
     let log_w = if big { log_m + std::f32::consts::LN_2 } else { log_m };
     let d = w - 1.0;
     if d == 0.0 { y } else { log_w * (y / d) }
 }
 
 /// `tanh(u)` and `log(1 − tanh²(u))` together, from one `e^{−2|u|}`. Near 0, where `1 − e^{−2|u|}`
-/// would cancel, tanh is its Taylor polynomial to u⁹ (truncation under 10⁻¹² for |u| < 0.1).
+/// would cancel, tanh is its Taylor polynomial to u⁹ (truncation under 10⁻⁸ relative for |u| < 0.25).
 #[inline(always)]
 fn tanh_and_log_one_minus_sq(u: f32) -> (f32, f32) {
     let a = u.abs();
-    let e = exp(-2.0 * a);
+    let e = exp_clamped(-2.0 * a);
     let u2 = u * u;
     let series = u * (1.0 + u2 * (-1.0 / 3.0 + u2 * (2.0 / 15.0 + u2 * (-17.0 / 315.0 + u2 * (62.0 / 2835.0)))));
     let ratio = ((1.0 - e) / (1.0 + e)).copysign(u);
-    let tanh = if a < 0.1 { series } else { ratio };
+    let tanh = if a < 0.25 { series } else { ratio };
     (tanh, 2.0 * (std::f32::consts::LN_2 - a - ln_1p_unit(e)))
 }
 
@@ -122,7 +125,7 @@ fn sample_column(
     let (raws, eps, std, free, action, log_prob) = (&raws[..n], &eps[..n], &mut std[..n], &mut free[..n], &mut action[..n], &mut log_prob[..n]);
     for r in 0..n {
         let log_std = raws[r].clamp(LOG_STD_MIN, LOG_STD_MAX);
-        let sigma = exp(log_std);
+        let sigma = exp_clamped(log_std);
         let u = means[r] + sigma * eps[r];
         let (tanh, log_jacobian) = tanh_and_log_one_minus_sq(u);
         std[r] = sigma;
@@ -162,9 +165,14 @@ impl TanhGaussian {
         cache.eps.extend_from_slice(eps);
         cache.log_prob.clear();
         cache.log_prob.resize(batch, -(na as f32) * HALF_LOG_2PI);
-        let column = |c: usize| head.col(c).try_as_col_major().expect("a network's output has contiguous columns").as_slice();
+        // A network's output has contiguous columns; any other view is copied a column at a time.
+        let column = |c: usize| match head.col(c).try_as_col_major() {
+            Some(col) => std::borrow::Cow::Borrowed(col.as_slice()),
+            None => std::borrow::Cow::Owned((0..batch).map(|r| head[(r, c)]).collect::<Vec<f32>>()),
+        };
         for j in 0..na {
             let (means, raws) = (column(j), column(na + j));
+            let (means, raws) = (&means[..], &raws[..]);
             let cols = j * batch..(j + 1) * batch;
             let std = &mut cache.std[cols.clone()];
             let free = &mut cache.log_std_free[cols.clone()];
@@ -194,7 +202,7 @@ impl TanhGaussian {
     pub fn backward(&self, cache: &GaussianCache, d_action: &[f32], d_log_prob: &[f32], d_head: &mut [f32]) {
         let (batch, na) = (cache.batch, self.action_dim);
         let (d_mean, d_log_std) = d_head[..2 * na * batch].split_at_mut(na * batch);
-        vectorized(|| {
+        vectorized(#[inline(always)] || {
             for k in 0..na * batch {
                 let r = k % batch;
                 let a = cache.action.data()[k];
@@ -212,35 +220,72 @@ impl TanhGaussian {
 mod tests {
     use super::*;
 
-    /// Relative error against f64's libm, over dense grids and the edges.
+    /// Relative error against f64's libm, over dense grids (finest where the errors peak: log1p near
+    /// 0.01, tanh just above the series' threshold) and the edges.
     #[test]
     fn the_vector_functions_are_within_a_few_ulps() {
         let rel = |got: f32, want: f64| ((got as f64 - want) / want.abs().max(f64::MIN_POSITIVE)).abs();
         let mut worst = [0.0f64; 4];
-        for i in 0..=200_000 {
-            let x = -87.0 + 175.0 * i as f32 / 200_000.0;
-            worst[0] = worst[0].max(rel(exp(x), (x as f64).exp()));
-            let y = i as f32 / 200_000.0;
-            if y > 0.0 {
-                worst[1] = worst[1].max(rel(ln_1p_unit(y), (y as f64).ln_1p()));
+        let n = 400_000;
+        for i in 0..=n {
+            let f = i as f32 / n as f32;
+            let x = -87.0 + 175.0 * f;
+            worst[0] = worst[0].max(rel(exp_clamped(x), (x as f64).exp()));
+            for y in [f, 0.02 * f] {
+                if y > 0.0 {
+                    worst[1] = worst[1].max(rel(ln_1p_unit(y), (y as f64).ln_1p()));
+                }
             }
-            let u = -20.0 + 40.0 * i as f32 / 200_000.0;
-            let (t, l) = tanh_and_log_one_minus_sq(u);
-            if u != 0.0 {
-                worst[2] = worst[2].max(rel(t, (u as f64).tanh()));
+            for u in [-20.0 + 40.0 * f, 0.5 * f - 0.25 * (i % 2) as f32, 0.2 + 0.1 * f] {
+                let (t, l) = tanh_and_log_one_minus_sq(u);
+                if u != 0.0 {
+                    worst[2] = worst[2].max(rel(t, (u as f64).tanh()));
+                }
+                let a = (u as f64).abs();
+                let exact = 2.0 * (std::f64::consts::LN_2 - a - (-2.0 * a).exp().ln_1p());
+                worst[3] = worst[3].max((l as f64 - exact).abs() / (1.0 + exact.abs()));
             }
-            let exact = (u as f64).abs().mul_add(-2.0, 2.0 * std::f64::consts::LN_2) - 2.0 * (-2.0 * (u as f64).abs()).exp().ln_1p();
-            worst[3] = worst[3].max((l as f64 - exact).abs() / (1.0 + exact.abs()));
         }
-        for tiny in [1e-30f32, 1e-12, 3e-8, 1e-6, 1e-3] {
+        for tiny in [1e-40f32, 1e-30, 1e-12, 3e-8, 1e-6, 1e-3] {
             worst[1] = worst[1].max(rel(ln_1p_unit(tiny), (tiny as f64).ln_1p()));
             worst[2] = worst[2].max(rel(tanh_and_log_one_minus_sq(-tiny).0, -(tiny as f64).tanh()));
         }
-        assert!(worst[0] < 3e-7 && worst[1] < 3e-7 && worst[2] < 3e-7, "exp, log1p, tanh: {worst:?}");
+        assert!(worst[0] < 1.5e-7 && worst[1] < 3e-7 && worst[2] < 3e-7, "exp, log1p, tanh: {worst:?}");
         assert!(worst[3] < 3e-7, "log(1 − tanh²): {}", worst[3]);
-        assert!(exp(f32::NAN).is_nan() && exp(-1e4) > 0.0 && exp(1e4).is_finite());
+        assert!(exp_clamped(f32::NAN).is_nan() && exp_clamped(-1e4) > 0.0 && exp_clamped(1e4).is_finite());
         assert_eq!(tanh_and_log_one_minus_sq(60.0).0, 1.0);
         assert_eq!(tanh_and_log_one_minus_sq(-60.0).0, -1.0);
+        assert_eq!(tanh_and_log_one_minus_sq(f32::INFINITY).0, 1.0);
+    }
+
+    /// A batch of several rows and action dimensions against the log-density written out in f64, from a
+    /// contiguous head and from a row-major view of the same numbers (copied, not refused).
+    #[test]
+    fn a_batch_sample_matches_the_formula_row_by_row() {
+        let (batch, na) = (5, 3);
+        let head: Vec<f32> = (0..batch * 2 * na).map(|i| ((i as f32) * 0.77).sin() * 1.5).collect();
+        let eps: Vec<f32> = (0..batch * na).map(|i| ((i as f32) * 1.31).cos()).collect();
+        let g = TanhGaussian::new(na);
+        let mut c = GaussianCache::default();
+        g.sample(MatRef::from_column_major_slice(&head, batch, 2 * na), &eps, &mut c);
+        for r in 0..batch {
+            let mut want = -(na as f64) * 0.5 * (2.0 * std::f64::consts::PI).ln();
+            for j in 0..na {
+                let (mu, ls, e) = (head[j * batch + r] as f64, head[(na + j) * batch + r] as f64, eps[j * batch + r] as f64);
+                let ls = ls.clamp(LOG_STD_MIN as f64, LOG_STD_MAX as f64);
+                let u = mu + ls.exp() * e;
+                want += -0.5 * e * e - ls - (1.0 - u.tanh().powi(2)).ln();
+                assert!((c.action().get(r, j) as f64 - u.tanh()).abs() < 1e-6, "action ({r}, {j})");
+            }
+            assert!((c.log_prob()[r] as f64 - want).abs() < 1e-5 * (1.0 + want.abs()), "row {r}");
+        }
+        // The same head stored row-major: a view whose columns are not contiguous.
+        let row_major: Vec<f32> = (0..batch).flat_map(|r| (0..2 * na).map(move |k| (r, k))).map(|(r, k)| head[k * batch + r]).collect();
+        let view = MatRef::from_row_major_slice(&row_major, batch, 2 * na);
+        let mut d = GaussianCache::default();
+        g.sample(view, &eps, &mut d);
+        assert_eq!(c.log_prob(), d.log_prob());
+        assert_eq!(c.action().data(), d.action().data());
     }
 
     #[test]

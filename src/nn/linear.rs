@@ -29,6 +29,10 @@ fn sum(v: &[f32]) -> f32 {
     acc.iter().sum::<f32>() + tail
 }
 
+/// The depth of one of faer's K blocks on x86 with AVX2 (faer 0.24): a product with more inputs adds
+/// into its destination once per block.
+const FAER_K_BLOCK: usize = 512;
+
 /// `g[c] += Σ_rows dy[:, c]`: the bias gradient. Always inlined, for [`vectorized`]'s wide copy.
 #[inline(always)]
 fn add_column_sums(g: &mut [f32], dy: &[f32], batch: usize) {
@@ -90,13 +94,13 @@ impl Linear {
         let bias = self.bias(p);
         // Where faer adds a product's sum to the destination once, after its loop over K, the
         // product can come first and the bias (and the clamp) follow in one pass: the bits of
-        // starting from the bias, without the fill's pass. A one-column product (faer's matrix–vector
-        // kernel), a one-row K (a fused multiply–add) and the tiles all start their sums from the
-        // destination, so there the bias goes in first (docs/machine-time.md, "Bias and ReLU after
-        // the product").
-        if compute.precision == Precision::F32 && self.out_dim > 1 && self.in_dim > 1 {
+        // starting from the bias, without the fill's pass. That holds while K fits one of faer's K
+        // blocks (512 on x86 with AVX2); a one-column product (faer's matrix–vector kernel), a one-row
+        // K (a fused multiply–add) and the tiles start their sums from the destination. Elsewhere the
+        // bias goes in first (docs/machine-time.md, "Bias and ReLU after the product").
+        if compute.precision == Precision::F32 && self.out_dim > 1 && (2..=FAER_K_BLOCK).contains(&self.in_dim) {
             gemm(faer::MatMut::from_column_major_slice_mut(y, batch, self.out_dim), false, x, self.weight(p), compute);
-            vectorized(|| {
+            vectorized(#[inline(always)] || {
                 for (col, &b) in y.chunks_exact_mut(batch).zip(bias) {
                     if relu {
                         col.iter_mut().for_each(|v| *v = (*v + b).max(0.0));
@@ -167,11 +171,14 @@ mod tests {
 
     /// The bias added after the product gives the bits of a product accumulated onto the bias (what
     /// every run before the fold computed), with and without the ReLU, at the shapes our networks
-    /// use: batch 1 (acting) and 256 (updates), one-column heads, and K within one of faer's blocks.
+    /// use: batch 1 (acting) and 256 (updates), one-column heads, K = 1, and K on both sides of one of
+    /// faer's blocks.
     #[test]
     fn bias_after_the_product_keeps_the_bits_of_bias_first() {
         let mut rng = ChaCha8Rng::seed_from_u64(7);
-        for (batch, in_dim, out_dim) in [(1, 66, 128), (256, 200, 128), (256, 128, 1), (3, 1, 6), (256, 128, 12), (5, 2, 2)] {
+        for (batch, in_dim, out_dim) in
+            [(1, 66, 128), (256, 200, 128), (256, 128, 1), (3, 1, 6), (256, 128, 12), (5, 2, 2), (256, 512, 64), (256, 513, 64)]
+        {
             let l = Linear::new(in_dim, out_dim);
             let mut p = vec![0.0; l.param_count()];
             l.init(&mut p, &mut rng);

@@ -9,17 +9,18 @@
 //! fuses a multiply and an add by itself).
 
 /// Runs `f`, compiled for AVX-512F or AVX2 on a CPU that has it (see the module comment); the plain
-/// build elsewhere. Mark what `f` calls `#[inline]` so that it is compiled into the wide copy.
+/// build elsewhere. Mark the closure and what it calls `#[inline(always)]`: a closure the inliner
+/// finds too large is called instead, and then runs in the plain build.
 #[inline(always)]
 pub fn vectorized<R>(f: impl FnOnce() -> R) -> R {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the CPU has AVX-512F, the only feature `avx512` is compiled with.
+            // SAFETY: the CPU has AVX-512F, the feature `avx512` is compiled with (and those it implies).
             return unsafe { avx512(f) };
         }
         if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU has AVX2, the only feature `avx2` is compiled with.
+            // SAFETY: the CPU has AVX2, the feature `avx2` is compiled with (and those it implies).
             return unsafe { avx2(f) };
         }
     }
