@@ -2,6 +2,9 @@
 //! (D2RL 4 × 256) and at the `default` preset's (4 × 128, what every grid runs), with 1 and 2
 //! threads, in f32 and (where the CPU has AMX tiles) bf16, and the GFLOP/s achieved beside a raw faer
 //! GEMM of a hidden layer's size (batch 256 × (width + 66) × width: 256 × 322 × 256, 256 × 194 × 128).
+//! On two threads the share is given twice: of faer's product split over both threads (the raw rate
+//! at that size on those threads), and of one single-thread product per thread side by side, what the
+//! cores do when no product is split (see `bench_gemm`).
 //!
 //! Run with `cargo run --release --example bench_sac [-- updates [cheetah|humanoid [threads [f32|bf16 [256|128]]]]]`.
 //!
@@ -88,25 +91,49 @@ fn bench_update(
 }
 
 /// GFLOP/s of faer's f32 GEMM at a D2RL hidden layer's size for `width` units and the Cheetah + skill
-/// input (66): batch 256 × (width + 66) × width.
-fn bench_gemm(width: usize, threads: usize) -> f64 {
+/// input (66): batch 256 × (width + 66) × width, on `threads` threads, two ways: one product split by
+/// faer over the threads, and one single-thread product per thread side by side (how the two-thread
+/// update uses two cores: it runs products beside each other, never splits one). Each is the best of
+/// 7 timed blocks. At `default` sizes a split product is a few microseconds, and waking the second
+/// thread for it costs as much, so the split rate swings with the machine's load.
+fn bench_gemm(width: usize, threads: usize) -> (f64, f64) {
     let (m, k, n) = (256, width + 66, width);
     let a = Matrix::from_col_major(m, k, (0..m * k).map(|i| (i % 7) as f32 * 0.1).collect());
     let b = Matrix::from_col_major(k, n, (0..k * n).map(|i| (i % 5) as f32 * 0.1).collect());
-    let mut c = Matrix::zeros(m, n);
-    let par = if threads > 1 { Par::rayon(threads) } else { Par::Seq };
+    let flops = 2.0 * (m * k * n) as f64;
+    let reps = 100;
+    let best_of_7 = |block: &mut dyn FnMut()| {
+        block();
+        (0..7)
+            .map(|_| {
+                let t = Instant::now();
+                block();
+                t.elapsed().as_secs_f64()
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
-    pool.install(|| {
-        let reps = 400;
-        for _ in 0..20 {
-            gemm(c.view_mut(), false, a.view(), b.view(), par);
-        }
-        let t = Instant::now();
-        for _ in 0..reps {
-            gemm(c.view_mut(), false, a.view(), b.view(), par);
-        }
-        2.0 * (m * k * n) as f64 * reps as f64 / t.elapsed().as_secs_f64() / 1e9
-    })
+    let par = if threads > 1 { Par::rayon(threads) } else { Par::Seq };
+    let mut c = Matrix::zeros(m, n);
+    let split = pool.install(|| {
+        best_of_7(&mut || {
+            for _ in 0..reps {
+                gemm(c.view_mut(), false, a.view(), b.view(), par);
+            }
+        })
+    });
+    let mut outs: Vec<Matrix> = (0..threads).map(|_| Matrix::zeros(m, n)).collect();
+    let side_by_side = pool.install(|| {
+        best_of_7(&mut || {
+            use rayon::prelude::*;
+            outs.par_iter_mut().for_each(|c| {
+                for _ in 0..reps {
+                    gemm(c.view_mut(), false, a.view(), b.view(), Par::Seq);
+                }
+            });
+        })
+    });
+    (flops * reps as f64 / split / 1e9, flops * (reps * threads) as f64 / side_by_side / 1e9)
 }
 
 /// Median ms per update, over 5 blocks, of the agent and replay buffer saved in `dir` (D2RL or,
@@ -177,8 +204,8 @@ fn main() {
         }
     }
     println!("SAC update, D2RL 4-layer actor and twin critics, batch 256, {updates} updates per cell (median of 5 blocks)");
-    println!("| case | width | threads | arithmetic | ms/update | GFLOP/s | of raw GEMM |");
-    println!("|---|---|---|---|---|---|---|");
+    println!("| case | width | threads | arithmetic | ms/update | GFLOP/s | of raw GEMM | of one GEMM per thread |");
+    println!("|---|---|---|---|---|---|---|---|");
     // bf16 where the CPU has matrix tiles (nn::tile), beside f32.
     let precisions: &[Precision] = if tile::available() { &[Precision::F32, Precision::Bf16] } else { &[Precision::F32] };
     let mut raw = std::collections::BTreeMap::new();
@@ -200,13 +227,25 @@ fn main() {
                         continue;
                     }
                     let (ms, gflops) = bench_update(obs, act, width, threads, updates, precision);
-                    let share = 100.0 * gflops / gemm_rate;
-                    println!("| {name} | {width} | {threads} | {} | {ms:.2} | {gflops:.1} | {share:.0} % |", precision.name());
+                    // Against faer's product on these threads, and against one product per thread side by
+                    // side (what the cores can do at this size when no product is split).
+                    let (split, side) = (100.0 * gflops / gemm_rate.0, 100.0 * gflops / gemm_rate.1);
+                    println!(
+                        "| {name} | {width} | {threads} | {} | {ms:.2} | {gflops:.1} | {split:.0} % | {side:.0} % |",
+                        precision.name()
+                    );
                 }
             }
         }
     }
-    for ((width, threads), rate) in &raw {
-        println!("raw faer f32 GEMM 256x{}x{width}, {threads} thread(s): {rate:.1} GFLOP/s", width + 66);
+    for ((width, threads), (split, side_by_side)) in &raw {
+        let size = format!("256x{}x{width}", width + 66);
+        if *threads == 1 {
+            println!("raw faer f32 GEMM {size}, 1 thread: {split:.1} GFLOP/s (best of 7 blocks)");
+        } else {
+            println!(
+                "raw faer f32 GEMM {size}, {threads} threads: {split:.1} GFLOP/s split over them, {side_by_side:.1} GFLOP/s one product per thread side by side (best of 7 blocks each)"
+            );
+        }
     }
 }
