@@ -203,11 +203,14 @@ fn main() {
             std::process::exit(2);
         }
     }
-    println!("SAC update, D2RL 4-layer actor and twin critics, batch 256, {updates} updates per cell (median of 5 blocks)");
+    println!(
+        "SAC update, D2RL 4-layer actor and twin critics, batch 256, {updates} updates per cell (median of 5 blocks)"
+    );
     println!("| case | width | threads | arithmetic | ms/update | GFLOP/s | of raw GEMM | of one GEMM per thread |");
     println!("|---|---|---|---|---|---|---|---|");
     // bf16 where the CPU has matrix tiles (nn::tile), beside f32.
-    let precisions: &[Precision] = if tile::available() { &[Precision::F32, Precision::Bf16] } else { &[Precision::F32] };
+    let precisions: &[Precision] =
+        if tile::available() { &[Precision::F32, Precision::Bf16] } else { &[Precision::F32] };
     let mut raw = std::collections::BTreeMap::new();
     for width in [256, 128] {
         if only_width.is_some_and(|w| w != width) {
@@ -218,7 +221,9 @@ fn main() {
                 continue;
             }
             let gemm_rate = *raw.entry((width, threads)).or_insert_with(|| bench_gemm(width, threads));
-            for (name, obs, act) in [("Cheetah+skill (59+7, |A|=6)", 66, 6), ("Humanoid+skill (149+7, |A|=21)", 156, 21)] {
+            for (name, obs, act) in
+                [("Cheetah+skill (59+7, |A|=6)", 66, 6), ("Humanoid+skill (149+7, |A|=21)", 156, 21)]
+            {
                 if only_case.as_ref().is_some_and(|c| !name.to_lowercase().starts_with(c.as_str())) {
                     continue;
                 }

@@ -4,7 +4,7 @@ use super::simd::vectorized;
 
 /// `x ← max(x, 0)`.
 pub fn relu_forward(x: &mut [f32]) {
-    vectorized(#[inline(always)] || {
+    vectorized(|| {
         for v in x {
             *v = v.max(0.0);
         }
@@ -15,7 +15,7 @@ pub fn relu_forward(x: &mut [f32]) {
 /// (the subgradient at 0 is taken as 0, as PyTorch does).
 pub fn relu_backward(dy: &mut [f32], y: &[f32]) {
     debug_assert_eq!(dy.len(), y.len());
-    vectorized(#[inline(always)] || {
+    vectorized(|| {
         for (d, &out) in dy.iter_mut().zip(y) {
             // A select, not a branch, so the loop vectorises.
             *d = if out > 0.0 { *d } else { 0.0 };

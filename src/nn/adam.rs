@@ -104,7 +104,7 @@ impl Adam {
         let (one_b1, one_b2) = ((1.0 - c.beta1) as f32, (1.0 - c.beta2) as f32);
         // One pass over the four slices, vectorized for the CPU at hand (`nn::simd`: the same bits).
         let apply = |params: &mut [f32], grads: &[f32], m: &mut [f32], v: &mut [f32]| {
-            super::simd::vectorized(#[inline(always)] || {
+            super::simd::vectorized(|| {
                 for (((p, &g), m), v) in params.iter_mut().zip(grads).zip(m).zip(v) {
                     let g = flush(g, GRAD_FLUSH);
                     *m = flush(b1 * *m + one_b1 * g, MOMENT_FLUSH);

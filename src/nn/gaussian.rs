@@ -83,7 +83,7 @@ fn exp_clamped(x: f32) -> f32 {
 /// `log m = 2 atanh((m − 1)/(m + 1))` by its odd series to s⁹ (truncation under 10⁻⁹), and the rounding
 /// of `1 + y` corrected as in Goldberg's `log1p` (exact for tiny `y`, where `w` rounds to 1).
 #[inline(always)]
-pub(crate) fn ln_1p_unit(y: f32) -> f32 {
+fn ln_1p_unit(y: f32) -> f32 {
     let w = 1.0 + y;
     let big = w > std::f32::consts::SQRT_2;
     let m = if big { 0.5 * w } else { w };
@@ -122,7 +122,8 @@ fn sample_column(
     log_prob: &mut [f32],
 ) {
     let n = means.len();
-    let (raws, eps, std, free, action, log_prob) = (&raws[..n], &eps[..n], &mut std[..n], &mut free[..n], &mut action[..n], &mut log_prob[..n]);
+    let (raws, eps, std, free, action, log_prob) =
+        (&raws[..n], &eps[..n], &mut std[..n], &mut free[..n], &mut action[..n], &mut log_prob[..n]);
     for r in 0..n {
         let log_std = raws[r].clamp(LOG_STD_MIN, LOG_STD_MAX);
         let sigma = exp_clamped(log_std);
@@ -179,7 +180,10 @@ impl TanhGaussian {
             let action = &mut cache.action.data_mut()[cols.clone()];
             let log_prob = &mut cache.log_prob[..];
             let eps = &eps[cols];
-            vectorized(#[inline(always)] || sample_column(means, raws, eps, std, free, action, log_prob));
+            vectorized(
+                #[inline(always)]
+                || sample_column(means, raws, eps, std, free, action, log_prob),
+            );
         }
     }
 
@@ -202,7 +206,7 @@ impl TanhGaussian {
     pub fn backward(&self, cache: &GaussianCache, d_action: &[f32], d_log_prob: &[f32], d_head: &mut [f32]) {
         let (batch, na) = (cache.batch, self.action_dim);
         let (d_mean, d_log_std) = d_head[..2 * na * batch].split_at_mut(na * batch);
-        vectorized(#[inline(always)] || {
+        vectorized(|| {
             for k in 0..na * batch {
                 let r = k % batch;
                 let a = cache.action.data()[k];
@@ -271,7 +275,8 @@ mod tests {
         for r in 0..batch {
             let mut want = -(na as f64) * 0.5 * (2.0 * std::f64::consts::PI).ln();
             for j in 0..na {
-                let (mu, ls, e) = (head[j * batch + r] as f64, head[(na + j) * batch + r] as f64, eps[j * batch + r] as f64);
+                let (mu, ls, e) =
+                    (head[j * batch + r] as f64, head[(na + j) * batch + r] as f64, eps[j * batch + r] as f64);
                 let ls = ls.clamp(LOG_STD_MIN as f64, LOG_STD_MAX as f64);
                 let u = mu + ls.exp() * e;
                 want += -0.5 * e * e - ls - (1.0 - u.tanh().powi(2)).ln();
@@ -280,7 +285,8 @@ mod tests {
             assert!((c.log_prob()[r] as f64 - want).abs() < 1e-5 * (1.0 + want.abs()), "row {r}");
         }
         // The same head stored row-major: a view whose columns are not contiguous.
-        let row_major: Vec<f32> = (0..batch).flat_map(|r| (0..2 * na).map(move |k| (r, k))).map(|(r, k)| head[k * batch + r]).collect();
+        let row_major: Vec<f32> =
+            (0..batch).flat_map(|r| (0..2 * na).map(move |k| (r, k))).map(|(r, k)| head[k * batch + r]).collect();
         let view = MatRef::from_row_major_slice(&row_major, batch, 2 * na);
         let mut d = GaussianCache::default();
         g.sample(view, &eps, &mut d);

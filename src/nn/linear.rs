@@ -100,7 +100,7 @@ impl Linear {
         // bias goes in first (docs/machine-time.md, "Bias and ReLU after the product").
         if compute.precision == Precision::F32 && self.out_dim > 1 && (2..=FAER_K_BLOCK).contains(&self.in_dim) {
             gemm(faer::MatMut::from_column_major_slice_mut(y, batch, self.out_dim), false, x, self.weight(p), compute);
-            vectorized(#[inline(always)] || {
+            vectorized(|| {
                 for (col, &b) in y.chunks_exact_mut(batch).zip(bias) {
                     if relu {
                         col.iter_mut().for_each(|v| *v = (*v + b).max(0.0));
@@ -128,7 +128,10 @@ impl Linear {
         let dy_m = MatRef::from_column_major_slice(dy, batch, self.out_dim);
         let gw = faer::MatMut::from_column_major_slice_mut(gw, self.in_dim, self.out_dim);
         gemm(gw, true, x.transpose(), dy_m, compute);
-        vectorized(#[inline(always)] || add_column_sums(gb, dy, batch));
+        vectorized(
+            #[inline(always)]
+            || add_column_sums(gb, dy, batch),
+        );
     }
 
     /// The gradient with respect to input columns `first..first + n` only: `dx = dy W[first.., :]ᵀ`
@@ -176,9 +179,16 @@ mod tests {
     #[test]
     fn bias_after_the_product_keeps_the_bits_of_bias_first() {
         let mut rng = ChaCha8Rng::seed_from_u64(7);
-        for (batch, in_dim, out_dim) in
-            [(1, 66, 128), (256, 200, 128), (256, 128, 1), (3, 1, 6), (256, 128, 12), (5, 2, 2), (256, 512, 64), (256, 513, 64)]
-        {
+        for (batch, in_dim, out_dim) in [
+            (1, 66, 128),
+            (256, 200, 128),
+            (256, 128, 1),
+            (3, 1, 6),
+            (256, 128, 12),
+            (5, 2, 2),
+            (256, 512, 64),
+            (256, 513, 64),
+        ] {
             let l = Linear::new(in_dim, out_dim);
             let mut p = vec![0.0; l.param_count()];
             l.init(&mut p, &mut rng);

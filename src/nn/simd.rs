@@ -9,8 +9,9 @@
 //! fuses a multiply and an add by itself).
 
 /// Runs `f`, compiled for AVX-512F or AVX2 on a CPU that has it (see the module comment); the plain
-/// build elsewhere. Mark the closure and what it calls `#[inline(always)]`: a closure the inliner
-/// finds too large is called instead, and then runs in the plain build.
+/// build elsewhere. Mark what `f` calls `#[inline(always)]`, and a closure with a large body too
+/// (`vectorized(#[inline(always)] || …)`): one the inliner finds too large is called instead, and
+/// then runs in the plain build (the policy head's did).
 #[inline(always)]
 pub fn vectorized<R>(f: impl FnOnce() -> R) -> R {
     #[cfg(target_arch = "x86_64")]

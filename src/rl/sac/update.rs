@@ -165,7 +165,7 @@ impl<N: Network> Sac<N> {
         let tau = self.config.tau as f32;
         both(&mut self.critics, self.threads > 1, |c| {
             c.adam.step(&mut c.params, &c.grad);
-            crate::nn::simd::vectorized(#[inline(always)] || {
+            crate::nn::simd::vectorized(|| {
                 for (t, &p) in c.target.iter_mut().zip(&c.params) {
                     *t = (1.0 - tau) * *t + tau * p;
                 }
