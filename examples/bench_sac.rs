@@ -68,7 +68,8 @@ fn bench_update(
         replay.push(&t).expect("push");
     }
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
-    let ms = pool.install(|| {
+    // As training runs its updates: the second worker kept awake between joins.
+    let ms = cmsprl::nn::install_awake(&pool, 0, || {
         for _ in 0..5 {
             sac.update(&replay).expect("update");
         }
@@ -163,7 +164,7 @@ fn time_checkpoint<N: cmsprl::rl::AgentNetworks>(dir: &std::path::Path, updates:
     sac.set_threads(threads);
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
     let block = updates.div_ceil(5);
-    let mut ms: Vec<f64> = pool.install(|| {
+    let mut ms: Vec<f64> = cmsprl::nn::install_awake(&pool, 0, || {
         (0..5)
             .map(|_| {
                 let t = Instant::now();

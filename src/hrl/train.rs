@@ -365,7 +365,7 @@ impl<E: Env + ?Sized, M: MotorPrimitives + ?Sized> Job for HrlJob<'_, E, M> {
         if replay.len() >= config.sac.batch_size {
             let due =
                 config.updates_per.due(config.updates_per_episode, config.horizon, progress.env_steps, agent.updates());
-            pool.install(|| -> Result<(), SacError> {
+            crate::nn::install_awake(pool, 0, || -> Result<(), SacError> {
                 for _ in 0..due {
                     stats.add(&agent.update(replay)?);
                 }

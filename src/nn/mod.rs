@@ -19,6 +19,7 @@
 
 mod activation;
 mod adam;
+mod awake;
 mod gaussian;
 mod linear;
 mod matrix;
@@ -29,6 +30,7 @@ pub mod tile;
 
 pub use activation::{relu_backward, relu_forward};
 pub use adam::{Adam, AdamConfig};
+pub use awake::install_awake;
 pub use gaussian::{GaussianCache, LOG_STD_MAX, LOG_STD_MIN, TanhGaussian};
 pub use linear::Linear;
 pub use matrix::{Compute, Matrix, Precision, gemm};

@@ -481,7 +481,7 @@ impl<N: AgentNetworks, E: Env + ?Sized> Job for SacJob<'_, N, E> {
         let mut update_time = 0.0;
         let mut run_updates = |sac: &mut Sac<N>, replay: &ReplayBuffer, n: u64| -> Result<(), TrainError> {
             let t = Instant::now();
-            pool.install(|| -> Result<(), SacError> {
+            crate::nn::install_awake(pool, 0, || -> Result<(), SacError> {
                 for _ in 0..n {
                     stats.add(&sac.update(replay)?);
                 }

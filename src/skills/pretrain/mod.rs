@@ -395,7 +395,7 @@ impl Pretrainer {
         let updating = Instant::now();
         let mut means = UpdateMeans::default();
         match self.collector.take() {
-            None => self.updates(pool, &mut means)?,
+            None => self.updates(pool, 0, &mut means)?,
             Some(mut c) => {
                 c.refresh(&self.sac, &self.encoder);
                 let (config, next) = (self.config.clone(), self.progress.episodes);
@@ -404,7 +404,7 @@ impl Pretrainer {
                         let r = c.roll_out(&config, next);
                         (c, r)
                     });
-                    let updated = self.updates(pool, &mut means);
+                    let updated = self.updates(pool, 1, &mut means);
                     let (c, ahead) = collecting.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic));
                     (c, ahead, updated)
                 });
@@ -430,11 +430,12 @@ impl Pretrainer {
     }
 
     /// The episode's n update steps, once the replay buffer holds `learning_starts` transitions.
-    fn updates(&mut self, pool: &rayon::ThreadPool, means: &mut UpdateMeans) -> Result<(), SkillError> {
+    /// `beside`: threads that run meanwhile outside `pool` (the rollout thread, collecting ahead).
+    fn updates(&mut self, pool: &rayon::ThreadPool, beside: usize, means: &mut UpdateMeans) -> Result<(), SkillError> {
         if self.replay.len() < self.config.learning_starts {
             return Ok(());
         }
-        pool.install(|| {
+        crate::nn::install_awake(pool, beside, || {
             for _ in 0..self.config.updates_per_episode {
                 self.update_step(means)?;
             }
