@@ -6,8 +6,10 @@
 //! Numbers are written with Rust's `Display` (shortest round-trip, no exponent).
 //!
 //! A fresh run starts the file anew. A resumed run keeps the rows written before its checkpoint: the
-//! first new row drops every old row at or past its own first column's value (rows the interrupted
-//! run wrote after its last checkpoint, which the resumed run writes again), and old rows under an
+//! first new row drops every old row at or past its own episode, or where the row type counts no
+//! episodes, its own first column's value (rows the interrupted run wrote after its last checkpoint,
+//! which the resumed run writes again; by episode because they may differ, e.g. in their step
+//! counts, when the binary changed between the two), and old rows under an
 //! older, shorter header of this schema get empty cells for the new columns. Rows lost or changed
 //! are refused, not skipped: where the row type counts episodes (an `episode` column), the rows kept
 //! must be exactly episodes 0, 1, …, k − 1 for a resume whose first new row is episode k (the
@@ -97,10 +99,8 @@ impl<R: Serialize + Default> MetricsFile<R> {
             check_resumed(&path, &self.header, resumed.as_deref().unwrap_or_default(), &line)?;
         }
         if let Some(old) = resumed {
-            let first = |l: &str| l.split(',').next().and_then(|s| s.parse::<f64>().ok());
-            let key = first(&line);
             let mut text = format!("{}\n", self.header);
-            for l in old.iter().filter(|l| matches!((first(l), key), (Some(a), Some(b)) if a < b)) {
+            for l in kept_rows(&self.header, &old, &line) {
                 text.push_str(l);
                 text.push('\n');
             }
@@ -114,23 +114,47 @@ impl<R: Serialize + Default> MetricsFile<R> {
     }
 }
 
+/// The column that counts episodes, if the row type has one.
+fn episode_column(header: &str) -> Option<usize> {
+    header.split(',').position(|c| c == "episode")
+}
+
+fn first_cell(l: &str) -> Option<f64> {
+    l.split(',').next().and_then(|s| s.parse::<f64>().ok())
+}
+
+fn cell_u64(l: &str, col: usize) -> Option<u64> {
+    l.split(',').nth(col).and_then(|s| s.parse::<u64>().ok())
+}
+
+/// The old rows a resumed file keeps before the run's first new row `line`: where rows count
+/// episodes and `line` has one, every row not at or past its episode (a row whose episode cell is
+/// not a number is kept, for [`check_resumed`] to name); elsewhere the rows whose first cell is
+/// below `line`'s.
+fn kept_rows<'a>(header: &str, old: &'a [String], line: &str) -> Vec<&'a String> {
+    if let Some(col) = episode_column(header)
+        && let Some(next) = cell_u64(line, col)
+    {
+        return old.iter().filter(|l| cell_u64(l, col).is_none_or(|e| e < next)).collect();
+    }
+    let key = first_cell(line);
+    old.iter().filter(|l| matches!((first_cell(l), key), (Some(a), Some(b)) if a < b)).collect()
+}
+
 /// The rows of a resumed file against the run's first new row `line`: every first cell a number, and,
-/// where the rows count episodes, the rows before the new one exactly episodes 0 … k − 1 (k the new
-/// row's episode, the checkpoint's count). Rows are numbered as lines of the file (the header is 1).
+/// where the rows count episodes, the rows kept exactly episodes 0 … k − 1 (k the new row's
+/// episode, the checkpoint's count). Rows are numbered as lines of the file (the header is 1).
 fn check_resumed(path: &Path, header: &str, old: &[String], line: &str) -> Result<(), RunError> {
     let damaged = |why: String| RunError::Metrics { path: path.to_path_buf(), why };
-    let first = |l: &str| l.split(',').next().and_then(|s| s.parse::<f64>().ok());
-    if let Some(i) = old.iter().position(|l| first(l).is_none()) {
+    if let Some(i) = old.iter().position(|l| first_cell(l).is_none()) {
         let cell = old[i].split(',').next().unwrap_or_default();
         return Err(damaged(format!("row {}: first cell {cell:?} is not a number (the file was edited)", i + 2)));
     }
-    let Some(col) = header.split(',').position(|c| c == "episode") else { return Ok(()) };
-    let episode = |l: &str| l.split(',').nth(col).and_then(|s| s.parse::<u64>().ok());
-    let Some(next) = episode(line) else { return Ok(()) };
-    let key = first(line);
-    let kept: Vec<&String> = old.iter().filter(|l| matches!((first(l), key), (Some(a), Some(b)) if a < b)).collect();
+    let Some(col) = episode_column(header) else { return Ok(()) };
+    let Some(next) = cell_u64(line, col) else { return Ok(()) };
+    let kept = kept_rows(header, old, line);
     for (i, l) in kept.iter().enumerate() {
-        if episode(l) != Some(i as u64) {
+        if cell_u64(l, col) != Some(i as u64) {
             let found = l.split(',').nth(col).unwrap_or_default();
             return Err(damaged(format!(
                 "row {}: episode {found:?} where episode {i} belongs (rows lost or edited); the checkpoint continues at episode {next}",
@@ -500,6 +524,14 @@ mod tests {
         resume().unwrap();
         let text = fs::read_to_string(&path).unwrap();
         assert_eq!(text.lines().count(), 1 + 7, "episodes 0–5 kept, 6 written again:\n{text}");
+        // Resumed by another binary, episode 6 ends at another step than the interrupted run's
+        // (here later than its episode 7 did): the rows are still kept by episode.
+        write_rows(8);
+        MetricsFile::<EpisodeRow>::open(&path, true).unwrap().write(&EpisodeRow { step: 850, episode: 6 }).unwrap();
+        let text = fs::read_to_string(&path).unwrap();
+        let episodes: Vec<&str> = text.lines().skip(1).map(|l| l.split(',').nth(1).unwrap()).collect();
+        assert_eq!(episodes, ["0", "1", "2", "3", "4", "5", "6"], "{text}");
+        assert!(text.ends_with("850,6\n"), "{text}");
         let rows = |keep: &dyn Fn(usize) -> bool| {
             write_rows(8);
             let text = fs::read_to_string(&path).unwrap();
