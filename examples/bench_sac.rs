@@ -1,6 +1,6 @@
 //! Benchmark: milliseconds per full SAC update (critic + targets + actor + α) at the paper's sizes
 //! (D2RL 4 × 256) and at the `default` preset's (4 × 128, what every grid runs), with 1 and 2
-//! threads, in f32 and (where the CPU has AMX tiles) bf16, and the GFLOP/s achieved beside a raw faer
+//! threads, in f32 and (where the CPU has AMX tiles or AVX-512 BF16) bf16, and the GFLOP/s achieved beside a raw faer
 //! GEMM of a hidden layer's size (batch 256 × (width + 66) × width: 256 × 322 × 256, 256 × 194 × 128).
 //! On two threads the share is given twice: of faer's product split over both threads (the raw rate
 //! at that size on those threads), and of one single-thread product per thread side by side, what the
@@ -205,11 +205,12 @@ fn main() {
         }
     }
     println!(
-        "SAC update, D2RL 4-layer actor and twin critics, batch 256, {updates} updates per cell (median of 5 blocks)"
+        "SAC update, D2RL 4-layer actor and twin critics, batch 256, {updates} updates per cell (median of 5 blocks){}",
+        tile::unit().map_or(String::new(), |u| format!("; bf16 on {}", u.name()))
     );
     println!("| case | width | threads | arithmetic | ms/update | GFLOP/s | of raw GEMM | of one GEMM per thread |");
     println!("|---|---|---|---|---|---|---|---|");
-    // bf16 where the CPU has matrix tiles (nn::tile), beside f32.
+    // bf16 where the CPU has a unit for it (nn::tile), beside f32.
     let precisions: &[Precision] =
         if tile::available() { &[Precision::F32, Precision::Bf16] } else { &[Precision::F32] };
     let mut raw = std::collections::BTreeMap::new();

@@ -70,9 +70,10 @@ fn the_bf16_tile_path_is_deterministic_and_is_the_path_taken() {
         c
     };
     if !cmsprl::nn::tile::available() {
-        // A CPU without tiles refuses the setting by name instead of computing in f32 under its name.
+        // A CPU with neither tiles nor AVX-512 BF16 refuses the setting by name instead of computing
+        // in f32 under its name.
         let Err(err) = train(&mut PointMass::new(), &bf16(1), None, false, &mut |_| Ok(())) else {
-            panic!("bf16 without tiles must be refused")
+            panic!("bf16 without a bf16 unit must be refused")
         };
         assert!(err.to_string().contains("precision"), "{err}");
         return;
@@ -81,6 +82,6 @@ fn the_bf16_tile_path_is_deterministic_and_is_the_path_taken() {
     let one = bits(&run(1));
     assert_eq!(one, bits(&run(1)));
     assert_eq!(one, bits(&run(2)), "one thread and two give the same bits in bf16 too");
-    assert_ne!(one, bits(&self::run(1)), "bf16 products are not f32's: the tile path ran");
+    assert_ne!(one, bits(&self::run(1)), "bf16 products are not f32's: the bf16 path ran");
     assert!(run(1).actor_params().iter().all(|p| p.is_finite()));
 }

@@ -85,7 +85,7 @@ pub fn install_awake<R: Send>(pool: &rayon::ThreadPool, beside: usize, body: imp
                         idle = idle.wrapping_add(1);
                         // Now and then the core is offered to whatever else is runnable on it
                         // (another process), which a system call costs well under a microsecond.
-                        if idle % IDLE_POLLS_PER_OS_YIELD == 0 {
+                        if idle.is_multiple_of(IDLE_POLLS_PER_OS_YIELD) {
                             std::thread::yield_now();
                         } else {
                             std::hint::spin_loop();

@@ -84,8 +84,9 @@ pub enum Precision {
     /// f32 products (faer): the reference, and every CPU's.
     #[default]
     F32,
-    /// bf16 operands, f32 sums, on the CPU's matrix tiles ([`super::tile`]); f32 weights, gradients
-    /// and optimiser state all the same. Needs a CPU with AMX ([`super::tile::available`]).
+    /// bf16 operands, f32 sums, on the CPU's matrix tiles or AVX-512 BF16 vectors ([`super::tile`]);
+    /// f32 weights, gradients and optimiser state all the same. Needs a CPU with one of them
+    /// ([`super::tile::available`]).
     Bf16,
 }
 
@@ -97,10 +98,12 @@ impl Precision {
         }
     }
 
-    /// The fastest arithmetic this CPU runs: bf16 where it has matrix tiles, f32 elsewhere. A new
-    /// run's default; a run records the one it used, so a resume never depends on the machine.
+    /// The default arithmetic of a new run on this CPU: bf16 where it has matrix tiles (about twice
+    /// f32's update rate), f32 elsewhere, AVX-512 BF16 vectors included (docs/machine-time.md
+    /// "bf16 on AVX-512 vectors" says why). A run records the one it used, so a resume never
+    /// depends on the machine.
     pub fn fastest() -> Self {
-        if super::tile::available() { Self::Bf16 } else { Self::F32 }
+        if super::tile::tiles_available() { Self::Bf16 } else { Self::F32 }
     }
 
     /// Whether this CPU runs this arithmetic; the reason when it does not (what a bf16 run, or a
@@ -108,7 +111,7 @@ impl Precision {
     pub fn check_available(self) -> Result<(), &'static str> {
         match self {
             Self::Bf16 if !super::tile::available() => {
-                Err("needs a CPU with AMX matrix tiles, which this one lacks (use f32)")
+                Err("needs a CPU with AMX matrix tiles or AVX-512 BF16, which this one lacks (use f32)")
             }
             _ => Ok(()),
         }
@@ -156,8 +159,8 @@ impl From<Par> for Compute {
     }
 }
 
-/// `dst = lhs · rhs`, or `dst += lhs · rhs` when `accumulate`. In bf16 on the tiles when asked and
-/// the destination is a contiguous matrix (always, for this crate's own); in f32 otherwise.
+/// `dst = lhs · rhs`, or `dst += lhs · rhs` when `accumulate`. In bf16 (tiles or vectors) when asked
+/// and the destination is a contiguous matrix (always, for this crate's own); in f32 otherwise.
 pub fn gemm(
     mut dst: MatMut<'_, f32>,
     accumulate: bool,

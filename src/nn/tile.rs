@@ -1,34 +1,48 @@
-//! bf16 matrix tiles: the networks' products on Intel AMX, where the CPU has it.
+//! bf16 products: the networks' products on Intel AMX tiles, or on AVX-512 BF16's vector
+//! dot products where the CPU has those and no tiles (AMD Zen 4 and 5, for one).
 //!
 //! [`gemm_bf16`] computes `dst = A · B` (or `dst += A · B`) with A and B rounded to bf16 (round to
-//! nearest even) as they are packed, and the products summed in f32 by the tile unit's `tdpbf16ps`.
-//! [`available`] says whether this process may use the tiles: the CPU reports AMX-TILE and AMX-BF16,
-//! the OS saves their state (XCR0), and Linux granted the permission a process has to ask for.
-//! Everywhere else the caller keeps faer's f32 product (`nn::gemm` chooses).
+//! nearest even) as they are packed, and the products summed in f32: by the tile unit's `tdpbf16ps`
+//! or by `vdpbf16ps` on 512-bit vectors ([`unit`] says which this CPU uses). [`available`] says
+//! whether this process may use either: for the tiles, the CPU reports AMX-TILE and AMX-BF16, the OS
+//! saves their state (XCR0), and Linux granted the permission a process has to ask for; for the
+//! vectors, the CPU reports AVX-512 F, BW and BF16. Everywhere else the caller keeps faer's f32
+//! product (`nn::gemm` chooses).
 //!
-//! Each element of `dst` is one fixed sequence of tile instructions over K, whichever thread runs
-//! its block, so the bits do not depend on the thread count (docs/method.md "Arithmetic").
+//! Each element of `dst` is one fixed sequence of instructions over K, whichever thread runs its
+//! block, so the bits do not depend on the thread count (docs/method.md "Arithmetic"). The two units
+//! sum a pair of products in different orders, so a bf16 run on tiles and one on vectors differ in
+//! their last bits, as runs on two machines may.
 //!
 //! # Layout
 //!
-//! The kernel computes `Cᵀ = Bᵀ · Aᵀ`, whose rows are `dst`'s columns: a tile row is then 16
-//! consecutive floats of one column of the column-major `dst`, so tiles load and store in place.
-//! - `bt`: Bᵀ, `n_pad × k_pad` row-major bf16 (row n is column n of B), the tiles' left operand.
-//! - `av`: Aᵀ in the pair-interleaved ("VNNI") layout the right operand needs: row r holds, for
-//!   every m, the pair `(A[m, 2r], A[m, 2r + 1])`; `k_pad / 2` rows of `2 · m_pad` bf16.
+//! Both kernels read the same packed operands.
+//! - `bt`: Bᵀ, `n_pad × k_pad` row-major bf16 (row n is column n of B), the tiles' left operand;
+//!   for the vector kernel, pair r of row n is the `(B[2r, n], B[2r + 1, n])` it broadcasts.
+//! - `av`: Aᵀ in the pair-interleaved ("VNNI") layout the tiles' right operand needs: row r holds, for
+//!   every m, the pair `(A[m, 2r], A[m, 2r + 1])`; `k_pad / 2` rows of `2 · m_pad` bf16. For the
+//!   vector kernel, 16 consecutive m of a row are one 512-bit register of pairs.
 //!
-//! Both are zero-padded to multiples of 32 (rows and K), so every tile read stays inside them, and
-//! 64-byte aligned (a tile row is 64 bytes; unaligned rows measured 2–3× slower).
+//! The tile kernel computes `Cᵀ = Bᵀ · Aᵀ`, whose rows are `dst`'s columns: a tile row is then 16
+//! consecutive floats of one column of the column-major `dst`, so tiles load and store in place.
+//! The vector kernel keeps a 32 × 8 block of `dst` in 16 registers (two per column) and adds, for
+//! each pair r, the products of the block's 32 pairs of A with each column's broadcast pair of B.
+//!
+//! Both operands are zero-padded to multiples of 32 (rows and K), so every read stays inside them,
+//! and 64-byte aligned (a tile row is 64 bytes; unaligned rows measured 2–3× slower).
 //!
 //! # Safety
 //!
-//! This is the crate's only `unsafe` code. What each block relies on:
-//! - The tile instructions run only after [`available`] returned true, which checked CPUID and XCR0
+//! Besides `nn::simd`'s feature dispatch, this is the library's only `unsafe` code. What each
+//! block relies on:
+//! - The tile instructions run only after [`unit`] returned the tiles, which checked CPUID and XCR0
 //!   and obtained the XTILEDATA permission (`arch_prctl`); without it a tile instruction faults.
+//!   The vector kernel runs only where CPUID reports AVX-512 F, BW and BF16 (std's detection).
 //! - `ldtilecfg` is given a 64-byte configuration (palette 1, eight 16 × 64-byte tiles), and every
 //!   `tileloadd`/`tilestored` reads or writes 16 rows of 64 bytes from a base and stride that lie
 //!   inside the buffers: packed operands are padded to whole tiles; `dst` is written in place only
-//!   for blocks wholly inside it, and through a scratch block otherwise.
+//!   for blocks wholly inside it, and through a scratch block otherwise. The vector kernel reads
+//!   whole padded blocks of the packed operands and writes `dst` only under a mask of its rows.
 //! - Tiles are configured and released within one call on one thread (`tilerelease` at the end), so
 //!   no tile state outlives the call or crosses threads.
 //! - Threads write disjoint column ranges of `dst` (split with `split_at_mut`).
@@ -40,13 +54,82 @@ use std::sync::OnceLock;
 
 use faer::{MatMut, MatRef};
 
-/// Block of `dst` one step of the kernel computes: 32 × 32 floats (four 16 × 16 tiles).
+/// Block of `dst` one step of the tile kernel computes: 32 × 32 floats (four 16 × 16 tiles). The
+/// vector kernel's blocks are 32 rows too.
 const BLOCK: usize = 32;
 
-/// Whether this process can run the tile kernel (checked once, then cached).
+/// Columns of `dst` the vector kernel holds in registers at once (two registers each); divides
+/// [`BLOCK`].
+const VECTOR_COLS: usize = 8;
+
+/// Which unit runs this CPU's bf16 products.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Unit {
+    /// Intel AMX: `tdpbf16ps` on 16 × 32 tiles.
+    Tiles,
+    /// AVX-512 BF16: `vdpbf16ps` on 512-bit vectors.
+    Vectors,
+}
+
+impl Unit {
+    pub fn name(self) -> &'static str {
+        match self {
+            Unit::Tiles => "AMX tiles",
+            Unit::Vectors => "AVX-512 BF16 vectors",
+        }
+    }
+}
+
+/// The unit this process runs bf16 products on, if any: the tiles where it may use them, else the
+/// vectors where the CPU has them (checked once, then cached).
+pub fn unit() -> Option<Unit> {
+    static UNIT: OnceLock<Option<Unit>> = OnceLock::new();
+    *UNIT.get_or_init(|| {
+        if detect() {
+            Some(Unit::Tiles)
+        } else if vector_dot_products() {
+            Some(Unit::Vectors)
+        } else {
+            None
+        }
+    })
+}
+
+/// Whether this process can run bf16 products on either unit.
 pub fn available() -> bool {
-    static AVAILABLE: OnceLock<bool> = OnceLock::new();
-    *AVAILABLE.get_or_init(detect)
+    unit().is_some()
+}
+
+/// Whether this process can use the AMX tiles (the faster unit, and `Precision::fastest`'s test).
+pub fn tiles_available() -> bool {
+    unit() == Some(Unit::Tiles)
+}
+
+/// Every unit this process can run bf16 products on, the preferred first (both on an Intel CPU
+/// with AMX, whose tiles are the faster; [`gemm_bf16_on`] takes either, for tests and benchmarks).
+pub fn units() -> Vec<Unit> {
+    let mut all = Vec::new();
+    if tiles_available() {
+        all.push(Unit::Tiles);
+    }
+    if vector_dot_products() {
+        all.push(Unit::Vectors);
+    }
+    all
+}
+
+/// Whether the CPU has the vector kernel's instructions: AVX-512 F, BW and BF16.
+fn vector_dot_products() -> bool {
+    vector_rounding() && {
+        #[cfg(target_arch = "x86_64")]
+        {
+            std::arch::is_x86_feature_detected!("avx512f")
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            false
+        }
+    }
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -389,10 +472,24 @@ fn pack_interleaved(a: MatRef<'_, f32>, m_pad: usize, k_pad: usize, lines: Vec<L
     out
 }
 
-/// `dst = lhs · rhs`, or `dst += lhs · rhs` when `accumulate`, on the tiles, with `threads` threads of
-/// the current rayon pool. Returns false (and leaves `dst` alone) where the tiles are not
-/// [`available`] or `dst` is not a contiguous column-major matrix; the caller then takes faer's path.
+/// `dst = lhs · rhs`, or `dst += lhs · rhs` when `accumulate`, in bf16 on this CPU's [`unit`], with
+/// `threads` threads of the current rayon pool. Returns false (and leaves `dst` alone) where no unit
+/// is [`available`] or `dst` is not a contiguous column-major matrix; the caller then takes faer's
+/// path.
 pub fn gemm_bf16(
+    dst: MatMut<'_, f32>,
+    accumulate: bool,
+    lhs: MatRef<'_, f32>,
+    rhs: MatRef<'_, f32>,
+    threads: usize,
+) -> bool {
+    unit().is_some_and(|unit| gemm_bf16_on(unit, dst, accumulate, lhs, rhs, threads))
+}
+
+/// [`gemm_bf16`] on a chosen unit, which the CPU must have (a test and a benchmark compare the two
+/// where both exist). Returns false where `unit` is not this CPU's or `dst` is not contiguous.
+pub fn gemm_bf16_on(
+    unit: Unit,
     dst: MatMut<'_, f32>,
     accumulate: bool,
     lhs: MatRef<'_, f32>,
@@ -401,24 +498,35 @@ pub fn gemm_bf16(
 ) -> bool {
     let (m, n, k) = (dst.nrows(), dst.ncols(), lhs.ncols());
     assert!(lhs.nrows() == m && rhs.nrows() == k && rhs.ncols() == n, "gemm_bf16: shapes do not agree");
-    if !available() || (m > 1 && dst.row_stride() != 1) || (n > 1 && dst.col_stride() != m as isize) {
+    let has = match unit {
+        Unit::Tiles => tiles_available(),
+        Unit::Vectors => vector_dot_products(),
+    };
+    if !has || (m > 1 && dst.row_stride() != 1) || (n > 1 && dst.col_stride() != m as isize) {
         return false;
     }
     if m == 0 || n == 0 {
         return true;
     }
-    run_tiles(dst, accumulate, lhs, rhs, threads)
+    run_packed(unit, dst, accumulate, lhs, rhs, threads)
 }
 
-/// Elsewhere than x86-64 there are no tiles ([`available`] is false), so this is never reached.
+/// Elsewhere than x86-64 there is no unit ([`available`] is false), so this is never reached.
 #[cfg(not(target_arch = "x86_64"))]
-fn run_tiles(_: MatMut<'_, f32>, _: bool, _: MatRef<'_, f32>, _: MatRef<'_, f32>, _: usize) -> bool {
+fn run_packed(_: Unit, _: MatMut<'_, f32>, _: bool, _: MatRef<'_, f32>, _: MatRef<'_, f32>, _: usize) -> bool {
     false
 }
 
-/// [`gemm_bf16`] past its checks: tiles available, `dst` contiguous and not empty.
+/// [`gemm_bf16_on`] past its checks: the unit available, `dst` contiguous and not empty.
 #[cfg(target_arch = "x86_64")]
-fn run_tiles(dst: MatMut<'_, f32>, accumulate: bool, lhs: MatRef<'_, f32>, rhs: MatRef<'_, f32>, threads: usize) -> bool {
+fn run_packed(
+    unit: Unit,
+    dst: MatMut<'_, f32>,
+    accumulate: bool,
+    lhs: MatRef<'_, f32>,
+    rhs: MatRef<'_, f32>,
+    threads: usize,
+) -> bool {
     let (m, n, k) = (dst.nrows(), dst.ncols(), lhs.ncols());
     // SAFETY: rows are contiguous (row stride 1) and columns follow each other (stride m), so the
     // matrix is the m · n floats from its first element, borrowed mutably through `dst`.
@@ -427,7 +535,7 @@ fn run_tiles(dst: MatMut<'_, f32>, accumulate: bool, lhs: MatRef<'_, f32>, rhs: 
     let (spare_bt, spare_av) = SPARE.take();
     let bt = pack_transposed(rhs, n_pad, k_pad, spare_bt);
     let av = pack_interleaved(lhs, m_pad, k_pad, spare_av);
-    multiply(&Kernel { bt: &bt, av: &av, m, m_pad, k_pad, accumulate }, dst, n, threads);
+    multiply(&Kernel { unit, bt: &bt, av: &av, m, m_pad, k_pad, accumulate }, dst, n, threads);
     SPARE.set((bt.lines, av.lines));
     true
 }
@@ -459,6 +567,7 @@ fn multiply(kernel: &Kernel<'_>, dst: &mut [f32], n: usize, threads: usize) {
 /// One product's packed operands and shape.
 #[cfg(target_arch = "x86_64")]
 struct Kernel<'a> {
+    unit: Unit,
     bt: &'a Packed,
     av: &'a Packed,
     m: usize,
@@ -487,8 +596,83 @@ impl TileConfig {
 
 #[cfg(target_arch = "x86_64")]
 impl Kernel<'_> {
-    /// Columns `first..first + cols` of the product into `dst` (those columns, `m` floats each).
+    /// Columns `first..first + cols` of the product into `dst` (those columns, `m` floats each);
+    /// `first` is a multiple of [`BLOCK`] ([`multiply`] splits whole blocks).
     fn columns(&self, dst: &mut [f32], first: usize, cols: usize) {
+        match self.unit {
+            Unit::Tiles => self.tile_columns(dst, first, cols),
+            // SAFETY: the unit was checked by `gemm_bf16_on`: the CPU has AVX-512 F, BW and BF16.
+            Unit::Vectors => unsafe { self.vector_columns(dst, first, cols) },
+        }
+    }
+
+    /// [`Self::columns`] on the vectors: blocks of 32 rows × [`VECTOR_COLS`] columns, each held in
+    /// registers over all of K.
+    ///
+    /// # Safety
+    /// The CPU has AVX-512 F, BW and BF16.
+    #[target_feature(enable = "avx512f,avx512bw,avx512bf16")]
+    unsafe fn vector_columns(&self, dst: &mut [f32], first: usize, cols: usize) {
+        use std::arch::x86_64::{
+            __m512, __m512bh, __m512i, _mm512_dpbf16_ps, _mm512_load_si512, _mm512_mask_storeu_ps,
+            _mm512_maskz_loadu_ps, _mm512_set1_epi32, _mm512_setzero_ps,
+        };
+        let (m, pairs) = (self.m, self.k_pad / 2);
+        let (av, bt) = (self.av.as_ptr().cast::<u32>(), self.bt.as_ptr().cast::<u32>());
+        // A bit per row of the block: rows 0–15 in the first register, 16–31 in the second.
+        let masks = |rows: usize| {
+            let bits = |n: usize| if n >= 16 { 0xffff } else { (1u16 << n) - 1 };
+            (bits(rows.min(16)), bits(rows.saturating_sub(16)))
+        };
+        for n0 in (0..cols).step_by(VECTOR_COLS) {
+            let nn = VECTOR_COLS.min(cols - n0);
+            for m0 in (0..m).step_by(BLOCK) {
+                let (lo, hi) = masks(BLOCK.min(m - m0));
+                let mut acc = [[_mm512_setzero_ps(); 2]; VECTOR_COLS];
+                if self.accumulate {
+                    for (j, c) in acc.iter_mut().enumerate().take(nn) {
+                        // SAFETY: column n0 + j < cols of `dst`; the masks read only its rows m0.. < m.
+                        unsafe {
+                            let at = dst.as_ptr().add((n0 + j) * m + m0);
+                            // The second half's address may lie past `dst` when its mask is empty: wrapping_add.
+                            *c = [_mm512_maskz_loadu_ps(lo, at), _mm512_maskz_loadu_ps(hi, at.wrapping_add(16))];
+                        }
+                    }
+                }
+                // Column n0 + j of this block is row first + n0 + j of Bᵀ: first is a multiple of 32
+                // and n0 of VECTOR_COLS, which divides 32, so all VECTOR_COLS rows lie below n_pad.
+                let b_row = |j: usize| (first + n0 + j) * pairs;
+                for r in 0..pairs {
+                    // SAFETY: pairs m0..m0 + 32 of row r of Aᵀ lie inside its m_pad (a multiple of 32),
+                    // 64-byte aligned (the buffer is, and m0 + 16 is a multiple of 16 pairs); pair r of
+                    // the B rows lies inside their k_pad / 2.
+                    unsafe {
+                        let a: [__m512bh; 2] = std::mem::transmute([
+                            _mm512_load_si512(av.add(r * self.m_pad + m0).cast::<__m512i>()),
+                            _mm512_load_si512(av.add(r * self.m_pad + m0 + 16).cast::<__m512i>()),
+                        ]);
+                        for (j, c) in acc.iter_mut().enumerate() {
+                            let b: __m512bh = std::mem::transmute(_mm512_set1_epi32(*bt.add(b_row(j) + r) as i32));
+                            c[0] = _mm512_dpbf16_ps(c[0], a[0], b);
+                            c[1] = _mm512_dpbf16_ps(c[1], a[1], b);
+                        }
+                    }
+                }
+                for (j, c) in acc.iter().enumerate().take(nn) {
+                    // SAFETY: as for the loads above.
+                    unsafe {
+                        let at = dst.as_mut_ptr().add((n0 + j) * m + m0);
+                        let [c0, c1]: [__m512; 2] = *c;
+                        _mm512_mask_storeu_ps(at, lo, c0);
+                        _mm512_mask_storeu_ps(at.wrapping_add(16), hi, c1);
+                    }
+                }
+            }
+        }
+    }
+
+    /// [`Self::columns`] on the tiles.
+    fn tile_columns(&self, dst: &mut [f32], first: usize, cols: usize) {
         let m = self.m;
         let config = TileConfig::sixteen_by_sixty_four();
         let mut scratch = [0.0f32; BLOCK * BLOCK];
@@ -511,7 +695,8 @@ impl Kernel<'_> {
                     // SAFETY: the scratch block is 32 × 32 floats with row stride 32.
                     unsafe { self.block(scratch.as_mut_ptr(), BLOCK, first + n0, m0) };
                     for j in 0..nn {
-                        dst[(n0 + j) * m + m0..(n0 + j) * m + m0 + mm].copy_from_slice(&scratch[j * BLOCK..j * BLOCK + mm]);
+                        dst[(n0 + j) * m + m0..(n0 + j) * m + m0 + mm]
+                            .copy_from_slice(&scratch[j * BLOCK..j * BLOCK + mm]);
                     }
                 }
             }
@@ -541,7 +726,13 @@ impl Kernel<'_> {
                     options(nostack, readonly),
                 );
             } else {
-                std::arch::asm!("tilezero tmm0", "tilezero tmm1", "tilezero tmm2", "tilezero tmm3", options(nostack, nomem));
+                std::arch::asm!(
+                    "tilezero tmm0",
+                    "tilezero tmm1",
+                    "tilezero tmm2",
+                    "tilezero tmm3",
+                    options(nostack, nomem)
+                );
             }
         }
         let a_stride = self.k_pad * 2;
@@ -594,7 +785,11 @@ mod tests {
 
     /// `m` as this crate's contiguous column-major matrix.
     fn contiguous(m: &Mat<f32>) -> Matrix {
-        Matrix::from_col_major(m.nrows(), m.ncols(), (0..m.ncols()).flat_map(|j| (0..m.nrows()).map(move |i| m[(i, j)])).collect())
+        Matrix::from_col_major(
+            m.nrows(),
+            m.ncols(),
+            (0..m.ncols()).flat_map(|j| (0..m.nrows()).map(move |i| m[(i, j)])).collect(),
+        )
     }
 
     fn random(rows: usize, cols: usize, seed: u64) -> Mat<f32> {
@@ -605,9 +800,11 @@ mod tests {
     /// Σ_k bf16(a[i, k]) · bf16(b[k, j]) in f64, and Σ_k |a| |b| (the scale of its rounding).
     fn reference(a: MatRef<'_, f32>, b: MatRef<'_, f32>) -> (Mat<f64>, Mat<f64>) {
         let r = |x: f32| f64::from(from_bf16(to_bf16(x)));
-        let exact = Mat::from_fn(a.nrows(), b.ncols(), |i, j| (0..a.ncols()).map(|k| r(a[(i, k)]) * r(b[(k, j)])).sum());
-        let scale =
-            Mat::from_fn(a.nrows(), b.ncols(), |i, j| (0..a.ncols()).map(|k| (r(a[(i, k)]) * r(b[(k, j)])).abs()).sum());
+        let exact =
+            Mat::from_fn(a.nrows(), b.ncols(), |i, j| (0..a.ncols()).map(|k| r(a[(i, k)]) * r(b[(k, j)])).sum());
+        let scale = Mat::from_fn(a.nrows(), b.ncols(), |i, j| {
+            (0..a.ncols()).map(|k| (r(a[(i, k)]) * r(b[(k, j)])).abs()).sum()
+        });
         (exact, scale)
     }
 
@@ -645,37 +842,61 @@ mod tests {
     }
 
     #[test]
-    fn the_tile_product_equals_the_bf16_reference_at_every_shape_and_thread_count() {
+    fn the_bf16_product_equals_the_bf16_reference_at_every_shape_and_thread_count() {
         if !available() {
-            // Without tiles the kernel refuses every product, leaving the destination as it was, so the
-            // caller's f32 path computes it; and a bf16 run is refused where it is asked for.
+            // Without a unit the kernel refuses every product, leaving the destination as it was, so
+            // the caller's f32 path computes it; and a bf16 run is refused where it is asked for.
             let mut c = contiguous(&random(5, 3, 3));
             let before = c.clone();
             assert!(!gemm_bf16(c.view_mut(), false, random(5, 4, 1).as_ref(), random(4, 3, 2).as_ref(), 1));
             assert_eq!(c, before);
             let err = crate::nn::Precision::Bf16.check_available().unwrap_err();
-            assert!(err.to_string().contains("AMX"), "{err}");
+            assert!(err.to_string().contains("AMX") && err.to_string().contains("AVX-512 BF16"), "{err}");
             return;
         }
         let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
-        // Whole blocks, ragged edges on every side, K of 1, and the SAC layer's 256 × 322 × 256.
-        for (m, k, n) in [(32, 32, 32), (37, 45, 70), (1, 1, 1), (5, 300, 3), (256, 322, 256)] {
-            let (a, b) = (random(m, k, 1), random(k, n, 2));
-            let (exact, scale) = reference(a.as_ref(), b.as_ref());
-            for accumulate in [false, true] {
-                let start = contiguous(&random(m, n, 3));
-                let mut one = start.clone();
-                assert!(gemm_bf16(one.view_mut(), accumulate, a.as_ref(), b.as_ref(), 1));
-                let mut two = start.clone();
-                pool.install(|| assert!(gemm_bf16(two.view_mut(), accumulate, a.as_ref(), b.as_ref(), 2)));
-                for j in 0..n {
-                    for i in 0..m {
-                        let want = exact[(i, j)] + if accumulate { f64::from(start.get(i, j)) } else { 0.0 };
-                        let err = (f64::from(one.get(i, j)) - want).abs();
-                        assert!(err <= 1e-6 * (scale[(i, j)] + 1.0), "{m}×{k}×{n} ({i}, {j}): {} vs {want}", one.get(i, j));
-                        assert_eq!(one.get(i, j).to_bits(), two.get(i, j).to_bits(), "1 and 2 threads differ");
+        for unit in units() {
+            // Whole blocks, ragged edges on every side (16 rows and fewer, columns past a multiple of
+            // the vector kernel's 8), K of 1, and the SAC layer's 256 × 322 × 256.
+            for (m, k, n) in [(32, 32, 32), (37, 45, 70), (1, 1, 1), (5, 300, 3), (17, 64, 9), (256, 322, 256)] {
+                let (a, b) = (random(m, k, 1), random(k, n, 2));
+                let (exact, scale) = reference(a.as_ref(), b.as_ref());
+                for accumulate in [false, true] {
+                    let start = contiguous(&random(m, n, 3));
+                    let mut one = start.clone();
+                    assert!(gemm_bf16_on(unit, one.view_mut(), accumulate, a.as_ref(), b.as_ref(), 1));
+                    let mut two = start.clone();
+                    pool.install(|| assert!(gemm_bf16_on(unit, two.view_mut(), accumulate, a.as_ref(), b.as_ref(), 2)));
+                    for j in 0..n {
+                        for i in 0..m {
+                            let want = exact[(i, j)] + if accumulate { f64::from(start.get(i, j)) } else { 0.0 };
+                            let err = (f64::from(one.get(i, j)) - want).abs();
+                            let what = format!("{} {m}×{k}×{n} ({i}, {j})", unit.name());
+                            assert!(err <= 1e-6 * (scale[(i, j)] + 1.0), "{what}: {} vs {want}", one.get(i, j));
+                            assert_eq!(
+                                one.get(i, j).to_bits(),
+                                two.get(i, j).to_bits(),
+                                "{what}: 1 and 2 threads differ"
+                            );
+                        }
                     }
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn a_product_writes_nothing_outside_its_destination() {
+        // A destination inside a larger buffer (the ragged last block of rows and columns written
+        // under masks or through scratch): the floats around it keep their values.
+        for unit in units() {
+            for (m, k, n) in [(5, 7, 3), (17, 33, 9), (40, 20, 13)] {
+                let (a, b) = (random(m, k, 1), random(k, n, 2));
+                let mut buffer = vec![7.5f32; m * n + 64];
+                let dst = faer::MatMut::from_column_major_slice_mut(&mut buffer[32..32 + m * n], m, n);
+                assert!(gemm_bf16_on(unit, dst, false, a.as_ref(), b.as_ref(), 1));
+                let untouched = buffer[..32].iter().chain(&buffer[32 + m * n..]).all(|&v| v == 7.5);
+                assert!(untouched, "{} {m}×{k}×{n}: a float outside the destination changed", unit.name());
             }
         }
     }
@@ -690,16 +911,24 @@ mod tests {
             assert!(c.data().iter().all(|&v| v == 0.0));
             return;
         }
-        // The tile product of `a` and `b` (from the packers' buffers as the last product left them)
-        // against the bf16 reference.
+        // The bf16 product of `a` and `b` on every unit (from the packers' buffers as the last
+        // product left them) against the bf16 reference.
         let check = |a: MatRef<'_, f32>, b: MatRef<'_, f32>, what: &str| {
             let (exact, scale) = reference(a, b);
-            let mut c = Matrix::zeros(a.nrows(), b.ncols());
-            assert!(gemm_bf16(c.view_mut(), false, a, b, 1));
-            for j in 0..b.ncols() {
-                for i in 0..a.nrows() {
-                    let err = (f64::from(c.get(i, j)) - exact[(i, j)]).abs();
-                    assert!(err <= 1e-6 * (scale[(i, j)] + 1.0), "{what} ({i}, {j}): {} vs {}", c.get(i, j), exact[(i, j)]);
+            for unit in units() {
+                let mut c = Matrix::zeros(a.nrows(), b.ncols());
+                assert!(gemm_bf16_on(unit, c.view_mut(), false, a, b, 1));
+                for j in 0..b.ncols() {
+                    for i in 0..a.nrows() {
+                        let err = (f64::from(c.get(i, j)) - exact[(i, j)]).abs();
+                        let got = c.get(i, j);
+                        assert!(
+                            err <= 1e-6 * (scale[(i, j)] + 1.0),
+                            "{} {what} ({i}, {j}): {got} vs {}",
+                            unit.name(),
+                            exact[(i, j)]
+                        );
+                    }
                 }
             }
         };

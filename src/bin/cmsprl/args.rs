@@ -30,8 +30,9 @@ pub struct RunArgs {
     /// file is checked as laid over the preset, before the flags: each value must be valid on its own.
     #[arg(long)]
     pub config: Option<PathBuf>,
-    /// The networks' arithmetic: f32, or bf16 on the CPU's matrix tiles (f32 sums, f32 weights).
-    /// Default: bf16 where the CPU has tiles, f32 elsewhere; the run's config records which.
+    /// The networks' arithmetic: f32, or bf16 on the CPU's AMX tiles or AVX-512 BF16 vectors (f32
+    /// sums, f32 weights). Default: bf16 where the CPU has tiles, f32 elsewhere; the run's config
+    /// records which.
     #[arg(long)]
     pub precision: Option<Precision>,
 }
@@ -54,7 +55,10 @@ impl RunArgs {
         if let Some(p) = self.precision {
             sac.precision = p;
         }
-        println!("arithmetic: {}", sac.precision);
+        match (sac.precision, cmsprl::nn::tile::unit()) {
+            (Precision::Bf16, Some(unit)) => println!("arithmetic: bf16 (on {})", unit.name()),
+            (p, _) => println!("arithmetic: {p}"),
+        }
     }
 
     /// `base` (a preset) with the CLI's thread count, the --config file laid over it (checked), then

@@ -123,7 +123,7 @@ mod tests {
     fn a_new_config_takes_the_fastest_arithmetic_and_an_old_record_reads_as_f32() {
         let config = SacConfig::default();
         assert_eq!(config.precision, Precision::fastest());
-        assert_eq!(Precision::fastest() == Precision::Bf16, crate::nn::tile::available());
+        assert_eq!(Precision::fastest() == Precision::Bf16, crate::nn::tile::tiles_available());
         // A record from before bf16 existed: every field but `precision`.
         let mut record = serde_json::to_value(&config).unwrap();
         record.as_object_mut().unwrap().remove("precision");
