@@ -64,7 +64,7 @@ impl Grid {
             StageKind::Pretrain { robot, config, .. } => {
                 let rate = measured.unwrap_or(match config.sac.precision {
                     Precision::F32 => RATES.pretrain_updates_per_s,
-                    Precision::Bf16 => RATES.pretrain_bf16_updates_per_s,
+                    Precision::Bf16 => bf16_rate(RATES.pretrain_updates_per_s, RATES.pretrain_bf16_updates_per_s),
                 });
                 let e = config.episodes as f64;
                 let rate = if measured.is_some() { rate } else { rate * thread_speedup(config.run.threads) };
@@ -93,9 +93,13 @@ impl Grid {
                     thread_speedup(c.run.threads)
                         * match (spec.method, c.sac.precision) {
                             (TaskMethod::Sac, Precision::F32) => RATES.baseline_updates_per_s,
-                            (TaskMethod::Sac, Precision::Bf16) => RATES.baseline_bf16_updates_per_s,
+                            (TaskMethod::Sac, Precision::Bf16) => {
+                                bf16_rate(RATES.baseline_updates_per_s, RATES.baseline_bf16_updates_per_s)
+                            }
                             (TaskMethod::Hrl, Precision::F32) => RATES.controller_updates_per_s,
-                            (TaskMethod::Hrl, Precision::Bf16) => RATES.controller_bf16_updates_per_s,
+                            (TaskMethod::Hrl, Precision::Bf16) => {
+                                bf16_rate(RATES.controller_updates_per_s, RATES.controller_bf16_updates_per_s)
+                            }
                         },
                 );
                 steps / env_rate(&spec.robot) + updates / rate
@@ -167,6 +171,16 @@ const RATES: Rates = Rates {
     controller_updates_per_s: 45.0,
     controller_bf16_updates_per_s: 87.0,
 };
+
+/// A bf16 update rate for this CPU: `on_tiles` (measured on AMX) where bf16 runs on tiles, and f32's
+/// rate times what AVX-512 BF16 vectors measured over f32 on the same machine (1.28–1.49× per SAC
+/// update on Zen 5, docs/machine-time.md "bf16 on AVX-512 vectors") where it runs on those.
+fn bf16_rate(f32_rate: f64, on_tiles: f64) -> f64 {
+    match crate::nn::tile::unit() {
+        Some(crate::nn::tile::Unit::Vectors) => f32_rate * 1.35,
+        _ => on_tiles,
+    }
+}
 
 /// How many times faster a stage's updates run on `threads` threads than on one (the rates above
 /// are one thread's). Measured on 2 cores: the SAC baseline's updates 84 → 157 per s (bf16, Xeon),
