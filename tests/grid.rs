@@ -281,6 +281,8 @@ precision = "f32"
     assert!(t.caption.contains("; f32 arithmetic;"), "{}", t.caption);
     assert!(md.contains("| cheetah | hurdles | 0.50 ± 0.50 |  |  | **4.00 ± 1.00** |  |"), "{md}");
     assert!(md.contains("| cheetah | gaps |  | **1.00 ± 0.00** |  |  |  |"), "{md}");
+    // Under each row, the paper's Table 3 line for it (Cheetah Hurdles: SAC 0.0 ± 0.1 … CMS-PRL 29.3 ± 2.1).
+    assert!(md.contains("| cheetah | hurdles | 0.50 ± 0.50 |  |  | **4.00 ± 1.00** |  |\n| | paper | 0.0 ± 0.1 | 31.7 ± 0.6 | 22.4 ± 3.8 | 29.3 ± 2.1 | |\n"), "{md}");
     assert!(t.table4.rows.is_empty() || t.table4.rows.iter().all(|r| r.cells.keys().all(|k| *k == "cms-prl")));
     let written = t.write(&dir.join("results"), false).unwrap();
     assert_eq!(written.len(), 4);

@@ -4,7 +4,9 @@
 //! with no evaluated run is blank, never zero. The random policy's score (uniform actions, the same
 //! evaluation seeds) stands beside each row as the floor. A cell reads each run's finished folder:
 //! the run on this machine, or its committed record under `results/` (so a cell survives the
-//! machine), and the caption says which arithmetic and CPU each row's cells came from.
+//! machine), and the caption says which arithmetic and CPU each row's cells came from. In Markdown
+//! each row has the paper's line under it (`experiment::paper`, one decimal as the paper prints);
+//! the CSV holds ours only.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -41,7 +43,10 @@ impl Cell {
 /// One robot × task row of a table.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Row {
+    /// The row's label: the robot, or the robot and a variant grid's name ("walker (walker-beta0.9)").
     pub robot: String,
+    /// The robot itself, whose line of the paper's table stands under this row.
+    pub paper_robot: String,
     pub task: String,
     /// By column name; absent: not run (or not evaluated) yet.
     pub cells: BTreeMap<&'static str, Cell>,
@@ -146,7 +151,8 @@ pub fn tables(grids: &[Grid], random_episodes: Option<usize>) -> Result<Tables, 
             None => None,
         };
         let cells = by_method.iter().filter_map(|(m, s)| Cell::of(s).map(|c| (*m, c))).collect();
-        rows.push(Row { robot, task, cells, random });
+        let paper_robot = robot_of[&robot].clone();
+        rows.push(Row { robot, paper_robot, task, cells, random });
     }
     // A table none of the grids has a method of stays empty.
     let keep = |columns: &[&'static str]| -> Vec<Row> {
@@ -257,7 +263,8 @@ fn caption(grid: &Grid, pretrain_wall: f64, task_wall: f64) -> String {
 }
 
 impl Table {
-    /// Markdown, the best mean of each row in bold, the random floor beside it.
+    /// Markdown, the best mean of each row in bold, the random floor beside it, and under each row
+    /// the paper's scores for it (blank where the paper has none).
     pub fn markdown(&self, caption: &str) -> String {
         let header: Vec<String> = self.columns.iter().map(|c| column_title(c).to_string()).collect();
         let mut out = format!("**{}.** {caption}\n\n| robot | task | {} | random |\n", self.name, header.join(" | "));
@@ -275,6 +282,15 @@ impl Table {
                 .collect();
             let random = r.random.map_or(String::new(), |c| c.text());
             out.push_str(&format!("| {} | {} | {} | {random} |\n", r.robot, r.task, cells.join(" | ")));
+            let paper: Vec<String> = self
+                .columns
+                .iter()
+                .map(|c| {
+                    super::paper::paper_score(&r.paper_robot, &r.task, c)
+                        .map_or(String::new(), |(mean, std)| format!("{mean:.1} ± {std:.1}"))
+                })
+                .collect();
+            out.push_str(&format!("| | paper | {} | |\n", paper.join(" | ")));
         }
         out
     }
