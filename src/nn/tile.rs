@@ -78,6 +78,14 @@ impl Unit {
             Unit::Vectors => "AVX-512 BF16 vectors",
         }
     }
+
+    /// Whether this process can run products on this unit.
+    fn present(self) -> bool {
+        match self {
+            Unit::Tiles => tiles_available(),
+            Unit::Vectors => vector_dot_products(),
+        }
+    }
 }
 
 /// The unit this process runs bf16 products on, if any: the tiles where it may use them, else the
@@ -108,14 +116,7 @@ pub fn tiles_available() -> bool {
 /// Every unit this process can run bf16 products on, the preferred first (both on an Intel CPU
 /// with AMX, whose tiles are the faster; [`gemm_bf16_on`] takes either, for tests and benchmarks).
 pub fn units() -> Vec<Unit> {
-    let mut all = Vec::new();
-    if tiles_available() {
-        all.push(Unit::Tiles);
-    }
-    if vector_dot_products() {
-        all.push(Unit::Vectors);
-    }
-    all
+    [Unit::Tiles, Unit::Vectors].into_iter().filter(|u| u.present()).collect()
 }
 
 /// Whether the CPU has the vector kernel's instructions: AVX-512 F, BW and BF16.
@@ -498,11 +499,7 @@ pub fn gemm_bf16_on(
 ) -> bool {
     let (m, n, k) = (dst.nrows(), dst.ncols(), lhs.ncols());
     assert!(lhs.nrows() == m && rhs.nrows() == k && rhs.ncols() == n, "gemm_bf16: shapes do not agree");
-    let has = match unit {
-        Unit::Tiles => tiles_available(),
-        Unit::Vectors => vector_dot_products(),
-    };
-    if !has || (m > 1 && dst.row_stride() != 1) || (n > 1 && dst.col_stride() != m as isize) {
+    if !unit.present() || (m > 1 && dst.row_stride() != 1) || (n > 1 && dst.col_stride() != m as isize) {
         return false;
     }
     if m == 0 || n == 0 {
