@@ -172,12 +172,15 @@ const RATES: Rates = Rates {
     controller_bf16_updates_per_s: 87.0,
 };
 
-/// A bf16 update rate for this CPU: `on_tiles` (measured on AMX) where bf16 runs on tiles, and f32's
-/// rate times what AVX-512 BF16 vectors measured over f32 on the same machine (1.28–1.49× per SAC
-/// update on Zen 5, docs/machine-time.md "bf16 on AVX-512 vectors") where it runs on those.
+/// How many times f32's update rate bf16 runs at on AVX-512 BF16 vectors: 1.28–1.49× per SAC update
+/// on Zen 5 (docs/machine-time.md "bf16 on AVX-512 vectors").
+const VECTOR_BF16_SPEEDUP: f64 = 1.35;
+
+/// A bf16 update rate for this CPU: `on_tiles` (measured on AMX) where bf16 runs on tiles, f32's
+/// rate times [`VECTOR_BF16_SPEEDUP`] where it runs on vectors.
 fn bf16_rate(f32_rate: f64, on_tiles: f64) -> f64 {
     match crate::nn::tile::unit() {
-        Some(crate::nn::tile::Unit::Vectors) => f32_rate * 1.35,
+        Some(crate::nn::tile::Unit::Vectors) => f32_rate * VECTOR_BF16_SPEEDUP,
         _ => on_tiles,
     }
 }
