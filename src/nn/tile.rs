@@ -505,25 +505,27 @@ pub fn gemm_bf16_on(
     if m == 0 || n == 0 {
         return true;
     }
-    run_packed(unit, dst, accumulate, lhs, rhs, threads)
+    pack_and_multiply(unit, dst, accumulate, lhs, rhs, threads);
+    true
 }
 
 /// Elsewhere than x86-64 there is no unit ([`available`] is false), so this is never reached.
 #[cfg(not(target_arch = "x86_64"))]
-fn run_packed(_: Unit, _: MatMut<'_, f32>, _: bool, _: MatRef<'_, f32>, _: MatRef<'_, f32>, _: usize) -> bool {
-    false
+fn pack_and_multiply(_: Unit, _: MatMut<'_, f32>, _: bool, _: MatRef<'_, f32>, _: MatRef<'_, f32>, _: usize) {
+    unreachable!("no bf16 unit off x86-64")
 }
 
-/// [`gemm_bf16_on`] past its checks: the unit available, `dst` contiguous and not empty.
+/// [`gemm_bf16_on`] past its checks (the unit present, `dst` contiguous and not empty): packs both
+/// operands and multiplies.
 #[cfg(target_arch = "x86_64")]
-fn run_packed(
+fn pack_and_multiply(
     unit: Unit,
     dst: MatMut<'_, f32>,
     accumulate: bool,
     lhs: MatRef<'_, f32>,
     rhs: MatRef<'_, f32>,
     threads: usize,
-) -> bool {
+) {
     let (m, n, k) = (dst.nrows(), dst.ncols(), lhs.ncols());
     // SAFETY: rows are contiguous (row stride 1) and columns follow each other (stride m), so the
     // matrix is the m · n floats from its first element, borrowed mutably through `dst`.
@@ -534,7 +536,6 @@ fn run_packed(
     let av = pack_interleaved(lhs, m_pad, k_pad, spare_av);
     multiply(&Kernel { unit, bt: &bt, av: &av, m, m_pad, k_pad, accumulate }, dst, n, threads);
     SPARE.set((bt.lines, av.lines));
-    true
 }
 
 /// The packed product into `dst` (`n` columns), on `threads` threads.
