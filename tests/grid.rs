@@ -365,6 +365,26 @@ fn records_outlive_the_run_folders_and_only_a_matching_record_counts() {
         "{}",
         t.caption
     );
+    // Each record names the build that made it; a run resumed by another build is named in the
+    // caption (with the cell's pre-training, on which the cell's numbers depend too).
+    assert_eq!(
+        cmsprl::experiment::record::builds(&g.records.join("pretrain-cheetah-cms-prl-p0")),
+        [cmsprl::run::BUILD]
+    );
+    // (The table reads the run folder while there is one.)
+    let pretrain = g.finished_folder(g.stage("pretrain-cheetah-cms-prl-p0").unwrap()).unwrap().to_path_buf();
+    assert!(!t.caption.contains("builds"), "{}", t.caption);
+    let original = std::fs::read(pretrain.join("run.json")).unwrap();
+    let (mut record, _) = cmsprl::run::folder::read_record(&pretrain).unwrap().unwrap();
+    record.insert("builds".into(), serde_json::json!(["0.1.0+release.0123456789abcdef", cmsprl::run::BUILD]));
+    std::fs::write(pretrain.join("run.json"), cmsprl::run::seal_json(serde_json::Value::Object(record))).unwrap();
+    let t = tables(std::slice::from_ref(&g), None).unwrap();
+    assert!(
+        t.caption.contains("Made by two or more builds") && t.caption.ends_with(": pretrain-cheetah-cms-prl-p0."),
+        "{}",
+        t.caption
+    );
+    std::fs::write(pretrain.join("run.json"), original).unwrap();
 
     // The machine is gone: every stage is done from its record alone, and the tables are the same.
     std::fs::remove_dir_all(dir.join("runs")).unwrap();

@@ -45,14 +45,35 @@ impl StageRecord {
     }
 }
 
+/// The builds that ran the run whose `run.json` is in `folder` (a run folder or its record), in
+/// order; empty for a record from before runs named their build (`run::folder::BUILDS_KEY`).
+pub fn builds(folder: &Path) -> Vec<String> {
+    let Ok(Some((record, _))) = crate::run::folder::read_record(folder) else { return Vec::new() };
+    match record.get(crate::run::folder::BUILDS_KEY) {
+        Some(serde_json::Value::Array(builds)) => {
+            builds.iter().filter_map(|b| b.as_str().map(str::to_string)).collect()
+        }
+        _ => Vec::new(),
+    }
+}
+
+/// Whether the run in `folder` is known to have been made by more than one build (resumed by
+/// another): its numbers then reproduce under neither build alone. A record whose first builds went
+/// unrecorded is not known to be.
+pub fn made_by_several_builds(folder: &Path) -> bool {
+    let builds = builds(folder);
+    builds.len() > 1 && !builds.iter().any(|b| b == crate::run::folder::UNRECORDED_BUILD)
+}
+
 /// This machine's CPU model ("model name" of /proc/cpuinfo where there is one, else the
 /// architecture).
 pub fn cpu_name() -> String {
     std::fs::read_to_string("/proc/cpuinfo")
         .ok()
         .and_then(|info| {
-            info.lines()
-                .find_map(|l| l.strip_prefix("model name").and_then(|r| r.split_once(':')).map(|(_, n)| n.trim().to_string()))
+            info.lines().find_map(|l| {
+                l.strip_prefix("model name").and_then(|r| r.split_once(':')).map(|(_, n)| n.trim().to_string())
+            })
         })
         .filter(|n| !n.is_empty())
         .unwrap_or_else(|| std::env::consts::ARCH.to_string())

@@ -80,6 +80,8 @@ pub fn tables(grids: &[Grid], random_episodes: Option<usize>) -> Result<Tables, 
     // The arithmetic and CPU of each evaluated cell's runs: "f32 on AMD EPYC" → the rows.
     let mut sources: BTreeMap<String, Vec<String>> = BTreeMap::new();
     let mut captions = Vec::new();
+    // The stages behind the cells that more than one build ran (resumed by another build).
+    let mut several_builds: Vec<String> = Vec::new();
     // Which grid each cell comes from: two grids with the same cell are other runs of it (a variant
     // of the settings), so a later grid's rows that would share a cell are its own rows, the robot
     // labelled with the grid's name ("walker (walker-beta0.9)"), never averaged into the first's.
@@ -130,6 +132,19 @@ pub fn tables(grids: &[Grid], random_episodes: Option<usize>) -> Result<Tables, 
                 || format!("{} on {}", spec.config.sac.precision, super::record::cpu_name()),
                 |r| r.arithmetic(),
             );
+            // A cell's numbers come from its task run and the module it was trained on.
+            let pretrain = stage
+                .deps
+                .iter()
+                .filter_map(|d| grid.stage(d))
+                .filter(|d| matches!(d.kind, StageKind::Pretrain { .. }));
+            for (id, made) in std::iter::once((&stage.id, folder))
+                .chain(pretrain.filter_map(|p| grid.finished_folder(p).map(|f| (&p.id, f))))
+            {
+                if super::record::made_by_several_builds(made) && !several_builds.contains(id) {
+                    several_builds.push(id.clone());
+                }
+            }
             let rows = sources.entry(source).or_default();
             let name = format!("{label} {}", spec.task);
             if !rows.contains(&name) {
@@ -168,6 +183,12 @@ pub fn tables(grids: &[Grid], random_episodes: Option<usize>) -> Result<Tables, 
     if !sources.is_empty() {
         let by: Vec<String> = sources.iter().map(|(source, rows)| format!("{source}: {}", rows.join(", "))).collect();
         caption.push_str(&format!(" Runs by arithmetic and CPU: {}.", by.join("; ")));
+    }
+    if !several_builds.is_empty() {
+        caption.push_str(&format!(
+            " Made by two or more builds (resumed by another; each reproduces under neither alone): {}.",
+            several_builds.join(", ")
+        ));
     }
     Ok(Tables { table3, table4, caption })
 }

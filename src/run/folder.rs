@@ -18,6 +18,9 @@
 //!   checkpoint's identity, and the checkpoint's run id with `run.json`'s, refusing any difference
 //!   by name: another run's checkpoint copied in is never continued under this run's name. A
 //!   checkpoint or record from before run ids is adopted with a message;
+//! - a run says which builds made it: `run.json` lists, in order, every build ([`super::BUILD`])
+//!   that ran it, and a resume by another build is allowed but said (docs/results.md "Which build
+//!   made a record");
 //! - `config.json` is the run's first resolved configuration; a resume keeps it.
 
 use std::fs::{self, File, OpenOptions, TryLockError};
@@ -35,6 +38,11 @@ pub const CHECKPOINT_MANIFEST: &str = "manifest.json";
 
 /// The key of the run id in `run.json` and in a checkpoint manifest.
 pub const RUN_ID_KEY: &str = "run_id";
+/// The key of the builds that ran the run, in order, in `run.json` ([`super::BUILD`]; not part of
+/// its identity: a resume by another build is allowed, and said).
+pub const BUILDS_KEY: &str = "builds";
+/// What a record from before records named their build lists for the builds that ran it so far.
+pub const UNRECORDED_BUILD: &str = "unrecorded";
 /// The key of the run's identity (its `run.json` record, without the seal) in a checkpoint manifest.
 pub const RUN_IDENTITY_KEY: &str = "run";
 
@@ -307,12 +315,42 @@ impl RunFolder {
         }
         let run_id = Self::check(path, identity, resume, what).map_err(refused)?.unwrap_or_else(new_run_id);
         let record_path = path.join("run.json");
+        let builds = if resume { Self::builds_with_this_one(path)? } else { vec![super::BUILD.to_string()] };
         let mut record = identity.record();
-        record.as_object_mut().expect("a record is an object").insert(RUN_ID_KEY.into(), run_id.clone().into());
+        let fields = record.as_object_mut().expect("a record is an object");
+        fields.insert(RUN_ID_KEY.into(), run_id.clone().into());
+        fields.insert(BUILDS_KEY.into(), builds.into());
         let text = super::seal_json(record);
         write_atomic(&record_path, |w| std::io::Write::write_all(w, &text))?;
         let resuming = resume;
         Ok(Self { path: path.to_path_buf(), resuming, run_id, _lock: lock })
+    }
+
+    /// The builds that ran the run in `path` so far (its `run.json`, read by the claim's checks),
+    /// this one added when it is not the last: a run resumed by another build continues under that
+    /// build's arithmetic, so its numbers reproduce under neither build alone, and the claim says so.
+    fn builds_with_this_one(path: &Path) -> Result<Vec<String>, RunError> {
+        let record = read_record(path)?.map(|(record, _)| record).unwrap_or_default();
+        let mut builds: Vec<String> = match record.get(BUILDS_KEY) {
+            Some(Value::Array(builds)) => builds.iter().filter_map(Value::as_str).map(str::to_string).collect(),
+            _ => vec![UNRECORDED_BUILD.to_string()],
+        };
+        let last = builds.last().cloned().unwrap_or_else(|| UNRECORDED_BUILD.to_string());
+        if last != super::BUILD {
+            let before = if last == UNRECORDED_BUILD {
+                "a build from before run records named theirs".to_string()
+            } else {
+                format!("build {last}")
+            };
+            eprintln!(
+                "{}: resumed by build {}, and {before} ran it until now: the run continues with this build's \
+                 arithmetic, so as a whole it reproduces under neither build alone ({BUILDS_KEY} in run.json lists both)",
+                path.display(),
+                super::BUILD
+            );
+            builds.push(super::BUILD.to_string());
+        }
+        Ok(builds)
     }
 
     /// The claim's rules, under the lock. A `checkpoint/` without its manifest (a first save cut
@@ -559,6 +597,38 @@ mod tests {
         assert_eq!(super::super::unseal_json_if_sealed(&mut sealed), Ok(true));
         assert_eq!(sealed, serde_json::json!({"lr": 1}));
         drop(resumed);
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_record_lists_every_build_that_ran_it_in_order() {
+        let dir = scratch("builds");
+        let id = RunIdentity::of(RunKind::Task).fixed("robot", "cheetah").fixed("seed", 0);
+        let builds = || -> Value { read_record(&dir).unwrap().unwrap().0[BUILDS_KEY].clone() };
+        drop(RunFolder::claim(&dir, &id, false, "trained run").unwrap());
+        assert_eq!(builds(), serde_json::json!([crate::run::BUILD]));
+        fake_checkpoint(&dir);
+        // Resumed by the same build: listed once.
+        drop(RunFolder::claim(&dir, &id, true, "trained run").unwrap());
+        assert_eq!(builds(), serde_json::json!([crate::run::BUILD]));
+        // Started by another build (its record rewritten as that build would have, sealed): both, in order.
+        let rewrite = |builds: Option<Value>| {
+            let (mut record, _) = read_record(&dir).unwrap().unwrap();
+            match builds {
+                Some(b) => record.insert(BUILDS_KEY.into(), b),
+                None => record.remove(BUILDS_KEY),
+            };
+            fs::write(dir.join("run.json"), crate::run::seal_json(Value::Object(record))).unwrap();
+        };
+        rewrite(Some(serde_json::json!(["0.1.0+release.0123456789abcdef"])));
+        drop(RunFolder::claim(&dir, &id, true, "trained run").unwrap());
+        assert_eq!(builds(), serde_json::json!(["0.1.0+release.0123456789abcdef", crate::run::BUILD]));
+        // A record from before builds were recorded: the earlier part's build is unknown, and says so.
+        rewrite(None);
+        drop(RunFolder::claim(&dir, &id, true, "trained run").unwrap());
+        assert_eq!(builds(), serde_json::json!([UNRECORDED_BUILD, crate::run::BUILD]));
+        // The builds are no part of the identity: the checks above all resumed.
+        assert!(id.differs_from_record(&dir).is_none());
         fs::remove_dir_all(&dir).unwrap();
     }
 

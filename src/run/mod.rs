@@ -79,6 +79,11 @@ impl RunError {
     }
 }
 
+/// This binary's build: the crate version, the profile and a digest of the source, compiler and
+/// flags that made it (build.rs). Two runs of one build compute the same bits on one machine; run
+/// records list every build that ran them (docs/results.md "Which build made a record").
+pub const BUILD: &str = env!("CMSPRL_BUILD");
+
 /// Largest budget or cadence a config may name, in episodes or environment steps: 10¹², centuries
 /// on this project's machines, so a larger one is a typo rather than a run.
 pub const MAX_BUDGET: u64 = 1_000_000_000_000;

@@ -19,7 +19,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 #[derive(Parser)]
-#[command(name = "cmsprl", version, about = "Pure-Rust robot learning: dm_control robots in rapier, SAC and CMS-PRL")]
+#[command(name = "cmsprl", version = cmsprl::run::BUILD, about = "Pure-Rust robot learning: dm_control robots in rapier, SAC and CMS-PRL")]
 struct Cli {
     #[command(subcommand)]
     command: Command,
