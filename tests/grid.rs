@@ -157,6 +157,16 @@ fn a_stopped_grid_resumes_to_the_same_bits_and_done_stages_are_skipped() {
         grid(&parts_dir, &QUICK.replace("[task]\npreset = \"quick\"", "[task]\npreset = \"quick\"\nepisodes = 2"));
     short.run_stage(&short.stages[1], &quiet).unwrap();
     assert_eq!(parts.status(&parts.stages[1]), StageStatus::Partial);
+    assert!(parts.describe(&parts.stages[1]).starts_with("partial (resumes),"), "{}", parts.describe(&parts.stages[1]));
+    assert!(parts.plan(1).contains(&format!("build {}", cmsprl::run::BUILD)), "{}", parts.plan(1));
+    // Had another build run it so far, the plan says so before the resume does.
+    let task_run = &parts.stages[1].folder;
+    let original = std::fs::read(task_run.join("run.json")).unwrap();
+    let (mut record, _) = cmsprl::run::folder::read_record(task_run).unwrap().unwrap();
+    record.insert("builds".into(), serde_json::json!(["0.1.0+release.0123456789abcdef"]));
+    std::fs::write(task_run.join("run.json"), cmsprl::run::seal_json(serde_json::Value::Object(record))).unwrap();
+    assert!(parts.describe(&parts.stages[1]).contains("another build ran it until now"));
+    std::fs::write(task_run.join("run.json"), original).unwrap();
     assert_eq!(parts.status(&parts.stages[2]), StageStatus::Missing);
     parts.run(2, &quiet).unwrap();
     for (a, b) in whole.stages.iter().zip(&parts.stages) {

@@ -13,7 +13,13 @@ impl Grid {
     pub fn describe(&self, stage: &Stage) -> String {
         let status = match self.status(stage) {
             StageStatus::Done => "done",
-            StageStatus::Partial => "partial (resumes)",
+            // A resume by another build is allowed; the plan says so before it happens (docs/results.md
+            // "Which build made a record").
+            StageStatus::Partial => match crate::experiment::record::builds(&stage.folder).last() {
+                Some(last) if last == crate::run::BUILD => "partial (resumes)",
+                Some(_) => "partial (resumes; another build ran it until now)",
+                None => "partial (resumes; its record names no build)",
+            },
             StageStatus::Missing => "to run",
         };
         let what = match &stage.kind {
@@ -31,8 +37,13 @@ impl Grid {
     /// machine time at the grid's threads per stage, and wall time with `jobs` stages side by side
     /// ([`side_by_side_slowdown`]).
     pub fn plan(&self, jobs: usize) -> String {
-        let mut out =
-            format!("grid {} ({} stages, runs in {})\n", self.file.name, self.stages.len(), self.root.display());
+        let mut out = format!(
+            "grid {} ({} stages, runs in {}, build {})\n",
+            self.file.name,
+            self.stages.len(),
+            self.root.display(),
+            crate::run::BUILD
+        );
         let mut left = 0.0;
         for s in &self.stages {
             let deps = if s.deps.is_empty() { String::new() } else { format!(" after {}", s.deps.join(", ")) };
