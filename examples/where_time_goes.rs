@@ -48,16 +48,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let precision = args.next().map(|p| p.parse::<Precision>()).transpose()?.unwrap_or_else(Precision::fastest);
     precision.check_available().map_err(|why| format!("{precision} {why}"))?;
     let dir: PathBuf = std::env::temp_dir().join(format!("cmsprl-where-time-goes-{}", std::process::id()));
-    let cpu = std::fs::read_to_string("/proc/cpuinfo")
-        .ok()
-        .and_then(|t| {
-            t.lines().find_map(|l| {
-                l.strip_prefix("model name").and_then(|r| r.split_once(':')).map(|(_, n)| n.trim().to_string())
-            })
-        })
-        .unwrap_or_else(|| std::env::consts::ARCH.into());
+    let cpu = cmsprl::experiment::record::cpu_name();
+    let arithmetic = match (precision, cmsprl::nn::tile::unit()) {
+        (Precision::Bf16, Some(unit)) => format!("bf16 on {}", unit.name()),
+        (p, _) => p.to_string(),
+    };
     println!(
-        "{cpu}, {precision}, 1 update thread; pre-training {episodes} episodes, task stages {steps} control steps, evaluation 2 episodes"
+        "{cpu}, {arithmetic}, 1 update thread; pre-training {episodes} episodes, task stages {steps} control steps, evaluation 2 episodes"
     );
     print!("| stage | robot | wall s |");
     for p in Phase::ALL {
