@@ -233,37 +233,43 @@ fn vector_rounding() -> bool {
     }
 }
 
-/// `out[i] = to_bf16(src[i])`, 32 at a time on the vector unit where it can.
+/// `out[i] = to_bf16(src[i])`, and 0 for the rest of `out` (a packed row's padding), 32 at a time
+/// on the vector unit where it can.
 fn round_run(src: &[f32], out: &mut [u16]) {
-    let mut done = 0;
+    assert!(out.len() >= src.len(), "round_run: {} values into {}", src.len(), out.len());
     #[cfg(target_arch = "x86_64")]
     if vector_rounding() {
-        // SAFETY: the CPU has AVX-512 BF16 and BW (checked above).
-        done = unsafe { round_run_avx512(src, out) };
+        // SAFETY: the CPU has AVX-512 BF16 and BW (checked above); `out` is long enough (asserted).
+        return unsafe { round_run_avx512(src, out) };
     }
-    out[done..src.len()].iter_mut().zip(&src[done..]).for_each(|(o, &x)| *o = to_bf16(x));
+    let (values, padding) = out.split_at_mut(src.len());
+    values.iter_mut().zip(src).for_each(|(o, &x)| *o = to_bf16(x));
+    padding.fill(0);
 }
 
-/// The whole chunks of 32 of [`round_run`]; returns how many values it rounded.
+/// [`round_run`] on the vector unit: whole chunks of 32, the last one under masks (a masked-off
+/// lane is neither read nor written), so there is no scalar tail and no separate fill.
 ///
 /// # Safety
 /// The CPU must have AVX-512 F, BW and BF16; `out` at least as long as `src`.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512bw,avx512bf16")]
-unsafe fn round_run_avx512(src: &[f32], out: &mut [u16]) -> usize {
-    use std::arch::x86_64::{__m512i, _mm512_cvtne2ps_pbh, _mm512_loadu_ps, _mm512_storeu_si512};
-    let chunks = src.len() / 32;
-    assert!(out.len() >= chunks * 32);
-    for c in 0..chunks {
-        // SAFETY: 32 floats from 32 · c and 32 u16 to 32 · c lie inside `src` and `out`.
+unsafe fn round_run_avx512(src: &[f32], out: &mut [u16]) {
+    use std::arch::x86_64::{__m512i, _mm512_cvtne2ps_pbh, _mm512_mask_storeu_epi16, _mm512_maskz_loadu_ps};
+    let bits16 = |n: usize| if n >= 16 { 0xffff } else { (1u16 << n) - 1 };
+    let bits32 = |n: usize| if n >= 32 { u32::MAX } else { (1u32 << n) - 1 };
+    for start in (0..out.len()).step_by(32) {
+        let valid = src.len().saturating_sub(start);
+        // SAFETY: the masks read only floats start.. < src.len() and write only values start.. <
+        // out.len(); an address past either slice is formed with wrapping_add and never accessed.
         unsafe {
-            let lo = _mm512_loadu_ps(src.as_ptr().add(32 * c));
-            let hi = _mm512_loadu_ps(src.as_ptr().add(32 * c + 16));
+            let at = src.as_ptr().wrapping_add(start);
+            let lo = _mm512_maskz_loadu_ps(bits16(valid.min(16)), at);
+            let hi = _mm512_maskz_loadu_ps(bits16(valid.saturating_sub(16)), at.wrapping_add(16));
             let packed: __m512i = std::mem::transmute(_mm512_cvtne2ps_pbh(hi, lo));
-            _mm512_storeu_si512(out.as_mut_ptr().add(32 * c).cast(), packed);
+            _mm512_mask_storeu_epi16(out.as_mut_ptr().add(start).cast(), bits32(out.len() - start), packed);
         }
     }
-    chunks * 32
 }
 
 /// `out[2i] = to_bf16(first[i])`, `out[2i + 1] = to_bf16(second[i])` (0 without a second): two
@@ -330,10 +336,12 @@ struct Packed {
 }
 
 thread_local! {
-    /// The last product's two buffers on this thread, for the next product to reuse. Taken out while
+    /// The last product's buffers on this thread (its two operands, and the one-row product's
+    /// columns before they are regathered), for the next product to reuse. Taken out while
     /// in use, so a product started on this thread meanwhile (rayon runs stolen work while a thread
     /// waits) finds none and allocates its own.
-    static SPARE: std::cell::Cell<(Vec<Line>, Vec<Line>)> = const { std::cell::Cell::new((Vec::new(), Vec::new())) };
+    static SPARE: std::cell::Cell<(Vec<Line>, Vec<Line>, Vec<Line>)> =
+        const { std::cell::Cell::new((Vec::new(), Vec::new(), Vec::new())) };
 }
 
 impl Packed {
@@ -408,22 +416,26 @@ fn pack_transposed(b: MatRef<'_, f32>, n_pad: usize, k_pad: usize, lines: Vec<Li
             }
             transpose_group(&group, count, n, out.as_mut_pairs(), k_pad / 2, p0);
         }
-    } else {
         let o = out.as_mut_slice();
         for j in 0..n {
-            let row = &mut o[j * k_pad..j * k_pad + k];
+            o[j * k_pad + k..(j + 1) * k_pad].fill(0);
+        }
+    } else {
+        // Columns of b as rows, each with its padding.
+        let o = out.as_mut_slice();
+        for j in 0..n {
+            let row = &mut o[j * k_pad..(j + 1) * k_pad];
             let col = b.col(j);
             match col.try_as_col_major() {
                 Some(c) => round_run(c.as_slice(), row),
-                None => row.iter_mut().zip(col.iter()).for_each(|(r, &x)| *r = to_bf16(x)),
+                None => {
+                    row[..k].iter_mut().zip(col.iter()).for_each(|(r, &x)| *r = to_bf16(x));
+                    row[k..].fill(0);
+                }
             }
         }
     }
-    let o = out.as_mut_slice();
-    for j in 0..n {
-        o[j * k_pad + k..(j + 1) * k_pad].fill(0);
-    }
-    o[n * k_pad..].fill(0);
+    out.as_mut_slice()[n * k_pad..].fill(0);
     out
 }
 
@@ -470,6 +482,65 @@ fn pack_interleaved(a: MatRef<'_, f32>, m_pad: usize, k_pad: usize, lines: Vec<L
         o[r * m_pad + m..(r + 1) * m_pad].fill(0);
     }
     o[pairs * m_pad..].fill(0);
+    out
+}
+
+/// `rows` (`n_pad` rows of `pairs` bf16 pairs) transposed into `lines`: row r of the result holds
+/// pair r of every row, side by side (the layout [`pack_interleaved`] writes), by 16 × 16 blocks in
+/// registers.
+///
+/// # Safety
+/// The CPU has AVX-512 F; `n_pad` and `pairs` are multiples of 16 and `rows` holds `n_pad · pairs` pairs.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn interleave_rows(rows: &Packed, n_pad: usize, pairs: usize, lines: Vec<Line>) -> Packed {
+    use std::arch::x86_64::{
+        __m512i, _mm512_load_si512, _mm512_shuffle_i32x4, _mm512_store_si512, _mm512_unpackhi_epi32,
+        _mm512_unpackhi_epi64, _mm512_unpacklo_epi32, _mm512_unpacklo_epi64,
+    };
+    debug_assert!(n_pad.is_multiple_of(16) && pairs.is_multiple_of(16) && rows.lines.len() * 16 == n_pad * pairs);
+    let mut out = Packed::reuse(lines, n_pad * pairs * 2);
+    let from = rows.as_ptr().cast::<u32>();
+    let to = out.as_mut_pairs().as_mut_ptr();
+    for j0 in (0..n_pad).step_by(16) {
+        for r0 in (0..pairs).step_by(16) {
+            // SAFETY: rows j0..j0 + 16 (< n_pad) at pairs r0..r0 + 16 (< pairs) lie inside `rows`, and
+            // rows r0..r0 + 16 at pairs j0..j0 + 16 inside `out`; every address is a multiple of 16
+            // pairs from a 64-byte-aligned buffer.
+            unsafe {
+                let r: [__m512i; 16] =
+                    std::array::from_fn(|i| _mm512_load_si512(from.add((j0 + i) * pairs + r0).cast()));
+                // Pairs of rows interleaved by one pair, then by two, within each 128-bit lane: lane L
+                // of u[4i + c] holds pair 4L + c of rows 4i..4i + 4.
+                let t: [__m512i; 16] = std::array::from_fn(|i| {
+                    let (a, b) = (r[i & !1], r[i | 1]);
+                    if i % 2 == 0 { _mm512_unpacklo_epi32(a, b) } else { _mm512_unpackhi_epi32(a, b) }
+                });
+                let u: [__m512i; 16] = std::array::from_fn(|i| {
+                    let (g, c) = (i / 4 * 4, i % 4);
+                    let (a, b) = (t[g + c / 2], t[g + 2 + c / 2]);
+                    if c % 2 == 0 { _mm512_unpacklo_epi64(a, b) } else { _mm512_unpackhi_epi64(a, b) }
+                });
+                // Then the 4 × 4 lanes of u[c], u[4 + c], u[8 + c], u[12 + c]: pair 4L + c of all 16 rows.
+                for c in 0..4 {
+                    let (a, b, cc, d) = (u[c], u[4 + c], u[8 + c], u[12 + c]);
+                    let v0 = _mm512_shuffle_i32x4::<0x44>(a, b);
+                    let v1 = _mm512_shuffle_i32x4::<0xee>(a, b);
+                    let v2 = _mm512_shuffle_i32x4::<0x44>(cc, d);
+                    let v3 = _mm512_shuffle_i32x4::<0xee>(cc, d);
+                    let lanes = [
+                        _mm512_shuffle_i32x4::<0x88>(v0, v2),
+                        _mm512_shuffle_i32x4::<0xdd>(v0, v2),
+                        _mm512_shuffle_i32x4::<0x88>(v1, v3),
+                        _mm512_shuffle_i32x4::<0xdd>(v1, v3),
+                    ];
+                    for (l, pair) in lanes.into_iter().enumerate() {
+                        _mm512_store_si512(to.add((r0 + 4 * l + c) * n_pad + j0).cast(), pair);
+                    }
+                }
+            }
+        }
+    }
     out
 }
 
@@ -530,12 +601,32 @@ fn pack_and_multiply(
     // SAFETY: rows are contiguous (row stride 1) and columns follow each other (stride m), so the
     // matrix is the m · n floats from its first element, borrowed mutably through `dst`.
     let dst = unsafe { std::slice::from_raw_parts_mut(dst.as_ptr_mut(), m * n) };
-    let (m_pad, n_pad, k_pad) = (round_up(m, BLOCK), round_up(n, BLOCK), round_up(k.max(1), BLOCK));
-    let (spare_bt, spare_av) = SPARE.take();
-    let bt = pack_transposed(rhs, n_pad, k_pad, spare_bt);
-    let av = pack_interleaved(lhs, m_pad, k_pad, spare_av);
-    multiply(&Kernel { unit, bt: &bt, av: &av, m, m_pad, k_pad, accumulate }, dst, n, threads);
-    SPARE.set((bt.lines, av.lines));
+    let k_pad = round_up(k.max(1), BLOCK);
+    let (spare_bt, spare_av, mut spare_rows) = SPARE.take();
+    let (bt, av) = if unit == Unit::Vectors && m == 1 && n > 1 {
+        // One row (a policy acting on one observation): the vector kernel's lanes run over rows, so
+        // 31 of its 32 would be padding. The product is taken transposed instead, dstᵀ = rhsᵀ · lhsᵀ
+        // (one row is one column: the same n floats), with the outputs in the lanes. Each output
+        // still adds the same pair products in the same order, and `vdpbf16ps` gives the same sum
+        // whichever operand holds a pair, so the bits are those of the row-major product.
+        let n_pad = round_up(n, BLOCK);
+        // rhs's columns as rows (the usual Bᵀ, cheap: each column is contiguous), then regathered
+        // pair by pair with the outputs side by side: rhsᵀ interleaved.
+        let rows = pack_transposed(rhs, n_pad, k_pad, spare_rows);
+        let bt = pack_transposed(lhs.transpose(), BLOCK, k_pad, spare_bt);
+        // SAFETY: the unit is the vectors, so the CPU has AVX-512 F (`gemm_bf16_on` checked it).
+        let av = unsafe { interleave_rows(&rows, n_pad, k_pad / 2, spare_av) };
+        multiply(&Kernel { unit, bt: &bt, av: &av, m: n, m_pad: n_pad, k_pad, accumulate }, dst, 1, threads);
+        spare_rows = rows.lines;
+        (bt, av)
+    } else {
+        let (m_pad, n_pad) = (round_up(m, BLOCK), round_up(n, BLOCK));
+        let bt = pack_transposed(rhs, n_pad, k_pad, spare_bt);
+        let av = pack_interleaved(lhs, m_pad, k_pad, spare_av);
+        multiply(&Kernel { unit, bt: &bt, av: &av, m, m_pad, k_pad, accumulate }, dst, n, threads);
+        (bt, av)
+    };
+    SPARE.set((bt.lines, av.lines, spare_rows));
 }
 
 /// The packed product into `dst` (`n` columns), on `threads` threads.
@@ -605,12 +696,37 @@ impl Kernel<'_> {
     }
 
     /// [`Self::columns`] on the vectors: blocks of 32 rows × [`VECTOR_COLS`] columns, each held in
-    /// registers over all of K.
+    /// registers over all of K; a ragged last group of columns one column at a time (each column's
+    /// sums are the same either way).
     ///
     /// # Safety
     /// The CPU has AVX-512 F, BW and BF16.
     #[target_feature(enable = "avx512f,avx512bw,avx512bf16")]
     unsafe fn vector_columns(&self, dst: &mut [f32], first: usize, cols: usize) {
+        for n0 in (0..cols).step_by(VECTOR_COLS) {
+            let nn = VECTOR_COLS.min(cols - n0);
+            for m0 in (0..self.m).step_by(BLOCK) {
+                // SAFETY: the CPU has the features (this function's contract); columns n0.. lie
+                // inside `cols`, rows m0.. inside m.
+                unsafe {
+                    if nn == VECTOR_COLS {
+                        self.vector_block::<VECTOR_COLS>(dst, first, n0, m0);
+                    } else {
+                        (n0..n0 + nn).for_each(|j| self.vector_block::<1>(dst, first, j, m0));
+                    }
+                }
+            }
+        }
+    }
+
+    /// The block of rows `m0..m0 + 32` (fewer at the end, under masks) and the `NN` columns from `n0`
+    /// of this call's columns, in `2 · NN` zmm accumulators over all of K.
+    ///
+    /// # Safety
+    /// The CPU has AVX-512 F, BW and BF16; `n0 + NN` ≤ the call's columns, `m0 < m`.
+    #[target_feature(enable = "avx512f,avx512bw,avx512bf16")]
+    #[inline]
+    unsafe fn vector_block<const NN: usize>(&self, dst: &mut [f32], first: usize, n0: usize, m0: usize) {
         use std::arch::x86_64::{
             __m512, __m512bh, __m512i, _mm512_dpbf16_ps, _mm512_load_si512, _mm512_mask_storeu_ps,
             _mm512_maskz_loadu_ps, _mm512_set1_epi32, _mm512_setzero_ps,
@@ -618,53 +734,46 @@ impl Kernel<'_> {
         let (m, pairs) = (self.m, self.k_pad / 2);
         let (av, bt) = (self.av.as_ptr().cast::<u32>(), self.bt.as_ptr().cast::<u32>());
         // A bit per row of the block: rows 0–15 in the first register, 16–31 in the second.
-        let masks = |rows: usize| {
-            let bits = |n: usize| if n >= 16 { 0xffff } else { (1u16 << n) - 1 };
-            (bits(rows.min(16)), bits(rows.saturating_sub(16)))
-        };
-        for n0 in (0..cols).step_by(VECTOR_COLS) {
-            let nn = VECTOR_COLS.min(cols - n0);
-            for m0 in (0..m).step_by(BLOCK) {
-                let (lo, hi) = masks(BLOCK.min(m - m0));
-                let mut acc = [[_mm512_setzero_ps(); 2]; VECTOR_COLS];
-                if self.accumulate {
-                    for (j, c) in acc.iter_mut().enumerate().take(nn) {
-                        // SAFETY: column n0 + j < cols of `dst`; the masks read only its rows m0.. < m.
-                        unsafe {
-                            let at = dst.as_ptr().add((n0 + j) * m + m0);
-                            // The second half's address may lie past `dst` when its mask is empty: wrapping_add.
-                            *c = [_mm512_maskz_loadu_ps(lo, at), _mm512_maskz_loadu_ps(hi, at.wrapping_add(16))];
-                        }
-                    }
+        let bits = |n: usize| if n >= 16 { 0xffff } else { (1u16 << n) - 1 };
+        let rows = BLOCK.min(m - m0);
+        let (lo, hi) = (bits(rows.min(16)), bits(rows.saturating_sub(16)));
+        let mut acc = [[_mm512_setzero_ps(); 2]; NN];
+        if self.accumulate {
+            for (j, c) in acc.iter_mut().enumerate() {
+                // SAFETY: column n0 + j of `dst` exists (the contract); the masks read only its rows m0.. < m.
+                unsafe {
+                    let at = dst.as_ptr().add((n0 + j) * m + m0);
+                    // The second half's address may lie past `dst` when its mask is empty: wrapping_add.
+                    *c = [_mm512_maskz_loadu_ps(lo, at), _mm512_maskz_loadu_ps(hi, at.wrapping_add(16))];
                 }
-                // Column n0 + j of this block is row first + n0 + j of Bᵀ: first is a multiple of 32
-                // and n0 of VECTOR_COLS, which divides 32, so all VECTOR_COLS rows lie below n_pad.
-                let b_row = |j: usize| (first + n0 + j) * pairs;
-                for r in 0..pairs {
-                    // SAFETY: pairs m0..m0 + 32 of row r of Aᵀ lie inside its m_pad (a multiple of 32),
-                    // 64-byte aligned (the buffer is, and m0 + 16 is a multiple of 16 pairs); pair r of
-                    // the B rows lies inside their k_pad / 2.
-                    unsafe {
-                        let a: [__m512bh; 2] = std::mem::transmute([
-                            _mm512_load_si512(av.add(r * self.m_pad + m0).cast::<__m512i>()),
-                            _mm512_load_si512(av.add(r * self.m_pad + m0 + 16).cast::<__m512i>()),
-                        ]);
-                        for (j, c) in acc.iter_mut().enumerate() {
-                            let b: __m512bh = std::mem::transmute(_mm512_set1_epi32(*bt.add(b_row(j) + r) as i32));
-                            c[0] = _mm512_dpbf16_ps(c[0], a[0], b);
-                            c[1] = _mm512_dpbf16_ps(c[1], a[1], b);
-                        }
-                    }
+            }
+        }
+        // Column n0 + j of this call is row first + n0 + j of Bᵀ, below n_pad (a multiple of 32 past
+        // the columns).
+        let b_row = |j: usize| (first + n0 + j) * pairs;
+        for r in 0..pairs {
+            // SAFETY: pairs m0..m0 + 32 of row r of Aᵀ lie inside its m_pad (a multiple of 32), 64-byte
+            // aligned (the buffer is, and m0 + 16 is a multiple of 16 pairs); pair r of the B rows lies
+            // inside their k_pad / 2.
+            unsafe {
+                let a: [__m512bh; 2] = std::mem::transmute([
+                    _mm512_load_si512(av.add(r * self.m_pad + m0).cast::<__m512i>()),
+                    _mm512_load_si512(av.add(r * self.m_pad + m0 + 16).cast::<__m512i>()),
+                ]);
+                for (j, c) in acc.iter_mut().enumerate() {
+                    let b: __m512bh = std::mem::transmute(_mm512_set1_epi32(*bt.add(b_row(j) + r) as i32));
+                    c[0] = _mm512_dpbf16_ps(c[0], a[0], b);
+                    c[1] = _mm512_dpbf16_ps(c[1], a[1], b);
                 }
-                for (j, c) in acc.iter().enumerate().take(nn) {
-                    // SAFETY: as for the loads above.
-                    unsafe {
-                        let at = dst.as_mut_ptr().add((n0 + j) * m + m0);
-                        let [c0, c1]: [__m512; 2] = *c;
-                        _mm512_mask_storeu_ps(at, lo, c0);
-                        _mm512_mask_storeu_ps(at.wrapping_add(16), hi, c1);
-                    }
-                }
+            }
+        }
+        for (j, c) in acc.iter().enumerate() {
+            // SAFETY: as for the loads above.
+            unsafe {
+                let at = dst.as_mut_ptr().add((n0 + j) * m + m0);
+                let [c0, c1]: [__m512; 2] = *c;
+                _mm512_mask_storeu_ps(at, lo, c0);
+                _mm512_mask_storeu_ps(at.wrapping_add(16), hi, c1);
             }
         }
     }
@@ -830,6 +939,14 @@ mod tests {
         round_run(&src, &mut run);
         let same = |a: u16, b: u16| a == b || (from_bf16(a).is_nan() && from_bf16(b).is_nan());
         assert!(scalar.iter().zip(&run).all(|(&a, &b)| same(a, b)));
+        // Into a longer row (a packed row with its padding, here dirty): the rest becomes zeros, at
+        // every length around the 32-value chunks.
+        for len in [0, 1, 15, 16, 17, 31, 32, 33, 66, 997] {
+            let mut padded = vec![0xabcd_u16; round_up(len.max(1), 32) + 32];
+            round_run(&src[..len], &mut padded);
+            assert!(scalar[..len].iter().zip(&padded).all(|(&a, &b)| same(a, b)), "{len}");
+            assert!(padded[len..].iter().all(|&v| v == 0), "{len}: padding not zeroed");
+        }
         let reversed: Vec<f32> = src.iter().rev().copied().collect();
         let mut pairs = vec![0u16; 2 * src.len()];
         round_pairs(&src, Some(&reversed), &mut pairs);
@@ -875,6 +992,37 @@ mod tests {
                                 one.get(i, j).to_bits(),
                                 two.get(i, j).to_bits(),
                                 "{what}: 1 and 2 threads differ"
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// A one-row product (a policy acting on one observation) runs transposed on the vectors; its
+    /// bits are those of the same row inside a larger product, with and without accumulating, at
+    /// the acting layers' shapes, K odd and outputs past a multiple of 16 and 32.
+    #[test]
+    fn a_one_row_product_has_the_bits_of_that_row_in_a_larger_one() {
+        for unit in units() {
+            for (k, n) in [(66, 128), (194, 128), (273, 256), (128, 12), (7, 3), (33, 70), (1, 40)] {
+                let (x, b) = (random(3, k, 1), random(k, n, 2));
+                let start = contiguous(&random(3, n, 3));
+                for accumulate in [false, true] {
+                    let mut three = start.clone();
+                    assert!(gemm_bf16_on(unit, three.view_mut(), accumulate, x.as_ref(), b.as_ref(), 1));
+                    // The row as its own contiguous matrix (what acting passes) and as a view into x.
+                    let row = contiguous(&Mat::from_fn(1, k, |_, c| x[(0, c)]));
+                    for (lhs, what) in [(row.view(), "contiguous"), (x.as_ref().subrows(0, 1), "a view")] {
+                        let mut one = contiguous(&Mat::from_fn(1, n, |_, j| start.get(0, j)));
+                        assert!(gemm_bf16_on(unit, one.view_mut(), accumulate, lhs, b.as_ref(), 1));
+                        for j in 0..n {
+                            assert_eq!(
+                                one.get(0, j).to_bits(),
+                                three.get(0, j).to_bits(),
+                                "{} 1×{k}×{n} ({what}) accumulate {accumulate}: column {j}",
+                                unit.name()
                             );
                         }
                     }
