@@ -337,7 +337,7 @@ struct Packed {
 
 thread_local! {
     /// The last product's buffers on this thread (its two operands, and the one-row product's
-    /// columns before they are regathered), for the next product to reuse. Taken out while
+    /// columns before they are transposed), for the next product to reuse. Taken out while
     /// in use, so a product started on this thread meanwhile (rayon runs stolen work while a thread
     /// waits) finds none and allocates its own.
     static SPARE: std::cell::Cell<(Vec<Line>, Vec<Line>, Vec<Line>)> =
@@ -610,8 +610,8 @@ fn pack_and_multiply(
         // still adds the same pair products in the same order, and `vdpbf16ps` gives the same sum
         // whichever operand holds a pair, so the bits are those of the row-major product.
         let n_pad = round_up(n, BLOCK);
-        // rhs's columns as rows (the usual Bᵀ, cheap: each column is contiguous), then regathered
-        // pair by pair with the outputs side by side: rhsᵀ interleaved.
+        // rhs's columns as rows (the usual Bᵀ, cheap where each column is contiguous, as a layer's
+        // weight is), then transposed pair by pair with the outputs side by side: rhsᵀ interleaved.
         let rows = pack_transposed(rhs, n_pad, k_pad, spare_rows);
         let bt = pack_transposed(lhs.transpose(), BLOCK, k_pad, spare_bt);
         // SAFETY: the unit is the vectors, so the CPU has AVX-512 F (`gemm_bf16_on` checked it).
