@@ -49,12 +49,7 @@ impl StageRecord {
 /// order; empty for a record from before runs named their build (`run::folder::BUILDS_KEY`).
 pub fn builds(folder: &Path) -> Vec<String> {
     let Ok(Some((record, _))) = crate::run::folder::read_record(folder) else { return Vec::new() };
-    match record.get(crate::run::folder::BUILDS_KEY) {
-        Some(serde_json::Value::Array(builds)) => {
-            builds.iter().filter_map(|b| b.as_str().map(str::to_string)).collect()
-        }
-        _ => Vec::new(),
-    }
+    crate::run::folder::recorded_builds(&record).unwrap_or_default()
 }
 
 /// Whether the run in `folder` is known to have been made by more than one build (resumed by

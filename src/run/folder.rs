@@ -43,6 +43,15 @@ pub const RUN_ID_KEY: &str = "run_id";
 pub const BUILDS_KEY: &str = "builds";
 /// What a record from before records named their build lists for the builds that ran it so far.
 pub const UNRECORDED_BUILD: &str = "unrecorded";
+/// The builds a run record (`run.json`, unsealed) lists under [`BUILDS_KEY`], in order; `None` for
+/// a record from before records named their build.
+pub fn recorded_builds(record: &Map<String, Value>) -> Option<Vec<String>> {
+    match record.get(BUILDS_KEY) {
+        Some(Value::Array(builds)) => Some(builds.iter().filter_map(Value::as_str).map(str::to_string).collect()),
+        _ => None,
+    }
+}
+
 /// The key of the run's identity (its `run.json` record, without the seal) in a checkpoint manifest.
 pub const RUN_IDENTITY_KEY: &str = "run";
 
@@ -331,10 +340,7 @@ impl RunFolder {
     /// build's arithmetic, so its numbers reproduce under neither build alone, and the claim says so.
     fn builds_with_this_one(path: &Path) -> Result<Vec<String>, RunError> {
         let record = read_record(path)?.map(|(record, _)| record).unwrap_or_default();
-        let mut builds: Vec<String> = match record.get(BUILDS_KEY) {
-            Some(Value::Array(builds)) => builds.iter().filter_map(Value::as_str).map(str::to_string).collect(),
-            _ => vec![UNRECORDED_BUILD.to_string()],
-        };
+        let mut builds = recorded_builds(&record).unwrap_or_else(|| vec![UNRECORDED_BUILD.to_string()]);
         let last = builds.last().cloned().unwrap_or_else(|| UNRECORDED_BUILD.to_string());
         if last != super::BUILD {
             let before = if last == UNRECORDED_BUILD {
