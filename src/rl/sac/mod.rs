@@ -390,14 +390,18 @@ impl<N: Network> Sac<N> {
 
     /// Chooses an action for one observation: `tanh(μ)` when `deterministic`, else a sample drawn
     /// with the agent's random stream. Writes `|A|` values in (−1, 1) into `action`.
+    ///
+    /// In f32 whatever the config's precision: a one-row product gains nothing from bf16 (its
+    /// packing costs more than its sums), and an agent then acts alike on every CPU
+    /// (docs/method.md "What runs in f32 in every run").
     pub fn act(&mut self, obs: &[f32], deterministic: bool, action: &mut [f32]) -> Result<(), SacError> {
         self.check_dim("observation", self.obs_dim, obs.len())?;
         self.check_dim("action buffer", self.action_dim, action.len())?;
-        let seq = self.seq();
         let ws = &mut self.ws;
         ws.act_obs.resize(1, self.obs_dim);
         ws.act_obs.data_mut().copy_from_slice(obs);
-        let head = self.actor_net.forward(&self.actor.params, &[&ws.act_obs], &mut ws.act_cache, seq);
+        let f32_seq = Compute::seq(Precision::F32);
+        let head = self.actor_net.forward(&self.actor.params, &[&ws.act_obs], &mut ws.act_cache, f32_seq);
         if deterministic {
             self.head.mean_action(head.view(), action);
         } else {
@@ -426,5 +430,33 @@ mod tests {
         // D2RL joins the 3 inputs to the second hidden layer: 3 · 4 more weights there.
         let d2rl = Sac::new(3, 1, config(true), 0).unwrap();
         assert_eq!(d2rl.actor_params().len(), 16 + 20 + 10 + 12);
+    }
+
+    #[test]
+    fn a_bf16_agent_acts_as_an_f32_agent_with_its_parameters() {
+        if let Err(why) = Precision::Bf16.check_available() {
+            eprintln!("skipped: bf16 {why}");
+            return;
+        }
+        let config = |precision| SacConfig { hidden_width: 64, precision, ..SacConfig::default() };
+        let (obs_dim, action_dim) = (23, 6);
+        let mut bf16 = Sac::new(obs_dim, action_dim, config(Precision::Bf16), 7).unwrap();
+        let mut f32 = Sac::new(obs_dim, action_dim, config(Precision::F32), 7).unwrap();
+        f32.actor_params_mut().copy_from_slice(bf16.actor_params());
+        let obs: Vec<f32> = (0..obs_dim).map(|i| (i as f32 * 0.37).sin()).collect();
+        // The same network in bf16 gives other numbers, so acting alike is the f32 pass, not chance.
+        let mut input = Matrix::zeros(1, obs_dim);
+        input.data_mut().copy_from_slice(&obs);
+        let head = |p| {
+            let mut cache = crate::nn::MlpCache::default();
+            bf16.actor_net().forward(bf16.actor_params(), &[&input], &mut cache, Compute::seq(p)).data().to_vec()
+        };
+        assert_ne!(head(Precision::Bf16), head(Precision::F32));
+        for deterministic in [true, false, false] {
+            let (mut a, mut b) = (vec![0.0; action_dim], vec![0.0; action_dim]);
+            bf16.act(&obs, deterministic, &mut a).unwrap();
+            f32.act(&obs, deterministic, &mut b).unwrap();
+            assert_eq!(a.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), b.iter().map(|v| v.to_bits()).collect::<Vec<_>>());
+        }
     }
 }
