@@ -8,8 +8,8 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use cmsprl::env::{Env, EnvError};
-use cmsprl::physics::{State, Terrain, World, WorldOptions};
-use cmsprl::robot::RobotModel;
+use cmsprl::physics::{State, Terrain, TerrainPiece, TerrainShape, TerrainTag, World, WorldOptions};
+use cmsprl::robot::{RobotModel, Root, Shape};
 use cmsprl::task::{BasicEnv, BasicEnvConfig, RobotEnv, RobotSim, SimConfig};
 
 fn data(path: &str) -> String {
@@ -350,6 +350,59 @@ fn set_state_then_read_it_back() {
         let back = world.state();
         for (a, b) in state.qpos.iter().zip(&back.qpos).chain(state.qvel.iter().zip(&back.qvel)) {
             assert!((a - b).abs() < 1e-5, "{robot}: set {a}, read {b}\nset {state:?}\nread {back:?}");
+        }
+    }
+}
+
+#[test]
+fn every_robot_keeps_floor_friction_on_each_ground_shape() {
+    // The planar-root defect (docs/physics.md "Planar roots") lost friction on one robot and one
+    // floor; this holds the physics behind it everywhere: with μ = 0 nothing but vertical normal
+    // forces acts on a robot sliding on level ground, so the centre of mass keeps its horizontal
+    // velocity (joint torques and damping are internal), and with μ = 1 friction takes it away.
+    let half_space = Terrain::flat();
+    let slab = Terrain {
+        pieces: vec![TerrainPiece {
+            shape: TerrainShape::Primitive(Shape::Box { half_extents: nalgebra::Vector3::new(50.0, 10.0, 0.5) }),
+            pose: nalgebra::Isometry3::translation(0.0, 0.0, -0.5),
+            tag: TerrainTag::UNTAGGED,
+        }],
+    };
+    for robot in ["cheetah", "walker", "quadruped", "humanoid"] {
+        for (ground, terrain) in [("half-space", &half_space), ("box", &slab)] {
+            let slide = |mu: f64| {
+                let mut m = RobotModel::load(robot).unwrap();
+                m.data.contact.friction = mu;
+                m.data.contact.friction_overrides.clear(); // the Quadruped's toes
+                let m = Arc::new(m);
+                // The root's x velocity: the whole robot rides on it.
+                let x = match m.root {
+                    Root::Planar { x, .. } => x,
+                    _ => 0,
+                };
+                let steps_per_second = (1.0 / m.data.physics.dt).round() as usize;
+                let mut w = World::new(m.clone(), terrain.clone(), WorldOptions::default());
+                w.set_action(&vec![0.0; m.action_dim()]);
+                for _ in 0..steps_per_second / 5 {
+                    w.step_physics();
+                }
+                let mut state = w.state();
+                state.qvel[x] += 2.0;
+                w.set_state(&state).unwrap();
+                let pushed = w.center_of_mass_velocity().x;
+                for _ in 0..steps_per_second {
+                    w.step_physics();
+                }
+                (pushed, w.center_of_mass_velocity().x)
+            };
+            let ((p1, with), (p0, without)) = (slide(1.0), slide(0.0));
+            println!("{robot} on {ground}: COM x velocity {p1:.3} -> {with:.3} (mu 1), {p0:.3} -> {without:.3} (mu 0)");
+            // Measured: |v| ≤ 0.06 m/s a second after the push with μ = 1; with μ = 0, 95–100 % of
+            // the push kept (the Humanoid on the half-space 95 %: it falls meanwhile, and rapier's
+            // contact solve keeps momentum only to that extent, docs/physics.md "Planar roots").
+            assert!(p1 > 1.5 && p0 > 1.5, "{robot} on {ground}: the push gave {p1} and {p0} m/s");
+            assert!(with.abs() < 0.2, "{robot} on {ground}: friction did not stop the slide: {with} m/s");
+            assert!(without > 0.9 * p0, "{robot} on {ground}: a frictionless slide went from {p0} to {without} m/s");
         }
     }
 }

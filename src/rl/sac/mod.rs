@@ -456,7 +456,8 @@ mod tests {
             let (mut a, mut b) = (vec![0.0; action_dim], vec![0.0; action_dim]);
             bf16.act(&obs, deterministic, &mut a).unwrap();
             f32.act(&obs, deterministic, &mut b).unwrap();
-            assert_eq!(a.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), b.iter().map(|v| v.to_bits()).collect::<Vec<_>>());
+            let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&a), bits(&b));
         }
     }
 }
