@@ -162,6 +162,13 @@ fn fig8_embeds_the_hidden_vectors_of_random_skills_coloured_by_motor_reward() {
     let config = Fig8Config { skills: 10, tsne: TsneConfig { perplexity: 30.0, ..tsne }, ..Fig8Config::default() };
     let err = fig8(&runs()[0], &out, &config).unwrap_err();
     assert!(matches!(err, FigureError::Tsne { source: TsneError::Perplexity { points: 10, .. }, .. }), "{err}");
+    // Sizes past what a figure can hold are refused before any rollout, naming the field.
+    let config = Fig8Config { skills: usize::MAX, points: HiddenPoints::States(3), ..Fig8Config::default() };
+    let err = fig8(&runs()[0], &out, &config).unwrap_err();
+    assert!(matches!(&err, FigureError::Spec(why) if why.contains("skills")), "{err}");
+    let config = Fig8Config { skills: 200, points: HiddenPoints::States(usize::MAX), ..Fig8Config::default() };
+    let err = fig8(&runs()[0], &out, &config).unwrap_err();
+    assert!(matches!(&err, FigureError::Spec(why) if why.contains("points")), "{err}");
     let err = fig8(&out.join("missing-run"), &out, &Fig8Config::default()).unwrap_err();
     assert!(err.to_string().contains("missing-run") && err.to_string().contains("motor_primitives"), "{err}");
     std::fs::remove_dir_all(&out).unwrap();
@@ -182,6 +189,11 @@ fn fig9_draws_one_distribution_per_module() {
         assert!(g.rewards.iter().all(|r| r.is_finite()));
     }
     assert!(matches!(fig9(&[], &out, &config), Err(FigureError::Spec(_))));
+    let huge = Fig9Config { steps: 100_000_000_000_000_000, ..config.clone() };
+    let err = fig9(runs(), &out, &huge).unwrap_err();
+    assert!(matches!(&err, FigureError::Spec(why) if why.contains("steps")), "{err}");
+    let many = Fig9Config { skills: 1_000_000, steps: 1_000, ..config.clone() };
+    assert!(matches!(fig9(runs(), &out, &many), Err(FigureError::Spec(_))));
     // A folder that is no pre-training run is refused, named, before anything is rolled out.
     let err = fig9(&[runs()[0].clone(), out.join("not-a-run")], &out, &config).unwrap_err();
     assert!(matches!(&err, FigureError::Run { path, .. } if path.ends_with("not-a-run")), "{err}");

@@ -244,3 +244,72 @@ fn a_resume_is_the_same_run_or_refused() {
         let _ = std::fs::remove_dir_all(d);
     }
 }
+
+/// Rewrites the checkpoint manifest's JSON through `edit` and seals it again, as a deliberate edit
+/// (not damage, which the seal finds) would leave it.
+fn edit_manifest(dir: &Path, edit: impl FnOnce(&mut serde_json::Value)) {
+    let path = dir.join("checkpoint").join("manifest.json");
+    let mut value: serde_json::Value = serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+    cmsprl::run::unseal_json(&mut value).unwrap();
+    edit(&mut value);
+    std::fs::write(&path, cmsprl::run::seal_json(value)).unwrap();
+}
+
+#[test]
+fn a_checkpoint_whose_skills_or_sizes_are_out_of_range_is_refused_before_anything_is_built() {
+    // A run stopped after the checkpoint at 2 episodes, collecting ahead: the checkpoint holds the
+    // episode rolled out during the second episode's updates.
+    let stopped = |name: &str| {
+        let dir = run_dir(name);
+        let err = pretrain("cheetah", &ahead(Method::CmsPrl, 4).with_seed(0), &dir, false, &mut |r| {
+            if r.episode == 2 { Err(SkillError::Stopped("test".into())) } else { Ok(()) }
+        })
+        .unwrap_err();
+        assert!(matches!(err, SkillError::Stopped(_)), "{err}");
+        dir
+    };
+    let resume = |dir: &Path| {
+        pretrain("cheetah", &ahead(Method::CmsPrl, 4).with_seed(0), dir, true, &mut |_| Ok(())).unwrap_err().to_string()
+    };
+    let num_skills = ahead(Method::CmsPrl, 4).num_skills;
+    let cases: [(&str, Box<dyn Fn(&mut serde_json::Value)>, String); 3] = [
+        (
+            "z",
+            Box::new(|m| m["job"]["collector"]["pending"]["z"] = 999.into()),
+            format!("not below num_skills = {num_skills}"),
+        ),
+        ("steps", Box::new(|m| m["job"]["collector"]["pending"]["steps"] = 0.into()), "not in 1..=20".into()),
+        (
+            "skill",
+            Box::new(|m| m["job"]["collector"]["pending"]["skill"] = serde_json::json!([0.5])),
+            "values long".into(),
+        ),
+    ];
+    for (field, edit, why) in cases {
+        let dir = stopped(&format!("bad-pending-{field}"));
+        edit_manifest(&dir, edit);
+        let err = resume(&dir);
+        assert!(err.contains(&format!("job.collector.pending.{field} is")) && err.contains(&why), "{err}");
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+    // A replay row whose skill is no skill, in a replay file re-encoded with fresh checksums.
+    let dir = stopped("bad-replay-z");
+    let manifest = cmsprl::rl::checkpoint::read_manifest(&dir.join("checkpoint")).unwrap();
+    let replay = dir.join("checkpoint").join(&manifest.replay.as_ref().expect("a pre-training keeps its replay").file);
+    let (mut tensors, metadata) = cmsprl::run::tensor_file::decode(&std::fs::read(&replay).unwrap()).unwrap();
+    tensors.get_mut("replay.extra").expect("the replay's extra columns").data[0] = num_skills as f32;
+    let refs: Vec<_> = tensors
+        .iter()
+        .map(|(name, t)| cmsprl::run::tensor_file::TensorRef {
+            name: name.clone(),
+            shape: t.shape.clone(),
+            data: &t.data,
+        })
+        .collect();
+    let mut bytes = Vec::new();
+    cmsprl::run::tensor_file::write(&mut bytes, &refs, &metadata).unwrap();
+    std::fs::write(&replay, bytes).unwrap();
+    let err = resume(&dir);
+    assert!(err.contains(&format!("replay.extra row 0 holds skill {num_skills}")), "{err}");
+    std::fs::remove_dir_all(dir).unwrap();
+}

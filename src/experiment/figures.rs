@@ -197,6 +197,23 @@ fn latent_skills(count: usize, dim: usize, seed: u64) -> Vec<Vec<f32>> {
     (0..count).map(|_| (0..dim).map(|_| rng.random::<f32>() * 2.0 - 1.0).collect()).collect()
 }
 
+/// The most latent skills, and control steps per skill, a figure rolls out (as the skills report).
+const MAX_ROLLOUT_SIZE: usize = 1_000_000;
+/// The most r^m samples Fig. 9 keeps per module (800 MB of f64).
+const MAX_FIG9_SAMPLES: usize = 100_000_000;
+/// The most points Fig. 8's exact t-SNE embeds (its pairwise matrices grow with the square).
+const MAX_FIG8_POINTS: usize = 20_000;
+
+/// Refuses a figure's `skills` or `steps` beyond [`MAX_ROLLOUT_SIZE`], naming the figure and field.
+fn check_rollout_size(figure: &str, skills: usize, steps: usize) -> Result<(), FigureError> {
+    for (field, value) in [("skills", skills), ("steps", steps)] {
+        if value > MAX_ROLLOUT_SIZE {
+            return Err(FigureError::Spec(format!("{figure}: {field} = {value}, at most {MAX_ROLLOUT_SIZE}")));
+        }
+    }
+    Ok(())
+}
+
 /// The basic environment and the count of episodes reset so far (episode i is reset with
 /// `eval_seed(seed, i)`).
 struct Roller {
@@ -222,7 +239,7 @@ impl Roller {
         restart: bool,
         keep_hidden: bool,
     ) -> Result<Rollout, SkillError> {
-        let mut out = Rollout { rewards: Vec::with_capacity(steps), hidden: Vec::new() };
+        let mut out = Rollout { rewards: Vec::with_capacity(steps.min(MAX_ROLLOUT_SIZE)), hidden: Vec::new() };
         let mut action = vec![0.0f32; self.env.action_dim()];
         let mut unused = ChaCha8Rng::seed_from_u64(0);
         let mut obs = self.reset()?;
@@ -307,13 +324,21 @@ pub struct Fig8Data {
 /// Rolls `module` out for `config.skills` random latent skills and embeds the hidden vectors.
 /// The t-SNE settings are checked against the number of points before anything is rolled out.
 pub fn fig8_data(module: &mut PretrainedModule, config: &Fig8Config) -> Result<Fig8Data, FigureError> {
+    check_rollout_size("Fig. 8", config.skills, config.steps.unwrap_or(0))?;
     let points = match config.points {
-        HiddenPoints::MeanOverRollout => config.skills,
-        HiddenPoints::States(k) => config.skills * k,
+        HiddenPoints::MeanOverRollout => Some(config.skills),
+        HiddenPoints::States(k) => config.skills.checked_mul(k),
     };
-    if points == 0 {
-        return Err(FigureError::Spec("Fig. 8: at least one skill and one point per skill are needed".into()));
-    }
+    let points = match points {
+        Some(0) => {
+            return Err(FigureError::Spec("Fig. 8: at least one skill and one point per skill are needed".into()));
+        }
+        Some(n) if n <= MAX_FIG8_POINTS => n,
+        _ => {
+            let why = format!("Fig. 8: more than {MAX_FIG8_POINTS} points (skills × points per skill)");
+            return Err(FigureError::Spec(why));
+        }
+    };
     let tsne_error = |source| FigureError::Tsne { what: format!("Fig. 8 ({points} points)"), source };
     let max = crate::report::tsne::max_perplexity(points);
     if !(config.tsne.perplexity >= 1.0 && config.tsne.perplexity < max) {
@@ -450,7 +475,7 @@ pub fn table5_name(p: &ActivityParams) -> &'static str {
 pub fn motor_rewards(module: &mut PretrainedModule, config: &Fig9Config) -> Result<Vec<f64>, SkillError> {
     let env = basic_env_for(module, config.steps)?;
     let mut roller = Roller { env, seed: config.seed, episode: 0 };
-    let mut rewards = Vec::with_capacity(config.skills * config.steps);
+    let mut rewards = Vec::with_capacity(config.skills.saturating_mul(config.steps).min(MAX_FIG9_SAMPLES));
     for z in latent_skills(config.skills, module.skill_dim(), config.seed) {
         rewards.extend(roller.roll_out(module, &z, config.steps, true, false)?.rewards);
     }
@@ -465,6 +490,11 @@ pub fn fig9_groups(runs: &[PathBuf], config: &Fig9Config) -> Result<(String, Vec
     }
     if config.skills == 0 || config.steps == 0 {
         return Err(FigureError::Spec("Fig. 9: skills and steps must be > 0".into()));
+    }
+    check_rollout_size("Fig. 9", config.skills, config.steps)?;
+    if config.skills.saturating_mul(config.steps) > MAX_FIG9_SAMPLES {
+        let why = format!("Fig. 9: skills × steps = {} × {}, at most {MAX_FIG9_SAMPLES}", config.skills, config.steps);
+        return Err(FigureError::Spec(why));
     }
     // Every module is loaded and checked before any is rolled out.
     let modules = runs.iter().map(|run| load_module(run)).collect::<Result<Vec<_>, _>>()?;

@@ -63,6 +63,13 @@ pub fn high_level_agent(run: &HrlRun) -> Result<HighLevel, TrainError> {
     let c = &run.config;
     c.validate()?;
     let (s, se, dz, k) = (run.obs_dim, run.task_features_dim, run.skill_dim, c.k);
+    // A run record or checkpoint gives these; the towers are sized from them.
+    let max = crate::rl::sac::MAX_DIM;
+    if s > max || se > max || dz > max {
+        let value = format!("{s}/{se}/{dz}");
+        let why = "at most 2^20 each";
+        return Err(TrainError::Sac(SacError::BadConfig { name: "obs_dim/task_features_dim/skill_dim", value, why }));
+    }
     let main = TowerShape { width: c.sac.hidden_width, depth: c.sac.hidden_depth };
     let side = TowerShape { width: c.task_tower_width, depth: c.task_tower_depth };
     let sac_err = |e| TrainError::Sac(SacError::Nn(e));

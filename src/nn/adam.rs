@@ -94,9 +94,10 @@ impl Adam {
     /// (element-wise, so the result is the same).
     pub fn step_par(&mut self, params: &mut [f32], grads: &[f32], par: Par) {
         assert!(params.len() == self.m.len() && grads.len() == self.m.len(), "Adam: length mismatch");
-        self.t += 1;
+        self.t = self.t.saturating_add(1);
         let c = &self.config;
-        let t = self.t as i32;
+        // Past 2^31 steps β^t is 0 in f64 either way; a checkpoint may give any count.
+        let t = self.t.min(i32::MAX as u64) as i32;
         let step_size = (c.lr / (1.0 - c.beta1.powi(t))) as f32;
         let inv_sqrt_bc2 = (1.0 / (1.0 - c.beta2.powi(t)).sqrt()) as f32;
         // 1 − β in f64 first: `1.0 - 0.999f32` is off by 5·10⁻⁵ relative.

@@ -28,6 +28,15 @@ pub fn nice_step(span: f64, target: usize) -> f64 {
     nice * magnitude
 }
 
+/// The multiples of `step` in `[lo, hi]`, counted rather than summed: a step below the ulp of the
+/// range's values (a range such as 10¹⁸ to 10¹⁸ + 256) gives a few ticks, never an endless loop.
+pub fn ticks(lo: f64, hi: f64, step: f64) -> impl Iterator<Item = f64> {
+    let first = (lo / step).ceil();
+    let count =
+        if first.is_finite() && hi.is_finite() { ((hi / step).floor() - first).clamp(-1.0, 100.0) } else { -1.0 };
+    (0..=count as i64).map(move |k| (first + k as f64) * step).filter(move |&x| x <= hi)
+}
+
 /// A tick label: thousands as `k`, millions as `M`, and only the decimals the step needs.
 pub(crate) fn tick_label(v: f64, step: f64) -> String {
     let (scaled, suffix, step) = if step >= 1e6 {
@@ -124,14 +133,12 @@ impl Frame {
         match x_ticks {
             XTicks::Numeric => {
                 let step = nice_step(self.x.1 - self.x.0, 6);
-                let mut x = (self.x.0 / step).ceil() * step;
-                while x <= self.x.1 {
+                for x in ticks(self.x.0, self.x.1, step) {
                     let p = self.px(x);
                     canvas.vline(p, 1.0, top as i64, bottom as i64, grid, 1.0);
                     let label = tick_label(x, step);
                     let (tw, _) = font::text_size(&label, 1);
                     font::draw_text(canvas, p.round() as i64 - tw as i64 / 2, bottom as i64 + 6, &label, 1, ink);
-                    x += step;
                 }
             }
             XTicks::Log10 => {
@@ -164,14 +171,12 @@ impl Frame {
             }
         }
         let step = nice_step(self.y.1 - self.y.0, 5);
-        let mut y = (self.y.0 / step).ceil() * step;
-        while y <= self.y.1 {
+        for y in ticks(self.y.0, self.y.1, step) {
             let p = self.py(y).round() as i64;
             canvas.fill_rect(left as i64, p, right as i64, p + 1, grid, 1.0);
             let label = tick_label(y, step);
             let (tw, th) = font::text_size(&label, 1);
             font::draw_text(canvas, left as i64 - 6 - tw as i64, p - th as i64 / 2, &label, 1, ink);
-            y += step;
         }
         canvas.fill_rect(left as i64, bottom as i64, right as i64 + 1, bottom as i64 + 1, ink, 1.0);
         canvas.fill_rect(left as i64, top as i64, left as i64 + 1, bottom as i64 + 1, ink, 1.0);
@@ -242,16 +247,14 @@ pub(crate) fn draw_color_bar(
     canvas.fill_rect(x0 + w, t, x0 + w + 1, b + 1, ink, 1.0);
     let (lo, hi) = range;
     let step = nice_step(hi - lo, 5);
-    let mut v = (lo / step).ceil() * step;
     let mut widest = 0;
-    while v <= hi + 1e-9 * step {
+    for v in ticks(lo, hi + 1e-9 * step, step) {
         let p = (bottom - (v - lo) / (hi - lo) * (bottom - top)).round() as i64;
         canvas.fill_rect(x0 + w, p, x0 + w + 4, p + 1, ink, 1.0);
         let text = tick_label(v, step);
         let (tw, th) = font::text_size(&text, 1);
         widest = widest.max(tw as i64);
         font::draw_text(canvas, x0 + w + 6, p - th as i64 / 2, &text, 1, ink);
-        v += step;
     }
     let (tw, _) = font::text_size(label, 1);
     font::draw_text_up(canvas, x0 + w + 12 + widest, ((top + bottom) / 2.0) as i64 + tw as i64 / 2, label, 1, ink);
@@ -269,6 +272,18 @@ mod tests {
         let lum = |c: [u8; 3]| 0.3 * c[0] as f64 + 0.59 * c[1] as f64 + 0.11 * c[2] as f64;
         let l: Vec<f64> = (0..=10).map(|i| lum(viridis(i as f64 / 10.0))).collect();
         assert!(l.windows(2).all(|w| w[1] > w[0]), "brightness rises along the scale: {l:?}");
+    }
+
+    #[test]
+    fn ticks_are_the_steps_multiples_in_range_even_below_the_ulp() {
+        let t: Vec<f64> = ticks(-0.3, 1.0, 0.5).collect();
+        assert_eq!(t, vec![0.0, 0.5, 1.0]);
+        // 10¹⁸ + 50 is 10¹⁸ in f64: adding the step never advanced, so the old loop did not end.
+        let (lo, hi) = (1.0e18, 1.0e18 + 256.0);
+        let step = nice_step(hi - lo, 6);
+        let t: Vec<f64> = ticks(lo, hi, step).collect();
+        assert!(!t.is_empty() && t.len() <= 101 && t.iter().all(|&x| (lo..=hi).contains(&x)), "{t:?}");
+        assert_eq!(ticks(0.0, f64::NAN, 1.0).count(), 0);
     }
 
     #[test]

@@ -140,8 +140,9 @@ pub fn decode(bytes: &[u8]) -> Result<Decoded, TensorFileError> {
         serde_json::from_slice(&bytes[8..8 + n]).map_err(|e| bad(format!("header JSON: {e}")))?;
     let data = &bytes[8 + n..];
     let mut metadata = BTreeMap::new();
-    let mut ranges = Vec::new();
-    let mut tensors = BTreeMap::new();
+    // (begin, end, name, shape) of every tensor, checked to tile the data section before any is
+    // copied: a hostile header naming one large range many times must not allocate many copies.
+    let mut entries = Vec::new();
     for (name, entry) in &header {
         if name == "__metadata__" {
             let m = entry.as_object().ok_or_else(|| bad("__metadata__ is not an object".into()))?;
@@ -176,14 +177,11 @@ pub fn decode(bytes: &[u8]) -> Result<Decoded, TensorFileError> {
                 data.len()
             )));
         }
-        let values: Vec<f32> =
-            data[begin..end].chunks_exact(4).map(|b| f32::from_le_bytes(b.try_into().expect("4 bytes"))).collect();
-        ranges.push((begin, end, name.clone()));
-        tensors.insert(name.clone(), Tensor { shape, data: values });
+        entries.push((begin, end, name.clone(), shape));
     }
-    ranges.sort();
+    entries.sort();
     let mut at = 0;
-    for (begin, end, name) in &ranges {
+    for (begin, end, name, _) in &entries {
         if *begin != at {
             return Err(bad(format!("tensor {name} starts at {begin}, expected {at} (gap or overlap)")));
         }
@@ -192,6 +190,14 @@ pub fn decode(bytes: &[u8]) -> Result<Decoded, TensorFileError> {
     if at != data.len() {
         return Err(bad(format!("{} trailing bytes after the last tensor", data.len() - at)));
     }
+    let tensors: BTreeMap<String, Tensor> = entries
+        .into_iter()
+        .map(|(begin, end, name, shape)| {
+            let values =
+                data[begin..end].chunks_exact(4).map(|b| f32::from_le_bytes(b.try_into().expect("4 bytes"))).collect();
+            (name, Tensor { shape, data: values })
+        })
+        .collect();
     // Files of this version carry a checksum per tensor; older ones (no marker) are read as they are.
     let checked = metadata.contains_key(CRC_MARKER);
     for (name, t) in &tensors {
@@ -257,6 +263,21 @@ mod tests {
         let bytes = encode(&[TensorRef { name: "w".into(), shape: vec![3], data: &nan }], &BTreeMap::new());
         let err = decode(&bytes).unwrap_err();
         assert!(matches!(&err, TensorFileError::NonFinite { tensor, index: 1, .. } if tensor == "w"), "{err}");
+    }
+
+    #[test]
+    fn a_header_naming_one_range_many_times_is_refused_as_an_overlap() {
+        // Many tensors over the same bytes: refused on the header alone, before any is copied.
+        let data_len = 4 * 1024;
+        let entries: Vec<String> = (0..1000)
+            .map(|i| format!("\"t{i}\":{{\"dtype\":\"F32\",\"shape\":[1024],\"data_offsets\":[0,{data_len}]}}"))
+            .collect();
+        let header = format!("{{{}}}", entries.join(","));
+        let mut bytes = (header.len() as u64).to_le_bytes().to_vec();
+        bytes.extend_from_slice(header.as_bytes());
+        bytes.resize(bytes.len() + data_len, 0);
+        let err = decode(&bytes).unwrap_err();
+        assert!(matches!(&err, TensorFileError::Malformed(why) if why.contains("overlap")), "{err}");
     }
 
     #[test]

@@ -290,6 +290,14 @@ impl PretrainedModule {
         if manifest.method != c.method {
             return Err(bad(format!("method is {}, its config says {}", manifest.method, c.method)));
         }
+        // The networks are built from these before they are compared with the robot.
+        let dims =
+            [("obs_dim", manifest.obs_dim), ("action_dim", manifest.action_dim), ("feature_dim", manifest.feature_dim)];
+        for (what, dim) in dims {
+            if !(1..=crate::rl::sac::MAX_DIM).contains(&dim) {
+                return Err(bad(format!("{what} is {dim}, not in 1..={}", crate::rl::sac::MAX_DIM)));
+            }
+        }
         Ok(manifest)
     }
 

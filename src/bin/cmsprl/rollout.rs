@@ -76,7 +76,7 @@ pub fn rollout(args: RolloutArgs) -> CliResult {
     let t0 = Instant::now();
     for _ in 0..steps {
         if needs_reset {
-            let r = env.reset(seed + episodes as u64)?;
+            let r = env.reset(seed.wrapping_add(episodes as u64))?;
             obs = [r.obs, r.task_features].concat();
             policy.reset();
             start_x = env.sim().world().torso_pose().translation.x;

@@ -52,7 +52,7 @@ impl Grid {
                 left += self.estimate_seconds(s);
             }
         }
-        let jobs = jobs.max(1);
+        let jobs = jobs.clamp(1, super::running::MAX_JOBS);
         let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
         let slowdown = side_by_side_slowdown(jobs, self.file.threads, cores);
         out.push_str(&format!(
@@ -251,7 +251,10 @@ mod tests {
     use std::path::PathBuf;
 
     fn grid(text: &str) -> (Grid, PathBuf) {
-        let dir = std::env::temp_dir().join(format!("cmsprl-unit-grid-{}-{}", std::process::id(), text.len()));
+        // One folder per call: tests running side by side with the same file must not share one.
+        static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+        let call = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let dir = std::env::temp_dir().join(format!("cmsprl-unit-grid-{}-{call}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("g.toml");

@@ -232,6 +232,17 @@ impl Grid {
         if file.eval_episodes == 0 || file.threads == 0 {
             return Err(bad("eval_episodes and threads must be > 0".into()));
         }
+        if file.eval_episodes > 1_000_000 || file.threads > 256 {
+            let (e, t) = (file.eval_episodes, file.threads);
+            return Err(bad(format!("eval_episodes = {e}, threads = {t}: at most 10⁶ episodes and 256 threads")));
+        }
+        // A task stage's seed is 1000·p + t, one per (pre-training seed, task seed) pair.
+        if let Some(t) = file.task_seeds.iter().find(|&&t| t >= 1000) {
+            return Err(bad(format!("task_seeds: {t} is not below 1000 (seed 1000·p + t would repeat a cell's)")));
+        }
+        if let Some(p) = file.pretrain_seeds.iter().find(|&&p| p > u64::MAX / 1000 - 1) {
+            return Err(bad(format!("pretrain_seeds: {p} is too large (a task seed is 1000·p + t)")));
+        }
         if let Some(robot) = file.robot.keys().find(|r| !file.robots.contains(r)) {
             return Err(bad(format!("[robot.{robot}]: {robot} is not in robots")));
         }
@@ -403,10 +414,21 @@ mod tests {
         let StageKind::Task { spec, .. } = &task.kind else { unreachable!() };
         assert_eq!(spec.config.run.seed, 1000 + 2, "seed 1000 p + t");
         assert!(g.stages[position("task-walker-hurdles-sac-p0-t2")].deps.is_empty());
+        // Past the thread limit, refused before any stage starts.
+        let err = g.run(1_000_000, &|_| {}).unwrap_err().to_string();
+        assert!(err.contains("--jobs 1000000"), "{err}");
         assert_eq!(g.stages[position("eval-walker-hurdles-sac-p0-t2")].deps, ["task-walker-hurdles-sac-p0-t2"]);
         // A task no robot of the grid runs on is skipped, an unknown method named.
         let bad = text.replace("\"sac\", \"cms-prl\"", "\"sac\", \"ppo\"");
         let err = Grid::expand(toml::from_str(&bad).unwrap(), Path::new("g.toml"), Path::new("r"), Path::new("s"));
         assert!(err.unwrap_err().to_string().contains("ppo"));
+        // A task seed of 1000 would give cell (p0, t1000) the seed of cell (p1, t0): refused.
+        let clash = text.replace("task_seeds = [2]", "task_seeds = [2, 1000]");
+        let err = Grid::expand(toml::from_str(&clash).unwrap(), Path::new("g.toml"), Path::new("r"), Path::new("s"));
+        let err = err.unwrap_err().to_string();
+        assert!(err.contains("g.toml") && err.contains("task_seeds: 1000"), "{err}");
+        let many = format!("{text}eval_episodes = 2000000\n");
+        let err = Grid::expand(toml::from_str(&many).unwrap(), Path::new("g.toml"), Path::new("r"), Path::new("s"));
+        assert!(err.unwrap_err().to_string().contains("eval_episodes = 2000000"));
     }
 }

@@ -11,6 +11,9 @@ use crate::experiment::ExperimentError;
 use crate::experiment::record::{self, StageRecord};
 use crate::experiment::task_run::{evaluate_task_run, train_task};
 
+/// The most stages `grid --jobs` runs side by side (each is a thread).
+pub const MAX_JOBS: usize = 256;
+
 impl Grid {
     /// Runs one stage (its dependencies must be done), resuming it when it has a checkpoint, and
     /// writes its record. `log` gets a line now and then.
@@ -122,6 +125,9 @@ impl Grid {
     /// Runs every stage not done yet, `jobs` side by side, each as soon as its dependencies are done.
     /// Stops starting stages at the first failure and returns it (the others run to their end).
     pub fn run(&self, jobs: usize, log: &(dyn Fn(&str) + Sync)) -> Result<(), ExperimentError> {
+        if jobs > MAX_JOBS {
+            return Err(ExperimentError::Spec(format!("--jobs {jobs}: at most {MAX_JOBS} stages side by side")));
+        }
         let published = self.publish_finished()?;
         if published > 0 {
             log(&format!("wrote the records of {published} finished stages under {}", self.records.display()));

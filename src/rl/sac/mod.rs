@@ -200,15 +200,19 @@ fn check_finite(what: &'static str, value: f64) -> Result<f64, SacError> {
 }
 
 fn check_dims(obs_dim: usize, action_dim: usize) -> Result<(), SacError> {
+    let value = format!("{obs_dim}/{action_dim}");
     if obs_dim == 0 || action_dim == 0 {
-        return Err(SacError::BadConfig {
-            name: "obs_dim/action_dim",
-            value: format!("{obs_dim}/{action_dim}"),
-            why: "must be > 0",
-        });
+        return Err(SacError::BadConfig { name: "obs_dim/action_dim", value, why: "must be > 0" });
+    }
+    // A checkpoint's manifest gives these before they are compared with an environment.
+    if obs_dim > MAX_DIM || action_dim > MAX_DIM {
+        return Err(SacError::BadConfig { name: "obs_dim/action_dim", value, why: "at most 2^20 each" });
     }
     Ok(())
 }
+
+/// The widest observation or action an agent is built for (far past any robot's).
+pub const MAX_DIM: usize = 1 << 20;
 
 impl Sac<Mlp> {
     /// A fresh agent with networks of `config.hidden_depth × config.hidden_width` (D2RL, or plain

@@ -305,8 +305,25 @@ impl Pretrainer {
             ))
             .into());
         }
-        // The pending episode's transitions come back as tensors of the sizes its state gives.
+        // The pending episode's transitions come back as tensors of the sizes its state gives, so
+        // those sizes are checked against the config before anything is allocated.
         let pending = state.collector.as_ref().and_then(|c| c.pending.as_ref());
+        if let Some(p) = pending {
+            let refuse = |field: &str, value: String, want: String| -> SkillError {
+                let at = manifest_path.display();
+                CheckpointError::BadManifest(format!("{at}: job.collector.pending.{field} is {value}, {want}")).into()
+            };
+            if !(1..=config.horizon).contains(&p.steps) {
+                return Err(refuse("steps", p.steps.to_string(), format!("not in 1..={}", config.horizon)));
+            }
+            if p.z >= config.num_skills {
+                return Err(refuse("z", p.z.to_string(), format!("not below num_skills = {}", config.num_skills)));
+            }
+            if p.skill.len() != config.skill_dim {
+                let found = format!("{} values long", p.skill.len());
+                return Err(refuse("skill", found, format!("not skill_dim = {}", config.skill_dim)));
+            }
+        }
         let mut terminated = vec![0.0f32; pending.map_or(0, |p| p.steps)];
         let widths = (job.env.obs_dim() + config.skill_dim, job.env.action_dim(), EXTRA_PHI + job.env.feature_dim());
         let mut slots = job.encoder.learner_mut().checkpoint_slots("encoder");
@@ -350,6 +367,28 @@ impl Pretrainer {
                 manifest_path.display()
             ))
         })?;
+        // Each stored transition's skill z indexes the discriminator's output: a corrupt one is
+        // refused here, not met as an index out of bounds at the next update.
+        if job.discriminator.is_some() {
+            let pending_extra = job.collector.as_ref().and_then(|c| c.pending.as_ref()).map(|r| &r.extra[..]);
+            let sources = [("replay.extra", &job.replay.extra[..]), ("pending.extra", pending_extra.unwrap_or(&[]))];
+            for (what, extra) in sources {
+                let width = job.replay.extra_dim();
+                if let Some((row, z)) = extra
+                    .chunks_exact(width)
+                    .map(|e| e[EXTRA_Z])
+                    .enumerate()
+                    .find(|&(_, z)| !(z >= 0.0 && z.fract() == 0.0 && (z as usize) < config.num_skills))
+                {
+                    return Err(CheckpointError::BadManifest(format!(
+                        "{}: {what} row {row} holds skill {z}, not one of the {} skills",
+                        dir.display(),
+                        config.num_skills
+                    ))
+                    .into());
+                }
+            }
+        }
         job.encoder.learner_mut().set_adam_steps(state.encoder_adam_steps);
         let steps = |name: &'static str, t: Option<u64>| {
             t.ok_or_else(|| CheckpointError::BadManifest(format!("{}: job.{name} missing", manifest_path.display())))
