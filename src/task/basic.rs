@@ -61,7 +61,8 @@ impl BasicEnv {
         if config.horizon == 0 {
             return Err(EnvError::Setup("horizon must be at least 1 control step".into()));
         }
-        let sim = RobotSim::new(model, Terrain::flat(), config.sim.clone());
+        let sim = RobotSim::try_new(model, Terrain::flat(), config.sim.clone())
+            .map_err(|e| EnvError::Setup(e.to_string()))?;
         Ok(BasicEnv { sim, config, episode: Episode::default(), obs: Vec::new() })
     }
 }

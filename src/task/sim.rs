@@ -11,7 +11,7 @@ use rand_distr::{Distribution, StandardNormal};
 
 use super::course::TerrainKind;
 use crate::env::{EnvError, RobotStep, Step, StepInfo};
-use crate::physics::{ObservationBuffers, State, StateError, Terrain, World, WorldOptions};
+use crate::physics::{InsertError, ObservationBuffers, State, StateError, Terrain, World, WorldOptions};
 use crate::robot::{RobotModel, Root};
 
 /// Reset noise and blow-up bound (docs/tasks.md "Reset noise" and "Physics blow-up").
@@ -52,13 +52,22 @@ pub struct RobotSim {
 }
 
 impl RobotSim {
+    /// The robot on `terrain`.
+    ///
+    /// # Panics
+    /// If rapier refuses one of the model's joints; [`Self::try_new`] says so instead.
     pub fn new(model: Arc<RobotModel>, terrain: Terrain, config: SimConfig) -> Self {
-        RobotSim {
-            world: World::new(model, terrain, WorldOptions::default()),
+        Self::try_new(model, terrain, config).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    /// The robot on `terrain`, or why rapier cannot take it.
+    pub fn try_new(model: Arc<RobotModel>, terrain: Terrain, config: SimConfig) -> Result<Self, InsertError> {
+        Ok(RobotSim {
+            world: World::try_new(model, terrain, WorldOptions::default())?,
             config,
             buffers: ObservationBuffers::default(),
             rng: ChaCha8Rng::seed_from_u64(0),
-        }
+        })
     }
 
     pub fn world(&self) -> &World {

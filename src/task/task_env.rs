@@ -55,10 +55,10 @@ impl TaskEnv {
     /// `task`: a built-in task name or a task file; `model`: the robot.
     pub fn new(model: Arc<RobotModel>, task: &str) -> Result<Self, EnvError> {
         let spec = TaskSpec::load(task, &model.name).map_err(|e| EnvError::Setup(e.to_string()))?;
-        Ok(Self::from_spec(model, spec))
+        Self::from_spec(model, spec)
     }
 
-    pub fn from_spec(model: Arc<RobotModel>, spec: TaskSpec) -> Self {
+    pub fn from_spec(model: Arc<RobotModel>, spec: TaskSpec) -> Result<Self, EnvError> {
         let height_index = match model.root {
             // s drops root x (planar) or x and y (free): z is the first root entry left.
             Root::Planar { x, z, .. } => Some(if x < z { z - 1 } else { z }),
@@ -68,8 +68,9 @@ impl TaskEnv {
         let mut rng = ChaCha8Rng::seed_from_u64(COURSE_STREAM);
         let walls = matches!(model.root, Root::Free { .. });
         let course = Course::generate(&spec, &mut rng, walls);
-        let sim = RobotSim::new(model, course.terrain.clone(), SimConfig::default());
-        TaskEnv {
+        let sim = RobotSim::try_new(model, course.terrain.clone(), SimConfig::default())
+            .map_err(|e| EnvError::Setup(e.to_string()))?;
+        Ok(TaskEnv {
             sim,
             spec,
             course,
@@ -79,7 +80,7 @@ impl TaskEnv {
             obs: Vec::new(),
             features: Vec::new(),
             height_index,
-        }
+        })
     }
 
     pub fn spec(&self) -> &TaskSpec {
