@@ -394,7 +394,23 @@ fn records_outlive_the_run_folders_and_only_a_matching_record_counts() {
         "{}",
         t.caption
     );
+    std::fs::write(pretrain.join("run.json"), original.clone()).unwrap();
+
+    // A local pre-training run that is another run than the stage's (here its seed edited) is not
+    // the module a task drives while the committed record is the stage's.
+    let text = String::from_utf8(original.clone()).unwrap();
+    std::fs::write(pretrain.join("run.json"), text.replace("\"seed\": 0", "\"seed\": 7")).unwrap();
+    let other = grid(&dir, QUICK);
+    let StageKind::Task { spec, .. } = &other.stage("task-cheetah-hurdles-cms-prl-p0-t0").unwrap().kind else { panic!() };
+    assert_eq!(spec.skills.as_deref(), Some(other.records.join("pretrain-cheetah-cms-prl-p0").as_path()));
     std::fs::write(pretrain.join("run.json"), original).unwrap();
+    // The task config changed after the grid ran: its run folder holds another run, so neither the
+    // task nor its earlier evaluation is done, and the table leaves the cell blank.
+    let changed =
+        grid(&dir, &QUICK.replace("[task]\npreset = \"quick\"", "[task]\npreset = \"default\"\nepisodes = 4"));
+    let eval = changed.stage("eval-cheetah-hurdles-cms-prl-p0-t0").unwrap();
+    assert_eq!(changed.status(eval), StageStatus::Missing);
+    assert!(cells(&changed).ends_with("cheetah,hurdles,,,,,,,,,\n"), "{}", cells(&changed));
 
     // The machine is gone: every stage is done from its record alone, and the tables are the same.
     std::fs::remove_dir_all(dir.join("runs")).unwrap();

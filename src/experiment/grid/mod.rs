@@ -277,8 +277,8 @@ impl Grid {
                             let (task_method, skills, deps) = match method {
                                 GridMethod::Sac => (TaskMethod::Sac, None, vec![]),
                                 GridMethod::Skills(_) => {
-                                    let skills = module_folder(&root.join(&pretrain_id), &records.join(&pretrain_id));
-                                    (TaskMethod::Hrl, Some(skills), vec![pretrain_id])
+                                    // The run folder to come; pointed at the finished module below.
+                                    (TaskMethod::Hrl, Some(root.join(&pretrain_id)), vec![pretrain_id])
                                 }
                             };
                             let mut config = task_config.clone().with_seed(1000 * p + t);
@@ -308,7 +308,28 @@ impl Grid {
         if let Some(dup) = stages.iter().find(|s| !seen.insert(s.id.clone())) {
             return Err(bad(format!("stage {} appears twice (a robot, task, method or seed listed twice?)", dup.id)));
         }
-        Ok(Self { file, path: path.to_path_buf(), root, records, stages })
+        let mut grid = Self { file, path: path.to_path_buf(), root, records, stages };
+        grid.point_tasks_at_finished_modules();
+        Ok(grid)
+    }
+
+    /// Each task stage drives the module its pre-training stage finished: the run folder on this
+    /// machine when the run is done there, else the committed record. A local run of another
+    /// identity or short of the budget is never driven while a finished one is at hand; with none
+    /// finished, the run folder the pre-training stage will fill.
+    fn point_tasks_at_finished_modules(&mut self) {
+        let finished: BTreeMap<String, PathBuf> = self
+            .stages
+            .iter()
+            .filter(|s| matches!(s.kind, StageKind::Pretrain { .. }))
+            .map(|s| (s.id.clone(), self.finished_folder(s).unwrap_or(&s.folder).to_path_buf()))
+            .collect();
+        for stage in &mut self.stages {
+            let StageKind::Task { spec, .. } = &mut stage.kind else { continue };
+            if let (Some(skills), Some(folder)) = (spec.skills.as_mut(), stage.deps.first().and_then(|d| finished.get(d))) {
+                *skills = folder.clone();
+            }
+        }
     }
 
     /// The grid restricted to the robots, tasks and methods named (`None`: all of the file's), each
@@ -380,13 +401,6 @@ fn task_config(file: &GridFile, over: &RobotBudget) -> Result<HrlConfig, String>
     c.sac.precision = file.precision.unwrap_or(c.sac.precision);
     c.validate().map_err(|e| e.to_string())?;
     Ok(c)
-}
-
-/// The pre-training run folder whose module a task stage drives: the run on this machine when its
-/// module is here, else the committed record when its module is there, else the run (still to come).
-fn module_folder(run: &Path, record: &Path) -> PathBuf {
-    let has_module = |dir: &Path| dir.join("motor_primitives/manifest.json").is_file();
-    if !has_module(run) && has_module(record) { record.to_path_buf() } else { run.to_path_buf() }
 }
 
 #[cfg(test)]

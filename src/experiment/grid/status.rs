@@ -112,6 +112,22 @@ impl Grid {
                 }
             },
             StageKind::Eval { episodes } => {
+                // An evaluation is of its task run as that run stands here: a run short of its
+                // budget, or one of another identity (another config, seed or module), makes its
+                // earlier evaluation stale. (A folder holding only an evaluation, its checkpoint
+                // pruned, keeps it.)
+                let task = stage.deps.first().and_then(|d| self.stage(d));
+                let stale = task.is_some_and(|t| match &t.kind {
+                    StageKind::Task { spec, .. } => {
+                        let other_run = t.folder.join("run.json").is_file()
+                            && spec.identity().differs_from_record(&t.folder).is_some();
+                        other_run || self.local_status(t) == StageStatus::Partial
+                    }
+                    _ => false,
+                });
+                if stale {
+                    return StageStatus::Missing;
+                }
                 let eval = stage.folder.join("eval.json");
                 let report = read_eval(&eval).ok();
                 let modified = |p: &Path| std::fs::metadata(p).and_then(|m| m.modified()).ok();
