@@ -304,6 +304,17 @@ fn a_resume_keeps_collect_ahead_and_says_when_its_budget_is_already_spent() {
     let out = run(&dir, &[&args("2")[..], &["--resume"]].concat());
     assert!(out.contains("already done 3 episodes, more than the 2 asked for"), "{out}");
     assert!(out.contains("3/2 episodes"), "{out}");
+    // With no budget given a resume goes on to the budget the run recorded (2), not the preset's 12;
+    // so does the SAC baseline's (its steps), not the preset's episodes.
+    run(&dir, &args("2").map(|a| if a == "ca" { "kb" } else { a }));
+    let out = run(&dir, &["pretrain", "--preset", "quick", "--name", "kb", "--resume"]);
+    assert!(out.contains("resuming to the budget the run recorded (episodes = 2)"), "{out}");
+    let manifest = cmsprl::rl::checkpoint::read_manifest(&dir.join("runs/kb/checkpoint")).unwrap();
+    assert_eq!(manifest.progress.episodes, 2);
+    let sac = ["train", "--robot", "walker", "--task", "gaps", "--method", "sac", "--preset", "quick", "--name", "s"];
+    run(&dir, &[&sac[..], &["--steps", "40"]].concat());
+    let out = run(&dir, &[&sac[..], &["--resume"]].concat());
+    assert!(out.contains("resuming to the budget the run recorded (total_steps = 40)"), "{out}");
     std::fs::remove_dir_all(&dir).ok();
 }
 

@@ -19,7 +19,8 @@ pub struct RunArgs {
     #[arg(long)]
     pub name: Option<String>,
     /// Continue runs/<name> from its last checkpoint, exactly as if it had not stopped. A resume may
-    /// change the budget (--episodes, --steps) and --threads, nothing else.
+    /// change the budget (--episodes, --steps) and --threads, nothing else; given no budget, it keeps
+    /// the one the run recorded.
     #[arg(long)]
     pub resume: bool,
     /// Threads per update (the numbers do not depend on it; 2 uses both cores of a 2-core machine).
@@ -76,6 +77,41 @@ impl RunArgs {
             config.settings_mut().threads = n;
         }
         Ok(config)
+    }
+
+    /// On `--resume` with no budget given (no budget flag, no --config file), the budget the run's
+    /// `run.json` recorded (the last command that ran it), so a resume goes on to where the run was
+    /// going, not to the preset's budget: `train … --steps 100000`, stopped and resumed by
+    /// `train … --resume`, stops at 100,000 steps. `fields` pairs each budget field of the record
+    /// with the config field it came from. Says which budget it kept.
+    pub fn keep_recorded_budget<T: serde::Serialize + serde::de::DeserializeOwned>(
+        &self,
+        config: &mut T,
+        folder: &Path,
+        budget_given: bool,
+        fields: &[(&str, &str)],
+    ) -> CliResult {
+        if !self.resume || budget_given || self.config.is_some() {
+            return Ok(());
+        }
+        // No record: the resume itself says there is nothing to resume.
+        let Some((record, _)) = cmsprl::run::folder::read_record(folder)? else { return Ok(()) };
+        let mut merged = serde_json::to_value(&*config)?;
+        let mut kept = Vec::new();
+        for &(recorded, field) in fields {
+            if let (Some(value), Some(slot)) = (record.get(recorded), merged.get_mut(field))
+                && slot != value
+            {
+                kept.push(format!("{field} = {value}"));
+                *slot = value.clone();
+            }
+        }
+        *config = serde_json::from_value(merged)
+            .map_err(|e| format!("{}: its budget: {e}", folder.join("run.json").display()))?;
+        if !kept.is_empty() {
+            eprintln!("resuming to the budget the run recorded ({}); give it again to change it", kept.join(", "));
+        }
+        Ok(())
     }
 }
 

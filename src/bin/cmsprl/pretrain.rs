@@ -137,6 +137,7 @@ pub fn pretrain(args: PretrainArgs) -> CliResult {
     // (which may change the budget) continues the preset's folder unless --name says otherwise.
     let budget = episodes.filter(|_| !run.resume);
     let folder = run.folder(pretrain_run_name(method, &robot, preset, budget, activity.as_deref(), seed))?;
+    run.keep_recorded_budget(&mut config, &folder, episodes.is_some(), &[("episodes", "episodes")])?;
     // A resume without --collect-ahead keeps the run's setting, as its record says (the flag can only
     // switch it on; a run that did not collect ahead is refused if a resume asks it to).
     if run.resume

@@ -130,8 +130,9 @@ pub fn train_sac(args: TrainSacArgs) -> CliResult {
     set(&mut config.run.seed, args.seed);
     args.run.set_precision(&mut config.sac);
     config.validate()?;
-    let spec = SacRunSpec { robot: args.robot, horizon: args.horizon, config };
+    let mut spec = SacRunSpec { robot: args.robot, horizon: args.horizon, config };
     let run = args.run.folder(spec.default_name())?;
+    args.run.keep_recorded_budget(&mut spec.config, &run, args.steps.is_some(), &[("steps", "total_steps")])?;
     let mut bar = Progress::new(spec.config.total_steps, "steps")?;
     let mut on_row = |row: &EpisodeRow| {
         let eval = row.eval_forward_velocity.map_or(String::new(), |v| format!(" eval speed {v:.2} m/s"));
@@ -170,8 +171,10 @@ pub fn train(args: TrainArgs) -> CliResult {
     set(&mut config.updates_per, updates_per);
     set(&mut config.run.seed, seed);
     run.set_precision(&mut config.sac);
-    let spec = TaskRunSpec { robot, task, method, skills, config, preset: preset.name().into() };
+    let mut spec = TaskRunSpec { robot, task, method, skills, config, preset: preset.name().into() };
     let folder = run.folder(spec.default_name())?;
+    let budget = [("episodes", "episodes"), ("total_steps", "total_steps")];
+    run.keep_recorded_budget(&mut spec.config, &folder, episodes.is_some() || steps.is_some(), &budget)?;
     let (total, unit) = spec.budget();
     let mut bar = Progress::new(total, unit)?;
     let mut on_row = |row: &EpisodeRow| {
