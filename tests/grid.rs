@@ -401,7 +401,9 @@ fn records_outlive_the_run_folders_and_only_a_matching_record_counts() {
     let text = String::from_utf8(original.clone()).unwrap();
     std::fs::write(pretrain.join("run.json"), text.replace("\"seed\": 0", "\"seed\": 7")).unwrap();
     let other = grid(&dir, QUICK);
-    let StageKind::Task { spec, .. } = &other.stage("task-cheetah-hurdles-cms-prl-p0-t0").unwrap().kind else { panic!() };
+    let StageKind::Task { spec, .. } = &other.stage("task-cheetah-hurdles-cms-prl-p0-t0").unwrap().kind else {
+        panic!()
+    };
     assert_eq!(spec.skills.as_deref(), Some(other.records.join("pretrain-cheetah-cms-prl-p0").as_path()));
     std::fs::write(pretrain.join("run.json"), original).unwrap();
     // The task config changed after the grid ran: its run folder holds another run, so neither the
