@@ -286,6 +286,13 @@ fn config_files_are_bounded_as_flags_are_and_errors_name_file_and_field() {
         let err = fails(&dir, &args);
         assert!(err.contains("c.toml") && err.contains(field) && err.contains(value), "{command} {field}: {err}");
     }
+    // A method the file names and --method contradicts is refused (it ran the file's method in a
+    // folder named after the flag's); alone, the file's method names the folder.
+    std::fs::write(dir.join("c.toml"), "method = \"aps\"\nepisodes = 1\n").unwrap();
+    let err = fails(&dir, &["pretrain", "--preset", "quick", "--config", "c.toml", "--method", "diayn-c"]);
+    assert!(err.contains("--method diayn-c, but c.toml says method = aps"), "{err}");
+    run(&dir, &["pretrain", "--preset", "quick", "--config", "c.toml"]);
+    assert!(dir.join("runs/aps-cheetah-quick-seed0/motor_primitives").is_dir());
     std::fs::remove_dir_all(&dir).ok();
 }
 

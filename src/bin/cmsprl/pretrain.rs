@@ -33,8 +33,9 @@ pub struct PretrainArgs {
     /// train, eval) need them in ROS_PACKAGE_PATH too.
     #[arg(long)]
     pub package_path: Vec<PathBuf>,
-    #[arg(long, value_enum, default_value_t = Method::CmsPrl)]
-    pub method: Method,
+    /// cms-prl (the default), diayn-c, aps, no-sd, no-activity-reward; or the --config file's `method`.
+    #[arg(long, value_enum)]
+    pub method: Option<Method>,
     /// quick (seconds: a smoke test) | default (5–12 minutes per robot here) | paper (Table Params1: 2e5 episodes)
     #[arg(long, value_enum, default_value_t = Preset::Default)]
     pub preset: Preset,
@@ -109,7 +110,15 @@ pub fn pretrain(args: PretrainArgs) -> CliResult {
         run,
     } = args;
     add_package_path(&package_path)?;
-    let mut config = run.layered_run(PretrainConfig::preset(preset, method))?;
+    let mut config = run.layered_run(PretrainConfig::preset(preset, method.unwrap_or(Method::CmsPrl)))?;
+    // The method names the run's folder, so a flag and a file that disagree are refused, not merged.
+    if let (Some(flag), Some(file)) = (method, &run.config)
+        && config.method != flag
+    {
+        let why = format!("--method {flag}, but {} says method = {}: give one of them", file.display(), config.method);
+        return Err(why.into());
+    }
+    let method = config.method;
     if let Some(seed) = seed {
         config.run.seed = seed;
     }
