@@ -222,6 +222,13 @@ impl RunIdentity {
         let (mut given, mut unrecorded) = (Map::new(), Map::new());
         flatten("", fields, &mut given);
         flatten("", defaults, &mut unrecorded);
+        // A record from before the arithmetic was recorded ran f32, as such a config reads
+        // (`Precision::default`), not this machine's default for a new run (bf16 where it has tiles).
+        for (field, value) in unrecorded.iter_mut() {
+            if field == "precision" || field.ends_with(".precision") {
+                *value = serde_json::to_value(crate::nn::Precision::default()).expect("precision serialises");
+            }
+        }
         self.fixed.extend(given.into_iter().filter(|(k, _)| kept(k)));
         self.unrecorded.extend(unrecorded.into_iter().filter(|(k, _)| kept(k)));
         self
@@ -636,6 +643,32 @@ mod tests {
         // The builds are no part of the identity: the checks above all resumed.
         assert!(id.differs_from_record(&dir).is_none());
         fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn an_unrecorded_precision_stands_for_f32_whatever_a_new_runs_default() {
+        // A config whose new runs default to bf16, as `SacConfig`'s do on a CPU with matrix tiles.
+        #[derive(Serialize)]
+        struct Config {
+            lr: f64,
+            sac: Sac,
+        }
+        #[derive(Serialize)]
+        struct Sac {
+            precision: crate::nn::Precision,
+        }
+        impl Default for Config {
+            fn default() -> Self {
+                Self { lr: 1.0, sac: Sac { precision: crate::nn::Precision::Bf16 } }
+            }
+        }
+        let id =
+            |precision| RunIdentity::of(RunKind::Task).fixed_fields(&Config { lr: 1.0, sac: Sac { precision } }, &[]);
+        // Recorded before the arithmetic was: the run was f32.
+        let saved: Map<String, Value> = serde_json::from_str(r#"{"kind": "task", "lr": 1.0}"#).unwrap();
+        assert_eq!(id(crate::nn::Precision::F32).differs_from(&saved), None);
+        let (field, was, _) = id(crate::nn::Precision::Bf16).differs_from(&saved).expect("not the same arithmetic");
+        assert_eq!((field.as_str(), was.as_str()), ("sac.precision", "unrecorded (so f32)"));
     }
 
     #[test]
