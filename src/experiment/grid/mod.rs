@@ -246,6 +246,18 @@ impl Grid {
         if let Some(robot) = file.robot.keys().find(|r| !file.robots.contains(r)) {
             return Err(bad(format!("[robot.{robot}]: {robot} is not in robots")));
         }
+        // Stage ids and folders carry the robot, and task files list robots by name: a robot file
+        // (which `pretrain --robot` takes) would name no task's robot and nest the stage folders.
+        if let Some(robot) = file.robots.iter().find(|r| !crate::run::folder::is_run_name(r) || r.contains('.')) {
+            return Err(bad(format!("robots: {robot:?} is not a robot's name (a grid takes names, such as walker)")));
+        }
+        for task in &file.tasks {
+            let robots = TaskSpec::robots_of(task).map_err(|e| bad(e.to_string()))?;
+            if !file.robots.iter().any(|r| robots.contains(r)) {
+                let why = format!("tasks: {task} is for {}, none of the grid's robots", robots.join(", "));
+                return Err(bad(why));
+            }
+        }
         let root = runs_dir.join(format!("grid-{}", file.name));
         let records = results_dir.join(&file.name);
         let mut stages = Vec::new();
@@ -432,6 +444,13 @@ mod tests {
         let err = g.run(1_000_000, &|_| {}).unwrap_err().to_string();
         assert!(err.contains("--jobs 1000000"), "{err}");
         assert_eq!(g.stages[position("eval-walker-hurdles-sac-p0-t2")].deps, ["task-walker-hurdles-sac-p0-t2"]);
+        // A robot given as a file, and a task none of the grid's robots runs, are refused by name.
+        let file_robot = text.replace("[\"walker\"]", "[\"models/walker.urdf\"]");
+        let err = Grid::expand(toml::from_str(&file_robot).unwrap(), Path::new("g.toml"), Path::new("r"), Path::new("s"));
+        assert!(err.unwrap_err().to_string().contains("robots: \"models/walker.urdf\" is not a robot's name"));
+        let cheetah = text.replace("[\"walker\"]", "[\"cheetah\"]").replace("\"hurdles\", \"gaps\"", "\"limbos\"");
+        let err = Grid::expand(toml::from_str(&cheetah).unwrap(), Path::new("g.toml"), Path::new("r"), Path::new("s"));
+        assert!(err.unwrap_err().to_string().contains("tasks: limbos is for"), "limbos is no Cheetah task");
         // A task no robot of the grid runs on is skipped, an unknown method named.
         let bad = text.replace("\"sac\", \"cms-prl\"", "\"sac\", \"ppo\"");
         let err = Grid::expand(toml::from_str(&bad).unwrap(), Path::new("g.toml"), Path::new("r"), Path::new("s"));
