@@ -338,7 +338,9 @@ impl Grid {
             .collect();
         for stage in &mut self.stages {
             let StageKind::Task { spec, .. } = &mut stage.kind else { continue };
-            if let (Some(skills), Some(folder)) = (spec.skills.as_mut(), stage.deps.first().and_then(|d| finished.get(d))) {
+            if let (Some(skills), Some(folder)) =
+                (spec.skills.as_mut(), stage.deps.first().and_then(|d| finished.get(d)))
+            {
                 *skills = folder.clone();
             }
         }
@@ -446,7 +448,8 @@ mod tests {
         assert_eq!(g.stages[position("eval-walker-hurdles-sac-p0-t2")].deps, ["task-walker-hurdles-sac-p0-t2"]);
         // A robot given as a file, and a task none of the grid's robots runs, are refused by name.
         let file_robot = text.replace("[\"walker\"]", "[\"models/walker.urdf\"]");
-        let err = Grid::expand(toml::from_str(&file_robot).unwrap(), Path::new("g.toml"), Path::new("r"), Path::new("s"));
+        let err =
+            Grid::expand(toml::from_str(&file_robot).unwrap(), Path::new("g.toml"), Path::new("r"), Path::new("s"));
         assert!(err.unwrap_err().to_string().contains("robots: \"models/walker.urdf\" is not a robot's name"));
         let cheetah = text.replace("[\"walker\"]", "[\"cheetah\"]").replace("\"hurdles\", \"gaps\"", "\"limbos\"");
         let err = Grid::expand(toml::from_str(&cheetah).unwrap(), Path::new("g.toml"), Path::new("r"), Path::new("s"));
