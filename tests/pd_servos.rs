@@ -184,6 +184,11 @@ fn bad_actuation_and_home_values_are_refused_naming_the_key() {
     }
     let e = pendulum(&dir, 10.0, "[actuation]\nkind = \"position\"\n").unwrap_err().to_string();
     assert!(e.contains("pendulum.toml") && e.contains("position"), "{e}");
+    // PD actuation on a robot of position servos (dm_control's Quadruped) is refused, naming the
+    // servo: it used to leave the servos as they were and run.
+    let quadruped = cmsprl::robot::RobotModel::load("quadruped").unwrap();
+    let e = quadruped.with_actuation(Some(ActuationData::pd())).unwrap_err().to_string();
+    assert!(e.contains("actuator[0]") && e.contains("yaw_front_left") && e.contains("position servo"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

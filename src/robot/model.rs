@@ -514,6 +514,12 @@ impl RobotModel {
                     }
                 }
                 ActuatorData::Servo { name, joints: coefs, gain, filter_time_constant, ctrl_range, force_range } => {
+                    // PD actuation converts torque motors; left alone, a servo would run as it is.
+                    if data.actuation.as_ref().is_some_and(|a| a.kind == ActuationKind::Pd) {
+                        let why = "is a position servo; [actuation] kind = \"pd\" converts torque motors only \
+                                   (make it a motor, or keep the servos without [actuation])";
+                        return Err(err(format!("actuator[{i}]"), name.clone(), why));
+                    }
                     let mut resolved = Vec::new();
                     for (joint, c) in coefs {
                         resolved.push((moving(format!("actuator[{i}].joints.{joint}"), joint)?, *c));
