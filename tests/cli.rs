@@ -150,6 +150,11 @@ fn pretrain_train_and_eval_end_to_end() {
     assert_eq!(config["pretrain"]["activity"], serde_json::json!({"dopamine": 0.0, "k1": 1.0, "k2": 1.0}));
     let err = fails(&dir, &["pretrain", "--preset", "quick", "--activity", "parkinson"]);
     assert!(err.contains("--activity") && err.contains("severe-hd, mild-hd, normal, mild-pd, severe-pd"), "{err}");
+    // A flag the method does not use is refused, not recorded in the folder's name.
+    let err = fails(&dir, &["pretrain", "--preset", "quick", "--method", "diayn-c", "--activity", "severe-pd"]);
+    assert!(err.contains("--activity: diayn-c does not weigh r^m by h(z)"), "{err}");
+    let err = fails(&dir, &["pretrain", "--preset", "quick", "--method", "aps", "--sd-form", "unit"]);
+    assert!(err.contains("--sd-form: aps has no SD objective"), "{err}");
     std::fs::write(dir.join("typo.toml"), "episodez = 2\n").unwrap();
     let err = fails(&dir, &["pretrain", "--preset", "quick", "--config", "typo.toml", "--name", "typo"]);
     assert!(err.contains("typo.toml") && err.contains("episodez"), "{err}");

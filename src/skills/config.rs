@@ -47,6 +47,11 @@ impl Method {
         matches!(self, Method::CmsPrl | Method::NoActivityReward)
     }
 
+    /// Whether the reward weighs r^m by the activity h(z) (eq15): CMS-PRL and No SD.
+    pub fn uses_activity(self) -> bool {
+        matches!(self, Method::CmsPrl | Method::NoSd)
+    }
+
     /// Whether skills are discrete z through the encoder and a discriminator (all but APS).
     pub fn uses_discriminator(self) -> bool {
         self != Method::Aps

@@ -119,6 +119,13 @@ pub fn pretrain(args: PretrainArgs) -> CliResult {
         return Err(why.into());
     }
     let method = config.method;
+    // A flag the method has no use for would name the folder (and Fig. 9's label) for nothing.
+    if activity.is_some() && !method.uses_activity() {
+        return Err(format!("--activity: {method} does not weigh r^m by h(z); only cms-prl and no-sd do").into());
+    }
+    if sd_form.is_some() && !method.uses_sd() {
+        return Err(format!("--sd-form: {method} has no SD objective; only cms-prl and no-activity-reward do").into());
+    }
     if let Some(seed) = seed {
         config.run.seed = seed;
     }
