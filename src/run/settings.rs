@@ -16,6 +16,11 @@ use super::BlowupLimit;
 /// The key of the block inside a job's config.
 pub const BLOCK: &str = "run";
 
+/// The most threads a run's updates use.
+pub const MAX_THREADS: usize = 256;
+/// The most episodes one evaluation runs.
+pub const MAX_EVAL_EPISODES: usize = 1_000_000;
+
 /// What every run has, whatever the job: its seed, its threads, when it checkpoints and evaluates,
 /// and when it stops for blow-ups.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -69,7 +74,7 @@ impl RunSettings {
     /// The first value out of range for a job whose evaluations count in `unit` and whose
     /// checkpoints must hold the replay buffer when `needs_replay`: (field under `run.`, value, why).
     pub fn check(&self, unit: EvalUnit, needs_replay: bool) -> Option<(&'static str, String, &'static str)> {
-        if self.threads == 0 || self.threads > 256 {
+        if self.threads == 0 || self.threads > MAX_THREADS {
             return Some(("run.threads", self.threads.to_string(), "must be in 1..=256"));
         }
         if self.checkpoint_every > super::MAX_BUDGET {
@@ -96,7 +101,7 @@ impl RunSettings {
         if self.eval_every > 0 && self.eval_episodes == 0 {
             return Some(("run.eval_episodes", "0".into(), "an evaluation needs at least one episode"));
         }
-        if self.eval_episodes > 1_000_000 {
+        if self.eval_episodes > MAX_EVAL_EPISODES {
             return Some(("run.eval_episodes", self.eval_episodes.to_string(), "at most 1e6 episodes"));
         }
         if needs_replay && !self.checkpoint_replay {

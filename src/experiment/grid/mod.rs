@@ -232,9 +232,13 @@ impl Grid {
         if file.eval_episodes == 0 || file.threads == 0 {
             return Err(bad("eval_episodes and threads must be > 0".into()));
         }
-        if file.eval_episodes > 1_000_000 || file.threads > 256 {
+        use crate::run::settings::{MAX_EVAL_EPISODES, MAX_THREADS};
+        if file.eval_episodes > MAX_EVAL_EPISODES || file.threads > MAX_THREADS {
             let (e, t) = (file.eval_episodes, file.threads);
-            return Err(bad(format!("eval_episodes = {e}, threads = {t}: at most 10⁶ episodes and 256 threads")));
+            let why = format!(
+                "eval_episodes = {e}, threads = {t}: at most {MAX_EVAL_EPISODES} episodes and {MAX_THREADS} threads"
+            );
+            return Err(bad(why));
         }
         // A task stage's seed is 1000·p + t, one per (pre-training seed, task seed) pair.
         if let Some(t) = file.task_seeds.iter().find(|&&t| t >= 1000) {
@@ -454,7 +458,7 @@ mod tests {
         let cheetah = text.replace("[\"walker\"]", "[\"cheetah\"]").replace("\"hurdles\", \"gaps\"", "\"limbos\"");
         let err = Grid::expand(toml::from_str(&cheetah).unwrap(), Path::new("g.toml"), Path::new("r"), Path::new("s"));
         assert!(err.unwrap_err().to_string().contains("tasks: limbos is for"), "limbos is no Cheetah task");
-        // A task no robot of the grid runs on is skipped, an unknown method named.
+        // An unknown method is named.
         let bad = text.replace("\"sac\", \"cms-prl\"", "\"sac\", \"ppo\"");
         let err = Grid::expand(toml::from_str(&bad).unwrap(), Path::new("g.toml"), Path::new("r"), Path::new("s"));
         assert!(err.unwrap_err().to_string().contains("ppo"));
