@@ -409,6 +409,17 @@ fn a_flag_left_out_keeps_the_config_files_value() {
     run(&dir, &[&task[..], &["--config", "c.toml", "--name", "task"]].concat());
     let c = config("task");
     assert_eq!(settings(&c), (Some(7), Some(1)), "{c}");
+    // --episodes wins over a file's budget in steps, which would otherwise stop the run; the two
+    // flags together are refused.
+    std::fs::write(dir.join("steps.toml"), "total_steps = 120\n").unwrap();
+    let task = &task[..task.len() - 2];
+    run(&dir, &[task, &["--config", "steps.toml", "--episodes", "1", "--name", "by-episode"]].concat());
+    let c = config("by-episode");
+    // The SAC baseline's record is its own config: one episode of the task's T steps, not 120.
+    assert_eq!(c["total_steps"].as_u64(), c["episode_steps"].as_u64(), "{c}");
+    assert_ne!(c["total_steps"].as_u64(), Some(120), "{c}");
+    let err = fails(&dir, &[task, &["--episodes", "1", "--steps", "60"]].concat());
+    assert!(err.contains("--steps") && err.contains("--episodes"), "{err}");
     // A file that gives a setting both ways is refused, naming it.
     std::fs::write(dir.join("both.toml"), "seed = 1\n[run]\nseed = 2\n").unwrap();
     let err = fails(&dir, &[&["train-sac", "--config", "both.toml"][..], &small].concat());

@@ -568,5 +568,18 @@ fn a_grid_config_file_is_checked_and_errors_name_it() {
         let err = grid_file(name).unwrap_err().to_string();
         assert!(err.contains(name) && err.contains(field), "{err}");
     }
+    // The budget and the arithmetic too, where the grid names them (this grid names its precision):
+    // a variant's value would be overridden without a word. Where the grid is silent, the variant's
+    // budget stands.
+    std::fs::write(dir.join("variants/bf16.toml"), "[sac]\nprecision = \"bf16\"\n").unwrap();
+    let err = grid_file("bf16.toml").unwrap_err().to_string();
+    assert!(err.contains("bf16.toml") && err.contains("sac.precision"), "{err}");
+    std::fs::write(dir.join("variants/short.toml"), "episodes = 50\n").unwrap();
+    let g = grid_file("short.toml").unwrap();
+    assert!(matches!(&g.stages[0].kind, StageKind::Pretrain { config, .. } if config.episodes == 50));
+    let text = std::fs::read_to_string(dir.join("g.toml")).unwrap();
+    std::fs::write(dir.join("g.toml"), format!("{text}episodes = 100\n")).unwrap();
+    let err = Grid::load(&dir.join("g.toml"), &dir.join("runs"), &dir.join("results")).unwrap_err().to_string();
+    assert!(err.contains("short.toml") && err.contains("sets episodes"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -34,8 +34,8 @@ pub struct TrainArgs {
     #[arg(long)]
     pub episodes: Option<u64>,
     /// A budget in control steps instead of episodes (the controller and the SAC baseline alike, as
-    /// a grid's `[task] steps`). With --resume, the run's new total.
-    #[arg(long)]
+    /// a grid's `[task] steps`). With --resume, the run's new total. Not with --episodes.
+    #[arg(long, conflicts_with = "episodes")]
     pub steps: Option<u64>,
     /// What the controller's n updates count against: episode (the paper) or horizon (n per T
     /// control steps, which a budget in steps wants). The preset's (episode) if absent.
@@ -164,7 +164,11 @@ pub fn train_sac(args: TrainSacArgs) -> CliResult {
 pub fn train(args: TrainArgs) -> CliResult {
     let TrainArgs { robot, task, skills, method, preset, seed, episodes, steps, updates_per, run } = args;
     let mut config = run.layered_run(HrlConfig::preset(preset))?;
-    set(&mut config.episodes, episodes);
+    // One budget: --episodes or --steps (clap refuses both). The flag wins over a --config file's
+    // budget in the other unit, which would otherwise stop the run instead.
+    if let Some(n) = episodes {
+        (config.episodes, config.total_steps) = (n, None);
+    }
     if steps.is_some() {
         config.total_steps = steps;
     }

@@ -389,11 +389,15 @@ fn pretrain_config(file: &GridFile, path: &Path, over: &RobotBudget, method: Met
         let variant = path.parent().unwrap_or(Path::new("")).join(variant);
         let preset = c.clone();
         c = crate::run::config_file(&c, &variant).map_err(|e| format!("pretrain.config: {e}"))?;
-        // What the grid itself says for every stage, which a variant would set only to be overridden.
+        // What the grid itself says, which a variant would set only to be overridden: always the
+        // method, seed and threads; the budget and arithmetic where the grid names them.
+        let episodes_named = over.pretrain.episodes.or(file.pretrain.episodes).is_some();
         let owned = [
             ("method", c.method != preset.method, "methods"),
             ("run.seed", c.run.seed != preset.run.seed, "pretrain_seeds"),
             ("run.threads", c.run.threads != preset.run.threads, "threads"),
+            ("episodes", episodes_named && c.episodes != preset.episodes, "[pretrain] episodes"),
+            ("sac.precision", file.precision.is_some() && c.sac.precision != preset.sac.precision, "precision"),
         ];
         if let Some((field, _, grid)) = owned.into_iter().find(|&(_, set, _)| set) {
             return Err(format!("pretrain.config: {} sets {field}; the grid's {grid} say which", variant.display()));
@@ -411,10 +415,17 @@ fn pretrain_config(file: &GridFile, path: &Path, over: &RobotBudget, method: Met
 fn task_config(file: &GridFile, over: &RobotBudget) -> Result<HrlConfig, String> {
     let preset = over.task.preset.or(file.task.preset).unwrap_or(Preset::Default);
     let mut c = HrlConfig::preset(preset);
-    if let Some(n) = over.task.episodes.or(file.task.episodes) {
-        c.episodes = n;
+    // The budget is the robot's where it names one (in either unit), else the grid's; one unit per
+    // level, since a budget in control steps would stop the run before its episodes.
+    let budget = if over.task.episodes.is_some() || over.task.steps.is_some() { &over.task } else { &file.task };
+    match (budget.episodes, budget.steps) {
+        (Some(n), Some(steps)) => {
+            return Err(format!("task: episodes = {n} and steps = {steps}; a budget is one of them"));
+        }
+        (Some(n), None) => (c.episodes, c.total_steps) = (n, None),
+        (None, Some(steps)) => c.total_steps = Some(steps),
+        (None, None) => {}
     }
-    c.total_steps = over.task.steps.or(file.task.steps).or(c.total_steps);
     c.updates_per = over.task.updates_per.or(file.task.updates_per).unwrap_or(c.updates_per);
     c.sac.precision = file.precision.unwrap_or(c.sac.precision);
     c.validate().map_err(|e| e.to_string())?;
@@ -470,5 +481,26 @@ mod tests {
         let many = format!("{text}eval_episodes = 2000000\n");
         let err = Grid::expand(toml::from_str(&many).unwrap(), Path::new("g.toml"), Path::new("r"), Path::new("s"));
         assert!(err.unwrap_err().to_string().contains("eval_episodes = 2000000"));
+    }
+
+    #[test]
+    fn a_task_budget_is_one_unit_and_the_robots_beats_the_grids() {
+        let base = "name = \"e\"\nrobots = [\"walker\"]\ntasks = [\"hurdles\"]\nmethods = [\"cms-prl\"]\n\
+            pretrain_seeds = [0]\ntask_seeds = [0]\nprecision = \"f32\"\n[task]\nsteps = 20000\n";
+        let expand = |text: &str| {
+            Grid::expand(toml::from_str(text).unwrap(), Path::new("g.toml"), Path::new("r"), Path::new("s"))
+        };
+        let budget = |g: &Grid| match &g.stage("task-walker-hurdles-cms-prl-p0-t0").unwrap().kind {
+            StageKind::Task { spec, .. } => (spec.config.episodes, spec.config.total_steps),
+            _ => unreachable!(),
+        };
+        let default_episodes = HrlConfig::preset(Preset::Default).episodes;
+        assert_eq!(budget(&expand(base).unwrap()), (default_episodes, Some(20000)));
+        let both = format!("{base}episodes = 30\n");
+        let err = expand(&both).unwrap_err().to_string();
+        assert!(err.contains("g.toml") && err.contains("episodes = 30 and steps = 20000"), "{err}");
+        // The Walker's budget in episodes replaces the grid's in steps, not both standing.
+        let walker = format!("{base}[robot.walker.task]\nepisodes = 30\n");
+        assert_eq!(budget(&expand(&walker).unwrap()), (30, None));
     }
 }
