@@ -229,6 +229,18 @@ fn pretrain_takes_a_bare_urdf_with_the_root_it_is_told() {
     assert!(err.contains("robot.toml holds another robot's companion"), "{err}");
     let err = fails(&dir, &["pretrain", "--robot", "cheetah", "--root", "free", "--preset", "quick"]);
     assert!(err.contains("--root is for a bare .urdf"), "{err}");
+    // `inspect --task` describes the robot the flags make: a free root observes its height, attitude
+    // and velocities, so s grows past the fixed root's. (The built-in tasks name their robots; a
+    // user's robot runs a copy that names it.)
+    let hurdles = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/tasks/hurdles.toml")).unwrap();
+    let robots = hurdles.lines().find(|l| l.starts_with("robots = ")).unwrap();
+    std::fs::write(dir.join("hurdles.toml"), hurdles.replace(robots, "robots = [\"biped\"]")).unwrap();
+    let s_dim = |root: &str| {
+        let out = run(&dir, &["inspect", "--robot", "biped.urdf", "--root", root, "--task", "hurdles.toml"]);
+        let dim = out.split("s dim ").nth(1).and_then(|t| t.split(',').next()).map(str::to_string);
+        dim.and_then(|d| d.parse::<usize>().ok()).unwrap_or_else(|| panic!("{out}"))
+    };
+    assert!(s_dim("free") > s_dim("fixed"), "free {} fixed {}", s_dim("free"), s_dim("fixed"));
     std::fs::remove_dir_all(&dir).ok();
 }
 

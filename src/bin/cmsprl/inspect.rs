@@ -38,7 +38,11 @@ pub fn list_tasks() -> CliResult {
 pub fn inspect(args: InspectArgs) -> CliResult {
     let (robot, task) = (args.robot.as_str(), args.task.as_deref());
     if let Some(task) = task {
-        let model = Arc::new(RobotModel::load(robot)?);
+        if args.write_companion.is_some() {
+            return Err("--write-companion describes a robot: give it without --task".into());
+        }
+        // Loaded as every run loads it: a bare file's --root, --actuation and meshes change its s.
+        let model = Arc::new(args.bare.load(robot)?);
         let spec = TaskSpec::load(task, &model.name)?;
         let env = make_env(model.clone(), task, None)?;
         println!(
