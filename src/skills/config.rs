@@ -306,6 +306,10 @@ impl PretrainConfig {
         if self.aps_knn == 0 {
             return bad("aps_knn", self.aps_knn, "k must be > 0");
         }
+        // APS searches a batch for each point's k nearest others: a k past them would be cut silently.
+        if self.method == Method::Aps && self.aps_knn >= self.sac.batch_size {
+            return bad("aps_knn", self.aps_knn, "k must be less than the batch size sac.batch_size (the points searched)");
+        }
         if self.learning_starts < self.sac.batch_size {
             return bad("learning_starts", self.learning_starts, "must be at least the batch size sac.batch_size");
         }
@@ -355,6 +359,12 @@ mod tests {
         let bad_k2 = ActivityParams { k2: -0.1, ..ActivityParams::NORMAL };
         let err = PretrainConfig { activity: bad_k2, ..PretrainConfig::default() }.validate().unwrap_err();
         assert!(matches!(err, SkillError::BadConfig { field: "activity.k2", .. }));
+        // APS's k is bounded by the batch it searches; other methods do not use it.
+        let aps = PretrainConfig { aps_knn: 256, ..PretrainConfig::preset(Preset::Default, Method::Aps) };
+        let err = aps.validate().unwrap_err();
+        assert!(matches!(err, SkillError::BadConfig { field: "aps_knn", .. }) && err.to_string().contains("256"));
+        PretrainConfig { aps_knn: 255, ..aps.clone() }.validate().unwrap();
+        PretrainConfig { method: Method::CmsPrl, ..aps }.validate().unwrap();
         assert!("dance".parse::<Method>().is_err());
         assert_eq!("no-sd".parse::<Method>().unwrap(), Method::NoSd);
         assert_eq!("quick".parse::<Preset>().unwrap(), Preset::Quick);
