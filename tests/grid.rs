@@ -583,3 +583,32 @@ fn a_grid_config_file_is_checked_and_errors_name_it() {
     assert!(err.contains("short.toml") && err.contains("sets episodes"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn the_random_floor_runs_the_rows_episode_length() {
+    let dir = scratch("random-floor");
+    // At `quick` the controller's episodes are T = 60 control steps, not the task's 1000: the floor
+    // beside the row is the random policy over the same 60, on the same evaluation seeds.
+    let g = grid(
+        &dir,
+        "name = \"r\"\nrobots = [\"cheetah\"]\ntasks = [\"vtrack\"]\nmethods = [\"sac\"]\npretrain_seeds = [0]\n\
+         task_seeds = [0]\neval_episodes = 2\nprecision = \"f32\"\n[task]\npreset = \"quick\"\n",
+    );
+    let folder = g.stage("task-cheetah-vtrack-sac-p0-t0").unwrap().folder.clone();
+    std::fs::create_dir_all(&folder).unwrap();
+    std::fs::write(folder.join("eval.json"), eval_json(&[1.0, 1.0])).unwrap();
+    let floor = |steps: usize| {
+        let model = std::sync::Arc::new(cmsprl::robot::RobotModel::load("cheetah").unwrap());
+        let mut env = cmsprl::task::make_env(model, "vtrack", Some(steps)).unwrap();
+        let mut random = cmsprl::env::RandomPolicy::new(0x5eed);
+        let report = cmsprl::run::evaluate(env.as_mut(), 3, |i| i as u64, &mut random).unwrap();
+        (report.mean_score, report.std_score)
+    };
+    let row = &tables(std::slice::from_ref(&g), Some(3)).unwrap().table3.rows[0];
+    let random = row.random.unwrap();
+    assert_eq!((random.mean, random.std, random.n), (floor(60).0, floor(60).1, 3));
+    // The task's own 1000 steps give the random policy another score (4 gates to 0 here), so the
+    // check above tells the two lengths apart.
+    assert_ne!(floor(60), floor(1000));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

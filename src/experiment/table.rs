@@ -87,6 +87,8 @@ pub fn tables(grids: &[Grid], random_episodes: Option<usize>) -> Result<Tables, 
     // labelled with the grid's name ("walker (walker-beta0.9)"), never averaged into the first's.
     let mut owner: BTreeMap<(String, String, &'static str), String> = BTreeMap::new();
     let mut robot_of: BTreeMap<String, String> = BTreeMap::new();
+    // Each row's episode length T, which its cells were evaluated over and the random floor runs.
+    let mut horizon_of: BTreeMap<(String, String), usize> = BTreeMap::new();
     for grid in grids {
         let mut task_wall = 0.0;
         let shares = |robot: &str, task: &str| {
@@ -114,6 +116,7 @@ pub fn tables(grids: &[Grid], random_episodes: Option<usize>) -> Result<Tables, 
             let label = labels[&(spec.robot.clone(), spec.task.clone())].clone();
             owner.entry((label.clone(), spec.task.clone(), method.name())).or_insert_with(|| grid.file.name.clone());
             robot_of.insert(label.clone(), spec.robot.clone());
+            horizon_of.entry((label.clone(), spec.task.clone())).or_insert(spec.config.horizon);
             let row = scores.entry((label.clone(), spec.task.clone())).or_default();
             let column = row.entry(method.name()).or_default();
             // Only an evaluation of the run as it stands, at the grid's episode count, fills a cell.
@@ -162,7 +165,7 @@ pub fn tables(grids: &[Grid], random_episodes: Option<usize>) -> Result<Tables, 
     let mut rows = Vec::new();
     for ((robot, task), by_method) in scores {
         let random = match random_episodes {
-            Some(n) => Some(random_floor(&robot_of[&robot], &task, n)?),
+            Some(n) => Some(random_floor(&robot_of[&robot], &task, horizon_of[&(robot.clone(), task.clone())], n)?),
             None => None,
         };
         let cells = by_method.iter().filter_map(|(m, s)| Cell::of(s).map(|c| (*m, c))).collect();
@@ -233,10 +236,12 @@ fn checked_eval(path: &Path) -> Result<(EvalReport, bool), ExperimentError> {
     Ok((report, sealed))
 }
 
-/// The random policy's mean ± std score over `episodes` episodes (one "run" per episode).
-fn random_floor(robot: &str, task: &str, episodes: usize) -> Result<Cell, ExperimentError> {
+/// The random policy's mean ± std score over `episodes` episodes (one "run" per episode) of the
+/// row's T control steps (or the task's episode, if shorter), as its cells were evaluated.
+fn random_floor(robot: &str, task: &str, horizon: usize, episodes: usize) -> Result<Cell, ExperimentError> {
     let model = Arc::new(RobotModel::load(robot)?);
-    let mut env = super::task_run::task_env(model, task)?;
+    let task_steps = super::task_run::task_env(model.clone(), task)?.horizon();
+    let mut env = crate::task::make_env(model, task, Some(horizon.min(task_steps)))?;
     let report = evaluate(env.as_mut(), episodes, |i| i as u64, &mut RandomPolicy::new(0x5eed))?;
     Ok(Cell { mean: report.mean_score, std: report.std_score, n: episodes })
 }
