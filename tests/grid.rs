@@ -607,7 +607,7 @@ fn the_random_floor_runs_the_rows_episode_length() {
     let row = &tables(std::slice::from_ref(&g), Some(3)).unwrap().table3.rows[0];
     let random = row.random.unwrap();
     assert_eq!((random.mean, random.std, random.n), (floor(60).0, floor(60).1, 3));
-    // The task's own 1000 steps give the random policy another score (4 gates to 0 here), so the
+    // The task's own 1000 steps give the random policy another score (4.0 against 0.0 over 60), so the
     // check above tells the two lengths apart.
     assert_ne!(floor(60), floor(1000));
     std::fs::remove_dir_all(&dir).unwrap();
