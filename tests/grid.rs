@@ -414,6 +414,23 @@ fn records_outlive_the_run_folders_and_only_a_matching_record_counts() {
     assert_eq!(changed.status(eval), StageStatus::Missing);
     assert!(cells(&changed).ends_with("cheetah,hurdles,,,,,,,,,\n"), "{}", cells(&changed));
 
+    // The grid's budget lowered after it ran: a run trained past it is another budget's run, not
+    // done, its evaluation not counted, and running the stage is refused (a run is never shortened)
+    // with a message naming the folder; so is a pre-training past its episodes.
+    let lowered = grid(&dir, &QUICK.replace("[task]\npreset = \"quick\"", "[task]\npreset = \"quick\"\nepisodes = 3"));
+    let task = lowered.stage("task-cheetah-hurdles-cms-prl-p0-t0").unwrap();
+    assert_eq!(lowered.status(task), StageStatus::Partial);
+    assert_eq!(lowered.status(lowered.stage("eval-cheetah-hurdles-cms-prl-p0-t0").unwrap()), StageStatus::Missing);
+    assert!(cells(&lowered).ends_with("cheetah,hurdles,,,,,,,,,\n"), "{}", cells(&lowered));
+    assert!(lowered.describe(task).contains("past its budget"), "{}", lowered.describe(task));
+    let err = lowered.run_stage(task, &quiet).unwrap_err().to_string();
+    assert!(err.contains("at 4 episodes, past the grid's 3") && err.contains("task-cheetah-hurdles-cms-prl-p0-t0"), "{err}");
+    let fewer = grid(&dir, &QUICK.replace("episodes = 6", "episodes = 5"));
+    let pretrain = fewer.stage("pretrain-cheetah-cms-prl-p0").unwrap();
+    assert_ne!(fewer.status(pretrain), StageStatus::Done);
+    let err = fewer.run_stage(pretrain, &quiet).unwrap_err().to_string();
+    assert!(err.contains("at 6 episodes, past the grid's 5"), "{err}");
+
     // The machine is gone: every stage is done from its record alone, and the tables are the same.
     std::fs::remove_dir_all(dir.join("runs")).unwrap();
     let g = grid(&dir, QUICK);
@@ -451,6 +468,9 @@ fn records_outlive_the_run_folders_and_only_a_matching_record_counts() {
     std::fs::remove_file(g.records.join("task-cheetah-hurdles-cms-prl-p0-t0/stage.json")).unwrap();
     assert_eq!(g.status(&g.stages[1]), StageStatus::Missing);
     assert_eq!(g.status(&g.stages[2]), StageStatus::Missing, "an evaluation counts with its task run");
+    // A committed record past the grid's budget is not counted either.
+    let lowered = grid(&dir, &QUICK.replace("episodes = 6", "episodes = 5"));
+    assert_eq!(lowered.status(&lowered.stages[0]), StageStatus::Missing);
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

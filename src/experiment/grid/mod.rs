@@ -177,7 +177,7 @@ pub struct Stage {
 pub enum StageStatus {
     /// Complete: skipped.
     Done,
-    /// A checkpoint short of the budget: resumed.
+    /// A checkpoint short of the budget: resumed. (Or past it: refused, since a run is never shortened.)
     Partial,
     /// Nothing yet: started.
     Missing,

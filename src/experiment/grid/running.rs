@@ -26,6 +26,9 @@ impl Grid {
         if status == StageStatus::Done {
             return Ok(());
         }
+        if let Some(why) = self.past_budget(stage) {
+            return Err(ExperimentError::Spec(format!("stage {}: {why}", stage.id)));
+        }
         let resume = status == StageStatus::Partial;
         let started = Instant::now();
         let mut last = Instant::now();

@@ -1,5 +1,5 @@
 //! Where a stage stands: done in its run folder, done by its committed record under `results/`,
-//! partial (a checkpoint short of its budget) or missing.
+//! partial (a checkpoint short of its budget, or past it: not done, and refused when run) or missing.
 
 use std::path::Path;
 
@@ -64,16 +64,43 @@ impl Grid {
         {
             return false;
         }
+        // At the budget, not past it: a run trained further is another budget's run.
         match &stage.kind {
             StageKind::Pretrain { config, .. } => {
-                done.episodes >= config.episodes && module_episodes(&stage.record).is_some_and(|e| e >= config.episodes)
+                done.episodes == config.episodes && module_episodes(&stage.record) == Some(config.episodes)
             }
             StageKind::Task { spec, .. } => {
                 let (budget, unit) = spec.budget();
-                (if unit == "steps" { done.env_steps } else { done.episodes }) >= budget
+                (if unit == "steps" { done.env_steps } else { done.episodes }) == budget
             }
             StageKind::Eval { .. } => false,
         }
+    }
+
+    /// Where `stage`'s run folder holds a run trained past the stage's budget (the grid's budget
+    /// lowered, or the run extended by hand), what it says: such a run is not the stage's cell, and
+    /// a resume never shortens a run, so the grid cannot make it the stage's.
+    pub fn past_budget(&self, stage: &Stage) -> Option<String> {
+        let checkpoint = crate::rl::checkpoint::read_manifest(&stage.folder.join("checkpoint")).ok();
+        let (at, budget, unit) = match &stage.kind {
+            StageKind::Pretrain { config, .. } => {
+                let at = module_episodes(&stage.folder).or(checkpoint.map(|m| m.progress.episodes))?;
+                (at, config.episodes, "episodes")
+            }
+            StageKind::Task { spec, .. } => {
+                let (budget, unit) = spec.budget();
+                let m = checkpoint?;
+                (if unit == "steps" { m.progress.env_steps } else { m.progress.episodes }, budget, unit)
+            }
+            StageKind::Eval { .. } => return None,
+        };
+        (at > budget).then(|| {
+            format!(
+                "its run in {} is at {at} {unit}, past the grid's {budget}; a run is never shortened, so move \
+                 the folder away (it is another budget's run) or give the grid that budget",
+                stage.folder.display()
+            )
+        })
     }
 
     /// The evaluation episodes of `task`'s evaluation stage.
@@ -97,9 +124,12 @@ impl Grid {
         if checkpoint.is_some() && identity.is_some_and(|i| i.differs_from_record(&stage.folder).is_some()) {
             return StageStatus::Partial;
         }
+        if self.past_budget(stage).is_some() {
+            return StageStatus::Partial;
+        }
         match &stage.kind {
             StageKind::Pretrain { config, .. } => match (module_episodes(&stage.folder), checkpoint) {
-                (Some(e), _) if e >= config.episodes => StageStatus::Done,
+                (Some(e), _) if e == config.episodes => StageStatus::Done,
                 (_, Some(_)) => StageStatus::Partial,
                 _ => StageStatus::Missing,
             },
@@ -108,7 +138,7 @@ impl Grid {
                 Some(m) => {
                     let (budget, unit) = spec.budget();
                     let at = if unit == "steps" { m.progress.env_steps } else { m.progress.episodes };
-                    if at >= budget { StageStatus::Done } else { StageStatus::Partial }
+                    if at == budget { StageStatus::Done } else { StageStatus::Partial }
                 }
             },
             StageKind::Eval { episodes } => {
