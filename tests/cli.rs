@@ -220,7 +220,10 @@ fn pretrain_takes_a_bare_urdf_with_the_root_it_is_told() {
     let manifest = std::fs::read_to_string(folder.join("motor_primitives/manifest.json")).unwrap();
     assert!(manifest.contains("runs/cms-prl-biped-quick-2ep-seed0/robot.toml"), "{manifest}");
     // Later stages load the same robot from the module's record.
-    run(&dir, &["skills", "--run", "runs/cms-prl-biped-quick-2ep-seed0", "--latent-skills", "2", "--episodes-per-skill", "1"]);
+    run(
+        &dir,
+        &["skills", "--run", "runs/cms-prl-biped-quick-2ep-seed0", "--latent-skills", "2", "--episodes-per-skill", "1"],
+    );
     // Resuming with another root would be another robot; --root is for a bare URDF only.
     let mut other = args.to_vec();
     other[4] = "fixed";
@@ -381,9 +384,15 @@ fn a_resume_refuses_another_runs_checkpoint_and_an_edited_robot_file() {
     let task_run = [&task_run[..], &["--steps", "60", "--name", "task"]].concat();
     run(&dir, &task_run);
     let text = std::fs::read_to_string(dir.join("gaps.toml")).unwrap();
-    std::fs::write(dir.join("gaps.toml"), format!("{text}
+    std::fs::write(
+        dir.join("gaps.toml"),
+        format!(
+            "{text}
 # edited
-")).unwrap();
+"
+        ),
+    )
+    .unwrap();
     let err = fails(&dir, &[&task_run[..], &["--resume"]].concat());
     assert!(err.contains("run.json: task_digest is gaps.toml crc32"), "{err}");
     std::fs::remove_dir_all(&dir).ok();
@@ -417,7 +426,8 @@ fn a_flag_left_out_keeps_the_config_files_value() {
     std::fs::write(dir.join("p.toml"), "[run]\nseed = 5\nthreads = 1\n").unwrap();
     run(&dir, &["pretrain", "--preset", "quick", "--config", "p.toml", "--name", "pre"]);
     assert_eq!(settings(&config("pre")["pretrain"]), (Some(5), Some(1)));
-    let task = ["train", "--robot", "walker", "--task", "gaps", "--method", "sac", "--preset", "quick", "--steps", "60"];
+    let task =
+        ["train", "--robot", "walker", "--task", "gaps", "--method", "sac", "--preset", "quick", "--steps", "60"];
     run(&dir, &[&task[..], &["--config", "c.toml", "--name", "task"]].concat());
     let c = config("task");
     assert_eq!(settings(&c), (Some(7), Some(1)), "{c}");

@@ -424,7 +424,10 @@ fn records_outlive_the_run_folders_and_only_a_matching_record_counts() {
     assert!(cells(&lowered).ends_with("cheetah,hurdles,,,,,,,,,\n"), "{}", cells(&lowered));
     assert!(lowered.describe(task).contains("past its budget"), "{}", lowered.describe(task));
     let err = lowered.run_stage(task, &quiet).unwrap_err().to_string();
-    assert!(err.contains("at 4 episodes, past the grid's 3") && err.contains("task-cheetah-hurdles-cms-prl-p0-t0"), "{err}");
+    assert!(
+        err.contains("at 4 episodes, past the grid's 3") && err.contains("task-cheetah-hurdles-cms-prl-p0-t0"),
+        "{err}"
+    );
     let fewer = grid(&dir, &QUICK.replace("episodes = 6", "episodes = 5"));
     let pretrain = fewer.stage("pretrain-cheetah-cms-prl-p0").unwrap();
     assert_ne!(fewer.status(pretrain), StageStatus::Done);
@@ -630,5 +633,22 @@ fn the_random_floor_runs_the_rows_episode_length() {
     // The task's own 1000 steps give the random policy another score (4.0 against 0.0 over 60), so the
     // check above tells the two lengths apart.
     assert_ne!(floor(60), floor(1000));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn the_caption_gives_each_robots_pretraining_budget() {
+    let dir = scratch("caption");
+    let text = "name = \"c\"\nrobots = [\"cheetah\", \"walker\"]\ntasks = [\"hurdles\"]\nmethods = [\"cms-prl\"]\n\
+                pretrain_seeds = [0]\ntask_seeds = [0]\nprecision = \"f32\"\n[pretrain]\nepisodes = 600\n";
+    let caption = |text: &str| tables(std::slice::from_ref(&grid(&dir, text)), None).unwrap().caption;
+    let one = caption(text);
+    assert!(one.contains("; pre-training 600 episodes of 100 steps, task training"), "{one}");
+    // The Walker's own budget is named with it, not hidden behind the first stage's.
+    let two = caption(&format!("{text}[robot.walker.pretrain]\nepisodes = 2000\n"));
+    assert!(
+        two.contains("pre-training 600 episodes of 100 steps (cheetah), 2000 episodes of 100 steps (walker)"),
+        "{two}"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -253,12 +253,18 @@ fn wall_seconds(csv: &Path) -> f64 {
 
 fn caption(grid: &Grid, pretrain_wall: f64, task_wall: f64) -> String {
     let f = &grid.file;
-    let mut pre = None;
+    // Each pre-training budget with the robots it is for (a grid may set one per robot).
+    let mut pre: Vec<((u64, usize), Vec<&str>)> = Vec::new();
     let mut budgets: Vec<String> = Vec::new();
     for s in &grid.stages {
         match &s.kind {
-            StageKind::Pretrain { config, .. } => {
-                pre.get_or_insert((config.episodes, config.horizon));
+            StageKind::Pretrain { config, robot } => {
+                let budget = (config.episodes, config.horizon);
+                match pre.iter_mut().find(|(b, _)| *b == budget) {
+                    Some((_, robots)) if !robots.contains(&robot.as_str()) => robots.push(robot),
+                    Some(_) => {}
+                    None => pre.push((budget, vec![robot])),
+                }
             }
             StageKind::Task { spec, method, .. } => {
                 let (n, unit) = spec.budget();
@@ -270,7 +276,15 @@ fn caption(grid: &Grid, pretrain_wall: f64, task_wall: f64) -> String {
             StageKind::Eval { .. } => {}
         }
     }
-    let pre = pre.map_or("no pre-training".into(), |(e, t)| format!("pre-training {e} episodes of {t} steps"));
+    let pre = match pre.as_slice() {
+        [] => "no pre-training".to_string(),
+        [((e, t), _)] => format!("pre-training {e} episodes of {t} steps"),
+        several => {
+            let each =
+                several.iter().map(|((e, t), robots)| format!("{e} episodes of {t} steps ({})", robots.join(", ")));
+            format!("pre-training {}", each.collect::<Vec<_>>().join(", "))
+        }
+    };
     let task = if budgets.is_empty() { String::new() } else { format!(", task training {}", budgets.join(", ")) };
     // The arithmetic changes the bits of every run (docs/method.md "Arithmetic"), so the table says it.
     let arithmetic = match f.precision {

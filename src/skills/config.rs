@@ -308,7 +308,11 @@ impl PretrainConfig {
         }
         // APS searches a batch for each point's k nearest others: a k past them would be cut silently.
         if self.method == Method::Aps && self.aps_knn >= self.sac.batch_size {
-            return bad("aps_knn", self.aps_knn, "k must be less than the batch size sac.batch_size (the points searched)");
+            return bad(
+                "aps_knn",
+                self.aps_knn,
+                "k must be less than the batch size sac.batch_size (the points searched)",
+            );
         }
         if self.learning_starts < self.sac.batch_size {
             return bad("learning_starts", self.learning_starts, "must be at least the batch size sac.batch_size");

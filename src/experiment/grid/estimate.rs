@@ -15,7 +15,9 @@ impl Grid {
             StageStatus::Done => "done",
             // A resume by another build is allowed; the plan says so before it happens (docs/results.md
             // "Which build made a record").
-            StageStatus::Partial if self.past_budget(stage).is_some() => "past its budget (refused: move its folder away)",
+            StageStatus::Partial if self.past_budget(stage).is_some() => {
+                "past its budget (refused: move its folder away)"
+            }
             StageStatus::Partial => match crate::experiment::record::builds(&stage.folder).last() {
                 Some(last) if last == crate::run::BUILD => "partial (resumes)",
                 Some(_) => "partial (resumes; another build ran it until now)",
