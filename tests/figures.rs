@@ -197,7 +197,29 @@ fn fig9_draws_one_distribution_per_module() {
     // A folder that is no pre-training run is refused, named, before anything is rolled out.
     let err = fig9(&[runs()[0].clone(), out.join("not-a-run")], &out, &config).unwrap_err();
     assert!(matches!(&err, FigureError::Run { path, .. } if path.ends_with("not-a-run")), "{err}");
+    // The figure varies the activity set alone: a module of a method without h(z), or one
+    // pre-trained with another setting (here β), is refused, named; Fig. 7 refuses the first too.
+    let [diayn, beta] = other_modules();
+    let err = fig9(&[runs()[0].clone(), diayn.clone()], &out, &config).unwrap_err();
+    assert!(err.to_string().contains("diayn-c module") && err.to_string().contains("other-diayn"), "{err}");
+    let err = fig9(&[runs()[0].clone(), beta.clone()], &out, &config).unwrap_err();
+    assert!(err.to_string().contains("beta = 0.7") && err.to_string().contains("other-beta"), "{err}");
+    let err = fig7_band(&[runs()[0].clone(), diayn.clone()], 20).unwrap_err();
+    assert!(err.to_string().contains("method diayn-c, the first run's is cms-prl"), "{err}");
     std::fs::remove_dir_all(&out).unwrap();
+}
+
+/// Two tiny Cheetah pre-trainings that differ from [`runs`] in more than the activity set: a
+/// DIAYN-C run (no h(z)) and a CMS-PRL run with β = 0.7.
+fn other_modules() -> [PathBuf; 2] {
+    let root = scratch("other");
+    let mut beta = common::tiny_pretrain(Method::CmsPrl);
+    beta.beta = 0.7;
+    [("other-diayn", common::tiny_pretrain(Method::DiaynC)), ("other-beta", beta)].map(|(name, config)| {
+        let dir = root.join(name);
+        pretrain("cheetah", &config, &dir, false, &mut |_| Ok(())).unwrap();
+        dir
+    })
 }
 
 #[test]
@@ -238,27 +260,36 @@ fn the_figures_command_writes_every_figure() {
 }
 
 #[test]
-fn a_grid_gives_its_cms_prl_pretraining_runs_with_metrics_by_robot() {
+fn a_grid_gives_its_finished_cms_prl_pretraining_runs_by_robot() {
     let dir = scratch("grid");
     let file = dir.join("figs.toml");
     std::fs::write(
         &file,
-        "name = \"figs\"\nrobots = [\"cheetah\"]\ntasks = [\"hurdles\"]\nmethods = [\"sac\", \"aps\", \"cms-prl\"]\npretrain_seeds = [0, 1, 2]\ntask_seeds = [0]\n",
+        "name = \"figs\"\nrobots = [\"cheetah\"]\ntasks = [\"hurdles\"]\nmethods = [\"sac\", \"aps\", \"cms-prl\"]\n\
+         pretrain_seeds = [0, 1, 2]\ntask_seeds = [0]\nprecision = \"f32\"\n[pretrain]\npreset = \"quick\"\nepisodes = 2\n",
     )
     .unwrap();
     let grid = cmsprl::experiment::Grid::load(&file, &dir.join("runs"), &dir.join("results")).unwrap();
     let root = dir.join("runs/grid-figs");
-    // Seeds 0 and 1 have run (their metrics are there), seed 2 not yet; APS runs are not Fig. 7's.
-    for (seed, run) in runs().iter().enumerate() {
-        let stage = root.join(format!("pretrain-cheetah-cms-prl-p{seed}"));
-        std::fs::create_dir_all(&stage).unwrap();
-        std::fs::copy(run.join("metrics.csv"), stage.join("metrics.csv")).unwrap();
+    // Seeds 0 and 1 have run; seed 2 is part-way (metrics, no finished module), which would cut
+    // the others' curves to its length: left out and named. APS runs are not Fig. 7's.
+    for p in 0..2 {
+        grid.run_stage(grid.stage(&format!("pretrain-cheetah-cms-prl-p{p}")).unwrap(), &|_| {}).unwrap();
     }
+    let partial = root.join("pretrain-cheetah-cms-prl-p2");
+    std::fs::create_dir_all(&partial).unwrap();
+    std::fs::copy(root.join("pretrain-cheetah-cms-prl-p0/metrics.csv"), partial.join("metrics.csv")).unwrap();
     std::fs::create_dir_all(root.join("pretrain-cheetah-aps-p0")).unwrap();
     std::fs::copy(runs()[0].join("metrics.csv"), root.join("pretrain-cheetah-aps-p0/metrics.csv")).unwrap();
     let found = cmsprl::experiment::fig7_grid_runs(&grid);
     let cheetah: Vec<PathBuf> = (0..2).map(|p| root.join(format!("pretrain-cheetah-cms-prl-p{p}"))).collect();
     assert_eq!(found.by_robot.into_iter().collect::<Vec<_>>(), vec![("cheetah".to_string(), cheetah)]);
-    assert_eq!(found.missing, vec![root.join("pretrain-cheetah-cms-prl-p2")]);
+    assert_eq!(found.missing, vec![partial]);
+    // Without the run folders, the committed records are the finished runs.
+    std::fs::remove_dir_all(dir.join("runs")).unwrap();
+    let found = cmsprl::experiment::fig7_grid_runs(&grid);
+    let records: Vec<PathBuf> =
+        (0..2).map(|p| dir.join(format!("results/figs/pretrain-cheetah-cms-prl-p{p}"))).collect();
+    assert_eq!(found.by_robot["cheetah"], records);
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -68,10 +68,22 @@ fn capitalised(robot: &str) -> String {
 /// The robot a run folder's `run.json` records.
 pub fn run_robot(run: &Path) -> Result<String, FigureError> {
     let path = run.join("run.json");
+    if !path.is_file() {
+        return Err(FigureError::Run { path, why: "not found: not a run folder".into() });
+    }
+    run_field(run, "robot")?.ok_or_else(|| FigureError::Run { path, why: "no `robot` field".into() })
+}
+
+/// A text field of `run`'s `run.json` (None where there is no record or it has no such field).
+fn run_field(run: &Path, key: &str) -> Result<Option<String>, FigureError> {
+    let path = run.join("run.json");
+    if !path.is_file() {
+        return Ok(None);
+    }
     let bad = |why: String| FigureError::Run { path: path.clone(), why };
     let text = std::fs::read_to_string(&path).map_err(|e| bad(e.to_string()))?;
     let value: serde_json::Value = serde_json::from_str(&text).map_err(|e| bad(e.to_string()))?;
-    value.get("robot").and_then(|r| r.as_str()).map(str::to_string).ok_or_else(|| bad("no `robot` field".into()))
+    Ok(value.get(key).and_then(|r| r.as_str()).map(str::to_string))
 }
 
 fn load_module(run: &Path) -> Result<PretrainedModule, FigureError> {
@@ -110,6 +122,21 @@ impl Default for Fig7Config {
 pub fn fig7_band(runs: &[PathBuf], window: usize) -> Result<BandSeries, FigureError> {
     if runs.is_empty() {
         return Err(FigureError::Spec("Fig. 7: no pre-training runs given".into()));
+    }
+    // A band over seeds is of one robot's runs of one method (a run.json that does not say is let be).
+    let first = (run_field(&runs[0], "robot")?, run_field(&runs[0], "method")?);
+    for run in &runs[1..] {
+        for (key, theirs) in [("robot", &first.0), ("method", &first.1)] {
+            let mine = run_field(run, key)?;
+            if let (Some(mine), Some(theirs)) = (&mine, theirs)
+                && mine != theirs
+            {
+                let why = format!(
+                    "{key} {mine}, the first run's is {theirs}: Fig. 7 averages one robot's seeds of one method"
+                );
+                return Err(FigureError::Run { path: run.join("run.json"), why });
+            }
+        }
     }
     let mut curves = Vec::with_capacity(runs.len());
     let mut x: Vec<f64> = Vec::new();
@@ -152,15 +179,16 @@ pub fn fig7(robot: &str, runs: &[PathBuf], out_dir: &Path, config: &Fig7Config) 
     Ok(write_band_chart(&chart, &out_dir.join(format!("fig7-{}.png", robot_slug(robot))))?)
 }
 
-/// A grid's CMS-PRL pre-training runs by robot (for Fig. 7), and the stage folders left out because
-/// they have no `metrics.csv` yet.
+/// A grid's finished CMS-PRL pre-training runs by robot (for Fig. 7), and the stage folders left out
+/// because their runs are not finished (a run part-way would cut every seed's curve to its length).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Fig7Runs {
     pub by_robot: BTreeMap<String, Vec<PathBuf>>,
     pub missing: Vec<PathBuf>,
 }
 
-/// The CMS-PRL pre-training stages of `grid` that have metrics, by robot.
+/// The finished CMS-PRL pre-training stages of `grid` (on this machine or by their committed
+/// records), by robot.
 pub fn fig7_grid_runs(grid: &Grid) -> Fig7Runs {
     let mut out = Fig7Runs::default();
     for stage in &grid.stages {
@@ -168,12 +196,9 @@ pub fn fig7_grid_runs(grid: &Grid) -> Fig7Runs {
             if config.method != Method::CmsPrl {
                 continue;
             }
-            // A finished run on this machine or its committed record; else a run part-way here.
-            let folder = grid.finished_folder(stage).unwrap_or(&stage.folder);
-            if folder.join("metrics.csv").is_file() {
-                out.by_robot.entry(robot.clone()).or_default().push(folder.to_path_buf());
-            } else {
-                out.missing.push(stage.folder.clone());
+            match grid.finished_folder(stage).filter(|f| f.join("metrics.csv").is_file()) {
+                Some(folder) => out.by_robot.entry(robot.clone()).or_default().push(folder.to_path_buf()),
+                None => out.missing.push(stage.folder.clone()),
             }
         }
     }
@@ -507,6 +532,34 @@ pub fn fig9_groups(runs: &[PathBuf], config: &Fig9Config) -> Result<(String, Vec
                 m.manifest.robot
             ),
         });
+    }
+    // One figure compares h(z)'s sets alone: every module weighs r^m by h(z) and was pre-trained
+    // with the first's settings but for its activity set (and run settings: threads, checkpoints).
+    let serde_json::Value::Object(run_fields) =
+        serde_json::to_value(crate::run::RunSettings::default()).expect("run settings serialise")
+    else {
+        unreachable!("run settings are a table")
+    };
+    let run_paths: Vec<String> = run_fields.keys().map(|k| format!("run.{k}")).collect();
+    let except: Vec<&str> = std::iter::once("activity").chain(run_paths.iter().map(String::as_str)).collect();
+    let settings = |m: &PretrainedModule| {
+        crate::run::RunIdentity::of(crate::run::RunKind::Pretrain).fixed_fields(&m.manifest.config, &except)
+    };
+    let first = settings(&modules[0]);
+    for (run, m) in runs.iter().zip(&modules) {
+        let method = m.manifest.config.method;
+        let why = if !method.uses_activity() {
+            Some(format!("a {method} module, which does not weigh r^m by h(z): Fig. 9 compares the activity sets"))
+        } else {
+            first.differs_from(&settings(m).fixed).map(|(field, theirs, first)| {
+                format!(
+                    "pre-trained with {field} = {theirs}, the first run's {first}: Fig. 9 varies the activity set alone"
+                )
+            })
+        };
+        if let Some(why) = why {
+            return Err(FigureError::Run { path: run.join("motor_primitives"), why });
+        }
     }
     let mut groups = Vec::with_capacity(runs.len());
     for (run, mut module) in runs.iter().zip(modules) {

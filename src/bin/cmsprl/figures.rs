@@ -71,17 +71,25 @@ pub fn figures(args: FiguresArgs) -> CliResult {
         }
         let table = args.out.join("budget.md");
         std::fs::write(&table, budget_markdown(&study)).map_err(|e| format!("{}: {e}", table.display()))?;
-        println!("wrote {} ({} pre-training budgets, {} task budgets)", table.display(), study.pretrain.len(), study.task.len());
+        println!(
+            "wrote {} ({} pre-training budgets, {} task budgets)",
+            table.display(),
+            study.pretrain.len(),
+            study.task.len()
+        );
     }
     let mut runs: BTreeMap<String, Vec<PathBuf>> = BTreeMap::new();
     if let Some(file) = &args.fig7 {
         let grid = Grid::load(file, Path::new(RUNS_DIR), Path::new("results"))?;
         let found = fig7_grid_runs(&grid);
         for missing in &found.missing {
-            eprintln!("fig7: skipping {} (no metrics.csv yet)", missing.display());
+            eprintln!(
+                "fig7: skipping {} (not finished: a run part-way would cut the other seeds' curves)",
+                missing.display()
+            );
         }
         if found.by_robot.is_empty() {
-            return Err(format!("{}: no CMS-PRL pre-training run with metrics yet", file.display()).into());
+            return Err(format!("{}: no finished CMS-PRL pre-training run yet", file.display()).into());
         }
         for (robot, folders) in found.by_robot {
             runs.entry(robot).or_default().extend(folders);
