@@ -336,6 +336,19 @@ precision = "f32"
     let lines: Vec<&str> = both.lines().collect();
     assert!(lines.contains(&"cheetah,hurdles,0.50 ± 0.50,,,4.00 ± 1.00,,2,,,2"), "{both}");
     assert!(lines.contains(&"cheetah (t2),hurdles,,,,9.00 ± 0.00,,,,,1"), "{both}");
+    // So are a later grid's rows where the two share no method: its DIAYN-C cell stands in its own
+    // row, not beside the first grid's as if run alike.
+    let disjoint = grid(
+        &dir,
+        &g_text.replace("name = \"t\"", "name = \"t3\"").replace("\"sac\", \"aps\", \"cms-prl\"", "\"diayn-c\""),
+    );
+    let folder = disjoint.stage("task-cheetah-hurdles-diayn-c-p0-t0").unwrap().folder.clone();
+    std::fs::create_dir_all(&folder).unwrap();
+    std::fs::write(folder.join("eval.json"), eval_json(&[3.0, 3.0])).unwrap();
+    let both = tables(&[g.clone(), disjoint], None).unwrap().table3.csv();
+    let lines: Vec<&str> = both.lines().collect();
+    assert!(lines.contains(&"cheetah,hurdles,0.50 ± 0.50,,,4.00 ± 1.00,,2,,,2"), "{both}");
+    assert!(lines.contains(&"cheetah (t3),hurdles,,,3.00 ± 0.00,,,,,1,"), "{both}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

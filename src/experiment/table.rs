@@ -82,9 +82,10 @@ pub fn tables(grids: &[Grid], random_episodes: Option<usize>) -> Result<Tables, 
     let mut captions = Vec::new();
     // The stages behind the cells that more than one build ran (resumed by another build).
     let mut several_builds: Vec<String> = Vec::new();
-    // Which grid each cell comes from: two grids with the same cell are other runs of it (a variant
-    // of the settings), so a later grid's rows that would share a cell are its own rows, the robot
-    // labelled with the grid's name ("walker (walker-beta0.9)"), never averaged into the first's.
+    // Which grid each cell comes from: two grids with the same row are other runs of it (a variant
+    // of the settings), so a later grid's rows that an earlier grid has too are its own rows, the
+    // robot labelled with the grid's name ("walker (walker-beta0.9)"), never averaged into the
+    // first's cells nor set beside them as if run alike (even where the two share no method).
     let mut owner: BTreeMap<(String, String, &'static str), String> = BTreeMap::new();
     let mut robot_of: BTreeMap<String, String> = BTreeMap::new();
     // Each row's episode length T, which its cells were evaluated over and the random floor runs.
@@ -92,12 +93,7 @@ pub fn tables(grids: &[Grid], random_episodes: Option<usize>) -> Result<Tables, 
     for grid in grids {
         let mut task_wall = 0.0;
         let shares = |robot: &str, task: &str| {
-            grid.stages.iter().any(|s| match &s.kind {
-                StageKind::Task { spec, method, .. } if spec.robot == robot && spec.task == task => owner
-                    .get(&(robot.to_string(), task.to_string(), method.name()))
-                    .is_some_and(|g| *g != grid.file.name),
-                _ => false,
-            })
+            owner.iter().any(|((r, t, _), g)| r == robot && t == task && *g != grid.file.name)
         };
         let labels: BTreeMap<(String, String), String> = grid
             .stages
