@@ -71,12 +71,14 @@ impl TaskRunSpec {
             .fixed("skills_digest", &digest)
             // One of the identity's own fields: a record without it is refused, not taken for seed 0.
             .fixed("seed", c.run.seed)
-            // The SAC baseline keeps its own update schedule (`HrlConfig::sac_baseline`).
+            // The SAC baseline keeps its own update schedule and acts every step on torques
+            // (`HrlConfig::sac_baseline`): the controller's k, n, what n counts against and its
+            // random-skill episodes do not change its run.
             .fixed_config(
                 c,
                 match self.method {
                     TaskMethod::Hrl => &["run.seed"],
-                    TaskMethod::Sac => &["run.seed", "updates_per"],
+                    TaskMethod::Sac => &["run.seed", "updates_per", "k", "updates_per_episode", "random_episodes"],
                 },
             )
             .free("skills", &skills)
@@ -255,4 +257,29 @@ pub fn evaluate_task_run(run: &Path, episodes: usize, render: Option<&Path>) -> 
     let text = crate::run::seal_json(serde_json::to_value(&report).expect("reports serialise"));
     write_atomic(&path, |w| std::io::Write::write_all(w, &text))?;
     Ok(report)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_sac_baselines_identity_leaves_out_the_controllers_own_settings() {
+        let spec = |method, k, n| TaskRunSpec {
+            robot: "cheetah".into(),
+            task: "hurdles".into(),
+            method,
+            skills: None,
+            config: HrlConfig { k, updates_per_episode: n, ..HrlConfig::default() },
+            preset: "default".into(),
+        };
+        // k and n do not reach the SAC baseline's run: the same run either way.
+        assert_eq!(spec(TaskMethod::Sac, 3, 50).identity(), spec(TaskMethod::Sac, 5, 10).identity());
+        // They are the controller's: another run.
+        assert_ne!(spec(TaskMethod::Hrl, 3, 50).identity(), spec(TaskMethod::Hrl, 5, 50).identity());
+        // A setting the baseline does use (the batch) still tells its runs apart.
+        let mut other = spec(TaskMethod::Sac, 3, 50);
+        other.config.sac.batch_size = 128;
+        assert_ne!(spec(TaskMethod::Sac, 3, 50).identity(), other.identity());
+    }
 }
