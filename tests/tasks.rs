@@ -389,3 +389,47 @@ fn make_env_gives_every_environment_the_horizon_it_is_asked_for() {
     let err = cmsprl::task::make_env(model.clone(), "gaps", Some(0)).err().unwrap();
     assert!(err.to_string().contains("gaps") && err.to_string().contains("0 control steps"), "{err}");
 }
+
+#[test]
+fn overrides_are_checked_for_every_robot_merged_table_by_table_and_named_in_errors() {
+    let dir = std::env::temp_dir().join(format!("cmsprl-task-overrides-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let hurdles = include_str!("../tasks/hurdles.toml");
+    let gaps = include_str!("../tasks/gaps.toml");
+    let load = |name: &str, text: String, robot: &str| {
+        let path = dir.join(format!("{name}.toml"));
+        std::fs::write(&path, text).unwrap();
+        TaskSpec::load(path.to_str().unwrap(), robot)
+    };
+    let key_of = |err: TaskError| match err {
+        TaskError::Field { key, .. } => key,
+        other => panic!("{other:?}"),
+    };
+    // The Walker's bad override shows when the Cheetah loads the file, not only when the Walker does;
+    // its error names the override, not the base key (which is fine).
+    let bad_walker = format!("{hurdles}\n[overrides.walker]\nheight = [0.3, 0.1]\n");
+    assert_eq!(key_of(load("bad_walker", bad_walker.clone(), "cheetah").unwrap_err()), "overrides.walker.height");
+    assert_eq!(key_of(load("bad_walker", bad_walker, "walker").unwrap_err()), "overrides.walker.height");
+    // A table is overridden key by key: the Walker's spacing alone, the rest of the layout the file's.
+    let spacing = format!("{hurdles}\n[overrides.walker.layout]\nspacing = [4.0, 7.0]\n");
+    let cmsprl::task::TaskKind::Hurdles(walker) = load("spacing", spacing.clone(), "walker").unwrap().kind else {
+        panic!()
+    };
+    let cmsprl::task::TaskKind::Hurdles(cheetah) = load("spacing", spacing, "cheetah").unwrap().kind else { panic!() };
+    assert_eq!((walker.layout.spacing, walker.layout.course_end), ([4.0, 7.0], cheetah.layout.course_end));
+    assert_eq!(cheetah.layout.spacing, [3.0, 6.0]);
+    let typo = format!("{hurdles}\n[overrides.walker.layout]\nspasing = [4.0, 7.0]\n");
+    assert_eq!(key_of(load("typo", typo, "cheetah").unwrap_err()), "overrides.walker.layout.spasing");
+    // The layout's keys are named with their table.
+    let short = hurdles.replace("course_end = 192.0", "course_end = 0.5");
+    assert_eq!(key_of(load("short", short, "cheetah").unwrap_err()), "layout.course_end");
+    // A Gaps start platform must lie under the robot's start (x = 0), and the course go beyond it.
+    for (name, text, key) in [
+        ("flat_start", gaps.replace("start_platform = [-8.0, 4.0]", "start_platform = [4.0, 4.0]"), "start_platform"),
+        ("behind", gaps.replace("start_platform = [-8.0, 4.0]", "start_platform = [-8.0, -1.0]"), "start_platform"),
+        ("no_gaps", gaps.replace("course_end = 192.0", "course_end = 0.0"), "course_end"),
+    ] {
+        assert_eq!(key_of(load(name, text, "cheetah").unwrap_err()), key, "{name}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -160,7 +160,7 @@ pub struct TaskSpec {
 }
 
 /// The common keys of every task file.
-#[derive(Deserialize)]
+#[derive(Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct Header {
     name: String,
@@ -218,7 +218,8 @@ impl TaskSpec {
         Ok(header.robots)
     }
 
-    /// Parses task-file text for `robot`; `path` names the source in errors.
+    /// Parses task-file text for `robot`; `path` names the source in errors. The file is checked
+    /// for every robot it applies to, so a bad override shows whichever robot loads it first.
     pub fn from_str(text: &str, path: &Path, robot: &str) -> Result<Self, TaskError> {
         let toml_err = |message: String| TaskError::Toml { path: path.to_path_buf(), message };
         let table: toml::Table = toml::from_str(text).map_err(|e| toml_err(e.to_string()))?;
@@ -231,6 +232,17 @@ impl TaskSpec {
                 applies_to: header.robots,
             });
         }
+        for other in header.robots.iter().filter(|r| *r != robot) {
+            Self::for_robot(&table, header.clone(), path, other)?;
+        }
+        Self::for_robot(&table, header, path, robot)
+    }
+
+    /// The task file's `table` (its `header` read) as it stands for `robot`: its overrides applied,
+    /// decoded and checked. An error in an overridden value names the override.
+    fn for_robot(table: &toml::Table, header: Header, path: &Path, robot: &str) -> Result<Self, TaskError> {
+        let toml_err = |message: String| TaskError::Toml { path: path.to_path_buf(), message };
+        let mut overridden: Vec<String> = Vec::new();
         let mut params = table.clone();
         for k in HEADER_KEYS {
             params.remove(k);
@@ -249,15 +261,17 @@ impl TaskSpec {
                 };
                 if r == robot {
                     for (k, v) in o {
-                        if !params.contains_key(k) {
+                        let Some(slot) = params.get_mut(k) else {
                             return Err(field(
                                 path,
                                 &format!("overrides.{r}.{k}"),
                                 &v.to_string(),
                                 "overrides a key the task does not have",
                             ));
-                        }
-                        params.insert(k.clone(), v.clone());
+                        };
+                        override_value(slot, v, &format!("overrides.{r}.{k}"))
+                            .map_err(|(key, value)| field(path, &key, &value, "overrides a key the task does not have"))?;
+                        overridden.push(k.clone());
                     }
                 }
             }
@@ -289,7 +303,15 @@ impl TaskSpec {
             wall_x_back: header.wall_x_back,
             kind,
         };
-        spec.validate()?;
+        spec.validate().map_err(|e| match e {
+            // A value this robot's override set is the override's mistake, not the base key's.
+            TaskError::Field { path, key, value, why }
+                if overridden.iter().any(|k| key == *k || key.starts_with(&format!("{k}."))) =>
+            {
+                TaskError::Field { path, key: format!("overrides.{robot}.{key}"), value, why }
+            }
+            e => e,
+        })?;
         Ok(spec)
     }
 
@@ -316,9 +338,19 @@ impl TaskSpec {
             }
             TaskKind::Gaps(g) => {
                 range(p, "start_platform", g.start_platform, false)?;
+                // Not a range to draw from but the platform's extent, under the robot's start at x = 0.
+                let [s0, s1] = g.start_platform;
+                if !(s0 < 0.0 && s1 > 0.0) {
+                    let why = "must reach from behind x = 0 (where the robot starts) to ahead of it";
+                    return Err(field(p, "start_platform", &format!("[{s0}, {s1}]"), why));
+                }
                 range(p, "gap", g.gap, true)?;
                 range(p, "platform", g.platform, true)?;
                 finite(p, "course_end", g.course_end)?;
+                if g.course_end <= s1 {
+                    let why = format!("must be beyond the start platform's end (x = {s1}): a course of no gaps");
+                    return Err(field(p, "course_end", &g.course_end.to_string(), &why));
+                }
                 let per_gap = g.gap[0] + g.platform[0];
                 obstacle_count(p, "course_end", g.course_end, (g.course_end - g.start_platform[1]) / per_gap)?;
                 if g.lava_top >= 0.0 || !g.lava_top.is_finite() || g.lava_top < -MAX_MAGNITUDE {
@@ -397,6 +429,26 @@ fn header(table: &toml::Table, path: &Path) -> Result<Header, TaskError> {
     Ok(header)
 }
 
+/// Lays an override's value over the file's: a table key by key (so `[overrides.<robot>.layout]`
+/// may give `spacing` alone), anything else replaced. A key the file's table does not have is
+/// refused, as (its dotted key, its value).
+fn override_value(slot: &mut toml::Value, over: &toml::Value, key: &str) -> Result<(), (String, String)> {
+    match (slot, over) {
+        (toml::Value::Table(base), toml::Value::Table(over)) => {
+            for (k, v) in over {
+                let inner = format!("{key}.{k}");
+                let Some(slot) = base.get_mut(k) else { return Err((inner, v.to_string())) };
+                override_value(slot, v, &inner)?;
+            }
+            Ok(())
+        }
+        (slot, over) => {
+            *slot = over.clone();
+            Ok(())
+        }
+    }
+}
+
 fn field(path: &Path, key: &str, value: &str, why: &str) -> TaskError {
     TaskError::Field { path: path.to_path_buf(), key: key.to_string(), value: value.to_string(), why: why.to_string() }
 }
@@ -443,14 +495,15 @@ fn obstacle_count(path: &Path, key: &str, value: f64, count: f64) -> Result<(), 
     Ok(())
 }
 
+/// The `[layout]` table's checks, its keys named as `layout.<key>`.
 fn spacing(path: &Path, s: &Spacing) -> Result<(), TaskError> {
-    finite(path, "first_base", s.first_base)?;
-    range(path, "spacing", s.spacing, true)?;
+    finite(path, "layout.first_base", s.first_base)?;
+    range(path, "layout.spacing", s.spacing, true)?;
     if !(s.course_end.is_finite() && s.course_end > s.first_base && s.course_end <= MAX_MAGNITUDE) {
-        let why = format!("must be beyond first_base and at most {MAX_MAGNITUDE}");
-        return Err(field(path, "course_end", &s.course_end.to_string(), &why));
+        let why = format!("must be beyond layout.first_base and at most {MAX_MAGNITUDE}");
+        return Err(field(path, "layout.course_end", &s.course_end.to_string(), &why));
     }
-    obstacle_count(path, "course_end", s.course_end, (s.course_end - s.first_base) / s.spacing[0])
+    obstacle_count(path, "layout.course_end", s.course_end, (s.course_end - s.first_base) / s.spacing[0])
 }
 
 /// Robots per task, for listings.
