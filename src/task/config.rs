@@ -269,8 +269,9 @@ impl TaskSpec {
                                 "overrides a key the task does not have",
                             ));
                         };
-                        override_value(slot, v, &format!("overrides.{r}.{k}"))
-                            .map_err(|(key, value)| field(path, &key, &value, "overrides a key the task does not have"))?;
+                        override_value(slot, v, &format!("overrides.{r}.{k}")).map_err(|(key, value)| {
+                            field(path, &key, &value, "overrides a key the task does not have")
+                        })?;
                         overridden.push(k.clone());
                     }
                 }
