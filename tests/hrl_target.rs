@@ -104,6 +104,14 @@ fn the_learner_regresses_the_step_conditioned_target() {
     let mut agent = high_level_agent(&run).unwrap();
     let log = episode();
     let mut replay = ReplayBuffer::new(7, 3, 2, K + 1).unwrap();
+    // A log short of a skill for its last decision, or a k of 0, is an error, not a panic; so are
+    // the helpers' edge cases (no samples at k = 0, no one-hot column for an i past k).
+    let short = EpisodeLog { skills: log.skills[..log.skills.len() - 1].to_vec(), ..log.clone() };
+    let mut spare = ReplayBuffer::new(7, 3, 2, K + 1).unwrap();
+    assert!(push_episode(&mut spare, &short, EpisodeEnd::Truncated, K, GAMMA).is_err());
+    assert!(push_episode(&mut spare, &log, EpisodeEnd::Truncated, 0, GAMMA).is_err());
+    assert!(step_conditioned_samples(&[1.0], EpisodeEnd::Truncated, 0, GAMMA).is_empty());
+    assert_eq!(sample_extra(K, K, 0.5), [vec![0.0; K], vec![0.5]].concat());
     assert_eq!(push_episode(&mut replay, &log, EpisodeEnd::Truncated, K, GAMMA).unwrap(), 7);
     let mut batch = Batch::default();
     replay.sample(64, &mut rng(1), &mut batch).unwrap();

@@ -244,6 +244,20 @@ fn a_resumed_run_equals_the_uninterrupted_run() {
         hrl::train_controller(&mut new_sign(), &mut Fixed, &bad, None, false, &mut |_| Ok(())),
         Err(cmsprl::rl::TrainError::BadConfig { .. })
     ));
+    // A k past the episode, or one whose one-hot no memory holds, and a T past the environment's
+    // episodes (n per T and the baseline's N₂ · T would count steps that never run) are refused,
+    // as is a baseline budget that overflows, before anything is allocated.
+    let refused = |config: &HrlConfig, name: &str| {
+        let controller = hrl::train_controller(&mut new_sign(), &mut Fixed, config, None, false, &mut |_| Ok(()));
+        let baseline = hrl::train_sac_baseline(&mut new_sign(), config, None, false, &mut |_| Ok(()));
+        for err in [controller.err().unwrap(), baseline.err().unwrap()] {
+            assert!(matches!(&err, cmsprl::rl::TrainError::BadConfig { name: n, .. } if *n == name), "{name}: {err}");
+        }
+    };
+    refused(&HrlConfig { k: Sign::T + 1, ..toy_config(1) }, "k");
+    refused(&HrlConfig { k: 5_000, horizon: 1_000_000, ..toy_config(1) }, "k");
+    refused(&HrlConfig { horizon: Sign::T + 1, ..toy_config(1) }, "horizon");
+    refused(&HrlConfig { episodes: 1 << 62, horizon: 8, k: 3, ..toy_config(1) }, "episodes");
     assert!("fast".parse::<Preset>().is_err());
     std::fs::remove_dir_all(&whole_dir).unwrap();
     std::fs::remove_dir_all(&part_dir).unwrap();

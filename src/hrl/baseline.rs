@@ -32,6 +32,8 @@ pub fn train_sac_baseline_session<E: Env + ?Sized>(
     config: &HrlConfig,
     on_episode: &mut dyn FnMut(&EpisodeRow) -> Result<(), TrainError>,
 ) -> Result<(Sac<TwoTower>, RunSummary), TrainError> {
+    config.validate()?;
+    config.check_env_horizon(env.horizon())?;
     let train_config = config.sac_baseline(env.task_features_dim());
     rl::train_session(session, &mut ConcatObs { env }, &train_config, on_episode)
 }

@@ -23,9 +23,11 @@ pub struct HrlConfig {
     pub head_depth: usize,
     /// N₂: training episodes. Params2: 10⁴.
     pub episodes: u64,
-    /// A budget in control steps instead (not the paper's): training ends at the first episode end
-    /// past it, however many episodes that takes, so a task whose episodes end early (a fall into a
-    /// gap after 50 steps) is not starved. `None`: N₂ episodes.
+    /// A budget in control steps instead (not the paper's): training ends at exactly this many
+    /// steps (the episode running then is cut, as at a time limit), however many episodes that
+    /// takes, so a task whose episodes end early (a fall into a gap after 50 steps) is not starved.
+    /// A resume to a larger budget continues from the cut, so it is not bit for bit the run trained
+    /// to the larger budget from the start. `None`: N₂ episodes.
     pub total_steps: Option<u64>,
     /// T: control steps per episode (at most the environment's own horizon). Params2: 1000.
     pub horizon: usize,
@@ -51,6 +53,10 @@ pub struct HrlConfig {
     /// run shares (`run::RunSettings`).
     pub run: RunSettings,
 }
+
+/// The most control steps per high-level decision: the critic's input holds a one-hot of k (the
+/// paper's k is 3).
+pub const MAX_K: usize = 1000;
 
 impl Default for HrlConfig {
     fn default() -> Self {
@@ -152,9 +158,14 @@ impl HrlConfig {
         if self.head_depth == 0 {
             return bad("head_depth", &0, "must be > 0 (a linear head cannot mix z^c with s^e)");
         }
+        // The critic reads i as a one-hot of k columns, and each replay sample keeps k + 1 values:
+        // a k past the episode is one decision per episode, and a huge one no memory holds.
+        if self.k > self.horizon {
+            return bad("k", &self.k, "must be at most the horizon T (one decision per episode)");
+        }
         let bounded = [
             ("horizon", self.horizon, 1_000_000),
-            ("k", self.k, 1_000_000),
+            ("k", self.k, MAX_K),
             ("task_tower_width", self.task_tower_width, crate::rl::sac::MAX_WIDTH),
             ("task_tower_depth", self.task_tower_depth, crate::rl::sac::MAX_DEPTH),
             ("head_depth", self.head_depth, crate::rl::sac::MAX_DEPTH),
@@ -187,6 +198,20 @@ impl HrlConfig {
         Ok(())
     }
 
+    /// Refuses a T longer than the environment's episodes (`env_horizon` control steps): the run
+    /// would be cut at the environment's end while its update schedule (n per T) and the SAC
+    /// baseline's budget (N₂ · T) counted T.
+    pub fn check_env_horizon(&self, env_horizon: usize) -> Result<(), TrainError> {
+        if self.horizon > env_horizon {
+            return Err(TrainError::BadConfig {
+                name: "horizon",
+                value: format!("{} (the environment's episodes are {env_horizon} control steps)", self.horizon),
+                why: "must be at most the environment's episode length",
+            });
+        }
+        Ok(())
+    }
+
     /// The SAC baseline at the same budget: SAC from scratch on torques with s^+ (through
     /// [`super::ConcatObs`]) on the controller's networks (docs/method.md "Baselines and ablations":
     /// "all on the same networks"; the last `task_features` columns of s^+ through the side tower),
@@ -194,7 +219,7 @@ impl HrlConfig {
     /// rates, updated as the reference implementation does (Spinning Up: 50 updates every 50 steps
     /// after a random warm-up) because Params2's n = 50 per episode is a high-level schedule.
     pub fn sac_baseline(&self, task_features: usize) -> TrainConfig {
-        let total_steps = self.total_steps.unwrap_or(self.episodes * self.horizon as u64);
+        let total_steps = self.total_steps.unwrap_or(self.episodes.saturating_mul(self.horizon as u64));
         let warmup = (total_steps / 10).min(10_000);
         TrainConfig {
             sac: self.sac.clone(),
@@ -204,7 +229,10 @@ impl HrlConfig {
             schedule: UpdateSchedule::EverySteps { every: 50, updates: 50 },
             replay_capacity: self.replay_capacity,
             // The controller evaluates every `eval_every` episodes of T steps; SAC counts in steps.
-            run: RunSettings { eval_every: self.run.eval_every * self.horizon as u64, ..self.run.clone() },
+            run: RunSettings {
+                eval_every: self.run.eval_every.saturating_mul(self.horizon as u64),
+                ..self.run.clone()
+            },
             episode_steps: Some(self.horizon),
             towers: Some(TaskTowers {
                 task_features,

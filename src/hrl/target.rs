@@ -45,8 +45,12 @@ pub struct CriticSample {
     pub terminal: bool,
 }
 
-/// The critic samples of an episode with rewards `rewards` (r_0 … r_{L−1}), in step order.
+/// The critic samples of an episode with rewards `rewards` (r_0 … r_{L−1}), in step order. A k of
+/// 0 (no decision ever) has none.
 pub fn step_conditioned_samples(rewards: &[f64], end: EpisodeEnd, k: usize, gamma: f64) -> Vec<CriticSample> {
+    if k == 0 {
+        return Vec::new();
+    }
     let len = rewards.len();
     (0..len)
         .map(|t| {
@@ -77,10 +81,12 @@ pub struct EpisodeLog {
 }
 
 /// The `extra` columns of a sample: the one-hot of i (k values), then the discount γ^m (the layout
-/// `rl::StepConditioning` reads).
+/// `rl::StepConditioning` reads). An i past k (no step of a decision) sets no one-hot column.
 pub fn sample_extra(i: usize, k: usize, discount: f64) -> Vec<f32> {
     let mut extra = vec![0.0; k + 1];
-    extra[i] = 1.0;
+    if i < k {
+        extra[i] = 1.0;
+    }
     extra[k] = discount as f32;
     extra
 }
@@ -94,6 +100,13 @@ pub fn push_episode(
     k: usize,
     gamma: f64,
 ) -> Result<usize, ReplayError> {
+    // An episode log that does not hold a skill for each decision (or no decision at all) is refused.
+    let decisions = if k == 0 { usize::MAX } else { log.steps.len().div_ceil(k) };
+    if k == 0 || log.skills.len() < decisions {
+        let why =
+            format!("{} steps at k = {k} need {decisions} skills, the log holds {}", log.steps.len(), log.skills.len());
+        return Err(ReplayError::BadState(why));
+    }
     let rewards: Vec<f64> = log.steps.iter().map(|s| s.reward).collect();
     let samples = step_conditioned_samples(&rewards, end, k, gamma);
     for s in &samples {

@@ -249,6 +249,7 @@ impl<'a, E: Env + ?Sized, M: MotorPrimitives + ?Sized> HrlJob<'a, E, M> {
         resume_from: Option<&Path>,
     ) -> Result<Self, TrainError> {
         config.validate()?;
+        config.check_env_horizon(env.horizon())?;
         check_primitives(env, primitives)?;
         let mut run = HrlRun {
             config: config.clone(),

@@ -30,7 +30,7 @@ pub struct TrainArgs {
     #[arg(long)]
     pub seed: Option<u64>,
     /// N2: task episodes (the preset's if absent; the SAC baseline trains N2 · T steps). With
-    /// --resume, extends or shortens the run.
+    /// --resume, the run's new total (never shorter than it has run).
     #[arg(long)]
     pub episodes: Option<u64>,
     /// A budget in control steps instead of episodes (the controller and the SAC baseline alike, as
