@@ -206,7 +206,7 @@ impl HrlConfig {
             return Err(TrainError::BadConfig {
                 name: "horizon",
                 value: format!("{} (the environment's episodes are {env_horizon} control steps)", self.horizon),
-                why: "must be at most the environment's episode length",
+                why: "must be at most the environment's episode length (give the config that `horizon`)",
             });
         }
         Ok(())
