@@ -535,15 +535,13 @@ pub fn fig9_groups(runs: &[PathBuf], config: &Fig9Config) -> Result<(String, Vec
     }
     // One figure compares h(z)'s sets alone: every module weighs r^m by h(z) and was pre-trained
     // with the first's settings but for its activity set (and run settings: threads, checkpoints).
-    let serde_json::Value::Object(run_fields) =
-        serde_json::to_value(crate::run::RunSettings::default()).expect("run settings serialise")
-    else {
-        unreachable!("run settings are a table")
-    };
-    let run_paths: Vec<String> = run_fields.keys().map(|k| format!("run.{k}")).collect();
-    let except: Vec<&str> = std::iter::once("activity").chain(run_paths.iter().map(String::as_str)).collect();
     let settings = |m: &PretrainedModule| {
-        crate::run::RunIdentity::of(crate::run::RunKind::Pretrain).fixed_fields(&m.manifest.config, &except)
+        let compared = crate::skills::PretrainConfig {
+            activity: ActivityParams::NORMAL,
+            run: crate::run::RunSettings::default(),
+            ..m.manifest.config.clone()
+        };
+        crate::run::RunIdentity::of(crate::run::RunKind::Pretrain).fixed_fields(&compared, &[])
     };
     let first = settings(&modules[0]);
     for (run, m) in runs.iter().zip(&modules) {
