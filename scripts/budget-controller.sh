@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # The task-training budget study (docs/budget.md): one task run (the controller over a module, or the
 # SAC baseline) at the `default` preset with a budget in control steps and n updates per 1000 steps
-# (as the grids run), taken to each budget in turn by resuming it with a larger --steps (a resume
-# continues the same run bit for bit). After each budget the run is evaluated on 50 episodes and its
-# record copied to results/budget/<robot>-<task>-<method>-seed<seed>/s<steps>/: run.json,
-# config.json, metrics.csv, eval.json. Checkpoints stay in runs/.
+# (as the grids run), taken to each budget in turn by resuming it with a larger --steps (the same
+# run continued, but for the one episode cut at each earlier budget: docs/budget.md). After each
+# budget the run is evaluated on 50 episodes and its record copied to
+# results/budget/<robot>-<task>-<method>-seed<seed>/s<steps>/: run.json, config.json, metrics.csv,
+# eval.json. Checkpoints stay in runs/.
 #
 #   scripts/budget-controller.sh BINARY ROBOT TASK hrl|sac SEED SKILLS|- STEPS...
 #   scripts/budget-controller.sh /tmp/cmsprl-budget quadruped hurdles hrl 0 results/budget/quadruped/e600 100000 300000 1000000
