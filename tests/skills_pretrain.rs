@@ -229,6 +229,12 @@ fn the_skill_report_rolls_out_latent_and_discrete_skills() {
     let csv = std::fs::read_to_string(&path).unwrap();
     assert_eq!(csv.lines().count(), 1 + 4 + c);
     assert!(csv.starts_with("kind,index,skill"));
+    // A module whose φ is not its robot's (an outside environment of the same name) is refused,
+    // not fed to a discriminator of another width.
+    module.manifest.feature = FeatureKind::Env;
+    module.manifest.feature_dim = 3;
+    let err = skill_report(&mut module, &config).unwrap_err();
+    assert!(matches!(err, SkillError::Mismatch { what: "φ (feature kind/length)", .. }), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

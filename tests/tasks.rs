@@ -173,10 +173,9 @@ fn crossing_a_hurdle_pays_once() {
     assert!((f[0] as f64 - (xs[1] - s.info.robot.unwrap().torso_x)).abs() < 1e-4 && f[2] == 1.0, "{f:?}");
 }
 
-#[test]
-fn touching_lava_ends_the_episode_with_minus_one() {
-    // A course whose first gap is wide enough for the walker's feet (0.3 m long).
-    let mut e = env("walker", "gaps");
+/// Resets `e` (a walker on Gaps) to a course whose first gap is wide enough for the walker's feet
+/// (0.3 m long) and gives the torso x that centres the feet over it (they span x − 0.09 .. x + 0.21).
+fn over_a_wide_gap(e: &mut TaskEnv) -> f64 {
     let (gap_start, platform_start) = (0..100)
         .find_map(|seed| {
             e.reset(seed).unwrap();
@@ -184,10 +183,47 @@ fn touching_lava_ends_the_episode_with_minus_one() {
             (platform_starts[0] - gap_starts[0] > 0.45).then(|| (gap_starts[0], platform_starts[0]))
         })
         .unwrap();
-    // The feet span x − 0.09 .. x + 0.21 around the torso: centre them over the gap, 0.1 m low.
-    teleport(&mut e, (gap_start + platform_start) / 2.0 - 0.06, 1.2, 0.0);
+    (gap_start + platform_start) / 2.0 - 0.06
+}
+
+#[test]
+fn touching_lava_ends_the_episode_with_minus_one() {
+    let mut e = env("walker", "gaps");
+    // The feet 0.1 m below the platforms, 5 cm into the lava.
+    let x = over_a_wide_gap(&mut e);
+    teleport(&mut e, x, 1.2, 0.0);
     let s = e.step(&[0.0; 6]).unwrap();
     assert!(s.terminated && s.reward == -1.0 && s.info.score == 0, "{:?} {:?}", s.reward, s.info);
+}
+
+#[test]
+fn lava_counts_contact_not_rapiers_speculative_points() {
+    // Rapier keeps contact points up to its prediction distance (5 cm) apart for the solver; those
+    // are not contacts. Feet hanging 3 cm above the lava go on under the shipped rule, and ended the
+    // episode under the rule of the Gaps runs before 2026-12-25 (`predicted`).
+    let text = std::fs::read_to_string("tasks/gaps.toml").unwrap();
+    assert!(text.contains("lava_contact = \"touching\""), "the shipped rule");
+    let predicted = std::env::temp_dir().join(format!("cmsprl-gaps-predicted-{}.toml", std::process::id()));
+    std::fs::write(&predicted, text.replace("lava_contact = \"touching\"", "lava_contact = \"predicted\"")).unwrap();
+    let model = Arc::new(RobotModel::load("walker").unwrap());
+    for (task, ends) in [("gaps", false), (predicted.to_str().unwrap(), true)] {
+        let mut e = TaskEnv::from_spec(model.clone(), TaskSpec::load(task, "walker").unwrap()).unwrap();
+        let x = over_a_wide_gap(&mut e);
+        teleport(&mut e, x, 1.2, 0.0);
+        let lowest = e.sim().world().lowest_point();
+        teleport(&mut e, x, 1.2 + (-0.05 + 0.03 - lowest), 0.0);
+        let gap = e.sim().world().lowest_point() + 0.05;
+        assert!((gap - 0.03).abs() < 1e-3, "feet {gap} m above the lava");
+        let s = e.step(&[0.0; 6]).unwrap();
+        assert_eq!(s.terminated, ends, "{task}: reward {} {:?}", s.reward, s.info);
+    }
+    std::fs::remove_file(&predicted).unwrap();
+    // An unknown rule names its value.
+    let bad = std::env::temp_dir().join(format!("cmsprl-gaps-bad-{}.toml", std::process::id()));
+    std::fs::write(&bad, text.replace("lava_contact = \"touching\"", "lava_contact = \"near\"")).unwrap();
+    let err = TaskSpec::load(bad.to_str().unwrap(), "walker").unwrap_err().to_string();
+    assert!(err.contains("near") && err.contains("cmsprl-gaps-bad"), "{err}");
+    std::fs::remove_file(&bad).unwrap();
 }
 
 #[test]

@@ -21,7 +21,7 @@ pub mod world;
 
 pub use build::{GRAVITY, HandleError, InsertError, Robot, RobotHandles, RobotOptions, integration_parameters};
 pub use observation::ObservationBuffers;
-pub use sensing::{Divergence, RobotView, Wrench};
+pub use sensing::{ContactRule, Divergence, RobotView, Wrench};
 pub use state::{State, StateError};
 pub use terrain::{
     TERRAIN_GROUP, TERRAIN_GROUPS, Terrain, TerrainHandles, TerrainPiece, TerrainShape, TerrainTag, insert_terrain,

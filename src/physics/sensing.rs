@@ -12,6 +12,33 @@ use super::build::{HandleError, Robot};
 use super::convert::{from_pose, from_vec};
 use crate::robot::{RobotModel, Shape};
 
+/// Which of rapier's contact points count as two colliders touching (docs/physics.md "What counts
+/// as touching"). Rapier's narrow phase also keeps, for its solver, speculative points up to the
+/// prediction distance apart (5 cm here) or closing that gap within a step; those are not contacts.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ContactRule {
+    /// A point at or inside the surface, or one the solver pushed on in the step: what MuJoCo
+    /// reports as a contact (margin 0).
+    #[default]
+    Touching,
+    /// Every point rapier's solver keeps, the speculative ones included: the lava rule of the runs
+    /// before 2026-12-25, kept to reproduce them.
+    Predicted,
+}
+
+impl ContactRule {
+    /// Whether `pair`'s colliders touch under this rule (last physics step).
+    pub fn holds(self, pair: &ContactPair) -> bool {
+        match self {
+            ContactRule::Predicted => pair.has_any_active_contact(),
+            ContactRule::Touching => {
+                pair.manifolds().iter().any(|m| m.points.iter().any(|p| p.dist <= 0.0 || p.data.impulse > 0.0))
+            }
+        }
+    }
+}
+
 /// The contact wrench on one body, world frame, about the body's centre of mass.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Wrench {
@@ -312,8 +339,8 @@ impl<'a> RobotView<'a> {
         }
     }
 
-    /// Marks in `out` (one per URDF link) the links with an active contact, in the last physics
-    /// step, with a collider outside the robot that `counts` accepts.
+    /// Marks in `out` (one per URDF link) the links touching ([`ContactRule::Touching`]), in the
+    /// last physics step, a collider outside the robot that `counts` accepts.
     pub fn links_touching(
         &self,
         narrow_phase: &NarrowPhase,
@@ -321,27 +348,36 @@ impl<'a> RobotView<'a> {
         out: &mut [bool],
     ) {
         out.iter_mut().for_each(|c| *c = false);
-        for (link, other) in self.external_contacts(narrow_phase) {
+        for (link, other) in self.external_contacts(narrow_phase, ContactRule::Touching) {
             if link < out.len() && counts(other) {
                 out[link] = true;
             }
         }
     }
 
-    /// Whether any robot link has an active contact with a collider outside the robot that
-    /// `counts` accepts (last physics step).
-    pub fn touches(&self, narrow_phase: &NarrowPhase, counts: impl Fn(ColliderHandle) -> bool) -> bool {
-        self.external_contacts(narrow_phase).any(|(_, other)| counts(other))
+    /// Whether any robot link touches, by `rule`, a collider outside the robot that `counts`
+    /// accepts (last physics step).
+    pub fn touches(
+        &self,
+        narrow_phase: &NarrowPhase,
+        rule: ContactRule,
+        counts: impl Fn(ColliderHandle) -> bool,
+    ) -> bool {
+        self.external_contacts(narrow_phase, rule).any(|(_, other)| counts(other))
     }
 
-    /// (robot link, other collider) for every active contact pair between the robot and a collider
-    /// that is not the robot's.
-    fn external_contacts<'n>(&self, narrow_phase: &'n NarrowPhase) -> impl Iterator<Item = (usize, ColliderHandle)> + 'n
+    /// (robot link, other collider) for every pair between the robot and a collider that is not
+    /// the robot's whose colliders touch by `rule`.
+    fn external_contacts<'n>(
+        &self,
+        narrow_phase: &'n NarrowPhase,
+        rule: ContactRule,
+    ) -> impl Iterator<Item = (usize, ColliderHandle)> + 'n
     where
         'a: 'n,
     {
         let robot = self.robot;
-        narrow_phase.contact_pairs().filter(|pair| pair.has_any_active_contact()).filter_map(move |pair| {
+        narrow_phase.contact_pairs().filter(move |pair| rule.holds(pair)).filter_map(move |pair| {
             match (robot.collider_link(pair.collider1), robot.collider_link(pair.collider2)) {
                 (Some(l), None) => Some((l, pair.collider2)),
                 (None, Some(l)) => Some((l, pair.collider1)),

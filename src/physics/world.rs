@@ -13,7 +13,7 @@ use rapier3d::glamx::Vec3;
 use rapier3d::prelude::*;
 
 use super::build::{GRAVITY, InsertError, Robot, RobotOptions, integration_parameters};
-use super::sensing::{RobotView, Wrench};
+use super::sensing::{ContactRule, RobotView, Wrench};
 use super::state::{State, StateError, check_state};
 use super::terrain::{Terrain, TerrainTag, insert_terrain};
 use crate::robot::{RobotModel, Shape};
@@ -132,10 +132,10 @@ impl World {
         self.pw.colliders.get(collider).and_then(TerrainTag::of) == Some(tag)
     }
 
-    /// Whether any robot collider touches a terrain piece tagged `tag` (contacts of the last
-    /// physics step).
-    pub fn touches_tag(&self, tag: TerrainTag) -> bool {
-        self.view().touches(&self.pw.narrow_phase, |c| self.has_tag(c, tag))
+    /// Whether any robot collider touches, by `rule`, a terrain piece tagged `tag` (contacts of the
+    /// last physics step).
+    pub fn touches_tag(&self, tag: TerrainTag, rule: ContactRule) -> bool {
+        self.view().touches(&self.pw.narrow_phase, rule, |c| self.has_tag(c, tag))
     }
 
     /// Marks the links touching a terrain piece tagged `tag` in the last physics step.

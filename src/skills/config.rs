@@ -187,8 +187,8 @@ impl PretrainConfig {
             // Smaller networks (D2RL 4 × 128, discriminator 2 × 128) make an update about 3× cheaper;
             // the learning rate is raised to learn in the few updates ten minutes allow. The SD
             // objective spreads the codes tanh(μ) themselves, as in every preset: eq8 as printed,
-            // tanh(μ)/‖μ‖, shrinks every skill's code toward 0 and no skills separate (Cheetah, 600
-            // episodes: discriminator 0.10 with it, 0.93 with this, Spearman ρ(h(z), r^m) −0.13 vs 0.89).
+            // tanh(μ)/‖μ‖, shrinks every skill's code toward 0 and no skills separate (the Cheetah's
+            // measurements: docs/method.md "SD objective").
             Preset::Default => Self {
                 episodes: 600,
                 sd_form: super::encoder::SdForm::Tanh,
@@ -317,6 +317,14 @@ impl PretrainConfig {
         if self.learning_starts < self.sac.batch_size {
             return bad("learning_starts", self.learning_starts, "must be at least the batch size sac.batch_size");
         }
+        // The buffer never holds more than its capacity, so a larger start would never update.
+        if self.learning_starts > self.replay_capacity {
+            return bad(
+                "learning_starts",
+                self.learning_starts,
+                "must be at most replay_capacity (the buffer never holds more)",
+            );
+        }
         self.sac.validate()?;
         Ok(())
     }
@@ -369,6 +377,13 @@ mod tests {
         assert!(matches!(err, SkillError::BadConfig { field: "aps_knn", .. }) && err.to_string().contains("256"));
         PretrainConfig { aps_knn: 255, ..aps.clone() }.validate().unwrap();
         PretrainConfig { method: Method::CmsPrl, ..aps }.validate().unwrap();
+        // A start the buffer can never reach would run the whole budget without an update.
+        let small = PretrainConfig { replay_capacity: 10_000, learning_starts: 20_000, ..PretrainConfig::default() };
+        let err = small.validate().unwrap_err();
+        assert!(
+            matches!(err, SkillError::BadConfig { field: "learning_starts", .. }) && err.to_string().contains("20000")
+        );
+        PretrainConfig { learning_starts: 10_000, ..small }.validate().unwrap();
         assert!("dance".parse::<Method>().is_err());
         assert_eq!("no-sd".parse::<Method>().unwrap(), Method::NoSd);
         assert_eq!("quick".parse::<Preset>().unwrap(), Preset::Quick);

@@ -5,8 +5,9 @@
 //! ε ~ N(0, I) (Algorithm 1, lines 9–10).
 //!
 //! The SD objective (eq8) is maximised by one Adam step per update step:
-//! L(ξ) = Σ_{i<j} ‖μ̂_i − μ̂_j‖₂ with μ̂ = tanh(μ) / ‖μ‖₂ (the norm of μ, not of tanh μ, exactly as
-//! the paper writes it; docs/method.md "SD objective").
+//! L(ξ) = Σ_{i<j} ‖μ̂_i − μ̂_j‖₂. The paper prints μ̂ = tanh(μ) / ‖μ‖₂, which shrinks every code toward
+//! the same point; the default spreads the codes themselves, μ̂ = tanh(μ), and the printed form is
+//! kept as a named option ([`SdForm`]; docs/method.md "SD objective").
 
 use rand::RngExt;
 use rand_distr::StandardNormal;

@@ -3,8 +3,8 @@
 //! robots' basic environment with their φ, the one `pretrain` builds from a robot name.
 //!
 //! The contract (docs/method.md "Pre-training over any environment"): the step's reward is the motor
-//! reward r^m (eq9–eq10 for our robots: forward speed, balance, energy and contact terms, whatever
-//! the environment's idea of "moving well" is), `StepInfo::forward_velocity` is what the metrics
+//! reward r^m (eq12 for our robots: forward speed, an action-energy cost and a bonus for not having
+//! fallen; whatever the environment's idea of "moving well" is), `StepInfo::forward_velocity` is what the metrics
 //! report as speed, a step that blew up says so in `StepInfo::diverged`, and [`PretrainEnv::features`]
 //! gives φ(s′), what the discriminator tells skills apart by, right after each step.
 

@@ -328,6 +328,15 @@ pub fn skill_report(module: &mut PretrainedModule, config: &SkillReportConfig) -
     let steps = config.steps.unwrap_or(c.horizon);
     let env = basic_env_for(module, steps)?;
     let features = FeatureFn::for_robot(env.sim().model())?;
+    // A module pre-trained in an outside environment of a built-in robot's name has its own φ.
+    let manifest = &module.manifest;
+    if features.kind() != manifest.feature || features.dim() != manifest.feature_dim {
+        return Err(SkillError::Mismatch {
+            what: "φ (feature kind/length)",
+            expected: format!("{:?}/{}", manifest.feature, manifest.feature_dim),
+            found: format!("{:?}/{}", features.kind(), features.dim()),
+        });
+    }
     let dz = module.skill_dim();
     let mut runner = Runner {
         env,

@@ -8,6 +8,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+use crate::physics::ContactRule;
 use serde::Deserialize;
 use thiserror::Error;
 
@@ -96,6 +97,10 @@ pub struct GapsParams {
     pub lava_top: f64,
     /// Thickness of platforms and lava slabs, m.
     pub thickness: f64,
+    /// Which contacts with lava end an episode: `touching` (default) or `predicted`, rapier's
+    /// speculative contacts up to 5 cm away too, the rule of the Gaps runs before 2026-12-25.
+    #[serde(default)]
+    pub lava_contact: ContactRule,
 }
 
 #[derive(Clone, Debug, Deserialize, PartialEq)]

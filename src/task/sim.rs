@@ -11,7 +11,7 @@ use rand_distr::{Distribution, StandardNormal};
 
 use super::course::TerrainKind;
 use crate::env::{EnvError, RobotStep, Step, StepInfo};
-use crate::physics::{InsertError, ObservationBuffers, State, StateError, Terrain, World, WorldOptions};
+use crate::physics::{ContactRule, InsertError, ObservationBuffers, State, StateError, Terrain, World, WorldOptions};
 use crate::robot::{RobotModel, Root};
 
 /// Reset noise and blow-up bound (docs/tasks.md "Reset noise" and "Physics blow-up").
@@ -23,11 +23,13 @@ pub struct SimConfig {
     pub velocity_noise: f64,
     /// A generalized speed above this (rad/s or m/s) is treated as a physics blow-up.
     pub max_speed: f64,
+    /// Which contacts with a piece tagged lava count as touching it (the task file's `lava_contact`).
+    pub lava_contact: ContactRule,
 }
 
 impl Default for SimConfig {
     fn default() -> Self {
-        SimConfig { position_noise: 0.1, velocity_noise: 0.1, max_speed: 500.0 }
+        SimConfig { position_noise: 0.1, velocity_noise: 0.1, max_speed: 500.0, lava_contact: ContactRule::Touching }
     }
 }
 
@@ -145,7 +147,7 @@ impl RobotSim {
                 out.blowup = true;
                 return out;
             }
-            if has_lava && self.world.touches_tag(lava) {
+            if has_lava && self.world.touches_tag(lava, self.config.lava_contact) {
                 out.lava = true;
             }
         }

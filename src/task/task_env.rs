@@ -18,6 +18,7 @@ use super::config::{TaskKind, TaskSpec};
 use super::course::{Course, Layout};
 use super::sim::{Episode, RobotSim, SimConfig};
 use crate::env::{Env, EnvError, Reset, Step, check_action};
+use crate::physics::ContactRule;
 use crate::robot::{RobotModel, Root};
 
 /// Mixed into the episode seed for the course, so course and reset noise are independent streams.
@@ -68,7 +69,11 @@ impl TaskEnv {
         let mut rng = ChaCha8Rng::seed_from_u64(COURSE_STREAM);
         let walls = matches!(model.root, Root::Free { .. });
         let course = Course::generate(&spec, &mut rng, walls);
-        let sim = RobotSim::try_new(model, course.terrain.clone(), SimConfig::default())
+        let lava_contact = match &spec.kind {
+            TaskKind::Gaps(g) => g.lava_contact,
+            _ => ContactRule::default(),
+        };
+        let sim = RobotSim::try_new(model, course.terrain.clone(), SimConfig { lava_contact, ..SimConfig::default() })
             .map_err(|e| EnvError::Setup(e.to_string()))?;
         Ok(TaskEnv {
             sim,
