@@ -110,6 +110,16 @@ fn a_bare_urdf_quadruped_lands_on_its_feet_and_stands() {
     let model = load(&dir, "quad", &quadruped());
     assert!(matches!(model.root, Root::Free { joint: Some(_), .. }), "the floating joint is the root");
     assert_eq!(model.action_dim(), 4);
+    // A link with mass hung from the world beside the floating joint has no body to be part of, so
+    // it would not be simulated: refused by name.
+    let stand = r#"<link name="world"/>
+  <link name="stand"><inertial><mass value="1"/>{INERTIA}</inertial>
+    <collision><geometry><box size="0.2 0.2 0.2"/></geometry></collision></link>
+  <joint name="stand_mount" type="fixed"><parent link="world"/><child link="stand"/></joint>"#;
+    let with_stand = quadruped().replacen(r#"<link name="world"/>"#, &stand.replace("{INERTIA}", INERTIA), 1);
+    std::fs::write(dir.join("stand.urdf"), with_stand).unwrap();
+    let err = RobotModel::from_urdf(&dir.join("stand.urdf"), None, &PackagePath::default()).unwrap_err().to_string();
+    assert!(err.contains("link[name=stand]") && err.contains("hangs from link world"), "{err}");
     // Feet (sphere bottoms 0.28 m below the torso's centre) 1 mm above the floor.
     let spawn = model.root.origin().translation.z;
     assert!((spawn - 0.281).abs() < 1e-9, "spawned at {spawn}");
@@ -310,6 +320,24 @@ fn a_planar_root_is_the_urdfs_own_chain_of_two_slides_and_a_hinge() {
     assert!(z > 0.1 && z < sprung, "bare torso at {z} m, built-in at {sprung} m");
     // A robot without such a chain is told what a planar root needs.
     let dir = scratch("planar");
+    // The hinge about world +y, but through a turned frame (roll 90°, axis 0 0 −1): the torso's frame
+    // is not the world's, which the planar root reads its axes from.
+    let text = std::fs::read_to_string(&path).unwrap();
+    let (origin, axis) = (
+        r#"<joint name="rooty" type="continuous">
+    <origin xyz="0 0 0" rpy="0 0 0"/>"#,
+        r#"<child link="torso"/>
+    <axis xyz="0 1 0"/>"#,
+    );
+    assert!(text.contains(origin) && text.contains(axis));
+    let turned = text
+        .replace(origin, &origin.replace(r#"rpy="0 0 0""#, r#"rpy="1.5707963267948966 0 0""#))
+        .replace(axis, &axis.replace("0 1 0", "0 0 -1"));
+    let turned_file = dir.join("turned.urdf");
+    std::fs::write(&turned_file, turned).unwrap();
+    let planar = Some(cmsprl::robot::RootKind::Planar);
+    let err = RobotModel::from_urdf(&turned_file, planar, &PackagePath::default()).unwrap_err().to_string();
+    assert!(err.contains("torso's frame at the zero pose is turned") && err.contains("turned.urdf"), "{err}");
     let arm_file = dir.join("arm.urdf");
     std::fs::write(&arm_file, arm()).unwrap();
     let err = RobotModel::from_urdf(&arm_file, Some(cmsprl::robot::RootKind::Planar), &PackagePath::default()).unwrap_err();

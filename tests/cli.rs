@@ -46,26 +46,58 @@ fn pretrain_train_and_eval_end_to_end() {
     let eval_json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("runs/hrl/eval.json")).unwrap()).unwrap();
     assert_eq!(eval_json["scores"].as_array().unwrap().len(), 2);
+    // The baseline on a task file of the user's (the shipped Gaps, copied).
+    let gaps = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("tasks/gaps.toml")).unwrap();
+    std::fs::write(dir.join("my-gaps.toml"), &gaps).unwrap();
     let baseline = run(
         &dir,
-        &["train", "--robot", "walker", "--task", "gaps", "--method", "sac", "--preset", "quick", "--name", "sac"],
+        &[
+            "train",
+            "--robot",
+            "walker",
+            "--task",
+            "my-gaps.toml",
+            "--method",
+            "sac",
+            "--preset",
+            "quick",
+            "--name",
+            "sac",
+        ],
     );
     assert!(baseline.contains(" steps (100.0 %)"), "{baseline}");
     run(&dir, &["eval", "--run", "runs/sac", "--episodes", "2"]);
+    // The task file edited since the run trained: its evaluation would be of another environment.
+    std::fs::write(dir.join("my-gaps.toml"), gaps.replace("\"touching\"", "\"predicted\"")).unwrap();
+    let err = fails(&dir, &["eval", "--run", "runs/sac", "--episodes", "2"]);
+    assert!(err.contains("was trained on the task file") && err.contains("the environment changed"), "{err}");
+    std::fs::write(dir.join("my-gaps.toml"), &gaps).unwrap();
     assert!(["return", "speed", "score"].iter().all(|c| dir.join(format!("runs/sac/{c}.png")).is_file()));
     // A module pre-trained on one robot is refused for another.
     let err =
         fails(&dir, &["train", "--robot", "walker", "--task", "hurdles", "--skills", "runs/pre", "--preset", "quick"]);
     assert!(err.contains("pre-trained on cheetah"), "{err}");
     // A trained run is neither overwritten nor continued as another run.
-    let sac = ["train", "--robot", "walker", "--task", "gaps", "--method", "sac", "--preset", "quick", "--name", "sac"];
+    let sac = [
+        "train",
+        "--robot",
+        "walker",
+        "--task",
+        "my-gaps.toml",
+        "--method",
+        "sac",
+        "--preset",
+        "quick",
+        "--name",
+        "sac",
+    ];
     let err = fails(&dir, &sac);
     assert!(err.contains("already holds a trained run") && err.contains("--resume"), "{err}");
     let mut other_task = sac.to_vec();
     other_task[4] = "hurdles";
     other_task.push("--resume");
     let err = fails(&dir, &other_task);
-    assert!(err.contains("run.json: task is gaps, not hurdles"), "{err}");
+    assert!(err.contains("run.json: task is my-gaps.toml, not hurdles"), "{err}");
     let mut resumed = sac.to_vec();
     resumed.push("--resume");
     run(&dir, &resumed);

@@ -137,13 +137,15 @@ fn a_stopped_grid_resumes_to_the_same_bits_and_done_stages_are_skipped() {
     whole.run(1, &quiet).unwrap();
     assert!(whole.stages.iter().all(|s| whole.status(s) == StageStatus::Done));
     // The same stage ids with another task config: the finished run there is another run, never done,
-    // and running the stage is refused naming what differs.
+    // the plan says so, and running the stage is refused naming what differs, before anything
+    // touches the folder.
     let changed =
         grid(&whole_dir, &QUICK.replace("[task]\npreset = \"quick\"", "[task]\npreset = \"default\"\nepisodes = 4"));
     assert_eq!(changed.status(&changed.stages[0]), StageStatus::Done, "the pre-training is the same");
     assert_eq!(changed.status(&changed.stages[1]), StageStatus::Partial);
+    assert!(changed.describe(&changed.stages[1]).starts_with("another run's folder"));
     let err = changed.run_stage(&changed.stages[1], &quiet).unwrap_err().to_string();
-    assert!(err.contains("run.json") && err.contains(", not "), "{err}");
+    assert!(err.contains("is another run (checkpoint_every: 2 there, 25 here); move the folder away"), "{err}");
     std::fs::write(whole_dir.join("g.toml"), QUICK).unwrap();
 
     // A grid stopped part way: its pre-training at 3 of 6 episodes, its task run at 2 of 4.

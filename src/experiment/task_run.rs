@@ -114,6 +114,9 @@ pub struct TaskRunRecord {
     pub skills: Option<PathBuf>,
     /// The module's content digest when the run started (absent in runs from before it was recorded).
     pub skills_digest: Option<String>,
+    /// The robot's and the task's file digests when the run started (absent in older runs).
+    pub robot_digest: Option<String>,
+    pub task_digest: Option<String>,
 }
 
 /// The module a controller run drives, checked against the robot.
@@ -202,6 +205,25 @@ pub fn evaluate_task_run(run: &Path, episodes: usize, render: Option<&Path>) -> 
         return Err(ExperimentError::Spec(format!("--episodes {episodes}: evaluate 1 to 10⁶ episodes")));
     }
     let record = task_record(run)?;
+    // A robot or task file edited since the run trained is another environment than its policy
+    // learnt (a task's rule changed, say): its score would not be this run's.
+    let files = [
+        ("robot", &record.robot_digest, RobotModel::content_digest(&record.robot).ok()),
+        ("task", &record.task_digest, crate::task::TaskSpec::content_digest(&record.task).ok()),
+    ];
+    for (what, recorded, now) in files {
+        if let (Some(recorded), Some(now)) = (recorded, now)
+            && *recorded != now
+        {
+            return Err(ExperimentError::File {
+                path: run.join("run.json"),
+                why: format!(
+                    "was trained on the {what} file {recorded}, which now reads {now}: the environment changed \
+                     since, so an evaluation would not be this run's (train it again)"
+                ),
+            });
+        }
+    }
     let model = Arc::new(RobotModel::load(&record.robot)?);
     let mut env = task_env(model, &record.task)?;
     let checkpoint = run.join("checkpoint");

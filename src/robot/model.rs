@@ -438,6 +438,32 @@ impl RobotModel {
                 ));
             }
         }
+        // Nor may anything with mass or a collision hang from them off the chain: they have no
+        // body in the simulation, so such a link would silently not be simulated.
+        let above: Vec<usize> = root_joints.iter().map(|&j| d.joints[j].parent).collect();
+        let carries = |link: usize| d.links[link].inertial.is_some() || !d.links[link].collisions.is_empty();
+        let hangs_from = |mut link: usize, from: usize| {
+            while let Some(j) = d.parent_joint[link] {
+                if d.joints[j].parent == from {
+                    return !root_joints.contains(&j);
+                }
+                link = d.joints[j].parent;
+            }
+            false
+        };
+        for &from in &above {
+            if let Some(link) = (0..d.links.len()).find(|&l| carries(l) && hangs_from(l, from)) {
+                return Err(err(
+                    format!("link[name={}]", d.links[link].name),
+                    d.links[link].name.clone(),
+                    &format!(
+                        "hangs from link {}, which is above the torso in the root chain and has no body: \
+                         attach it to the torso or a link below it",
+                        d.links[from].name
+                    ),
+                ));
+            }
+        }
 
         let joints: Vec<usize> = d
             .joints_topological()
@@ -552,7 +578,8 @@ impl RobotModel {
             let key = format!("joint[name={}].mimic", joint.name);
             moving(key.clone(), &joint.name)?;
             moving(key, &d.joints[m.leader].name)?;
-            let inertia = axis_inertia(d, f, &zero);
+            // The spring moves the joint's links and its rotor: ω and the damping hold for both.
+            let inertia = axis_inertia(d, f, &zero) + armature[f];
             let omega = 0.3 / data.physics.dt;
             couplings.push(Coupling {
                 joints: vec![(f, 1.0), (m.leader, -m.multiplier)],
@@ -665,6 +692,15 @@ fn planar_root(d: &RobotDescription, chain: &[usize], torso_origin: Isometry3<f6
     }
     match (x, z, pitch) {
         (Some(x), Some(z), Some(pitch)) => {
+            // The root joint locks and the state read x, z and pitch along the world's axes from
+            // the torso's frame, so that frame must be the world's at the zero pose.
+            if torso_origin.rotation.angle() > 1e-9 {
+                let (r, p, y) = torso_origin.rotation.euler_angles();
+                return Err(format!(
+                    "the torso's frame at the zero pose is turned from the world's (rpy {r:.4} {p:.4} {y:.4}); \
+                     a planar root needs them aligned: give the root joints' origins rpy 0 and the hinge axis 0 1 0"
+                ));
+            }
             if pitch != 2 {
                 return Err("the hinge must be the last of the three root joints".into());
             }

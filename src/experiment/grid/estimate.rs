@@ -18,6 +18,7 @@ impl Grid {
             StageStatus::Partial if self.past_budget(stage).is_some() => {
                 "past its budget (refused: move its folder away)"
             }
+            StageStatus::Partial if self.other_run(stage).is_some() => "another run's folder (refused: move it away)",
             StageStatus::Partial => match crate::experiment::record::builds(&stage.folder).last() {
                 Some(last) if last == crate::run::BUILD => "partial (resumes)",
                 Some(_) => "partial (resumes; another build ran it until now)",

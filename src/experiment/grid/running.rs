@@ -26,7 +26,7 @@ impl Grid {
         if status == StageStatus::Done {
             return Ok(());
         }
-        if let Some(why) = self.past_budget(stage) {
+        if let Some(why) = self.past_budget(stage).or_else(|| self.other_run(stage)) {
             return Err(ExperimentError::Spec(format!("stage {}: {why}", stage.id)));
         }
         let resume = status == StageStatus::Partial;

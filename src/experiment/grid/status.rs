@@ -103,6 +103,23 @@ impl Grid {
         })
     }
 
+    /// Where `stage`'s run folder holds a checkpoint of another run than the stage's (another config,
+    /// seed, module, robot or task file), which field differs: a resume refuses it, so the folder
+    /// has to be moved away before the stage can run.
+    pub fn other_run(&self, stage: &Stage) -> Option<String> {
+        crate::rl::checkpoint::read_manifest(&stage.folder.join("checkpoint")).ok()?;
+        let identity = match &stage.kind {
+            StageKind::Pretrain { robot, config } => crate::skills::pretrain_identity(robot, config),
+            StageKind::Task { spec, .. } => spec.identity(),
+            StageKind::Eval { .. } => return None,
+        };
+        let (field, recorded, given) = identity.differs_from_record(&stage.folder)?;
+        Some(format!(
+            "its run in {} is another run ({field}: {recorded} there, {given} here); move the folder away",
+            stage.folder.display()
+        ))
+    }
+
     /// The evaluation episodes of `task`'s evaluation stage.
     pub(super) fn eval_episodes_of(&self, task: &Stage) -> usize {
         match self.stage(&task.id.replacen("task-", "eval-", 1)).map(|s| &s.kind) {
