@@ -179,9 +179,13 @@ pub fn read_mesh_parts(path: &Path, scale: Vector3<f64>) -> Result<Vec<Vec<Point
     }
     let points: Vec<Vector> = mesh.points.iter().map(|p| Vector::new(p.x as f32, p.y as f32, p.z as f32)).collect();
     let params = VHACDParameters { max_convex_hulls: MAX_DECOMPOSITION_PARTS, ..VHACDParameters::default() };
-    let vhacd = VHACD::decompose(&params, &points, &mesh.triangles, true);
-    let parts: Vec<Vec<Point3<f64>>> = vhacd
-        .compute_exact_convex_hulls(&points, &mesh.triangles)
+    // parry's decomposition has assertions of its own inside; behind `catch_unwind` as a last guard,
+    // as the XML parsers are: a panic is not an answer.
+    let hulls = std::panic::catch_unwind(|| {
+        VHACD::decompose(&params, &points, &mesh.triangles, true).compute_exact_convex_hulls(&points, &mesh.triangles)
+    })
+    .map_err(|_| "parry's decomposition panicked on it (mesh_collision = \"hull\", the default, may do)")?;
+    let parts: Vec<Vec<Point3<f64>>> = hulls
         .into_iter()
         .filter_map(|(part, _)| {
             let part: Vec<Point3<f64>> = part.iter().map(|p| Point3::new(p.x as f64, p.y as f64, p.z as f64)).collect();
