@@ -7,7 +7,7 @@ use std::fs;
 use std::path::{Path, PathBuf};
 
 use cmsprl::rl::checkpoint::{self, CheckpointError};
-use cmsprl::rl::{EpisodeRow, Sac, SacConfig, TrainConfig, UpdateSchedule, train};
+use cmsprl::rl::{EpisodeRow, ReplayBuffer, Sac, SacConfig, TrainConfig, Transition, UpdateSchedule, train};
 use cmsprl::run::TensorFileError;
 use common::PointMass;
 
@@ -70,6 +70,27 @@ fn load(dir: &Path) -> Result<Sac, CheckpointError> {
     let mut sac = Sac::new(m.obs_dim, m.action_dim, cfg.sac, cfg.run.seed).unwrap();
     checkpoint::restore(dir, &m, &mut sac)?;
     Ok(sac)
+}
+
+#[test]
+fn a_replay_buffer_the_load_would_refuse_is_not_saved_over_the_last_checkpoint() {
+    let dir = scratch("nonfinite-replay");
+    let (trained, _) = run(&tiny_config(600), &dir, false);
+    let before = checkpoint::read_manifest(&dir).unwrap();
+    let mut replay = ReplayBuffer::new(10, 2, 1, 0).unwrap();
+    let (obs, next) = ([0.1f32, 0.2], [0.2f32, 0.3]);
+    let step = Transition { obs: &obs, action: &[0.5], reward: 1.0, next_obs: &next, terminated: false, extra: &[] };
+    replay.push(&step).unwrap();
+    replay.push(&Transition { reward: f32::INFINITY, ..step }).unwrap();
+    let err = checkpoint::save(&dir, &trained, Some(&replay), before.progress, serde_json::json!({}));
+    let err = err.unwrap_err();
+    assert!(
+        matches!(&err, CheckpointError::NonFinite { tensor, index: 1, .. } if tensor == "replay.reward"),
+        "{err}"
+    );
+    assert_eq!(checkpoint::read_manifest(&dir).unwrap(), before, "the last checkpoint stands");
+    load(&dir).unwrap();
+    fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]

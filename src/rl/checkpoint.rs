@@ -204,6 +204,14 @@ pub fn save_with<N: Network>(
         }
     }
     drop(state);
+    // Nor a replay buffer the load would refuse (an environment's infinite reward, say).
+    if let Some(r) = replay {
+        for (name, _, data) in r.columns() {
+            if let Some(i) = data.iter().position(|v| !v.is_finite()) {
+                return Err(CheckpointError::NonFinite { tensor: format!("replay.{name}"), index: i, value: data[i] });
+            }
+        }
+    }
     let stamp = crate::run::folder::RunStamp::beside(dir)?;
     let step = format!("e{:09}-u{:010}", progress.episodes, sac.updates());
     let id = match &stamp {

@@ -484,8 +484,18 @@ impl RunFolder {
             let text = std::fs::read(&path).map_err(RunError::io(&path))?;
             let mut kept: serde_json::Value =
                 serde_json::from_slice(&text).map_err(|e| bad(format!("not a run's config: {e}")))?;
+            // A run started by a build that names itself in run.json sealed its config.json when it
+            // began (seals came first), so one without a seal there had it deleted, not never had it.
+            let started_sealed = read_record(&self.path)?
+                .and_then(|(record, _)| recorded_builds(&record))
+                .and_then(|builds| builds.first().cloned())
+                .is_some_and(|first| first != UNRECORDED_BUILD);
             return match super::unseal_json_if_sealed(&mut kept) {
                 Ok(true) => Ok(()),
+                Ok(false) if started_sealed => {
+                    let why = "has no checksum, though this run wrote it with one: edited since, its seal removed";
+                    Err(bad(why.into()))
+                }
                 Ok(false) => {
                     eprintln!("{}: sealed (written before config records carried a checksum)", path.display());
                     let text = super::seal_json(kept);
@@ -598,12 +608,20 @@ mod tests {
         let kept =
             || -> serde_json::Value { serde_json::from_slice(&fs::read(dir.join("config.json")).unwrap()).unwrap() };
         assert_eq!(kept()["lr"], 1);
-        // It is sealed: edited, the resume is refused naming it; unsealed (an older run's), it is sealed.
+        // It is sealed: edited, the resume is refused naming it; so is one whose seal was deleted
+        // with the edit, since this run wrote it sealed (its record names the build that began it).
         let mut edited = kept();
         edited["lr"] = 3.into();
         fs::write(dir.join("config.json"), serde_json::to_vec(&edited).unwrap()).unwrap();
         let err = resumed.write_config(&serde_json::json!({"lr": 2})).unwrap_err().to_string();
         assert!(err.contains("config.json") && err.contains("checksum"), "{err}");
+        fs::write(dir.join("config.json"), "{\"lr\": 3}").unwrap();
+        let err = resumed.write_config(&serde_json::json!({"lr": 2})).unwrap_err().to_string();
+        assert!(err.contains("config.json") && err.contains("its seal removed"), "{err}");
+        // Unsealed in a run from before records named their build (an older run's): it is sealed.
+        let (mut record, _) = read_record(&dir).unwrap().unwrap();
+        record.insert(BUILDS_KEY.into(), serde_json::json!([UNRECORDED_BUILD, super::super::BUILD]));
+        fs::write(dir.join("run.json"), super::super::seal_json(Value::Object(record))).unwrap();
         fs::write(dir.join("config.json"), "{\"lr\": 1}").unwrap();
         resumed.write_config(&serde_json::json!({"lr": 2})).unwrap();
         let mut sealed = kept();

@@ -137,8 +137,9 @@ impl RngState {
     }
 }
 
-/// Writes a file atomically: temporary name, fsync, rename. A crash leaves the old file or the new
-/// one, never a mix.
+/// Writes a file atomically: temporary name, fsync, rename, fsync of the directory (so the rename
+/// itself survives a power loss, and a later file's rename cannot reach the disk before it). A crash
+/// leaves the old file or the new one, never a mix.
 pub fn write_atomic(path: &Path, write: impl FnOnce(&mut BufWriter<File>) -> io::Result<()>) -> Result<(), RunError> {
     let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("file");
     let tmp = path.with_file_name(format!("{name}{TMP_SUFFIX}"));
@@ -151,7 +152,13 @@ pub fn write_atomic(path: &Path, write: impl FnOnce(&mut BufWriter<File>) -> io:
         fault::point()?;
         file.sync_all()?;
         fault::point()?;
-        fs::rename(&tmp, path)
+        fs::rename(&tmp, path)?;
+        // Where the platform opens a directory as a file (Unix); elsewhere the rename is what it is.
+        let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        if let Ok(d) = File::open(dir) {
+            d.sync_all()?;
+        }
+        Ok(())
     })();
     // A killed process cleans nothing up; the injected kill does not either.
     if result.is_err() && !fault::killed() {
