@@ -49,22 +49,9 @@ fn pretrain_train_and_eval_end_to_end() {
     // The baseline on a task file of the user's (the shipped Gaps, copied).
     let gaps = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("tasks/gaps.toml")).unwrap();
     std::fs::write(dir.join("my-gaps.toml"), &gaps).unwrap();
-    let baseline = run(
-        &dir,
-        &[
-            "train",
-            "--robot",
-            "walker",
-            "--task",
-            "my-gaps.toml",
-            "--method",
-            "sac",
-            "--preset",
-            "quick",
-            "--name",
-            "sac",
-        ],
-    );
+    let sac: Vec<&str> =
+        "train --robot walker --task my-gaps.toml --method sac --preset quick --name sac".split(' ').collect();
+    let baseline = run(&dir, &sac);
     assert!(baseline.contains(" steps (100.0 %)"), "{baseline}");
     run(&dir, &["eval", "--run", "runs/sac", "--episodes", "2"]);
     // The task file edited since the run trained: its evaluation would be of another environment.
@@ -78,19 +65,6 @@ fn pretrain_train_and_eval_end_to_end() {
         fails(&dir, &["train", "--robot", "walker", "--task", "hurdles", "--skills", "runs/pre", "--preset", "quick"]);
     assert!(err.contains("pre-trained on cheetah"), "{err}");
     // A trained run is neither overwritten nor continued as another run.
-    let sac = [
-        "train",
-        "--robot",
-        "walker",
-        "--task",
-        "my-gaps.toml",
-        "--method",
-        "sac",
-        "--preset",
-        "quick",
-        "--name",
-        "sac",
-    ];
     let err = fails(&dir, &sac);
     assert!(err.contains("already holds a trained run") && err.contains("--resume"), "{err}");
     let mut other_task = sac.to_vec();
