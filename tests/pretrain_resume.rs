@@ -268,8 +268,14 @@ fn a_checkpoint_whose_skills_or_sizes_are_out_of_range_is_refused_before_anythin
         assert!(matches!(err, SkillError::Stopped(_)), "{err}");
         dir
     };
+    // Resumed with a larger budget: a refused resume must leave run.json as the run left it.
     let resume = |dir: &Path| {
-        pretrain("cheetah", &ahead(Method::CmsPrl, 4).with_seed(0), dir, true, &mut |_| Ok(())).unwrap_err().to_string()
+        let record = file(dir, "run.json");
+        let err = pretrain("cheetah", &ahead(Method::CmsPrl, 6).with_seed(0), dir, true, &mut |_| Ok(()))
+            .unwrap_err()
+            .to_string();
+        assert_eq!(file(dir, "run.json"), record, "a failed resume rewrote run.json");
+        err
     };
     let num_skills = ahead(Method::CmsPrl, 4).num_skills;
     let cases: [(&str, Box<dyn Fn(&mut serde_json::Value)>, String); 3] = [

@@ -61,13 +61,16 @@ impl TaskRunSpec {
         let skills = self.skills.as_ref().map(|p| p.canonicalize().unwrap_or_else(|_| p.clone()));
         let digest = skills.as_ref().and_then(|p| PretrainedModule::digest(&p.join("motor_primitives")).ok());
         let c = &self.config;
+        let task_digest = crate::task::TaskSpec::content_digest(&self.task).ok();
+        // A record from before task digests were recorded ran a built-in task as it read then.
+        let task_before = recorded_or_before(&None, &self.task).or(task_digest.clone());
         RunIdentity::of(RunKind::Task)
             .fixed("method", self.method)
             .fixed("robot", &self.robot)
             .fixed("task", &self.task)
             // By content too, so a robot or task file edited in place is another run.
             .fixed_since("robot_digest", RobotModel::content_digest(&self.robot).ok())
-            .fixed_since("task_digest", crate::task::TaskSpec::content_digest(&self.task).ok())
+            .fixed_since_as("task_digest", &task_digest, &task_before)
             .fixed("skills_digest", &digest)
             // One of the identity's own fields: a record without it is refused, not taken for seed 0.
             .fixed("seed", c.run.seed)
@@ -117,6 +120,12 @@ pub struct TaskRunRecord {
     /// The robot's and the task's file digests when the run started (absent in older runs).
     pub robot_digest: Option<String>,
     pub task_digest: Option<String>,
+}
+
+/// The task digest a run record stands for: the one it holds, or for a record from before records
+/// held one, the built-in task's as it read then (`TaskSpec::digest_before_recorded`).
+fn recorded_or_before(recorded: &Option<String>, task: &str) -> Option<String> {
+    recorded.clone().or_else(|| crate::task::TaskSpec::digest_before_recorded(task).map(str::to_string))
 }
 
 /// The module a controller run drives, checked against the robot.
@@ -207,9 +216,10 @@ pub fn evaluate_task_run(run: &Path, episodes: usize, render: Option<&Path>) -> 
     let record = task_record(run)?;
     // A robot or task file edited since the run trained is another environment than its policy
     // learnt (a task's rule changed, say): its score would not be this run's.
+    let task_recorded = recorded_or_before(&record.task_digest, &record.task);
     let files = [
         ("robot", &record.robot_digest, RobotModel::content_digest(&record.robot).ok()),
-        ("task", &record.task_digest, crate::task::TaskSpec::content_digest(&record.task).ok()),
+        ("task", &task_recorded, crate::task::TaskSpec::content_digest(&record.task).ok()),
     ];
     for (what, recorded, now) in files {
         if let (Some(recorded), Some(now)) = (recorded, now)
@@ -303,5 +313,38 @@ mod tests {
         let mut other = spec(TaskMethod::Sac, 3, 50);
         other.config.sac.batch_size = 128;
         assert_ne!(spec(TaskMethod::Sac, 3, 50).identity(), other.identity());
+    }
+
+    #[test]
+    fn a_record_from_before_task_digests_stands_for_the_built_in_task_as_it_read_then() {
+        let identity = |task: &str| {
+            let spec = TaskRunSpec {
+                robot: "cheetah".into(),
+                task: task.into(),
+                method: TaskMethod::Sac,
+                skills: None,
+                config: HrlConfig::default(),
+                preset: "default".into(),
+            };
+            spec.identity()
+        };
+        // The record as the identity writes it, less the task digest (as records before it read).
+        let old_record = |task: &str| {
+            let id = identity(task);
+            let mut record = id.fixed.clone();
+            record.extend(id.free.clone());
+            record.remove("task_digest");
+            record
+        };
+        // Hurdles reads as it did then (edited, its old records become another run's, as Gaps's).
+        assert_eq!(identity("hurdles").differs_from(&old_record("hurdles")), None);
+        // Gaps has changed since (its lava rule): the record is another run's, the field named.
+        let (field, was, now) = identity("gaps").differs_from(&old_record("gaps")).unwrap();
+        assert_eq!(field, "task_digest");
+        assert!(was.contains("0e47a54b") && now.contains(&crate::task::TaskSpec::content_digest("gaps").unwrap()));
+        // A record that holds its digest is compared by it.
+        let mut record = old_record("gaps");
+        record.insert("task_digest".into(), identity("gaps").fixed["task_digest"].clone());
+        assert_eq!(identity("gaps").differs_from(&record), None);
     }
 }

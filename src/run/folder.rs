@@ -20,11 +20,13 @@
 //!   checkpoint or record from before run ids is adopted with a message;
 //! - a run says which builds made it: `run.json` lists, in order, every build ([`super::BUILD`])
 //!   that ran it, and a resume by another build is allowed but said (docs/results.md "Which build
-//!   made a record");
+//!   made a record"). A resume rewrites `run.json` only once its job is built from the checkpoint
+//!   ([`RunFolder::record_resume`]), so a resume that fails to load lists no build that never ran;
 //! - `config.json` is the run's first resolved configuration; a resume keeps it.
 
 use std::fs::{self, File, OpenOptions, TryLockError};
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 
 use serde::Serialize;
 use serde_json::{Map, Value};
@@ -264,10 +266,18 @@ impl RunIdentity {
     /// Adds a field a resume must match that records made before it existed lack (a robot's or a
     /// task's content digest): such a record matches, and is checked against it from its next
     /// resume on, since the claim writes the field then.
-    pub fn fixed_since(mut self, field: &str, value: impl Serialize) -> Self {
+    pub fn fixed_since(self, field: &str, value: impl Serialize) -> Self {
         let value = serde_json::to_value(value).expect("identity values serialise");
-        self.unrecorded.insert(field.into(), value.clone());
-        self.fixed.insert(field.into(), value);
+        self.fixed_since_as(field, value.clone(), value)
+    }
+
+    /// As [`Self::fixed_since`], for a field whose value before it was recorded is known (a
+    /// built-in task file as it read then): a record without the field stands for `before`, so it
+    /// matches only an identity that gives `before`.
+    pub fn fixed_since_as(mut self, field: &str, value: impl Serialize, before: impl Serialize) -> Self {
+        let before = serde_json::to_value(before).expect("identity values serialise");
+        self.unrecorded.insert(field.into(), before);
+        self.fixed.insert(field.into(), serde_json::to_value(value).expect("identity values serialise"));
         self
     }
 
@@ -290,6 +300,9 @@ pub struct RunFolder {
     resuming: bool,
     /// Drawn when the run started, kept by every resume ([`RUN_ID_KEY`]).
     run_id: String,
+    /// A resume's `run.json` (sealed text) and what it says of the builds, written by
+    /// [`Self::record_resume`] once the job is built from the checkpoint.
+    pending_record: Mutex<Option<(Vec<u8>, Option<String>)>>,
     /// Held for the folder's lifetime: the OS releases the lock when the file closes.
     _lock: File,
 }
@@ -297,7 +310,8 @@ pub struct RunFolder {
 impl RunFolder {
     /// Claims `path` for the run `identity` (a `what`, e.g. "trained run", in messages): locks it,
     /// refuses a fresh start over a checkpoint and a resume without one, checks a resume against
-    /// `run.json`, and writes `run.json`. The folder is created only when the claim succeeds.
+    /// `run.json`, and writes `run.json` (a resume's once its job is built: [`Self::record_resume`]).
+    /// The folder is created only when the claim succeeds.
     pub fn claim(path: &Path, identity: &RunIdentity, resume: bool, what: &str) -> Result<Self, RunError> {
         // The lock first, so that no other process changes the folder between the checks and the
         // start; a folder this claim created is removed again when the claim is refused.
@@ -331,39 +345,63 @@ impl RunFolder {
         }
         let run_id = Self::check(path, identity, resume, what).map_err(refused)?.unwrap_or_else(new_run_id);
         let record_path = path.join("run.json");
-        let builds = if resume { Self::builds_with_this_one(path)? } else { vec![super::BUILD.to_string()] };
+        let (builds, message) =
+            if resume { Self::builds_with_this_one(path)? } else { (vec![super::BUILD.to_string()], None) };
         let mut record = identity.record();
         let fields = record.as_object_mut().expect("a record is an object");
         fields.insert(RUN_ID_KEY.into(), run_id.clone().into());
         fields.insert(BUILDS_KEY.into(), builds.into());
         let text = super::seal_json(record);
-        write_atomic(&record_path, |w| std::io::Write::write_all(w, &text))?;
+        let pending = if resume {
+            Some((text, message))
+        } else {
+            write_atomic(&record_path, |w| std::io::Write::write_all(w, &text))?;
+            None
+        };
         let resuming = resume;
-        Ok(Self { path: path.to_path_buf(), resuming, run_id, _lock: lock })
+        Ok(Self { path: path.to_path_buf(), resuming, run_id, pending_record: Mutex::new(pending), _lock: lock })
+    }
+
+    /// Writes a resume's `run.json` (its free fields as this claim gave them, this build added to
+    /// its builds, with a message when it is another than the last): called once the job is built
+    /// from the checkpoint, so a resume that failed to load it leaves the record as it was. Does
+    /// nothing for a fresh run, whose claim wrote it, or a second time.
+    pub fn record_resume(&self) -> Result<(), RunError> {
+        let pending = self.pending_record.lock().map(|mut p| p.take()).unwrap_or(None);
+        if let Some((text, message)) = pending {
+            if let Some(message) = message {
+                eprintln!("{message}");
+            }
+            let record_path = self.path.join("run.json");
+            write_atomic(&record_path, |w| std::io::Write::write_all(w, &text))?;
+        }
+        Ok(())
     }
 
     /// The builds that ran the run in `path` so far (its `run.json`, read by the claim's checks),
     /// this one added when it is not the last: a run resumed by another build continues under that
-    /// build's arithmetic, so its numbers reproduce under neither build alone, and the claim says so.
-    fn builds_with_this_one(path: &Path) -> Result<Vec<String>, RunError> {
+    /// build's arithmetic, so its numbers reproduce under neither build alone, and the message (the
+    /// second value) says so.
+    fn builds_with_this_one(path: &Path) -> Result<(Vec<String>, Option<String>), RunError> {
         let record = read_record(path)?.map(|(record, _)| record).unwrap_or_default();
         let mut builds = recorded_builds(&record).unwrap_or_else(|| vec![UNRECORDED_BUILD.to_string()]);
         let last = builds.last().cloned().unwrap_or_else(|| UNRECORDED_BUILD.to_string());
+        let mut message = None;
         if last != super::BUILD {
             let before = if last == UNRECORDED_BUILD {
                 "a build from before run records named theirs".to_string()
             } else {
                 format!("build {last}")
             };
-            eprintln!(
+            message = Some(format!(
                 "{}: resumed by build {}, and {before} ran it until now: the run continues with this build's \
                  arithmetic, so as a whole it reproduces under neither build alone ({BUILDS_KEY} in run.json lists both)",
                 path.display(),
                 super::BUILD
-            );
+            ));
             builds.push(super::BUILD.to_string());
         }
-        Ok(builds)
+        Ok((builds, message))
     }
 
     /// The claim's rules, under the lock. A `checkpoint/` without its manifest (a first save cut
@@ -640,7 +678,8 @@ mod tests {
         assert_eq!(builds(), serde_json::json!([crate::run::BUILD]));
         fake_checkpoint(&dir);
         // Resumed by the same build: listed once.
-        drop(RunFolder::claim(&dir, &id, true, "trained run").unwrap());
+        let resumed = || RunFolder::claim(&dir, &id, true, "trained run").unwrap().record_resume().unwrap();
+        resumed();
         assert_eq!(builds(), serde_json::json!([crate::run::BUILD]));
         // Started by another build (its record rewritten as that build would have, sealed): both, in order.
         let rewrite = |builds: Option<Value>| {
@@ -652,11 +691,14 @@ mod tests {
             fs::write(dir.join("run.json"), crate::run::seal_json(Value::Object(record))).unwrap();
         };
         rewrite(Some(serde_json::json!(["0.1.0+release.0123456789abcdef"])));
+        // A resume whose job was never built from the checkpoint (it failed to load) adds nothing.
         drop(RunFolder::claim(&dir, &id, true, "trained run").unwrap());
+        assert_eq!(builds(), serde_json::json!(["0.1.0+release.0123456789abcdef"]));
+        resumed();
         assert_eq!(builds(), serde_json::json!(["0.1.0+release.0123456789abcdef", crate::run::BUILD]));
         // A record from before builds were recorded: the earlier part's build is unknown, and says so.
         rewrite(None);
-        drop(RunFolder::claim(&dir, &id, true, "trained run").unwrap());
+        resumed();
         assert_eq!(builds(), serde_json::json!([UNRECORDED_BUILD, crate::run::BUILD]));
         // The builds are no part of the identity: the checks above all resumed.
         assert!(id.differs_from_record(&dir).is_none());
@@ -794,7 +836,12 @@ mod tests {
         assert_ne!(other.run_id(), run_id, "every run draws its own");
         fs::remove_dir_all(other.path()).unwrap();
         drop(other);
-        let resume = || RunFolder::claim(&dir, &id, true, "trained run").map_err(|e| e.to_string());
+        // Each resume as a session makes it once its job is built: claimed, then its record written.
+        let resume = || {
+            let folder = RunFolder::claim(&dir, &id, true, "trained run").map_err(|e| e.to_string())?;
+            folder.record_resume().map_err(|e| e.to_string())?;
+            Ok::<_, String>(folder)
+        };
         // A checkpoint from before run ids: adopted, and the run keeps its id.
         fake_checkpoint(&dir);
         assert_eq!(resume().unwrap().run_id(), run_id);
@@ -841,7 +888,9 @@ mod tests {
         let record = dir.join("run.json");
         let sealed = fs::read_to_string(&record).unwrap();
         assert!(sealed.contains("\"crc32\""), "{sealed}");
-        let resume = || RunFolder::claim(&dir, &id, true, "trained run").map(drop).map_err(|e| e.to_string());
+        let resume = || {
+            RunFolder::claim(&dir, &id, true, "trained run").and_then(|f| f.record_resume()).map_err(|e| e.to_string())
+        };
         resume().unwrap();
         // Deleted: the checkpoint is not given a fresh identity.
         fs::remove_file(&record).unwrap();

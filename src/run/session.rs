@@ -115,6 +115,9 @@ impl Session {
         J::Row: Serialize + Default,
     {
         let mut job = start(self.resume_from())?;
+        if let Some(folder) = &self.folder {
+            folder.record_resume()?;
+        }
         let Some(folder) = &self.folder else {
             let summary = drive(&mut job, self.checkpoint.as_deref(), on_row)?;
             return Ok((job, summary));

@@ -41,6 +41,18 @@ const BUILTIN: [(&str, &str); 6] = [
 
 pub const BUILTIN_TASKS: [&str; 6] = ["hurdles", "limbos", "gaps", "stairs", "vtrack", "goals"];
 
+/// The built-in task files' digests ([`TaskSpec::content_digest`]) as they read when run records
+/// began to carry a task digest (2026-12-22): a record without one ran its built-in task as it read
+/// then, which for Gaps is not as it reads now (docs/runs.md "Records from before a field").
+const BUILTIN_DIGESTS_BEFORE_RECORDED: [(&str, &str); 6] = [
+    ("hurdles", "tasks/hurdles.toml crc32 b6f79caf"),
+    ("limbos", "tasks/limbos.toml crc32 f1146e20"),
+    ("gaps", "tasks/gaps.toml crc32 0e47a54b"),
+    ("stairs", "tasks/stairs.toml crc32 8dc51d29"),
+    ("vtrack", "tasks/vtrack.toml crc32 707116d2"),
+    ("goals", "tasks/goals.toml crc32 0926c3f0"),
+];
+
 /// The most obstacles (hurdles, bars, gaps, steps) one course may hold: each is a collider, and a
 /// file whose spacing and extent ask for millions would take the machine's memory.
 pub const MAX_OBSTACLES: usize = 10_000;
@@ -204,6 +216,13 @@ impl TaskSpec {
         let bytes =
             std::fs::read(path).map_err(|e| TaskError::Io { path: path.to_path_buf(), message: e.to_string() })?;
         Ok(crate::run::files_digest([(path.display().to_string(), &bytes[..])]))
+    }
+
+    /// The task digest a run record without one stands for: a built-in task's file as it read
+    /// before records carried digests; `None` for a task file of the user's, whose content then no
+    /// record kept.
+    pub fn digest_before_recorded(name_or_path: &str) -> Option<&'static str> {
+        BUILTIN_DIGESTS_BEFORE_RECORDED.iter().find(|(n, _)| *n == name_or_path).map(|(_, digest)| *digest)
     }
 
     /// The robots a built-in or file task applies to.
