@@ -63,7 +63,8 @@ impl TaskRunSpec {
         let c = &self.config;
         let task_digest = crate::task::TaskSpec::content_digest(&self.task).ok();
         // A record from before task digests were recorded ran a built-in task as it read then.
-        let task_before = recorded_or_before(&None, &self.task).or(task_digest.clone());
+        let task_before =
+            crate::task::TaskSpec::digest_before_recorded(&self.task).map(str::to_string).or(task_digest.clone());
         RunIdentity::of(RunKind::Task)
             .fixed("method", self.method)
             .fixed("robot", &self.robot)
