@@ -115,13 +115,11 @@ impl Session {
         J::Row: Serialize + Default,
     {
         let mut job = start(self.resume_from())?;
-        if let Some(folder) = &self.folder {
-            folder.record_resume()?;
-        }
         let Some(folder) = &self.folder else {
             let summary = drive(&mut job, self.checkpoint.as_deref(), on_row)?;
             return Ok((job, summary));
         };
+        folder.record_resume()?;
         folder.write_config(config)?;
         let mut metrics = folder.metrics::<J::Row>()?;
         let mut on_row = |row: &J::Row| -> Result<(), J::Error> {
