@@ -14,6 +14,9 @@
 # results/budget/<robot>-<task>-<method>-seed<s>@<variant>/s<steps>/:
 #
 #   VARIANT=e2000 scripts/budget-controller.sh BINARY quadruped hurdles hrl 0 results/budget/quadruped/e2000 100000
+#
+# THREADS (default 1) sets --threads. A run's result does not depend on it (the thread count is a
+# setting a resumed run may change, and 1 and 2 threads give the same bits), only its speed does.
 set -euo pipefail
 bin=$1
 robot=$2
@@ -36,7 +39,7 @@ for steps in "$@"; do
     resume=()
     [[ -d "$run/checkpoint" ]] && resume=(--resume)
     "$bin" train --robot "$robot" --task "$task" --method "$method" "${skill_args[@]}" --seed "$seed" \
-        --steps "$steps" --updates-per horizon --name "$name" --threads 1 --precision f32 "${resume[@]}"
+        --steps "$steps" --updates-per horizon --name "$name" --threads "${THREADS:-1}" --precision f32 "${resume[@]}"
     "$bin" eval --run "$run" --episodes 50
     mkdir -p "$out"
     cp "$run/run.json" "$run/config.json" "$run/metrics.csv" "$run/eval.json" "$out/"
