@@ -39,7 +39,8 @@ for steps in "$@"; do
     resume=()
     [[ -d "$run/checkpoint" ]] && resume=(--resume)
     "$bin" train --robot "$robot" --task "$task" --method "$method" "${skill_args[@]}" --seed "$seed" \
-        --steps "$steps" --updates-per horizon --name "$name" --threads "${THREADS:-1}" --precision f32 "${resume[@]}"
+        --steps "$steps" --updates-per horizon --name "$name" --threads "${THREADS:-1}" --precision f32 \
+        "${resume[@]}"
     "$bin" eval --run "$run" --episodes 50
     mkdir -p "$out"
     cp "$run/run.json" "$run/config.json" "$run/metrics.csv" "$run/eval.json" "$out/"
