@@ -574,6 +574,13 @@ fn every_committed_grid_file_loads_and_the_rows_hold_the_whole_protocol() {
     let (a, b) = (pretrain(&paper), pretrain(&variant));
     assert_eq!((a.beta, b.beta), (0.5, 0.9));
     assert_eq!(cmsprl::skills::PretrainConfig { beta: 0.5, ..b.clone() }, a, "only β differs");
+    // The Cheetah row's f32 twin is the bf16 row's file but for its name and arithmetic.
+    let read = |name: &str| Grid::read(Path::new(&format!("grids/{name}.toml"))).unwrap();
+    let (bf16, f32) = (read("cheetah"), read("cheetah-f32"));
+    use cmsprl::nn::Precision;
+    assert_eq!((bf16.precision, f32.precision), (Some(Precision::Bf16), Some(Precision::F32)));
+    let renamed = cmsprl::experiment::GridFile { name: f32.name.clone(), precision: f32.precision, ..bf16 };
+    assert_eq!(renamed, f32, "only the name and the precision differ");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
