@@ -43,7 +43,7 @@ fn main() {
             episode += 1;
             for _ in 0..1000 {
                 action.iter_mut().for_each(|a| *a = rng.random_range(-1.0..=1.0));
-                let outcome = sim.control_step(&action);
+                let outcome = sim.control_step(&action).expect("an action of the robot's length, in [-1, 1]");
                 control_steps += 1;
                 if outcome.blowup {
                     break;

@@ -87,7 +87,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let phase = if i < 3 { 0.0 } else { std::f64::consts::PI } + 1.0 * (i % 3) as f64;
             *a = (0.8 * (2.0 * std::f64::consts::PI * 1.5 * t + phase).sin()) as f32;
         }
-        cheetah.set_action(&action);
+        cheetah.set_action(&action)?;
 
         cheetah.before_step(&mut bodies, &multibody_joints)?;
         pipeline.step(

@@ -14,7 +14,7 @@
 use std::path::Path;
 use std::sync::Arc;
 
-use cmsprl::env::{Env, EnvError, Reset, RobotStep, Step, StepInfo, check_action};
+use cmsprl::env::{Env, EnvError, Reset, RobotStep, Step, StepInfo};
 use cmsprl::hrl::{HrlConfig, evaluate_controller, train_controller};
 use cmsprl::physics::{GRAVITY, Robot, RobotOptions, TERRAIN_GROUPS, integration_parameters};
 use cmsprl::robot::{PackagePath, RobotModel, RootKind};
@@ -81,10 +81,10 @@ impl OwnScene {
     /// One control step: the model's physics steps with `action` held. Returns the torso's
     /// forward speed over it, or `None` when the state left the finite numbers (a blow-up).
     fn advance(&mut self, action: &[f32]) -> Result<Option<f64>, EnvError> {
-        check_action(action, self.model.action_dim())?;
         let setup = |e: cmsprl::physics::HandleError| EnvError::Failed(e.to_string());
         let x0 = self.robot.view(&self.multibody_joints).map_err(setup)?.torso_pose().translation.x;
-        self.robot.set_action(action);
+        // Refuses an action of the wrong length or with a NaN before any step (EnvError::from).
+        self.robot.set_action(action)?;
         for _ in 0..self.model.frame_skip() {
             self.robot.before_step(&mut self.bodies, &self.multibody_joints).map_err(setup)?;
             self.pipeline.step(

@@ -107,15 +107,19 @@ pub trait Env {
     fn step(&mut self, action: &[f32]) -> Result<Step, EnvError>;
 }
 
-/// Checks an action's length and finiteness: the shared guard at the top of every `Env::step`.
+/// Checks an action's length and finiteness (`physics::check_action`): the shared guard at the
+/// top of every `Env::step`, before the step touches the episode.
 pub fn check_action(action: &[f32], expected: usize) -> Result<(), EnvError> {
-    if action.len() != expected {
-        return Err(EnvError::ActionDim { expected, got: action.len() });
+    Ok(crate::physics::check_action(action, expected)?)
+}
+
+impl From<crate::physics::ActionError> for EnvError {
+    fn from(e: crate::physics::ActionError) -> Self {
+        match e {
+            crate::physics::ActionError::Dim { expected, got } => EnvError::ActionDim { expected, got },
+            crate::physics::ActionError::NonFinite { index, value } => EnvError::NonFiniteAction { index, value },
+        }
     }
-    if let Some((index, &value)) = action.iter().enumerate().find(|(_, a)| !a.is_finite()) {
-        return Err(EnvError::NonFiniteAction { index, value });
-    }
-    Ok(())
 }
 
 /// `env` with its episodes cut after `steps` control steps (or at its own horizon, if sooner):

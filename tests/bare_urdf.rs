@@ -68,7 +68,7 @@ fn run(model: RobotModel, action: &[f32], control_steps: usize) -> World {
     let frame_skip = model.frame_skip();
     let mut world = World::new(Arc::new(model), Terrain::flat(), WorldOptions::default());
     for _ in 0..control_steps {
-        world.set_action(action);
+        world.set_action(action).unwrap();
         for _ in 0..frame_skip {
             world.step_physics();
         }
@@ -93,7 +93,7 @@ fn a_bare_urdf_arm_turns_to_its_limit_and_stays_on_its_base() {
     // reports against the limit is not exactly 0: with the derived armature of 0.01 kg·m² it holds a
     // fixed point at 1.00013 rad with 0.10 rad/s, the limit's correction undoing it each step.)
     for _ in 0..10 {
-        world.set_action(&[1.0]);
+        world.set_action(&[1.0]).unwrap();
         for _ in 0..world.model().frame_skip() {
             world.step_physics();
         }

@@ -121,8 +121,8 @@ fn builder_robot_in_a_caller_pipeline_follows_world_bit_for_bit() {
         for step in 0..steps {
             if step % m.frame_skip() == 0 {
                 action.iter_mut().for_each(|a| *a = rng.random_range(-1.0..=1.0));
-                world.set_action(&action);
-                ours.set_action(&action);
+                world.set_action(&action).unwrap();
+                ours.set_action(&action).unwrap();
             }
             world.step_physics();
             caller.step(&mut ours);
@@ -189,7 +189,7 @@ fn set_state_on_a_robot_that_moved_reads_back_exactly() {
         let mut caller = CallerWorld::new(&m);
         insert_terrain(&Terrain::flat(), m.data.contact.friction, &mut caller.bodies, &mut caller.colliders);
         let mut ours = caller.insert(m.clone());
-        ours.set_action(&vec![0.7; m.action_dim()]);
+        ours.set_action(&vec![0.7; m.action_dim()]).unwrap();
         for _ in 0..50 {
             caller.step(&mut ours);
         }

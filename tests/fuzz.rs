@@ -169,7 +169,7 @@ fn robot_steps(model: RobotModel) -> Verdict {
     let mut rng = ChaCha8Rng::seed_from_u64(1);
     for _ in 0..10 {
         let action: Vec<f32> = (0..model.action_dim()).map(|_| rng.random_range(-1.0..1.0)).collect();
-        if sim.control_step(&action).blowup {
+        if sim.control_step(&action).unwrap().blowup {
             break;
         }
     }

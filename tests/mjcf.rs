@@ -280,7 +280,7 @@ fn menagerie_idioms_load_and_hold() {
     let elbow = sim.world().joint_position_by_name("elbow").unwrap();
     assert!((elbow + 1.0).abs() < 0.15, "starts at {elbow} (the reset's control step pulls it toward 0)");
     for t in 0..300 {
-        assert!(!sim.control_step(&[0.0, 0.0]).blowup, "no blow-up at control step {t}");
+        assert!(!sim.control_step(&[0.0, 0.0]).unwrap().blowup, "no blow-up at control step {t}");
     }
     for joint in ["shoulder", "elbow"] {
         let q = sim.world().joint_position_by_name(joint).unwrap();

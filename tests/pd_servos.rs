@@ -64,7 +64,7 @@ fn hold(model: RobotModel, action: f32, seconds: f64) -> World {
     let frame_skip = model.frame_skip();
     let mut world = World::new(Arc::new(model), Terrain::flat(), WorldOptions::default());
     for _ in 0..steps {
-        world.set_action(&[action]);
+        world.set_action(&[action]).unwrap();
         for _ in 0..frame_skip {
             world.step_physics();
         }
@@ -120,7 +120,7 @@ fn a_pd_servo_is_clamped_at_its_motors_torque_limit() {
     let mut world = World::new(model.clone(), Terrain::flat(), WorldOptions::default());
     let mut highest = 0.0_f64;
     for _ in 0..100 {
-        world.set_action(&[1.0]);
+        world.set_action(&[1.0]).unwrap();
         for _ in 0..model.frame_skip() {
             world.step_physics();
             assert_eq!(world.robot().joint_forces()[0], 3.0, "the torque is the limit, not 20 · (1 − q)");
@@ -217,7 +217,7 @@ fn go2(companion: &str, policy: impl Fn(usize) -> Vec<f32>, steps: usize) -> (us
     let spawn = sim.world().model().root.origin().translation.z;
     let mut lowest = f64::INFINITY;
     for t in 0..steps {
-        assert!(!sim.control_step(&policy(t)).blowup, "no blow-up at control step {t}");
+        assert!(!sim.control_step(&policy(t)).unwrap().blowup, "no blow-up at control step {t}");
         let z = sim.world().torso_pose().translation.z;
         lowest = lowest.min(z);
         if sim.has_fallen(z) {
@@ -254,7 +254,7 @@ fn quiet_stand(model: RobotModel, steps: usize) -> (usize, f64) {
     let zeros = vec![0.0; sim.model().action_dim()];
     let mut lowest = f64::INFINITY;
     for t in 0..steps {
-        assert!(!sim.control_step(&zeros).blowup, "no blow-up at control step {t}");
+        assert!(!sim.control_step(&zeros).unwrap().blowup, "no blow-up at control step {t}");
         let z = sim.world().torso_pose().translation.z;
         lowest = lowest.min(z);
         if sim.has_fallen(z) {

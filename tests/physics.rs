@@ -60,7 +60,7 @@ fn centre_of_mass_falls_at_g_whatever_the_joints_do() {
             if random {
                 action.iter_mut().for_each(|a| *a = rng.random_range(-1.0..=1.0));
             }
-            world.set_action(&action);
+            world.set_action(&action).unwrap();
             world.step_physics();
         }
         let t = steps as f64 * dt;
@@ -100,7 +100,7 @@ fn planar_robots_stay_exactly_planar() {
         let mut action = vec![0.0f32; m.action_dim()];
         for _ in 0..(5.0 / m.data.physics.control_interval) as usize {
             action.iter_mut().for_each(|a| *a = rng.random_range(-1.0..=1.0));
-            sim.control_step(&action);
+            sim.control_step(&action).unwrap();
             let ys: Vec<f64> = (0..m.description.links.len())
                 .filter_map(|l| sim.world().link_pose(l))
                 .map(|p| p.translation.y)
@@ -174,7 +174,7 @@ fn random_actions_for_ten_seconds_stay_sane_and_in_mujocos_bands() {
             let (mut z_sum, mut overshoot, mut penetration) = (0.0, 0.0f64, 0.0f64);
             for _ in 0..steps {
                 action.iter_mut().for_each(|a| *a = rng.random_range(-1.0..=1.0));
-                let out = sim.control_step(&action);
+                let out = sim.control_step(&action).unwrap();
                 assert!(!out.blowup, "{robot}: physics blow-up");
                 let w = sim.world();
                 z_sum += w.torso_pose().translation.z;
@@ -222,7 +222,7 @@ fn standing_robots_come_to_rest_under_zero_action() {
         let zeros = vec![0.0f32; m.action_dim()];
         let steps = (secs / m.data.physics.control_interval) as usize;
         for _ in 0..steps {
-            sim.control_step(&zeros);
+            sim.control_step(&zeros).unwrap();
         }
         let w = sim.world();
         let ke = w.kinetic_energy();
@@ -249,13 +249,13 @@ fn planar_root_keeps_floor_friction() {
         sim.reset(0).unwrap();
         let zeros = vec![0.0f32; 6];
         for _ in 0..20 {
-            sim.control_step(&zeros);
+            sim.control_step(&zeros).unwrap();
         }
         let mut state = sim.world().state();
         state.qvel[0] = 2.0; // rootx velocity
         sim.world_mut().set_state(&state).unwrap();
         for _ in 0..20 {
-            sim.control_step(&zeros);
+            sim.control_step(&zeros).unwrap();
         }
         sim.world().qvel()[0]
     };
@@ -272,7 +272,7 @@ fn contact_wrenches_account_for_the_momentum_change() {
     let m = model("cheetah");
     let mass: f64 = m.description.links.iter().filter_map(|l| l.inertial.as_ref()).map(|i| i.mass).sum();
     let mut w = World::new(m.clone(), Terrain::flat(), WorldOptions::default());
-    w.set_action(&[0.0; 6]);
+    w.set_action(&[0.0; 6]).unwrap();
     for _ in 0..200 {
         w.step_physics();
     }
@@ -295,6 +295,43 @@ fn contact_wrenches_account_for_the_momentum_change() {
     }
     assert!(peak > 50.0, "the slide should meet friction (peak {peak:.1} N)");
     assert!(worst < 5.0, "contact forces differ from the momentum change by up to {worst:.1} N");
+}
+
+#[test]
+fn the_physics_refuses_actions_that_would_poison_the_state() {
+    // An embedder driving `World` (or `Robot`) directly gets the environment's guard too: a NaN or
+    // infinite entry, or a wrong length, is an error naming it, and the last good action stays.
+    use cmsprl::physics::ActionError;
+    let mut w = World::new(model("cheetah"), Terrain::flat(), WorldOptions::default());
+    w.set_action(&[0.5; 6]).unwrap();
+    let good = w.robot().controls().to_vec();
+    for (index, value) in [(0, f32::NAN), (5, f32::INFINITY), (3, f32::NEG_INFINITY)] {
+        let mut bad = [0.0f32; 6];
+        bad[index] = value;
+        match w.set_action(&bad) {
+            Err(ActionError::NonFinite { index: i, value: v }) => {
+                assert_eq!(i, index);
+                assert!(v.is_nan() == value.is_nan() && (v.is_nan() || v == value), "{v} for {value}");
+            }
+            other => panic!("{value} at {index} gave {other:?}"),
+        }
+        assert_eq!(w.robot().controls(), &good[..], "a refused action changed the controls");
+    }
+    for len in [0, 5, 7] {
+        let err = w.set_action(&vec![0.0; len]).unwrap_err();
+        assert_eq!(err, ActionError::Dim { expected: 6, got: len });
+        assert!(err.to_string().contains(&format!("{len} entries")), "{err}");
+    }
+    for _ in 0..50 {
+        w.step_physics();
+    }
+    assert!(w.is_finite(), "the state left the finite numbers after refused actions");
+    // The task layer's control step refuses the same before any physics step.
+    let mut sim = RobotSim::new(model("cheetah"), Terrain::flat(), SimConfig::default());
+    sim.reset(0).unwrap();
+    let before = sim.world().state();
+    assert!(matches!(sim.control_step(&[f32::NAN; 6]), Err(ActionError::NonFinite { index: 0, .. })));
+    assert_eq!(sim.world().state(), before, "a refused control step moved the robot");
 }
 
 #[test]
@@ -382,7 +419,7 @@ fn every_robot_keeps_floor_friction_on_each_ground_shape() {
                 };
                 let steps_per_second = (1.0 / m.data.physics.dt).round() as usize;
                 let mut w = World::new(m.clone(), terrain.clone(), WorldOptions::default());
-                w.set_action(&vec![0.0; m.action_dim()]);
+                w.set_action(&vec![0.0; m.action_dim()]).unwrap();
                 for _ in 0..steps_per_second / 5 {
                     w.step_physics();
                 }

@@ -120,7 +120,7 @@ fn a_robot_with_no_moving_joint_is_one_body_that_simulates() {
         let mut sim = RobotSim::new(model.clone(), Terrain::flat(), config);
         assert_eq!(sim.reset(0).unwrap(), None, "{root:?}: no blow-up");
         for _ in 0..100 {
-            assert!(!sim.control_step(&[]).blowup, "{root:?}");
+            assert!(!sim.control_step(&[]).unwrap().blowup, "{root:?}");
         }
         // Free, it falls onto the floor and rests on it (the box is 0.1 m tall); fixed, it stays put.
         let z = sim.world().torso_pose().translation.z;

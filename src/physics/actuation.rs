@@ -16,19 +16,44 @@ use super::build::{HandleError, PLANAR_Y, Robot};
 use super::convert::to_vec;
 use crate::robot::{Actuator, JointKind, Root};
 
+/// An action the physics refuses: one that would turn every joint torque, then the whole state,
+/// into NaN without a word.
+#[derive(Debug, thiserror::Error, Clone, Copy, PartialEq)]
+pub enum ActionError {
+    #[error("action has {got} entries, the robot has {expected} actuators")]
+    Dim { expected: usize, got: usize },
+    #[error("action entry {index} is not finite ({value})")]
+    NonFinite { index: usize, value: f32 },
+}
+
+/// Checks an action's length against `expected` actuators and that every entry is finite: the one
+/// guard behind `Robot::set_action` and every environment's `step`.
+pub fn check_action(action: &[f32], expected: usize) -> Result<(), ActionError> {
+    if action.len() != expected {
+        return Err(ActionError::Dim { expected, got: action.len() });
+    }
+    if let Some((index, &value)) = action.iter().enumerate().find(|(_, a)| !a.is_finite()) {
+        return Err(ActionError::NonFinite { index, value });
+    }
+    Ok(())
+}
+
 impl Robot {
-    /// Sets the actions (one per actuator, clamped to [−1, 1]; missing entries count as 0) used by
-    /// the following physics steps. Servo actions are mapped linearly onto their control range, PD
-    /// actions onto a target around the home position.
-    pub fn set_action(&mut self, action: &[f32]) {
+    /// Sets the actions (one per actuator, clamped to [−1, 1]) used by the following physics
+    /// steps. Servo actions are mapped linearly onto their control range, PD actions onto a target
+    /// around the home position. An action of the wrong length or with a non-finite entry is
+    /// refused and the controls stay as they were.
+    pub fn set_action(&mut self, action: &[f32]) -> Result<(), ActionError> {
+        check_action(action, self.model.actuators.len())?;
         for (i, a) in self.model.actuators.iter().enumerate() {
-            let u = action.get(i).copied().unwrap_or(0.0).clamp(-1.0, 1.0) as f64;
+            let u = action[i].clamp(-1.0, 1.0) as f64;
             self.ctrl[i] = match a {
                 Actuator::Motor { .. } => u,
                 Actuator::Pd { home, action_scale, .. } => home + action_scale * u,
                 Actuator::Servo { ctrl_range: [lo, hi], .. } => lo + (u + 1.0) * 0.5 * (hi - lo),
             };
         }
+        Ok(())
     }
 
     /// Current controls, one per actuator, in actuator units (servo targets in their ctrl_range, PD

@@ -19,6 +19,7 @@ pub mod state;
 pub mod terrain;
 pub mod world;
 
+pub use actuation::{ActionError, check_action};
 pub use build::{GRAVITY, HandleError, InsertError, Robot, RobotHandles, RobotOptions, integration_parameters};
 pub use observation::ObservationBuffers;
 pub use sensing::{ContactRule, Divergence, RobotView, Wrench};

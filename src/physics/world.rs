@@ -12,6 +12,7 @@ use nalgebra::{Isometry3, Point3, Vector3};
 use rapier3d::glamx::Vec3;
 use rapier3d::prelude::*;
 
+use super::actuation::ActionError;
 use super::build::{GRAVITY, InsertError, Robot, RobotOptions, integration_parameters};
 use super::sensing::{ContactRule, RobotView, Wrench};
 use super::state::{State, StateError, check_state};
@@ -245,9 +246,10 @@ impl World {
     }
 
     /// Sets the actions (one per actuator, clamped to [−1, 1]) used by the following physics steps.
-    /// Servo actions are mapped linearly onto their control range.
-    pub fn set_action(&mut self, action: &[f32]) {
-        self.robot.set_action(action);
+    /// Servo actions are mapped linearly onto their control range. An action of the wrong length
+    /// or with a non-finite entry is refused (`Robot::set_action`).
+    pub fn set_action(&mut self, action: &[f32]) -> Result<(), ActionError> {
+        self.robot.set_action(action)
     }
 
     /// Servo filter activations (one per actuator; 0 for motors).

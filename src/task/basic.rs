@@ -101,7 +101,7 @@ impl Env for BasicEnv {
         if let Some(diverged) = self.episode.reset_blowup.take() {
             return Ok(self.episode.blowup(&mut self.obs, &mut [], diverged));
         }
-        let outcome = self.sim.control_step(action);
+        let outcome = self.sim.control_step(action)?;
         if outcome.blowup {
             let diverged = self.sim.divergence();
             return Ok(self.episode.blowup(&mut self.obs, &mut [], diverged));

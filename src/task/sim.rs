@@ -11,7 +11,7 @@ use rand_distr::{Distribution, StandardNormal};
 
 use super::course::TerrainKind;
 use crate::env::{EnvError, RobotStep, Step, StepInfo};
-use crate::physics::{ContactRule, InsertError, ObservationBuffers, State, StateError, Terrain, World, WorldOptions};
+use crate::physics::{ActionError, ContactRule, InsertError, ObservationBuffers, State, StateError, Terrain, World, WorldOptions};
 use crate::robot::{RobotModel, Root};
 
 /// Reset noise and blow-up bound (docs/tasks.md "Reset noise" and "Physics blow-up").
@@ -121,7 +121,8 @@ impl RobotSim {
             self.world.set_state(&state)?;
         }
         let zeros = vec![0.0; self.model().action_dim()];
-        Ok(self.control_step(&zeros).blowup.then(|| self.divergence()))
+        let settle = self.control_step(&zeros).expect("zeros of the action dimension are a valid action");
+        Ok(settle.blowup.then(|| self.divergence()))
     }
 
     /// What diverged in a blow-up, naming the robot: the coordinate that went first in the physics
@@ -132,11 +133,12 @@ impl RobotSim {
         format!("robot `{}`: {first} (blow-up bound {bound} rad/s or m/s)", self.model().name)
     }
 
-    /// Applies `action` (already checked) for one control interval.
-    pub fn control_step(&mut self, action: &[f32]) -> ControlOutcome {
+    /// Applies `action` for one control interval; one of the wrong length or with a non-finite
+    /// entry is refused before any physics step.
+    pub fn control_step(&mut self, action: &[f32]) -> Result<ControlOutcome, ActionError> {
         let _span = crate::run::profile::span(crate::run::profile::Phase::Physics);
         let x0 = self.world.torso_pose().translation.x;
-        self.world.set_action(action);
+        self.world.set_action(action)?;
         let mut out = ControlOutcome::default();
         // The lava rule: touching a piece tagged lava in any physics step of the control step.
         let lava = TerrainKind::Lava.tag();
@@ -145,7 +147,7 @@ impl RobotSim {
             self.world.step_physics();
             if !self.world.is_finite() || self.world.max_speed() > self.config.max_speed {
                 out.blowup = true;
-                return out;
+                return Ok(out);
             }
             if has_lava && self.world.touches_tag(lava, self.config.lava_contact) {
                 out.lava = true;
@@ -154,7 +156,7 @@ impl RobotSim {
         let x1 = self.world.torso_pose().translation.x;
         out.dx = x1 - x0;
         out.forward_velocity = out.dx / self.model().data.physics.control_interval;
-        out
+        Ok(out)
     }
 
     /// Whether the robot meets its fall rule, with the torso height measured as `torso_height`

@@ -259,7 +259,7 @@ impl Env for TaskEnv {
         if let Some(diverged) = self.episode.reset_blowup.take() {
             return Ok(self.episode.blowup(&mut self.obs, &mut self.features, diverged));
         }
-        let outcome = self.sim.control_step(action);
+        let outcome = self.sim.control_step(action)?;
         if outcome.blowup {
             let diverged = self.sim.divergence();
             return Ok(self.episode.blowup(&mut self.obs, &mut self.features, diverged));

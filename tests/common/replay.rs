@@ -110,7 +110,7 @@ pub fn replay_errors(model: RobotModel, robot: &str, seed: u32, early: f64) -> (
             sum_sq += e * e;
             n += 1;
         }
-        world.set_action(&replay.actions[row]);
+        world.set_action(&replay.actions[row]).unwrap();
         for _ in 0..frame_skip {
             world.step_physics();
         }

@@ -79,8 +79,7 @@ impl Env for Reacher {
         Ok(Reset { obs: self.obs(), ..Reset::default() })
     }
     fn step(&mut self, action: &[f32]) -> Result<Step, EnvError> {
-        check_action(action, 2)?;
-        self.world.set_action(action);
+        self.world.set_action(action)?;
         for _ in 0..self.world.model().frame_skip() {
             self.world.step_physics();
         }
