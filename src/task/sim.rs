@@ -11,7 +11,9 @@ use rand_distr::{Distribution, StandardNormal};
 
 use super::course::TerrainKind;
 use crate::env::{EnvError, RobotStep, Step, StepInfo};
-use crate::physics::{ActionError, ContactRule, InsertError, ObservationBuffers, State, StateError, Terrain, World, WorldOptions};
+use crate::physics::{
+    ActionError, ContactRule, InsertError, ObservationBuffers, State, StateError, Terrain, World, WorldOptions,
+};
 use crate::robot::{RobotModel, Root};
 
 /// Reset noise and blow-up bound (docs/tasks.md "Reset noise" and "Physics blow-up").
